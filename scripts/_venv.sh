@@ -3,11 +3,13 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 PYTHON="${PYTHON:-python3}"
-stamp=".venv/.installed-$(sha256sum pyproject.toml | cut -c1-16)"
+stamp=".venv/.installed-$(cat pyproject.toml scripts/_venv.sh | sha256sum | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
   [ -d .venv ] || "$PYTHON" -m venv .venv
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -e '.[dev]'
+  .venv/bin/python -m pip install --quiet -e '.[dev,ml]'
+  # MediaPipe's pose solution (its models are inside the wheel); --no-deps: see the `ml` extra in pyproject.toml.
+  .venv/bin/python -m pip install --quiet --no-deps mediapipe==0.10.14
   rm -f .venv/.installed-*
   touch "$stamp"
 fi
