@@ -72,3 +72,26 @@ class CalibrationFailed(AnatomocapError):
 
     type = "calibration-failed"
     title = "Calibration failed"
+
+
+class InvalidVideo(AnatomocapError):
+    """A video that cannot be used: unreadable, truncated, without frames, or not matching the other cameras
+    (frame count, frame rate) or the calibration (no camera of that name, another image size)."""
+
+    type = "invalid-video"
+    title = "Invalid video"
+
+
+class InvalidCheckpoint(AnatomocapError):
+    """A detector checkpoint that cannot be loaded: not a checkpoint of this project, a checksum that does not
+    match the registered one, or another keypoint set than the one asked for."""
+
+    type = "invalid-checkpoint"
+    title = "Invalid detector checkpoint"
+
+
+class NoPersonDetected(AnatomocapError):
+    """The detector found nobody in a camera's frames, so that camera has no keypoints to give."""
+
+    type = "no-person-detected"
+    title = "No person in view"

@@ -1,0 +1,136 @@
+"""Keypoint R-CNN checkpoint files: what the training writes and the detection backend loads.
+
+A checkpoint is a ``torch.save`` file of a plain dictionary (loaded with ``weights_only=True``, so a file
+cannot run code when it is opened):
+
+- ``format``: ``"anatomocap.keypoint-rcnn"``, ``version``: 1;
+- ``keypoint_names``: the K names, in the model's output order (KEYPOINTS67 for the anatomical model);
+- ``model``: the model's ``state_dict``;
+- ``meta``: JSON-like provenance (training preset, iterations, dataset, …);
+- ``training`` (optional): what resuming a training run needs (optimizer and scheduler state, iteration).
+
+The file's SHA-256 is its identity: the service registers a detector model with it and refuses a file whose
+checksum no longer matches.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
+
+from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, model_keypoint_count
+from anatomocap.core.errors import InvalidCheckpoint
+from anatomocap.io._files import atomic_path
+
+FORMAT = "anatomocap.keypoint-rcnn"
+VERSION = 1
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def save_checkpoint(path: str | os.PathLike, model: KeypointRCNN, keypoint_names: Sequence[str], *,
+                    meta: dict[str, Any] | None = None, training: dict[str, Any] | None = None) -> str:
+    """Write a checkpoint atomically and return its SHA-256.
+
+    Raises:
+        InvalidCheckpoint: ``keypoint_names`` does not match the model's keypoint count.
+    """
+    names = [str(n) for n in keypoint_names]
+    if len(names) != model_keypoint_count(model):
+        raise InvalidCheckpoint(f"the model predicts {model_keypoint_count(model)} keypoints but "
+                                f"{len(names)} names were given", keypoints=len(names))
+    payload: dict[str, Any] = {"format": FORMAT, "version": VERSION, "keypoint_names": names,
+                               "model": model.state_dict(), "meta": dict(meta or {})}
+    if training is not None:
+        payload["training"] = training
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+    return file_sha256(path)
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedCheckpoint:
+    """A checkpoint read back: the model (eval mode, on the CPU) and what came with it."""
+
+    model: KeypointRCNN
+    keypoint_names: tuple[str, ...]
+    sha256: str
+    meta: dict[str, Any] = field(default_factory=dict)
+    training: dict[str, Any] | None = None
+
+
+def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = None) -> tuple[dict[str, Any], str]:
+    """The checkpoint's dictionary and the file's SHA-256, after checking format and checksum.
+
+    Raises:
+        InvalidCheckpoint: missing or unreadable file, another format, or a checksum other than ``sha256``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidCheckpoint(f"{path}: no such checkpoint file", source=str(path))
+    actual = file_sha256(path)
+    if sha256 is not None and actual != sha256.lower():
+        raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
+                                source=str(path), expected_sha256=sha256, sha256=actual)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
+        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint ({exc})", source=str(path)) from exc
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise InvalidCheckpoint(f"{path.name}: not an anatomocap Keypoint R-CNN checkpoint (format "
+                                f"{payload.get('format') if isinstance(payload, dict) else type(payload).__name__!r})",
+                                source=str(path))
+    if payload.get("version") != VERSION:
+        raise InvalidCheckpoint(f"{path.name}: checkpoint version {payload.get('version')} is not {VERSION}",
+                                source=str(path))
+    return payload, actual
+
+
+def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | None = None,
+                    sha256: str | None = None) -> LoadedCheckpoint:
+    """Build the model the checkpoint describes and load its weights.
+
+    Args:
+        path: the checkpoint file.
+        keypoint_names: the keypoint set the caller needs (e.g. KEYPOINTS67); ``None`` accepts the file's.
+        sha256: the registered checksum, checked before the file is read.
+
+    Raises:
+        InvalidCheckpoint: see :func:`read_checkpoint_payload`; a keypoint set other than ``keypoint_names``
+            (count or names); weights that do not fit the architecture.
+    """
+    payload, actual = read_checkpoint_payload(path, sha256=sha256)
+    name = Path(path).name
+    names = tuple(str(n) for n in payload.get("keypoint_names", ()))
+    if keypoint_names is not None and tuple(keypoint_names) != names:
+        expected = tuple(keypoint_names)
+        detail = (f"{name}: the checkpoint has {len(names)} keypoints but {len(expected)} are needed"
+                  if len(names) != len(expected) else
+                  f"{name}: the checkpoint's keypoints differ from the ones needed: "
+                  f"{sorted(set(names) ^ set(expected))[:6] or 'same names in another order'}")
+        raise InvalidCheckpoint(detail, source=str(path), keypoints=len(names), expected_keypoints=len(expected))
+    model = build_keypoint_rcnn(len(names))
+    try:
+        model.load_state_dict(payload["model"])
+    except (KeyError, RuntimeError) as exc:
+        raise InvalidCheckpoint(f"{name}: weights do not fit a {len(names)}-keypoint Keypoint R-CNN ({exc})"[:600],
+                                source=str(path)) from exc
+    model.eval()
+    return LoadedCheckpoint(model=model, keypoint_names=names, sha256=actual, meta=dict(payload.get("meta", {})),
+                            training=payload.get("training"))
