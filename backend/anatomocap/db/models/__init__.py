@@ -2,11 +2,13 @@
 
 from anatomocap.db.base import Base
 from anatomocap.db.models.accounts import ApiToken, AuditLog, BrowserSession, Lab, User
+from anatomocap.db.models.agents import Agent, AgentCommand, TrialCapture
 from anatomocap.db.models.rigs import Calibration, Camera, Rig
 from anatomocap.db.models.subjects import CaptureSession, Subject
 from anatomocap.db.models.trials import Artifact, DetectorModel, Job, Trial, Upload, Video
 
 __all__ = [
-    "ApiToken", "Artifact", "AuditLog", "Base", "BrowserSession", "Calibration", "Camera", "CaptureSession",
-    "DetectorModel", "Job", "Lab", "Rig", "Subject", "Trial", "Upload", "User", "Video",
+    "Agent", "AgentCommand", "ApiToken", "Artifact", "AuditLog", "Base", "BrowserSession", "Calibration", "Camera",
+    "CaptureSession", "DetectorModel", "Job", "Lab", "Rig", "Subject", "Trial", "TrialCapture", "Upload", "User",
+    "Video",
 ]
