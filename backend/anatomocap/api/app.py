@@ -10,6 +10,7 @@ from fastapi import FastAPI
 from anatomocap import __version__
 from anatomocap.api.problems import install_problem_handlers
 from anatomocap.api.routes import (
+    agents,
     audit,
     auth,
     calibrations,
@@ -32,7 +33,7 @@ from anatomocap.settings import Settings, resolve_secret_key
 API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
-           results.router, audit.router)
+           results.router, audit.router, agents.router, agents.trial_router)
 
 
 def create_app(settings: Settings) -> FastAPI:
