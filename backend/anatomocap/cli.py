@@ -13,6 +13,8 @@ from tqdm import tqdm
 from anatomocap.calibrate_cli import calibrate_app, calibration_app
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
+from anatomocap.detect_cli import detect as detect_command
+from anatomocap.detect_cli import process as process_command
 from anatomocap.serve import serve_app
 from anatomocap.service_cli import db_app, jobs_app, users_app
 
@@ -41,6 +43,10 @@ def _fails_cleanly(command):
             raise typer.Exit(2) from None
 
     return run
+
+
+app.command("detect")(_fails_cleanly(detect_command))
+app.command("process")(_fails_cleanly(process_command))
 
 
 class _Progress:

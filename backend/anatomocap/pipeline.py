@@ -16,7 +16,7 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.evaluation import SubsetStudy, camera_subset_study
 from anatomocap.core.evaluation.report import TrialReport, trial_report
-from anatomocap.core.joint_centres import JointCentreConfig, joint_centres
+from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
 from anatomocap.core.reconstruction import Reconstruction, reconstruct, subset_triangulator
 from anatomocap.core.synthetic.corruption import CorruptionModel
 from anatomocap.core.synthetic.procedural import procedural_walk
@@ -82,9 +82,10 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
 
 def joint_centres_files(markers_path: str | os.PathLike, output_path: str | os.PathLike, *,
                         config: JointCentreConfig | None = None, y_up: bool = False) -> Trajectories:
-    """Compute the 12 joint centres (ALGORITHMS.md §4) from a markers file and write them."""
+    """Compute the 12 joint centres (ALGORITHMS.md §4) from a markers file and write them: from the RRIS40
+    landmarks when the file has them, otherwise the triangulated wild joint keypoints (a MediaPipe trial)."""
     markers = read_markers(markers_path)
-    centres = joint_centres(markers, config or JointCentreConfig())
+    centres = joint_centres_from(markers, config or JointCentreConfig())
     write_markers(centres, output_path, y_up=y_up)
     return centres
 

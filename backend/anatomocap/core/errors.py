@@ -95,3 +95,20 @@ class NoPersonDetected(AnatomocapError):
 
     type = "no-person-detected"
     title = "No person in view"
+
+
+class InvalidDataset(AnatomocapError):
+    """Training-data input that cannot make a labelled dataset or feed a training run: a session without a
+    calibration, cameras with different frame counts, markers the dataset needs missing from the mocap, a
+    dataset without any labelled keypoint, a wild-image file that is not COCO-WholeBody."""
+
+    type = "invalid-dataset"
+    title = "Invalid training dataset"
+
+
+class DetectionFailed(AnatomocapError):
+    """Detection failed for one or more cameras (``failures``: each camera's problem document); the other
+    cameras' results are kept and are not redone when the trial is detected again."""
+
+    type = "detection-failed"
+    title = "Detection failed for some cameras"

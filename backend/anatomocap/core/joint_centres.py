@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.errors import InvalidConfig, InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 
 #: The 12 joint centres, in output order.
@@ -223,3 +223,58 @@ def joint_centres(markers: Trajectories, config: JointCentreConfig | None = None
     metadata["joint_centres"] = {"config": config.to_dict(), "rules": joint_centre_rules(config),
                                  "absent_inputs": absent}
     return Trajectories(points, JOINT_CENTRE_NAMES, markers.frame_rate, markers.time_s, metadata)
+
+
+#: Joint centre → the wild keypoint (COCO-WholeBody name) a detector places at it.
+WILD_JOINT_CENTRE_KEYPOINTS: dict[str, str] = {
+    f"{s}{code}": f"{side}_{joint}"
+    for s, side in (("R", "right"), ("L", "left"))
+    for code, joint in (("HJC", "hip"), ("KJC", "knee"), ("AJC", "ankle"), ("SJC", "shoulder"), ("EJC", "elbow"),
+                        ("WJC", "wrist"))
+}
+
+#: What a report says of joint centres taken from wild keypoints.
+WILD_JOINT_CENTRES_NOTE = (
+    "Joint centres are the detector's own joint keypoints (COCO-WholeBody hips, knees, ankles, shoulders, "
+    "elbows, wrists), triangulated; they are not derived from anatomical landmarks. Anatomical markers (RRIS40) "
+    "and the anatomical joint-centre formulas need the anatomical model (a Keypoint R-CNN checkpoint).")
+
+
+def has_anatomical_inputs(markers: Trajectories) -> bool:
+    """Whether ``markers`` holds any of the RRIS40 landmarks the joint-centre formulas use."""
+    needed = {label for labels in JOINT_CENTRE_INPUTS.values() for label in labels}
+    return bool(needed & set(markers.names))
+
+
+def wild_joint_centres(markers: Trajectories) -> Trajectories:
+    """The 12 joint centres taken directly from triangulated wild keypoints (``left_hip`` → ``LHJC``, …).
+
+    Args:
+        markers: (F, K, 3) metres with wild keypoint names (e.g. MediaPipe's); absent ones are NaN.
+
+    Returns:
+        Trajectories (F, 12, 3) in :data:`JOINT_CENTRE_NAMES` order; ``metadata["joint_centres"]`` gives the
+        source ``"wild-keypoints"``, the mapping, the absent keypoints and :data:`WILD_JOINT_CENTRES_NOTE`.
+
+    Raises:
+        InvalidTrajectories: ``markers`` has neither anatomical landmarks nor any wild joint keypoint.
+    """
+    wanted = [WILD_JOINT_CENTRE_KEYPOINTS[name] for name in JOINT_CENTRE_NAMES]
+    absent = [name for name in wanted if name not in markers.names]
+    if len(absent) == len(wanted):
+        raise InvalidTrajectories(
+            f"no joint centre can be computed: the markers have neither RRIS40 landmarks nor wild joint keypoints "
+            f"({', '.join(wanted[:4])}, …); they have {list(markers.names)[:8]}", names=list(markers.names)[:40])
+    selected = markers.select(wanted, allow_missing=True)
+    metadata = dict(markers.metadata)
+    metadata["joint_centres"] = {"source": "wild-keypoints", "rules": dict(WILD_JOINT_CENTRE_KEYPOINTS),
+                                 "absent_inputs": absent, "note": WILD_JOINT_CENTRES_NOTE}
+    return Trajectories(selected.points, JOINT_CENTRE_NAMES, markers.frame_rate, markers.time_s, metadata)
+
+
+def joint_centres_from(markers: Trajectories, config: JointCentreConfig | None = None) -> Trajectories:
+    """Anatomical joint centres (:func:`joint_centres`) when the markers hold RRIS40 landmarks, otherwise the
+    detector's wild joint keypoints (:func:`wild_joint_centres`)."""
+    if has_anatomical_inputs(markers):
+        return joint_centres(markers, config)
+    return wild_joint_centres(markers)

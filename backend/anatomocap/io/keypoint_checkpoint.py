@@ -15,7 +15,6 @@ checksum no longer matches.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import pickle
 import zipfile
@@ -29,19 +28,10 @@ from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
 
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, model_keypoint_count
 from anatomocap.core.errors import InvalidCheckpoint
-from anatomocap.io._files import atomic_path
+from anatomocap.io._files import atomic_path, file_sha256
 
 FORMAT = "anatomocap.keypoint-rcnn"
 VERSION = 1
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def save_checkpoint(path: str | os.PathLike, model: KeypointRCNN, keypoint_names: Sequence[str], *,

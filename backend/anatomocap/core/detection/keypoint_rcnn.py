@@ -18,14 +18,17 @@ into it (:mod:`anatomocap.io.keypoint_checkpoint`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 from torchvision.models.detection import keypointrcnn_resnet50_fpn
 from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
 
+from anatomocap.core.detection.base import PersonKeypoints
 from anatomocap.core.markerset import KEYPOINTS67
+
+__all__ = ["MAX_SIZE_PX", "MIN_SIZE_PX", "PersonKeypoints", "build_keypoint_rcnn", "heatmap_peak_confidence",
+           "model_keypoint_count", "predict_people"]
 
 #: Input scaling of the paper's model: short side 800 px, long side at most 1280 px.
 MIN_SIZE_PX = 800
@@ -48,21 +51,6 @@ def build_keypoint_rcnn(num_keypoints: int = len(KEYPOINTS67), *, box_score_thre
 def model_keypoint_count(model: KeypointRCNN) -> int:
     """K of a built model (the channels of its keypoint predictor)."""
     return int(model.roi_heads.keypoint_predictor.kps_score_lowres.out_channels)
-
-
-@dataclass(frozen=True)
-class PersonKeypoints:
-    """The people one image shows, best first.
-
-    Attributes:
-        boxes_px: (P, 4) x1, y1, x2, y2 in image pixels.
-        scores: (P,) person box scores in [0, 1].
-        keypoints: (P, K, 3) float32 x_px, y_px, confidence in [0, 1] (the heatmap's softmax peak).
-    """
-
-    boxes_px: np.ndarray
-    scores: np.ndarray
-    keypoints: np.ndarray
 
 
 def heatmap_peak_confidence(logits: torch.Tensor) -> torch.Tensor:

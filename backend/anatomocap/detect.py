@@ -1,0 +1,330 @@
+"""The ``detect`` stage on files: one video per camera in, the detections ``.npz`` contract out.
+
+1. :func:`match_videos` pairs each video with the calibration camera of the same file stem (compared without
+   case and punctuation, so ``cam01.mp4`` is camera ``cam_01``);
+2. :func:`check_videos` reads every container before any work: same frame count and frame rate on all cameras,
+   image sizes that fit the calibration;
+3. :func:`detect_videos` runs the detector on each camera (cameras in parallel threads where cores allow; the
+   decoders, MediaPipe and torch release the GIL), writes each finished camera to a part file in a work
+   folder, and assembles the parts. A rerun with the same work folder takes the finished cameras from their
+   parts (checked against the video's SHA-256 and the detector) and redoes only the others; a camera that
+   fails (truncated video, nobody in view) does not discard the other cameras' parts.
+
+Detector specs (:func:`parse_detector`): ``mediapipe`` (bundled) or ``rcnn:PATH`` (the anatomical model from a
+lab's checkpoint, optionally ``rcnn:PATH@SHA256`` to insist on the registered checksum).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from anatomocap.core.camera import Rig
+from anatomocap.core.detection.base import Detector, TargetTracker
+from anatomocap.core.detections import Detections
+from anatomocap.core.errors import DetectionFailed, InvalidConfig, InvalidVideo, NoPersonDetected
+from anatomocap.io._files import atomic_path, file_sha256
+from anatomocap.io.detections_npz import write_detections
+from anatomocap.io.video import VideoInfo, probe_video, read_frames
+
+#: A decoded video may be this many pixels narrower or shorter than the calibrated image (codecs crop the
+#: padding to a multiple of 16); the pixels are taken to share the calibrated image's top-left origin.
+SIZE_TOLERANCE_PX = 16
+
+#: progress(camera, frames done, frame count)
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class DetectorSpec:
+    """Which detector to run: ``kind`` ``"mediapipe"`` or ``"rcnn"``; ``checkpoint`` and its expected
+    ``sha256`` for ``rcnn``; ``device`` and ``batch_size`` for the anatomical model."""
+
+    kind: str
+    checkpoint: Path | None = None
+    sha256: str | None = None
+    device: str = "cpu"
+    batch_size: int = 1
+
+    def label(self) -> str:
+        """Identity of the detector for part files and provenance (the checkpoint's checksum for rcnn)."""
+        return "mediapipe-pose-full" if self.kind == "mediapipe" else f"keypoint-rcnn:{self.sha256}"
+
+    def build(self) -> Detector:
+        """A fresh detector for one camera."""
+        if self.kind == "mediapipe":
+            from anatomocap.core.detection.mediapipe_pose import MediaPipePoseDetector
+
+            return MediaPipePoseDetector()
+        from anatomocap.core.detection.rcnn_detector import KeypointRcnnDetector
+        from anatomocap.core.markerset import KEYPOINTS67
+        from anatomocap.io.keypoint_checkpoint import load_checkpoint
+
+        loaded = load_checkpoint(self.checkpoint, keypoint_names=KEYPOINTS67, sha256=self.sha256)
+        return KeypointRcnnDetector(loaded.model, loaded.keypoint_names, name=f"keypoint-rcnn:{loaded.sha256}",
+                                    device=self.device, batch_size=self.batch_size)
+
+
+def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = None) -> DetectorSpec:
+    """``mediapipe`` | ``rcnn:PATH`` | ``rcnn:PATH@SHA256`` → :class:`DetectorSpec`.
+
+    For rcnn the checkpoint's checksum is computed now (or checked against the one given), and its keypoint
+    set is checked when the first camera builds the model.
+
+    Raises:
+        InvalidConfig: another detector name, or rcnn without a path.
+        InvalidCheckpoint: the checkpoint file is missing or its checksum differs from the one given.
+    """
+    if spec == "mediapipe":
+        return DetectorSpec("mediapipe")
+    if spec.startswith("rcnn:") and len(spec) > 5:
+        from anatomocap.io.keypoint_checkpoint import read_checkpoint_payload
+
+        path_text, _, expected = spec[5:].partition("@")
+        _, sha256 = read_checkpoint_payload(path_text, sha256=expected or None)
+        return DetectorSpec("rcnn", checkpoint=Path(path_text), sha256=sha256, device=device,
+                            batch_size=batch_size or (8 if device.startswith("cuda") else 1))
+    raise InvalidConfig(f"unknown detector {spec!r}: use 'mediapipe' or 'rcnn:PATH' (a Keypoint R-CNN checkpoint)",
+                        field="detector")
+
+
+def _key(name: str) -> str:
+    return re.sub(r"[^0-9a-z]", "", name.lower())
+
+
+def source_stem(path: Path) -> str:
+    """The camera part of a video or JSON folder name: ``cam01.mp4`` → ``cam01``, ``cam01_json`` → ``cam01``."""
+    stem = path.name.split(".")[0]
+    return stem[:-5] if stem.endswith("_json") and path.is_dir() else stem
+
+
+def match_videos(videos: Sequence[str | os.PathLike], rig: Rig) -> dict[str, Path]:
+    """{calibration camera: source}, matching each video's (or JSON folder's) name to a camera name: the same
+    name, or the only camera whose name is the same without case and punctuation.
+
+    Raises:
+        InvalidVideo: a source for no camera of the calibration, two for one camera, fewer than two.
+    """
+    by_key: dict[str, list[str]] = {}
+    for name in rig.names:
+        by_key.setdefault(_key(name), []).append(name)
+    matched: dict[str, Path] = {}
+    for video in map(Path, videos):
+        stem = source_stem(video)
+        camera = stem if stem in rig.names else None
+        if camera is None:
+            candidates = by_key.get(_key(stem), [])
+            camera = candidates[0] if len(candidates) == 1 else None
+        if camera is None:
+            raise InvalidVideo(f"{video.name}: no camera of the calibration is named like {stem!r}; the calibration "
+                               f"has {list(rig.names)}", source=str(video), calibration_cameras=list(rig.names))
+        if camera in matched:
+            raise InvalidVideo(f"two sources for camera {camera!r}: {matched[camera].name} and {video.name}",
+                               source=str(video), camera=camera)
+        matched[camera] = video
+    if len(matched) < 2:
+        raise InvalidVideo(f"triangulation needs at least two cameras, got {len(matched)}", cameras=list(matched))
+    return {name: matched[name] for name in rig.names if name in matched}
+
+
+def check_videos(videos: dict[str, Path], rig: Rig) -> tuple[dict[str, VideoInfo], list[str]]:
+    """Probe every video and check them against each other and the calibration.
+
+    Returns:
+        ({camera: info}, warnings) — a warning for each video a little smaller than its calibrated image.
+
+    Raises:
+        InvalidVideo: an unreadable video; frame counts or frame rates that differ between cameras (all
+            named, with their values); an image size that does not fit the calibration.
+    """
+    infos = {camera: probe_video(path) for camera, path in videos.items()}
+    counts = {camera: info.frame_count for camera, info in infos.items()}
+    if len(set(counts.values())) > 1:
+        raise InvalidVideo(f"the cameras' videos have different frame counts: {counts}; frame k of every camera "
+                           f"must be exposed together", frame_counts=counts)
+    rates = {camera: info.frame_rate for camera, info in infos.items()}
+    reference = next(iter(rates.values()))
+    if any(abs(rate - reference) > 1e-3 * reference for rate in rates.values()):
+        raise InvalidVideo(f"the cameras' videos have different frame rates: {rates}", frame_rates=rates)
+    warnings = []
+    for camera, info in infos.items():
+        width, height = rig[camera].size_px
+        short_x, short_y = width - info.width_px, height - info.height_px
+        if not (0 <= short_x <= SIZE_TOLERANCE_PX and 0 <= short_y <= SIZE_TOLERANCE_PX):
+            raise InvalidVideo(f"{info.path.name}: the video is {info.width_px}×{info.height_px} px but camera "
+                               f"{camera!r} is calibrated at {width}×{height} px", source=str(info.path),
+                               camera=camera, video_size_px=[info.width_px, info.height_px],
+                               calibration_size_px=[width, height])
+        if short_x or short_y:
+            warnings.append(f"{info.path.name} is {info.width_px}×{info.height_px} px, camera {camera!r} is calibrated "
+                            f"at {width}×{height} px: pixels taken to share the top-left origin")
+    return infos, warnings
+
+
+def _part_path(work_dir: Path, camera: str) -> Path:
+    return work_dir / f"{_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
+
+
+def _read_part(path: Path, video_sha256: str, detector: str) -> np.ndarray | None:
+    """The keypoints of a finished camera, if its part matches this video and detector."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta_json"]))
+            keypoints = data["keypoints"]
+    except (OSError, ValueError, KeyError):
+        return None
+    if meta.get("video_sha256") != video_sha256 or meta.get("detector") != detector:
+        return None
+    return keypoints
+
+
+def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress: Progress | None = None,
+                  ) -> np.ndarray:
+    """Keypoints of one camera's video: (F, K, 3) float32 x_px, y_px, confidence; NaN x/y where not seen.
+
+    Raises:
+        InvalidVideo: the video is truncated.
+        NoPersonDetected: nobody was found in any frame.
+    """
+    n_keypoints = len(detector.keypoint_names)
+    keypoints = np.full((info.frame_count, n_keypoints, 3), np.nan, np.float32)
+    keypoints[..., 2] = 0.0
+    tracker = TargetTracker()
+    for first, frames in read_frames(info, batch_size=detector.batch_size):
+        for offset, people in enumerate(detector.detect(frames)):
+            choice = tracker.choose(people)
+            if choice is not None:
+                keypoints[first + offset] = people.keypoints[choice]
+        if progress is not None:
+            progress(camera, first + len(frames), info.frame_count)
+    seen = np.isfinite(keypoints[..., 0]).any(axis=1)
+    if not seen.any():
+        raise NoPersonDetected(f"camera {camera!r} ({info.path.name}): the detector found nobody in any of the "
+                               f"{info.frame_count} frames", camera=camera, source=str(info.path))
+    return keypoints
+
+
+@dataclass(frozen=True)
+class CameraFailure:
+    """A camera whose detection failed, with the problem document of its error."""
+
+    camera: str
+    problem: dict
+
+
+def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_dir: str | os.PathLike, *,
+                  workers: int = 1, progress: Progress | None = None) -> Detections:
+    """Detect keypoints in every camera's video.
+
+    Args:
+        rig: the calibration (its cameras name the videos; see :func:`match_videos`).
+        videos: {camera: video path}.
+        spec: the detector.
+        work_dir: where finished cameras are kept (reused by a rerun).
+        workers: cameras processed at once (threads).
+        progress: called after each batch of frames.
+
+    Returns:
+        Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, video checksums and codecs,
+        warnings, ``simulated: False``.
+
+    Raises:
+        InvalidVideo: see :func:`check_videos` (nothing is detected then).
+        DetectionFailed: some cameras failed (``failures``: each camera's problem); the others' parts are kept.
+        InvalidCheckpoint: the anatomical model does not load.
+    """
+    infos, warnings = check_videos(videos, rig)
+    work = Path(work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    label = spec.label()
+    lock = threading.Lock()
+    done: dict[str, np.ndarray] = {}
+    checksums: dict[str, str] = {}
+    failures: list[CameraFailure] = []
+    names: list[tuple[str, ...]] = []
+
+    def run(camera: str) -> None:
+        info = infos[camera]
+        checksums[camera] = file_sha256(info.path)
+        part = _part_path(work, camera)
+        cached = _read_part(part, checksums[camera], label)
+        if cached is not None:
+            done[camera] = cached
+            if progress is not None:
+                progress(camera, info.frame_count, info.frame_count)
+            return
+        try:
+            detector = spec.build()
+            try:
+                keypoints = detect_camera(camera, info, detector, progress=progress)
+            finally:
+                detector.close()
+        except (InvalidVideo, NoPersonDetected) as exc:
+            with lock:
+                failures.append(CameraFailure(camera, exc.to_problem()))
+            return
+        with lock:
+            names.append(detector.keypoint_names)
+        meta = {"video_sha256": checksums[camera], "detector": label, "camera": camera,
+                "keypoint_names": list(detector.keypoint_names)}
+        with atomic_path(part) as tmp, open(tmp, "wb") as handle:
+            np.savez(handle, keypoints=keypoints, meta_json=np.array(json.dumps(meta)))
+        done[camera] = keypoints
+
+    cameras = list(infos)
+    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(cameras)))) as pool:
+        list(pool.map(run, cameras))
+    if failures:
+        problems = {f.camera: f.problem for f in failures}
+        raise DetectionFailed(
+            f"detection failed for camera(s) {sorted(problems)}: "
+            + "; ".join(p["detail"] for p in problems.values())
+            + f". The other cameras' results are kept in {work} and are not redone on a rerun.",
+            failures=problems, finished=sorted(done))
+    keypoint_names = names[0] if names else _part_keypoint_names(work, cameras[0])
+    keypoints = np.stack([done[camera] for camera in cameras])
+    first = infos[cameras[0]]
+    metadata = {"detector": label, "simulated": False, "warnings": warnings,
+                "videos": {camera: {"file": infos[camera].path.name, "sha256": checksums[camera],
+                                    "codec": infos[camera].codec,
+                                    "size_px": [infos[camera].width_px, infos[camera].height_px]}
+                           for camera in cameras}}
+    return Detections(keypoints, tuple(cameras), keypoint_names, first.frame_rate, metadata)
+
+
+def _part_keypoint_names(work: Path, camera: str) -> tuple[str, ...]:
+    with np.load(_part_path(work, camera), allow_pickle=False) as data:
+        return tuple(json.loads(str(data["meta_json"]))["keypoint_names"])
+
+
+def detect_files(calibration_path: str | os.PathLike, videos: Sequence[str | os.PathLike], spec: DetectorSpec,
+                 output_path: str | os.PathLike, *, work_dir: str | os.PathLike | None = None, workers: int = 1,
+                 progress: Progress | None = None) -> Detections:
+    """:func:`detect_videos` on files: read the calibration, match the videos, write the detections ``.npz``.
+
+    ``work_dir`` defaults to ``<output>.parts`` beside the output; it is removed once the output is written.
+    """
+    from anatomocap.io.calibration import read_calibration
+
+    rig = read_calibration(calibration_path)
+    matched = match_videos(videos, rig)
+    output = Path(output_path)
+    work = Path(work_dir) if work_dir is not None else output.with_name(output.name + ".parts")
+    detections = detect_videos(rig, matched, spec, work, workers=workers, progress=progress)
+    write_detections(detections, output)
+    if work_dir is None:
+        for part in work.glob("*.npz"):
+            part.unlink()
+        work.rmdir()
+    return detections

@@ -1,0 +1,149 @@
+"""``anatomocap detect`` (videos → 2D detections) and ``anatomocap process`` (a trial folder → detections,
+markers, joint centres and a quality report), on files, without the server."""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from tqdm import tqdm
+
+from anatomocap.core.errors import InvalidConfig, InvalidVideo
+
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
+
+
+class CameraProgress:
+    """One tqdm bar per camera, fed by ``progress(camera, done, total)``; silent when not a terminal."""
+
+    def __init__(self, cameras: list[str]) -> None:
+        self._bars: dict[str, tqdm] = {}
+        self._positions = {camera: i for i, camera in enumerate(cameras)}
+        self._lock = threading.Lock()
+
+    def __call__(self, camera: str, done: int, total: int) -> None:
+        with self._lock:
+            bar = self._bars.get(camera)
+            if bar is None:
+                bar = self._bars[camera] = tqdm(total=total, desc=camera, unit="frame", leave=False,
+                                                position=self._positions.get(camera, 0),
+                                                disable=not sys.stderr.isatty())
+            bar.update(done - bar.n)
+
+    def close(self) -> None:
+        for bar in self._bars.values():
+            bar.close()
+
+
+def default_workers() -> int:
+    """Cameras to detect at once: one per core, at most 4."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+Detector = Annotated[str, typer.Option("--detector", help="mediapipe (bundled) or rcnn:PATH (a Keypoint R-CNN "
+                                                          "checkpoint, optionally rcnn:PATH@SHA256)")]
+Device = Annotated[str, typer.Option("--device", help="cpu or cuda[:N] (the anatomical model)")]
+Workers = Annotated[int | None, typer.Option("--workers", help="cameras at once (default: cores, at most 4)")]
+
+
+def detect(
+    videos: Annotated[list[Path], typer.Argument(help="one video per camera, named like the calibration's cameras")],
+    calibration: Annotated[Path, typer.Option("--calibration", help="calibration .toml or .qca.txt")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="detections .npz")],
+    detector: Detector = "mediapipe",
+    device: Device = "cpu",
+    workers: Workers = None,
+    work_dir: Annotated[Path | None, typer.Option("--work-dir", help="keep finished cameras here (a rerun resumes; "
+                                                  "default: OUTPUT.parts, removed when done)")] = None,
+) -> None:
+    """2D keypoints with confidences from each camera's video, written as the detections .npz contract."""
+    from anatomocap.detect import detect_files, parse_detector
+
+    progress = CameraProgress([v.stem for v in videos])
+    try:
+        detections = detect_files(calibration, videos, parse_detector(detector, device=device), output,
+                                  work_dir=work_dir, workers=workers or default_workers(), progress=progress)
+    finally:
+        progress.close()
+    _report_detections(output, detections)
+
+
+def _report_detections(output: Path, detections) -> None:
+    seen = detections.keypoints[..., 0] == detections.keypoints[..., 0]
+    typer.echo(f"{output}: {len(detections.camera_names)} cameras × {detections.keypoints.shape[1]} frames × "
+               f"{len(detections.keypoint_names)} keypoints ({detections.metadata['detector']}); "
+               f"{seen.mean():.1%} of keypoints detected")
+    for warning in detections.metadata.get("warnings", []):
+        typer.echo(f"warning: {warning}", err=True)
+
+
+def _find(folder: Path, what: str, suffixes: tuple[str, ...]) -> list[Path]:
+    found = []
+    for place in (folder, folder / what):
+        if place.is_dir():
+            found += sorted(p for p in place.iterdir() if p.is_file() and p.name.lower().endswith(suffixes))
+    return found
+
+
+def find_trial_files(folder: Path, calibration: Path | None) -> tuple[Path, list[Path]]:
+    """The calibration and the videos of a trial folder (in it or in its ``calibration/`` and ``videos/``).
+
+    Raises:
+        InvalidVideo: no videos. InvalidConfig: no calibration file, or several and none chosen.
+    """
+    videos = _find(folder, "videos", VIDEO_SUFFIXES)
+    if not videos:
+        raise InvalidVideo(f"{folder}: no videos ({', '.join(VIDEO_SUFFIXES)}) in it or in {folder / 'videos'}",
+                           source=str(folder))
+    if calibration is None:
+        candidates = _find(folder, "calibration", (".toml", ".qca.txt"))
+        if len(candidates) != 1:
+            listed = ": " + ", ".join(p.name for p in candidates) if candidates else ""
+            raise InvalidConfig(f"{folder}: {len(candidates) or 'no'} calibration files (.toml, .qca.txt) found"
+                                f"{listed}; choose one with --calibration", field="calibration")
+        calibration = candidates[0]
+    return calibration, videos
+
+
+def process(
+    folder: Annotated[Path, typer.Argument(help="trial folder: videos (and a calibration) in it or in videos/, "
+                                                 "calibration/")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="folder for the results")],
+    calibration: Annotated[Path | None, typer.Option("--calibration", help="calibration file (default: the one "
+                                                     "in the folder)")] = None,
+    detector: Detector = "mediapipe",
+    device: Device = "cpu",
+    workers: Workers = None,
+    method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
+) -> None:
+    """One shot: detect → triangulate → joint centres → report, on a folder of per-camera videos."""
+    from anatomocap.detect import detect_files, parse_detector
+    from anatomocap.pipeline import joint_centres_files, triangulate_files
+
+    calibration, videos = find_trial_files(folder, calibration)
+    spec = parse_detector(detector, device=device)
+    output.mkdir(parents=True, exist_ok=True)
+    progress = CameraProgress([v.stem for v in videos])
+    try:
+        detections = detect_files(calibration, videos, spec, output / "detections.npz",
+                                  workers=workers or default_workers(), progress=progress)
+    finally:
+        progress.close()
+    _report_detections(output / "detections.npz", detections)
+    markers = output / "markers.trc"
+    reconstruction, quality = triangulate_files(calibration, output / "detections.npz", markers, method=method,
+                                                report_path=output / "quality.json")
+    centres = joint_centres_files(markers, output / "joint-centres.trc")
+    overall = quality.quality.overall
+    typer.echo(f"{markers}: {reconstruction.markers.n_frames} frames × {len(reconstruction.markers.names)} "
+               f"keypoints ({method}); {overall.reconstructed / max(overall.n_samples, 1):.1%} reconstructed")
+    complete = (centres.points == centres.points).all(axis=(1, 2)).mean()
+    typer.echo(f"{output / 'joint-centres.trc'}: {len(centres.names)} joint centres, all present in "
+               f"{complete:.1%} of frames")
+    note = centres.metadata.get("joint_centres", {}).get("note")
+    if note:
+        typer.echo(f"note: {note}")
