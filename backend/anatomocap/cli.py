@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 from tqdm import tqdm
 
+from anatomocap.agent_cli import agent_app
 from anatomocap.calibrate_cli import calibrate_app, calibration_app
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
@@ -29,6 +30,7 @@ app.add_typer(calibrate_app, name="calibrate", help="Calibrate a rig: mocap-assi
 app.add_typer(calibration_app, name="calibration", help="Calibration quality reports.")
 app.add_typer(serve_app, name="serve")
 app.add_typer(jobs_app, name="jobs", help="Processing jobs of the service.")
+app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (its own settings file).")
 
 
 def _fails_cleanly(command):
@@ -290,3 +292,7 @@ def demo(
 
 def main() -> None:  # pragma: no cover - the console script
     app()
+
+
+if __name__ == "__main__":  # pragma: no cover - python -m anatomocap.cli
+    main()
