@@ -4,6 +4,7 @@ and reference encodings of the videos to compare deliveries with."""
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import cv2
@@ -27,7 +28,7 @@ def write_settings(path: Path, shared_data: Path, *, server_url: str, token: str
              'name = "test-rig-pc"', f"frame_rate = {FRAME_RATE}", f'spool_dir = "{spool}"',
              f"jpeg_quality = {JPEG_QUALITY}", "segment_frames = 30", "heartbeat_s = 0.5", "poll_wait_s = 2",
              "retry_initial_s = 0.2", "retry_max_s = 1.0", "request_timeout_s = 10"]
-    lines += [f"{key} = {value!r}".replace("'", '"') for key, value in values.items()]
+    lines += [f"{key} = {json.dumps(value)}" for key, value in values.items()]
     lines.append(extra)
     for name, video in (cameras or CAMERAS).items():
         lines += ["[[cameras]]", f'name = "{name}"', f'source = "{shared_data / VIDEOS / video}"']

@@ -43,6 +43,7 @@ class CaptureAgent:
         self._recorder: threading.Thread | None = None
         self._state: dict[str, Any] = {"status": "idle", "message": "", "trial_id": None, "frames_recorded": 0}
         self._waiting_for_server = False
+        self._recording_active = False
         self._spool_full = False
         self._cameras = [{"name": c.name, "source": c.describe(), "ok": True, "error": None}
                          for c in settings.cameras]
@@ -51,8 +52,7 @@ class CaptureAgent:
 
     def state(self) -> dict[str, Any]:
         with self._lock:
-            recording = self._recorder is not None and self._recorder.is_alive()
-            if recording:
+            if self._recording_active:
                 status = "recording"
             elif self._waiting_for_server:
                 status = "waiting-for-server"
@@ -118,7 +118,9 @@ class CaptureAgent:
         t0_s = time.time()
         sources = self.open_sources(t0_s)
         self._recording_stop.clear()
-        self._set(f"recording trial {trial_id}", trial_id=trial_id, frames_recorded=0)
+        with self._lock:
+            self._recording_active = True
+        self._set(f"recording trial {trial_id}", status="idle", trial_id=trial_id, frames_recorded=0)
         shown = [0]
 
         def progress(recording: Recording) -> None:
@@ -138,6 +140,8 @@ class CaptureAgent:
         finally:
             for source in sources:
                 source.close()
+            with self._lock:
+                self._recording_active = False
         report = manifest["sync"]
         counts = ", ".join(f"{c} {n}" for c, n in report["frame_counts"].items())
         with self._lock:
