@@ -209,12 +209,11 @@ def test_cancel_stops_the_job_and_frees_the_inputs(world, app, scene):
     assert _process(world, trial["id"]).json()["id"] != job["id"]
 
 
-def test_videos_without_detections_fail_with_a_clear_problem(world, app, scene):
+def test_an_unreadable_video_fails_detection_with_a_clear_problem(world, app, scene):
     trial = make_trial(world, scene)
-    assert (
-        put_file(world, "clinician_a", trial["id"], "videos/cam01", b"\x00" * 100, "video/mp4").status_code
-        == 200
-    )
+    for camera in scene.camera_names[:2]:
+        response = put_file(world, "clinician_a", trial["id"], f"videos/{camera}", b"\x00" * 100, "video/mp4")
+        assert response.status_code == 200
     job = _process(world, trial["id"]).json()
     with app.state.database.sessions() as db:
         assert jobs.dispatch_of(db.get_one(Job, job["id"])).queue == "gpu"
@@ -222,8 +221,8 @@ def test_videos_without_detections_fail_with_a_clear_problem(world, app, scene):
     assert finished.status is JobStatus.failed and finished.stage == "detect"
     document = world.call("clinician_a", "GET", f"/jobs/{job['id']}").json()
     problem = document["problem"]
-    assert problem["type"] == "detection-unavailable" and problem["stage"] == "detect"
-    assert problem["detail"].startswith("video detection is not available yet; upload detections")
+    assert problem["type"] == "invalid-video" and problem["stage"] == "detect"
+    assert "not a readable video" in problem["detail"]
     assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "failed"
     assert_problem(world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers"), 404, "not-processed")
 

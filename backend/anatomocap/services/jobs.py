@@ -35,12 +35,13 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import JobStatus, TrialStatus, UploadStatus
-from anatomocap.db.models import Artifact, CaptureSession, Job, Rig, Subject, Trial, Upload, Video
+from anatomocap.db.models import Artifact, CaptureSession, DetectorModel, Job, Rig, Subject, Trial, Upload, Video
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
 from anatomocap.services.processing import (
     DETECTIONS,
+    MODEL_PREFIX,
     UPLOAD_STAGE,
     ProcessOptions,
     canonical_hash,
@@ -77,6 +78,20 @@ def job_lab_id(job: Job) -> int:
 def _refresh_trial_of(db: Session, trial_id: int | None) -> None:
     if trial_id is not None:
         refresh_trial_status(db, trial_id)
+
+
+def pinned_detector_model(db: Session, trial: Trial, detector: str) -> dict[str, Any]:
+    """{id, checksum} of the registered detector model ``model:<id>`` a job of ``trial`` may use.
+
+    Raises:
+        InvalidInput: no such enabled model for the trial's lab (``unknown-detector-model``).
+    """
+    model = db.get(DetectorModel, int(detector[len(MODEL_PREFIX):]))
+    lab_id = trial.session.subject.lab_id
+    if model is None or not model.is_enabled or model.lab_id not in (None, lab_id) or not model.path:
+        raise InvalidInput(f"detector {detector!r}: no enabled detector model of this lab has that id",
+                           problem_type="unknown-detector-model", field="detector")
+    return {"id": model.id, "checksum": model.checksum}
 
 
 def stage_queue(job: Job, stage: str) -> str:
@@ -147,6 +162,8 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     if config["inputs"][DETECTIONS] is None and not config["inputs"]["videos"]:
         raise Conflict(f"trial {trial.id} has nothing to process: upload detections (or videos) first",
                        problem_type="missing-inputs", trial_id=trial.id)
+    if config["inputs"][DETECTIONS] is None and options.detector.startswith(MODEL_PREFIX):
+        config["inputs"]["detector_model"] = pinned_detector_model(db, trial, options.detector)
     fingerprint = canonical_hash(config)
 
     def existing() -> Job | None:

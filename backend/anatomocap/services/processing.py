@@ -1,8 +1,9 @@
 """Processing a trial: the job configuration, and each pipeline stage on stored inputs and outputs.
 
-Stages, in order (DESIGN.md "One trial through the pipeline"): ``detect`` (until detection from video
-exists, the uploaded 2D detections are checked against the calibration; a trial with videos only fails
-with ``detection-unavailable``), ``triangulate`` (strategic or weighted, ALGORITHMS.md §3), ``joint_centres``
+Stages, in order (DESIGN.md "One trial through the pipeline"): ``detect`` (uploaded 2D detections are
+checked against the calibration; otherwise the trial's videos are detected with the job's detector, the
+bundled MediaPipe Pose or a lab's registered Keypoint R-CNN model, cameras already finished by an earlier
+attempt being kept), ``triangulate`` (strategic or weighted, ALGORITHMS.md §3), ``joint_centres``
 (§4), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
 ``export`` (markers and joint centres as JSON, TRC, C3D and CSV).
 
@@ -38,14 +39,15 @@ from anatomocap.core.camera import Rig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
-from anatomocap.core.joint_centres import JointCentreConfig, joint_centres
+from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import METHODS, PRESETS, StrategicConfig
-from anatomocap.db.models import Artifact, Calibration, Job, Trial, Video
+from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, Job, Trial, Video
+from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
-from anatomocap.io.detections_npz import read_detections
+from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
@@ -82,6 +84,9 @@ MARKERS = "markers"
 JOINT_CENTRES = "joint_centres"
 REPORT = "report"
 MARKERS_JSON_FORMAT = "anatomocap-markers"
+#: Detectors of the detect stage: the bundled one, or ``model:<id>`` of a registered detector model.
+MEDIAPIPE = "mediapipe"
+MODEL_PREFIX = "model:"
 
 Progress = Callable[[float], None]
 
@@ -126,6 +131,8 @@ class ProcessOptions:
         time_offset_s: added to each video frame's time to find the ground truth (trigger delay plus half
             the exposure, paper §III-B.1), seconds.
         export_formats: formats the export stage writes; ``y_up``: TRC in OpenSim's Y-up axes.
+        detector: for detection from video: ``mediapipe`` (bundled) or ``model:<id>`` (a registered detector
+            model of the trial's lab, pinned by its checksum when the job is created).
     """
 
     stages: tuple[str, ...] = STAGES
@@ -137,6 +144,7 @@ class ProcessOptions:
     time_offset_s: float = 0.0
     export_formats: tuple[str, ...] = EXPORT_FORMATS
     y_up: bool = False
+    detector: str = MEDIAPIPE
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:
@@ -166,6 +174,10 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
                             f"{list(options.export_formats)}", field="export_formats")
     if not math.isfinite(options.time_offset_s):
         raise InvalidConfig("time_offset_s must be finite", field="time_offset_s")
+    if options.detector != MEDIAPIPE and not (options.detector.startswith(MODEL_PREFIX)
+                                              and options.detector[len(MODEL_PREFIX):].isdigit()):
+        raise InvalidConfig(f"unknown detector {options.detector!r}: use 'mediapipe' or 'model:<id>' of a "
+                            f"registered detector model", field="detector")
     return {
         "stages": list(expand_stages(options.stages)),
         "method": options.method,
@@ -174,6 +186,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
+        "detect": {"detector": options.detector},
     }
 
 
@@ -260,6 +273,8 @@ def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
         return {key: config[key] for key in ("method", "triangulation", "joint_centres", "report")}
     if stage == "export":
         return {"export": config["export"]}
+    if stage == "detect":
+        return {"detect": config.get("detect", {"detector": MEDIAPIPE})}
     return {}
 
 
@@ -286,6 +301,10 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     if stage in ("detect", "triangulate") and pinned[DETECTIONS] is not None:
         files[DETECTIONS] = _input(db, pinned[DETECTIONS]["artifact_id"], pinned[DETECTIONS]["checksum"],
                                    "detections", job)
+    elif stage == "detect":
+        files.update(_video_inputs(db, job))
+    elif stage == "triangulate":
+        files[DETECTIONS] = earlier(DETECTIONS)
     if stage in ("detect", "triangulate"):
         calibration = db.get(Calibration, pinned["calibration"]["id"])
         if calibration is None or calibration.checksum != pinned["calibration"]["checksum"]:
@@ -307,7 +326,7 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     })
     plan = StagePlan(job.id, job.trial_id, stage, stage_config, files, config_hash, inputs_hash, rig,
                      bool(pinned["videos"]))
-    if stage == "detect":
+    if stage == "detect" and DETECTIONS in files:
         return plan
     existing = db.scalars(select(Artifact).where(
         Artifact.trial_id == job.trial_id, Artifact.stage == stage, Artifact.config_hash == config_hash,
@@ -317,17 +336,77 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     return plan
 
 
+VIDEO_PREFIX = "video:"
+DETECTOR_MODEL = "detector_model"
+
+
+def _video_inputs(db: Session, job: Job) -> dict[str, InputFile]:
+    """The job's videos ({``video:<camera>``: file}) and, for ``model:<id>``, the pinned detector model.
+
+    Raises:
+        Conflict: a video or the detector model changed after the job was created (``inputs-changed``).
+    """
+    pinned = job.config["inputs"]
+    files: dict[str, InputFile] = {}
+    videos = {str(v.camera_id): v for v in db.scalars(select(Video).where(Video.trial_id == job.trial_id))}
+    for camera_id, checksum in pinned["videos"].items():
+        video = videos.get(camera_id)
+        if video is None or video.checksum != checksum:
+            raise Conflict(f"a video of trial {job.trial_id} changed or was removed after job {job.id} was created; "
+                           "process the trial again", problem_type="inputs-changed", input="videos")
+        camera = db.get_one(Camera, video.camera_id)
+        files[VIDEO_PREFIX + camera.name] = InputFile(video.path, video.checksum, {"camera": camera.name})
+    model = pinned.get(DETECTOR_MODEL)
+    if model is not None:
+        row = db.get(DetectorModel, model["id"])
+        if row is None or row.checksum != model["checksum"] or not row.is_enabled:
+            raise Conflict(f"detector model {model['id']} was changed, removed or disabled after job {job.id} was "
+                           "created", problem_type="inputs-changed", input="detector_model")
+        files[DETECTOR_MODEL] = InputFile(row.path, row.checksum, {"name": row.name})
+    return files
+
+
+def detection_spec(plan: StagePlan, storage: Storage) -> DetectorSpec:
+    """The detector of a detect plan: MediaPipe, or the pinned model on the GPU when there is one."""
+    model = plan.files.get(DETECTOR_MODEL)
+    if model is None:
+        return DetectorSpec(MEDIAPIPE)
+    import torch
+
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    return DetectorSpec("rcnn", checkpoint=storage.local_path(model.key), sha256=model.checksum, device=device,
+                        batch_size=8 if device == "cuda" else 1)
+
+
 def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
-    if DETECTIONS not in plan.files:
-        if plan.has_videos:
-            raise Conflict(f"video detection is not available yet; upload detections (PUT "
-                           f"/api/v1/trials/{plan.trial_id}/detections)",
-                           problem_type="detection-unavailable", trial_id=plan.trial_id)
+    if DETECTIONS in plan.files:
+        read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
+        progress(1.0)
+        return []
+    videos = {file.meta["camera"]: storage.local_path(file.key) for name, file in plan.files.items()
+              if name.startswith(VIDEO_PREFIX)}
+    if not videos:
         raise Conflict(f"trial {plan.trial_id} has no detections and no videos",
                        problem_type="missing-inputs", trial_id=plan.trial_id)
-    read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
-    progress(1.0)
-    return []
+    frames_done: dict[str, int] = {}
+
+    def camera_progress(camera: str, done: int, total: int) -> None:
+        frames_done[camera] = done
+        progress(sum(frames_done.values()) / (total * len(videos)))
+
+    work = storage.work_folder(plan.folder)
+    detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=DETECT_WORKERS,
+                               progress=camera_progress)
+    path = folder / "detections.npz"
+    write_detections(detections, path)
+    storage.remove_work_folder(plan.folder)
+    return [OutputFile(DETECTIONS, path, "application/octet-stream",
+                       {"detector": detections.metadata["detector"], "simulated": False,
+                        "warnings": detections.metadata["warnings"]})]
+
+
+#: Cameras a worker detects at once.
+DETECT_WORKERS = 2
 
 
 def markers_json_text(markers: Trajectories, *, ray_count: np.ndarray | None = None,
@@ -388,12 +467,14 @@ def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: 
 def _joint_centres(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     markers, _ = _read_markers(storage, plan.files[MARKERS])
     parameters = {k: v for k, v in plan.config["joint_centres"].items() if k != "preset"}
-    centres = joint_centres(markers, JointCentreConfig(**parameters))
+    centres = joint_centres_from(markers, JointCentreConfig(**parameters))
     path = folder / "joint_centres.csv"
     write_markers(centres, path)
     progress(1.0)
     meta = {"source": "joint_centres", "simulated": bool(markers.metadata.get("simulated", False)),
-            "markers": list(centres.names), "n_frames": centres.n_frames, "frame_rate": centres.frame_rate}
+            "markers": list(centres.names), "n_frames": centres.n_frames, "frame_rate": centres.frame_rate,
+            "from": centres.metadata["joint_centres"].get("source", "anatomical-markers"),
+            "note": centres.metadata["joint_centres"].get("note")}
     return [OutputFile(JOINT_CENTRES, path, MEDIA_TYPES["csv"], meta)]
 
 
@@ -461,7 +542,7 @@ def compute_stage(plan: StagePlan, storage: Storage, progress: Progress, folder:
 
     Raises:
         AnatomocapError: inputs the pipeline cannot use (the job fails with this problem).
-        Conflict: ``detection-unavailable`` (videos but no detections), ``missing-inputs``.
+        Conflict: ``missing-inputs`` (neither detections nor videos).
     """
     return _COMPUTE[plan.stage](plan, storage, progress, folder)
 

@@ -128,6 +128,13 @@ class Storage(Protocol):
     def scratch(self) -> contextlib.AbstractContextManager[Path]:
         """A temporary local folder for writers of several files; removed afterwards."""
 
+    def work_folder(self, key: str) -> Path:
+        """A local folder for a stage's intermediate files that outlives one attempt (a retried stage finds
+        what the last attempt finished); created if needed."""
+
+    def remove_work_folder(self, key: str) -> None:
+        """Remove a work folder and its files; a missing one is not an error."""
+
     def open(self, key: str) -> BinaryIO: ...
 
     def local_path(self, key: str) -> Path:
@@ -214,6 +221,20 @@ class LocalStorage:
             yield folder
         finally:
             shutil.rmtree(folder, ignore_errors=True)
+
+    def _work_path(self, key: str) -> Path:
+        path = (self.root / ".work" / check_key(key)).resolve()
+        if not path.is_relative_to(self.root / ".work"):
+            raise StorageError(f"key {key!r} resolves outside the storage root")
+        return path
+
+    def work_folder(self, key: str) -> Path:
+        path = self._work_path(key)
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def remove_work_folder(self, key: str) -> None:
+        shutil.rmtree(self._work_path(key), ignore_errors=True)
 
     def open(self, key: str) -> BinaryIO:
         return open(self.path(key), "rb")

@@ -34,13 +34,16 @@ class ProcessIn(In):
         "exposure/2), seconds.")
     export_formats: list[ExportFormat] = Field(default_factory=lambda: list(EXPORT_FORMATS), min_length=1)
     y_up: bool = Field(False, description="TRC in OpenSim's Y-up axes, not the calibration's world frame.")
+    detector: str = Field("mediapipe", pattern=r"^(mediapipe|model:[0-9]+)$", description="Detection from "
+                          "video: 'mediapipe' (bundled, wild keypoints only) or 'model:<id>' (a registered "
+                          "anatomical Keypoint R-CNN model of the lab).")
 
     def options(self) -> ProcessOptions:
         return ProcessOptions(stages=tuple(self.stages), method=self.method, preset=self.preset,
                               triangulation=dict(self.triangulation),
                               joint_centre_preset=self.joint_centre_preset,
                               joint_centres=dict(self.joint_centres), time_offset_s=self.time_offset_s,
-                              export_formats=tuple(self.export_formats), y_up=self.y_up)
+                              export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector)
 
 
 class JobOut(Out):

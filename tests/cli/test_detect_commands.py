@@ -1,0 +1,55 @@
+"""``anatomocap detect`` and ``anatomocap process`` on the real four-camera trial, as a process runs them
+(the console script), and their clean failures."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from anatomocap.io.detections_npz import read_detections
+from anatomocap.io.trc import read_trc
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+
+def anatomocap(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "anatomocap.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_process_a_trial_folder(shared_data, tmp_path):
+    demo = shared_data / "video" / "pose2sim-demo"
+    result = anatomocap("process", demo, "-o", tmp_path / "out", "--calibration",
+                        demo / "calibration" / "Calib_qualisys.toml", "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    assert "need the anatomical model" in result.stdout
+    assert "all present in 100.0% of frames" in result.stdout
+    detections = read_detections(tmp_path / "out" / "detections.npz")
+    assert detections.keypoints.shape == (4, 100, 25, 3) and detections.metadata["simulated"] is False
+    centres = read_trc(tmp_path / "out" / "joint-centres.trc")
+    assert centres.points.shape == (100, 12, 3) and np.isfinite(centres.points).all()
+    quality = json.loads((tmp_path / "out" / "quality.json").read_text())
+    assert quality["method"]["detector"] == "mediapipe-pose-full"
+    assert not (tmp_path / "out" / "detections.npz.parts").exists()
+
+
+def test_detect_refuses_a_folder_with_two_calibrations(shared_data, tmp_path):
+    result = anatomocap("process", shared_data / "video" / "pose2sim-demo", "-o", tmp_path / "out")
+    assert result.returncode == 2
+    assert "2 calibration files" in result.stderr and "--calibration" in result.stderr
+
+
+def test_detect_names_the_unknown_camera(shared_data, tmp_path):
+    demo = shared_data / "video" / "pose2sim-demo"
+    stray = tmp_path / "side_view.mp4"
+    shutil.copy(demo / "videos" / "cam01.mp4", stray)
+    result = anatomocap("detect", demo / "videos" / "cam02.mp4", stray, "--calibration",
+                        demo / "calibration" / "Calib_qualisys.toml", "-o", tmp_path / "d.npz")
+    assert result.returncode == 2
+    assert "error [invalid-video]: side_view.mp4: no camera of the calibration" in result.stderr
+    assert not (tmp_path / "d.npz").exists()

@@ -1,0 +1,93 @@
+"""The real four-camera trial (pose2sim demo, 60 fps, 100 frames, cam02 VP9) end to end with MediaPipe and
+strategic triangulation, against the peer's own triangulation of OpenPose BODY_25B
+(``reference/pose2sim-body25b-triangulated.trc``: metres, TRC (X, Y, Z) = world (Y, Z, X))."""
+
+from __future__ import annotations
+
+import zipfile
+
+import numpy as np
+import pytest
+
+from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES, joint_centres_from
+from anatomocap.core.reconstruction import reconstruct
+from anatomocap.core.triangulation import PRESETS
+from anatomocap.detect import detect_files, match_videos, parse_detector
+from anatomocap.io.calibration import read_calibration
+from anatomocap.io.openpose_json import read_openpose_folders
+from anatomocap.io.trc import read_trc
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+#: Our joint centre → the reference's BODY_25B joint.
+REFERENCE_NAMES = {"RHJC": "RHip", "LHJC": "LHip", "RKJC": "RKnee", "LKJC": "LKnee", "RAJC": "RAnkle",
+                   "LAJC": "LAnkle", "RSJC": "RShoulder", "LSJC": "LShoulder", "REJC": "RElbow", "LEJC": "LElbow",
+                   "RWJC": "RWrist", "LWJC": "LWrist"}
+BONES = {"thigh": ("HJC", "KJC"), "shank": ("KJC", "AJC"), "upper arm": ("SJC", "EJC"), "forearm": ("EJC", "WJC")}
+
+
+def reference_world(demo, names):
+    """The reference's joints in the calibration's world frame (F, N, 3) metres."""
+    ref = read_trc(demo / "reference" / "pose2sim-body25b-triangulated.trc")
+    return ref.select(names).points[..., [2, 0, 1]]
+
+
+@pytest.fixture(scope="module")
+def processed(demo_calibration, demo_videos, tmp_path_factory):
+    output = tmp_path_factory.mktemp("demo") / "detections.npz"
+    detections = detect_files(demo_calibration, demo_videos, parse_detector("mediapipe"), output, workers=2)
+    rig = read_calibration(demo_calibration)
+    markers = reconstruct(rig, detections, "strategic", PRESETS["paper"]).markers
+    return detections, markers, joint_centres_from(markers)
+
+
+def test_mediapipe_finds_the_person_in_every_camera(processed):
+    detections, _, _ = processed
+    assert detections.keypoints.shape[:2] == (4, 100)
+    assert detections.camera_names == ("cam_01", "cam_02", "cam_03", "cam_04")
+    assert detections.metadata["detector"] == "mediapipe-pose-full"
+    seen = np.isfinite(detections.keypoints[..., 0]).any(axis=2)
+    assert seen.mean(axis=1).min() >= 0.95, seen.mean(axis=1)
+    assert len(detections.metadata["warnings"]) == 2  # cam01, cam02 are 1080 px wide, calibrated at 1088
+
+
+def test_joint_centres_agree_with_the_peers_triangulation(demo, processed):
+    _, _, centres = processed
+    complete = np.isfinite(centres.points).all(axis=(1, 2))
+    assert complete.mean() >= 0.95
+    assert centres.metadata["joint_centres"]["source"] == "wild-keypoints"
+    reference = reference_world(demo, [REFERENCE_NAMES[n] for n in JOINT_CENTRE_NAMES])
+    distance_mm = np.linalg.norm(centres.points - reference, axis=2) * 1000
+    medians = dict(zip(JOINT_CENTRE_NAMES, np.nanmedian(distance_mm, axis=0).round(1), strict=True))
+    print("median distance to the reference per joint (mm):", medians)
+    # Measured 2026-12-12: 23-94 mm per joint, 45 mm over all (hips differ most: MediaPipe's and BODY_25B's
+    # hip keypoints are different definitions).
+    assert np.nanmedian(distance_mm) < 50
+    assert max(medians.values()) < 100
+
+
+def test_bone_lengths_are_steady(processed):
+    _, _, centres = processed
+    for bone, (a, b) in BONES.items():
+        for side in "RL":
+            length = np.linalg.norm(centres.marker(side + a) - centres.marker(side + b), axis=1)
+            cv = np.nanstd(length) / np.nanmean(length)
+            print(f"{side} {bone}: mean {np.nanmean(length):.3f} m, CV {cv:.1%}")
+            assert 0.15 < np.nanmean(length) < 0.6
+            assert cv < 0.10, (side, bone, cv)
+
+
+def test_openpose_json_of_the_peer_triangulates_to_the_peers_result(demo, demo_calibration, tmp_path):
+    """The reader, the camera matching and the axes: our weighted triangulation of the peer's own 2D input
+    reproduces its 3D ankles, heels and wrists to a few millimetres (where it used all cameras)."""
+    with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
+        archive.extractall(tmp_path)
+    rig = read_calibration(demo_calibration)
+    folders = match_videos(sorted(tmp_path.glob("cam*_json")), rig)
+    detections = read_openpose_folders(folders, frame_rate=60.0, layout="BODY_25B")
+    assert detections.keypoints.shape == (4, 100, 25, 3)
+    markers = reconstruct(rig, detections, "weighted", PRESETS["paper"]).markers
+    ours = markers.select(["right_ankle", "left_heel", "left_wrist"]).points
+    reference = reference_world(demo, ["RAnkle", "LHeel", "LWrist"])
+    median_mm = np.nanmedian(np.linalg.norm(ours - reference, axis=2), axis=0) * 1000
+    assert (median_mm < 5).all(), median_mm
