@@ -10,7 +10,8 @@ With ``--example`` (the default) on a fresh data folder — no users yet — it 
 random password, printed once (there is no default password), and a trial SIMULATED from the built-in
 procedural subject (``anatomocap.services.example``), processed by the worker as soon as it is up.
 
-There is no viewer yet (the review viewer is its own issue), so only the API and the worker run.
+The 3D review viewer (``anatomocap.viewer``: one viser server) runs in this process beside the API, on
+``--viewer-port``; the API serves the built front end at ``/``.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from anatomocap.services.auth import Passwords
 from anatomocap.services.example import create_example, is_fresh
 from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_app
 from anatomocap.services.storage import LocalStorage
-from anatomocap.settings import Settings, get_settings
+from anatomocap.settings import Settings, get_settings, resolve_secret_key
+from anatomocap.viewer.server import ReviewViewer
 
 WORKER_QUEUES = ("cpu", "gpu")
 #: Seconds the worker is given to stop before it is killed.
@@ -166,29 +168,34 @@ def _terminated(_signum, _frame) -> None:
 
 
 def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = None, *,
-          example: bool = True) -> None:
+          example: bool = True, viewer_port: int = 8001) -> None:
     """Run the embedded service until Ctrl-C or SIGTERM (see the module docstring); returns once the API and
     the worker have stopped."""
     previous = signal.signal(signal.SIGTERM, _terminated)
-    worker = None
+    worker = viewer = None
     try:
         settings = Settings(data_dir=data_dir) if data_dir is not None else get_settings()
         upgrade_database(settings.database_url)
         lines, job_id = _prepare_example(settings) if example else ([], None)
         worker = WorkerProcess(settings)
         worker.start()
+        viewer = ReviewViewer(Database.from_settings(settings), LocalStorage(settings.storage_dir),
+                              resolve_secret_key(settings), settings.cookie_name, host=host, port=viewer_port)
         base_url = f"http://{host}:{port}"
         typer.echo(f"anatomocap: data in {settings.data_dir}; API {base_url}/api/v1 "
-                   f"(docs {base_url}/api/v1/docs)")
+                   f"(docs {base_url}/api/v1/docs); review pages {base_url}/; 3D viewer on port {viewer.port}")
         for line in lines:
             typer.echo(line)
         if job_id is not None:
             threading.Thread(target=_announce_when_processed, args=(settings, base_url, job_id),
                              daemon=True).start()
-        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info")).run()
+        uvicorn.Server(uvicorn.Config(create_app(settings, viewer), host=host, port=port,
+                                      log_level="info")).run()
     except (KeyboardInterrupt, _Terminated):
         pass
     finally:
+        if viewer is not None:
+            viewer.stop()
         if worker is not None:
             typer.echo("stopping the worker")
             worker.stop()
@@ -207,9 +214,11 @@ def serve_command(
     example: Annotated[bool, typer.Option("--example/--no-example", help="On a fresh data folder, create an "
                                           "admin (random password, printed once) and a SIMULATED example "
                                           "trial, processed at once.")] = True,
+    viewer_port: Annotated[int, typer.Option("--viewer-port", help="Port of the 3D review viewer.")] = 8001,
 ) -> None:
-    """Start the API and a worker on the embedded database and broker (or those the settings name)."""
-    serve(host, port, data_dir, example=example)
+    """Start the API, the 3D viewer and a worker on the embedded database and broker (or those the
+    settings name)."""
+    serve(host, port, data_dir, example=example, viewer_port=viewer_port)
 
 
 if __name__ == "__main__":

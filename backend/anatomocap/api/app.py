@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import TYPE_CHECKING
 
 from fastapi import FastAPI
 
@@ -17,6 +18,7 @@ from anatomocap.api.routes import (
     health,
     jobs,
     results,
+    review,
     rigs,
     sessions,
     subjects,
@@ -24,19 +26,23 @@ from anatomocap.api.routes import (
     uploads,
     users,
 )
+from anatomocap.api.routes.frontend import install_frontend
 from anatomocap.db.session import Database
 from anatomocap.services.auth import Passwords
 from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_app
 from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, resolve_secret_key
 
+if TYPE_CHECKING:
+    from anatomocap.viewer.server import ReviewViewer
+
 API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
-           results.router, audit.router, agents.router, agents.trial_router)
+           results.router, audit.router, agents.router, agents.trial_router, review.router)
 
 
-def create_app(settings: Settings) -> FastAPI:
+def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAPI:
     """The API for one deployment. The database must be migrated (``anatomocap db upgrade``).
 
     ``app.state`` holds the settings, the ``Database`` (engine and sessions), the password hasher, the key
@@ -68,7 +74,9 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.secret_key = resolve_secret_key(settings)
     app.state.storage = LocalStorage(settings.storage_dir)
     app.state.dispatcher = dispatcher
+    app.state.viewer = viewer
     install_problem_handlers(app)
     for router in ROUTERS:
         app.include_router(router, prefix=API_PREFIX)
+    install_frontend(app)
     return app

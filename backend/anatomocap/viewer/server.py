@@ -1,0 +1,232 @@
+"""The review viewer: one viser server shared by every browser client.
+
+A client is the viser page opened at ``/?websocket=ws://HOST:PORT/trials/ID`` (the review page embeds it in
+an iframe; ``GET /api/v1/trials/{id}/viewer`` gives the address). When its websocket connects, the viewer
+reads the trial id from the websocket's path and the session cookie from its handshake — the browser sends
+the API's cookie, since the viewer is on the same host — and checks it exactly as the API does
+(``services.auth.resolve_browser_session``, then the trial through the service layer with that user's lab).
+A client without a valid session, or asking for a trial it may not see, gets a message and no scene.
+
+Each client has its own scene (``client.scene``): the 40 virtual markers and the joint centres as points
+with a stick figure, the calibration's cameras as frustums, the ground truth (when the trial has one) in
+red. The review page drives the frame and the selected markers (``show``: ``PUT /trials/{id}/viewer/state``)
+so that the 3D view, the plots and the video overlay show the same frame; the selected markers are drawn
+larger, in orange, with their labels.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import threading
+from dataclasses import dataclass, field
+from http.cookies import CookieError, SimpleCookie
+from urllib.parse import urlsplit
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+
+from anatomocap.core.camera import Camera
+from anatomocap.db.base import utcnow
+from anatomocap.db.session import Database
+from anatomocap.services import auth
+from anatomocap.services.common import Actor
+from anatomocap.services.errors import ServiceError
+from anatomocap.services.storage import Storage
+from anatomocap.viewer.scene import PointSet, TrialScene, load_trial_scene
+
+log = logging.getLogger(__name__)
+
+_TRIAL_PATH = re.compile(r"^/trials/(\d{1,12})/?$")
+MARKER_RGB = (40, 110, 220)
+SELECTED_RGB = (255, 140, 0)
+CENTRE_RGB = (30, 160, 70)
+TRUTH_RGB = (220, 30, 30)
+CAMERA_RGB = (90, 90, 90)
+
+
+class ViewerDenied(Exception):
+    """The client may not see a scene: no or bad session cookie, or a malformed address."""
+
+
+@dataclass
+class ClientView:
+    """What one connected client is shown: the trial's scene, at ``frame``, with ``selected`` markers."""
+
+    client: viser.ClientHandle
+    browser_session_id: int
+    scene: TrialScene
+    frame: int = 0
+    selected: tuple[str, ...] = ()
+    show_ground_truth: bool = True
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+def trial_id_from_path(path: str) -> int:
+    """The trial id of a websocket path ``/trials/ID``.
+
+    Raises:
+        ViewerDenied: any other path.
+    """
+    match = _TRIAL_PATH.match(urlsplit(path).path)
+    if match is None:
+        raise ViewerDenied(f"the viewer address must end in /trials/ID, not {urlsplit(path).path!r}")
+    return int(match.group(1))
+
+
+def session_cookie(cookie_header: str | None, cookie_name: str) -> str:
+    """The value of the session cookie in a ``Cookie`` header.
+
+    Raises:
+        ViewerDenied: no such cookie (not logged in in this browser).
+    """
+    jar = SimpleCookie()
+    try:
+        jar.load(cookie_header or "")
+    except CookieError as exc:
+        raise ViewerDenied("the Cookie header cannot be read") from exc
+    if cookie_name not in jar:
+        raise ViewerDenied("not logged in: sign in to the review page first, in this browser")
+    return jar[cookie_name].value
+
+
+def frustum_pose(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """``(wxyz, position)`` of the camera in the world (viser frustums follow OpenCV: +z forward, +y down):
+    the quaternion of R_world_from_cam and the camera centre in metres."""
+    return vtf.SO3.from_matrix(camera.cam_from_world_rotation.T).wxyz, camera.center_world
+
+
+def segments(points_m: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(S, 2, 3) bone segments of one frame's (K, 3) points, leaving out bones with a missing end."""
+    if len(edges) == 0:
+        return np.zeros((0, 2, 3))
+    pairs = points_m[edges]
+    return pairs[np.isfinite(pairs).all(axis=(1, 2))]
+
+
+class ReviewViewer:
+    """The viser server of the review page, for one deployment's database and storage."""
+
+    def __init__(self, database: Database, storage: Storage, secret_key: bytes, cookie_name: str, *,
+                 host: str = "127.0.0.1", port: int = 8001) -> None:
+        self._database = database
+        self._storage = storage
+        self._secret_key = secret_key
+        self._cookie_name = cookie_name
+        self._views: dict[int, ClientView] = {}
+        self._lock = threading.Lock()
+        self._server = viser.ViserServer(host=host, port=port, label="anatomocap review", verbose=False)
+        self._server.scene.set_up_direction("+z")
+        self._server.on_client_connect(self._connected)
+        self._server.on_client_disconnect(self._disconnected)
+
+    @property
+    def port(self) -> int:
+        return self._server.get_port()
+
+    def page_url(self, host: str, trial_id: int) -> str:
+        """The viser page showing ``trial_id``, for a browser that reached the API at ``host``."""
+        return f"http://{host}:{self.port}/?websocket=ws://{host}:{self.port}/trials/{trial_id}&hideViserLogo"
+
+    def stop(self) -> None:
+        self._server.stop()
+
+    def clients(self, browser_session_id: int, trial_id: int) -> list[ClientView]:
+        with self._lock:
+            return [v for v in self._views.values()
+                    if v.browser_session_id == browser_session_id and v.scene.trial_id == trial_id]
+
+    def show(self, browser_session_id: int, trial_id: int, frame: int, selected: tuple[str, ...],
+             show_ground_truth: bool = True) -> int:
+        """Move the clients of this browser session showing ``trial_id`` to ``frame`` (clamped to the trial)
+        with ``selected`` highlighted; returns how many clients were updated."""
+        views = self.clients(browser_session_id, trial_id)
+        for view in views:
+            with view.lock:
+                view.frame = int(np.clip(frame, 0, view.scene.n_frames - 1))
+                view.selected = tuple(s for s in selected if s in view.scene.markers.names)
+                view.show_ground_truth = show_ground_truth
+                self._draw_frame(view)
+        return len(views)
+
+    def _handshake(self, client: viser.ClientHandle):
+        # viser keeps each client's websocket connection (and so its handshake request) by client id; it
+        # has no public accessor for it.
+        return self._server._websock_server._live_connections[client.client_id].request
+
+    def _authorise(self, client: viser.ClientHandle) -> tuple[int, TrialScene]:
+        request = self._handshake(client)
+        trial_id = trial_id_from_path(request.path)
+        cookie = session_cookie(request.headers.get("Cookie"), self._cookie_name)
+        with self._database.sessions() as db:
+            session = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow())
+            user = session.user
+            actor = Actor(user_id=user.id, role=user.role, lab_id=user.lab_id)
+            return session.id, load_trial_scene(db, self._storage, actor, trial_id)
+
+    def _connected(self, client: viser.ClientHandle) -> None:
+        try:
+            browser_session_id, scene = self._authorise(client)
+        except (ViewerDenied, ServiceError) as exc:
+            log.info("viewer client %s refused: %s", client.client_id, exc)
+            client.gui.add_markdown(f"**This trial cannot be shown here.** {exc}")
+            return
+        view = ClientView(client=client, browser_session_id=browser_session_id, scene=scene)
+        with self._lock:
+            self._views[client.client_id] = view
+        self._draw_static(view)
+        with view.lock:
+            self._draw_frame(view)
+
+    def _disconnected(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._views.pop(client.client_id, None)
+
+    def _draw_static(self, view: ClientView) -> None:
+        scene, client = view.scene, view.client
+        client.scene.add_grid("/ground", width=8.0, height=8.0, plane="xy")
+        for camera in scene.cameras:
+            wxyz, position = frustum_pose(camera)
+            width, height = camera.size_px
+            client.scene.add_camera_frustum(
+                f"/cameras/{camera.name}", fov=float(2 * np.arctan2(height / 2, camera.matrix[1, 1])),
+                aspect=width / height, scale=0.25, color=CAMERA_RGB, wxyz=wxyz, position=position)
+            client.scene.add_label(f"/cameras/{camera.name}/label", camera.name, position=(0.0, 0.0, 0.0))
+        present = scene.markers.points_m[np.isfinite(scene.markers.points_m).all(axis=-1)]
+        if len(present):
+            centre = present.mean(axis=0)
+            client.camera.look_at = centre
+            client.camera.position = centre + np.array([3.5, -3.5, 2.0])
+        label = "SIMULATED · " if scene.simulated else ""
+        client.gui.add_markdown(f"{label}trial {scene.trial_id}: {scene.n_frames} frames at "
+                                f"{scene.frame_rate:g} Hz. Blue: virtual markers; green: joint centres; "
+                                "red: ground truth; orange: selected.")
+
+    def _draw_points(self, view: ClientView, name: str, points: PointSet, rgb, size: float) -> None:
+        frame_points = points.points_m[view.frame]
+        present = frame_points[np.isfinite(frame_points).all(axis=1)]
+        view.client.scene.add_point_cloud(f"{name}/points", present.reshape(-1, 3).astype(np.float32),
+                                          colors=rgb, point_size=size, point_shape="circle")
+        view.client.scene.add_line_segments(f"{name}/bones", segments(frame_points, points.edges),
+                                            colors=rgb, thickness=0.006)
+
+    def _draw_frame(self, view: ClientView) -> None:
+        scene = view.scene
+        with view.client.atomic():
+            self._draw_points(view, "/markers", scene.markers, MARKER_RGB, 0.025)
+            if scene.joint_centres is not None:
+                self._draw_points(view, "/joint_centres", scene.joint_centres, CENTRE_RGB, 0.035)
+            if scene.ground_truth is not None:
+                if view.show_ground_truth:
+                    self._draw_points(view, "/ground_truth", scene.ground_truth, TRUTH_RGB, 0.02)
+                else:
+                    view.client.scene.remove_by_name("/ground_truth")
+            view.client.scene.remove_by_name("/selected")
+            names = scene.markers.names
+            for label in view.selected:
+                point = scene.markers.points_m[view.frame, names.index(label)]
+                if np.isfinite(point).all():
+                    view.client.scene.add_icosphere(f"/selected/{label}", radius=0.02, color=SELECTED_RGB,
+                                                    position=tuple(point))
+                    view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, 0.03))

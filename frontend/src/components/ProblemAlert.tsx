@@ -1,0 +1,27 @@
+/** A problem from the API (or the network), shown where the action that failed is. */
+import { asProblem } from "../api/problem";
+
+const NEXT_STEPS: Record<string, string> = {
+  "network-error": "Check the connection; nothing was lost — try again.",
+  "not-authenticated": "Sign in again.",
+  "session-expired": "Sign in again.",
+  "content-too-large": "Choose a smaller file, or split the recording.",
+  "unsupported-media-type": "Choose a file of the kind asked for.",
+  "detection-unavailable": "Upload 2D detections (.npz) for this trial, then process it again.",
+  "results-invalidated": "An input was replaced: process the trial again.",
+  "not-processed": "Process the trial first.",
+};
+
+export function ProblemAlert({ error, action }: { error: unknown; action?: string }) {
+  if (!error) return null;
+  const problem = asProblem(error);
+  const next = NEXT_STEPS[problem.type];
+  return (
+    <div role="alert" className="problem">
+      <strong>{action ? `${action} failed: ` : ""}{problem.title}</strong>
+      <span> — {problem.detail}</span>
+      {next && <div className="next-step">{next}</div>}
+      <code className="problem-type">{problem.type}</code>
+    </div>
+  );
+}

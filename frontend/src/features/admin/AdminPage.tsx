@@ -1,0 +1,126 @@
+/** Administration: users and roles of the lab, personal API tokens. */
+import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
+import { useState, type FormEvent } from "react";
+import { api, unwrap } from "../../api/client";
+import { asProblem, fieldErrors } from "../../api/problem";
+import { Field, Select } from "../../components/Field";
+import { ProblemAlert } from "../../components/ProblemAlert";
+
+const ROLES = ["clinician", "lab_manager", "admin"];
+
+export function AdminPage() {
+  return (
+    <section>
+      <h1>Administration</h1>
+      <div className="columns">
+        <Users />
+        <Tokens />
+      </div>
+    </section>
+  );
+}
+
+function Users() {
+  const queryClient = useQueryClient();
+  const users = useQuery({ queryKey: ["users"], queryFn: async () => unwrap(await api.GET("/api/v1/users", { params: { query: { limit: 200 } } })) });
+  const labs = useQuery({ queryKey: ["labs"], queryFn: async () => unwrap(await api.GET("/api/v1/labs", { params: { query: { limit: 200 } } })) });
+  const [form, setForm] = useState({ username: "", password: "", role: "clinician", lab_id: "" });
+  const create = useMutation({
+    mutationFn: async () => unwrap(await api.POST("/api/v1/users", { body: {
+      username: form.username, password: form.password, role: form.role as never,
+      lab_id: form.lab_id ? Number(form.lab_id) : null } })),
+    onSuccess: () => {
+      setForm({ username: "", password: "", role: "clinician", lab_id: "" });
+      void queryClient.invalidateQueries({ queryKey: ["users"] });
+    },
+  });
+  const toggle = useMutation({
+    mutationFn: async ({ id, active }: { id: number; active: boolean }) => unwrap(active
+      ? await api.POST("/api/v1/users/{user_id}/deactivate", { params: { path: { user_id: id } } })
+      : await api.POST("/api/v1/users/{user_id}/activate", { params: { path: { user_id: id } } })),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["users"] }),
+  });
+  const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
+  const labName = (id: number | null) => labs.data?.items.find((l) => l.id === id)?.name ?? (id === null ? "—" : `lab ${id}`);
+  return (
+    <div className="card">
+      <h2>Users and roles</h2>
+      <ProblemAlert error={users.error} action="Loading the users" />
+      <table>
+        <thead><tr><th>User</th><th>Role</th><th>Lab</th><th>Active</th><th></th></tr></thead>
+        <tbody>
+          {users.data?.items.map((u) => (
+            <tr key={u.id}>
+              <td>{u.username}</td><td>{u.role.replace("_", " ")}</td><td>{labName(u.lab_id)}</td><td>{u.is_active ? "yes" : "no"}</td>
+              <td><button type="button" onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? "Deactivate" : "Activate"}</button></td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+      <ProblemAlert error={toggle.error} action="Changing the user" />
+      <form aria-label="New user" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); create.mutate(); }}>
+        <h3>New user</h3>
+        <div className="grid">
+          <Field label="Username" name="username" value={form.username} autoComplete="off" onChange={(e) => setForm({ ...form, username: e.target.value })} error={errors.username} />
+          <Field label="Password (at least 8 characters)" name="password" type="password" autoComplete="new-password" value={form.password}
+                 onChange={(e) => setForm({ ...form, password: e.target.value })} error={errors.password} />
+          <Select label="Role" name="role" value={form.role} onChange={(v) => setForm({ ...form, role: v })} options={ROLES.map((r) => ({ value: r, label: r.replace("_", " ") }))} error={errors.role} />
+          <Select label="Lab" name="lab_id" value={form.lab_id} onChange={(v) => setForm({ ...form, lab_id: v })} error={errors.lab_id}
+                  options={[{ value: "", label: "(my lab / none for admins)" }, ...(labs.data?.items ?? []).map((l) => ({ value: String(l.id), label: l.name }))]} />
+        </div>
+        {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the user" />}
+        <button type="submit" disabled={create.isPending}>Create user</button>
+      </form>
+    </div>
+  );
+}
+
+function Tokens() {
+  const queryClient = useQueryClient();
+  const tokens = useQuery({ queryKey: ["tokens"], queryFn: async () => unwrap(await api.GET("/api/v1/auth/tokens", { params: { query: { limit: 200 } } })) });
+  const [name, setName] = useState("");
+  const [days, setDays] = useState("90");
+  const create = useMutation({
+    mutationFn: async () => unwrap(await api.POST("/api/v1/auth/tokens", { body: { name, expires_in_days: Number(days) } })),
+    onSuccess: () => {
+      setName("");
+      void queryClient.invalidateQueries({ queryKey: ["tokens"] });
+    },
+  });
+  const revoke = useMutation({
+    mutationFn: async (id: number) => unwrap(await api.DELETE("/api/v1/auth/tokens/{token_id}", { params: { path: { token_id: id } } })),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["tokens"] }),
+  });
+  const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
+  return (
+    <div className="card">
+      <h2>My API tokens</h2>
+      <p className="muted">For scripts and external tools: send as <code>Authorization: Bearer …</code>.</p>
+      <ProblemAlert error={tokens.error} action="Loading the tokens" />
+      <table>
+        <thead><tr><th>Name</th><th>Starts with</th><th>Expires</th><th>Last used</th><th></th></tr></thead>
+        <tbody>
+          {tokens.data?.items.filter((t) => t.kind === "personal").map((t) => (
+            <tr key={t.id}>
+              <td>{t.name}</td><td><code>{t.prefix}…</code></td><td>{new Date(t.expires_at).toLocaleDateString()}</td>
+              <td>{t.last_used_at ? new Date(t.last_used_at).toLocaleString() : "never"}</td>
+              <td><button type="button" onClick={() => revoke.mutate(t.id)}>Revoke</button></td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+      <ProblemAlert error={revoke.error} action="Revoking the token" />
+      <form aria-label="New API token" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); create.mutate(); }}>
+        <div className="grid">
+          <Field label="Token name" name="token-name" value={name} onChange={(e) => setName(e.target.value)} error={errors.name} />
+          <Field label="Expires in (days)" name="expires_in_days" inputMode="numeric" value={days} onChange={(e) => setDays(e.target.value)} error={errors.expires_in_days} />
+        </div>
+        {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the token" />}
+        <button type="submit" disabled={create.isPending}>Create token</button>
+      </form>
+      {create.data && (
+        <div role="status" className="secret">Copy this token now, it is not shown again: <code data-testid="new-token">{create.data.token}</code></div>
+      )}
+    </div>
+  );
+}

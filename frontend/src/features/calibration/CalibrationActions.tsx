@@ -1,0 +1,27 @@
+/** Activate or retire a calibration (lab managers and admins); the API's answer shown beside the buttons. */
+import { useMutation, useQueryClient } from "@tanstack/react-query";
+import { api, unwrap } from "../../api/client";
+import type { Calibration } from "../../api/types";
+import { ProblemAlert } from "../../components/ProblemAlert";
+
+export function CalibrationActions({ calibration }: { calibration: Calibration }) {
+  const queryClient = useQueryClient();
+  const path = { params: { path: { calibration_id: calibration.id } } };
+  const done = () => {
+    void queryClient.invalidateQueries({ queryKey: ["calibrations", calibration.rig_id] });
+    void queryClient.invalidateQueries({ queryKey: ["calibration", calibration.id] });
+  };
+  const activate = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/activate", path)), onSuccess: done });
+  const retire = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/retire", path)), onSuccess: done });
+  return (
+    <span className="actions">
+      {calibration.status !== "active" && calibration.status !== "retired" && (
+        <button type="button" onClick={() => activate.mutate()} disabled={activate.isPending}>Activate #{calibration.id}</button>
+      )}
+      {calibration.status === "active" && (
+        <button type="button" onClick={() => retire.mutate()} disabled={retire.isPending}>Retire #{calibration.id}</button>
+      )}
+      <ProblemAlert error={activate.error ?? retire.error} action="Changing the calibration" />
+    </span>
+  );
+}

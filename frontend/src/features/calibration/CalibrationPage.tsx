@@ -1,0 +1,71 @@
+/** One calibration: its cameras, the quality report's figures and the camera map. */
+import { useQuery } from "@tanstack/react-query";
+import { Link, useParams } from "react-router-dom";
+import { API_BASE, api, unwrap } from "../../api/client";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { CalibrationActions } from "./CalibrationActions";
+
+type Figures = Record<string, unknown>;
+
+function Figure({ name, value }: { name: string; value: unknown }) {
+  if (value !== null && typeof value === "object" && !Array.isArray(value)) {
+    return (
+      <details open>
+        <summary>{name.replaceAll("_", " ")}</summary>
+        <FiguresTable figures={value as Figures} />
+      </details>
+    );
+  }
+  const text = typeof value === "number" ? (Number.isInteger(value) ? String(value) : value.toFixed(3))
+    : Array.isArray(value) ? value.map((v) => (typeof v === "number" ? v.toFixed(3) : String(v))).join(", ") : String(value);
+  return <div className="figure"><span>{name.replaceAll("_", " ")}</span> <strong>{text}</strong></div>;
+}
+
+function FiguresTable({ figures }: { figures: Figures }) {
+  return <div className="figures">{Object.entries(figures).map(([k, v]) => <Figure key={k} name={k} value={v} />)}</div>;
+}
+
+export function CalibrationPage() {
+  const calibrationId = Number(useParams().calibrationId);
+  const path = { params: { path: { calibration_id: calibrationId } } };
+  const calibration = useQuery({ queryKey: ["calibration", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", path)) });
+  const report = useQuery({ queryKey: ["calibration-report", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}/report", path)) });
+  if (calibration.error) return <ProblemAlert error={calibration.error} action="Loading the calibration" />;
+  if (!calibration.data) return <p className="loading">Loading…</p>;
+  const c = calibration.data;
+  return (
+    <section>
+      <p className="crumbs"><Link to="/rigs">Rigs &amp; calibrations</Link> ›</p>
+      <h1>Calibration #{c.id} <span className={`status status-${c.status}`}>{c.status}</span></h1>
+      <p className="muted">{c.method} · {c.source_name} · rig {c.rig_id}</p>
+      <CalibrationActions calibration={c} />
+      <div className="columns">
+        <div className="card">
+          <h2>Quality report</h2>
+          <ProblemAlert error={report.error} action="Loading the report" />
+          {report.data && Object.keys(report.data.quality).length === 0 && <p className="muted">Imported file: no quality figures (calibrate from a wand recording for a report).</p>}
+          {report.data && <FiguresTable figures={report.data.quality} />}
+        </div>
+        <div className="card">
+          <h2>Camera map</h2>
+          {report.data?.camera_map_url
+            ? <img className="camera-map" alt="The cameras seen from above" src={`${API_BASE}/calibrations/${c.id}/report/camera-map.png`} />
+            : <p className="muted">No camera map for this calibration.</p>}
+        </div>
+      </div>
+      <h2>Cameras</h2>
+      <table>
+        <thead><tr><th>Camera</th><th>Image (px)</th><th>fx, fy (px)</th><th>Centre (px)</th><th>Translation (m)</th><th>Model</th></tr></thead>
+        <tbody>
+          {c.cameras.map((cam) => (
+            <tr key={cam.name}>
+              <td>{cam.name}</td><td>{cam.size_px.join(" × ")}</td><td>{cam.matrix[0][0].toFixed(1)}, {cam.matrix[1][1].toFixed(1)}</td>
+              <td>{cam.matrix[0][2].toFixed(1)}, {cam.matrix[1][2].toFixed(1)}</td>
+              <td>{cam.translation_m.map((v) => v.toFixed(3)).join(", ")}</td><td>{cam.fisheye ? "fisheye" : "pinhole"}</td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+    </section>
+  );
+}

@@ -1,0 +1,124 @@
+/** Lab managers: the rigs, their calibrations (upload a TOML draft, run a wand calibration), activate/retire. */
+import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
+import { useState, type FormEvent } from "react";
+import { Link } from "react-router-dom";
+import { api, request, unwrap } from "../../api/client";
+import { asProblem, fieldErrors } from "../../api/problem";
+import type { Rig } from "../../api/types";
+import { Field } from "../../components/Field";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { CalibrationActions } from "./CalibrationActions";
+
+export function RigsPage() {
+  const rigs = useQuery({ queryKey: ["rigs"], queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
+  return (
+    <section>
+      <h1>Rigs &amp; calibrations</h1>
+      <ProblemAlert error={rigs.error} action="Loading the rigs" />
+      {rigs.data?.items.map((rig) => <RigCard key={rig.id} rig={rig} />)}
+      {rigs.data?.items.length === 0 && <p>No rig yet.</p>}
+      <NewRig />
+    </section>
+  );
+}
+
+function RigCard({ rig }: { rig: Rig }) {
+  const queryClient = useQueryClient();
+  const calibrations = useQuery({
+    queryKey: ["calibrations", rig.id],
+    queryFn: async () => unwrap(await api.GET("/api/v1/calibrations", { params: { query: { rig_id: rig.id, limit: 100 } } })),
+  });
+  const [error, setError] = useState<unknown>(null);
+  const [busy, setBusy] = useState<string | null>(null);
+  const refresh = () => void queryClient.invalidateQueries({ queryKey: ["calibrations", rig.id] });
+  const uploadToml = async (file: File | undefined) => {
+    if (!file) return;
+    setError(null);
+    if (!file.name.toLowerCase().endsWith(".toml")) {
+      setError(new Error(`${file.name} is not a calibration TOML (Pose2Sim/anipose)`));
+      return;
+    }
+    const body = new FormData();
+    body.set("rig_id", String(rig.id));
+    body.set("file", file, file.name);
+    setBusy("Uploading the calibration…");
+    try {
+      await request("/calibrations", { method: "POST", body });
+      refresh();
+    } catch (e) {
+      setError(e);
+    } finally {
+      setBusy(null);
+    }
+  };
+  const uploadWand = async (file: File | undefined) => {
+    if (!file) return;
+    setError(null);
+    setBusy("Sending the wand recording…");
+    try {
+      const job = await (await request(`/rigs/${rig.id}/calibrations/mocap`, {
+        method: "POST", headers: { "Content-Type": "application/octet-stream" }, body: file })).json();
+      setBusy(`Calibration job ${job.id} queued; the draft appears below when it has finished.`);
+    } catch (e) {
+      setError(e);
+      setBusy(null);
+    }
+  };
+  return (
+    <article className="card" aria-label={`Rig ${rig.name}`}>
+      <h2>{rig.name}</h2>
+      <p className="muted">{rig.cameras.map((c) => c.name).join(", ") || "no cameras yet (taken from the first calibration)"}</p>
+      <table>
+        <thead><tr><th>Calibration</th><th>Method</th><th>Status</th><th>Source</th><th>Created</th><th>Actions</th></tr></thead>
+        <tbody>
+          {calibrations.data?.items.map((c) => (
+            <tr key={c.id}>
+              <td><Link to={`/calibrations/${c.id}`}>#{c.id}</Link></td><td>{c.method}</td>
+              <td><span className={`status status-${c.status}`} data-testid={`calibration-${c.id}-status`}>{c.status}</span></td>
+              <td>{c.source_name}</td><td>{new Date(c.created_at).toLocaleString()}</td>
+              <td><CalibrationActions calibration={c} /></td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+      <div className="upload">
+        <label htmlFor={`toml-${rig.id}`}>Upload a calibration (Pose2Sim/anipose .toml)</label>
+        <input id={`toml-${rig.id}`} type="file" accept=".toml" onChange={(e) => void uploadToml(e.target.files?.[0])} />
+      </div>
+      <div className="upload">
+        <label htmlFor={`wand-${rig.id}`}>Calibrate from a wand recording (.npz)</label>
+        <input id={`wand-${rig.id}`} type="file" accept=".npz" onChange={(e) => void uploadWand(e.target.files?.[0])} />
+      </div>
+      {busy && <p role="status">{busy}</p>}
+      <ProblemAlert error={error ?? calibrations.error} action="Calibration" />
+    </article>
+  );
+}
+
+function NewRig() {
+  const queryClient = useQueryClient();
+  const [name, setName] = useState("");
+  const [cameras, setCameras] = useState("");
+  const create = useMutation({
+    mutationFn: async () => unwrap(await api.POST("/api/v1/rigs", { body: {
+      name, description: "", cameras: cameras.split(/[\s,]+/).filter(Boolean) } as never })),
+    onSuccess: () => {
+      setName("");
+      setCameras("");
+      void queryClient.invalidateQueries({ queryKey: ["rigs"] });
+    },
+  });
+  const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
+  return (
+    <form className="card" aria-label="New rig" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); create.mutate(); }}>
+      <h2>New rig</h2>
+      <div className="grid">
+        <Field label="Name" name="name" value={name} onChange={(e) => setName(e.target.value)} error={errors.name} />
+        <Field label="Cameras (comma-separated, or empty: from the first calibration)" name="cameras" value={cameras}
+               onChange={(e) => setCameras(e.target.value)} error={errors.cameras ?? errors["0"]} />
+      </div>
+      {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the rig" />}
+      <button type="submit" disabled={create.isPending}>Create rig</button>
+    </form>
+  );
+}

@@ -1,0 +1,70 @@
+/** A job followed live (server-sent events from /jobs/{id}/events): overall bar, each stage, the problem. */
+import { useQueryClient } from "@tanstack/react-query";
+import { useEffect, useState } from "react";
+import { API_BASE } from "../../api/client";
+import type { Job } from "../../api/types";
+
+export function stageRows(job: Job): { stage: string; state: "done" | "running" | "waiting" | "failed"; seconds?: number }[] {
+  const running = job.stage;
+  const current = running ? job.stages.indexOf(running) : job.status === "succeeded" ? job.stages.length : -1;
+  return job.stages.map((stage, i) => {
+    const seconds = job.timings[stage];
+    if (seconds !== undefined || i < current) return { stage, state: "done", seconds };
+    if (stage === running) return { stage, state: job.status === "failed" ? "failed" : job.status === "running" ? "running" : "waiting" };
+    return { stage, state: "waiting" };
+  });
+}
+
+const NEXT: Record<string, string> = {
+  "detection-unavailable": "Upload the 2D detections (.npz) of this trial, then process it again.",
+  "invalid-detections": "The detections file cannot be used: check it with `anatomocap triangulate`, upload a corrected one and process again.",
+};
+
+export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?: (job: Job) => void }) {
+  const [job, setJob] = useState(initial);
+  const [connection, setConnection] = useState<"live" | "reconnecting">("live");
+  const queryClient = useQueryClient();
+  useEffect(() => {
+    setJob(initial);
+    if (["succeeded", "failed", "cancelled"].includes(initial.status)) return;
+    const source = new EventSource(`${API_BASE}/jobs/${initial.id}/events`, { withCredentials: true });
+    source.addEventListener("job", (event) => {
+      setConnection("live");
+      setJob(JSON.parse((event as MessageEvent).data) as Job);
+    });
+    source.addEventListener("end", () => {
+      source.close();
+      void queryClient.invalidateQueries({ queryKey: ["trial", initial.trial_id] });
+      void queryClient.invalidateQueries({ queryKey: ["jobs", initial.trial_id] });
+    });
+    source.onerror = () => setConnection("reconnecting");
+    return () => source.close();
+  }, [initial, queryClient]);
+  useEffect(() => {
+    if (["succeeded", "failed", "cancelled"].includes(job.status)) onFinished?.(job);
+  }, [job, onFinished]);
+  const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
+  return (
+    <div className="job" aria-label={`Job ${job.id}`}>
+      <div className="job-head">
+        <strong>Job {job.id}</strong> <span className={`status status-${job.status}`} data-testid="job-status">{job.status}</span>
+        {connection === "reconnecting" && <span className="muted"> (connection lost, reconnecting…)</span>}
+      </div>
+      <progress max={1} value={job.progress} aria-label="Overall progress">{Math.round(job.progress * 100)} %</progress>
+      <ol className="stages">
+        {stageRows(job).map((row) => (
+          <li key={row.stage} className={`stage stage-${row.state}`}>
+            <span>{row.stage.replace("_", " ")}</span> <span className="muted">{row.state}{row.seconds !== undefined ? ` · ${row.seconds.toFixed(1)} s` : ""}</span>
+          </li>
+        ))}
+      </ol>
+      {problem && (
+        <div role="alert" className="problem">
+          <strong>{problem.title ?? "The job failed"}</strong> — {problem.detail}
+          <div className="next-step">{NEXT[problem.type ?? ""] ?? "Correct the input it names, upload it again and process the trial again; earlier inputs are kept."}</div>
+          <code className="problem-type">{problem.type}</code>
+        </div>
+      )}
+    </div>
+  );
+}

@@ -1,0 +1,163 @@
+/**
+ * One trial: upload its inputs (2D detections, or one video per camera, resumable; ground truth for
+ * validation trials), process it and watch the job, then open the review.
+ */
+import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
+import { useCallback, useState } from "react";
+import { Link, useParams } from "react-router-dom";
+import { api, request, unwrap } from "../../api/client";
+import type { Trial } from "../../api/types";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { JobProgress } from "./JobProgress";
+import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "./upload";
+
+export function TrialPage() {
+  const trialId = Number(useParams().trialId);
+  const trial = useQuery({
+    queryKey: ["trial", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
+  });
+  if (trial.error) return <ProblemAlert error={trial.error} action="Loading the trial" />;
+  if (!trial.data) return <p className="loading">Loading…</p>;
+  return <TrialView trial={trial.data} />;
+}
+
+function TrialView({ trial }: { trial: Trial }) {
+  const queryClient = useQueryClient();
+  const inputs = useQuery({
+    queryKey: ["inputs", trial.id],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trial.id } } })),
+  });
+  const rig = useQuery({
+    queryKey: ["rig", trial.rig_id],
+    queryFn: async () => unwrap(await api.GET("/api/v1/rigs/{rig_id}", { params: { path: { rig_id: trial.rig_id } } })),
+  });
+  const jobs = useQuery({
+    queryKey: ["jobs", trial.id],
+    queryFn: async () => unwrap(await api.GET("/api/v1/jobs", { params: { query: { trial_id: trial.id, limit: 5 } } })),
+  });
+  const refresh = () => {
+    void queryClient.invalidateQueries({ queryKey: ["inputs", trial.id] });
+    void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+  };
+  const process = useMutation({
+    mutationFn: async () => unwrap(await api.POST("/api/v1/trials/{trial_id}/process", {
+      params: { path: { trial_id: trial.id } }, body: { method: "strategic" } as never })),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["jobs", trial.id] }),
+  });
+  const onFinished = useCallback(() => {
+    void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+  }, [queryClient, trial.id]);
+  const latest = jobs.data?.items[0];
+  return (
+    <section>
+      <p className="crumbs"><Link to={`/sessions/${trial.session_id}`}>Session</Link> ›</p>
+      <h1>{trial.name || `Trial ${trial.id}`} <span className={`status status-${trial.status}`} data-testid="trial-status">{trial.status}</span></h1>
+      <p className="muted">{trial.kind} trial · calibration {trial.calibration_id} · rig {rig.data?.name ?? trial.rig_id}</p>
+      {trial.status === "processed" && <p><Link className="button" to={`/trials/${trial.id}/review`}>Open the review</Link></p>}
+      <div className="columns">
+        <div className="card">
+          <h2>Inputs</h2>
+          <ProblemAlert error={inputs.error} action="Loading the inputs" />
+          <FileUpload kind="detections" label="2D detections (.npz)" accept=".npz"
+                      present={inputs.data?.detections ? `${formatBytes(inputs.data.detections.size_bytes)} stored` : null}
+                      send={(file, progress) => putDetections(trial.id, file, progress)} onDone={refresh} />
+          <h3>Videos, one per camera</h3>
+          {rig.data?.cameras.map((camera) => {
+            const stored = inputs.data?.videos.find((v) => v.camera === camera.name);
+            return (
+              <FileUpload key={camera.name} kind="video" label={camera.name} accept="video/*,.mp4,.mov,.avi,.mkv"
+                          present={stored ? `${formatBytes(stored.size_bytes)} stored` : null}
+                          send={(file, progress) => uploadVideo(trial.id, camera.name, file, (p) => progress(p.fraction, p.retrying))}
+                          onDone={refresh} />
+            );
+          })}
+          {trial.kind === "validation" && <GroundTruthUpload trialId={trial.id} present={!!inputs.data?.ground_truth} onDone={refresh} />}
+        </div>
+        <div className="card">
+          <h2>Processing</h2>
+          <button type="button" onClick={() => process.mutate()} disabled={process.isPending}>Process the trial</button>
+          <ProblemAlert error={process.error} action="Starting the job" />
+          {latest && <JobProgress key={latest.id} initial={latest} onFinished={onFinished} />}
+          {!latest && jobs.isSuccess && <p className="muted">Not processed yet.</p>}
+        </div>
+      </div>
+    </section>
+  );
+}
+
+interface FileUploadProps {
+  kind: UploadKind;
+  label: string;
+  accept: string;
+  present: string | null;
+  send: (file: File, progress: (fraction: number, note?: string | null) => void) => Promise<void>;
+  onDone: () => void;
+}
+
+function FileUpload({ kind, label, accept, present, send, onDone }: FileUploadProps) {
+  const [fraction, setFraction] = useState<number | null>(null);
+  const [note, setNote] = useState<string | null>(null);
+  const [error, setError] = useState<unknown>(null);
+  const [invalid, setInvalid] = useState<string | null>(null);
+  const choose = async (file: File | undefined) => {
+    if (!file) return;
+    setError(null);
+    setInvalid(checkFile(kind, file));
+    if (checkFile(kind, file)) return;
+    setFraction(0);
+    try {
+      await send(file, (f, n) => { setFraction(f); setNote(n ?? null); });
+      setNote(null);
+      onDone();
+    } catch (e) {
+      setError(e);
+      setFraction(null);
+    }
+  };
+  const id = `upload-${kind}-${label}`.replace(/[^A-Za-z0-9_-]/g, "-");
+  return (
+    <div className="upload" data-testid={id}>
+      <label htmlFor={id}>{label}</label>
+      <input id={id} type="file" accept={accept} onChange={(e) => void choose(e.target.files?.[0])} />
+      {present && <span className="muted"> {present}</span>}
+      {fraction !== null && <progress max={1} value={fraction} aria-label={`${label} upload`}>{Math.round(fraction * 100)} %</progress>}
+      {fraction !== null && <span className="muted"> {Math.round(fraction * 100)} %</span>}
+      {note && <div className="muted" role="status">{note}</div>}
+      {invalid && <div className="field-error" role="alert">{invalid}</div>}
+      <ProblemAlert error={error} action={`Uploading ${label}`} />
+    </div>
+  );
+}
+
+function GroundTruthUpload({ trialId, present, onDone }: { trialId: number; present: boolean; onDone: () => void }) {
+  const [error, setError] = useState<unknown>(null);
+  const [busy, setBusy] = useState(false);
+  const choose = async (file: File | undefined) => {
+    if (!file) return;
+    const format = file.name.split(".").pop()?.toLowerCase();
+    setError(null);
+    if (!format || !["c3d", "trc", "tsv"].includes(format)) {
+      setError(new Error(`${file.name} is not a marker recording (.c3d, .trc or Qualisys .tsv)`));
+      return;
+    }
+    setBusy(true);
+    try {
+      await request(`/trials/${trialId}/ground-truth?format=${format}&marker_set=auto`, {
+        method: "PUT", headers: { "Content-Type": "application/octet-stream" }, body: file });
+      onDone();
+    } catch (e) {
+      setError(e);
+    } finally {
+      setBusy(false);
+    }
+  };
+  return (
+    <div className="upload">
+      <label htmlFor="ground-truth">Ground truth (marker-based recording: .c3d, .trc, .tsv)</label>
+      <input id="ground-truth" type="file" accept=".c3d,.trc,.tsv" disabled={busy} onChange={(e) => void choose(e.target.files?.[0])} />
+      {present && <span className="muted"> stored</span>}
+      <ProblemAlert error={error} action="Uploading the ground truth" />
+    </div>
+  );
+}

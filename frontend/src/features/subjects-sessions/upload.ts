@@ -1,0 +1,151 @@
+/**
+ * Trial uploads from the browser: checks before sending, the 2D detections (one PUT with progress) and
+ * camera videos through the API's resumable protocol (open → PATCH chunks with Content-Range → complete),
+ * which resumes from the committed offset after a network drop or a page reload.
+ */
+import { API_BASE, authHeaders, problemOf, request } from "../../api/client";
+import { ApiError, asProblem } from "../../api/problem";
+
+export const VIDEO_EXTENSIONS = [".mp4", ".mov", ".avi", ".mkv", ".webm"];
+/** The service's default limits (the service checks again and answers 413 past its own). */
+export const LIMITS = { detections: 1 << 30, video: 50 * 2 ** 30 };
+export const CHUNK_BYTES = 2 << 20;
+const RETRY_DELAYS_MS = [500, 1000, 2000, 4000, 8000];
+
+export type UploadKind = "detections" | "video";
+
+export interface FileLike {
+  name: string;
+  size: number;
+  type: string;
+}
+
+/** Why the file cannot be sent as `kind`, or null when it can. */
+export function checkFile(kind: UploadKind, file: FileLike, limits = LIMITS): string | null {
+  const name = file.name.toLowerCase();
+  if (file.size === 0) return `${file.name} is empty`;
+  if (kind === "detections") {
+    if (!name.endsWith(".npz")) return `${file.name} is not 2D detections: choose the .npz file (keypoints, camera_names, keypoint_names, frame_rate)`;
+    if (file.size > limits.detections) return `${file.name} is ${formatBytes(file.size)}; detections may be at most ${formatBytes(limits.detections)}`;
+  } else {
+    if (!file.type.startsWith("video/") && !VIDEO_EXTENSIONS.some((ext) => name.endsWith(ext))) {
+      return `${file.name} is not a video (${VIDEO_EXTENSIONS.join(", ")})`;
+    }
+    if (file.size > limits.video) return `${file.name} is ${formatBytes(file.size)}; a video may be at most ${formatBytes(limits.video)}`;
+  }
+  return null;
+}
+
+export function formatBytes(n: number): string {
+  const units = ["B", "KiB", "MiB", "GiB", "TiB"];
+  let value = n;
+  let unit = 0;
+  while (value >= 1024 && unit < units.length - 1) {
+    value /= 1024;
+    unit += 1;
+  }
+  return `${unit === 0 ? value : value.toFixed(1)} ${units[unit]}`;
+}
+
+/** The chunks [start, end) of a file of `size` bytes from `offset` on. */
+export function chunkRanges(size: number, offset: number, chunk = CHUNK_BYTES): [number, number][] {
+  const out: [number, number][] = [];
+  for (let start = offset; start < size; start += chunk) out.push([start, Math.min(start + chunk, size)]);
+  return out;
+}
+
+/** PUT the detections with upload progress (0..1); rejects with the API's problem. */
+export function putDetections(trialId: number, file: File, onProgress: (fraction: number) => void): Promise<void> {
+  return new Promise((resolve, reject) => {
+    const xhr = new XMLHttpRequest();
+    xhr.open("PUT", `${API_BASE}/trials/${trialId}/detections`);
+    xhr.withCredentials = true;
+    xhr.setRequestHeader("Content-Type", "application/octet-stream");
+    for (const [name, value] of Object.entries(authHeaders("PUT"))) xhr.setRequestHeader(name, value);
+    xhr.upload.onprogress = (e) => e.lengthComputable && onProgress(e.loaded / e.total);
+    xhr.onload = async () => {
+      if (xhr.status >= 200 && xhr.status < 300) {
+        onProgress(1);
+        resolve();
+        return;
+      }
+      const response = new Response(xhr.responseText, { status: xhr.status, statusText: xhr.statusText });
+      reject(new ApiError(await problemOf(response)));
+    };
+    xhr.onerror = () => reject(new Error("the connection dropped while sending the detections"));
+    xhr.send(file);
+  });
+}
+
+const resumeKey = (trialId: number, camera: string, file: File) =>
+  `anatomocap.upload.${trialId}.${camera}.${file.name}.${file.size}.${file.lastModified}`;
+
+async function committedOffset(path: string): Promise<number> {
+  const response = await request(path, { method: "HEAD" });
+  return Number(response.headers.get("Upload-Offset") ?? "0");
+}
+
+const sleep = (ms: number) => new Promise((resolve) => setTimeout(resolve, ms));
+
+export interface VideoProgress {
+  fraction: number;
+  /** Set while waiting to retry after a failed chunk. */
+  retrying: string | null;
+}
+
+/**
+ * Send one camera's video resumably. A failed chunk (network drop, 5xx) is retried from the offset the
+ * service says it has, with growing waits; an upload left open by an earlier page resumes where it was.
+ */
+export async function uploadVideo(trialId: number, camera: string, file: File,
+                                  onProgress: (p: VideoProgress) => void): Promise<void> {
+  const base = `/trials/${trialId}/videos/${encodeURIComponent(camera)}/uploads`;
+  const key = resumeKey(trialId, camera, file);
+  let uploadId = localStorage.getItem(key);
+  let offset = 0;
+  if (uploadId) {
+    try {
+      offset = await committedOffset(`${base}/${uploadId}`);
+    } catch {
+      uploadId = null;
+    }
+  }
+  if (!uploadId) {
+    const opened = await request(base, {
+      method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ size_bytes: file.size, content_type: file.type.startsWith("video/") ? file.type : "application/octet-stream" }),
+    });
+    uploadId = ((await opened.json()) as { id: string }).id;
+    localStorage.setItem(key, uploadId);
+  }
+  const path = `${base}/${uploadId}`;
+  let failures = 0;
+  while (offset < file.size) {
+    const [start, end] = chunkRanges(file.size, offset)[0];
+    try {
+      const response = await request(path, {
+        method: "PATCH",
+        headers: { "Content-Type": "application/octet-stream", "Content-Range": `bytes ${start}-${end - 1}/${file.size}` },
+        body: file.slice(start, end),
+      });
+      offset = Number(response.headers.get("Upload-Offset") ?? end);
+      failures = 0;
+      onProgress({ fraction: offset / file.size, retrying: null });
+    } catch (error) {
+      const problem = asProblem(error);
+      const transient = problem.status === 0 || problem.status >= 500 || problem.type === "offset-mismatch" || problem.type === "upload-busy";
+      if (!transient || failures >= RETRY_DELAYS_MS.length) throw error;
+      onProgress({ fraction: offset / file.size, retrying: `${problem.detail}; resuming…` });
+      await sleep(RETRY_DELAYS_MS[failures]);
+      failures += 1;
+      try {
+        offset = await committedOffset(path);
+      } catch {
+        // still offline: the next attempt finds out again
+      }
+    }
+  }
+  await request(`${path}/complete`, { method: "POST", headers: { "Content-Type": "application/json" }, body: "{}" });
+  localStorage.removeItem(key);
+  onProgress({ fraction: 1, retrying: null });
+}

@@ -1,0 +1,224 @@
+/**
+ * Trial review, side by side: the viser 3D view, the chosen camera's video with the projected markers,
+ * plots of the selected markers and of the triangulation quality, the error report and the exports. The
+ * frame, camera, selected markers and speed live in the URL; the page drives the 3D view to the same frame.
+ */
+import { useQuery } from "@tanstack/react-query";
+import { useCallback, useEffect, useMemo, useRef, useState } from "react";
+import { Link, useParams, useSearchParams } from "react-router-dom";
+import { API_BASE, api, request, unwrap } from "../../api/client";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
+import { LinePlot } from "./LinePlot";
+import { frameQuality, markerSeries, type MarkersDocument } from "./plotData";
+import type { CameraModel } from "./projection";
+import { formatReviewState, parseReviewState, SPEEDS, toggleMarker, type ReviewState } from "./urlState";
+import { VideoOverlay } from "./VideoOverlay";
+
+const AXIS_COLORS = { x: "#d62728", y: "#2ca02c", z: "#1f77b4" };
+const MAX_PLOTTED = 4;
+
+async function json<T>(path: string): Promise<T> {
+  return (await (await request(path)).json()) as T;
+}
+
+export function ReviewPage() {
+  const trialId = Number(useParams().trialId);
+  const trial = useQuery({
+    queryKey: ["trial", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
+  });
+  const markers = useQuery({ queryKey: ["markers", trialId], queryFn: () => json<MarkersDocument>(`/trials/${trialId}/markers?format=json`) });
+  const report = useQuery({ queryKey: ["report", trialId], queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
+  const calibrationId = trial.data?.calibration_id;
+  const calibration = useQuery({
+    queryKey: ["calibration", calibrationId],
+    enabled: calibrationId !== undefined,
+    queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", { params: { path: { calibration_id: calibrationId! } } })),
+  });
+  const inputs = useQuery({
+    queryKey: ["inputs", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trialId } } })),
+  });
+  const error = trial.error ?? markers.error;
+  if (error) {
+    return (
+      <section>
+        <h1>Review of trial {trialId}</h1>
+        <ProblemAlert error={error} action="Loading the results" />
+        <p><Link to={`/trials/${trialId}`}>Back to the trial’s inputs and processing</Link></p>
+      </section>
+    );
+  }
+  if (!trial.data || !markers.data || !calibration.data) return <p className="loading">Loading the results…</p>;
+  return (
+    <Review trialId={trialId} title={trial.data.name || `Trial ${trialId}`} sessionId={trial.data.session_id}
+            markers={markers.data} report={report.data ?? null} reportError={report.error}
+            cameras={calibration.data.cameras as CameraModel[]} videoCameras={inputs.data?.videos.map((v) => v.camera) ?? []} />
+  );
+}
+
+interface ReviewProps {
+  trialId: number;
+  title: string;
+  sessionId: number;
+  markers: MarkersDocument;
+  report: TrialReportDocument | null;
+  reportError: unknown;
+  cameras: CameraModel[];
+  videoCameras: string[];
+}
+
+function Review({ trialId, title, sessionId, markers, report, reportError, cameras, videoCameras }: ReviewProps) {
+  const frameCount = markers.positions_mm.length;
+  const [params, setParams] = useSearchParams();
+  const state = parseReviewState(params, frameCount);
+  const stateRef = useRef(state);
+  stateRef.current = state;
+  const setState = useCallback((next: ReviewState) => setParams(formatReviewState(next), { replace: true }), [setParams]);
+  const [playing, setPlaying] = useState(false);
+  const camera = cameras.find((c) => c.name === state.camera) ?? cameras[0];
+
+  useEffect(() => {
+    if (!playing) return;
+    let last = performance.now();
+    let carry = 0;
+    const timer = window.setInterval(() => {
+      const now = performance.now();
+      carry += ((now - last) / 1000) * markers.frame_rate * stateRef.current.speed;
+      last = now;
+      const step = Math.floor(carry);
+      if (step < 1) return;
+      carry -= step;
+      const current = stateRef.current;
+      const next = current.frame + step;
+      if (next >= frameCount) {
+        setPlaying(false);
+        setState({ ...current, frame: frameCount - 1 });
+      } else {
+        setState({ ...current, frame: next });
+      }
+    }, 66);
+    return () => window.clearInterval(timer);
+  }, [playing, markers.frame_rate, frameCount, setState]);
+
+  useViewerSync(trialId, state.frame, state.markers);
+
+  const seek = (frame: number) => setState({ ...state, frame: Math.min(Math.max(frame, 0), frameCount - 1) });
+  const onKey = (event: React.KeyboardEvent) => {
+    const target = event.target as HTMLElement;
+    if (["INPUT", "SELECT", "TEXTAREA", "BUTTON"].includes(target.tagName) && target.getAttribute("type") !== "range") return;
+    if (event.key === " ") {
+      event.preventDefault();
+      setPlaying((p) => !p);
+    }
+  };
+  const plotted = state.markers.slice(0, MAX_PLOTTED);
+  const quality = useMemo(() => frameQuality(markers, state.markers), [markers, state.markers]);
+  const select = (label: string) => setState(toggleMarker(state, label));
+  const time = markers.time_s[state.frame] ?? state.frame / markers.frame_rate;
+  return (
+    <section className="review" onKeyDown={onKey}>
+      <p className="crumbs"><Link to={`/sessions/${sessionId}`}>Session</Link> › <Link to={`/trials/${trialId}`}>{title}</Link> ›</p>
+      <h1>Review: {title}{report?.simulated || markers.metadata?.simulated ? <span className="badge">SIMULATED</span> : null}</h1>
+      <div className="controls" role="group" aria-label="Playback">
+        <button type="button" onClick={() => setPlaying(!playing)} aria-pressed={playing}>{playing ? "Pause" : "Play"}</button>
+        <button type="button" onClick={() => seek(state.frame - 1)} aria-label="Previous frame">◀</button>
+        <button type="button" onClick={() => seek(state.frame + 1)} aria-label="Next frame">▶</button>
+        <label htmlFor="frame">Frame</label>
+        <input id="frame" type="range" min={0} max={frameCount - 1} value={state.frame} aria-valuetext={`frame ${state.frame}`}
+               onChange={(e) => seek(Number(e.target.value))} />
+        <output data-testid="frame-readout">{state.frame} / {frameCount - 1} · {time.toFixed(3)} s</output>
+        <label htmlFor="speed">Speed</label>
+        <select id="speed" value={state.speed} onChange={(e) => setState({ ...state, speed: Number(e.target.value) })}>
+          {SPEEDS.map((s) => <option key={s} value={s}>{s}×</option>)}
+        </select>
+        <label htmlFor="camera">Camera</label>
+        <select id="camera" value={camera.name} onChange={(e) => setState({ ...state, camera: e.target.value })}>
+          {cameras.map((c) => <option key={c.name} value={c.name}>{c.name}{videoCameras.includes(c.name) ? "" : " (no video)"}</option>)}
+        </select>
+      </div>
+      <div className="review-grid">
+        <Viewer3D trialId={trialId} />
+        <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} names={markers.names}
+                      framePositionsMm={markers.positions_mm[state.frame]} frame={state.frame} frameRate={markers.frame_rate}
+                      selected={state.markers} />
+      </div>
+      <fieldset className="marker-picker">
+        <legend>Markers (selected ones are highlighted in the 3D view, the video and the plots)</legend>
+        {markers.names.map((label) => (
+          <label key={label} className={state.markers.includes(label) ? "chip chip-on" : "chip"}>
+            <input type="checkbox" checked={state.markers.includes(label)} onChange={() => select(label)} /> {label}
+          </label>
+        ))}
+      </fieldset>
+      <div className="plots">
+        {plotted.length === 0 && <p className="muted">Select markers to plot their x, y, z over time.</p>}
+        {plotted.map((label) => {
+          const series = markerSeries(markers, label);
+          return (
+            <LinePlot key={label} title={`${label} position`} unit="mm" frameCount={frameCount} frame={state.frame}
+                      frameRate={markers.frame_rate} gaps={series.gaps} highlighted onSeek={seek}
+                      lines={[{ name: "x", values: series.x, color: AXIS_COLORS.x }, { name: "y", values: series.y, color: AXIS_COLORS.y },
+                              { name: "z", values: series.z, color: AXIS_COLORS.z }]} />
+          );
+        })}
+        {quality && (
+          <>
+            <LinePlot title={`Ray count (${state.markers.length ? "selected markers" : "all markers"}, mean)`} unit="rays"
+                      frameCount={frameCount} frame={state.frame} frameRate={markers.frame_rate} onSeek={seek}
+                      lines={[{ name: "rays", values: quality.rayCount, color: "#6a3d9a" }]} />
+            <LinePlot title={`maxRayDistance (${state.markers.length ? "selected markers" : "all markers"}, largest)`} unit="mm"
+                      frameCount={frameCount} frame={state.frame} frameRate={markers.frame_rate} onSeek={seek}
+                      lines={[{ name: "maxRayDistance", values: quality.maxRayDistanceMm, color: "#b15928" }]} />
+          </>
+        )}
+      </div>
+      <h2>Error report</h2>
+      <ProblemAlert error={reportError} action="Loading the report" />
+      {report && <ErrorReport report={report} selected={state.markers} onSelect={select} />}
+      <h2>Export</h2>
+      <div className="exports">
+        <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=c3d`} download>Markers C3D</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=trc`} download>Markers TRC</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=csv`} download>Markers CSV</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/joint-centres?format=trc`} download>Joint centres TRC</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/report`} download={`trial-${trialId}-report.json`}>Report JSON</a>
+      </div>
+    </section>
+  );
+}
+
+function Viewer3D({ trialId }: { trialId: number }) {
+  const viewer = useQuery({
+    queryKey: ["viewer", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/viewer", { params: { path: { trial_id: trialId } } })),
+    retry: false,
+  });
+  if (viewer.error) return <div className="viewer"><ProblemAlert error={viewer.error} action="Opening the 3D view" /></div>;
+  if (!viewer.data) return <div className="viewer loading">Opening the 3D view…</div>;
+  return <iframe className="viewer" title="3D view of the virtual markers, joint centres and cameras" src={viewer.data.url} />;
+}
+
+/** Keep this browser's 3D views of the trial on the page's frame and selection (latest wins). */
+function useViewerSync(trialId: number, frame: number, selected: string[]) {
+  const pending = useRef<{ frame: number; selected: string[] } | null>(null);
+  const busy = useRef(false);
+  const key = selected.join(",");
+  useEffect(() => {
+    pending.current = { frame, selected: key ? key.split(",") : [] };
+    const flush = async () => {
+      if (busy.current || !pending.current) return;
+      const body = pending.current;
+      pending.current = null;
+      busy.current = true;
+      try {
+        await api.PUT("/api/v1/trials/{trial_id}/viewer/state", { params: { path: { trial_id: trialId } }, body: { ...body, show_ground_truth: true } });
+      } finally {
+        busy.current = false;
+        if (pending.current) void flush();
+      }
+    };
+    void flush();
+  }, [trialId, frame, key]);
+}

@@ -1,0 +1,57 @@
+/**
+ * The chosen camera's video at the review's frame with the virtual markers projected on it (as the paper's
+ * Fig. 16); without an uploaded video the markers are drawn on the camera's blank image frame.
+ */
+import { useEffect, useRef } from "react";
+import { API_BASE } from "../../api/client";
+import { projectFrame, type CameraModel } from "./projection";
+
+interface VideoOverlayProps {
+  trialId: number;
+  camera: CameraModel;
+  hasVideo: boolean;
+  names: string[];
+  framePositionsMm: ((number | null)[] | null)[];
+  frame: number;
+  frameRate: number;
+  selected: string[];
+}
+
+export function VideoOverlay({ trialId, camera, hasVideo, names, framePositionsMm, frame, frameRate, selected }: VideoOverlayProps) {
+  const video = useRef<HTMLVideoElement>(null);
+  const canvas = useRef<HTMLCanvasElement>(null);
+  const [width, height] = camera.size_px;
+  useEffect(() => {
+    const element = video.current;
+    // The middle of frame k's exposure (frame 0 starts at t = 0).
+    if (element && element.readyState >= 1) element.currentTime = (frame + 0.5) / frameRate;
+  }, [frame, frameRate, hasVideo]);
+  const points = projectFrame(camera, names, framePositionsMm);
+  useEffect(() => {
+    const context = canvas.current?.getContext("2d");
+    if (!context) return;
+    context.clearRect(0, 0, width, height);
+    const radius = Math.max(width, height) / 250;
+    for (const p of points) {
+      const isSelected = selected.includes(p.label);
+      context.beginPath();
+      context.arc(p.x, p.y, isSelected ? radius * 2 : radius, 0, 2 * Math.PI);
+      context.fillStyle = isSelected ? "#ff8c00" : "#1e90ff";
+      context.fill();
+      if (isSelected) {
+        context.font = `${radius * 5}px sans-serif`;
+        context.fillText(p.label, p.x + radius * 2.5, p.y - radius * 2.5);
+      }
+    }
+  });
+  return (
+    <figure className="overlay" style={{ aspectRatio: `${width} / ${height}` }}>
+      {hasVideo ? (
+        <video ref={video} src={`${API_BASE}/trials/${trialId}/videos/${encodeURIComponent(camera.name)}`} muted preload="auto"
+               onLoadedMetadata={(e) => { e.currentTarget.currentTime = (frame + 0.5) / frameRate; }} />
+      ) : <div className="no-video">no video uploaded for {camera.name}: markers on the blank image</div>}
+      <canvas ref={canvas} width={width} height={height} data-testid="overlay-canvas" data-points={points.length} />
+      <figcaption>{camera.name}: {points.length} of {names.length} markers projected at frame {frame}</figcaption>
+    </figure>
+  );
+}
