@@ -37,13 +37,14 @@ def write_settings(path: Path, shared_data: Path, *, server_url: str, token: str
     return path
 
 
-def reference_video(shared_data: Path, video: str, drop: tuple[int, int] | None = None) -> tuple[str, int]:
-    """SHA-256 and frame count of the AVI the agent must deliver for one replayed video, encoded here from
-    the decoded frames, independently of the spool."""
+def reference_video(shared_data: Path, video: str, drop: tuple[int, int] | None = None,
+                    limit: int | None = None) -> tuple[str, int]:
+    """SHA-256 and frame count of the AVI the agent must deliver for one replayed video (its first ``limit``
+    frames), encoded here from the decoded frames, independently of the spool."""
     capture = cv2.VideoCapture(str(shared_data / VIDEOS / video), cv2.CAP_FFMPEG)
     jpegs = []
     index = 0
-    while True:
+    while limit is None or index < limit:
         ok, image = capture.read()
         if not ok:
             break

@@ -93,6 +93,12 @@ class Service:
                 break
             time.sleep(0.1)
 
+    def kill(self) -> None:
+        """SIGKILL the API and its worker at once (a crash or a power cut of the server)."""
+        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.wait(timeout=10)
+        self.stop()
+
     def token(self, user: str = "rigpc") -> str:
         response = httpx.post(f"{self.url}/api/v1/auth/token", data={"username": user, "password": PASSWORD})
         assert response.status_code == 200, response.text

@@ -202,11 +202,19 @@ class CaptureAgent:
     # --- the long-running agent ---------------------------------------------------------------------------
 
     def _heartbeat_loop(self) -> None:
+        missed = 0
         while not self.shutdown.wait(self.settings.heartbeat_s):
             try:
                 self.client.send_state(self.agent_id, self.state())
             except Exception as exc:  # noqa: BLE001 - a missed heartbeat is only logged; the next one follows
-                self.log(f"heartbeat not sent: {type(exc).__name__}: {exc}")
+                missed += 1
+                if missed == 1:
+                    self.log(f"heartbeat not sent ({type(exc).__name__}: {exc}); "
+                             f"trying every {self.settings.heartbeat_s} s")
+            else:
+                if missed:
+                    self.log(f"heartbeat sent again after {missed} missed")
+                missed = 0
 
     def _delivery_loop(self) -> None:
         while not self.shutdown.is_set():
