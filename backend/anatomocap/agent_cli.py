@@ -80,8 +80,8 @@ def record(
         raise AgentError("give --trial (an existing trial) or --session (to create one)",
                          problem_type="trial-required")
     agent = CaptureAgent(load_settings(config), log=_log)
-    signal.signal(signal.SIGINT, lambda _s, _f: agent.stop_recording())
-    signal.signal(signal.SIGTERM, lambda _s, _f: (agent.stop_recording(), agent.shutdown.set()))
+    previous = (signal.signal(signal.SIGINT, lambda _s, _f: agent.stop_recording()),
+                signal.signal(signal.SIGTERM, lambda _s, _f: (agent.stop_recording(), agent.shutdown.set())))
     try:
         agent.connect()
         if trial is None:
@@ -91,6 +91,8 @@ def record(
             agent.deliver_backlog()
     finally:
         agent.client.close()
+        signal.signal(signal.SIGINT, previous[0])
+        signal.signal(signal.SIGTERM, previous[1])
     typer.echo(json.dumps({"trial_id": trial, "stopped_reason": manifest["stopped_reason"],
                            "sync": manifest["sync"]}, indent=2))
 
