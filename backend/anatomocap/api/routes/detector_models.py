@@ -1,0 +1,80 @@
+"""Detector models: register a Keypoint R-CNN checkpoint by upload, list, read, enable and disable (lab
+managers and admins change them; every lab member reads its lab's and the bundled ones). Processing a trial
+with ``detector=model:<id>`` uses one."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Request, Response, status
+from starlette.concurrency import run_in_threadpool
+
+from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
+from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
+from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
+from anatomocap.api.routes.calibrations import display_name
+from anatomocap.api.routing import ApiRoute
+from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.detector_models import DetectorModelOut
+from anatomocap.services import detector_models
+from anatomocap.services.storage import new_key
+
+router = APIRouter(prefix="/detector-models", tags=["detector-models"], route_class=ApiRoute,
+                   responses=PROBLEM_RESPONSES)
+
+#: Largest checkpoint accepted (a ResNet-50 FPN Keypoint R-CNN is about 240 MB).
+MAX_CHECKPOINT_BYTES = 2 << 30
+CHECKPOINT_MEDIA_TYPES = frozenset({"application/octet-stream"})
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
+async def register_detector_model(
+    request: Request, response: Response, actor: ManagerActor, db: Db,
+    name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
+    lab_id: Annotated[int | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
+    filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
+        = None,
+) -> DetectorModelOut:
+    """Register a Keypoint R-CNN checkpoint (the body, ``application/octet-stream``: a file written by
+    ``anatomocap train``) after validating it: the project's format, the 67 keypoints, weights that fit the
+    model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored."""
+    media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
+    declared_length(request, MAX_CHECKPOINT_BYTES, "the checkpoint")
+    await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
+    db.close()  # hold no transaction while the body streams
+    storage = request.app.state.storage
+    with storage.create(new_key(detector_models.KEY_PREFIX, ".pt")) as pending:
+        try:
+            size = await stream_body(request, pending.write, MAX_CHECKPOINT_BYTES, "the checkpoint")
+        except ClientGone:
+            return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
+        if size == 0:
+            raise ApiProblem(422, "empty-body", "the checkpoint is empty")
+        model = await run_in_threadpool(detector_models.register_pending, db, storage, actor, pending, name=name,
+                                        lab_id=lab_id, display_name=display_name(filename or "checkpoint.pt"))
+    response.headers["Location"] = str(request.url_for("get_detector_model", model_id=model.id))
+    return DetectorModelOut.model_validate(model)
+
+
+@router.get("")
+def list_detector_models(actor: CurrentActor, db: Db, window: PageWindow,
+                         enabled: bool | None = None) -> Page[DetectorModelOut]:
+    """The lab's models and the bundled ones, newest first."""
+    page = detector_models.list_models(db, actor, enabled=enabled, limit=window.limit, offset=window.offset)
+    return page_of(DetectorModelOut, page)
+
+
+@router.get("/{model_id}")
+def get_detector_model(model_id: int, actor: CurrentActor, db: Db) -> DetectorModelOut:
+    return DetectorModelOut.model_validate(detector_models.get_model(db, actor, model_id))
+
+
+@router.post("/{model_id}/enable")
+def enable_detector_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+    return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, True))
+
+
+@router.post("/{model_id}/disable")
+def disable_detector_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+    """New jobs cannot choose it; queued jobs pinned to it fail with ``inputs-changed``."""
+    return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, False))
