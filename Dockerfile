@@ -15,7 +15,9 @@ COPY backend ./backend
 COPY workers ./workers
 COPY migrations ./migrations
 # Editable, so that the migrations and alembic.ini stay beside the package (anatomocap.db.migrate finds them).
-RUN pip install -e . \
+# The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs.
+RUN pip install -e '.[ml]' \
+    && pip install --no-deps mediapipe==0.10.14 \
     && useradd --create-home --uid 1000 anatomocap \
     && mkdir /data && chown anatomocap /data
 USER anatomocap

@@ -1,6 +1,7 @@
 # Lab deployment: PostgreSQL, Redis, the api, a CPU worker; a GPU worker with the "gpu" profile.
 #   POSTGRES_PASSWORD=... docker compose up -d --build
-#   POSTGRES_PASSWORD=... docker compose --profile gpu up -d     (adds the detection worker, queue gpu)
+#   ANATOMOCAP_DETECT_QUEUE=gpu POSTGRES_PASSWORD=... docker compose --profile gpu up -d
+#       (adds the detection worker on queue gpu; without it, detection from video runs on the cpu worker)
 # The database is migrated at start ("migrate" runs first; the api and workers wait for it). Uploads and
 # results live in the "data" volume that the api and the workers share; the secret key that signs
 # session cookies is generated there on first start unless ANATOMOCAP_SECRET_KEY is set.
@@ -14,6 +15,7 @@ x-app: &app
     ANATOMOCAP_DATABASE_URL: postgresql+psycopg://anatomocap:${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD}@postgres:5432/anatomocap
     ANATOMOCAP_BROKER_URL: redis://redis:6379/0
     ANATOMOCAP_DATA_DIR: /data
+    ANATOMOCAP_DETECT_QUEUE: ${ANATOMOCAP_DETECT_QUEUE:-cpu}
   volumes:
     - data:/data
   restart: unless-stopped

@@ -14,6 +14,9 @@ from anatomocap.agent_cli import agent_app
 from anatomocap.calibrate_cli import calibrate_app, calibration_app
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
+from anatomocap.dataset_cli import build_dataset as build_dataset_command
+from anatomocap.dataset_cli import dataset_app
+from anatomocap.dataset_cli import train as train_command
 from anatomocap.detect_cli import detect as detect_command
 from anatomocap.detect_cli import process as process_command
 from anatomocap.serve import serve_app
@@ -49,6 +52,9 @@ def _fails_cleanly(command):
 
 app.command("detect")(_fails_cleanly(detect_command))
 app.command("process")(_fails_cleanly(process_command))
+dataset_app.command("build")(_fails_cleanly(build_dataset_command))
+app.add_typer(dataset_app, name="dataset")
+app.command("train")(_fails_cleanly(train_command))
 
 
 class _Progress:
@@ -255,6 +261,17 @@ def bench_speed(
     # A process of its own: the one-thread and fresh-cache settings must come before numba is imported.
     command = [sys.executable, "-m", "anatomocap.benchmarks.speed", "--minutes", str(minutes)]
     raise typer.Exit(subprocess.call(command + ([] if record else ["--no-write"])))
+
+
+@bench_app.command("detection")
+def bench_detection(
+    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
+    rcnn_frames: Annotated[int, typer.Option(help="frames per camera for the Keypoint R-CNN")] = 5,
+) -> None:
+    """Detection throughput per camera (MediaPipe, Keypoint R-CNN on the CPU) and the demo trial's wall time."""
+    from anatomocap.benchmarks.detection import run
+
+    run(record, rcnn_frames)
 
 
 @app.command()

@@ -47,6 +47,9 @@ class Settings(BaseSettings):
     upload_lifetime_s: int = Field(7 * 24 * 3600, gt=0, description=(
         "An unfinished resumable upload is discarded this long after it was opened."))
 
+    detect_queue: Literal["gpu", "cpu"] = Field("gpu", description=(
+        "Queue of detection from video: gpu when a worker consumes the gpu queue (the embedded worker consumes "
+        "both), cpu in a deployment without a GPU worker."))
     job_heartbeat_s: float = Field(5.0, gt=0, description="How often a worker writes its job's heartbeat.")
     job_heartbeat_timeout_s: float = Field(60.0, gt=0, description=(
         "A running job whose heartbeat is older than this has lost its worker; the sweeper starts its stage "

@@ -9,9 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from anatomocap.db.enums import JobStatus
+from anatomocap.db.base import utcnow
+from anatomocap.db.enums import JobStatus, Role
 from anatomocap.db.models import Artifact, DetectorModel, Job
 from anatomocap.services import jobs
+from anatomocap.services.common import Actor
+from anatomocap.services.processing import ProcessOptions
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.trial_files import make_trial, put_file
@@ -34,7 +37,7 @@ def demo_trial(world, shared_data):
 
 def test_videos_are_detected_triangulated_and_joint_centres_follow(world, app, demo_trial):
     job = world.call("clinician_a", "POST", f"/trials/{demo_trial['id']}/process", json={}).json()
-    assert job["config"]["detect"] == {"detector": "mediapipe"}
+    assert job["config"]["detect"] == {"detector": "mediapipe", "queue": "gpu"}
     with app.state.database.sessions() as db:
         assert jobs.dispatch_of(db.get_one(Job, job["id"])).queue == "gpu"
     finished = run_inline(app.state.database, app.state.storage, job["id"])
@@ -67,3 +70,12 @@ def test_a_detector_model_of_another_lab_is_refused(world, app, demo_trial):
     response = world.call("clinician_a", "POST", f"/trials/{demo_trial['id']}/process",
                           json={"detector": f"model:{model_id}"})
     assert_problem(response, 422, "unknown-detector-model")
+
+
+def test_a_deployment_without_a_gpu_worker_detects_on_the_cpu_queue(world, app, demo_trial):
+    actor = Actor(user_id=world.user_ids["clinician_a"], role=Role.clinician, lab_id=world.lab_ids["A"])
+    with app.state.database.sessions() as db:
+        job, dispatch = jobs.create_job(db, actor, demo_trial["id"], ProcessOptions(detect_queue="cpu"),
+                                        idempotency_key=None, now=utcnow())
+        db.commit()
+        assert dispatch.queue == "cpu" and job.config["detect"] == {"detector": "mediapipe", "queue": "cpu"}

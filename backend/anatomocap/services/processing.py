@@ -133,6 +133,7 @@ class ProcessOptions:
         export_formats: formats the export stage writes; ``y_up``: TRC in OpenSim's Y-up axes.
         detector: for detection from video: ``mediapipe`` (bundled) or ``model:<id>`` (a registered detector
             model of the trial's lab, pinned by its checksum when the job is created).
+        detect_queue: the queue detection from video is sent to (the deployment's ``detect_queue`` setting).
     """
 
     stages: tuple[str, ...] = STAGES
@@ -145,6 +146,7 @@ class ProcessOptions:
     export_formats: tuple[str, ...] = EXPORT_FORMATS
     y_up: bool = False
     detector: str = MEDIAPIPE
+    detect_queue: str = "gpu"
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:
@@ -174,6 +176,8 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
                             f"{list(options.export_formats)}", field="export_formats")
     if not math.isfinite(options.time_offset_s):
         raise InvalidConfig("time_offset_s must be finite", field="time_offset_s")
+    if options.detect_queue not in ("gpu", "cpu"):
+        raise InvalidConfig(f"unknown detection queue {options.detect_queue!r}", field="detect_queue")
     if options.detector != MEDIAPIPE and not (options.detector.startswith(MODEL_PREFIX)
                                               and options.detector[len(MODEL_PREFIX):].isdigit()):
         raise InvalidConfig(f"unknown detector {options.detector!r}: use 'mediapipe' or 'model:<id>' of a "
@@ -186,7 +190,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
-        "detect": {"detector": options.detector},
+        "detect": {"detector": options.detector, "queue": options.detect_queue},
     }
 
 
@@ -274,7 +278,7 @@ def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
-        return {"detect": config.get("detect", {"detector": MEDIAPIPE})}
+        return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
     return {}
 
 

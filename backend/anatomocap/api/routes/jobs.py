@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import AsyncIterator
+from dataclasses import replace
 from typing import Annotated
 
 import anyio
@@ -41,7 +42,7 @@ def process_trial(
     """Process the trial's current inputs in the background; 202 with the job (poll ``GET /jobs/{id}`` or
     follow ``/jobs/{id}/events``). While a job for the same inputs and options is queued or running, that
     job is returned instead of a second one."""
-    options = (body or ProcessIn()).options()
+    options = replace((body or ProcessIn()).options(), detect_queue=request.app.state.settings.detect_queue)
     job, dispatch = jobs.create_job(db, actor, trial_id, options, idempotency_key=idempotency_key,
                                     now=utcnow())
     if dispatch is not None:
