@@ -5,21 +5,20 @@ from __future__ import annotations
 
 from typing import Any
 
+from anatomocap.core.errors import AnatomocapError
 
-class AgentError(Exception):
-    """An expected failure of the agent. ``fields`` hold structured details (camera, frames, status)."""
+
+class AgentError(AnatomocapError):
+    """An expected failure of the agent. ``fields`` hold structured details (camera, frames, status);
+    ``problem_type`` gives a more specific ``type`` than the class's."""
 
     type = "agent-error"
+    title = "Capture agent error"
 
     def __init__(self, detail: str, *, problem_type: str | None = None, **fields: Any) -> None:
-        super().__init__(detail)
-        self.detail = detail
-        self.fields = fields
+        super().__init__(detail, **fields)
         if problem_type is not None:
             self.type = problem_type
-
-    def as_problem(self) -> dict[str, Any]:
-        return {"type": self.type, "detail": self.detail, **self.fields}
 
 
 class InvalidAgentSettings(AgentError):

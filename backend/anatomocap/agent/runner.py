@@ -237,7 +237,7 @@ class CaptureAgent:
                 source.close()
         except CameraUnavailable as exc:
             self._set(f"cannot start trial {trial_id}: {exc.detail}", status="error")
-            return "failed", exc.detail, exc.as_problem()
+            return "failed", exc.detail, exc.to_problem()
 
         def run() -> None:
             try:
