@@ -4,12 +4,12 @@ hands, feet and head projected to 2D)."""
 from __future__ import annotations
 
 import numpy as np
-from tests.dataset.scenes import rig_for, walking
 
 from anatomocap.core.dataset.blur import BlurConfig, blur_others, box_weight
 from anatomocap.core.dataset.boxes import BoxConfig, silhouette_box, sphere_points
 from anatomocap.core.dataset.labels import keypoints67_world, project_keypoints
 from anatomocap.core.markerset import KEYPOINTS67
+from tests.dataset.scenes import rig_for, walking
 
 
 def _noise(height: int = 120, width: int = 200) -> np.ndarray:

@@ -38,7 +38,7 @@ class RenderConfig:
     texture_amplitude: int = 25
 
 
-_SEGMENT_COLOURS_BGR = np.array([(150, 110, 80), (120, 150, 190), (60, 140, 60), (60, 110, 150), (40, 60, 120),
+_SEGMENT_COLOURS_RGB = np.array([(150, 110, 80), (120, 150, 190), (60, 140, 60), (60, 110, 150), (40, 60, 120),
                                  (150, 60, 60), (110, 90, 170), (60, 160, 60), (50, 120, 170), (40, 70, 130),
                                  (170, 70, 70), (130, 100, 180)], dtype=np.float64)
 
@@ -63,7 +63,7 @@ def render_frame(camera: Camera, points67_world: np.ndarray, markers_world: np.n
         config: looks.
 
     Returns:
-        (H, W, 3) uint8 BGR.
+        (H, W, 3) uint8 RGB.
     """
     image = background(camera.size_px, rng, config)
     model = OcclusionConfig()
@@ -84,7 +84,7 @@ def render_frame(camera: Camera, points67_world: np.ndarray, markers_world: np.n
     scale = 1 << _SHIFT
     for _, kind, index, radius in sorted(items, key=lambda item: -item[0]):
         if kind == "capsule":
-            colour = tuple(float(c) for c in _SEGMENT_COLOURS_BGR[index % len(_SEGMENT_COLOURS_BGR)])
+            colour = tuple(float(c) for c in _SEGMENT_COLOURS_RGB[index % len(_SEGMENT_COLOURS_RGB)])
             p0 = tuple(int(round(v * scale)) for v in a_px[0, index])
             p1 = tuple(int(round(v * scale)) for v in b_px[0, index])
             thickness = max(int(round(2 * radius)), 1)

@@ -8,9 +8,9 @@ rate, 2,000 RPN proposals and 512 sampled boxes per image. The paper fine-tuned 
 person-keypoint model (its head-only phase only makes sense from such weights), so ``paper`` needs initial
 weights; none are shipped or downloaded here.
 
-``small`` trains every layer from the start on small images (short side 224 px) with AdamW, fewer proposals
-and sampled boxes: it makes a CPU run of a couple of minutes able to overfit a handful of images, which is
-what the tests check. It is not a recipe for a useful model.
+``small`` trains every layer from the start on small images (short side 128 px, long side at most 160) with
+AdamW, fewer proposals and sampled boxes: it lets a CPU run overfit a handful of images, which is what the
+tests check. It is not a recipe for a useful model.
 """
 
 from __future__ import annotations
@@ -124,10 +124,10 @@ PAPER = TrainingConfig(
 )
 
 SMALL = TrainingConfig(
-    iterations=160, batch_size=2, base_lr=3e-4, lr_steps=(130,), lr_gamma=0.1, head_only_until=0,
-    warmup_iterations=10, warmup_factor=0.1, optimizer="adamw", weight_decay=1e-4, grad_clip_norm=10.0,
-    lab_share=1.0, min_size_px=224, max_size_px=224, rpn_pre_nms_train=300, rpn_post_nms_train=100,
-    box_batch_per_image=32, checkpoint_every=50, log_every=1,
+    iterations=300, batch_size=2, base_lr=2e-4, lr_steps=(240,), lr_gamma=0.1, head_only_until=0,
+    warmup_iterations=20, warmup_factor=0.1, optimizer="adamw", weight_decay=1e-4, grad_clip_norm=10.0,
+    lab_share=1.0, min_size_px=128, max_size_px=160, rpn_pre_nms_train=300, rpn_post_nms_train=100,
+    box_batch_per_image=4, checkpoint_every=100, log_every=1,
 )
 
 PRESETS: dict[str, TrainingConfig] = {"paper": PAPER, "small": SMALL}
