@@ -5,8 +5,10 @@
 2. :func:`check_videos` reads every container before any work: same frame count and frame rate on all cameras,
    image sizes that fit the calibration;
 3. :func:`detect_videos` runs the detector on each camera (cameras in parallel threads where cores allow; the
-   decoders, MediaPipe and torch release the GIL), writes each finished camera to a part file in a work
-   folder, and assembles the parts. A rerun with the same work folder takes the finished cameras from their
+   decoders, MediaPipe and torch release the GIL), writes each finished camera's people to a part file in a
+   work folder, and chooses the subject across cameras
+   (:func:`~anatomocap.core.detection.association.associate_subject`: consistent with its 3D pose in the
+   previous frame). A rerun with the same work folder takes the finished cameras from their
    parts (checked against the video's SHA-256 and the detector) and redoes only the others; a camera that
    fails (truncated video, nobody in view) does not discard the other cameras' parts.
 
@@ -29,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from anatomocap.core.camera import Rig
-from anatomocap.core.detection.base import Detector, TargetTracker
+from anatomocap.core.detection.association import Candidates, associate_subject
+from anatomocap.core.detection.base import Detector
 from anatomocap.core.detections import Detections
 from anatomocap.core.errors import DetectionFailed, InvalidConfig, InvalidVideo, NoPersonDetected
 from anatomocap.io._files import atomic_path, file_sha256
@@ -174,53 +177,52 @@ def _part_path(work_dir: Path, camera: str) -> Path:
     return work_dir / f"{_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
 
 
-def _read_part(path: Path, video_sha256: str, detector: str) -> np.ndarray | None:
-    """The keypoints of a finished camera, if its part matches this video and detector."""
+def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The candidates of a finished camera, if its part matches this video and detector."""
     if not path.is_file():
         return None
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta_json"]))
-            keypoints = data["keypoints"]
+            keypoints, boxes = data["keypoints"], data["boxes_px"]
     except (OSError, ValueError, KeyError):
         return None
     if meta.get("video_sha256") != video_sha256 or meta.get("detector") != detector:
         return None
-    return keypoints
+    return keypoints, boxes
+
+
+#: People kept per frame and camera for the cross-camera choice of the subject (the best-scoring ones).
+MAX_PEOPLE = 5
 
 
 def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress: Progress | None = None,
-                  ) -> np.ndarray:
-    """Keypoints of one camera's video: (F, K, 3) float32 x_px, y_px, confidence; NaN x/y where not seen.
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The people in one camera's video, best first.
+
+    Returns:
+        (keypoints (F, P, K, 3) float32 x_px, y_px, confidence, boxes_px (F, P, 4)), P = :data:`MAX_PEOPLE`;
+        NaN where a keypoint is not seen and in the rows of people not there.
 
     Raises:
         InvalidVideo: the video is truncated.
         NoPersonDetected: nobody was found in any frame.
     """
     n_keypoints = len(detector.keypoint_names)
-    keypoints = np.full((info.frame_count, n_keypoints, 3), np.nan, np.float32)
+    keypoints = np.full((info.frame_count, MAX_PEOPLE, n_keypoints, 3), np.nan, np.float32)
     keypoints[..., 2] = 0.0
-    tracker = TargetTracker()
+    boxes = np.full((info.frame_count, MAX_PEOPLE, 4), np.nan, np.float32)
     for first, frames in read_frames(info, batch_size=detector.batch_size):
         for offset, people in enumerate(detector.detect(frames)):
-            choice = tracker.choose(people)
-            if choice is not None:
-                keypoints[first + offset] = people.keypoints[choice]
+            n = min(len(people.scores), MAX_PEOPLE)
+            keypoints[first + offset, :n] = people.keypoints[:n]
+            boxes[first + offset, :n] = people.boxes_px[:n]
         if progress is not None:
             progress(camera, first + len(frames), info.frame_count)
-    seen = np.isfinite(keypoints[..., 0]).any(axis=1)
-    if not seen.any():
+    if not np.isfinite(boxes[..., 0]).any():
         raise NoPersonDetected(f"camera {camera!r} ({info.path.name}): the detector found nobody in any of the "
                                f"{info.frame_count} frames", camera=camera, source=str(info.path))
-    return keypoints
-
-
-@dataclass(frozen=True)
-class CameraFailure:
-    """A camera whose detection failed, with the problem document of its error."""
-
-    camera: str
-    problem: dict
+    return keypoints, boxes
 
 
 def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_dir: str | os.PathLike, *,
@@ -237,7 +239,9 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
 
     Returns:
         Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, video checksums and codecs,
-        warnings, ``simulated: False``.
+        warnings, ``simulated: False``, per camera the share of frames with anyone detected
+        (``frames_with_people``) and with the subject chosen (``frames_with_subject``: a person inconsistent
+        with the other cameras is not taken).
 
     Raises:
         InvalidVideo: see :func:`check_videos` (nothing is detected then).
@@ -249,9 +253,9 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     work.mkdir(parents=True, exist_ok=True)
     label = spec.label()
     lock = threading.Lock()
-    done: dict[str, np.ndarray] = {}
+    done: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     checksums: dict[str, str] = {}
-    failures: list[CameraFailure] = []
+    failures: dict[str, dict] = {}
     names: list[tuple[str, ...]] = []
 
     def run(camera: str) -> None:
@@ -267,35 +271,41 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
         try:
             detector = spec.build()
             try:
-                keypoints = detect_camera(camera, info, detector, progress=progress)
+                found = detect_camera(camera, info, detector, progress=progress)
             finally:
                 detector.close()
         except (InvalidVideo, NoPersonDetected) as exc:
             with lock:
-                failures.append(CameraFailure(camera, exc.to_problem()))
+                failures[camera] = exc.to_problem()
             return
         with lock:
             names.append(detector.keypoint_names)
         meta = {"video_sha256": checksums[camera], "detector": label, "camera": camera,
                 "keypoint_names": list(detector.keypoint_names)}
         with atomic_path(part) as tmp, open(tmp, "wb") as handle:
-            np.savez(handle, keypoints=keypoints, meta_json=np.array(json.dumps(meta)))
-        done[camera] = keypoints
+            np.savez(handle, keypoints=found[0], boxes_px=found[1], meta_json=np.array(json.dumps(meta)))
+        done[camera] = found
 
     cameras = list(infos)
     with ThreadPoolExecutor(max_workers=max(1, min(workers, len(cameras)))) as pool:
         list(pool.map(run, cameras))
     if failures:
-        problems = {f.camera: f.problem for f in failures}
+        problems = dict(sorted(failures.items()))
         raise DetectionFailed(
             f"detection failed for camera(s) {sorted(problems)}: "
             + "; ".join(p["detail"] for p in problems.values())
             + f". The other cameras' results are kept in {work} and are not redone on a rerun.",
             failures=problems, finished=sorted(done))
     keypoint_names = names[0] if names else _part_keypoint_names(work, cameras[0])
-    keypoints = np.stack([done[camera] for camera in cameras])
+    candidates = Candidates(np.stack([done[camera][0] for camera in cameras]),
+                            np.stack([done[camera][1] for camera in cameras]))
+    keypoints = associate_subject(rig.subset(cameras), candidates)
     first = infos[cameras[0]]
+    found = np.isfinite(candidates.boxes_px[..., 0]).any(axis=2).mean(axis=1)
+    chosen = np.isfinite(keypoints[..., 0]).any(axis=2).mean(axis=1)
     metadata = {"detector": label, "simulated": False, "warnings": warnings,
+                "frames_with_people": dict(zip(cameras, found.round(4).tolist(), strict=True)),
+                "frames_with_subject": dict(zip(cameras, chosen.round(4).tolist(), strict=True)),
                 "videos": {camera: {"file": infos[camera].path.name, "sha256": checksums[camera],
                                     "codec": infos[camera].codec,
                                     "size_px": [infos[camera].width_px, infos[camera].height_px]}
