@@ -15,6 +15,7 @@ from anatomocap.api.routes import (
     audit,
     auth,
     calibrations,
+    datasets,
     detector_models,
     health,
     jobs,
@@ -41,7 +42,7 @@ API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
            results.router, audit.router, agents.router, agents.trial_router, review.router,
-           detector_models.router)
+           detector_models.router, datasets.router)
 
 
 def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAPI:

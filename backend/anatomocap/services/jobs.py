@@ -95,10 +95,13 @@ def pinned_detector_model(db: Session, trial: Trial, detector: str) -> dict[str,
 
 
 def stage_queue(job: Job, stage: str) -> str:
-    """The job's detection queue (``gpu`` unless the deployment says ``cpu``) for detection from video, else
-    ``cpu`` (uploaded detections are only checked; calibration)."""
+    """The job's detection queue (``gpu`` unless the deployment says ``cpu``) for detection from video, ``gpu``
+    for a training job (``services.datasets``), else ``cpu`` (uploaded detections are only checked;
+    calibration)."""
     if stage == "detect" and job.config["inputs"][DETECTIONS] is None:
         return job.config.get("detect", {}).get("queue", GPU_QUEUE)
+    if stage == "train":
+        return GPU_QUEUE
     return CPU_QUEUE
 
 

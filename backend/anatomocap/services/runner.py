@@ -15,7 +15,7 @@ from anatomocap.core.errors import AnatomocapError
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import Job
 from anatomocap.db.session import Database
-from anatomocap.services import calibration_jobs, jobs, processing
+from anatomocap.services import calibration_jobs, datasets, jobs, processing
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.storage import Storage
@@ -25,7 +25,8 @@ def execute_stage(database: Database, storage: Storage, job: Job, stage: str, to
                   progress: processing.Progress,
                   computed: Callable[[], None] = lambda: None) -> Dispatch | None:
     """Run ``stage`` of the job claimed by ``token`` and advance the job (see ``jobs.advance``); the
-    ``calibrate`` stage of a rig's calibration job is run by ``services.calibration_jobs``.
+    ``calibrate`` stage of a rig's calibration job is run by ``services.calibration_jobs``, the ``train`` stage
+    of a training job by ``services.datasets``.
 
     ``progress(fraction)`` follows the computation; ``computed()`` is called once the outputs are written,
     before they are committed (the worker stops its heartbeat there).
@@ -44,6 +45,9 @@ def execute_stage(database: Database, storage: Storage, job: Job, stage: str, to
             with database.sessions() as db:
                 calibration_jobs.record_calibration(db, storage, calibration_plan, output, job, token,
                                                     time.monotonic() - started, utcnow())
+        return None
+    if stage == datasets.STAGE:
+        datasets.run_training(database, storage, job, token, progress, computed)
         return None
     with database.sessions() as db:
         plan = processing.plan_stage(db, job, stage)

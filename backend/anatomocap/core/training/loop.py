@@ -155,8 +155,8 @@ def train(model: KeypointRCNN, lab: ImageSource, wild: ImageSource | None, confi
             targets.append({k: v.to(device) for k, v in target(record).items()})
         losses = model(images, targets)
         loss = sum(losses.values())
-        if not math.isfinite(float(loss)):
-            raise InvalidConfig(f"the loss became {float(loss)} at iteration {iteration}: lower the learning "
+        if not math.isfinite(float(loss.detach())):
+            raise InvalidConfig(f"the loss became {float(loss.detach())} at iteration {iteration}: lower the learning "
                                 f"rate", field="base_lr", iteration=iteration)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -166,8 +166,8 @@ def train(model: KeypointRCNN, lab: ImageSource, wild: ImageSource | None, confi
         done = iteration + 1
         outcome.iteration = done
         if done % config.log_every == 0 or done == end:
-            record = {"iteration": done, "lr": rate, "head_only": bool(phase), "loss": float(loss),
-                      **{name: float(value) for name, value in losses.items()},
+            record = {"iteration": done, "lr": rate, "head_only": bool(phase), "loss": float(loss.detach()),
+                      **{name: float(value.detach()) for name, value in losses.items()},
                       "seconds": round(time.monotonic() - began, 3)}
             outcome.records.append(record)
             if on_record is not None:
