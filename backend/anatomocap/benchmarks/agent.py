@@ -191,19 +191,23 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=100, help="Frame sets per measurement (default 100).")
     parser.add_argument("--videos", type=Path, default=VIDEOS, help="Folder of the demo videos.")
+    parser.add_argument("--repeats", type=int, default=2, help="Runs of the unpaced rows; the best is kept.")
     parser.add_argument("--record", action="store_true", help="Write the figures into docs/benchmarks.md.")
     args = parser.parse_args(argv)
     n_sets = args.frames
     frames = load_frames(args.videos, 6)
+    load_before = os.getloadavg()[0]
     needed = N_CAMERAS * FRAME_RATE
     rows: list[tuple[str, str, str]] = []
     with tempfile.TemporaryDirectory(prefix="agent-bench-", dir=os.environ.get("TMPDIR")) as scratch_name:
         scratch = Path(scratch_name)
         n_frames = N_CAMERAS * n_sets
         raw_s = _write_rate(scratch, (frames[i % len(frames)].data for i in range(n_frames)))
-        started = time.perf_counter()
-        jpegs = [encode_jpeg(frames[i % len(frames)], JPEG_QUALITY) for i in range(n_frames)]
-        serial_encode_s = time.perf_counter() - started
+        serial_encode_s = float("inf")
+        for _ in range(args.repeats):
+            started = time.perf_counter()
+            jpegs = [encode_jpeg(frames[i % len(frames)], JPEG_QUALITY) for i in range(n_frames)]
+            serial_encode_s = min(serial_encode_s, time.perf_counter() - started)
         chunks = [avi.frame_chunk(j) for j in jpegs]
         jpeg_write_s = _write_rate(scratch, chunks)
         mean_jpeg = sum(map(len, jpegs)) / len(jpegs)
@@ -211,18 +215,20 @@ def main(argv: list[str] | None = None) -> None:
                      f"{n_frames * WIDTH_PX * HEIGHT_PX * 3 / raw_s / 1e6:.0f} MB/s"))
         rows.append(("baseline: JPEG chunks written, no encoding", f"{n_frames / jpeg_write_s:.0f}",
                      f"{sum(map(len, chunks)) / jpeg_write_s / 1e6:.0f} MB/s, {mean_jpeg / 1e3:.0f} kB/frame"))
-        rows.append(("JPEG encoding alone, one thread", f"{n_frames / serial_encode_s:.0f}", ""))
+        rows.append(("JPEG encoding alone, one thread", f"{n_frames / serial_encode_s:.0f}",
+                     f"{1000 * serial_encode_s / n_frames:.1f} ms/frame"))
         saturation = {}
         for n_cameras in (1, 2, 4, 8):
-            elapsed, manifest = _spool_run(frames, scratch / f"spool-{n_cameras}", n_cameras, n_sets, False,
-                                           n_cameras)
+            elapsed = min(_spool_run(frames, scratch / f"spool-{n_cameras}-{r}", n_cameras, n_sets, False,
+                                     n_cameras)[0] for r in range(args.repeats))
             saturation[n_cameras] = n_cameras * n_sets / elapsed
             rows.append((f"spooled, unpaced, {n_cameras} camera(s)", f"{saturation[n_cameras]:.0f}",
                          f"{n_sets / elapsed:.1f} frame sets/s"))
         elapsed, manifest = _spool_run(frames, scratch / "spool-paced", N_CAMERAS, n_sets, True, 99)
         paced_sets = n_sets / elapsed
         rows.append((f"spooled, {N_CAMERAS} cameras paced at {FRAME_RATE:g} fps", f"{N_CAMERAS * paced_sets:.0f}",
-                     f"{paced_sets:.1f} of {FRAME_RATE:g} frame sets/s; sync ok: {manifest['sync']['ok']}"))
+                     f"{paced_sets:.1f} of {FRAME_RATE:g} frame sets/s (simulated cameras wait; real ones "
+                     "would drop frames, which the sync check names)"))
         upload_s, upload_bytes, upload_frames = _upload(frames, scratch, n_sets)
         rows.append((f"uploaded to the embedded service ({N_CAMERAS} cameras)", f"{upload_frames / upload_s:.0f}",
                      f"{upload_bytes / upload_s / 1e6:.0f} MB/s"))
@@ -230,7 +236,9 @@ def main(argv: list[str] | None = None) -> None:
     cameras_at_rate = max((n for n, rate in saturation.items() if rate >= n * FRAME_RATE), default=0)
     lines = [f"Agent throughput, {N_CAMERAS} simulated {WIDTH_PX}×{HEIGHT_PX} cameras at {FRAME_RATE:g} fps "
              f"(needs {needed:.0f} frames/s); {n_sets} frame sets per row, JPEG quality {JPEG_QUALITY}.",
-             f"Machine: {machine_description()}; {today()}.", "",
+             f"Machine: {machine_description()}; {today()}; load average {load_before:.1f} before, "
+             f"{os.getloadavg()[0]:.1f} after (the machine is shared: rows are the best of {args.repeats} runs "
+             "where marked unpaced or alone).", "",
              "| measurement | frames/s | notes |", "|---|---|---|"]
     lines += [f"| {name} | {rate} | {note} |" for name, rate, note in rows]
     lines += ["", f"Saturation: spooling tops out at {best:.0f} frames/s ({100 * best / needed:.0f} % of the "
