@@ -338,3 +338,44 @@ def detect_files(calibration_path: str | os.PathLike, videos: Sequence[str | os.
             part.unlink()
         work.rmdir()
     return detections
+
+
+def simulate_detections(calibration_path: str | os.PathLike, recording: str | os.PathLike, output_path: str |
+                        os.PathLike, *, frame_rate: float = 50.0, seed: int = 0,
+                        corruption: str = "default") -> Detections:
+    """The simulator backend: a marker-based recording (or ``procedural``) projected into the calibration's
+    cameras at each video frame's mid-exposure and corrupted like a detector (``core.synthetic``), written as
+    the detections contract with ``simulated: True`` in its metadata (every later file says SIMULATED).
+
+    Raises:
+        InvalidTrajectories, UnknownMarkers: a recording that cannot be read or has no RRIS40 marker.
+    """
+    from anatomocap.core.synthetic.corruption import CorruptionModel
+    from anatomocap.core.synthetic.scene import simulate_scene
+    from anatomocap.io.calibration import read_calibration
+    from anatomocap.pipeline import source_trajectories
+
+    rig = read_calibration(calibration_path)
+    truth = source_trajectories(recording, seed=seed)
+    scene = simulate_scene(truth, rig, CorruptionModel.preset(corruption), np.random.default_rng(seed),
+                           frame_rate=frame_rate)
+    detections = scene.detections
+    metadata = {**detections.metadata, "detector": f"simulated:{Path(str(recording)).name}"}
+    detections = Detections(detections.keypoints, detections.camera_names, detections.keypoint_names,
+                            detections.frame_rate, metadata)
+    write_detections(detections, output_path)
+    return detections
+
+
+def openpose_detections(calibration_path: str | os.PathLike, folders: Sequence[str | os.PathLike],
+                        output_path: str | os.PathLike, *, frame_rate: float, layout: str = "BODY_25B",
+                        ) -> Detections:
+    """Detections produced elsewhere: one OpenPose JSON folder per camera (``cam01_json``, …), matched to the
+    calibration's cameras like videos, written as the detections contract."""
+    from anatomocap.io.calibration import read_calibration
+    from anatomocap.io.openpose_json import read_openpose_folders
+
+    rig = read_calibration(calibration_path)
+    detections = read_openpose_folders(match_videos(folders, rig), frame_rate, layout)
+    write_detections(detections, output_path)
+    return detections

@@ -44,31 +44,54 @@ def default_workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
-Detector = Annotated[str, typer.Option("--detector", help="mediapipe (bundled) or rcnn:PATH (a Keypoint R-CNN "
-                                                          "checkpoint, optionally rcnn:PATH@SHA256)")]
+Detector = Annotated[str, typer.Option("--detector", help="mediapipe (bundled), rcnn:PATH (a Keypoint R-CNN "
+                                                          "checkpoint, optionally rcnn:PATH@SHA256) or, for "
+                                                          "detect, simulated:RECORDING")]
 Device = Annotated[str, typer.Option("--device", help="cpu or cuda[:N] (the anatomical model)")]
 Workers = Annotated[int | None, typer.Option("--workers", help="cameras at once (default: cores, at most 4)")]
 
 
 def detect(
-    videos: Annotated[list[Path], typer.Argument(help="one video per camera, named like the calibration's cameras")],
-    calibration: Annotated[Path, typer.Option("--calibration", help="calibration .toml or .qca.txt")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="detections .npz")],
+    sources: Annotated[list[Path] | None, typer.Argument(
+        help="one video per camera, named like the calibration's cameras (or OpenPose JSON folders "
+             "cam01_json, …); none with --detector simulated:…")] = None,
+    calibration: Annotated[Path, typer.Option("--calibration", help="calibration .toml or .qca.txt")] = ...,
+    output: Annotated[Path, typer.Option("-o", "--output", help="detections .npz")] = ...,
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
     work_dir: Annotated[Path | None, typer.Option("--work-dir", help="keep finished cameras here (a rerun resumes; "
                                                   "default: OUTPUT.parts, removed when done)")] = None,
+    frame_rate: Annotated[float | None, typer.Option("--frame-rate", help="frames per second of OpenPose JSON "
+                                                     "folders or of a simulation (default 50)")] = None,
+    layout: Annotated[str, typer.Option("--layout", help="OpenPose body layout of JSON folders")] = "BODY_25B",
 ) -> None:
-    """2D keypoints with confidences from each camera's video, written as the detections .npz contract."""
-    from anatomocap.detect import detect_files, parse_detector
+    """2D keypoints with confidences for each camera, written as the detections .npz contract: detected in
+    videos (mediapipe, rcnn:PATH), read from OpenPose JSON folders, or simulated from a recording
+    (simulated:RECORDING — projected ground truth with detector-like errors, labelled SIMULATED)."""
+    from anatomocap.detect import detect_files, openpose_detections, parse_detector, simulate_detections
 
-    progress = CameraProgress([v.stem for v in videos])
-    try:
-        detections = detect_files(calibration, videos, parse_detector(detector, device=device), output,
-                                  work_dir=work_dir, workers=workers or default_workers(), progress=progress)
-    finally:
-        progress.close()
+    sources = sources or []
+    if detector.startswith("simulated:"):
+        if sources:
+            raise InvalidConfig("the simulator needs no videos: it projects the recording into the calibration's "
+                                "cameras", field="sources")
+        detections = simulate_detections(calibration, detector.split(":", 1)[1], output,
+                                         frame_rate=frame_rate or 50.0)
+        typer.echo("SIMULATED detections: a recording projected into the calibration's cameras, not video.")
+    elif sources and all(source.is_dir() for source in sources):
+        if frame_rate is None:
+            raise InvalidConfig("OpenPose JSON folders carry no frame rate: give --frame-rate", field="frame_rate")
+        detections = openpose_detections(calibration, sources, output, frame_rate=frame_rate, layout=layout)
+    else:
+        if not sources:
+            raise InvalidVideo("no videos given: one video per camera, named like the calibration's cameras")
+        progress = CameraProgress([v.stem for v in sources])
+        try:
+            detections = detect_files(calibration, sources, parse_detector(detector, device=device), output,
+                                      work_dir=work_dir, workers=workers or default_workers(), progress=progress)
+        finally:
+            progress.close()
     _report_detections(output, detections)
 
 

@@ -53,3 +53,34 @@ def test_detect_names_the_unknown_camera(shared_data, tmp_path):
     assert result.returncode == 2
     assert "error [invalid-video]: side_view.mp4: no camera of the calibration" in result.stderr
     assert not (tmp_path / "d.npz").exists()
+
+
+def test_detect_reads_openpose_json_folders(shared_data, tmp_path):
+    import zipfile
+
+    demo = shared_data / "video" / "pose2sim-demo"
+    with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
+        archive.extractall(tmp_path)
+    folders = sorted(tmp_path.glob("cam0*_json"))
+    calibration = demo / "calibration" / "Calib_qualisys.toml"
+    refused = anatomocap("detect", *folders, "--calibration", calibration, "-o", tmp_path / "d.npz")
+    assert refused.returncode == 2 and "give --frame-rate" in refused.stderr
+    result = anatomocap("detect", *folders, "--calibration", calibration, "-o", tmp_path / "d.npz",
+                        "--frame-rate", "60")
+    assert result.returncode == 0, result.stderr
+    detections = read_detections(tmp_path / "d.npz")
+    assert detections.camera_names == ("cam_01", "cam_02", "cam_03", "cam_04")
+    assert detections.keypoints.shape == (4, 100, 25, 3) and detections.frame_rate == 60
+    assert detections.metadata["detector"] == "openpose-json:BODY_25B"
+
+
+def test_detect_simulates_a_recording_in_the_calibrations_cameras(shared_data, tmp_path):
+    calibration = shared_data / "video" / "pose2sim-demo" / "calibration" / "Calib_qualisys.toml"
+    result = anatomocap("detect", "--calibration", calibration, "--detector",
+                        f"simulated:{shared_data / 'mocap' / 'rris-walking.tsv'}", "-o", tmp_path / "d.npz")
+    assert result.returncode == 0, result.stderr
+    assert "SIMULATED" in result.stdout
+    detections = read_detections(tmp_path / "d.npz")
+    assert detections.metadata["simulated"] is True and detections.frame_rate == 50
+    assert detections.camera_names == ("cam_01", "cam_02", "cam_03", "cam_04")
+    assert np.isfinite(detections.keypoints[..., 0]).any()
