@@ -15,6 +15,7 @@ Figures, each against a baseline measured in the same run:
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -89,11 +90,13 @@ def run(record: bool, rcnn_frames: int) -> str:
                     f"{mediapipe:.1f} | {rcnn:.2f} |")
         print(rows[-1], flush=True)
     trial = {workers: whole_trial_s(calibration, videos, workers) for workers in (1, 2)}
+    load = os.getloadavg()[0]
     lines = [
         "## Detection (pose2sim demo: 4 real cameras × 100 frames, 60 fps)",
         "",
-        f"`anatomocap bench detection --record` on {machine_description()}, {today()}; torch threads 2; no GPU "
-        "was available to this session, so there is no GPU figure yet.",
+        f"`anatomocap bench detection --record` on {machine_description()}, {today()}; torch threads 2; load "
+        f"average {load:.1f} at the end of the run (other work shares these cores); no GPU was available to "
+        "this session, so there is no GPU figure yet.",
         "",
         "Frames per second per camera, decoding included (decoding alone is the same-run baseline). Keypoint "
         f"R-CNN: 67 keypoints, random weights (none are shipped), one box per frame, {rcnn_frames} frames, "

@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -409,8 +410,8 @@ def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                         "warnings": detections.metadata["warnings"]})]
 
 
-#: Cameras a worker detects at once.
-DETECT_WORKERS = 2
+#: Cameras a worker detects at once: one per core, at most 4.
+DETECT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 
 
 def markers_json_text(markers: Trajectories, *, ray_count: np.ndarray | None = None,
