@@ -80,7 +80,15 @@ def record(
         raise AgentError("give --trial (an existing trial) or --session (to create one)",
                          problem_type="trial-required")
     agent = CaptureAgent(load_settings(config), log=_log)
-    previous = (signal.signal(signal.SIGINT, lambda _s, _f: agent.stop_recording()),
+
+    def interrupt(_signum, _frame) -> None:
+        """Ctrl-C stops the recording (which is then delivered); otherwise it stops the agent."""
+        if agent.recording:
+            agent.stop_recording()
+        else:
+            agent.shutdown.set()
+
+    previous = (signal.signal(signal.SIGINT, interrupt),
                 signal.signal(signal.SIGTERM, lambda _s, _f: (agent.stop_recording(), agent.shutdown.set())))
     try:
         agent.connect()

@@ -19,7 +19,7 @@ from typing import Any
 import httpx
 
 from anatomocap.agent.client import ServiceClient
-from anatomocap.agent.errors import AgentError, ServerRefused
+from anatomocap.agent.errors import AgentError, ServerRefused, Stopped
 from anatomocap.agent.spool import CONTENT_TYPE, MANIFEST, Spool, read_json, read_parts, video_parts, write_json
 
 #: Whole-video resends after a checksum mismatch before giving up.
@@ -64,7 +64,7 @@ def upload_video(client: ServiceClient, folder: Path, manifest: dict[str, Any], 
                 delay = min(client.settings.retry_max_s, client.settings.retry_initial_s * 2 ** (attempt - 1))
                 client.on_wait(attempt, delay, f"chunk at byte {offset} of {camera} failed ({exc})")
                 if client.stop.wait(delay):
-                    raise AgentError("stopped during the upload", problem_type="stopped") from None
+                    raise Stopped(f"stopped during the upload of trial {trial_id} {camera}") from None
                 offset = client.upload_offset(trial_id, camera, video["upload_id"])
                 if offset is None:
                     break

@@ -106,8 +106,13 @@ class CaptureAgent:
             raise
         return sources
 
-    def record(self, trial_id: int, *, process: bool, max_frames: int | None = None) -> dict[str, Any]:
-        """Record into the trial now (in this thread) until stopped; returns the stopped manifest."""
+    @property
+    def recording(self) -> bool:
+        with self._lock:
+            return self._recording_active
+
+    def check_can_record(self, trial_id: int) -> None:
+        """Raise ``AgentError`` ``spool-full`` or ``trial-already-recorded`` if a recording cannot start."""
         limit = START_LIMIT_FRACTION * self.settings.spool_max_bytes
         if self.spool.used_bytes() >= limit:
             raise AgentError(f"the spool holds {self.spool.used_bytes()} of its {self.settings.spool_max_bytes} "
@@ -115,6 +120,10 @@ class CaptureAgent:
         if self.spool.trial_dir(trial_id).exists():
             raise AgentError(f"the spool already holds a recording of trial {trial_id}",
                              problem_type="trial-already-recorded", trial_id=trial_id)
+
+    def record(self, trial_id: int, *, process: bool, max_frames: int | None = None) -> dict[str, Any]:
+        """Record into the trial now (in this thread) until stopped; returns the stopped manifest."""
+        self.check_can_record(trial_id)
         t0_s = time.time()
         sources = self.open_sources(t0_s)
         self._recording_stop.clear()
@@ -233,9 +242,10 @@ class CaptureAgent:
         if self._recorder is not None and self._recorder.is_alive():
             return "failed", f"already recording trial {self._state['trial_id']}", {"type": "already-recording"}
         try:
+            self.check_can_record(trial_id)
             for source in self.open_sources(time.time()):  # the cameras are checked now, to answer
                 source.close()
-        except CameraUnavailable as exc:
+        except AgentError as exc:
             self._set(f"cannot start trial {trial_id}: {exc.detail}", status="error")
             return "failed", exc.detail, exc.to_problem()
 
