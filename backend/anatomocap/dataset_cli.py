@@ -43,6 +43,8 @@ def build_dataset(
     inpainting: Annotated[str, typer.Option(help="OpenCV inpainting: telea or ns")] = "telea",
     simulated: Annotated[bool, typer.Option(help="the videos are SIMULATED renderings (recorded in the "
                                                  "dataset)")] = False,
+    people_detector: Annotated[str | None, typer.Option(help="blur other people found by rcnn:PATH (a Keypoint "
+                                                             "R-CNN checkpoint); none by default")] = None,
 ) -> None:
     """Labels at mid-exposure, markers removed by inpainting, silhouette boxes; COCO with 67 keypoints."""
     from dataclasses import replace
@@ -51,7 +53,7 @@ def build_dataset(
     from anatomocap.core.dataset.labels import LabelConfig, VideoTiming
     from anatomocap.core.dataset.removal import MarkerMaskConfig
     from anatomocap.io.video import probe_video
-    from anatomocap.training_files import TrialFiles, build_dataset_files
+    from anatomocap.training_files import TrialFiles, build_dataset_files, people_boxes_from
 
     if not videos:
         raise InvalidConfig("give one video per camera", field="videos")
@@ -66,7 +68,8 @@ def build_dataset(
                            inpainting=inpainting, frame_step=frame_step, min_keypoints=min_keypoints)
     files = TrialFiles(name=trial, calibration=calibration, mocap=mocap, videos=tuple(videos), timing=timing,
                        marker_set=marker_set, simulated=simulated)
-    info = build_dataset_files(output, [files], config)
+    people = people_boxes_from(people_detector) if people_detector is not None else None
+    info = build_dataset_files(output, [files], config, people_boxes=people)
     for entry in info["trials"]:
         typer.echo(f"{entry['name']}: {entry['samples']} images from {entry['frames']} frames × "
                    f"{len(entry['cameras'])} cameras (marker set {entry['marker_set']})")

@@ -56,6 +56,27 @@ class TrialFiles:
     simulated: bool = False
 
 
+def people_boxes_from(detector: str, *, min_score: float = 0.5, device: str = "cpu") -> PeopleBoxes:
+    """A person detector for blurring other people: ``rcnn:PATH`` (a Keypoint R-CNN checkpoint, see
+    :func:`anatomocap.detect.parse_detector`); every box scoring at least ``min_score``.
+
+    Raises:
+        InvalidConfig: another detector (MediaPipe's pose model finds one person only).
+        InvalidCheckpoint: see :func:`anatomocap.detect.parse_detector`.
+    """
+    from anatomocap.detect import parse_detector
+
+    if not detector.startswith("rcnn:"):
+        raise InvalidConfig(f"people detector {detector!r}: use rcnn:PATH (a Keypoint R-CNN checkpoint); MediaPipe "
+                            "finds a single person", field="people_detector")
+    model = parse_detector(detector, device=device).build()
+
+    def boxes(frames: Sequence[np.ndarray]) -> list[np.ndarray]:
+        return [people.boxes_px[people.scores >= min_score] for people in model.detect(frames)]
+
+    return boxes
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", name).strip("-.") or "x"
 

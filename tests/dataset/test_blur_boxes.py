@@ -7,9 +7,11 @@ import numpy as np
 
 from anatomocap.core.dataset.blur import BlurConfig, blur_others, box_weight
 from anatomocap.core.dataset.boxes import BoxConfig, silhouette_box, sphere_points
-from anatomocap.core.dataset.labels import keypoints67_world, project_keypoints
+from anatomocap.core.dataset.build import DatasetConfig, prepare_frame
+from anatomocap.core.dataset.labels import VideoTiming, keypoints67_world, label_session, project_keypoints
+from anatomocap.core.dataset.removal import markers_mask
 from anatomocap.core.markerset import KEYPOINTS67
-from tests.dataset.scenes import rig_for, walking
+from tests.dataset.scenes import render_views, rig_for, walking
 
 
 def _noise(height: int = 120, width: int = 200) -> np.ndarray:
@@ -59,3 +61,28 @@ def test_silhouette_box_covers_markers_and_the_reach_of_hands_head_and_feet(shar
             assert (box[2] - box[0]) * (box[3] - box[1]) > 1.1 * area_markers
     assert np.allclose(np.linalg.norm(sphere_points(64), axis=1), 1.0)
     assert silhouette_box(rig.cameras[0], np.full((67, 3), np.nan), BoxConfig()) is None
+
+
+def test_prepare_frame_blurs_other_people_but_not_the_subject(shared_data):
+    markers, physical = walking(shared_data)
+    frame = 300
+    rig = rig_for(markers, [frame], size_px=(480, 300), focal_px=400.0, margin_px=60)
+    camera = rig.cameras[0]
+    labels = label_session(markers, rig, VideoTiming(0.005, time_offset_s=float(markers.time_s[frame])), 1)
+    image = render_views(camera, markers, physical, [frame])[0]
+    image[:, :] = np.clip(image.astype(int) + np.random.default_rng(1).integers(-40, 40, image.shape), 0,
+                          255).astype(np.uint8)                       # texture that a blur visibly changes
+    pixels, depth = project_keypoints(physical.points[frame][None], camera)
+    subject = silhouette_box(camera, labels.points_world.points[0])
+    bystander = np.array([2.0, 2.0, subject[0] - 5, 120.0])           # someone at the left edge
+    people = np.array([subject + np.array([-3, -3, 3, 3]), bystander])  # the detector also finds the subject
+    cleaned, annotation = prepare_frame(image, camera, labels.view(camera.name), 0, labels.points_world.points[0],
+                                        pixels[0], depth[0], DatasetConfig(), people_boxes_px=people)
+    np.testing.assert_array_equal(annotation.box_px, subject)
+    x1, y1, x2, y2 = (int(v) for v in subject)
+    inside = np.zeros(image.shape[:2], bool)
+    inside[int(np.ceil(y1)):y2, int(np.ceil(x1)):x2] = True
+    mask = markers_mask(camera, pixels[0], depth[0]) > 0
+    assert np.array_equal(cleaned[inside & ~mask], image[inside & ~mask])        # subject: only markers removed
+    left = cleaned[20:100, 15:int(bystander[2]) - 15].astype(float)
+    assert left.std() < 0.6 * image[20:100, 15:int(bystander[2]) - 15].astype(float).std()

@@ -79,6 +79,7 @@ def test_bad_input_is_a_clear_error_and_nothing_is_written(trial, tmp_path):
     _fails(args + ["--marker-set", "vicon-unknown"], "unknown-markers", output, "vicon-unknown")
     _fails(args + ["--require", "RASIS,RCAP,LHMC2"], "invalid-dataset", output, "RCAP")
     _fails(args + ["--time-offset-s", "100"], "invalid-dataset", output, "lies within the mocap")
+    _fails(args + ["--people-detector", "mediapipe"], "invalid-config", output, "rcnn:PATH")
     short = tmp_path / "short"
     short.mkdir()
     cap = cv2.VideoCapture(str(trial.videos[1]))

@@ -124,7 +124,7 @@ PAPER = TrainingConfig(
 )
 
 SMALL = TrainingConfig(
-    iterations=300, batch_size=2, base_lr=2e-4, lr_steps=(240,), lr_gamma=0.1, head_only_until=0,
+    iterations=200, batch_size=2, base_lr=4e-4, lr_steps=(160,), lr_gamma=0.1, head_only_until=0,
     warmup_iterations=20, warmup_factor=0.1, optimizer="adamw", weight_decay=1e-4, grad_clip_norm=10.0,
     lab_share=1.0, min_size_px=128, max_size_px=160, rpn_pre_nms_train=300, rpn_post_nms_train=100,
     box_batch_per_image=4, checkpoint_every=100, log_every=1,
