@@ -9,28 +9,15 @@ import zipfile
 import numpy as np
 import pytest
 
-from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES, joint_centres_from
+from anatomocap.benchmarks.detection import bone_lengths, joint_agreement_mm, reference_joints_world
+from anatomocap.core.joint_centres import joint_centres_from
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.triangulation import PRESETS
 from anatomocap.detect import detect_files, match_videos, parse_detector
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.openpose_json import read_openpose_folders
-from anatomocap.io.trc import read_trc
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
-
-#: Our joint centre → the reference's BODY_25B joint.
-REFERENCE_NAMES = {"RHJC": "RHip", "LHJC": "LHip", "RKJC": "RKnee", "LKJC": "LKnee", "RAJC": "RAnkle",
-                   "LAJC": "LAnkle", "RSJC": "RShoulder", "LSJC": "LShoulder", "REJC": "RElbow", "LEJC": "LElbow",
-                   "RWJC": "RWrist", "LWJC": "LWrist"}
-BONES = {"thigh": ("HJC", "KJC"), "shank": ("KJC", "AJC"), "upper arm": ("SJC", "EJC"), "forearm": ("EJC", "WJC")}
-
-
-def reference_world(demo, names):
-    """The reference's joints in the calibration's world frame (F, N, 3) metres."""
-    ref = read_trc(demo / "reference" / "pose2sim-body25b-triangulated.trc")
-    return ref.select(names).points[..., [2, 0, 1]]
-
 
 @pytest.fixture(scope="module")
 def processed(demo_calibration, demo_videos, tmp_path_factory):
@@ -60,25 +47,20 @@ def test_joint_centres_agree_with_the_peers_triangulation(demo, processed):
     complete = np.isfinite(centres.points).all(axis=(1, 2))
     assert complete.mean() >= 0.95
     assert centres.metadata["joint_centres"]["source"] == "wild-keypoints"
-    reference = reference_world(demo, [REFERENCE_NAMES[n] for n in JOINT_CENTRE_NAMES])
-    distance_mm = np.linalg.norm(centres.points - reference, axis=2) * 1000
-    medians = dict(zip(JOINT_CENTRE_NAMES, np.nanmedian(distance_mm, axis=0).round(1), strict=True))
-    print("median distance to the reference per joint (mm):", medians)
+    medians = joint_agreement_mm(centres, demo / "reference" / "pose2sim-body25b-triangulated.trc")
+    print("median distance to the reference per joint (mm):", {k: round(v) for k, v in medians.items()})
     # Measured 2026-12-12: 23-94 mm per joint, 45 mm over all (hips differ most: MediaPipe's and BODY_25B's
     # hip keypoints are different definitions).
-    assert np.nanmedian(distance_mm) < 50
+    assert medians.pop("all") < 50
     assert max(medians.values()) < 100
 
 
 def test_bone_lengths_are_steady(processed):
     _, _, centres = processed
-    for bone, (a, b) in BONES.items():
-        for side in "RL":
-            length = np.linalg.norm(centres.marker(side + a) - centres.marker(side + b), axis=1)
-            cv = np.nanstd(length) / np.nanmean(length)
-            print(f"{side} {bone}: mean {np.nanmean(length):.3f} m, CV {cv:.1%}")
-            assert 0.15 < np.nanmean(length) < 0.6
-            assert cv < 0.10, (side, bone, cv)
+    for bone, (mean_m, cv) in bone_lengths(centres).items():
+        print(f"{bone}: mean {mean_m:.3f} m, CV {cv:.1%}")
+        assert 0.15 < mean_m < 0.6
+        assert cv < 0.10, (bone, cv)
 
 
 def test_openpose_json_of_the_peer_triangulates_to_the_peers_result(demo, demo_calibration, tmp_path):
@@ -92,6 +74,7 @@ def test_openpose_json_of_the_peer_triangulates_to_the_peers_result(demo, demo_c
     assert detections.keypoints.shape == (4, 100, 25, 3)
     markers = reconstruct(rig, detections, "weighted", PRESETS["paper"]).markers
     ours = markers.select(["right_ankle", "left_heel", "left_wrist"]).points
-    reference = reference_world(demo, ["RAnkle", "LHeel", "LWrist"])
+    reference = reference_joints_world(demo / "reference" / "pose2sim-body25b-triangulated.trc",
+                                       ["RAnkle", "LHeel", "LWrist"])
     median_mm = np.nanmedian(np.linalg.norm(ours - reference, axis=2), axis=0) * 1000
     assert (median_mm < 5).all(), median_mm

@@ -9,7 +9,8 @@ Figures, each against a baseline measured in the same run:
   weights are shipped, so the model has random weights; to cost what a trained model costs on a frame
   with one person, its keypoint head is limited to one box per frame (``detections_per_img = 1``);
 - the whole trial (4 cameras → detections → strategic triangulation → joint centres) with 1 and with 2
-  cameras at a time.
+  cameras at a time, and what it gives: joint centres against the peer's triangulation of another detector,
+  bone-length steadiness.
 """
 
 from __future__ import annotations
@@ -21,14 +22,18 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn
 from anatomocap.core.detection.rcnn_detector import KeypointRcnnDetector
+from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import KEYPOINTS67
+from anatomocap.core.trajectories import Trajectories
 from anatomocap.detect import DetectorSpec, detect_camera, detect_files
+from anatomocap.io.trc import read_trc
 from anatomocap.io.video import probe_video, read_frames
 from anatomocap.pipeline import joint_centres_files, triangulate_files
 
@@ -63,16 +68,48 @@ def rcnn_detector() -> KeypointRcnnDetector:
     return KeypointRcnnDetector(model.eval(), KEYPOINTS67, name="keypoint-rcnn:random-weights")
 
 
-def whole_trial_s(calibration: Path, videos: list[Path], workers: int) -> tuple[float, float]:
-    """(detection seconds, total seconds) of detect → triangulate → joint centres on the demo trial."""
+#: Our joint centre → the peer's BODY_25B joint in ``reference/pose2sim-body25b-triangulated.trc``.
+REFERENCE_JOINTS = {"RHJC": "RHip", "LHJC": "LHip", "RKJC": "RKnee", "LKJC": "LKnee", "RAJC": "RAnkle",
+                    "LAJC": "LAnkle", "RSJC": "RShoulder", "LSJC": "LShoulder", "REJC": "RElbow", "LEJC": "LElbow",
+                    "RWJC": "RWrist", "LWJC": "LWrist"}
+#: Bones whose length should not change: (proximal, distal) joint-centre suffixes.
+BONES = {"thigh": ("HJC", "KJC"), "shank": ("KJC", "AJC"), "upper arm": ("SJC", "EJC"), "forearm": ("EJC", "WJC")}
+
+
+def reference_joints_world(reference_trc: Path, names: list[str]) -> np.ndarray:
+    """The peer's joints (F, N, 3) in the calibration's world frame, metres (its TRC is written Y-up:
+    TRC (X, Y, Z) = world (Y, Z, X))."""
+    return read_trc(reference_trc).select(names).points[..., [2, 0, 1]]
+
+
+def joint_agreement_mm(centres: Trajectories, reference_trc: Path) -> dict[str, float]:
+    """Median distance (mm) of each of our joint centres to the peer's joint, and ``"all"`` pooled."""
+    reference = reference_joints_world(reference_trc, [REFERENCE_JOINTS[n] for n in JOINT_CENTRE_NAMES])
+    distance_mm = np.linalg.norm(centres.select(JOINT_CENTRE_NAMES).points - reference, axis=2) * 1000
+    medians = {name: float(np.nanmedian(distance_mm[:, k])) for k, name in enumerate(JOINT_CENTRE_NAMES)}
+    return {**medians, "all": float(np.nanmedian(distance_mm))}
+
+
+def bone_lengths(centres: Trajectories) -> dict[str, tuple[float, float]]:
+    """{"R thigh": (mean length m, coefficient of variation), …} over the frames where both ends exist."""
+    out = {}
+    for bone, (a, b) in BONES.items():
+        for side in "RL":
+            length = np.linalg.norm(centres.marker(side + a) - centres.marker(side + b), axis=1)
+            out[f"{side} {bone}"] = (float(np.nanmean(length)), float(np.nanstd(length) / np.nanmean(length)))
+    return out
+
+
+def whole_trial(calibration: Path, videos: list[Path], workers: int) -> tuple[float, float, Trajectories]:
+    """(detection seconds, total seconds, joint centres) of detect → triangulate → joint centres."""
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
         started = time.perf_counter()
         detect_files(calibration, videos, DetectorSpec("mediapipe"), out / "d.npz", workers=workers)
         detected = time.perf_counter() - started
         triangulate_files(calibration, out / "d.npz", out / "m.trc")
-        joint_centres_files(out / "m.trc", out / "jc.trc")
-        return detected, time.perf_counter() - started
+        centres = joint_centres_files(out / "m.trc", out / "jc.trc")
+        return detected, time.perf_counter() - started, centres
 
 
 def run(record: bool, rcnn_frames: int) -> str:
@@ -89,8 +126,12 @@ def run(record: bool, rcnn_frames: int) -> str:
         rows.append(f"| {video.name} ({info.codec}, {info.width_px}×{info.height_px}) | {decode:.0f} | "
                     f"{mediapipe:.1f} | {rcnn:.2f} |")
         print(rows[-1], flush=True)
-    trial = {workers: whole_trial_s(calibration, videos, workers) for workers in (1, 2)}
+    trial = {workers: whole_trial(calibration, videos, workers) for workers in (1, 2)}
     load = os.getloadavg()[0]
+    centres = trial[2][2]
+    complete = float(np.isfinite(centres.points).all(axis=(1, 2)).mean())
+    agreement = joint_agreement_mm(centres, demo / "reference" / "pose2sim-body25b-triangulated.trc")
+    bones = bone_lengths(centres)
     lines = [
         "## Detection (pose2sim demo: 4 real cameras × 100 frames, 60 fps)",
         "",
@@ -110,7 +151,21 @@ def run(record: bool, rcnn_frames: int) -> str:
         "",
         "| cameras at a time | detection | whole trial | trial frames/s (4 cameras) |",
         "|---|---|---|---|",
-        *(f"| {w} | {d:.1f} s | {t:.1f} s | {100 / t:.1f} |" for w, (d, t) in trial.items()),
+        *(f"| {w} | {d:.1f} s | {t:.1f} s | {100 / t:.1f} |" for w, (d, t, _) in trial.items()),
+        "",
+        f"Joint centres (MediaPipe's joints, strategic triangulation) in {complete:.0%} of frames. Median distance "
+        "to the peer's triangulation of OpenPose BODY_25B (`reference/pose2sim-body25b-triangulated.trc`; another "
+        "detector, whose hips in particular are defined differently — not ground truth), mm:",
+        "",
+        "| " + " | ".join(agreement) + " |",
+        "|" + "---|" * len(agreement),
+        "| " + " | ".join(f"{v:.0f}" for v in agreement.values()) + " |",
+        "",
+        "Bone lengths over the trial, mean (coefficient of variation):",
+        "",
+        "| " + " | ".join(bones) + " |",
+        "|" + "---|" * len(bones),
+        "| " + " | ".join(f"{m * 1000:.0f} mm ({cv:.1%})" for m, cv in bones.values()) + " |",
     ]
     text = "\n".join(lines)
     print(text)
