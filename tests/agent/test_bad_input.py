@@ -91,6 +91,10 @@ def test_frames_dropped_by_one_camera_are_named_in_the_trials_sync_report(world,
     assert report["frame_counts"][faulty] == 95 and report["frame_counts"][scene.camera_names[0]] == 100
     assert len(inputs["videos"]) == len(scene.camera_names)
     assert "NOT in sync: camera" in result.output
+    status = CliRunner().invoke(agent_app, ["status", "--config", str(config)])
+    assert status.exit_code == 0, status.output
+    state = json.loads(status.stdout)
+    assert state["spool_trials"] == [] and f"trial {trial['id']} delivered" in state["message"]
 
 
 def test_a_wrong_token_is_refused_clearly(world, app, scene, tmp_path, shared_data):

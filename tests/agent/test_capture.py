@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from anatomocap.agent import avi
-from anatomocap.agent.errors import CameraUnavailable, InvalidAgentSettings
+from anatomocap.agent.errors import AgentError, CameraUnavailable, InvalidAgentSettings
 from anatomocap.agent.recorder import record
+from anatomocap.agent.runner import CaptureAgent
 from anatomocap.agent.settings import load_settings
 from anatomocap.agent.sources import FileSource, OpenCVCamera
 from anatomocap.agent.spool import MANIFEST, Spool, read_json, read_parts, video_parts
@@ -175,3 +176,17 @@ def test_settings_files_are_checked_with_the_field_named(shared_data, tmp_path):
     (tmp_path / "both.toml").write_text(path.read_text() + "device = 0\n")
     with pytest.raises(InvalidAgentSettings, match="exactly one of device"):
         load_settings(tmp_path / "both.toml")
+
+
+def test_a_recording_cannot_start_on_a_full_spool_or_over_a_spooled_trial(shared_data, tmp_path):
+    path = write_settings(tmp_path / "agent.toml", shared_data, server_url="http://127.0.0.1:1", token="t",
+                          rig_id=1, spool=tmp_path / "spool", spool_max_bytes=30 << 20)
+    agent = CaptureAgent(load_settings(path), log=lambda line: None)
+    agent.spool.start(5, ["cam_01"], FRAME_RATE, 30, process=False, tolerance_s=0.001)
+    with pytest.raises(AgentError, match="already holds a recording of trial 5") as raised:
+        agent.check_can_record(5)
+    assert raised.value.type == "trial-already-recorded"
+    agent.spool.grew(29 << 20)
+    with pytest.raises(AgentError, match="wait for the backlog to be delivered") as raised:
+        agent.check_can_record(6)
+    assert raised.value.type == "spool-full"

@@ -1,8 +1,9 @@
 """End to end: the agent (its own process, file sources replaying the real pose2sim-demo videos) and the
 embedded service (``anatomocap serve`` on SQLite, its own process). A start command queued by a lab manager
 reaches the agent through its long poll; the agent records, spools, uploads and asks for processing; the
-trial ends with one video per camera, equal frame counts and the sync report; a stop command ends a
-recording early with equal frame sets."""
+trial ends with one video per camera, equal frame counts and the sync report, and its processing job
+(detection from those videos onwards) succeeds; a stop command ends a recording early with equal frame
+sets."""
 
 from __future__ import annotations
 
@@ -68,11 +69,12 @@ def test_a_trial_recorded_by_the_agent_arrives_whole_and_processing_starts(servi
             assert report["ok"] and report["problems"] == [] and report["stopped_reason"] == "sources-ended"
             assert report["frame_counts"] == dict.fromkeys(CAMERAS, N_FRAMES)
             assert report["max_skew_s"] == pytest.approx(0.0, abs=1e-9)
-            # Processing was requested: the job exists and its first stage, detect, has been started.
+            # Processing was requested: the job detects keypoints in the delivered videos and runs to the end.
             assert job["stages"][0] == "detect" and job["idempotency_key"] == f"agent-{shown['id']}-trial-{trial_id}"
-            started = wait_until(lambda: (j := http.get(f"/jobs/{job['id']}").json())["started_at"] and j, 120,
-                                 "the job to start")
-            assert started["status"] in ("running", "succeeded", "failed"), started
+            ended = wait_until(lambda: (j := http.get(f"/jobs/{job['id']}").json())["status"] not in
+                               ("queued", "running") and j, 400, "the job to end", every_s=1.0)
+            assert ended["status"] == "succeeded", ended
+            assert "detections" in ended["outputs"] and "markers" in ended["outputs"]
             done = http.get(f"/agents/{shown['id']}/commands").json()["items"][0]
             assert done["status"] == "done" and done["params"] == {"trial_id": trial_id, "process": True}
             idle = wait_until(lambda: (s := agent.status()).get("status") == "idle" and not s["spool_trials"] and s,
