@@ -196,8 +196,10 @@ class ReviewViewer:
         present = scene.markers.points_m[np.isfinite(scene.markers.points_m).all(axis=-1)]
         if len(present):
             centre = present.mean(axis=0)
-            client.camera.look_at = centre
+            # viser moves look_at along with a new position: position first, then look_at.
+            client.camera.up_direction = (0.0, 0.0, 1.0)
             client.camera.position = centre + np.array([3.5, -3.5, 2.0])
+            client.camera.look_at = centre
         label = "SIMULATED · " if scene.simulated else ""
         client.gui.add_markdown(f"{label}trial {scene.trial_id}: {scene.n_frames} frames at "
                                 f"{scene.frame_rate:g} Hz. Blue: virtual markers; green: joint centres; "

@@ -10,6 +10,7 @@ const NEXT_STEPS: Record<string, string> = {
   "detection-unavailable": "Upload 2D detections (.npz) for this trial, then process it again.",
   "results-invalidated": "An input was replaced: process the trial again.",
   "not-processed": "Process the trial first.",
+  "missing-inputs": "Upload the 2D detections (.npz) or one video per camera above, then process the trial.",
 };
 
 export function ProblemAlert({ error, action }: { error: unknown; action?: string }) {

@@ -1,10 +1,11 @@
-/** Administration: users and roles of the lab, personal API tokens. */
+/** Administration: users and roles of the lab, personal API tokens, detector models. */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { DetectorModels } from "./DetectorModels";
 
 const ROLES = ["clinician", "lab_manager", "admin"];
 
@@ -16,6 +17,7 @@ export function AdminPage() {
         <Users />
         <Tokens />
       </div>
+      <DetectorModels />
     </section>
   );
 }

@@ -8,6 +8,7 @@ import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { CalibrationActions } from "./CalibrationActions";
+import { CaptureAgents } from "./CaptureAgents";
 
 export function RigsPage() {
   const rigs = useQuery({ queryKey: ["rigs"], queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
@@ -91,6 +92,7 @@ function RigCard({ rig }: { rig: Rig }) {
       </div>
       {busy && <p role="status">{busy}</p>}
       <ProblemAlert error={error ?? calibrations.error} action="Calibration" />
+      <CaptureAgents rigId={rig.id} />
     </article>
   );
 }

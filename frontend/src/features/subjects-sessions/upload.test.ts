@@ -1,5 +1,6 @@
 import { describe, expect, it } from "vitest";
-import { checkFile, chunkRanges, formatBytes } from "./upload";
+import { createHash } from "node:crypto";
+import { checkFile, chunkRanges, fileSha256, formatBytes } from "./upload";
 
 describe("checkFile", () => {
   it("accepts detections .npz and videos", () => {
@@ -29,5 +30,13 @@ describe("formatBytes", () => {
   it("uses binary units", () => {
     expect(formatBytes(512)).toBe("512 B");
     expect(formatBytes(3 * 2 ** 20)).toBe("3.0 MiB");
+  });
+});
+
+describe("fileSha256", () => {
+  it("hashes across slices like node's crypto", async () => {
+    const bytes = new Uint8Array(10_000).map((_, i) => (i * 7919) % 251);
+    const expected = createHash("sha256").update(bytes).digest("hex");
+    expect(await fileSha256(new Blob([bytes]), 4096)).toBe(expected);
   });
 });

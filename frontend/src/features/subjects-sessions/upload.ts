@@ -3,6 +3,8 @@
  * camera videos through the API's resumable protocol (open → PATCH chunks with Content-Range → complete),
  * which resumes from the committed offset after a network drop or a page reload.
  */
+import { sha256 } from "@noble/hashes/sha2.js";
+import { bytesToHex } from "@noble/hashes/utils.js";
 import { API_BASE, authHeaders, problemOf, request } from "../../api/client";
 import { ApiError, asProblem } from "../../api/problem";
 
@@ -77,6 +79,15 @@ export function putDetections(trialId: number, file: File, onProgress: (fraction
   });
 }
 
+/** SHA-256 (hex) of a file, read a slice at a time (the service checks it when the upload completes). */
+export async function fileSha256(file: Blob, slice = 8 << 20): Promise<string> {
+  const hash = sha256.create();
+  for (let start = 0; start < file.size; start += slice) {
+    hash.update(new Uint8Array(await file.slice(start, start + slice).arrayBuffer()));
+  }
+  return bytesToHex(hash.digest());
+}
+
 const resumeKey = (trialId: number, camera: string, file: File) =>
   `anatomocap.upload.${trialId}.${camera}.${file.name}.${file.size}.${file.lastModified}`;
 
@@ -145,7 +156,10 @@ export async function uploadVideo(trialId: number, camera: string, file: File,
       }
     }
   }
-  await request(`${path}/complete`, { method: "POST", headers: { "Content-Type": "application/json" }, body: "{}" });
+  onProgress({ fraction: 1, retrying: "checking the file…" });
+  const checksum = await fileSha256(file);
+  await request(`${path}/complete`, { method: "POST", headers: { "Content-Type": "application/json" },
+                                      body: JSON.stringify({ sha256: checksum }) });
   localStorage.removeItem(key);
   onProgress({ fraction: 1, retrying: null });
 }

@@ -72,10 +72,24 @@ interface ReviewProps {
 function Review({ trialId, title, sessionId, markers, report, reportError, cameras, videoCameras }: ReviewProps) {
   const frameCount = markers.positions_mm.length;
   const [params, setParams] = useSearchParams();
-  const state = parseReviewState(params, frameCount);
+  // The state changes at once here (the router applies URL changes in a transition, which would drop fast
+  // key presses); the URL follows, and a URL changed from outside (back, a pasted link) is read back.
+  const [state, setLocal] = useState(() => parseReviewState(params, frameCount));
   const stateRef = useRef(state);
   stateRef.current = state;
-  const setState = useCallback((next: ReviewState) => setParams(formatReviewState(next), { replace: true }), [setParams]);
+  const written = useRef(new Set<string>());
+  const setState = useCallback((next: ReviewState) => {
+    const search = formatReviewState(next);
+    if (written.current.size > 500) written.current.clear();
+    written.current.add(search);
+    stateRef.current = next;
+    setLocal(next);
+    setParams(search, { replace: true });
+  }, [setParams]);
+  const search = params.toString();
+  useEffect(() => {
+    if (!written.current.has(search)) setLocal(parseReviewState(search, frameCount));
+  }, [search, frameCount]);
   const [playing, setPlaying] = useState(false);
   const camera = cameras.find((c) => c.name === state.camera) ?? cameras[0];
 

@@ -1,0 +1,27 @@
+/** What the flows share: the service started by global-setup, and signing in through the page. */
+import { expect, type Page } from "@playwright/test";
+import { readFileSync } from "node:fs";
+import { dirname, join } from "node:path";
+import { fileURLToPath } from "node:url";
+
+export interface E2eState {
+  baseURL: string;
+  password: string;
+  users: { admin: string; manager: string; clinician: string };
+  scene: string;
+  video: string;
+  log: string;
+}
+
+const HERE = dirname(fileURLToPath(import.meta.url));
+export const state = (): E2eState => JSON.parse(readFileSync(process.env.E2E_STATE ?? join(HERE, ".state.json"), "utf8"));
+export const ARTIFACTS = join(HERE, "..", "test-artifacts");
+
+export async function signIn(page: Page, username: string): Promise<void> {
+  const { baseURL, password } = state();
+  await page.goto(`${baseURL}/sign-in`);
+  await page.getByLabel("Username").fill(username);
+  await page.getByLabel("Password").fill(password);
+  await page.getByRole("button", { name: "Sign in" }).click();
+  await expect(page.getByRole("button", { name: "Sign out" })).toBeVisible();
+}
