@@ -20,7 +20,14 @@ from anatomocap.db.enums import Role
 from anatomocap.db.models import BrowserSession
 from anatomocap.services import labs, users
 from anatomocap.viewer.scene import MARKER_EDGES, edge_indices
-from anatomocap.viewer.server import ViewerDenied, frustum_pose, segments, session_cookie, trial_id_from_path
+from anatomocap.viewer.server import (
+    ViewerDenied,
+    check_origin,
+    frustum_pose,
+    segments,
+    session_cookie,
+    trial_id_from_path,
+)
 from tests.api.live_server import wait_for
 
 PROTOCOL = f"viser-v{viser.__version__}"
@@ -30,10 +37,10 @@ def _ws_url(reviewed, path: str) -> str:
     return f"ws://127.0.0.1:{reviewed.viewer.port}{path}"
 
 
-def _open_viewer(reviewed, path: str, cookie: str | None):
+def _open_viewer(reviewed, path: str, cookie: str | None, origin: str | None = None):
     """A websocket client as the viser page is one: viser counts a client as connected once it has sent its
     first camera pose."""
-    websocket = connect(_ws_url(reviewed, path), subprotocols=[PROTOCOL],
+    websocket = connect(_ws_url(reviewed, path), subprotocols=[PROTOCOL], origin=origin,
                         additional_headers={"Cookie": cookie} if cookie else {})
     pose = _messages.ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(3.0, -3.0, 2.0), fov=1.0, near=0.01,
                                          far=100.0, image_height=600, image_width=800, look_at=(0.0, 0.0, 1.0),
@@ -57,7 +64,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     assert f"ws://127.0.0.1:{reviewed.viewer.port}/trials/{reviewed.trial_id}" in viewer_page.json()["url"]
     session_id = _browser_session_id(reviewed, reviewed.admin)
     cookie = "; ".join(f"{k}={v}" for k, v in browser.cookies.items())
-    with _open_viewer(reviewed, f"/trials/{reviewed.trial_id}", cookie):
+    with _open_viewer(reviewed, f"/trials/{reviewed.trial_id}", cookie, origin=f"http://127.0.0.1:{reviewed.viewer.port}"):
         views = wait_for(lambda: reviewed.viewer.clients(session_id, reviewed.trial_id), 20, "the client's scene")
         scene = views[0].scene
         assert scene.markers.names == RRIS40_LABELS
@@ -79,9 +86,9 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     wait_for(lambda: not reviewed.viewer.clients(session_id, reviewed.trial_id), 10, "the client to go")
 
 
-def _refused(reviewed, caplog, path: str, cookie: str | None) -> str:
+def _refused(reviewed, caplog, path: str, cookie: str | None, origin: str | None = None) -> str:
     caplog.clear()
-    with _open_viewer(reviewed, path, cookie):
+    with _open_viewer(reviewed, path, cookie, origin):
         wait_for(lambda: "refused" in caplog.text, 20, "the refusal")
     return caplog.text
 
@@ -95,6 +102,8 @@ def test_the_viewer_refuses_clients_the_api_would_refuse(reviewed, caplog):
     admin_cookie = "; ".join(f"{k}={v}" for k, v in admin.cookies.items())
     assert "must end in /trials/ID" in _refused(reviewed, caplog, "/etc/passwd", admin_cookie)
     assert "not found" in _refused(reviewed, caplog, "/trials/999999", admin_cookie)
+    assert "may not open this viewer" in _refused(reviewed, caplog, f"/trials/{reviewed.trial_id}", admin_cookie,
+                                                  origin="http://evil.example")
 
     database, passwords = reviewed.app.state.database, reviewed.app.state.passwords
     with database.sessions() as db:
@@ -130,6 +139,10 @@ def test_addresses_and_cookies_are_parsed_strictly():
     assert session_cookie("a=1; anatomocap_session=abc.def", "anatomocap_session") == "abc.def"
     with pytest.raises(ViewerDenied, match="not logged in"):
         session_cookie("a=1", "anatomocap_session")
+    check_origin("http://lab.example:8000", "lab.example:8001")
+    check_origin(None, "lab.example:8001")
+    with pytest.raises(ViewerDenied, match="may not open"):
+        check_origin("http://lab.example.evil.test", "lab.example:8001")
 
 
 def test_a_frustum_looks_where_the_camera_projects_its_principal_point():

@@ -3,7 +3,8 @@
 A client is the viser page opened at ``/?websocket=ws://HOST:PORT/trials/ID`` (the review page embeds it in
 an iframe; ``GET /api/v1/trials/{id}/viewer`` gives the address). When its websocket connects, the viewer
 reads the trial id from the websocket's path and the session cookie from its handshake — the browser sends
-the API's cookie, since the viewer is on the same host — and checks it exactly as the API does
+the API's cookie, since the viewer is on the same host; a page of another host is refused — and checks it
+exactly as the API does
 (``services.auth.resolve_browser_session``, then the trial through the service layer with that user's lab).
 A client without a valid session, or asking for a trial it may not see, gets a message and no scene.
 
@@ -73,6 +74,19 @@ def trial_id_from_path(path: str) -> int:
     if match is None:
         raise ViewerDenied(f"the viewer address must end in /trials/ID, not {urlsplit(path).path!r}")
     return int(match.group(1))
+
+
+def check_origin(origin: str | None, host: str | None) -> None:
+    """Refuse a websocket opened by a page of another host (cross-site websocket hijacking); browsers always
+    send ``Origin``, other clients may leave it out.
+
+    Raises:
+        ViewerDenied: ``origin``'s host name is not the one the viewer was reached at.
+    """
+    if origin is None:
+        return
+    if urlsplit(origin).hostname != urlsplit(f"//{host or ''}").hostname:
+        raise ViewerDenied(f"a page of {origin} may not open this viewer")
 
 
 def session_cookie(cookie_header: str | None, cookie_name: str) -> str:
@@ -158,6 +172,7 @@ class ReviewViewer:
     def _authorise(self, client: viser.ClientHandle) -> tuple[int, TrialScene]:
         request = self._handshake(client)
         trial_id = trial_id_from_path(request.path)
+        check_origin(request.headers.get("Origin"), request.headers.get("Host"))
         cookie = session_cookie(request.headers.get("Cookie"), self._cookie_name)
         with self._database.sessions() as db:
             session = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow())
