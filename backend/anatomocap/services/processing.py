@@ -68,7 +68,7 @@ REQUIRES: dict[str, tuple[str, ...]] = {
 }
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
 STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
-                 "calibrate": 1.0}
+                 "calibrate": 1.0, "train": 1.0}
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
