@@ -31,6 +31,11 @@ test("a lab manager creates a rig, uploads its calibration and activates it", as
   writeFileSync(corrupt, "[cam01]\nname = 'cam01'\nsize = [1920\n");
   await rig.getByLabel(/Upload a calibration/).setInputFiles(corrupt);
   await expect(rig.getByRole("alert")).toContainText("Calibration failed");
+  const huge = join(ARTIFACTS, "too-large-calibration.toml");
+  writeFileSync(huge, `# ${"x".repeat(2 << 20)}\n`);
+  await rig.getByLabel(/Upload a calibration/).setInputFiles(huge);
+  await expect(rig.getByRole("alert")).toContainText("at most");
+  await expect(rig.getByRole("alert")).toContainText("Choose a smaller file");
   await rig.getByLabel(/Upload a calibration/).setInputFiles(join(scene, "calibration.toml"));
   const activate = rig.getByRole("button", { name: /Activate #/ });
   await expect(activate).toBeVisible();

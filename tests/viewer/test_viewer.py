@@ -24,6 +24,7 @@ from anatomocap.viewer.server import (
     ViewerDenied,
     check_origin,
     frustum_pose,
+    nearest_to_ray,
     segments,
     session_cookie,
     trial_id_from_path,
@@ -64,7 +65,8 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     assert f"ws://127.0.0.1:{reviewed.viewer.port}/trials/{reviewed.trial_id}" in viewer_page.json()["url"]
     session_id = _browser_session_id(reviewed, reviewed.admin)
     cookie = "; ".join(f"{k}={v}" for k, v in browser.cookies.items())
-    with _open_viewer(reviewed, f"/trials/{reviewed.trial_id}", cookie, origin=f"http://127.0.0.1:{reviewed.viewer.port}"):
+    with _open_viewer(reviewed, f"/trials/{reviewed.trial_id}", cookie,
+                      origin=f"http://127.0.0.1:{reviewed.viewer.port}") as websocket:
         views = wait_for(lambda: reviewed.viewer.clients(session_id, reviewed.trial_id), 20, "the client's scene")
         scene = views[0].scene
         assert scene.markers.names == RRIS40_LABELS
@@ -83,6 +85,18 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         assert views[0].frame == frame and views[0].selected == ("RASIS",) and not views[0].show_ground_truth
         far = browser.put(f"/trials/{reviewed.trial_id}/viewer/state", json={"frame": 10_000})
         assert far.json() == {"clients": 1} and views[0].frame == scene.n_frames - 1
+
+        assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
+            "open": True, "picks": 0, "selected": []}
+        lasis = scene.markers.points_m[views[0].frame, scene.markers.names.index("LASIS")]
+        eye = lasis + np.array([2.0, -2.0, 1.0])
+        click = _messages.SceneNodeClickMessage(
+            name="/markers/pickable", instance_index=0, ray_origin=tuple(eye), ray_direction=tuple(lasis - eye),
+            screen_pos=(0.5, 0.5), modifier=None, owner=str(views[0].client.client_id))
+        websocket.send(msgspec.msgpack.encode(click.as_serializable_dict()))
+        wait_for(lambda: views[0].picks == 1, 10, "the click")
+        assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
+            "open": True, "picks": 1, "selected": ["LASIS"]}
     wait_for(lambda: not reviewed.viewer.clients(session_id, reviewed.trial_id), 10, "the client to go")
 
 
@@ -161,3 +175,11 @@ def test_bones_skip_missing_markers():
     assert sorted(map(tuple, edges.tolist())) == [(0, 1), (0, 2)]
     points = np.array([[0.0, 0, 0], [1, 0, 0], [np.nan, np.nan, np.nan]])
     np.testing.assert_array_equal(segments(points, edges), [[[0, 0, 0], [1, 0, 0]]])
+
+
+def test_a_click_picks_the_marker_nearest_to_its_ray():
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [np.nan] * 3, [0, 0, -5]])
+    assert nearest_to_ray(points, np.array([1.0, 0, 5]), np.array([0.0, 0.01, -1])) == 1
+    assert nearest_to_ray(points, np.array([0.0, 0, 5]), np.array([0.0, 0, -1])) == 0
+    assert nearest_to_ray(points, np.array([0.0, 0, -6]), np.array([0.0, 0, -1])) is None, "all behind the eye"
+    assert nearest_to_ray(points, np.array([3.0, 3, 5]), np.array([0.0, 0, -1])) is None, "too far from any"

@@ -12,7 +12,8 @@ Each client has its own scene (``client.scene``): the 40 virtual markers and the
 with a stick figure, the calibration's cameras as frustums, the ground truth (when the trial has one) in
 red. The review page drives the frame and the selected markers (``show``: ``PUT /trials/{id}/viewer/state``)
 so that the 3D view, the plots and the video overlay show the same frame; the selected markers are drawn
-larger, in orange, with their labels.
+larger, in orange, with their labels. Clicking a marker in the 3D view selects it (or deselects it); the page
+reads that back (``selection``: ``GET /trials/{id}/viewer/state``) and highlights it in the plots.
 """
 
 from __future__ import annotations
@@ -61,6 +62,8 @@ class ClientView:
     frame: int = 0
     selected: tuple[str, ...] = ()
     show_ground_truth: bool = True
+    #: Counts the selections made by clicking in the 3D view (the page adopts a newer one).
+    picks: int = 0
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -111,12 +114,34 @@ def frustum_pose(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     return vtf.SO3.from_matrix(camera.cam_from_world_rotation.T).wxyz, camera.center_world
 
 
+#: A small octahedron (metres): each virtual marker is one, so that a click on it reaches the viewer (viser's
+#: point clouds take no clicks).
+_MARKER_VERTICES = 0.015 * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]],
+                                    dtype=np.float32)
+_MARKER_FACES = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]],
+                         dtype=np.int32)
+
+
 def segments(points_m: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """(S, 2, 3) bone segments of one frame's (K, 3) points, leaving out bones with a missing end."""
     if len(edges) == 0:
         return np.zeros((0, 2, 3))
     pairs = points_m[edges]
     return pairs[np.isfinite(pairs).all(axis=(1, 2))]
+
+
+def nearest_to_ray(points_m: np.ndarray, origin: np.ndarray, direction: np.ndarray,
+                   max_distance_m: float = 0.05) -> int | None:
+    """Index of the point of (K, 3) ``points_m`` (NaN rows ignored) nearest to the ray ``origin + s *
+    direction`` (s > 0), if within ``max_distance_m`` of it (perpendicular distance, metres); else None."""
+    unit = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    offsets = np.asarray(points_m, dtype=float) - np.asarray(origin, dtype=float)
+    along = offsets @ unit
+    distance = np.linalg.norm(offsets - along[:, None] * unit, axis=1)
+    distance[~np.isfinite(distance) | (along <= 0)] = np.inf
+    if distance.size == 0 or not np.isfinite(distance.min()) or distance.min() > max_distance_m:
+        return None
+    return int(np.argmin(distance))
 
 
 class ReviewViewer:
@@ -163,6 +188,25 @@ class ReviewViewer:
                 view.show_ground_truth = show_ground_truth
                 self._draw_frame(view)
         return len(views)
+
+    def selection(self, browser_session_id: int, trial_id: int) -> tuple[int, tuple[str, ...]] | None:
+        """``(picks, selected)`` of this browser's viewer of the trial with the latest pick, or None."""
+        views = self.clients(browser_session_id, trial_id)
+        if not views:
+            return None
+        latest = max(views, key=lambda v: v.picks)
+        return latest.picks, latest.selected
+
+    def _picked(self, view: ClientView, origin, direction) -> None:
+        with view.lock:
+            k = nearest_to_ray(view.scene.markers.points_m[view.frame], origin, direction)
+            if k is None:
+                return
+            label = view.scene.markers.names[k]
+            view.selected = (tuple(s for s in view.selected if s != label) if label in view.selected
+                             else (*view.selected, label))
+            view.picks += 1
+            self._draw_frame(view)
 
     def _handshake(self, client: viser.ClientHandle):
         # viser keeps each client's websocket connection (and so its handshake request) by client id; it
@@ -228,10 +272,23 @@ class ReviewViewer:
         view.client.scene.add_line_segments(f"{name}/bones", segments(frame_points, points.edges),
                                             colors=rgb, thickness=0.006)
 
+    def _draw_clickable_markers(self, view: ClientView) -> None:
+        frame_points = view.scene.markers.points_m[view.frame]
+        present = frame_points[np.isfinite(frame_points).all(axis=1)].astype(np.float32)
+        if len(present) == 0:
+            view.client.scene.remove_by_name("/markers/pickable")
+            return
+        handle = view.client.scene.add_batched_meshes_simple(
+            "/markers/pickable", _MARKER_VERTICES, _MARKER_FACES,
+            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(present), 1)),
+            batched_positions=present, batched_colors=MARKER_RGB)
+        handle.on_click(lambda event: self._picked(view, event.ray_origin, event.ray_direction))
+
     def _draw_frame(self, view: ClientView) -> None:
         scene = view.scene
         with view.client.atomic():
             self._draw_points(view, "/markers", scene.markers, MARKER_RGB, 0.025)
+            self._draw_clickable_markers(view)
             if scene.joint_centres is not None:
                 self._draw_points(view, "/joint_centres", scene.joint_centres, CENTRE_RGB, 0.035)
             if scene.ground_truth is not None:

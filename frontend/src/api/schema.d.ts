@@ -1221,7 +1221,11 @@ export interface paths {
             path?: never;
             cookie?: never;
         };
-        get?: never;
+        /**
+         * Get Viewer State
+         * @description The markers selected by clicking in this browser's 3D view of the trial.
+         */
+        get: operations["get_viewer_state_api_v1_trials__trial_id__viewer_state_get"];
         /**
          * Put Viewer State
          * @description Show ``frame`` with ``selected`` highlighted in this browser's viewers of the trial (cookie sessions
@@ -2704,6 +2708,24 @@ export interface components {
             trial_id: number;
             /** Url */
             url: string;
+        };
+        /**
+         * ViewerSelectionOut
+         * @description What was selected by clicking in this browser's 3D view of the trial.
+         */
+        ViewerSelectionOut: {
+            /**
+             * Open
+             * @description Whether this browser has the trial's 3D view open.
+             */
+            open: boolean;
+            /**
+             * Picks
+             * @description Clicks that changed the selection so far (a larger number is newer).
+             */
+            picks: number;
+            /** Selected */
+            selected: string[];
         };
         /** ViewerStateIn */
         ViewerStateIn: {
@@ -8969,6 +8991,78 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["ViewerOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_viewer_state_api_v1_trials__trial_id__viewer_state_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                trial_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ViewerSelectionOut"];
                 };
             };
             /** @description Unauthorized */

@@ -43,6 +43,14 @@ class ViewerStateOut(BaseModel):
     clients: int = Field(description="How many open viewers of this browser session were moved.")
 
 
+class ViewerSelectionOut(BaseModel):
+    """What was selected by clicking in this browser's 3D view of the trial."""
+
+    open: bool = Field(description="Whether this browser has the trial's 3D view open.")
+    picks: int = Field(description="Clicks that changed the selection so far (a larger number is newer).")
+    selected: list[str]
+
+
 def _viewer(request: Request) -> ReviewViewer:
     viewer = getattr(request.app.state, "viewer", None)
     if viewer is None:
@@ -71,6 +79,18 @@ def put_viewer_state(trial_id: int, body: ViewerStateIn, request: Request, princ
     moved = viewer.show(principal.browser_session.id, trial_id, body.frame, tuple(body.selected),
                         body.show_ground_truth)
     return ViewerStateOut(clients=moved)
+
+
+@router.get("/{trial_id}/viewer/state")
+def get_viewer_state(trial_id: int, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
+    """The markers selected by clicking in this browser's 3D view of the trial."""
+    trials.get_trial(db, principal.actor, trial_id)
+    viewer = _viewer(request)
+    found = (viewer.selection(principal.browser_session.id, trial_id)
+             if principal.browser_session is not None else None)
+    if found is None:
+        return ViewerSelectionOut(open=False, picks=0, selected=[])
+    return ViewerSelectionOut(open=True, picks=found[0], selected=list(found[1]))
 
 
 @router.get("/{trial_id}/videos/{camera}", response_class=FileResponse,

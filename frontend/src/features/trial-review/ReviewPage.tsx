@@ -1,7 +1,8 @@
 /**
  * Trial review, side by side: the viser 3D view, the chosen camera's video with the projected markers,
  * plots of the selected markers and of the triangulation quality, the error report and the exports. The
- * frame, camera, selected markers and speed live in the URL; the page drives the 3D view to the same frame.
+ * frame, camera, selected markers and speed live in the URL; the page drives the 3D view to the same frame,
+ * and a marker clicked in the 3D view becomes selected here too.
  */
 import { useQuery } from "@tanstack/react-query";
 import { useCallback, useEffect, useMemo, useRef, useState } from "react";
@@ -117,6 +118,7 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
   }, [playing, markers.frame_rate, frameCount, setState]);
 
   useViewerSync(trialId, state.frame, state.markers);
+  useViewerPicks(trialId, useCallback((selected: string[]) => setState({ ...stateRef.current, markers: selected }), [setState]));
 
   const seek = (frame: number) => setState({ ...state, frame: Math.min(Math.max(frame, 0), frameCount - 1) });
   const onKey = (event: React.KeyboardEvent) => {
@@ -235,4 +237,22 @@ function useViewerSync(trialId: number, frame: number, selected: string[]) {
     };
     void flush();
   }, [trialId, frame, key]);
+}
+
+/** Markers selected by clicking in the 3D view: adopted by the page when the viewer reports a newer pick. */
+function useViewerPicks(trialId: number, onPick: (selected: string[]) => void) {
+  const seen = useRef(0);
+  const picks = useQuery({
+    queryKey: ["viewer-picks", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/viewer/state", { params: { path: { trial_id: trialId } } })),
+    refetchInterval: (query) => (query.state.error ? false : 1500),
+    retry: false,
+  });
+  useEffect(() => {
+    const data = picks.data;
+    if (data && data.picks > seen.current) {
+      seen.current = data.picks;
+      onPick(data.selected);
+    }
+  }, [picks.data, onPick]);
 }
