@@ -35,7 +35,7 @@ def _run(*args):
 @pytest.fixture(scope="module")
 def dataset(shared_data: Path, tmp_path_factory) -> tuple[Path, object]:
     folder = tmp_path_factory.mktemp("overfit")
-    trial = make_trial(folder / "trial", shared_data, n_cameras=2, count=4, size_px=(128, 160), focal_px=130.0,
+    trial = make_trial(folder / "trial", shared_data, n_cameras=2, count=3, size_px=(128, 160), focal_px=130.0,
                        margin_px=6.0)
     result = _run(*trial.build_args(folder / "dataset"))
     assert result.exit_code == 0, result.output
@@ -46,7 +46,7 @@ def dataset(shared_data: Path, tmp_path_factory) -> tuple[Path, object]:
 def test_tiny_training_overfits_and_the_checkpoint_runs_in_detect(dataset, tmp_path):
     dataset_dir, trial = dataset
     checkpoint = tmp_path / "model.pt"
-    result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--threads", "2")
+    result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--threads", "1")
     assert result.exit_code == 0, result.output
     records = read_loss_log(f"{checkpoint}.losses.jsonl")
     assert [r["iteration"] for r in records] == list(range(1, SMALL.iterations + 1))
@@ -104,3 +104,31 @@ def test_a_stopped_run_resumes_from_its_checkpoint(dataset, tmp_path):
     assert steps == {4}                                                 # AdamW kept counting from 2
     log = read_loss_log(f"{checkpoint}.losses.jsonl")
     assert [r["iteration"] for r in log] == [1, 2, 3, 4]
+
+
+@pytest.mark.slow
+def test_batches_mix_wild_images_and_the_paper_schedule_needs_initial_weights(dataset, tmp_path):
+    dataset_dir, _ = dataset
+    source, _ = read_dataset(dataset_dir)
+    record = source.records[0]
+    labels = record.annotations[0].keypoints
+    body = np.zeros((17, 3))
+    for k, name in enumerate(KEYPOINTS67[40:57]):            # the 17 COCO body keypoints, from the lab labels
+        body[k] = labels[KEYPOINTS67.index(name)]
+    x1, y1, x2, y2 = record.annotations[0].box_px
+    wild = {"images": [{"id": 7, "file_name": record.file_name, "width": 128, "height": 160}],
+            "annotations": [{"id": 1, "image_id": 7, "iscrowd": 0, "bbox": [x1, y1, x2 - x1, y2 - y1],
+                             "keypoints": body.reshape(-1).tolist(), "foot_kpts": [0] * 18,
+                             "lefthand_kpts": [0] * 63, "righthand_kpts": [0] * 63}]}
+    annotations = tmp_path / "wholebody.json"
+    annotations.write_text(json.dumps(wild))
+    checkpoint = tmp_path / "mixed.pt"
+    result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--iterations", "2", "--lab-share",
+                  "0.5", "--wild", annotations, "--wild-images", dataset_dir / "images", "--threads", "1")
+    assert result.exit_code == 0, result.output
+    assert load_checkpoint(checkpoint, keypoint_names=KEYPOINTS67).meta["wild_images"] == 1
+    result = _run("train", dataset_dir, "-o", tmp_path / "paper.pt", "--preset", "paper")
+    assert result.exit_code == 2 and "error [invalid-config]" in result.output and "--init" in result.output
+    assert not (tmp_path / "paper.pt").exists()
+    result = _run("train", dataset_dir, "-o", tmp_path / "nowild.pt", "--lab-share", "0.8")
+    assert result.exit_code == 2 and "error [invalid-dataset]" in result.output and "wild" in result.output
