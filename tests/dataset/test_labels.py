@@ -57,6 +57,7 @@ def test_projection_matches_opencv_with_mid_exposure_interpolation(shared_data):
         assert np.array_equal(both, np.isfinite(expected).all(axis=-1)
                               & (labels.view(camera.name).visibility[:, : len(RRIS40_LABELS)] > 0))
         worst = max(worst, float(np.abs(got[both] - expected[both]).max()))
+    print(f"largest difference from OpenCV: {worst:.2e} px")
     assert worst < 1e-3, f"projection differs from OpenCV by {worst:.2e} px"
     # The mid-exposure interpolation matters at this speed: taking the nearest mocap sample is off by pixels.
     nearest = np.clip(np.rint((times - markers.time_s[0]) * 200).astype(int), 0, markers.n_frames - 1)
@@ -65,6 +66,7 @@ def test_projection_matches_opencv_with_mid_exposure_interpolation(shared_data):
                               camera.matrix, camera.distortion)[0].reshape(n_frames, -1, 2)
     got = labels.view(camera.name).keypoints_px[:, : len(RRIS40_LABELS)]
     ok = np.isfinite(got).all(axis=-1) & np.isfinite(naive).all(axis=-1)
+    print(f"nearest-sample projection is off by up to {np.abs(naive[ok] - got[ok]).max():.2f} px")
     assert np.abs(naive[ok] - got[ok]).max() > 1.0
 
 

@@ -57,6 +57,7 @@ def test_no_marker_blob_survives_and_nothing_outside_the_masks_changes(shared_da
                     after = find_blob(_window(cleaned, centre, half), np.zeros_like(_window(static, centre, half)),
                                       BLOBS)
                     cleared += after[1] == NO_BLOB
+    print(f"{method}: {found_before} marker blobs found before removal, {cleared} of them gone after")
     assert found_before > 100
     assert cleared == found_before
 
