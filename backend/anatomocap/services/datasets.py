@@ -138,8 +138,7 @@ def create_training_job(db: Session, actor: Actor, rig_id: int, request: Trainin
               "timing": {"trigger_delay_s": request.trigger_delay_s, "exposure_s": request.exposure_s,
                          "time_offset_s": request.time_offset_s},
               "request": asdict(request)}
-    VideoTiming(frame_period_s=1.0, trigger_delay_s=request.trigger_delay_s, exposure_s=request.exposure_s,
-                time_offset_s=request.time_offset_s)
+    VideoTiming(frame_period_s=1.0, **config["timing"])          # refuses bad timing before any job exists
     config["inputs"] = {"trials": marker_based_trials(db, actor, rig.id, request.session_ids)}
     job = Job(rig_id=rig.id, stages=[STAGE], status=JobStatus.queued, progress=0.0, stage=STAGE, config=config,
               timings={}, attempts=0, outputs={}, fingerprint=canonical_hash(config),
