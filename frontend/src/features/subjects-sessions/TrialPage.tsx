@@ -103,8 +103,9 @@ function FileUpload({ kind, label, accept, present, send, onDone }: FileUploadPr
   const choose = async (file: File | undefined) => {
     if (!file) return;
     setError(null);
-    setInvalid(checkFile(kind, file));
-    if (checkFile(kind, file)) return;
+    const invalidReason = checkFile(kind, file);
+    setInvalid(invalidReason);
+    if (invalidReason) return;
     setFraction(0);
     try {
       await send(file, (f, n) => { setFraction(f); setNote(n ?? null); });
