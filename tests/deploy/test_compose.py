@@ -14,6 +14,7 @@ from sqlalchemy import create_engine, inspect
 
 from anatomocap.serve import worker_command
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
+from anatomocap.services.datasets import STAGE as TRAINING_STAGE
 from anatomocap.services.processing import STAGES
 
 yaml = pytest.importorskip("yaml", reason="PyYAML parses docker-compose.yml")
@@ -107,5 +108,5 @@ def test_the_worker_commands_are_the_served_worker_on_their_queue(tmp_path, serv
         text=True,
         check=True,
     )
-    tasks = str(sorted(f"anatomocap.{stage}" for stage in (*STAGES, CALIBRATION_STAGE)))
+    tasks = str(sorted(f"anatomocap.{stage}" for stage in (*STAGES, CALIBRATION_STAGE, TRAINING_STAGE)))
     assert result.stdout.strip() == f"anatomocap ['cpu', 'gpu'] {tasks}"
