@@ -60,3 +60,13 @@ def test_predict_people_on_an_empty_batch_member():
     model = build_keypoint_rcnn(5, box_score_thresh=1.0).eval()  # nothing passes: no person
     (people,) = predict_people(model, [np.zeros((64, 96, 3), np.uint8)])
     assert people.keypoints.shape == (0, 5, 3) and people.boxes_px.shape == (0, 4)
+
+
+def test_a_checkpoint_trained_at_another_scale_runs_at_that_scale(tmp_path):
+    model = build_keypoint_rcnn(5)
+    save_checkpoint(tmp_path / "small.pt", model, [f"k{i}" for i in range(5)],
+                    meta={"input_min_size_px": 160, "input_max_size_px": 256})
+    loaded = load_checkpoint(tmp_path / "small.pt")
+    assert loaded.model.transform.min_size == (160,) and loaded.model.transform.max_size == 256
+    save_checkpoint(tmp_path / "paper.pt", model, [f"k{i}" for i in range(5)])
+    assert load_checkpoint(tmp_path / "paper.pt").model.transform.min_size == (800,)

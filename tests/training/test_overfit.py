@@ -59,8 +59,9 @@ def test_tiny_training_overfits_and_the_checkpoint_runs_in_detect(dataset, tmp_p
     loaded = load_checkpoint(checkpoint, keypoint_names=KEYPOINTS67)
     assert loaded.meta["preset"] == "small" and loaded.meta["simulated"] is True
     model = loaded.model
-    model.transform.min_size = (loaded.meta["input_min_size_px"],)   # the images' own scale, as trained
-    model.transform.max_size = loaded.meta["input_max_size_px"]
+    # The loaded model runs at the scale it was trained at (the images' own), in detect too.
+    assert model.transform.min_size == (loaded.meta["input_min_size_px"],)
+    assert model.transform.max_size == loaded.meta["input_max_size_px"]
     source, _ = read_dataset(dataset_dir)
     errors = []
     with torch.no_grad():

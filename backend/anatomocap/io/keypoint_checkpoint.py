@@ -6,7 +6,9 @@ cannot run code when it is opened):
 - ``format``: ``"anatomocap.keypoint-rcnn"``, ``version``: 1;
 - ``keypoint_names``: the K names, in the model's output order (KEYPOINTS67 for the anatomical model);
 - ``model``: the model's ``state_dict``;
-- ``meta``: JSON-like provenance (training preset, iterations, dataset, …);
+- ``meta``: JSON-like provenance (training preset, iterations, dataset, …); ``input_min_size_px`` and
+  ``input_max_size_px``, when present, are the input scale the model was trained at, and the loaded model
+  runs at that scale (otherwise the paper's 800 / 1280 px);
 - ``training`` (optional): what resuming a training run needs (optimizer and scheduler state, iteration).
 
 The file's SHA-256 is its identity: the service registers a detector model with it and refuses a file whose
@@ -121,6 +123,11 @@ def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | 
     except (KeyError, RuntimeError) as exc:
         raise InvalidCheckpoint(f"{name}: weights do not fit a {len(names)}-keypoint Keypoint R-CNN ({exc})"[:600],
                                 source=str(path)) from exc
+    meta = dict(payload.get("meta", {}))
+    if "input_min_size_px" in meta and "input_max_size_px" in meta:
+        # A model runs at the input scale it was trained at (the small test preset trains on small images).
+        model.transform.min_size = (int(meta["input_min_size_px"]),)
+        model.transform.max_size = int(meta["input_max_size_px"])
     model.eval()
-    return LoadedCheckpoint(model=model, keypoint_names=names, sha256=actual, meta=dict(payload.get("meta", {})),
+    return LoadedCheckpoint(model=model, keypoint_names=names, sha256=actual, meta=meta,
                             training=payload.get("training"))
