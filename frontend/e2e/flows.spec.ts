@@ -140,7 +140,7 @@ test("a clinician uploads a trial, watches it process, reviews it and downloads 
   expect(trc.split("\n").length).toBeGreaterThan(179);
 });
 
-test("a dropped connection during a video upload resumes; bad files and a job that cannot run are explained", async ({ page }) => {
+test("a dropped connection during a video upload resumes; bad files, a failed job and a job that cannot run are explained", async ({ page }) => {
   const { users, video } = state();
   await signIn(page, users.clinician);
   await page.goto(sessionUrl);
@@ -162,6 +162,15 @@ test("a dropped connection during a video upload resumes; bad files and a job th
   await expect(cam01.getByRole("status")).toContainText("resuming");
   await expect(cam01).toContainText("stored", { timeout: 60_000 });
   expect(dropped).toBe(1);
+
+  // The stored video is a real portrait video, but this rig's camera is calibrated at 1920×1200: the job's
+  // detect stage fails, and the page shows its problem with what to do next.
+  await page.getByRole("button", { name: "Process the trial" }).click();
+  const failed = page.locator(".card", { hasText: "Processing" }).getByRole("alert");
+  await expect(failed).toBeVisible({ timeout: 120_000 });
+  await expect(failed).toContainText("calibrated at 1920×1200");
+  await expect(failed).toContainText("Replace the video it names");
+  await expect(failed).toContainText("invalid-video");
 
   await createTrialAndProcessWithoutInputs(page);
 });

@@ -7,7 +7,6 @@ const NEXT_STEPS: Record<string, string> = {
   "session-expired": "Sign in again.",
   "content-too-large": "Choose a smaller file, or split the recording.",
   "unsupported-media-type": "Choose a file of the kind asked for.",
-  "detection-unavailable": "Upload 2D detections (.npz) for this trial, then process it again.",
   "results-invalidated": "An input was replaced: process the trial again.",
   "not-processed": "Process the trial first.",
   "missing-inputs": "Upload the 2D detections (.npz) or one video per camera above, then process the trial.",

@@ -16,7 +16,9 @@ export function stageRows(job: Job): { stage: string; state: "done" | "running" 
 }
 
 const NEXT: Record<string, string> = {
-  "detection-unavailable": "Upload the 2D detections (.npz) of this trial, then process it again.",
+  "invalid-video": "Replace the video it names (one per camera, the same frame count and rate on every camera, the calibrated image size), or upload 2D detections instead, then process the trial again.",
+  "detection-failed": "Replace the videos of the cameras it names and process the trial again; the other cameras' detections are kept and not redone.",
+  "no-person-detected": "Check that the subject is in view of that camera (or upload 2D detections instead), then process the trial again.",
   "invalid-detections": "The detections file cannot be used: check it with `anatomocap triangulate`, upload a corrected one and process again.",
 };
 
