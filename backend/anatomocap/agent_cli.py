@@ -12,7 +12,6 @@ delivers. Failures print ``error [type]: detail`` and exit with status 2.
 
 from __future__ import annotations
 
-import functools
 import json
 import signal
 import sys
@@ -25,6 +24,7 @@ import typer
 from anatomocap.agent.errors import AgentError
 from anatomocap.agent.runner import STATUS_FILE, CaptureAgent
 from anatomocap.agent.settings import load_settings
+from anatomocap.cli_errors import fails_cleanly
 
 agent_app = typer.Typer(no_args_is_help=True, help="The capture agent: record the rig and deliver to the service.")
 ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's settings file (TOML).")]
@@ -32,18 +32,6 @@ ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's 
 
 def _log(line: str) -> None:
     typer.echo(line, err=True)
-
-
-def _fails_cleanly(command):
-    @functools.wraps(command)
-    def run(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except AgentError as exc:
-            typer.echo(f"error [{exc.type}]: {exc.detail}", err=True)
-            raise typer.Exit(2) from None
-
-    return run
 
 
 def _stop_on_signals(stop: threading.Event) -> None:
@@ -55,7 +43,7 @@ def _stop_on_signals(stop: threading.Event) -> None:
 
 
 @agent_app.command()
-@_fails_cleanly
+@fails_cleanly
 def run(config: ConfigOption) -> None:
     """Run the agent until SIGINT/SIGTERM: register, heartbeat, obey start/stop, deliver the spool."""
     agent = CaptureAgent(load_settings(config), log=_log)
@@ -64,7 +52,7 @@ def run(config: ConfigOption) -> None:
 
 
 @agent_app.command()
-@_fails_cleanly
+@fails_cleanly
 def record(
     config: ConfigOption,
     trial: Annotated[int | None, typer.Option(help="Record into this trial (of the agent's rig).")] = None,
@@ -106,7 +94,7 @@ def record(
 
 
 @agent_app.command(name="deliver")
-@_fails_cleanly
+@fails_cleanly
 def deliver_command(config: ConfigOption) -> None:
     """Deliver every recording waiting in the spool, then exit."""
     agent = CaptureAgent(load_settings(config), log=_log)
@@ -120,7 +108,7 @@ def deliver_command(config: ConfigOption) -> None:
 
 
 @agent_app.command()
-@_fails_cleanly
+@fails_cleanly
 def status(config: ConfigOption) -> None:
     """The state the agent last wrote into its spool."""
     settings = load_settings(config)

@@ -7,7 +7,6 @@ exit with status 2, leaving no file behind.
 
 from __future__ import annotations
 
-import functools
 import re
 from pathlib import Path
 from typing import Annotated
@@ -15,6 +14,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
+from anatomocap.cli_errors import fails_cleanly
 from anatomocap.core.calibration.blobs import BlobConfig, detect_blobs, static_mask
 from anatomocap.core.calibration.board import (
     BoardSpec,
@@ -36,25 +36,11 @@ from anatomocap.core.calibration.mocap import (
 )
 from anatomocap.core.calibration.quality import CalibrationReport, board_report, wand_report
 from anatomocap.core.camera import Rig
-from anatomocap.core.errors import AnatomocapError, CalibrationFailed, InvalidConfig
+from anatomocap.core.errors import CalibrationFailed, InvalidConfig
 
 calibrate_app = typer.Typer(help="Calibrate a camera rig: mocap-assisted (wand) or from a board.",
                             no_args_is_help=True)
 calibration_app = typer.Typer(help="Review calibrations.", no_args_is_help=True)
-
-
-def _fails_cleanly(command):
-    """Report expected failures as one clear line on stderr and exit 2 (nothing has been written)."""
-
-    @functools.wraps(command)
-    def run(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except AnatomocapError as exc:
-            typer.echo(f"error [{exc.type}]: {exc.detail}", err=True)
-            raise typer.Exit(2) from None
-
-    return run
 
 
 def parse_frame_ranges(text: str, n_frames: int) -> np.ndarray:
@@ -145,7 +131,7 @@ WAND_NPZ_HELP = ("wand .npz: centroids_px (F, C, 2), mocap_marker_mm (M, 3), cam
 
 
 @calibrate_app.command("mocap")
-@_fails_cleanly
+@fails_cleanly
 def calibrate_mocap_command(
     output: Output,
     centroids: Annotated[Path | None, typer.Option("--centroids", help=WAND_NPZ_HELP)] = None,
@@ -266,7 +252,7 @@ EXTRINSICS = ("floor", "moving", "none")
 
 
 @calibrate_app.command("board")
-@_fails_cleanly
+@fails_cleanly
 def calibrate_board_command(
     output: Output,
     intrinsics: Annotated[Path, typer.Option(
@@ -345,7 +331,7 @@ def calibrate_board_command(
 
 
 @calibration_app.command("report")
-@_fails_cleanly
+@fails_cleanly
 def calibration_report_command(
     calibration: Annotated[Path, typer.Argument(help="calibration .toml, .qca.txt, .yml/.yaml/.xml")],
     output: Annotated[Path, typer.Option(

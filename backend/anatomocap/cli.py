@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -12,7 +11,8 @@ from tqdm import tqdm
 
 from anatomocap.agent_cli import agent_app
 from anatomocap.calibrate_cli import calibrate_app, calibration_app
-from anatomocap.core.errors import AnatomocapError, InvalidConfig
+from anatomocap.cli_errors import fails_cleanly
+from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
 from anatomocap.dataset_cli import build_dataset as build_dataset_command
 from anatomocap.dataset_cli import dataset_app
@@ -36,25 +36,11 @@ app.add_typer(jobs_app, name="jobs", help="Processing jobs of the service.")
 app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (its own settings file).")
 
 
-def _fails_cleanly(command):
-    """Report expected failures as one clear line on stderr and exit 2 (nothing has been written)."""
-
-    @functools.wraps(command)
-    def run(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except AnatomocapError as exc:
-            typer.echo(f"error [{exc.type}]: {exc.detail}", err=True)
-            raise typer.Exit(2) from None
-
-    return run
-
-
-app.command("detect")(_fails_cleanly(detect_command))
-app.command("process")(_fails_cleanly(process_command))
-dataset_app.command("build")(_fails_cleanly(build_dataset_command))
+app.command("detect")(fails_cleanly(detect_command))
+app.command("process")(fails_cleanly(process_command))
+dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")
-app.command("train")(_fails_cleanly(train_command))
+app.command("train")(fails_cleanly(train_command))
 
 
 class _Progress:
@@ -93,7 +79,7 @@ Multiplier = Annotated[float | None, typer.Option("--two-ray-multiplier", help="
 
 
 @app.command()
-@_fails_cleanly
+@fails_cleanly
 def triangulate(
     calibration: Annotated[Path, typer.Argument(help="calibration .toml (Pose2Sim/anipose) or .qca.txt")],
     detections: Annotated[Path, typer.Argument(help="2D detections .npz (keypoints (C, F, K, 3), ...)")],
@@ -125,7 +111,7 @@ def triangulate(
 
 
 @app.command("joint-centres")
-@_fails_cleanly
+@fails_cleanly
 def joint_centres_command(
     markers: Annotated[Path, typer.Argument(help="markers file (.trc, .c3d, .csv) with RRIS40 labels")],
     output: Annotated[Path, typer.Option("-o", "--output", help="joint centres file (.trc, .c3d, .csv)")],
@@ -147,7 +133,7 @@ def joint_centres_command(
 
 
 @app.command()
-@_fails_cleanly
+@fails_cleanly
 def evaluate(
     estimate: Annotated[Path, typer.Argument(help="estimated markers (.trc, .c3d, .csv)")],
     ground_truth: Annotated[Path, typer.Argument(help="marker-based recording (.c3d, .trc, Qualisys .tsv)")],
@@ -172,7 +158,7 @@ def evaluate(
 
 
 @app.command()
-@_fails_cleanly
+@fails_cleanly
 def subsets(
     calibration: Annotated[Path, typer.Argument()],
     detections: Annotated[Path, typer.Argument()],
@@ -208,7 +194,7 @@ def subsets(
 
 
 @app.command()
-@_fails_cleanly
+@fails_cleanly
 def simulate(
     source: Annotated[str, typer.Argument(help="marker-based recording (.tsv/.c3d/.trc) or 'procedural'")],
     output: Annotated[Path, typer.Option("-o", "--output", help="folder for the scene files")],
@@ -233,7 +219,7 @@ def simulate(
 
 
 @bench_app.command("accuracy")
-@_fails_cleanly
+@fails_cleanly
 def bench_accuracy(
     sources: Annotated[list[str] | None, typer.Argument(help="recordings or 'procedural' (default: the RRIS "
                                                         "walking trial if present, and the procedural subject)")]
@@ -250,7 +236,7 @@ def bench_accuracy(
 
 
 @bench_app.command("speed")
-@_fails_cleanly
+@fails_cleanly
 def bench_speed(
     record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
     minutes: Annotated[float, typer.Option(help="length of the simulated trial")] = 10.0,
@@ -275,7 +261,7 @@ def bench_detection(
 
 
 @app.command()
-@_fails_cleanly
+@fails_cleanly
 def demo(
     output: Annotated[Path, typer.Option("-o", "--output", help="folder for the demo's files")] = Path("demo-out"),
     seed: Annotated[int, typer.Option()] = 0,

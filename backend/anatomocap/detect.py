@@ -177,8 +177,9 @@ def _part_path(work_dir: Path, camera: str) -> Path:
     return work_dir / f"{_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
 
 
-def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """The candidates of a finished camera, if its part matches this video and detector."""
+def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]] | None:
+    """The candidates (keypoints, boxes) and keypoint names of a finished camera, if its part matches this video
+    and detector."""
     if not path.is_file():
         return None
     try:
@@ -189,7 +190,7 @@ def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray
         return None
     if meta.get("video_sha256") != video_sha256 or meta.get("detector") != detector:
         return None
-    return keypoints, boxes
+    return keypoints, boxes, tuple(meta["keypoint_names"])
 
 
 #: People kept per frame and camera for the cross-camera choice of the subject (the best-scoring ones).
@@ -253,10 +254,9 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     work.mkdir(parents=True, exist_ok=True)
     label = spec.label()
     lock = threading.Lock()
-    done: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    done: dict[str, tuple[np.ndarray, np.ndarray, tuple[str, ...]]] = {}
     checksums: dict[str, str] = {}
     failures: dict[str, dict] = {}
-    names: list[tuple[str, ...]] = []
 
     def run(camera: str) -> None:
         info = infos[camera]
@@ -278,13 +278,11 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
             with lock:
                 failures[camera] = exc.to_problem()
             return
-        with lock:
-            names.append(detector.keypoint_names)
         meta = {"video_sha256": checksums[camera], "detector": label, "camera": camera,
                 "keypoint_names": list(detector.keypoint_names)}
         with atomic_path(part) as tmp, open(tmp, "wb") as handle:
             np.savez(handle, keypoints=found[0], boxes_px=found[1], meta_json=np.array(json.dumps(meta)))
-        done[camera] = found
+        done[camera] = (*found, detector.keypoint_names)
 
     cameras = list(infos)
     with ThreadPoolExecutor(max_workers=max(1, min(workers, len(cameras)))) as pool:
@@ -296,7 +294,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
             + "; ".join(p["detail"] for p in problems.values())
             + f". The other cameras' results are kept in {work} and are not redone on a rerun.",
             failures=problems, finished=sorted(done))
-    keypoint_names = names[0] if names else _part_keypoint_names(work, cameras[0])
+    keypoint_names = done[cameras[0]][2]
     candidates = Candidates(np.stack([done[camera][0] for camera in cameras]),
                             np.stack([done[camera][1] for camera in cameras]))
     keypoints = associate_subject(rig.subset(cameras), candidates)
@@ -311,11 +309,6 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
                                     "size_px": [infos[camera].width_px, infos[camera].height_px]}
                            for camera in cameras}}
     return Detections(keypoints, tuple(cameras), keypoint_names, first.frame_rate, metadata)
-
-
-def _part_keypoint_names(work: Path, camera: str) -> tuple[str, ...]:
-    with np.load(_part_path(work, camera), allow_pickle=False) as data:
-        return tuple(json.loads(str(data["meta_json"]))["keypoint_names"])
 
 
 def detect_files(calibration_path: str | os.PathLike, videos: Sequence[str | os.PathLike], spec: DetectorSpec,

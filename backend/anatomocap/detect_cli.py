@@ -9,6 +9,7 @@ import threading
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from tqdm import tqdm
 
@@ -96,7 +97,7 @@ def detect(
 
 
 def _report_detections(output: Path, detections) -> None:
-    seen = detections.keypoints[..., 0] == detections.keypoints[..., 0]
+    seen = np.isfinite(detections.keypoints[..., 0])
     typer.echo(f"{output}: {len(detections.camera_names)} cameras × {detections.keypoints.shape[1]} frames × "
                f"{len(detections.keypoint_names)} keypoints ({detections.metadata['detector']}); "
                f"{seen.mean():.1%} of keypoints detected")
@@ -164,7 +165,7 @@ def process(
     overall = quality.quality.overall
     typer.echo(f"{markers}: {reconstruction.markers.n_frames} frames × {len(reconstruction.markers.names)} "
                f"keypoints ({method}); {overall.reconstructed / max(overall.n_samples, 1):.1%} reconstructed")
-    complete = (centres.points == centres.points).all(axis=(1, 2)).mean()
+    complete = np.isfinite(centres.points).all(axis=(1, 2)).mean()
     typer.echo(f"{output / 'joint-centres.trc'}: {len(centres.names)} joint centres, all present in "
                f"{complete:.1%} of frames")
     note = centres.metadata.get("joint_centres", {}).get("note")

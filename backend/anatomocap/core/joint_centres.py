@@ -47,6 +47,9 @@ JOINT_CENTRE_INPUTS: dict[str, tuple[str, ...]] = {
     **{f"{s}WJC": (f"{s}RSP", f"{s}USP") for s in "RL"},
 }
 
+#: Every marker some joint centre needs, sorted.
+_ALL_INPUTS: tuple[str, ...] = tuple(sorted({label for labels in JOINT_CENTRE_INPUTS.values() for label in labels}))
+
 _HIP_SOURCE_C_MOTION = ("Bell & Brand hip joint centre in the CODA pelvis frame, coefficients of C-Motion's "
                         "Visual3D wiki 'Hip Joint Landmarks' (0.36 lateral, 0.19 posterior, 0.30 inferior "
                         "x ASIS distance); Bell, Pedersen & Brand, J. Biomech. 23(6):617-621, 1990")
@@ -202,9 +205,8 @@ def joint_centres(markers: Trajectories, config: JointCentreConfig | None = None
         sentence}, "absent_inputs": [labels not in markers]}`` so reports can state what was used.
     """
     config = JointCentreConfig.c_motion() if config is None else config
-    needed = sorted({label for labels in JOINT_CENTRE_INPUTS.values() for label in labels})
-    absent = [label for label in needed if label not in markers.names]
-    m = markers.select(needed, allow_missing=True)
+    absent = [label for label in _ALL_INPUTS if label not in markers.names]
+    m = markers.select(_ALL_INPUTS, allow_missing=True)
 
     def p(label: str) -> np.ndarray:
         return m.marker(label)
@@ -242,8 +244,7 @@ WILD_JOINT_CENTRES_NOTE = (
 
 def has_anatomical_inputs(markers: Trajectories) -> bool:
     """Whether ``markers`` holds any of the RRIS40 landmarks the joint-centre formulas use."""
-    needed = {label for labels in JOINT_CENTRE_INPUTS.values() for label in labels}
-    return bool(needed & set(markers.names))
+    return bool(set(_ALL_INPUTS) & set(markers.names))
 
 
 def wild_joint_centres(markers: Trajectories) -> Trajectories:

@@ -30,11 +30,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Protocol
 
+from anatomocap.io._files import file_sha256
+
 _SEGMENT = r"[a-z0-9][a-z0-9_.\-]*"
 KEY_PATTERN = re.compile(rf"^{_SEGMENT}(/{_SEGMENT})*$")
 _SUFFIX = re.compile(r"^(\.[a-z0-9]{1,8})?$")
 _MAX_KEY = 512
-_COPY_BYTES = 1 << 20
 
 
 class StorageError(Exception):
@@ -166,13 +167,7 @@ def _fsync_dir(path: Path) -> None:
 
 
 def _hash_file(path: Path) -> tuple[int, str]:
-    digest = hashlib.sha256()
-    size = 0
-    with open(path, "rb") as handle:
-        while chunk := handle.read(_COPY_BYTES):
-            digest.update(chunk)
-            size += len(chunk)
-    return size, digest.hexdigest()
+    return path.stat().st_size, file_sha256(path)
 
 
 class LocalStorage:
