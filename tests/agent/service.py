@@ -19,7 +19,7 @@ import httpx
 from typer.testing import CliRunner
 
 from anatomocap.db.migrate import upgrade_database
-from anatomocap.service_cli import users_app
+from anatomocap.cli.service import users_app
 from anatomocap.settings import get_settings
 from tests.agent.helpers import CAMERAS
 from tests.api.conftest import make_settings
@@ -131,7 +131,7 @@ class Service:
 
 
 class Agent:
-    """``python -m anatomocap.agent_cli run`` (or another subcommand) as its own process."""
+    """``python -m anatomocap.cli.agent run`` (or another subcommand) as its own process."""
 
     def __init__(self, config: Path, log: Path, spool: Path) -> None:
         self.config, self.log, self.spool = config, log, spool
@@ -139,7 +139,7 @@ class Agent:
 
     def start(self, *command: str) -> Agent:
         with open(self.log, "ab") as output:
-            self.process = subprocess.Popen([sys.executable, "-m", "anatomocap.agent_cli", *(command or ("run",)),
+            self.process = subprocess.Popen([sys.executable, "-m", "anatomocap.cli.agent", *(command or ("run",)),
                                              "--config", str(self.config)], stdout=output,
                                             stderr=subprocess.STDOUT, start_new_session=True)
         return self

@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from anatomocap.agent.runner import CaptureAgent
 from anatomocap.agent.settings import load_settings
-from anatomocap.agent_cli import agent_app
+from anatomocap.cli.agent import agent_app
 from tests.agent.helpers import CAMERAS, write_settings
 from tests.api.live_server import live_server, wait_for
 from tests.api.trial_files import make_trial

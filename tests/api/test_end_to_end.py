@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from anatomocap.db.migrate import upgrade_database
 from anatomocap.io.trc import parse_trc
-from anatomocap.service_cli import users_app
+from anatomocap.cli.service import users_app
 from anatomocap.settings import Settings, get_settings
 from tests.api.conftest import make_settings
 from tests.api.live_server import free_port

@@ -11,7 +11,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from anatomocap.calibrate_cli import calibrate_app, calibration_app
+from anatomocap.cli.calibrate import calibrate_app, calibration_app
 from anatomocap.core.calibration.board import BoardSpec
 from anatomocap.core.calibration.synthetic import (
     SmoothPath,

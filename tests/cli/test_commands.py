@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from anatomocap.cli import app
+from anatomocap.cli.main import app
 from anatomocap.core.detections import Detections
 from anatomocap.core.markerset import RRIS40_LABELS
 from anatomocap.io.calibration_toml import read_calibration_toml

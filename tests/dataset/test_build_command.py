@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from anatomocap.cli import app
+from anatomocap.cli.main import app
 from anatomocap.core.calibration.blobs import NO_BLOB, SEVERAL_BLOBS, BlobConfig, find_blob
 from anatomocap.core.dataset.labels import keypoints67_world, project_keypoints
 from anatomocap.core.markerset import KEYPOINTS67

@@ -13,7 +13,7 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from anatomocap.cli import app
+from anatomocap.cli.main import app
 from anatomocap.core.detection.keypoint_rcnn import predict_people
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.core.training.config import SMALL

@@ -14,7 +14,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from anatomocap.cli_errors import fails_cleanly
+from anatomocap.cli.errors import fails_cleanly
 from anatomocap.core.calibration.blobs import BlobConfig, detect_blobs, static_mask
 from anatomocap.core.calibration.board import (
     BoardSpec,

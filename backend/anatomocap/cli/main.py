@@ -9,18 +9,18 @@ from typing import Annotated
 import typer
 from tqdm import tqdm
 
-from anatomocap.agent_cli import agent_app
-from anatomocap.calibrate_cli import calibrate_app, calibration_app
-from anatomocap.cli_errors import fails_cleanly
+from anatomocap.cli.agent import agent_app
+from anatomocap.cli.calibrate import calibrate_app, calibration_app
+from anatomocap.cli.errors import fails_cleanly
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
-from anatomocap.dataset_cli import build_dataset as build_dataset_command
-from anatomocap.dataset_cli import dataset_app
-from anatomocap.dataset_cli import train as train_command
-from anatomocap.detect_cli import detect as detect_command
-from anatomocap.detect_cli import process as process_command
+from anatomocap.cli.dataset import build_dataset as build_dataset_command
+from anatomocap.cli.dataset import dataset_app
+from anatomocap.cli.dataset import train as train_command
+from anatomocap.cli.detect import detect as detect_command
+from anatomocap.cli.detect import process as process_command
 from anatomocap.serve import serve_app
-from anatomocap.service_cli import db_app, jobs_app, users_app
+from anatomocap.cli.service import db_app, jobs_app, users_app
 
 app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)
@@ -295,7 +295,3 @@ def demo(
 
 def main() -> None:  # pragma: no cover - the console script
     app()
-
-
-if __name__ == "__main__":  # pragma: no cover - python -m anatomocap.cli
-    main()

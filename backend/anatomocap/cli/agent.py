@@ -24,7 +24,7 @@ import typer
 from anatomocap.agent.errors import AgentError
 from anatomocap.agent.runner import STATUS_FILE, CaptureAgent
 from anatomocap.agent.settings import load_settings
-from anatomocap.cli_errors import fails_cleanly
+from anatomocap.cli.errors import fails_cleanly
 
 agent_app = typer.Typer(no_args_is_help=True, help="The capture agent: record the rig and deliver to the service.")
 ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's settings file (TOML).")]

@@ -1,0 +1,1 @@
+"""The ``anatomocap`` command, one module per command group; ``main`` assembles them."""
