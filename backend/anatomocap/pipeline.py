@@ -10,18 +10,14 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from anatomocap.core.errors import InvalidTrajectories
-from anatomocap.core.evaluation import SubsetStudy, camera_subset_study
 from anatomocap.core.evaluation.report import TrialReport, trial_report
 from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
 from anatomocap.core.reconstruction import Reconstruction, reconstruct, subset_triangulator
-from anatomocap.core.synthetic.corruption import CorruptionModel
-from anatomocap.core.synthetic.procedural import procedural_walk
-from anatomocap.core.synthetic.rig import fit_ring_rig
-from anatomocap.core.synthetic.scene import Scene, simulate_scene
 from anatomocap.core.timing import resample
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
@@ -30,11 +26,14 @@ from anatomocap.io._files import atomic_path
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.calibration_toml import write_calibration_toml
 from anatomocap.io.detections_npz import read_detections, write_detections
-from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import read_markers, write_markers
-from anatomocap.io.report_files import write_report_json, write_report_plots
+from anatomocap.io.report_files import write_report_json
 from anatomocap.io.trc import write_trc
 from anatomocap.io.triangulation_npz import write_triangulation_diagnostics
+
+if TYPE_CHECKING:
+    from anatomocap.core.evaluation import SubsetStudy
+    from anatomocap.core.synthetic.scene import Scene
 
 #: The procedural subject's source name on the command line and in reports.
 PROCEDURAL = "procedural"
@@ -114,6 +113,9 @@ def evaluate_files(estimate_path: str | os.PathLike, ground_truth_path: str | os
                    marker_set: str = "auto", time_offset_s: float = 0.0,
                    joint_centre_config: JointCentreConfig | None = None) -> TrialReport:
     """Compare estimated markers with a marker-based recording (ALGORITHMS.md §5) and write the report."""
+    from anatomocap.io.ground_truth import read_ground_truth
+    from anatomocap.io.report_files import write_report_plots
+
     estimate = read_markers(estimate_path)
     ground_truth = align_ground_truth(estimate, read_ground_truth(ground_truth_path, marker_set), time_offset_s)
     method = {"name": estimate.metadata.get("method", Path(estimate_path).stem), "estimate": Path(estimate_path).name}
@@ -132,6 +134,9 @@ def subset_study_files(calibration_path: str | os.PathLike, detections_path: str
                        config: StrategicConfig | None = None, marker_set: str = "auto",
                        time_offset_s: float = 0.0, min_cameras: int = 2, progress=None) -> SubsetStudy:
     """The camera-subset study (paper §IV-G): every combination of ≥ ``min_cameras`` cameras, re-triangulated."""
+    from anatomocap.core.evaluation import camera_subset_study
+    from anatomocap.io.ground_truth import read_ground_truth
+
     rig = read_calibration(calibration_path)
     detections = read_detections(detections_path).for_rig(rig)
     frames = Trajectories(np.zeros((detections.n_frames, 0, 3)), (), detections.frame_rate)
@@ -146,6 +151,9 @@ def source_trajectories(source: str | os.PathLike, *, n_frames: int = 720, seed:
     A recording is turned Z-up first (``core.vertical.to_z_up``; Y-up files such as OpenSim TRCs are rotated), since
     the virtual rig stands on the XY floor.
     """
+    from anatomocap.core.synthetic.procedural import procedural_walk
+    from anatomocap.io.ground_truth import read_ground_truth
+
     if str(source) == PROCEDURAL:
         return procedural_walk(n_frames, frame_rate=200.0, rng=np.random.default_rng(seed))
     return to_z_up(read_ground_truth(source))[0]
@@ -154,6 +162,10 @@ def source_trajectories(source: str | os.PathLike, *, n_frames: int = 720, seed:
 def simulate_scene_from(source: str | os.PathLike, *, n_cameras: int = 8, seed: int = 0,
                         corruption: str = "default", frame_rate: float = 50.0) -> Scene:
     """A simulated benchmark scene (labelled simulated): ground truth projected into a ring rig and corrupted."""
+    from anatomocap.core.synthetic.corruption import CorruptionModel
+    from anatomocap.core.synthetic.rig import fit_ring_rig
+    from anatomocap.core.synthetic.scene import simulate_scene
+
     truth = source_trajectories(source, seed=seed)
     rig = fit_ring_rig(truth.points, n_cameras=n_cameras)
     return simulate_scene(truth, rig, CorruptionModel.preset(corruption), np.random.default_rng(seed),

@@ -25,7 +25,6 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Annotated
 
 import typer
 import uvicorn
@@ -202,24 +201,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = Non
         signal.signal(signal.SIGTERM, previous)
 
 
-serve_app = typer.Typer(add_completion=False)
-
-
-@serve_app.callback(invoke_without_command=True)
-def serve_command(
-    host: Annotated[str, typer.Option("--host", help="Address to listen on.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option("--port", help="Port to listen on.")] = 8000,
-    data_dir: Annotated[Path | None, typer.Option("--data-dir", help="The service's files (default "
-                                                  "ANATOMOCAP_DATA_DIR, else ./anatomocap-data).")] = None,
-    example: Annotated[bool, typer.Option("--example/--no-example", help="On a fresh data folder, create an "
-                                          "admin (random password, printed once) and a SIMULATED example "
-                                          "trial, processed at once.")] = True,
-    viewer_port: Annotated[int, typer.Option("--viewer-port", help="Port of the 3D review viewer.")] = 8001,
-) -> None:
-    """Start the API, the 3D viewer and a worker on the embedded database and broker (or those the
-    settings name)."""
-    serve(host, port, data_dir, example=example, viewer_port=viewer_port)
-
-
 if __name__ == "__main__":
+    from anatomocap.cli.service import serve_app
+
     serve_app()

@@ -17,14 +17,15 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from anatomocap.agent.errors import AgentError
-from anatomocap.agent.runner import STATUS_FILE, CaptureAgent
-from anatomocap.agent.settings import load_settings
 from anatomocap.cli.errors import fails_cleanly
+
+if TYPE_CHECKING:
+    from anatomocap.agent.runner import CaptureAgent
 
 agent_app = typer.Typer(no_args_is_help=True, help="The capture agent: record the rig and deliver to the service.")
 ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's settings file (TOML).")]
@@ -32,6 +33,14 @@ ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's 
 
 def _log(line: str) -> None:
     typer.echo(line, err=True)
+
+
+def _agent(config: Path) -> CaptureAgent:
+    """The agent of a settings file (the agent's modules load only for the commands that run it)."""
+    from anatomocap.agent.runner import CaptureAgent
+    from anatomocap.agent.settings import load_settings
+
+    return CaptureAgent(load_settings(config), log=_log)
 
 
 def _stop_on_signals(stop: threading.Event) -> None:
@@ -46,7 +55,7 @@ def _stop_on_signals(stop: threading.Event) -> None:
 @fails_cleanly
 def run(config: ConfigOption) -> None:
     """Run the agent until SIGINT/SIGTERM: register, heartbeat, obey start/stop, deliver the spool."""
-    agent = CaptureAgent(load_settings(config), log=_log)
+    agent = _agent(config)
     _stop_on_signals(agent.shutdown)
     agent.run()
 
@@ -67,7 +76,7 @@ def record(
     if (trial is None) == (session is None):
         raise AgentError("give --trial (an existing trial) or --session (to create one)",
                          problem_type="trial-required")
-    agent = CaptureAgent(load_settings(config), log=_log)
+    agent = _agent(config)
 
     def interrupt(_signum, _frame) -> None:
         """Ctrl-C stops the recording (which is then delivered); otherwise it stops the agent."""
@@ -97,7 +106,7 @@ def record(
 @fails_cleanly
 def deliver_command(config: ConfigOption) -> None:
     """Deliver every recording waiting in the spool, then exit."""
-    agent = CaptureAgent(load_settings(config), log=_log)
+    agent = _agent(config)
     _stop_on_signals(agent.shutdown)
     try:
         agent.connect()
@@ -111,6 +120,9 @@ def deliver_command(config: ConfigOption) -> None:
 @fails_cleanly
 def status(config: ConfigOption) -> None:
     """The state the agent last wrote into its spool."""
+    from anatomocap.agent.runner import STATUS_FILE
+    from anatomocap.agent.settings import load_settings
+
     settings = load_settings(config)
     path = settings.spool_dir / STATUS_FILE
     if not path.is_file():

@@ -9,34 +9,19 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
 
 from anatomocap.cli.errors import fails_cleanly
-from anatomocap.core.calibration.blobs import BlobConfig, detect_blobs, static_mask
-from anatomocap.core.calibration.board import (
-    BoardSpec,
-    IntrinsicsConfig,
-    IntrinsicsFit,
-    calibrate_intrinsics,
-    detect_board,
-    floor_extrinsics,
-)
-from anatomocap.core.calibration.bundle import BundleConfig, bundle_adjust_board
-from anatomocap.core.calibration.frames import interleaved_split, leading_split, ranges_mask
-from anatomocap.core.calibration.mocap import (
-    PRESETS,
-    MocapCalibration,
-    WandRecording,
-    calibrate_mocap,
-    preset,
-    recording_from_blobs,
-)
-from anatomocap.core.calibration.quality import CalibrationReport, board_report, wand_report
-from anatomocap.core.camera import Rig
 from anatomocap.core.errors import CalibrationFailed, InvalidConfig
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from anatomocap.core.calibration.board import BoardSpec, IntrinsicsFit
+    from anatomocap.core.calibration.mocap import MocapCalibration, WandRecording
+    from anatomocap.core.calibration.quality import CalibrationReport
 
 calibrate_app = typer.Typer(help="Calibrate a camera rig: mocap-assisted (wand) or from a board.",
                             no_args_is_help=True)
@@ -49,6 +34,8 @@ def parse_frame_ranges(text: str, n_frames: int) -> np.ndarray:
     Raises:
         InvalidConfig: malformed text or a range outside the recording.
     """
+    from anatomocap.core.calibration.frames import ranges_mask
+
     ranges = []
     for part in (p.strip() for p in text.split(",")):
         match = re.fullmatch(r"(\d+)(?:\s*[-:]\s*(\d+))?", part)
@@ -67,6 +54,8 @@ def fit_selection(n_frames: int, fit_fraction: float | None, fit_frames: str | N
     Raises:
         InvalidConfig: more than one option, or what the chosen option's parser raises.
     """
+    from anatomocap.core.calibration.frames import interleaved_split, leading_split
+
     given = [name for name, value in (("--fit-fraction", fit_fraction), ("--fit-frames", fit_frames),
                                       ("--interleave", interleave)) if value is not None]
     if len(given) > 1:
@@ -81,6 +70,8 @@ def fit_selection(n_frames: int, fit_fraction: float | None, fit_frames: str | N
 def _wand_from_videos(videos: Path, mocap: Path, marker: str | None, timing: tuple[float, float, float],
                       mocap_start_s: float, threshold: float) -> WandRecording:
     """Blobs of every camera's video (two passes: static mask, then blobs) paired with the mocap file."""
+    from anatomocap.core.calibration.blobs import BlobConfig, detect_blobs, static_mask
+    from anatomocap.core.calibration.mocap import recording_from_blobs
     from anatomocap.io.calibration_inputs import camera_media, image_size, iter_frames, read_mocap_marker
 
     config = BlobConfig(threshold=threshold)
@@ -155,12 +146,17 @@ def calibrate_mocap_command(
     fit_frames: Annotated[str | None, typer.Option(help="fit frames, e.g. 0-1499,2000-2499")] = None,
     interleave: Annotated[int | None, typer.Option(
         help="alternate blocks of N frames: fit, hold out, ...")] = None,
-    preset_name: Annotated[str, typer.Option("--preset", help=f"one of {sorted(PRESETS)}")] = "default",
+    preset_name: Annotated[str, typer.Option(
+        "--preset", help="calibration preset (an unknown name lists the known ones)")] = "default",
     focal_px: Annotated[float | None, typer.Option(
         help="nominal focal length for the initial PnP, px")] = None,
     report: Report = None,
 ) -> None:
     """Mocap-assisted calibration (paper §III-A): the world frame is the mocap frame, in metres."""
+    import numpy as np
+
+    from anatomocap.core.calibration.mocap import calibrate_mocap, preset
+    from anatomocap.core.calibration.quality import wand_report
     from anatomocap.io.calibration_inputs import read_wand_npz, write_wand_npz
     from anatomocap.io.calibration_report import write_report_json
     from anatomocap.io.calibration_toml import write_calibration_toml
@@ -197,6 +193,8 @@ def calibrate_mocap_command(
 
 def _board_spec(kind: str, corners: str | None, squares: str | None, square_mm: float,
                 marker_mm: float | None, dictionary: str, legacy: bool) -> BoardSpec:
+    from anatomocap.core.calibration.board import BoardSpec
+
     def size(text: str | None, option: str) -> tuple[int, int]:
         match = re.fullmatch(r"(\d+)\s*[xX×]\s*(\d+)", text or "")
         if not match:
@@ -228,6 +226,7 @@ def _named_media(folder: Path, names: str | None) -> dict[str, Path]:
 
 def _board_intrinsics(media: dict[str, Path], spec: BoardSpec, every: int) -> list[IntrinsicsFit]:
     """Each camera's intrinsics from its board images or video; a failure names the images without a board."""
+    from anatomocap.core.calibration.board import IntrinsicsConfig, calibrate_intrinsics, detect_board
     from anatomocap.io.calibration_inputs import frame_names, image_size, iter_frames
 
     fits = []
@@ -277,6 +276,10 @@ def calibrate_board_command(
     report: Report = None,
 ) -> None:
     """Intrinsics from board images or videos; extrinsics from a floor board or a moving board."""
+    from anatomocap.core.calibration.board import detect_board, floor_extrinsics
+    from anatomocap.core.calibration.bundle import BundleConfig, bundle_adjust_board
+    from anatomocap.core.calibration.quality import board_report
+    from anatomocap.core.camera import Rig
     from anatomocap.io.calibration_inputs import iter_frames
     from anatomocap.io.calibration_report import write_report_json
     from anatomocap.io.calibration_toml import write_calibration_toml
@@ -344,6 +347,8 @@ def calibration_report_command(
 ) -> None:
     """Per-camera reprojection RMS, coverage of the capture volume, cameras from above and, with a wand
     recording, the 3D error on frames held out from the fit."""
+    from anatomocap.core.calibration.frames import ranges_mask
+    from anatomocap.core.calibration.quality import board_report, wand_report
     from anatomocap.io.calibration import read_calibration
     from anatomocap.io.calibration_inputs import read_wand_npz
     from anatomocap.io.calibration_report import calibration_metadata, write_calibration_report

@@ -9,7 +9,6 @@ import threading
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from tqdm import tqdm
 
@@ -97,6 +96,8 @@ def detect(
 
 
 def _report_detections(output: Path, detections) -> None:
+    import numpy as np
+
     seen = np.isfinite(detections.keypoints[..., 0])
     typer.echo(f"{output}: {len(detections.camera_names)} cameras × {detections.keypoints.shape[1]} frames × "
                f"{len(detections.keypoint_names)} keypoints ({detections.metadata['detector']}); "
@@ -145,6 +146,8 @@ def process(
     method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
 ) -> None:
     """One shot: detect → triangulate → joint centres → report, on a folder of per-camera videos."""
+    import numpy as np
+
     from anatomocap.detect import detect_files, parse_detector
     from anatomocap.pipeline import joint_centres_files, triangulate_files
 

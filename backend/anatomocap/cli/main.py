@@ -4,23 +4,24 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
-from anatomocap.cli.errors import fails_cleanly
-from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.triangulation import PRESETS, StrategicConfig
 from anatomocap.cli.dataset import build_dataset as build_dataset_command
 from anatomocap.cli.dataset import dataset_app
 from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
-from anatomocap.serve import serve_app
-from anatomocap.cli.service import db_app, jobs_app, users_app
+from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app
+from anatomocap.core.errors import InvalidConfig
+
+if TYPE_CHECKING:
+    from anatomocap.core.triangulation import StrategicConfig
 
 app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)
@@ -62,6 +63,8 @@ class _Progress:
 
 
 def _config(preset: str, acceptance_limit_mm: float | None, two_ray_multiplier: float | None) -> StrategicConfig:
+    from anatomocap.core.triangulation import PRESETS, StrategicConfig
+
     if preset not in PRESETS:
         raise InvalidConfig(f"unknown preset {preset!r}; known: {sorted(PRESETS)}", field="preset")
     values = PRESETS[preset].to_dict()

@@ -11,26 +11,17 @@ from __future__ import annotations
 
 import getpass
 import sys
+from pathlib import Path
 from typing import Annotated
 
 import typer
-from sqlalchemy import select
 
-from anatomocap.db.base import utcnow
 from anatomocap.db.enums import Role
-from anatomocap.db.migrate import upgrade_database
-from anatomocap.db.models import User
-from anatomocap.db.session import Database
-from anatomocap.services import jobs, labs, users
-from anatomocap.services.auth import Passwords, validate_password, validate_username
-from anatomocap.services.errors import ServiceError
-from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatcher, celery_app
-from anatomocap.services.storage import LocalStorage
-from anatomocap.settings import get_settings
 
 users_app = typer.Typer(no_args_is_help=True)
 db_app = typer.Typer(no_args_is_help=True)
 jobs_app = typer.Typer(no_args_is_help=True)
+serve_app = typer.Typer(add_completion=False)
 
 
 @users_app.callback()
@@ -70,6 +61,16 @@ def create_user(
     = None,
 ) -> None:
     """Create a user; the password comes from standard input (at least 8 characters)."""
+    from sqlalchemy import select
+
+    from anatomocap.db.migrate import upgrade_database
+    from anatomocap.db.models import User
+    from anatomocap.db.session import Database
+    from anatomocap.services import labs, users
+    from anatomocap.services.auth import Passwords, validate_password, validate_username
+    from anatomocap.services.errors import ServiceError
+    from anatomocap.settings import get_settings
+
     settings = get_settings()
     try:
         username = validate_username(name)
@@ -101,6 +102,9 @@ def create_user(
 @db_app.command("upgrade")
 def upgrade(revision: Annotated[str, typer.Argument(help="Target revision.")] = "head") -> None:
     """Migrate the database the settings name (ANATOMOCAP_DATABASE_URL) to the current schema."""
+    from anatomocap.db.migrate import upgrade_database
+    from anatomocap.settings import get_settings
+
     upgrade_database(get_settings().database_url, revision)
     typer.echo(f"database at revision {revision}")
 
@@ -112,6 +116,13 @@ def sweep_jobs() -> None:
     Sends again the stage of a job whose worker stopped beating or whose message was not picked up, fails a
     job whose worker died job_max_attempts times, and discards expired resumable uploads.
     """
+    from anatomocap.db.base import utcnow
+    from anatomocap.db.session import Database
+    from anatomocap.services import jobs
+    from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatcher, celery_app
+    from anatomocap.services.storage import LocalStorage
+    from anatomocap.settings import get_settings
+
     settings = get_settings()
     database = Database.from_settings(settings)
     dispatcher = Dispatcher(celery_app(settings), WORKER_PUBLISH_RETRY)
@@ -126,3 +137,21 @@ def sweep_jobs() -> None:
     failed = ", ".join(f"job {job_id}" for job_id in report.failed) or "none"
     typer.echo(f"sent again: {sent}; failed (worker lost): {failed}; expired uploads discarded: "
                f"{len(report.expired_uploads)}")
+
+
+@serve_app.callback(invoke_without_command=True)
+def serve_command(
+    host: Annotated[str, typer.Option("--host", help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option("--port", help="Port to listen on.")] = 8000,
+    data_dir: Annotated[Path | None, typer.Option("--data-dir", help="The service's files (default "
+                                                  "ANATOMOCAP_DATA_DIR, else ./anatomocap-data).")] = None,
+    example: Annotated[bool, typer.Option("--example/--no-example", help="On a fresh data folder, create an "
+                                          "admin (random password, printed once) and a SIMULATED example "
+                                          "trial, processed at once.")] = True,
+    viewer_port: Annotated[int, typer.Option("--viewer-port", help="Port of the 3D review viewer.")] = 8001,
+) -> None:
+    """Start the API, the 3D viewer and a worker on the embedded database and broker (or those the
+    settings name)."""
+    from anatomocap.serve import serve
+
+    serve(host, port, data_dir, example=example, viewer_port=viewer_port)

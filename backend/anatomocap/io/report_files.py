@@ -12,16 +12,18 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.evaluation.errors import AccuracyProfile, ErrorReport
 from anatomocap.core.evaluation.report import TrialReport
 from anatomocap.core.evaluation.subsets import SubsetStudy
 from anatomocap.io._files import atomic_path
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 _DPI = 100
 
@@ -46,6 +48,10 @@ def write_report_json(report: TrialReport, path: str | os.PathLike) -> None:
 
 
 def _new_figure(width_in: float, height_in: float) -> Figure:
+    """A figure on its own Agg canvas (matplotlib loads here, for the commands that plot)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(width_in, height_in), dpi=_DPI, layout="constrained")
     FigureCanvasAgg(figure)
     return figure

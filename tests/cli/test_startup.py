@@ -1,0 +1,71 @@
+"""Start-up cost of the ``anatomocap`` command: ``--help`` and ``triangulate`` load none of the heavy modules
+(the web stack, the database, the queue, the deep-learning and plotting libraries), checked in a fresh
+interpreter's ``sys.modules`` after the command ran."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from anatomocap.cli.main import app
+
+#: Modules only the commands that need them may load (torch alone costs ~2 s to import).
+HEAVY_MODULES = ("torch", "torchvision", "fastapi", "sqlalchemy", "celery", "matplotlib", "viser",
+                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu")
+
+_RUN_AND_LIST = """
+import importlib, json, sys
+if PRELOAD:
+    importlib.import_module(PRELOAD)
+from anatomocap.cli.main import app
+try:
+    app(sys.argv[1:], prog_name="anatomocap")
+    code = 0
+except SystemExit as exit:
+    code = exit.code
+heavy = sorted({name.split(".")[0] for name in sys.modules} & set(json.loads(HEAVY)))
+print("\\n" + json.dumps({"exit": code, "heavy": heavy}))
+"""
+
+
+def _heavy_loaded_by(*args, preload: str = "") -> list[str]:
+    """The heavy modules (top-level names) in a fresh interpreter's ``sys.modules`` after ``anatomocap ARGS``
+    (after importing ``preload`` first, for the check of the check)."""
+    script = (_RUN_AND_LIST.replace("json.loads(HEAVY)", repr(list(HEAVY_MODULES)))
+              .replace("PRELOAD", repr(preload)))
+    done = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["exit"] == 0, done.stdout + done.stderr
+    return result["heavy"]
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("startup-scene")
+    result = CliRunner().invoke(app, ["simulate", "procedural", "-o", str(folder), "--seed", "1"],
+                                catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    return folder
+
+
+def test_help_loads_no_heavy_module():
+    assert _heavy_loaded_by("--help") == []
+
+
+@pytest.mark.parametrize("suffix", [".trc", ".csv"])
+def test_triangulate_loads_no_heavy_module(scene, tmp_path, suffix):
+    output = tmp_path / f"markers{suffix}"
+    assert _heavy_loaded_by("triangulate", scene / "calibration.toml", scene / "detections.npz", "-o", output,
+                            "--report", tmp_path / "quality.json") == []
+    assert output.stat().st_size > 0
+
+
+def test_the_check_sees_a_heavy_module():
+    """The check itself: a heavy module loaded before the command is reported."""
+    assert _heavy_loaded_by("--help", preload="matplotlib.figure") == ["matplotlib"]
