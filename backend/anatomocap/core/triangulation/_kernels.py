@@ -7,18 +7,19 @@ Per marker and frame, the strategic kernel
 1. gathers the n used rays and their eq. 2 terms ``w Q`` (6 entries of a symmetric 3×3) and ``w Q C`` (3),
 2. builds the sums of every subset incrementally: ``S[m] = S[m without its lowest ray] + term[lowest ray]``,
 3. walks the subsets in the canonical order (more rays first, then ascending bitmask), solving each in closed
-   form; a subset's rays are checked against ``min(acceptance limit, best maxRayDistance of every larger
-   subset)`` and the subset is dropped at the first ray beyond it. This applies the acceptance limit and the
-   elimination rule of ALGORITHMS.md §3 at once (a subset beaten by a larger one is beaten by the best of
-   them). A subset is skipped without solving when half the distance between two of its rays (taken as
-   lines) already exceeds that threshold: no point can be nearer than that to both, so its maxRayDistance
-   would too,
+   form, and drops a subset whose maxRayDistance (the largest of its rays' distances, taken without
+   branches) exceeds ``min(acceptance limit, best maxRayDistance of every larger subset)``. This applies the
+   acceptance limit and the elimination rule of ALGORITHMS.md §3 at once (a subset beaten by a larger one is
+   beaten by the best of them). A subset is skipped without solving when half the distance between two of
+   its rays (taken as lines) already exceeds that threshold: no point can be nearer than that to both, so
+   its maxRayDistance would too,
 4. runs one Viterbi step against the previous frame's survivors and appends the survivors' bitmasks and
    back-pointers to the marker's run store. At the end of a chunk of frames, the frames that no later frame
    can change (where the best paths to all current survivors have merged) are written and dropped from the
    store; at the end of a run the rest is backtracked from its cheapest survivor. Written points are
    re-triangulated from their bitmask, summing in the order of the incremental sums, hence the same bits.
-Ties go to the first candidate in canonical order, as in ``reference.py``.
+Ties go to the first candidate in canonical order, as in ``reference.py``. The small helpers are inlined
+(numba ``inline="always"``) into the kernels.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
     return np.concatenate(parts).astype(np.int64), order_start, lowest, popcount
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _ray_terms(centers, directions, weights, c, f, k, terms, rays, row):
     """Write ray (c, f, k)'s eq. 2 terms in ``terms[row]`` and (C, U) in ``rays[row]``; False if unused."""
     w = weights[c, f, k]
@@ -94,7 +95,7 @@ def _ray_terms(centers, directions, weights, c, f, k, terms, rays, row):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _solve(s):
     """Closed-form solve of the symmetric system held in ``s`` (9,); ok False when singular."""
     a = s[0]
@@ -120,7 +121,7 @@ def _solve(s):
             (c02 * r0 + c12 * r1 + c22 * r2) / det)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _ray_distance2(rays, i, px, py, pz):
     """Squared perpendicular distance from P to ray ``rays[i]`` (C, U)."""
     vx = px - rays[i, 0]
@@ -133,7 +134,7 @@ def _ray_distance2(rays, i, px, py, pz):
     return rx * rx + ry * ry + rz * rz
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _pair_bound2(rays, i, j):
     """A lower bound of the squared maxRayDistance of any ray set holding rays i and j.
 
@@ -365,14 +366,11 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
             ok, px, py, pz = _solve(scratch_sums[m])
             if not ok:
                 continue
+            # the largest distance of the subset's rays, without branches (no early exit)
             worst2 = 0.0
             bits = m
             while bits:
-                d2 = _ray_distance2(scratch_rays, lowest[bits], px, py, pz)
-                if d2 > worst2:
-                    worst2 = d2
-                    if worst2 > threshold2:
-                        break
+                worst2 = max(worst2, _ray_distance2(scratch_rays, lowest[bits], px, py, pz))
                 bits &= bits - 1
             if worst2 > threshold2:
                 continue
