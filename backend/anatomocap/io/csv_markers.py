@@ -20,6 +20,7 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
+from anatomocap.io._text import format_rows
 
 _AXES = ("_x_mm", "_y_mm", "_z_mm")
 _RAY_COUNT = "_ray_count"
@@ -76,32 +77,28 @@ def markers_csv_text(trajectories: Trajectories, *, ray_count: np.ndarray | None
     if empty:
         raise InvalidTrajectories("marker names cannot be empty in a CSV header", names=empty)
     columns = ["frame", "time_s"]
+    per_marker = ["%.6f"] * 3
     for name in trajectories.names:
         columns += [name + axis for axis in _AXES]
         if rays is not None:
             columns.append(name + _RAY_COUNT)
         if distance_mm is not None:
             columns.append(name + _MAX_RAY_DISTANCE)
+    if rays is not None:
+        per_marker.append("%d")
+    if distance_mm is not None:
+        per_marker.append("%.6f")
     points_mm = trajectories.points * 1e3
     points_mm[~np.isfinite(points_mm).all(axis=-1)] = np.nan
+    n_frames, n_markers = shape
+    cells = [points_mm] + [extra[..., None] for extra in (rays, distance_mm) if extra is not None]
+    table = np.column_stack([np.arange(n_frames), trajectories.time_s,
+                             np.concatenate(cells, axis=2).reshape(n_frames, n_markers * len(per_marker))])
     buffer = io.StringIO()
     if trajectories.metadata.get("simulated", False):
         buffer.write(SIMULATED_COMMENT + "\n")
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-
-    def mm(value: float) -> str:
-        return "" if math.isnan(value) else f"{value:.6f}"
-
-    for frame in range(shape[0]):
-        row = [str(frame), f"{trajectories.time_s[frame]:.9f}"]
-        for k in range(shape[1]):
-            row += [mm(v) for v in points_mm[frame, k].tolist()]
-            if rays is not None:
-                row.append(str(int(rays[frame, k])))
-            if distance_mm is not None:
-                row.append(mm(float(distance_mm[frame, k])))
-        writer.writerow(row)
+    csv.writer(buffer, lineterminator="\n").writerow(columns)
+    buffer.write(format_rows(table, ["%d", "%.9f", *per_marker * n_markers], ","))
     return buffer.getvalue()
 
 

@@ -32,6 +32,7 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
+from anatomocap.io._text import format_rows
 
 #: Metres per file unit, for the units the TRC and C3D readers accept.
 METRES_PER_UNIT: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
@@ -204,12 +205,10 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
         "\t".join(["", "", *(f"{axis}{k + 1}" for k in range(n_markers) for axis in "XYZ")]),
         "",
     ]
-    cell = f"{{:.{_DECIMALS[units]}f}}".format
-    flat = values.reshape(n_frames, 3 * n_markers)
-    for frame, (time_s, row) in enumerate(zip(trajectories.time_s, flat, strict=True), start=1):
-        lines.append("\t".join([str(frame), f"{time_s:.9f}",
-                                *("" if math.isnan(v) else cell(v) for v in row.tolist())]))
-    return "\n".join(lines) + "\n"
+    table = np.column_stack([np.arange(1, n_frames + 1), trajectories.time_s,
+                             values.reshape(n_frames, 3 * n_markers)])
+    rows = format_rows(table, ["%d", "%.9f", *[f"%.{_DECIMALS[units]}f"] * (3 * n_markers)], "\t")
+    return "\n".join(lines) + "\n" + rows
 
 
 def write_trc(trajectories: Trajectories, path: str | os.PathLike, *, units: str = "mm",
