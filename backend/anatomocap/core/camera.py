@@ -155,9 +155,11 @@ class Camera:
             (N, 3) unit vectors U; each ray is ``C + s U`` for s > 0 with C = ``center_world``.
         """
         xy = self.normalized(points_px)
-        direction_cam = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
-        direction_world = direction_cam @ self._world_from_cam.T
-        return direction_world / np.linalg.norm(direction_world, axis=1, keepdims=True)
+        # R (x, y, 1) = x R[:, 0] + y R[:, 1] + R[:, 2], normalised in place: whole arrays, no per-point work
+        direction_world = xy @ self._world_from_cam[:, :2].T
+        direction_world += self._world_from_cam[:, 2]
+        direction_world /= np.sqrt(np.einsum("ij,ij->i", direction_world, direction_world))[:, None]
+        return direction_world
 
 
 @dataclass(frozen=True, eq=False)
