@@ -9,14 +9,19 @@ then times, on the same data in the same run:
 - ``triangulate_strategic_reference`` on the first ``--reference-frames`` frames, extrapolated to frames/s,
   and the agreement of both on those frames;
 - ``triangulate_all_cameras`` (the "weighted" method) on the whole trial;
-- the peak resident memory while triangulating the whole trial.
+- the peak resident memory while triangulating the whole trial;
+- the whole process as a user runs it: ``anatomocap --help``, and ``anatomocap triangulate`` of a written
+  trial of ``--process-frames`` frames (calibration TOML + detections .npz → TRC and quality report), start-up,
+  reading, pixel → ray, the kernel and writing included, in a child process (numba's cache warm, as on every
+  run after the first); wall and CPU time and the child's peak resident memory.
 Times are the best of ``--repeats`` runs (the machine may be shared; the load average is recorded).
 
 Writes its section of docs/benchmarks.md (other sections are kept). Runs in a process of its own, because
 the thread and cache settings must precede numba's import:
 
     anatomocap bench speed [--record]          (or: python -m anatomocap.benchmarks.speed [--minutes 10]
-                                                 [--reference-frames 20] [--repeats 3] [--no-write])
+                                                 [--reference-frames 20] [--repeats 3] [--process-frames 12000]
+                                                 [--no-write])
 """
 
 from __future__ import annotations
@@ -36,6 +41,8 @@ import argparse  # noqa: E402
 import datetime  # noqa: E402
 import gc  # noqa: E402
 import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -44,6 +51,7 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 from anatomocap.benchmarks.record import BENCHMARKS_MD, machine_description, record_section  # noqa: E402
+from anatomocap.core.detections import Detections  # noqa: E402
 from anatomocap.core.markerset import RRIS40_LABELS  # noqa: E402
 from anatomocap.core.synthetic.corruption import CorruptionModel  # noqa: E402
 from anatomocap.core.synthetic.procedural import procedural_walk  # noqa: E402
@@ -54,12 +62,32 @@ from anatomocap.core.triangulation import (  # noqa: E402
     triangulate_strategic,
 )
 from anatomocap.core.triangulation.reference import triangulate_strategic_reference  # noqa: E402
+from anatomocap.io.calibration_toml import write_calibration_toml  # noqa: E402
+from anatomocap.io.detections_npz import write_detections  # noqa: E402
 
 # --- scene ------------------------------------------------------------------------------------------------
 
 #: Length of the simulated walk that is tiled to the trial's length (a longer straight walk would need a
 #: larger ring and make the subject small in the images).
 SCENE_SECONDS = 6.0
+
+
+def _scene(frame_rate: float, seed: int):
+    walk = procedural_walk(int(SCENE_SECONDS * 200) + 1, 200.0, rng=seed)
+    return simulate_scene(walk, None, CorruptionModel.default(), np.random.default_rng(seed), frame_rate=frame_rate)
+
+
+def write_trial_files(folder: Path, n_frames: int, frame_rate: float, seed: int) -> tuple[Path, Path]:
+    """The trial of ``make_trial`` as the command reads it: ``calibration.toml`` and ``detections.npz``."""
+    scene = _scene(frame_rate, seed)
+    detections = scene.detections
+    repeats = -(-n_frames // detections.n_frames)
+    keypoints = np.tile(detections.keypoints, (1, repeats, 1, 1))[:, :n_frames]
+    calibration, detections_path = folder / "calibration.toml", folder / "detections.npz"
+    write_calibration_toml(scene.rig, calibration, metadata={"simulated": True})
+    write_detections(Detections(keypoints, detections.camera_names, detections.keypoint_names,
+                                detections.frame_rate, dict(detections.metadata)), detections_path)
+    return calibration, detections_path
 
 
 def make_trial(n_frames: int, frame_rate: float, seed: int):
@@ -70,9 +98,7 @@ def make_trial(n_frames: int, frame_rate: float, seed: int):
     Returns:
         rig, truth (F, K, 3), directions (C, F, K, 3), weights (C, F, K), seconds spent on pixel → ray.
     """
-    walk = procedural_walk(int(SCENE_SECONDS * 200) + 1, 200.0, rng=seed)
-    scene = simulate_scene(walk, None, CorruptionModel.default(), np.random.default_rng(seed),
-                           frame_rate=frame_rate)
+    scene = _scene(frame_rate, seed)
     repeats = -(-n_frames // scene.detections.n_frames)
     keypoints = np.tile(scene.detections.keypoints, (1, repeats, 1, 1))[:, :n_frames]
     truth = np.tile(scene.ground_truth.points, (repeats, 1, 1))[:n_frames]
@@ -113,6 +139,42 @@ def _best_of(repeats: int, call):
         result = call()
         best = min(best, time.perf_counter() - start)
     return best, result
+
+
+def _child(command: list[str], log: Path) -> tuple[float, float, float]:
+    """(wall s, CPU s (user + system), peak resident MiB) of a command run to its end, output to ``log``."""
+    with log.open("wb") as out:
+        start = time.perf_counter()
+        process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(process.pid, 0)
+        wall_s = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed ({process.returncode}): {log.read_text()[-2000:]}")
+    return wall_s, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+
+
+def _best_child(repeats: int, command: list[str], log: Path) -> tuple[float, float, float]:
+    """The run with the shortest wall time of ``repeats`` runs, and the largest peak memory of them."""
+    runs = [_child(command, log) for _ in range(repeats)]
+    wall_s, cpu_s, _ = min(runs)
+    return wall_s, cpu_s, max(r[2] for r in runs)
+
+
+def whole_process(n_frames: int, frame_rate: float, repeats: int, seed: int) -> dict:
+    """``anatomocap --help`` and ``anatomocap triangulate`` of a written trial, as child processes (they
+    inherit this process's core, thread settings and numba cache directory)."""
+    command = [sys.executable, "-m", "anatomocap.cli"]
+    with tempfile.TemporaryDirectory(prefix="anatomocap-bench-process-") as scratch:
+        folder = Path(scratch)
+        calibration, detections = write_trial_files(folder, n_frames, frame_rate, seed)
+        triangulate = [*command, "triangulate", str(calibration), str(detections), "-o",
+                       str(folder / "markers.trc"), "--report", str(folder / "quality.json")]
+        _child(triangulate, folder / "log.txt")  # fills numba's cache for the child processes, if needed
+        help_s = _best_child(repeats, [*command, "--help"], folder / "log.txt")[0]
+        wall_s, cpu_s, rss_mib = _best_child(repeats, triangulate, folder / "log.txt")
+    return {"process_frames": n_frames, "help_s": help_s, "process_s": wall_s, "process_cpu_s": cpu_s,
+            "process_rss_mib": rss_mib, "process_fps": n_frames / wall_s}
 
 
 def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, seed: int) -> dict:
@@ -175,6 +237,13 @@ def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, 
     return figures
 
 
+def kernel_at(n_frames: int, frame_rate: float, repeats: int, seed: int) -> float:
+    """Frames/s of ``triangulate_strategic`` alone on the first ``n_frames`` frames of the trial."""
+    rig, _, directions, weights, _ = make_trial(n_frames, frame_rate, seed)
+    seconds, _ = _best_of(repeats, lambda: triangulate_strategic(rig.centers_world, directions, weights))
+    return n_frames / seconds
+
+
 def section(figures: dict) -> str:
     f = figures
     rate = f["frame_rate"]
@@ -188,7 +257,11 @@ def section(figures: dict) -> str:
     else:
         memory = (f"peak resident memory of the whole process: {f['peak_rss_mib']:.0f} MiB (the peak could "
                   f"not be reset before triangulating, so it includes building the scene)")
+    n = f["process_frames"]
     rows = [
+        (f"`anatomocap triangulate`, whole process ({n:,} frames → TRC + report)", f"{f['process_fps']:,.0f}",
+         f"{f['process_fps'] / rate:,.1f}", f"{f['process_s']:.2f} s wall ({f['process_cpu_s']:.2f} s CPU), start-up "
+         f"included; the kernel alone on the same {n:,} frames: {f['kernel_process_frames_fps']:,.0f} frames/s"),
         ("strategic, compiled (`triangulate_strategic`)", f"{f['strategic_fps']:,.0f}",
          f"{f['strategic_fps'] / rate:,.1f}", f"whole trial, {f['strategic_s']:.2f} s"),
         ("strategic, reference (`triangulate_strategic_reference`)", f"{f['reference_fps']:,.2f}",
@@ -204,7 +277,8 @@ Produced by `anatomocap bench speed --record` on {date}.
 Machine: {machine_description()}, load average {' '.join(f['load_average'])}
 at the start (the machine is shared: times are the best of {f['repeats']} runs); pinned to one core, one
 thread (NUMBA/OMP/OPENBLAS threads = 1); Python {platform.python_version()}, numpy {np.__version__},
-numba {numba.__version__}, OpenCV {cv2.__version__}.
+numba {numba.__version__}, OpenCV {cv2.__version__}. On a busy machine the figures are low: the lead may
+re-record them on a quiet one.
 
 Scene (SIMULATED, seeded): the procedural walker with the 40 RRIS40 markers seen by a fitted ring of
 {f['cameras']} cameras (1920×1200 px, f = 1500 px, 1.7 m high) through the project's default detector model
@@ -217,6 +291,9 @@ Config: `paper` preset `{f['config']}`.
 |---|---|---|---|
 {table}
 
+- Start-up: `anatomocap --help` takes **{f['help_s']:.2f} s** (a fresh interpreter; the commands import the
+  web stack, the database, torch and matplotlib only where they need them).
+- Whole process, {n:,} frames: peak resident memory {f['process_rss_mib']:.0f} MiB.
 - Speed-up of the compiled strategic path over the reference: **×{f['speedup']:,.0f}**.
 - Numba compile time (fresh cache, both kernels, excluded above): {f['compile_s']:.1f} s.
 - Memory, {f['minutes']:g}-minute trial: {memory}.
@@ -235,10 +312,15 @@ def main() -> None:
     parser.add_argument("--frame-rate", type=float, default=50.0)
     parser.add_argument("--reference-frames", type=int, default=20, help="frames timed with the reference")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs of each path; the best counts")
+    parser.add_argument("--process-frames", type=int, default=12_000,
+                        help="frames of the whole-process run of `anatomocap triangulate` (default 12,000)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     args = parser.parse_args()
-    text = section(run(args.minutes, args.frame_rate, args.reference_frames, args.repeats, args.seed))
+    figures = run(args.minutes, args.frame_rate, args.reference_frames, args.repeats, args.seed)
+    figures["kernel_process_frames_fps"] = kernel_at(args.process_frames, args.frame_rate, args.repeats, args.seed)
+    figures.update(whole_process(args.process_frames, args.frame_rate, args.repeats, args.seed))
+    text = section(figures)
     print(text)
     if not args.no_write:
         record_section("speed", text)
