@@ -65,6 +65,9 @@ class Settings(BaseSettings):
     task_retry_max: int = Field(8, ge=0, description="Retries of a stage after a database or broker error.")
     task_retry_backoff_s: float = Field(1.0, gt=0, description="First retry delay; doubles on each retry.")
     task_retry_backoff_max_s: float = Field(60.0, gt=0, description="Longest retry delay.")
+    broker_polling_interval_s: float = Field(0.05, gt=0, le=5, description=(
+        "Embedded SQLite broker: how long a worker waits before looking into empty queues again (each look "
+        "is one small query per queue); a stage hand-off waits at most this long."))
     broker_visibility_timeout_s: int = Field(6 * 3600, gt=0, description=(
         "Redis broker: an unacknowledged message (its worker died) is delivered again after this long."))
 

@@ -50,6 +50,8 @@ def _transport_options(broker_url: str, settings: Settings) -> dict[str, Any]:
         if make_url(broker_url.split("+", 1)[1]).get_backend_name() == "sqlite":
             # The api publishes while the worker polls the same file: wait for the lock instead of failing.
             options["connect_args"] = {"timeout": 30}
+            # kombu's default look into empty queues once a second made each stage hand-off wait up to 1 s
+            options["polling_interval"] = settings.broker_polling_interval_s
         return options
     if scheme in ("redis", "rediss"):
         return {"visibility_timeout": settings.broker_visibility_timeout_s}
