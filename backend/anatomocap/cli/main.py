@@ -10,6 +10,7 @@ import typer
 from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
+from anatomocap.cli.bench import bench_app
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
 from anatomocap.cli.dataset import build_dataset as build_dataset_command
 from anatomocap.cli.dataset import dataset_app
@@ -25,8 +26,6 @@ if TYPE_CHECKING:
 
 app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)
-bench_app = typer.Typer(help="Benchmarks that print figures (and can record them in docs/benchmarks.md).",
-                        no_args_is_help=True)
 app.add_typer(bench_app, name="bench")
 app.add_typer(users_app, name="users", help="Service users (the password is read from standard input).")
 app.add_typer(db_app, name="db", help="The service's database.")
@@ -219,48 +218,6 @@ def simulate(
     if source != "procedural":
         typer.echo(f"evaluate against {files.ground_truth.name}, or against {source} with --time-offset-s "
                    f"{scene.ground_truth.time_s[0]:.6f}")
-
-
-@bench_app.command("accuracy")
-@fails_cleanly
-def bench_accuracy(
-    sources: Annotated[list[str] | None, typer.Argument(help="recordings or 'procedural' (default: the RRIS "
-                                                        "walking trial if present, and the procedural subject)")]
-    = None,
-    seeds: Annotated[int, typer.Option(help="scenes per source")] = 3,
-    corruption: Annotated[str, typer.Option()] = "default",
-    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
-) -> None:
-    """Strategic vs weighted triangulation on simulated scenes: mean, median, p95, coverage, AUC."""
-    from anatomocap.benchmarks.accuracy import default_sources, run_accuracy_benchmark
-
-    run_accuracy_benchmark(sources or default_sources(), seeds=seeds, corruption=corruption, record=record,
-                           echo=typer.echo)
-
-
-@bench_app.command("speed")
-@fails_cleanly
-def bench_speed(
-    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
-    minutes: Annotated[float, typer.Option(help="length of the simulated trial")] = 10.0,
-) -> None:
-    """Strategic triangulation speed (8 cameras × 40 markers) against the straightforward implementation."""
-    import subprocess
-
-    # A process of its own: the one-thread and fresh-cache settings must come before numba is imported.
-    command = [sys.executable, "-m", "anatomocap.benchmarks.speed", "--minutes", str(minutes)]
-    raise typer.Exit(subprocess.call(command + ([] if record else ["--no-write"])))
-
-
-@bench_app.command("detection")
-def bench_detection(
-    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
-    rcnn_frames: Annotated[int, typer.Option(help="frames per camera for the Keypoint R-CNN")] = 5,
-) -> None:
-    """Detection throughput per camera (MediaPipe, Keypoint R-CNN on the CPU) and the demo trial's wall time."""
-    from anatomocap.benchmarks.detection import run
-
-    run(record, rcnn_frames)
 
 
 @app.command()

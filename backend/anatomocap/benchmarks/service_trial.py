@@ -1,0 +1,177 @@
+"""The real four-camera pose2sim demo trial (4 × 100 frames of video) through the embedded service, from
+the ``process`` request to ``succeeded``.
+
+Each run starts ``anatomocap serve --no-example`` (API and one worker, SQLite database and broker) on a
+fresh data folder, creates a lab manager (``anatomocap users create``), the subject, session, rig and active
+calibration, uploads the four videos, then times ``POST /trials/{id}/process`` (MediaPipe detection, strategic
+triangulation, joint centres, report, export) to the job's end as a client sees it, polling ``GET /jobs/{id}``
+every 50 ms, with the job's own per-stage timings. The baseline, measured in the same run, is the same
+service with the embedded broker polled once a second (kombu's default, as before
+``broker_polling_interval_s``).
+
+    python -m anatomocap.benchmarks.service_trial [--repeats 1] [--record]   (also run by `anatomocap bench detection`)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+from anatomocap.benchmarks.accuracy import shared_data_dir
+from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.settings import Settings
+
+CAMERAS = ("cam_01", "cam_02", "cam_03", "cam_04")
+PASSWORD = "a benchmark's password"
+#: kombu's polling interval before the setting existed, for the baseline; and the setting's default.
+BASELINE_POLLING_S = 1.0
+POLLING_S = Settings.model_fields["broker_polling_interval_s"].default
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _wait_healthy(base_url: str, server: subprocess.Popen, log: Path) -> None:
+    deadline = time.monotonic() + 120
+    while True:
+        if server.poll() is not None or time.monotonic() > deadline:
+            raise SystemExit(f"the service did not start:\n{log.read_text()[-3000:]}")
+        try:
+            if httpx.get(f"{base_url}/api/v1/health", timeout=2).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.2)
+
+
+def _created(response: httpx.Response) -> dict:
+    if response.status_code not in (200, 201, 202):
+        raise SystemExit(f"{response.request.method} {response.request.url}: {response.status_code} "
+                         f"{response.text[:500]}")
+    return response.json()
+
+
+def _prepare_trial(http: httpx.Client, demo: Path) -> int:
+    """Subject, session, rig, active calibration and a trial with the four videos; the trial's id."""
+    subject = _created(http.post("/subjects", json={"code": "BENCH-1", "height_m": 1.7}))
+    session = _created(http.post("/sessions", json={"subject_id": subject["id"], "date": "2024-06-01"}))
+    rig = _created(http.post("/rigs", json={"name": "pose2sim demo", "cameras": list(CAMERAS)}))
+    calibration = demo / "calibration" / "Calib_qualisys.toml"
+    uploaded = _created(http.post("/calibrations", data={"rig_id": str(rig["id"])},
+                                  files={"file": (calibration.name, calibration.read_bytes(), "application/toml")}))
+    _created(http.post(f"/calibrations/{uploaded['id']}/activate"))
+    trial = _created(http.post("/trials", json={"session_id": session["id"], "rig_id": rig["id"],
+                                                "kind": "dynamic", "name": "pose2sim demo"}))
+    for camera, video in zip(CAMERAS, sorted((demo / "videos").glob("cam0*.mp4")), strict=True):
+        _created(http.put(f"/trials/{trial['id']}/videos/{camera}", content=video.read_bytes(),
+                          headers={"Content-Type": "video/mp4"}))
+    return trial["id"]
+
+
+def process_trial(demo: Path, polling_s: float) -> dict:
+    """One fresh service, one trial processed; wall seconds from the request to the job's end, its stages."""
+    with tempfile.TemporaryDirectory(prefix="anatomocap-bench-service-") as scratch:
+        folder = Path(scratch)
+        env = dict(os.environ, ANATOMOCAP_DATA_DIR=str(folder / "data"),
+                   ANATOMOCAP_BROKER_POLLING_INTERVAL_S=str(polling_s))
+        cli = [sys.executable, "-m", "anatomocap.cli"]
+        subprocess.run([*cli, "users", "create", "bench", "--role", "lab_manager", "--lab", "bench lab"],
+                       input=PASSWORD + "\n", text=True, env=env, check=True, capture_output=True)
+        port = _free_port()
+        base_url = f"http://127.0.0.1:{port}"
+        log = folder / "serve.log"
+        with log.open("wb") as out:
+            server = subprocess.Popen([*cli, "serve", "--no-example", "--port", str(port),
+                                       "--viewer-port", str(_free_port())], env=env, stdout=out,
+                                      stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            _wait_healthy(base_url, server, log)
+            token = _created(httpx.post(f"{base_url}/api/v1/auth/token",
+                                        data={"username": "bench", "password": PASSWORD}))["access_token"]
+            with httpx.Client(base_url=f"{base_url}/api/v1", headers={"Authorization": f"Bearer {token}"},
+                              timeout=120) as http:
+                trial_id = _prepare_trial(http, demo)
+                started = time.perf_counter()
+                job = _created(http.post(f"/trials/{trial_id}/process", json={}))
+                while job["status"] in ("queued", "running"):
+                    time.sleep(0.05)
+                    job = http.get(f"/jobs/{job['id']}").json()
+                wall_s = time.perf_counter() - started
+        finally:
+            os.killpg(server.pid, signal.SIGTERM)
+            try:
+                server.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                os.killpg(server.pid, signal.SIGKILL)
+    if job["status"] != "succeeded":
+        raise SystemExit(f"the job ended {job['status']}: {job.get('problem')}")
+    return {"wall_s": wall_s, "timings": job["timings"], "stages": job["stages"]}
+
+
+def _best(runs: list[dict]) -> dict:
+    return min(runs, key=lambda run: run["wall_s"])
+
+
+def section(current: dict, baseline: dict, repeats: int, load: tuple[float, float, float]) -> str:
+    stages = current["stages"]
+    rows = "\n".join(f"| {stage} | {baseline['timings'].get(stage, float('nan')):.2f} | "
+                     f"{current['timings'].get(stage, float('nan')):.2f} |" for stage in stages)
+    return f"""## The demo trial through the embedded service
+
+Produced by `python -m anatomocap.benchmarks.service_trial --record` on {today()}.
+Machine: {machine_description()}; load average {' '.join(f'{v:.2f}' for v in load)} at the start (the
+machine is shared; the best of {repeats} run(s) of each; the lead may re-record on a quiet machine).
+
+The real pose2sim demo trial (4 cameras × 100 frames, MediaPipe Pose) uploaded as videos to
+`anatomocap serve --no-example` (SQLite database and broker, one worker), processed with the defaults;
+wall time from `POST /trials/{{id}}/process` to the job's `succeeded`, as the client sees it:
+
+- embedded broker polled every {POLLING_S:g} s (`broker_polling_interval_s`, the default): **{current['wall_s']:.1f} s**
+- baseline in the same run, polled once a second (kombu's default, as before): {baseline['wall_s']:.1f} s
+- goal: ≤ 10 s on 2 cores.
+
+| stage (job timings, s) | baseline | now |
+|---|---|---|
+{rows}
+
+The stage timings are the workers' compute and store times; the rest of the wall time is the hand-offs
+(the broker's polling) and the client's 50 ms polling of the job.
+"""
+
+
+def run(record: bool, repeats: int = 1) -> None:
+    """Time the demo trial with the baseline and the current polling, print (and record) the section."""
+    demo = shared_data_dir() / "video" / "pose2sim-demo"
+    if not (demo / "videos").is_dir():
+        raise SystemExit(f"the pose2sim demo trial is not at {demo} (set ANATOMOCAP_SHARED_DATA)")
+    load = os.getloadavg()
+    baseline = _best([process_trial(demo, BASELINE_POLLING_S) for _ in range(repeats)])
+    current = _best([process_trial(demo, POLLING_S) for _ in range(repeats)])
+    text = section(current, baseline, repeats, load)
+    print(text)
+    if record:
+        record_section("service-trial", text)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration; the best counts")
+    parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
+    args = parser.parse_args()
+    run(args.record, args.repeats)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""``anatomocap bench …``: benchmarks that print their figures and, with ``--record``, rewrite their own
+section of ``docs/benchmarks.md``. Each loads its benchmark module (and what that needs) only when run."""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+from anatomocap.cli.errors import fails_cleanly
+
+bench_app = typer.Typer(help="Benchmarks that print figures (and can record them in docs/benchmarks.md).",
+                        no_args_is_help=True)
+
+
+@bench_app.command("accuracy")
+@fails_cleanly
+def bench_accuracy(
+    sources: Annotated[list[str] | None, typer.Argument(help="recordings or 'procedural' (default: the RRIS "
+                                                        "walking trial if present, and the procedural subject)")]
+    = None,
+    seeds: Annotated[int, typer.Option(help="scenes per source")] = 3,
+    corruption: Annotated[str, typer.Option()] = "default",
+    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
+) -> None:
+    """Strategic vs weighted triangulation on simulated scenes: mean, median, p95, coverage, AUC."""
+    from anatomocap.benchmarks.accuracy import default_sources, run_accuracy_benchmark
+
+    run_accuracy_benchmark(sources or default_sources(), seeds=seeds, corruption=corruption, record=record,
+                           echo=typer.echo)
+
+
+@bench_app.command("speed")
+@fails_cleanly
+def bench_speed(
+    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
+    minutes: Annotated[float, typer.Option(help="length of the simulated trial")] = 10.0,
+) -> None:
+    """Strategic triangulation speed (8 cameras × 40 markers) against the straightforward implementation."""
+    import subprocess
+
+    # A process of its own: the one-thread and fresh-cache settings must come before numba is imported.
+    command = [sys.executable, "-m", "anatomocap.benchmarks.speed", "--minutes", str(minutes)]
+    raise typer.Exit(subprocess.call(command + ([] if record else ["--no-write"])))
+
+
+@bench_app.command("detection")
+def bench_detection(
+    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
+    rcnn_frames: Annotated[int, typer.Option(help="frames per camera for the Keypoint R-CNN")] = 5,
+    service: Annotated[bool, typer.Option(help="also the demo trial through the embedded service, process → "
+                                               "succeeded")] = True,
+) -> None:
+    """Detection throughput per camera (MediaPipe, Keypoint R-CNN on the CPU), the demo trial's wall time on
+    files and through the embedded service."""
+    from anatomocap.benchmarks import detection, service_trial
+
+    detection.run(record, rcnn_frames)
+    if service:
+        service_trial.run(record)
