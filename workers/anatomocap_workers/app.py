@@ -13,13 +13,14 @@ from celery.signals import worker_ready, worker_shutdown
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
 from anatomocap.services.datasets import STAGE as TRAINING_STAGE
 from anatomocap.services.processing import STAGES
-from anatomocap.services.queue import celery_app
+from anatomocap.services.queue import celery_app, poll_embedded_broker_every
 from anatomocap.settings import get_settings
 
 TASK_MODULES = tuple(f"anatomocap_workers.tasks.{stage}"
                      for stage in (*STAGES, CALIBRATION_STAGE, TRAINING_STAGE))
 
 app = celery_app(get_settings(), include=TASK_MODULES)
+poll_embedded_broker_every(get_settings().broker_polling_interval_s)
 
 _sweepers = []
 

@@ -50,12 +50,23 @@ def _transport_options(broker_url: str, settings: Settings) -> dict[str, Any]:
         if make_url(broker_url.split("+", 1)[1]).get_backend_name() == "sqlite":
             # The api publishes while the worker polls the same file: wait for the lock instead of failing.
             options["connect_args"] = {"timeout": 30}
-            # kombu's default look into empty queues once a second made each stage hand-off wait up to 1 s
-            options["polling_interval"] = settings.broker_polling_interval_s
         return options
     if scheme in ("redis", "rediss"):
         return {"visibility_timeout": settings.broker_visibility_timeout_s}
     return {}
+
+
+def poll_embedded_broker_every(interval_s: float) -> None:
+    """Make this process look into the embedded SQLite broker's empty queues every ``interval_s`` seconds.
+
+    kombu's SQLAlchemy transport looks once a second by default, so each stage hand-off waited up to a
+    second. The interval is its transport class's ``polling_interval``: it cannot go in the transport options,
+    which that transport hands, every one, to SQLAlchemy's ``create_engine``. Called by the workers (they
+    consume; the api only publishes).
+    """
+    from kombu.transport.sqlalchemy import Transport
+
+    Transport.polling_interval = interval_s
 
 
 def celery_config(settings: Settings) -> dict[str, Any]:
