@@ -1,13 +1,13 @@
 """The real four-camera pose2sim demo trial (4 × 100 frames of video) through the embedded service, from
 the ``process`` request to ``succeeded``.
 
-Each run starts ``anatomocap serve --no-example`` (API and one worker, SQLite database and broker) on a
-fresh data folder, creates a lab manager (``anatomocap users create``), the subject, session, rig and active
-calibration, uploads the four videos, then times ``POST /trials/{id}/process`` (MediaPipe detection, strategic
-triangulation, joint centres, report, export) to the job's end as a client sees it, polling ``GET /jobs/{id}``
-every 50 ms, with the job's own per-stage timings. The baseline, measured in the same run, is the same
-service with the embedded broker polled once a second (kombu's default, as before
-``broker_polling_interval_s``).
+Each run creates a lab manager (``anatomocap users create``) in a fresh data folder, starts
+``anatomocap serve --no-example`` (API and one worker, SQLite database and broker) on it and waits until the
+worker is ready, creates the subject, session, rig and active calibration, uploads the four videos, then
+times ``POST /trials/{id}/process`` (MediaPipe detection, strategic triangulation, joint centres, report,
+export) to the job's end as a client sees it, polling ``GET /jobs/{id}`` every 50 ms, with the job's own
+per-stage timings. The baseline, measured in the same run, is the same service with the embedded broker
+polled once a second (kombu's default, as before ``broker_polling_interval_s``).
 
     python -m anatomocap.benchmarks.service_trial [--repeats 1] [--record]   (also run by `anatomocap bench detection`)
 """
@@ -32,6 +32,8 @@ from anatomocap.settings import Settings
 
 CAMERAS = ("cam_01", "cam_02", "cam_03", "cam_04")
 PASSWORD = "a benchmark's password"
+#: What the Celery worker logs once it consumes (its hostname is ``anatomocap@%h``).
+WORKER_READY = " ready."
 #: kombu's polling interval before the setting existed, for the baseline; and the setting's default.
 BASELINE_POLLING_S = 1.0
 POLLING_S = Settings.model_fields["broker_polling_interval_s"].default
@@ -43,16 +45,20 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-def _wait_healthy(base_url: str, server: subprocess.Popen, log: Path) -> None:
-    deadline = time.monotonic() + 120
-    while True:
+def _healthy(base_url: str) -> bool:
+    try:
+        return httpx.get(f"{base_url}/api/v1/health", timeout=2).status_code == 200
+    except httpx.TransportError:
+        return False
+
+
+def _wait_ready(base_url: str, server: subprocess.Popen, log: Path) -> None:
+    """Until the API answers and the worker has said it is ready (Celery's "… ready." line in the log):
+    the timed request must not wait for the worker's start-up."""
+    deadline = time.monotonic() + 300
+    while not (_healthy(base_url) and WORKER_READY in log.read_text(errors="replace")):
         if server.poll() is not None or time.monotonic() > deadline:
             raise SystemExit(f"the service did not start:\n{log.read_text()[-3000:]}")
-        try:
-            if httpx.get(f"{base_url}/api/v1/health", timeout=2).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
         time.sleep(0.2)
 
 
@@ -97,7 +103,7 @@ def process_trial(demo: Path, polling_s: float) -> dict:
                                        "--viewer-port", str(_free_port())], env=env, stdout=out,
                                       stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            _wait_healthy(base_url, server, log)
+            _wait_ready(base_url, server, log)
             token = _created(httpx.post(f"{base_url}/api/v1/auth/token",
                                         data={"username": "bench", "password": PASSWORD}))["access_token"]
             with httpx.Client(base_url=f"{base_url}/api/v1", headers={"Authorization": f"Bearer {token}"},
