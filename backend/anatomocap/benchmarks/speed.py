@@ -40,6 +40,7 @@ atexit.register(shutil.rmtree, os.environ["NUMBA_CACHE_DIR"], ignore_errors=True
 import argparse  # noqa: E402
 import datetime  # noqa: E402
 import gc  # noqa: E402
+import json  # noqa: E402
 import platform  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -141,17 +142,28 @@ def _best_of(repeats: int, call):
     return best, result
 
 
+#: Runs a command from a small interpreter and prints its wall and CPU time and peak memory: Linux counts a
+#: forked child's memory before its exec in its peak, so the command must not be forked from this big process.
+_LAUNCHER = """
+import json, os, subprocess, sys, time
+with open(sys.argv[1], "wb") as out:
+    start = time.perf_counter()
+    process = subprocess.Popen(sys.argv[2:], stdout=out, stderr=subprocess.STDOUT)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall_s = time.perf_counter() - start
+print(json.dumps({"exit": os.waitstatus_to_exitcode(status), "wall_s": wall_s,
+                  "cpu_s": usage.ru_utime + usage.ru_stime, "rss_mib": usage.ru_maxrss / 1024}))
+"""
+
+
 def _child(command: list[str], log: Path) -> tuple[float, float, float]:
     """(wall s, CPU s (user + system), peak resident MiB) of a command run to its end, output to ``log``."""
-    with log.open("wb") as out:
-        start = time.perf_counter()
-        process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
-        _, status, usage = os.wait4(process.pid, 0)
-        wall_s = time.perf_counter() - start
-    process.returncode = os.waitstatus_to_exitcode(status)
-    if process.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed ({process.returncode}): {log.read_text()[-2000:]}")
-    return wall_s, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+    done = subprocess.run([sys.executable, "-c", _LAUNCHER, str(log), *command], capture_output=True,
+                          text=True, check=True)
+    run = json.loads(done.stdout)
+    if run["exit"] != 0:
+        raise RuntimeError(f"{' '.join(command)} failed ({run['exit']}): {log.read_text()[-2000:]}")
+    return run["wall_s"], run["cpu_s"], run["rss_mib"]
 
 
 def _best_child(repeats: int, command: list[str], log: Path) -> tuple[float, float, float]:
