@@ -53,12 +53,16 @@ def _limbs() -> dict[str, tuple[str, ...]]:
     leg = tuple(label for part in ("knee", "ankle", "heel", "foot") for label in by_segment[f"right {part}"])
     arm = tuple(label for part in ("elbow", "wrist", "hand") for label in by_segment[f"right {part}"])
     head = tuple(label for label in by_segment["head"] if label.startswith("R"))
-    return {"leg": leg, "arm": arm, "head": head}
+    wild_leg = ("right_knee", "right_ankle", "right_heel", "right_big_toe", "right_small_toe")
+    wild_arm = ("right_elbow", "right_wrist", "right_forefinger1", "right_pinky_finger1")
+    return {"leg": leg + wild_leg, "arm": arm + wild_arm, "head": head + ("right_eye", "right_ear")}
 
 
 #: The limbs a 2D detector inverts as a whole, by their right-side RRIS40 labels (the left side is the
 #: mirror): the leg below the hip — FLE, FME, TAM, FAL, FCC, FMT1, FMT5 (knee, ankle, heel, foot); the free
 #: arm — HLE, HME, RSP, USP, CAP, HMC2 (elbow, wrist, hand); the head's side — TEMP, HEAD (temple, eyebrow).
+#: The wild keypoints (COCO-WholeBody names, ``wild_keypoints``) of the same limbs go with them: knee, ankle,
+#: heel and toes with the leg; elbow, wrist and finger MCPs with the arm; eye and ear with the head.
 #: Not in any limb: the pelvis (ASIS, PSIS) and the acromion. They sit on the pelvis and the trunk, which do
 #: not swing past each other as the free legs and arms do, and whose left and right the detector reads from
 #: the whole torso and the face; their pairs swap only on their own (``pair_swap_rate_hz``).
