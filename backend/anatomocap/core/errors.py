@@ -112,3 +112,17 @@ class DetectionFailed(AnatomocapError):
 
     type = "detection-failed"
     title = "Detection failed for some cameras"
+
+
+class InvalidSubject(AnatomocapError):
+    """Subject measurements a stage needs that are missing or implausible (the augmenter's height and mass)."""
+
+    type = "invalid-subject"
+    title = "Missing or invalid subject measurements"
+
+
+class InvalidAugmenterModel(AnatomocapError):
+    """Augmenter model files that are missing, fail their SHA-256 pin, or do not fit the model's layout."""
+
+    type = "invalid-augmenter-model"
+    title = "Invalid augmenter model"
