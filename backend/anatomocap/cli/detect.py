@@ -143,11 +143,18 @@ def process(
     device: Device = "cpu",
     workers: Workers = None,
     method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
+    augment: Annotated[str, typer.Option("--augment", help="auto: anatomical markers from wild keypoints with "
+                                         "OpenCap's augmenter when --height-m and --mass-kg are given; yes: "
+                                         "require it; no: never")] = "auto",
+    height_m: Annotated[float | None, typer.Option("--height-m", help="the subject's height (augment)")] = None,
+    mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (augment)")] = None,
 ) -> None:
-    """One shot: detect → triangulate → joint centres → report, on a folder of per-camera videos."""
+    """One shot: detect → triangulate → (augment) → joint centres → report, on a folder of per-camera videos."""
     from anatomocap.detect import detect_files, parse_detector
-    from anatomocap.pipeline import joint_centres_files, triangulate_files
+    from anatomocap.pipeline import triangulate_files
 
+    if augment not in ("auto", "yes", "no"):
+        raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
     calibration, videos = find_trial_files(folder, calibration)
     spec = parse_detector(detector, device=device)
     output.mkdir(parents=True, exist_ok=True)
@@ -161,8 +168,8 @@ def process(
     markers = output / "markers.trc"
     reconstruction, quality = triangulate_files(calibration, output / "detections.npz", markers, method=method,
                                                 report_path=output / "quality.json")
-    centres = joint_centres_files(markers, output / "joint-centres.trc")
     overall = quality.quality.overall
+    centres = _augment_or_joint_centres(reconstruction.markers, markers, output, augment, height_m, mass_kg)
     typer.echo(f"{markers}: {reconstruction.markers.n_frames} frames × {len(reconstruction.markers.names)} "
                f"keypoints ({method}); {overall.reconstructed / max(overall.n_samples, 1):.1%} reconstructed")
     complete = np.isfinite(centres.points).all(axis=(1, 2)).mean()
@@ -171,3 +178,22 @@ def process(
     note = centres.metadata.get("joint_centres", {}).get("note")
     if note:
         typer.echo(f"note: {note}")
+
+
+def _augment_or_joint_centres(keypoints, markers_path: Path, output: Path, augment: str, height_m, mass_kg):
+    """The augment stage when it applies (wild keypoints, or asked), then the joint centres."""
+    from anatomocap.augmentation_files import augment_files, is_wild
+    from anatomocap.pipeline import joint_centres_files
+
+    wanted = augment == "yes" or (augment == "auto" and is_wild(keypoints) and None not in (height_m, mass_kg))
+    if not wanted:
+        if augment == "auto" and is_wild(keypoints):
+            typer.echo("note: give --height-m and --mass-kg to add anatomical markers (OpenCap's augmenter)")
+        return joint_centres_files(markers_path, output / "joint-centres.trc")
+    result = augment_files(markers_path, output / "markers-augmented.trc", height_m=height_m, mass_kg=mass_kg,
+                           joint_centres_path=output / "joint-centres.trc")
+    augmented = result.augmented
+    coverage = np.isfinite(augmented.markers.select(augmented.augmented_names).points).all(axis=(1, 2)).mean()
+    typer.echo(f"{output / 'markers-augmented.trc'}: {len(augmented.augmented_names)} markers augmented by "
+               f"{augmented.model} in {coverage:.1%} of frames")
+    return result.joint_centres

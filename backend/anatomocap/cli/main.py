@@ -10,6 +10,7 @@ import typer
 from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
+from anatomocap.cli.augment import augment as augment_command
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
 from anatomocap.cli.errors import fails_cleanly
 from anatomocap.core.errors import InvalidConfig
@@ -37,6 +38,7 @@ app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (
 
 
 app.command("detect")(fails_cleanly(detect_command))
+app.command("augment")(fails_cleanly(augment_command))
 app.command("process")(fails_cleanly(process_command))
 dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")

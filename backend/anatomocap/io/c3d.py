@@ -27,6 +27,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
 from anatomocap.io.trc import METRES_PER_UNIT
 
@@ -133,8 +134,13 @@ def read_c3d(path: str | os.PathLike, *, markers_only: bool = True) -> Trajector
     first_frame = int(c3d["header"]["points"]["first_frame"])
     metadata = {"source": source, "format": "c3d", "units": units, "first_frame": first_frame + 1,
                 "left_out": left_out}
-    if c3d["parameters"].get(SIMULATED_GROUP, {}).get("SIMULATED", {}).get("value") is not None:
+    group = c3d["parameters"].get(SIMULATED_GROUP, {})
+    if group.get("SIMULATED", {}).get("value") is not None:
         metadata["simulated"] = True
+    if group.get("AUGMENTER", {}).get("value") is not None:
+        metadata["marker_sources"] = marker_sources.sources_from_fields(
+            str(group["AUGMENTER"]["value"][0]).strip(), str(group["AUGMENTER_SHA256"]["value"][0]).strip(),
+            [str(v).strip() for v in group.get("AUGMENTED", {}).get("value", [])], labels)
     try:
         return Trajectories(points, tuple(labels), rate, (first_frame + np.arange(n_frames)) / rate, metadata)
     except InvalidTrajectories as exc:
@@ -174,5 +180,10 @@ def write_c3d(trajectories: Trajectories, path: str | os.PathLike) -> None:
                                   "camera_masks": np.zeros((7, n_markers, n_frames), dtype=bool)}
     if trajectories.metadata.get("simulated", False):
         c3d.add_parameter(SIMULATED_GROUP, "SIMULATED", [1])
+    augmented = marker_sources.augmented_fields(trajectories.metadata)
+    if augmented is not None:
+        c3d.add_parameter(SIMULATED_GROUP, "AUGMENTER", [augmented[0]])
+        c3d.add_parameter(SIMULATED_GROUP, "AUGMENTER_SHA256", [augmented[1]])
+        c3d.add_parameter(SIMULATED_GROUP, "AUGMENTED", list(augmented[2]))
     with atomic_path(path) as tmp:
         c3d.write(str(tmp))

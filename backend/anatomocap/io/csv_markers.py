@@ -19,6 +19,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
 
 _AXES = ("_x_mm", "_y_mm", "_z_mm")
@@ -87,6 +88,8 @@ def markers_csv_text(trajectories: Trajectories, *, ray_count: np.ndarray | None
     buffer = io.StringIO()
     if trajectories.metadata.get("simulated", False):
         buffer.write(SIMULATED_COMMENT + "\n")
+    for comment in marker_sources.csv_comments(trajectories.metadata):
+        buffer.write(comment + "\n")
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(columns)
 
@@ -194,6 +197,9 @@ def parse_markers_csv(text: str, source: str = "<string>", *, frame_rate: float 
         trajectories = Trajectories(points, tuple(names), frame_rate, time_s,
                                     {"source": source, "format": "csv", "units": "mm",
                                      **({"simulated": True} if SIMULATED_COMMENT in comments else {})})
+        sources = marker_sources.from_csv_comments(comments, names)
+        if sources is not None:
+            trajectories.metadata["marker_sources"] = sources
     except InvalidTrajectories as exc:
         raise InvalidTrajectories(f"{source}: {exc.detail}", source=source, **exc.fields) from exc
     return MarkersCsv(trajectories, ray_count, distance)

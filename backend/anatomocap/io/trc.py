@@ -31,6 +31,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
 
 #: Metres per file unit, for the units the TRC and C3D readers accept.
@@ -139,6 +140,9 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
                 "frame_numbers": [int(frames[0]), int(frames[-1])] if n_frames else []}
     if SIMULATED_TAG in (c.strip() for c in lines[0].split("\t")[4:]):
         metadata["simulated"] = True
+    sources = marker_sources.from_trc_fields(lines[0].split("\t")[4:], names)
+    if sources is not None:
+        metadata["marker_sources"] = sources
     try:
         return Trajectories(points, tuple(names), rate, data[:, 1], metadata)
     except InvalidTrajectories as exc:
@@ -177,7 +181,8 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
         file_name: the name on the first header line.
 
     Trajectories whose metadata says ``simulated`` get a fifth field ``SIMULATED`` on the first line (which
-    TRC readers such as OpenSim ignore); ``parse_trc`` reads it back into the metadata.
+    TRC readers such as OpenSim ignore), augmented ones the fields of ``io.marker_sources``; ``parse_trc`` reads
+    both back into the metadata.
 
     Returns:
         The file text: frame numbers 1..F, times from ``trajectories.time_s``, blank cells where a marker
@@ -197,7 +202,8 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
     n_frames, n_markers = values.shape[:2]
     rate = format(trajectories.frame_rate, ".10g")
     lines = [
-        f"PathFileType\t4\t(X/Y/Z)\t{file_name}" + (f"\t{SIMULATED_TAG}" if simulated else ""),
+        "\t".join([f"PathFileType\t4\t(X/Y/Z)\t{file_name}", *([SIMULATED_TAG] if simulated else []),
+                   *marker_sources.trc_fields(trajectories.metadata)]),
         "\t".join(_HEADER_KEYS),
         "\t".join([rate, rate, str(n_frames), str(n_markers), units, rate, "1", str(n_frames)]),
         "\t".join(["Frame#", "Time", *(f"{name}\t\t" for name in trajectories.names)]),
