@@ -56,15 +56,20 @@ def _distance_figures(a: np.ndarray, b: np.ndarray) -> dict:
             "median_mm": float(np.median(distance_mm)), "p95_mm": float(np.percentile(distance_mm, 95))}
 
 
-def augmented_joint_centres(augmented: AugmentedMarkers, config: JointCentreConfig | None = None
+def augmented_joint_centres(markers: Trajectories, config: JointCentreConfig | None = None
                             ) -> tuple[Trajectories, dict]:
     """Our 12 joint centres from augmented markers, and our hips against the augmenter's own.
 
+    Args:
+        markers: detected and augmented markers (``AugmentedMarkers.markers``; their metadata's
+            ``marker_sources`` names the augmenter), metres.
+        config: the joint-centre rules.
+
     Returns:
         (joint centres (F, 12, 3) metres, hip comparison {name: figures}); the joint centres' metadata
-        ``joint_centres`` adds ``source: "augmented-markers"``, the shoulder note and the comparison.
+        ``joint_centres`` adds ``source: "augmented-markers"``, the augmenter, the shoulder note and the
+        comparison.
     """
-    markers = augmented.markers
     centres = joint_centres(markers, config or JointCentreConfig())
     points = centres.points.copy()
     for name, keypoint in (("RSJC", "right_shoulder"), ("LSJC", "left_shoulder")):
@@ -74,7 +79,7 @@ def augmented_joint_centres(augmented: AugmentedMarkers, config: JointCentreConf
                   for theirs, ours in OPENCAP_HIP_CENTRES.items() if theirs in markers.names}
     metadata = dict(centres.metadata)
     metadata["joint_centres"] = {**metadata["joint_centres"], "source": "augmented-markers",
-                                 "augmenter": {"name": augmented.model, "sha256": augmented.sha256},
+                                 "augmenter": markers.metadata.get("marker_sources", {}).get("augmenter"),
                                  "shoulders": SHOULDERS_NOTE, "augmenter_hip_centres": comparison}
     return Trajectories(points, centres.names, centres.frame_rate, centres.time_s, metadata), comparison
 
@@ -88,7 +93,7 @@ def augment_trajectories(keypoints: Trajectories, height_m: float | None, mass_k
 
         augmenter = load_opencap_lstm()
     augmented = augmenter.augment(keypoints, height_m, mass_kg)
-    centres, comparison = augmented_joint_centres(augmented, config)
+    centres, comparison = augmented_joint_centres(augmented.markers, config)
     return AugmentationResult(augmented=augmented, joint_centres=centres, hip_comparison=comparison)
 
 

@@ -49,7 +49,7 @@ def test_process_queues_a_job_with_its_full_config(world, app, scene, settings):
     job = response.json()
     assert response.headers["location"].endswith(f"/api/v1/jobs/{job['id']}")
     assert job["status"] == "queued" and job["stage"] == "detect" and job["progress"] == 0.0
-    assert job["stages"] == ["detect", "triangulate", "joint_centres", "report", "export"]
+    assert job["stages"] == ["detect", "triangulate", "augment", "joint_centres", "report", "export"]
     config = job["config"]
     assert config["triangulation"] == PRESETS["paper"].to_dict() and config["method"] == "strategic"
     assert config["joint_centres"]["preset"] == "c-motion" and config["joint_centres"]["hip_lateral"] == 0.36
@@ -73,7 +73,7 @@ def test_duplicate_requests_get_one_job(world, app, scene, settings):
         _process(
             world,
             trial["id"],
-            {"stages": ["export", "detect", "report", "triangulate", "joint_centres"], "preset": "paper"},
+            {"stages": ["export", "detect", "report", "augment", "triangulate", "joint_centres"], "preset": "paper"},
         ).json()["id"]
         == first["id"]
     )

@@ -36,7 +36,7 @@ from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import JobStatus, TrialStatus, UploadStatus
 from anatomocap.db.models import Artifact, CaptureSession, DetectorModel, Job, Rig, Subject, Trial, Upload, Video
-from anatomocap.services import audit
+from anatomocap.services import audit, augmentation
 from anatomocap.services.common import Actor, Page, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
 from anatomocap.services.processing import (
@@ -157,10 +157,12 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
         NotFound: the trial is not the actor's lab's.
         InvalidConfig: bad options (unknown stage, method, preset, parameter).
         Conflict: the trial has nothing to process (``missing-inputs``).
+        InvalidSubject: augmentation asked for (``augment: yes``) while the subject lacks height or mass.
         InvalidInput: the idempotency key was used for a different request (``idempotency-key-reused``).
     """
     trial = get_trial(db, actor, trial_id)
     config = job_config(options)
+    augmentation.require_measurements(db, trial.id, options.augment)
     lock_trial(db, trial.id)
     config["inputs"] = current_inputs(db, trial)
     if config["inputs"][DETECTIONS] is None and not config["inputs"]["videos"]:

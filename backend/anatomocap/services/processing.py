@@ -36,6 +36,7 @@ from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from anatomocap.augmentation_files import augmented_joint_centres
 from anatomocap.core.camera import Rig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
@@ -53,21 +54,23 @@ from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth
+from anatomocap.services import augmentation
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.storage import Storage
 
-STAGES = ("detect", "triangulate", "joint_centres", "report", "export")
+STAGES = ("detect", "triangulate", "augment", "joint_centres", "report", "export")
 #: The stages each stage needs the outputs of (added to a job that asks for a stage without them).
 REQUIRES: dict[str, tuple[str, ...]] = {
     "detect": (),
     "triangulate": ("detect",),
+    "augment": ("triangulate",),
     "joint_centres": ("triangulate",),
     "report": ("triangulate",),
     "export": ("triangulate",),
 }
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
-STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
+STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
                  "calibrate": 1.0, "train": 1.0}
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
@@ -135,6 +138,8 @@ class ProcessOptions:
         detector: for detection from video: ``mediapipe`` (bundled) or ``model:<id>`` (a registered detector
             model of the trial's lab, pinned by its checksum when the job is created).
         detect_queue: the queue detection from video is sent to (the deployment's ``detect_queue`` setting).
+        augment: ``auto`` (augment wild keypoints when the subject has height and mass), ``yes``, ``no``
+            (``services/augmentation.py``).
     """
 
     stages: tuple[str, ...] = STAGES
@@ -148,6 +153,7 @@ class ProcessOptions:
     y_up: bool = False
     detector: str = MEDIAPIPE
     detect_queue: str = "gpu"
+    augment: str = "auto"
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:
@@ -192,6 +198,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
         "detect": {"detector": options.detector, "queue": options.detect_queue},
+        "augment": augmentation.check_mode(options.augment),
     }
 
 
@@ -275,12 +282,22 @@ def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
     if stage == "joint_centres":
         return {"joint_centres": config["joint_centres"]}
     if stage == "report":
-        return {key: config[key] for key in ("method", "triangulation", "joint_centres", "report")}
+        return {**{key: config[key] for key in ("method", "triangulation", "joint_centres", "report")},
+                "detector": detector_label(config)}
+    if stage == "augment":
+        return {"augment": config.get("augment", "auto")}
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
         return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
     return {}
+
+
+def detector_label(config: dict[str, Any]) -> str:
+    """``uploaded`` for a job of uploaded detections, else its detector (``mediapipe``, ``model:ID``)."""
+    if config["inputs"][DETECTIONS] is not None:
+        return "uploaded"
+    return config.get("detect", {}).get("detector", MEDIAPIPE)
 
 
 def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
@@ -316,14 +333,18 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
             raise Conflict(f"the calibration of trial {job.trial_id} changed after job {job.id} was created",
                            problem_type="inputs-changed", input="calibration")
         rig = core_rig(calibration)
-    if stage in ("joint_centres", "report", "export"):
+    if stage in ("augment", "joint_centres", "report", "export"):
         files[MARKERS] = earlier(MARKERS)
+    if stage == "report" and augmentation.AUGMENTATION in outputs:
+        files[augmentation.AUGMENTATION] = earlier(augmentation.AUGMENTATION)
     if stage == "report" and pinned[GROUND_TRUTH] is not None:
         truth = pinned[GROUND_TRUTH]
         files[GROUND_TRUTH] = _input(db, truth["artifact_id"], truth["checksum"], "ground truth", job)
     if stage == "export" and JOINT_CENTRES in outputs:
         files[JOINT_CENTRES] = earlier(JOINT_CENTRES)
     stage_config = _stage_config(config, stage)
+    if stage == "augment":
+        stage_config["subject"] = augmentation.subject_measurements(db, job.trial_id)
     config_hash = canonical_hash(stage_config)
     inputs_hash = canonical_hash({
         "calibration": pinned["calibration"]["checksum"] if rig is not None else None,
@@ -450,7 +471,8 @@ def _read_markers(storage: Storage, file: InputFile):
     """Markers stored by a stage as CSV, with their recorded metadata and frame rate."""
     csv = read_markers_csv(storage.local_path(file.key), frame_rate=file.meta["frame_rate"])
     t = csv.trajectories
-    metadata = {key: file.meta[key] for key in ("simulated", "method", "source") if key in file.meta}
+    metadata = {key: file.meta[key] for key in ("simulated", "method", "source", "marker_sources")
+                if key in file.meta}
     return Trajectories(t.points, t.names, t.frame_rate, t.time_s, metadata), csv
 
 
@@ -472,7 +494,11 @@ def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: 
 def _joint_centres(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     markers, _ = _read_markers(storage, plan.files[MARKERS])
     parameters = {k: v for k, v in plan.config["joint_centres"].items() if k != "preset"}
-    centres = joint_centres_from(markers, JointCentreConfig(**parameters))
+    config = JointCentreConfig(**parameters)
+    if "marker_sources" in markers.metadata:
+        centres, _ = augmented_joint_centres(markers, config)
+    else:
+        centres = joint_centres_from(markers, config)
     path = folder / "joint_centres.csv"
     write_markers(centres, path)
     progress(1.0)
@@ -499,10 +525,14 @@ def _report(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                           joint_centre_config=(JointCentreConfig(**centre_parameters)
                                                if ground_truth is not None else None),
                           ray_count=csv.ray_count, max_ray_distance_m=csv.max_ray_distance_m)
+    summary = (augmentation.read_summary(storage.local_path(plan.files[augmentation.AUGMENTATION].key))
+               if augmentation.AUGMENTATION in plan.files else None)
+    report = replace(report, marker_set=augmentation.marker_set(estimate, plan.config["detector"], summary))
     path = folder / "report.json"
     write_report_json(report, path)
     progress(0.5)
-    meta = {"simulated": report.simulated, "ground_truth": ground_truth is not None}
+    meta = {"simulated": report.simulated, "ground_truth": ground_truth is not None,
+            "marker_set": report.marker_set}
     outputs = [OutputFile(REPORT, path, MEDIA_TYPES["json"], meta)]
     plots = write_report_plots(report, folder / "plots")
     outputs += [OutputFile(kind, plot, MEDIA_TYPES["png"], {"plot": True}) for kind, plot in plots.items()]
@@ -536,7 +566,16 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
     return outputs
 
 
-_COMPUTE = {"detect": _detect, "triangulate": _triangulate, "joint_centres": _joint_centres,
+def _augment(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    markers, csv = _read_markers(storage, plan.files[MARKERS])
+    files = augmentation.augment_stage(markers, csv.ray_count, csv.max_ray_distance_m, plan.files[MARKERS].meta,
+                                       plan.config, folder)
+    progress(1.0)
+    return [OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
+            for kind, path, meta in files]
+
+
+_COMPUTE = {"detect": _detect, "triangulate": _triangulate, "augment": _augment, "joint_centres": _joint_centres,
             "report": _report, "export": _export}
 
 

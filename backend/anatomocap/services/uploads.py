@@ -31,7 +31,7 @@ from anatomocap.services.calibrations import core_rig
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
 from anatomocap.services.jobs import has_active_job, lock_trial, refresh_trial_status
-from anatomocap.services.processing import DETECTIONS, GROUND_TRUTH, UPLOAD_STAGE
+from anatomocap.services.processing import DETECTIONS, GROUND_TRUTH, STAGES, UPLOAD_STAGE
 from anatomocap.services.storage import ChecksumMismatch, PendingObject, Storage, new_key
 from anatomocap.services.trials import get_trial
 
@@ -40,7 +40,7 @@ GROUND_TRUTH_FORMATS = ("c3d", "trc", "tsv")
 VIDEO_SUFFIXES = {"video/mp4": ".mp4", "video/quicktime": ".mov", "video/x-msvideo": ".avi",
                   "video/x-matroska": ".mkv", "video/webm": ".webm", "video/mpeg": ".mpg"}
 #: Which stages' outputs an input feeds (and so which are removed when it is replaced).
-DERIVED_STAGES = {DETECTIONS: ("detect", "triangulate", "joint_centres", "report", "export"),
+DERIVED_STAGES = {DETECTIONS: STAGES,
                   GROUND_TRUTH: ("report",)}
 
 

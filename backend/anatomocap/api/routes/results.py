@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
@@ -32,6 +32,23 @@ class OutputOut(BaseModel):
     size_bytes: int
 
 
+class AugmenterOut(BaseModel):
+    name: str
+    sha256: str
+
+
+class MarkerSetOut(BaseModel):
+    """What the trial's markers are: anatomical landmarks from the detector, anatomical markers augmented from
+    wild keypoints (and by which model), or wild keypoints only, with the reason in one sentence and each
+    marker's source."""
+
+    kind: Literal["anatomical", "augmented", "wild"]
+    detector: str = Field(description="mediapipe, model:ID or uploaded")
+    augmenter: AugmenterOut | None
+    reason: str
+    sources: dict[str, Literal["detected", "augmented"]]
+
+
 class ResultsOut(BaseModel):
     """What the latest succeeded job of the trial produced."""
 
@@ -41,6 +58,8 @@ class ResultsOut(BaseModel):
     simulated: bool
     outputs: list[OutputOut]
     plots: list[str]
+    marker_set: MarkerSetOut | None = Field(description="The report's marker_set (null before the report "
+                                                        "stage ran)")
 
 
 def _file(request: Request, artifact, filename: str, attachment: bool = True) -> FileResponse:
@@ -56,7 +75,8 @@ def get_results(trial_id: int, actor: CurrentActor, db: Db) -> ResultsOut:
                          size_bytes=a.size_bytes) for _, a in sorted(found.artifacts.items())]
     simulated = any(bool(a.meta.get("simulated")) for a in found.artifacts.values())
     return ResultsOut(trial_id=trial_id, job_id=found.job.id, finished_at=found.job.finished_at,
-                      simulated=simulated, outputs=outputs, plots=results.plot_names(found))
+                      simulated=simulated, outputs=outputs, plots=results.plot_names(found),
+                      marker_set=found.artifacts[REPORT].meta.get("marker_set") if REPORT in found.artifacts else None)
 
 
 @router.get("/{trial_id}/markers", response_class=FileResponse, responses=_FILE_RESPONSES)

@@ -11,7 +11,7 @@ from anatomocap.api.schemas.common import In, Out
 from anatomocap.db.enums import JobStatus
 from anatomocap.services.processing import EXPORT_FORMATS, STAGES, ProcessOptions
 
-Stage = Literal["detect", "triangulate", "joint_centres", "report", "export"]
+Stage = Literal["detect", "triangulate", "augment", "joint_centres", "report", "export"]
 ExportFormat = Literal["json", "trc", "c3d", "csv"]
 
 
@@ -37,13 +37,18 @@ class ProcessIn(In):
     detector: str = Field("mediapipe", pattern=r"^(mediapipe|model:[0-9]+)$", description="Detection from "
                           "video: 'mediapipe' (bundled, wild keypoints only) or 'model:<id>' (a registered "
                           "anatomical Keypoint R-CNN model of the lab).")
+    augment: Literal["auto", "yes", "no"] = Field(
+        "auto", description="Anatomical markers from wild keypoints with OpenCap's LSTM augmenter v0.3: 'auto' "
+        "when the markers are wild keypoints and the subject has height and mass (else the report says why), "
+        "'yes' (refused while the subject lacks height or mass), 'no'.")
 
     def options(self) -> ProcessOptions:
         return ProcessOptions(stages=tuple(self.stages), method=self.method, preset=self.preset,
                               triangulation=dict(self.triangulation),
                               joint_centre_preset=self.joint_centre_preset,
                               joint_centres=dict(self.joint_centres), time_offset_s=self.time_offset_s,
-                              export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector)
+                              export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector,
+                              augment=self.augment)
 
 
 class JobOut(Out):

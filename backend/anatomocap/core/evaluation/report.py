@@ -155,6 +155,8 @@ class TrialReport:
         subset_study: camera-subset study, or None.
         quality: triangulation quality figures, or None.
         notes: remarks on what was left out and why.
+        marker_set: what the markers are (``{"kind": "anatomical" | "augmented" | "wild", "detector",
+            "augmenter", "reason", "sources"}``, ``services/augmentation.marker_set``), or None.
     """
 
     method: dict
@@ -167,6 +169,7 @@ class TrialReport:
     subset_study: SubsetStudy | None = None
     quality: TriangulationQuality | None = None
     notes: tuple[str, ...] = ()
+    marker_set: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict: distances in mm, ``None`` for NaN, absent parts as ``None``."""
@@ -184,6 +187,7 @@ class TrialReport:
             "subset_study": self.subset_study.to_dict() if self.subset_study is not None else None,
             "triangulation_quality": self.quality.to_dict() if self.quality is not None else None,
             "notes": list(self.notes),
+            "marker_set": self.marker_set,
         }
 
 
