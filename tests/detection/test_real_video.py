@@ -78,3 +78,49 @@ def test_openpose_json_of_the_peer_triangulates_to_the_peers_result(demo, demo_c
                                        ["RAnkle", "LHeel", "LWrist"])
     median_mm = np.nanmedian(np.linalg.norm(ours - reference, axis=2), axis=0) * 1000
     assert (median_mm < 5).all(), median_mm
+
+
+def test_the_real_video_gives_steady_symmetric_anatomical_markers(processed):
+    """The pose2sim demo through OpenCap's augmenter (height 1.72 m, mass 70 kg: Pose2Sim's demo values)."""
+    from anatomocap.augmentation_files import augment_trajectories
+
+    _, markers, _ = processed
+    result = augment_trajectories(markers, 1.72, 70.0)
+    augmented = result.augmented
+    block = augmented.markers.select(augmented.augmented_names).points
+    coverage = np.isfinite(block).all(axis=(1, 2)).mean()
+    assert coverage >= 0.95, coverage
+    centres = result.joint_centres
+    lengths = {}
+    for bone, (a, b) in {"thigh": ("HJC", "KJC"), "shank": ("KJC", "AJC")}.items():
+        for side in "RL":
+            length = np.linalg.norm(centres.marker(side + a) - centres.marker(side + b), axis=1)
+            lengths[side + bone] = np.nanmean(length)
+            cv = np.nanstd(length) / np.nanmean(length)
+            print(f"{side} {bone}: {np.nanmean(length):.3f} m, CV {cv:.1%}")
+            assert 0.3 < np.nanmean(length) < 0.5 and cv < 0.05, (side, bone, cv)
+    for bone in ("thigh", "shank"):
+        # measured 2026-12-17: 3.1 % (thigh), 0.5 % (shank)
+        assert abs(lengths["R" + bone] - lengths["L" + bone]) / lengths["R" + bone] < 0.08
+    width = np.linalg.norm(augmented.markers.marker("RASIS") - augmented.markers.marker("LASIS"), axis=1)
+    assert 0.18 < np.nanmedian(width) < 0.32
+    # our Bell & Brand hips against the augmenter's own hip centres: measured 37 and 43 mm mean
+    for name, figures in result.hip_comparison.items():
+        print(name, figures)
+        assert figures["frames"] >= 95 and figures["mean_mm"] < 60
+
+
+def test_the_peers_openpose_keypoints_augment_too(demo, demo_calibration, tmp_path):
+    """BODY_25B from OpenPose JSON (real small toes) feeds the augmenter with no derived input but the neck."""
+    from anatomocap.augmentation_files import augment_trajectories
+
+    with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
+        archive.extractall(tmp_path)
+    rig = read_calibration(demo_calibration)
+    detections = read_openpose_folders(match_videos(sorted(tmp_path.glob("cam*_json")), rig), frame_rate=60.0,
+                                       layout="BODY_25B")
+    markers = reconstruct(rig, detections, "weighted", PRESETS["paper"]).markers
+    result = augment_trajectories(markers, 1.72, 70.0)
+    assert set(result.augmented.details["derived_inputs"]) == {"Neck", "MidHip"}
+    block = result.augmented.markers.select(result.augmented.augmented_names).points
+    assert np.isfinite(block).all(axis=(1, 2)).mean() >= 0.9
