@@ -23,16 +23,29 @@ def anatomocap(*args) -> subprocess.CompletedProcess:
 
 
 def test_process_a_trial_folder(shared_data, tmp_path):
+    """MediaPipe → triangulate → augment (with height and mass) → joint centres → report; one detection run."""
     demo = shared_data / "video" / "pose2sim-demo"
-    result = anatomocap("process", demo, "-o", tmp_path / "out", "--calibration",
-                        demo / "calibration" / "Calib_qualisys.toml", "--workers", "2")
+    calibration = demo / "calibration" / "Calib_qualisys.toml"
+    refused = anatomocap("process", demo, "-o", tmp_path / "no", "--calibration", calibration, "--augment", "yes",
+                         "--height-m", "1.72")
+    assert refused.returncode == 2 and "error [invalid-subject]: the augmenter needs the subject's mass_kg" \
+        in refused.stderr
+    assert not (tmp_path / "no").exists()  # refused before anything was detected or written
+    result = anatomocap("process", demo, "-o", tmp_path / "out", "--calibration", calibration, "--workers", "2",
+                        "--height-m", "1.72", "--mass-kg", "70")
     assert result.returncode == 0, result.stderr
-    assert "need the anatomical model" in result.stdout
+    assert "43 markers augmented by opencap-lstm-v0.3 in 100.0% of frames" in result.stdout
     assert "all present in 100.0% of frames" in result.stdout
     detections = read_detections(tmp_path / "out" / "detections.npz")
     assert detections.keypoints.shape == (4, 100, 25, 3) and detections.metadata["simulated"] is False
+    markers = read_trc(tmp_path / "out" / "markers-augmented.trc")
+    sources = markers.metadata["marker_sources"]["sources"]
+    assert sources["RASIS"] == "augmented" and sources["left_hip"] == "detected"
     centres = read_trc(tmp_path / "out" / "joint-centres.trc")
     assert centres.points.shape == (100, 12, 3) and np.isfinite(centres.points).all()
+    raw_hips = read_trc(tmp_path / "out" / "markers.trc").select(["right_hip", "left_hip"]).points
+    # the hips come from the augmented ASIS/PSIS (Bell & Brand), not from MediaPipe's hip keypoints
+    assert np.median(np.linalg.norm(centres.select(["RHJC", "LHJC"]).points - raw_hips, axis=2)) > 0.01
     quality = json.loads((tmp_path / "out" / "quality.json").read_text())
     assert quality["method"]["detector"] == "mediapipe-pose-full"
     assert not (tmp_path / "out" / "detections.npz.parts").exists()

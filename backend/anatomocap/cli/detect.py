@@ -155,6 +155,10 @@ def process(
 
     if augment not in ("auto", "yes", "no"):
         raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
+    if augment == "yes":
+        from anatomocap.core.augmentation.opencap import check_subject
+
+        check_subject(height_m, mass_kg)
     calibration, videos = find_trial_files(folder, calibration)
     spec = parse_detector(detector, device=device)
     output.mkdir(parents=True, exist_ok=True)
