@@ -115,6 +115,8 @@ def test_bad_input_gets_one_clear_error(augmenter, keypoints):
         augmenter.augment(keypoints.with_points(keypoints.points * 1000), 1.70, 68.0)
     with pytest.raises(InvalidTrajectories, match="all gaps"):
         augmenter.augment(keypoints.with_points(np.full_like(keypoints.points, np.nan)), 1.70, 68.0)
+    with pytest.raises(InvalidTrajectories, match="already holds augmented"):
+        augmenter.augment(augmenter.augment(keypoints, 1.70, 68.0).markers, 1.70, 68.0)
     with pytest.raises(InvalidSubject, match="height_m") as no_height:
         augmenter.augment(keypoints, None, 68.0)
     assert no_height.value.type == "invalid-subject"

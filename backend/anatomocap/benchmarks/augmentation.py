@@ -204,7 +204,10 @@ def run(record: bool, skip_video: bool) -> str:
         "Published anchors: directly detected RRIS40 markers 13.2 mm (Jatesiktat et al.); OpenCap's augmenter on "
         "the RRIS40 test set 33.2 mm. Pooled augmented means here: "
         + ", ".join(f"{r['recording']} {r['augmented']['all'][0]:.1f} mm (direct path "
-                    f"{r['direct']['all'][0]:.1f} mm)" for r in results) + ".",
+                    f"{r['direct']['all'][0]:.1f} mm)" for r in results) + ". The augmented error is the "
+        "augmenter's own (the exact-keypoint floor is within about 1 mm of it): the detector and triangulation add "
+        "little. The simulated direct path is far below the paper's 13.2 mm because the default corruption on a "
+        "fitted ring is kinder than a real detector; the comparison of the two paths on the same scene holds.",
         "",
         "### The trained rate",
         "",

@@ -152,6 +152,10 @@ class OpenCapAugmenter:
     def augment(self, keypoints: Trajectories, height_m: float, mass_kg: float) -> AugmentedMarkers:
         """See ``base.Augmenter.augment``; ``details`` gives per-part segments, derived inputs and the rates."""
         height, mass = check_subject(height_m, mass_kg)
+        already = sorted(set(keypoints.names) & {output_name(n) for part in self.parts for n in part.responses})
+        if already:
+            raise InvalidTrajectories(f"the input already holds augmented or anatomical markers ({already[:6]}): "
+                                      "augment the detector's wild keypoints, not a marker file", markers=already)
         features_needed = tuple(dict.fromkeys(LOWER_FEATURES + UPPER_FEATURES))
         up_world = np.eye(3)[2]
         inputs = augmenter_inputs(keypoints, features_needed, up_world)
