@@ -132,3 +132,18 @@ def test_a_model_file_that_fails_its_pin_is_refused(monkeypatch):
     monkeypatch.setitem(augmenter_model.PINNED_SHA256, "v0.3_upper/std.npy", "0" * 64)
     with pytest.raises(InvalidAugmenterModel, match="v0.3_upper/std.npy"):
         load_opencap_lstm()
+
+
+@pytest.mark.parametrize("layout", ["BODY_25", "HALPE_26"])
+def test_openpose_layouts_use_their_own_neck_and_mid_hip(augmenter, keypoints, layout):
+    from anatomocap.io.openpose_json import LAYOUTS
+
+    mid_hip = {"BODY_25": "MidHip", "HALPE_26": "hip"}[layout]
+    extra = {"Neck": 0.5 * (keypoints.marker("left_shoulder") + keypoints.marker("right_shoulder")) + [0, 0, 0.02],
+             mid_hip: 0.5 * (keypoints.marker("left_hip") + keypoints.marker("right_hip"))}
+    names = [n for n in LAYOUTS[layout] if n in keypoints.names or n in extra]
+    points = np.stack([extra[n] if n in extra else keypoints.marker(n) for n in names], axis=1)
+    result = augmenter.augment(keypoints.with_points(points, names), 1.70, 68.0)
+    assert result.details["input_sources"]["MidHip"] == mid_hip and result.details["input_sources"]["Neck"] == "Neck"
+    assert result.details["derived_inputs"] == {}
+    assert np.isfinite(result.markers.marker("C7")).all()
