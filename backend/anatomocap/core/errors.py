@@ -112,3 +112,31 @@ class DetectionFailed(AnatomocapError):
 
     type = "detection-failed"
     title = "Detection failed for some cameras"
+
+
+class MissingMarkers(InvalidTrajectories):
+    """Markers the kinematic marker set needs are absent from the trajectories (``missing`` names them)."""
+
+    type = "missing-markers"
+    title = "Markers missing for kinematics"
+
+
+class InvalidSubject(AnatomocapError):
+    """Subject data kinematics needs is missing or out of range (height, mass)."""
+
+    type = "invalid-subject"
+    title = "Invalid subject data"
+
+
+class NoStaticPose(AnatomocapError):
+    """No static pose to scale the model from: no static trial, and no standing window in the trial."""
+
+    type = "no-static-pose"
+    title = "No static pose"
+
+
+class KinematicsFailed(AnatomocapError):
+    """OpenSim's scaling or inverse kinematics failed or did not write its outputs (``step`` names which)."""
+
+    type = "kinematics-failed"
+    title = "Kinematics failed"

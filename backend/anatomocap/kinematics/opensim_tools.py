@@ -1,0 +1,208 @@
+"""Driving OpenSim's ScaleTool (with its MarkerPlacer) and InverseKinematicsTool in a scratch folder.
+
+OpenSim quirks handled here (ALGORITHMS.md §8): ScaleTool and its MarkerPlacer prepend the setup file's
+folder to absolute marker-file and output paths, so every file lives in the scratch folder and is named
+relative to it, the setup being written there and loaded from there by its absolute path (a relative
+setup path gets its folder prepended twice); ``ScaleTool.run()`` can return False
+though it wrote its files, and True without them, so success is judged by the files, and any failure is a
+``KinematicsFailed`` naming the step. OpenSim's log goes to no file (it would write ``opensim.log`` into the
+working directory) and only its warnings are printed.
+
+Markers go to OpenSim as TRC in millimetres in its Y-up frame (``write_trc(..., y_up=True)``:
+TRC (X, Y, Z) = world (Y, Z, X) of the project's Z-up world).
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from anatomocap.core.errors import KinematicsFailed
+from anatomocap.core.kinematics import JointAngles, StaticPose, Subject
+from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.opensim_storage import read_mot, read_storage
+from anatomocap.io.trc import Y_UP_AXES, write_trc
+from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, resource
+
+GENERIC_MODEL = "generic.osim"
+MARKER_SET = "markers.xml"
+SCALED_MODEL = "scaled.osim"
+MOTION = "ik.mot"
+
+
+def _opensim():
+    import opensim
+
+    opensim.Logger.removeFileSink()
+    opensim.Logger.setLevelString("warn")
+    return opensim
+
+
+def _copy_resource(pair: tuple[str, str], target: Path) -> Path:
+    with resource(*pair).open("rb") as src, open(target, "wb") as dst:
+        shutil.copyfileobj(src, dst)
+    return target
+
+
+def _time_range(opensim, start_s: float, end_s: float):
+    values = opensim.ArrayDouble()
+    values.append(float(start_s))
+    values.append(float(end_s))
+    return values
+
+
+def _run(step: str, action) -> bool:
+    try:
+        return bool(action())
+    except RuntimeError as exc:
+        raise KinematicsFailed(f"OpenSim {step} failed: {exc}", step=step) from exc
+
+
+def _check_output(step: str, path: Path) -> None:
+    if not path.is_file() or path.stat().st_size == 0:
+        raise KinematicsFailed(f"OpenSim {step} did not write {path.name}", step=step, file=path.name)
+
+
+def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfile, subject: Subject,
+                work: Path) -> Path:
+    """Scale the generic model to the static pose and place its markers (ScaleTool + MarkerPlacer).
+
+    Args:
+        static: (F, K, 3) metres, Z up; the frames of ``pose`` are used (their mean, as ScaleTool does).
+        work: an empty scratch folder; ``scaled.osim`` is written there.
+
+    Returns:
+        The scaled model with its placed markers (those present in the static trial).
+
+    Raises:
+        KinematicsFailed: OpenSim raised or did not write the scaled model.
+    """
+    opensim = _opensim()
+    work = work.resolve()
+    write_trc(static, work / "static.trc", y_up=True)
+    _copy_resource(MODEL, work / GENERIC_MODEL)
+    _copy_resource(profile.markers, work / MARKER_SET)
+    _copy_resource(profile.scaling_setup, work / "scale_generic.xml")
+    tool = opensim.ScaleTool(str(work / "scale_generic.xml"))
+    tool.setSubjectMass(subject.mass_kg)
+    tool.setSubjectHeight(subject.height_m * 1000.0)
+    maker = tool.getGenericModelMaker()
+    maker.setModelFileName(GENERIC_MODEL)
+    maker.setMarkerSetFileName(MARKER_SET)
+    window = _time_range(opensim, pose.start_s, pose.end_s)
+    scaler = tool.getModelScaler()
+    scaler.setApply(True)
+    scaler.setMarkerFileName("static.trc")
+    scaler.setTimeRange(window)
+    scaler.setOutputModelFileName("")
+    scaler.setOutputScaleFileName("")
+    placer = tool.getMarkerPlacer()
+    placer.setApply(True)
+    placer.setMarkerFileName("static.trc")
+    placer.setTimeRange(window)
+    placer.setOutputModelFileName(SCALED_MODEL)
+    placer.setOutputMotionFileName("static_pose.mot")
+    placer.setOutputMarkerFileName("")
+    tool.printToXML(str(work / "scale_setup.xml"))
+    _run("scaling", lambda: opensim.ScaleTool(str(work / "scale_setup.xml")).run())
+    _check_output("scaling", work / SCALED_MODEL)
+    return work / SCALED_MODEL
+
+
+@dataclass(frozen=True)
+class InverseKinematics:
+    """IK's result: the angles, the motion file and model, per-marker residuals and the time it took.
+
+    Attributes:
+        angles: (F, C) degrees (metres for the pelvis translations).
+        motion: the ``.mot`` file in the scratch folder.
+        residuals_mm: {marker: (F,) distance between the model's and the measured marker, mm; NaN where the
+            marker was missing}.
+        seconds: wall time of ``InverseKinematicsTool.run()``.
+    """
+
+    angles: JointAngles
+    motion: Path
+    residuals_mm: dict[str, np.ndarray]
+    seconds: float
+
+
+def _model_markers(opensim, model_path: Path) -> set[str]:
+    model = opensim.Model(str(model_path))
+    markers = model.getMarkerSet()
+    return {markers.get(i).getName() for i in range(markers.getSize())}
+
+
+def inverse_kinematics(markers: Trajectories, model_path: Path, profile: MarkerSetProfile, work: Path,
+                       name: str = "trial") -> InverseKinematics:
+    """OpenSim IK of ``markers`` on the scaled model with the profile's IK setup (task weights).
+
+    Tasks of markers that are absent from the trial or from the model are switched off.
+
+    Args:
+        markers: (F, K, 3) metres, Z up.
+        model_path: a scaled model in ``work`` (``scale_model``).
+        name: stem of the files written in ``work``.
+
+    Raises:
+        KinematicsFailed: OpenSim raised, wrote no motion, or no marker task is left.
+    """
+    opensim = _opensim()
+    work = work.resolve()
+    trc = work / f"{name}.trc"
+    write_trc(markers, trc, y_up=True)
+    setup = work / f"{name}_ik_generic.xml"
+    _copy_resource(profile.ik_setup, setup)
+    tool = opensim.InverseKinematicsTool(str(setup))
+    usable = _model_markers(opensim, model_path) & set(markers.names)
+    tasks = tool.getIKTaskSet()
+    applied = 0
+    for i in range(tasks.getSize()):
+        task = tasks.get(i)
+        if opensim.IKMarkerTask.safeDownCast(task) is not None:
+            task.setApply(task.getName() in usable and task.getApply())
+            applied += task.getApply()
+    if applied == 0:
+        raise KinematicsFailed("no marker of the trial is both in the marker set and on the model",
+                               step="inverse-kinematics")
+    tool.set_model_file(model_path.name)
+    tool.setMarkerDataFileName(trc.name)
+    tool.setStartTime(float(markers.time_s[0]))
+    tool.setEndTime(float(markers.time_s[-1]))
+    tool.setOutputMotionFileName(f"{name}.mot")
+    tool.setResultsDir(".")
+    tool.set_report_errors(True)
+    tool.set_report_marker_locations(True)
+    tool.setName(name)
+    run_setup = work / f"{name}_ik_setup.xml"
+    tool.printToXML(str(run_setup))
+    started = time.perf_counter()
+    _run("inverse-kinematics", lambda: opensim.InverseKinematicsTool(str(run_setup)).run())
+    seconds = time.perf_counter() - started
+    motion = work / f"{name}.mot"
+    _check_output("inverse-kinematics", motion)
+    angles = read_mot(motion)
+    return InverseKinematics(angles, motion, _residuals_mm(markers, work / f"{name}_ik_model_marker_locations.sto",
+                                                          sorted(usable)), seconds)
+
+
+def _residuals_mm(markers: Trajectories, locations: Path, names: list[str]) -> dict[str, np.ndarray]:
+    """Per marker, (F,) distance (mm) between IK's model marker (``*_tx/_ty/_tz`` in ground, Y up) and the
+    measured one."""
+    _check_output("inverse-kinematics", locations)
+    _, columns, values = read_storage(locations)
+    measured = markers.points[..., list(Y_UP_AXES)]
+    out = {}
+    for name in names:
+        try:
+            cols = [columns.index(f"{name}_t{axis}") for axis in "xyz"]
+        except ValueError:
+            continue
+        model_points = values[:, cols]
+        n = min(len(model_points), markers.n_frames)
+        out[name] = np.linalg.norm(model_points[:n] - measured[:n, markers.index(name)], axis=-1) * 1e3
+    return out

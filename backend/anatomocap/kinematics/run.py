@@ -1,0 +1,179 @@
+"""Kinematics of one trial, end to end: static pose → scaled model → IK → summary and gait report → files.
+
+Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` stage and the benchmark.
+
+The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
+version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the pose was chosen:
+``source`` static-trial | standing-window, ``start_s``, ``end_s``, ``mean_speed_m_s``), ``frames``,
+``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg (null without a reference)}},
+``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
+{mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
+RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and :func:`gait_report`: ``walking``,
+``note``, ``events``, ``spatiotemporal`` {right, left}, ``curves`` {coordinate: {right, left: {mean_deg[101],
+sd_deg[101], cycles}, ground_truth?: {right, left}}}). Pelvis translations are not in ``coordinates`` or
+``angles_deg`` (they are in ``ik.mot``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from anatomocap.core import gait
+from anatomocap.core.kinematics import (JointAngles, KinematicsConfig, StaticPose, Subject, check_trial,
+                                        coordinate_summary, mean_rmse_deg, static_pose_of)
+from anatomocap.core.trajectories import Trajectories
+from anatomocap.io._files import atomic_path
+from anatomocap.io.opensim_storage import install_file
+from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, choose_profile
+from anatomocap.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
+
+SUMMARY_FORMAT = "anatomocap-kinematics"
+#: Coordinates of the gait curves: name → (right, left) model coordinates (the simple model's knee and
+#: ankle have one degree of freedom each, its subtalar joint one).
+GAIT_COORDINATES = {
+    "pelvis_tilt": ("pelvis_tilt", "pelvis_tilt"),
+    "pelvis_list": ("pelvis_list", "pelvis_list"),
+    "pelvis_rotation": ("pelvis_rotation", "pelvis_rotation"),
+    "hip_flexion": ("hip_flexion_r", "hip_flexion_l"),
+    "hip_adduction": ("hip_adduction_r", "hip_adduction_l"),
+    "hip_rotation": ("hip_rotation_r", "hip_rotation_l"),
+    "knee_angle": ("knee_angle_r", "knee_angle_l"),
+    "ankle_angle": ("ankle_angle_r", "ankle_angle_l"),
+    "subtalar_angle": ("subtalar_angle_r", "subtalar_angle_l"),
+}
+
+
+@dataclass(frozen=True)
+class KinematicsResult:
+    """What a kinematics run made: the summary document, IK's output and the scratch folder holding
+    ``scaled.osim`` and the motion."""
+
+    summary: dict
+    ik: InverseKinematics
+    model: Path
+    work: Path
+
+
+def gait_report(markers: Trajectories, profile: MarkerSetProfile, angles: JointAngles,
+                config: KinematicsConfig, reference: JointAngles | None = None) -> dict:
+    """Gait events, spatiotemporal parameters and cycle-normalised curves (with the reference's curves over
+    the same cycles when given). A trial whose pelvis moves slower than ``config.walking_speed_m_s``, or
+    whose gait markers are missing, is not a walk: ``walking`` false, with a ``note``."""
+    empty = {"walking": False, "events": None, "spatiotemporal": None, "curves": {}}
+    if any(n not in markers.names for n in profile.gait.names()):
+        return {**empty, "note": "the gait markers are missing"}
+    events = gait.gait_events(markers, profile.gait)
+    if events.pelvis_speed_m_s < config.walking_speed_m_s:
+        return {**empty, "note": f"not a walk: the pelvis moves at {events.pelvis_speed_m_s:.2f} m/s "
+                                 f"(a walk is faster than {config.walking_speed_m_s} m/s)"}
+    curves = {}
+    ref_values = reference.at(angles.time_s) if reference is not None else None
+    for label, pair in GAIT_COORDINATES.items():
+        entry = {}
+        for side, coordinate in zip(gait.SIDES, pair, strict=True):
+            if coordinate not in angles.names:
+                continue
+            strikes = events.heel_strike_s[side]
+            entry[side] = gait.curve_summary(gait.normalise_cycles(angles.time_s, angles.column(coordinate),
+                                                                   strikes))
+            if ref_values is not None and coordinate in reference.names:
+                ref = ref_values[:, reference.names.index(coordinate)]
+                entry.setdefault("ground_truth", {})[side] = gait.curve_summary(
+                    gait.normalise_cycles(angles.time_s, ref, strikes))
+        curves[label] = entry
+    return {"walking": True, "note": None, "events": events.to_dict(),
+            "spatiotemporal": gait.spatiotemporal(markers, profile.gait, events), "curves": curves}
+
+
+def _residual_summary(residuals_mm: dict[str, np.ndarray]) -> dict:
+    per_marker = {}
+    for name, values in residuals_mm.items():
+        values = values[np.isfinite(values)]
+        if values.size:
+            per_marker[name] = {"mean": round(float(values.mean()), 3),
+                                "rms": round(float(np.sqrt(np.mean(values ** 2))), 3),
+                                "max": round(float(values.max()), 3)}
+    means = [v["mean"] for v in per_marker.values()]
+    return {"per_marker": per_marker, "mean": round(float(np.mean(means)), 3) if means else None,
+            "max": max((v["max"] for v in per_marker.values()), default=None)}
+
+
+def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajectories | None = None,
+                   marker_set: str = "auto", config: KinematicsConfig = KinematicsConfig(),
+                   reference: JointAngles | None = None, reference_label: str | None = None,
+                   work: Path | None = None) -> KinematicsResult:
+    """Scale the model from the static pose, run IK on ``markers`` and summarise.
+
+    Args:
+        markers: the dynamic trial, (F, K, 3) metres, Z up.
+        subject: height and mass (from the subject record, or the command line).
+        static: a static trial; without one, the stillest window of ``markers`` (reported in ``static``).
+        marker_set: ``auto`` or a key of ``marker_sets.PROFILES``.
+        reference: joint angles to compare with (e.g. IK of marker-based ground truth): ``rmse_deg``.
+        work: scratch folder (a new temporary one by default; the caller removes it).
+
+    Raises:
+        MissingMarkers, InvalidTrajectories: a trial lacks required markers or has too few frames.
+        NoStaticPose: no static trial and no standing window.
+        KinematicsFailed: OpenSim failed.
+    """
+    profile = choose_profile(markers.names, marker_set)
+    check_trial(markers, profile.required, config, "trial")
+    if static is not None:
+        check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
+    pose: StaticPose = static_pose_of(static if static is not None else markers, profile.required, config,
+                                      static_trial=static is not None)
+    work = Path(tempfile.mkdtemp(prefix="anatomocap-kinematics-")) if work is None else work
+    model = scale_model(static if static is not None else markers, pose, profile, subject, work)
+    ik = inverse_kinematics(markers, model, profile, work)
+    angles = ik.angles
+    coordinates = coordinate_summary(angles, reference)
+    rotations = angles.rotations
+    summary = {
+        "format": SUMMARY_FORMAT,
+        "version": 1,
+        "marker_set": profile.name,
+        "model": Path(MODEL[1]).name,
+        "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg},
+        "static": pose.to_dict(),
+        "frames": int(len(angles.time_s)),
+        "frame_rate": markers.frame_rate,
+        "coordinates": coordinates,
+        "mean_rmse_deg": mean_rmse_deg(coordinates),
+        "reference": reference_label if reference is not None else None,
+        "time_s": [round(float(t), 6) for t in angles.time_s],
+        "angles_deg": {name: [round(float(v), 4) for v in angles.column(name)] for name in rotations},
+        "ik_residuals_mm": _residual_summary(ik.residuals_mm),
+        "ik_seconds": round(ik.seconds, 4),
+        "ik_ms_per_frame": round(ik.seconds / max(len(angles.time_s), 1) * 1e3, 4),
+        "simulated": bool(markers.metadata.get("simulated", False)),
+        "gait": gait_report(markers, profile, angles, config, reference),
+    }
+    return KinematicsResult(summary, ik, model, work)
+
+
+def json_text(document: dict) -> str:
+    return json.dumps(document, indent=1, allow_nan=False) + "\n"
+
+
+def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> dict[str, Path]:
+    """Write ``ik.mot``, ``scaled.osim``, ``summary.json``, ``gait.json`` and ``plots/*.png`` into
+    ``out_dir``, each atomically; returns {kind: path}."""
+    from anatomocap.io.kinematics_plots import write_kinematics_plots
+
+    out = Path(out_dir)
+    paths = {"ik_mot": out / "ik.mot", "scaled_osim": out / "scaled.osim", "summary": out / "summary.json",
+             "gait": out / "gait.json"}
+    install_file(result.ik.motion, paths["ik_mot"])
+    install_file(result.model, paths["scaled_osim"])
+    for kind, document in (("summary", result.summary), ("gait", result.summary["gait"])):
+        with atomic_path(paths[kind]) as tmp:
+            tmp.write_text(json_text(document), encoding="utf-8")
+    paths.update(write_kinematics_plots(result.summary, out / "plots"))
+    return paths
