@@ -19,6 +19,7 @@ from anatomocap.cli.dataset import dataset_app
 from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
+from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.serve import serve_app
 from anatomocap.cli.service import db_app, jobs_app, users_app
 
@@ -41,6 +42,7 @@ app.command("process")(fails_cleanly(process_command))
 dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")
 app.command("train")(fails_cleanly(train_command))
+app.command("kinematics")(fails_cleanly(kinematics_command))
 
 
 class _Progress:

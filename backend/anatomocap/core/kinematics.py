@@ -13,8 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from anatomocap.core.errors import (InvalidConfig, InvalidSubject, InvalidTrajectories, MissingMarkers,
-                                    NoStaticPose)
+from anatomocap.core.errors import InvalidConfig, InvalidSubject, InvalidTrajectories, MissingMarkers, NoStaticPose
 from anatomocap.core.trajectories import Trajectories
 
 #: Pelvis translations: in metres, not compared as angles.
@@ -117,9 +116,9 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
     best = int(np.argmin(sums))
     score = float(sums[best])
     if not math.isfinite(score) or score > config.standing_speed_m_s:
-        what = "the static trial" if static_trial else f"no {config.standing_window_s} s window of the trial"
-        raise NoStaticPose(f"{what} is not a standing pose: the required markers move at "
-                           f"{score:.3f} m/s (limit {config.standing_speed_m_s} m/s) or are not all present",
+        what = "the static trial" if static_trial else f"the stillest {config.standing_window_s} s window of the trial"
+        raise NoStaticPose(f"no static pose: in {what} the required markers move at {score:.3f} m/s (limit "
+                           f"{config.standing_speed_m_s} m/s) or are not all present; give a static trial",
                            mean_speed_m_s=score if math.isfinite(score) else None,
                            limit_m_s=config.standing_speed_m_s)
     return StaticPose("static-trial" if static_trial else "standing-window", float(markers.time_s[best]),

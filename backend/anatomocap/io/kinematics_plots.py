@@ -67,7 +67,7 @@ def write_kinematics_plots(summary: dict, folder: str | Path) -> dict[str, Path]
             axes.set_title(name, fontsize=9)
             axes.set_xlabel("% gait cycle", fontsize=8)
             axes.set_ylabel("deg", fontsize=8)
-            if i == 0:
+            if i == 0 and axes.get_legend_handles_labels()[0]:
                 axes.legend(fontsize=7)
         figure.suptitle("Gait cycle: mean ± SD")
         paths["plot_gait_curves"] = folder / "gait_curves.png"

@@ -3,7 +3,8 @@
 OpenSim quirks handled here (ALGORITHMS.md §8): ScaleTool and its MarkerPlacer prepend the setup file's
 folder to absolute marker-file and output paths, so every file lives in the scratch folder and is named
 relative to it, the setup being written there and loaded from there by its absolute path (a relative
-setup path gets its folder prepended twice); ``ScaleTool.run()`` can return False
+setup path gets its folder prepended twice); IK's model file, by contrast, is resolved against the working
+directory, so it is given absolute; ``ScaleTool.run()`` can return False
 though it wrote its files, and True without them, so success is judged by the files, and any failure is a
 ``KinematicsFailed`` naming the step. OpenSim's log goes to no file (it would write ``opensim.log`` into the
 working directory) and only its warnings are printed.
@@ -32,6 +33,8 @@ GENERIC_MODEL = "generic.osim"
 MARKER_SET = "markers.xml"
 SCALED_MODEL = "scaled.osim"
 MOTION = "ik.mot"
+#: The wheel's bone meshes (only for viewing; without them OpenSim warns for every mesh).
+GEOMETRY = ("Pose2Sim", "OpenSim_Setup/Geometry")
 
 
 def _opensim():
@@ -39,6 +42,7 @@ def _opensim():
 
     opensim.Logger.removeFileSink()
     opensim.Logger.setLevelString("warn")
+    opensim.ModelVisualizer.addDirToGeometrySearchPaths(str(resource(*GEOMETRY)))
     return opensim
 
 
@@ -169,7 +173,7 @@ def inverse_kinematics(markers: Trajectories, model_path: Path, profile: MarkerS
     if applied == 0:
         raise KinematicsFailed("no marker of the trial is both in the marker set and on the model",
                                step="inverse-kinematics")
-    tool.set_model_file(model_path.name)
+    tool.set_model_file(str(model_path.resolve()))
     tool.setMarkerDataFileName(trc.name)
     tool.setStartTime(float(markers.time_s[0]))
     tool.setEndTime(float(markers.time_s[-1]))

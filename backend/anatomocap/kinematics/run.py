@@ -25,8 +25,17 @@ from pathlib import Path
 import numpy as np
 
 from anatomocap.core import gait
-from anatomocap.core.kinematics import (JointAngles, KinematicsConfig, StaticPose, Subject, check_trial,
-                                        coordinate_summary, mean_rmse_deg, static_pose_of)
+from anatomocap.core.kinematics import (
+    PRESETS,
+    JointAngles,
+    KinematicsConfig,
+    StaticPose,
+    Subject,
+    check_trial,
+    coordinate_summary,
+    mean_rmse_deg,
+    static_pose_of,
+)
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
@@ -105,7 +114,7 @@ def _residual_summary(residuals_mm: dict[str, np.ndarray]) -> dict:
 
 
 def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajectories | None = None,
-                   marker_set: str = "auto", config: KinematicsConfig = KinematicsConfig(),
+                   marker_set: str = "auto", config: KinematicsConfig = PRESETS["default"],
                    reference: JointAngles | None = None, reference_label: str | None = None,
                    work: Path | None = None) -> KinematicsResult:
     """Scale the model from the static pose, run IK on ``markers`` and summarise.
@@ -177,3 +186,59 @@ def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> di
             tmp.write_text(json_text(document), encoding="utf-8")
     paths.update(write_kinematics_plots(result.summary, out / "plots"))
     return paths
+
+
+def reference_from_markers(ground_truth: Trajectories, subject: Subject, *, static: Trajectories | None = None,
+                           config: KinematicsConfig = PRESETS["default"], work: Path | None = None
+                           ) -> tuple[JointAngles, dict]:
+    """IK of marker-based ground truth (RRIS40 names) with the same model, marker set and tools: the
+    reference of markerless kinematics. Returns the angles and the reference's summary."""
+    result = run_kinematics(ground_truth, subject, static=static, marker_set="rris40", config=config, work=work)
+    return result.ik.angles, result.summary
+
+
+def _read_markers_file(path: Path, *, y_up: bool) -> Trajectories:
+    from anatomocap.io.ground_truth import READERS, read_ground_truth
+    from anatomocap.io.markers import read_markers
+    from anatomocap.io.trc import read_trc
+
+    if path.suffix.lower() == ".trc":
+        return read_trc(path, y_up=y_up)
+    if path.suffix.lower() == ".tsv" and path.suffix.lower() in READERS:
+        return read_ground_truth(path)
+    return read_markers(path)
+
+
+def kinematics_files(markers_path: Path, out_dir: Path, subject: Subject, *, static_path: Path | None = None,
+                     ground_truth: Path | None = None, ground_truth_static: Path | None = None,
+                     marker_set: str = "auto", y_up: bool = False) -> dict[str, Path]:
+    """``anatomocap kinematics`` on files: everything is computed in a scratch folder first, then written.
+
+    Args:
+        markers_path: the trial's markers (TRC, C3D, CSV; Qualisys TSV as ground truth is read too).
+        static_path: the static trial; without it the trial's stillest window is used.
+        ground_truth: reference joint angles: a ``.mot``, or marker-based markers (TRC/C3D/TSV, RRIS40 names
+            after ``read_ground_truth``'s mapping) that go through the same scaling and IK, scaled from
+            ``ground_truth_static`` (else their own standing window).
+        y_up: TRC inputs are in OpenSim's Y-up axes (as Pose2Sim writes them).
+    """
+    from anatomocap.io.ground_truth import read_ground_truth
+    from anatomocap.io.opensim_storage import read_mot
+
+    markers = _read_markers_file(markers_path, y_up=y_up)
+    static = _read_markers_file(static_path, y_up=y_up) if static_path is not None else None
+    with tempfile.TemporaryDirectory(prefix="anatomocap-kinematics-") as scratch:
+        reference, label = None, None
+        if ground_truth is not None:
+            label = str(ground_truth)
+            if ground_truth.suffix.lower() == ".mot":
+                reference = read_mot(ground_truth)
+            else:
+                truth_static = read_ground_truth(ground_truth_static) if ground_truth_static else None
+                (Path(scratch) / "reference").mkdir()
+                reference, _ = reference_from_markers(read_ground_truth(ground_truth), subject,
+                                                      static=truth_static, work=Path(scratch) / "reference")
+        (Path(scratch) / "trial").mkdir()
+        result = run_kinematics(markers, subject, static=static, marker_set=marker_set, reference=reference,
+                                reference_label=label, work=Path(scratch) / "trial")
+        return write_kinematics(result, out_dir)

@@ -1,0 +1,37 @@
+"""``anatomocap kinematics``: OpenSim scaling and inverse kinematics of a marker file, with a gait report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def kinematics(
+    markers: Annotated[Path, typer.Argument(help="the trial's 3D markers (.trc, .c3d, .csv; metres or mm per "
+                                                 "the file; RRIS40, OpenCap LSTM or BODY_25B names)")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="folder for ik.mot, scaled.osim, summary.json, "
+                                                               "gait.json, plots/")],
+    height_m: Annotated[float | None, typer.Option("--height-m", help="subject height (m)")] = None,
+    mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="subject mass (kg)")] = None,
+    static: Annotated[Path | None, typer.Option("--static", help="static trial (default: the trial's stillest "
+                                                                 "standing window)")] = None,
+    ground_truth: Annotated[Path | None, typer.Option("--ground-truth", help="reference angles (.mot), or "
+                                                      "marker-based markers (.trc/.c3d/.tsv) put through the "
+                                                      "same scaling and IK: RMSE per coordinate")] = None,
+    ground_truth_static: Annotated[Path | None, typer.Option("--ground-truth-static", help="static trial of the "
+                                                             "marker-based ground truth")] = None,
+    marker_set: Annotated[str, typer.Option("--marker-set", help="auto, rris40, lstm or body25b")] = "auto",
+    y_up: Annotated[bool, typer.Option("--y-up", help="TRC inputs are in OpenSim's Y-up axes (Pose2Sim)")] = False,
+) -> None:
+    """Scaled model (ScaleTool + MarkerPlacer on the static pose), joint angles (InverseKinematicsTool, .mot in
+    degrees), per-coordinate range and RMSE, per-marker IK residuals, gait events and cycle curves."""
+    from anatomocap.core.kinematics import Subject
+    from anatomocap.kinematics.run import kinematics_files
+
+    subject = Subject(height_m, mass_kg)
+    paths = kinematics_files(markers, output, subject, static_path=static, ground_truth=ground_truth,
+                             ground_truth_static=ground_truth_static, marker_set=marker_set, y_up=y_up)
+    for kind, path in paths.items():
+        typer.echo(f"{kind}: {path}")

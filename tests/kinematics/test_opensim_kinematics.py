@@ -1,0 +1,115 @@
+"""Scaling and IK with OpenSim on the real RRIS recordings (short windows: IK takes a few ms per frame), the
+RRIS40 marker set's consistency, and the command's clean failures (nothing written)."""
+
+from __future__ import annotations
+
+import json
+import re
+from importlib.resources import files
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from anatomocap.cli.main import app
+from anatomocap.core.kinematics import Subject
+from anatomocap.core.markerset import RRIS40
+from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.ground_truth import read_ground_truth
+from anatomocap.io.opensim_storage import read_mot
+from anatomocap.io.trc import write_trc
+from anatomocap.kinematics.run import run_kinematics
+
+runner = CliRunner()
+#: MARKERSET.md's segment of each RRIS40 landmark → the model bodies it may sit on.
+SEGMENT_BODIES = {"head": {"head"}, "trunk": {"torso"}, "pelvis": {"pelvis"}, "right scapula": {"torso"}}
+
+
+def test_the_rris40_marker_file_places_every_landmark_on_its_segment():
+    text = (files("anatomocap.kinematics") / "data" / "Markers_RRIS40.xml").read_text()
+    placed = dict(re.findall(r'<Marker name="(\w+)">.*?/bodyset/(\w+)<', text, re.S))
+    assert sorted(placed) == sorted(m.label for m in RRIS40)
+    side_bodies = {"elbow": "humerus", "wrist": "radius", "hand": "hand", "knee": "femur", "ankle": "tibia",
+                   "heel": "calcn", "foot": "calcn", "scapula": "torso", "upper limb": None, "lower limb": None}
+    for landmark in RRIS40:
+        body = placed[landmark.label]
+        if landmark.segment in SEGMENT_BODIES:
+            assert body in SEGMENT_BODIES[landmark.segment], landmark
+        else:
+            assert body.endswith("_" + landmark.label[0].lower()) or body == "torso", landmark
+
+
+def _short(trajectories: Trajectories, n: int) -> Trajectories:
+    return Trajectories(trajectories.points[:n], trajectories.names, trajectories.frame_rate,
+                        trajectories.time_s[:n], dict(trajectories.metadata))
+
+
+@pytest.fixture(scope="module")
+def rris(shared_data):
+    walking = read_ground_truth(shared_data / "mocap" / "rris-walking.tsv")
+    static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
+    return _short(walking, 120), static
+
+
+def test_scaling_and_ik_of_real_mocap_fit_the_markers(rris, tmp_path):
+    walking, static = rris
+    result = run_kinematics(walking, Subject(1.70, 65.0), static=static, work=tmp_path)
+    summary = result.summary
+    assert summary["marker_set"] == "rris40" and summary["static"]["source"] == "static-trial"
+    assert summary["frames"] == walking.n_frames
+    residuals = summary["ik_residuals_mm"]["per_marker"]
+    lower = ["RFAL", "RTAM", "LFAL", "LTAM", "RFCC", "LFCC", "RFMT5", "LFMT5"]
+    assert max(residuals[m]["mean"] for m in lower) < 20.0, residuals
+    knee = summary["coordinates"]["knee_angle_r"]["range_deg"]
+    assert 0.0 <= knee[0] < knee[1] < 100.0 and knee[1] - knee[0] > 10.0   # a walk bends the knee
+    angles = read_mot(result.ik.motion)
+    assert np.isfinite(angles.values).all() and len(angles.time_s) == walking.n_frames
+    # the same trial as its own reference has zero RMSE
+    again = run_kinematics(walking, Subject(1.70, 65.0), static=static, reference=angles,
+                           work=tmp_path / "again" if (tmp_path / "again").mkdir() is None else None)
+    assert again.summary["mean_rmse_deg"] == pytest.approx(0.0, abs=1e-3)
+
+
+def _invoke(*args):
+    return runner.invoke(app, ["kinematics", *map(str, args)], catch_exceptions=False)
+
+
+def test_the_command_writes_its_files(rris, tmp_path):
+    walking, static = rris
+    write_trc(walking, tmp_path / "walk.trc")
+    write_trc(static, tmp_path / "static.trc")
+    out = tmp_path / "out"
+    result = _invoke(tmp_path / "walk.trc", "-o", out, "--static", tmp_path / "static.trc", "--height-m", 1.7,
+                     "--mass-kg", 65, "--ground-truth", tmp_path / "walk.trc", "--ground-truth-static",
+                     tmp_path / "static.trc")
+    assert result.exit_code == 0, result.output
+    for name in ("ik.mot", "scaled.osim", "summary.json", "gait.json", "plots/angles.png"):
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["coordinates"]["hip_flexion_r"]["rmse_deg"] == pytest.approx(0.0, abs=1e-3)
+    assert "<ScaleTool" not in (out / "scaled.osim").read_text() and "RFLE" in (out / "scaled.osim").read_text()
+
+
+def test_bad_input_fails_cleanly_and_writes_nothing(rris, tmp_path):
+    walking, static = rris
+    write_trc(static, tmp_path / "static.trc")
+    no_knee = Trajectories(walking.points[:, [i for i, n in enumerate(walking.names) if n != "RFLE"]],
+                           tuple(n for n in walking.names if n != "RFLE"), walking.frame_rate, walking.time_s)
+    write_trc(no_knee, tmp_path / "no_knee.trc")
+    write_trc(_short(walking, 5), tmp_path / "short.trc")
+    write_trc(walking, tmp_path / "walk.trc")
+    cases = {
+        "missing-markers": ["no_knee.trc", "--static", "static.trc", "--height-m", 1.7, "--mass-kg", 65],
+        "invalid-trajectories": ["short.trc", "--static", "static.trc", "--height-m", 1.7, "--mass-kg", 65],
+        "invalid-subject": ["walk.trc", "--static", "static.trc", "--mass-kg", 65],
+        "no-static-pose": ["walk.trc", "--height-m", 1.7, "--mass-kg", 65],
+    }
+    for problem, args in cases.items():
+        out = tmp_path / f"out-{problem}"
+        args = [tmp_path / a if str(a).endswith(".trc") else a for a in args]
+        result = _invoke(args[0], "-o", out, *args[1:])
+        assert result.exit_code == 2, (problem, result.output)
+        assert f"error [{problem}]" in result.output, result.output
+        assert not out.exists()
+    assert "RFLE" in _invoke(tmp_path / "no_knee.trc", "-o", tmp_path / "x", "--static", tmp_path / "static.trc",
+                             "--height-m", 1.7, "--mass-kg", 65).output
