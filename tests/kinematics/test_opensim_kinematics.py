@@ -29,8 +29,6 @@ def test_the_rris40_marker_file_places_every_landmark_on_its_segment():
     text = (files("anatomocap.kinematics") / "data" / "Markers_RRIS40.xml").read_text()
     placed = dict(re.findall(r'<Marker name="(\w+)">.*?/bodyset/(\w+)<', text, re.S))
     assert sorted(placed) == sorted(m.label for m in RRIS40)
-    side_bodies = {"elbow": "humerus", "wrist": "radius", "hand": "hand", "knee": "femur", "ankle": "tibia",
-                   "heel": "calcn", "foot": "calcn", "scapula": "torso", "upper limb": None, "lower limb": None}
     for landmark in RRIS40:
         body = placed[landmark.label]
         if landmark.segment in SEGMENT_BODIES:

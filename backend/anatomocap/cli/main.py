@@ -11,17 +11,17 @@ from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
-from anatomocap.cli.errors import fails_cleanly
-from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.triangulation import PRESETS, StrategicConfig
 from anatomocap.cli.dataset import build_dataset as build_dataset_command
 from anatomocap.cli.dataset import dataset_app
 from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
+from anatomocap.cli.errors import fails_cleanly
 from anatomocap.cli.kinematics import kinematics as kinematics_command
-from anatomocap.serve import serve_app
 from anatomocap.cli.service import db_app, jobs_app, users_app
+from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.triangulation import PRESETS, StrategicConfig
+from anatomocap.serve import serve_app
 
 app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)

@@ -4,7 +4,8 @@ Stages, in order (DESIGN.md "One trial through the pipeline"): ``detect`` (uploa
 checked against the calibration; otherwise the trial's videos are detected with the job's detector, the
 bundled MediaPipe Pose or a lab's registered Keypoint R-CNN model, cameras already finished by an earlier
 attempt being kept), ``triangulate`` (strategic or weighted, ALGORITHMS.md §3), ``joint_centres``
-(§4), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
+(§4), ``kinematics`` (OpenSim scaling and IK with a gait report, ``services.kinematics``; only when asked
+for), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
 ``export`` (markers and joint centres as JSON, TRC, C3D and CSV).
 
 A stage's outputs are keyed by (trial, stage, config hash, inputs hash): the hash of the part of the job's
@@ -41,6 +42,7 @@ from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
+from anatomocap.core.kinematics import PRESETS as KINEMATICS_PRESETS
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import METHODS, PRESETS, StrategicConfig
@@ -57,18 +59,21 @@ from anatomocap.services.calibrations import core_rig
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.storage import Storage
 
-STAGES = ("detect", "triangulate", "joint_centres", "report", "export")
+STAGES = ("detect", "triangulate", "joint_centres", "kinematics", "report", "export")
+#: The stages of a request that names none: kinematics needs the subject's height and mass, so it is asked for.
+DEFAULT_STAGES = tuple(s for s in STAGES if s != "kinematics")
 #: The stages each stage needs the outputs of (added to a job that asks for a stage without them).
 REQUIRES: dict[str, tuple[str, ...]] = {
     "detect": (),
     "triangulate": ("detect",),
     "joint_centres": ("triangulate",),
+    "kinematics": ("triangulate",),
     "report": ("triangulate",),
     "export": ("triangulate",),
 }
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
-STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
-                 "calibrate": 1.0, "train": 1.0}
+STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "joint_centres": 1.0, "kinematics": 3.0,
+                 "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
@@ -137,7 +142,7 @@ class ProcessOptions:
         detect_queue: the queue detection from video is sent to (the deployment's ``detect_queue`` setting).
     """
 
-    stages: tuple[str, ...] = STAGES
+    stages: tuple[str, ...] = DEFAULT_STAGES
     method: str = "strategic"
     preset: str = "paper"
     triangulation: Mapping[str, Any] = field(default_factory=dict)
@@ -192,6 +197,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
         "detect": {"detector": options.detector, "queue": options.detect_queue},
+        "kinematics": {"marker_set": "auto", **KINEMATICS_PRESETS["default"].to_dict()},
     }
 
 
@@ -280,6 +286,8 @@ def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
         return {"export": config["export"]}
     if stage == "detect":
         return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
+    if stage == "kinematics":
+        return {"kinematics": config.get("kinematics", {})}
     return {}
 
 
@@ -324,6 +332,12 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     if stage == "export" and JOINT_CENTRES in outputs:
         files[JOINT_CENTRES] = earlier(JOINT_CENTRES)
     stage_config = _stage_config(config, stage)
+    if stage == "kinematics":
+        from anatomocap.services.kinematics import kinematics_inputs
+
+        files[MARKERS] = earlier(MARKERS)
+        extra_files, stage_config["subject"] = kinematics_inputs(db, job)
+        files.update(extra_files)
     config_hash = canonical_hash(stage_config)
     inputs_hash = canonical_hash({
         "calibration": pinned["calibration"]["checksum"] if rig is not None else None,
@@ -536,8 +550,14 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
     return outputs
 
 
+def _kinematics(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    from anatomocap.services.kinematics import compute_kinematics
+
+    return compute_kinematics(plan, storage, progress, folder)
+
+
 _COMPUTE = {"detect": _detect, "triangulate": _triangulate, "joint_centres": _joint_centres,
-            "report": _report, "export": _export}
+            "kinematics": _kinematics, "report": _report, "export": _export}
 
 
 def compute_stage(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:

@@ -9,16 +9,16 @@ from pydantic import Field
 
 from anatomocap.api.schemas.common import In, Out
 from anatomocap.db.enums import JobStatus
-from anatomocap.services.processing import EXPORT_FORMATS, STAGES, ProcessOptions
+from anatomocap.services.processing import DEFAULT_STAGES, EXPORT_FORMATS, ProcessOptions
 
-Stage = Literal["detect", "triangulate", "joint_centres", "report", "export"]
+Stage = Literal["detect", "triangulate", "joint_centres", "kinematics", "report", "export"]
 ExportFormat = Literal["json", "trc", "c3d", "csv"]
 
 
 class ProcessIn(In):
     """What to run; every field has the default of the paper's method. The stages a stage needs are added."""
 
-    stages: list[Stage] = Field(default_factory=lambda: list(STAGES), min_length=1)
+    stages: list[Stage] = Field(default_factory=lambda: list(DEFAULT_STAGES), min_length=1)
     method: Literal["strategic", "weighted"] = Field(
         "strategic", description="strategic (paper §III-D) or weighted (all cameras, eq. 2).")
     preset: str = Field("paper", max_length=64, description="Triangulation preset.")
