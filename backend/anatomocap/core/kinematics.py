@@ -97,7 +97,8 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
     Args:
         markers: (F, K, 3) metres.
         required: markers that must all be present in the chosen frames.
-        static_trial: ``markers`` is a trial of kind ``static`` (the whole trial is used, if still enough).
+        static_trial: ``markers`` is a trial of kind ``static``: the whole trial is used (ScaleTool averages
+            it), its mean speed reported, not limited (triangulated markers jitter).
 
     The window is ``config.standing_window_s`` long (at least 2 frames); its score is the mean speed of the
     required markers, every one present in every frame of it.
@@ -107,21 +108,24 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
     """
     speed = _mean_speed(markers, required)
     if static_trial:
-        window = len(speed)
-    else:
-        window = max(1, int(round(config.standing_window_s * markers.frame_rate)))
-    if len(speed) < window or window < 1:
+        score = float(np.nanmean(speed)) if np.isfinite(speed).any() else math.nan
+        if not math.isfinite(score):
+            raise NoStaticPose("no static pose: the static trial never has every required marker at once",
+                               frames=markers.n_frames)
+        return StaticPose("static-trial", float(markers.time_s[0]), float(markers.time_s[-1]), score)
+    window = max(1, int(round(config.standing_window_s * markers.frame_rate)))
+    if len(speed) < window:
         raise NoStaticPose(f"{markers.n_frames} frames are too few for a static pose", frames=markers.n_frames)
     sums = np.convolve(np.nan_to_num(speed, nan=np.inf), np.ones(window), mode="valid") / window
     best = int(np.argmin(sums))
     score = float(sums[best])
     if not math.isfinite(score) or score > config.standing_speed_m_s:
-        what = "the static trial" if static_trial else f"the stillest {config.standing_window_s} s window of the trial"
-        raise NoStaticPose(f"no static pose: in {what} the required markers move at {score:.3f} m/s (limit "
-                           f"{config.standing_speed_m_s} m/s) or are not all present; give a static trial",
+        raise NoStaticPose(f"no static pose: in the stillest {config.standing_window_s} s window of the trial "
+                           f"the required markers move at {score:.3f} m/s (limit {config.standing_speed_m_s} "
+                           "m/s) or are not all present; give a static trial",
                            mean_speed_m_s=score if math.isfinite(score) else None,
                            limit_m_s=config.standing_speed_m_s)
-    return StaticPose("static-trial" if static_trial else "standing-window", float(markers.time_s[best]),
+    return StaticPose("standing-window", float(markers.time_s[best]),
                       float(markers.time_s[best + window]), score)
 
 
