@@ -23,6 +23,7 @@ from pathlib import Path
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.core.errors import AnatomocapError
 from anatomocap.core.kinematics import Subject
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
@@ -67,8 +68,11 @@ def run(seed: int = 0, record: bool = False) -> dict:
             from anatomocap.io.trc import read_trc
 
             (work / "video").mkdir()
-            rows["video"] = run_kinematics(read_trc(video, y_up=True), SUBJECT, marker_set="body25b",
-                                           work=work / "video").summary
+            try:
+                rows["video"] = run_kinematics(read_trc(video, y_up=True), SUBJECT, marker_set="body25b",
+                                               work=work / "video").summary
+            except AnatomocapError as exc:
+                rows["video_problem"] = f"{exc.type}: {exc.detail}"
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     ml = rows["markerless"]
     table = ["| coordinate | markerless RMSE (°) | reference range (°) |", "|---|---|---|"]
@@ -111,6 +115,8 @@ def run(seed: int = 0, record: bool = False) -> dict:
                   f"scaled from its stillest window ({video['static']['start_s']}–{video['static']['end_s']} s), "
                   f"{video['frames']} frames, IK residual mean {video['ik_residuals_mm']['mean']} mm. Our own "
                   "triangulation of this trial is not yet compared (no BODY_25B-named markers from our detector)."]
+    if "video_problem" in rows:
+        lines += ["", f"Real video (pose2sim demo, the peer's BODY_25B triangulation): not scaled — {rows['video_problem']}."]
     text = "\n".join(lines)
     print(text)
     if record:
