@@ -116,7 +116,8 @@ def run(seed: int = 0, record: bool = False) -> dict:
                   f"{video['frames']} frames, IK residual mean {video['ik_residuals_mm']['mean']} mm. Our own "
                   "triangulation of this trial is not yet compared (no BODY_25B-named markers from our detector)."]
     if "video_problem" in rows:
-        lines += ["", f"Real video (pose2sim demo, the peer's BODY_25B triangulation): not scaled — {rows['video_problem']}."]
+        lines += ["", "Real video (pose2sim demo, the peer's BODY_25B triangulation): not scaled — "
+                  f"{rows['video_problem']}."]
     text = "\n".join(lines)
     print(text)
     if record:
