@@ -122,10 +122,18 @@ class MissingMarkers(InvalidTrajectories):
 
 
 class InvalidSubject(AnatomocapError):
-    """Subject data kinematics needs is missing or out of range (height, mass)."""
+    """Subject measurements a stage needs that are missing or implausible (the augmenter's and kinematics'
+    height and mass)."""
 
     type = "invalid-subject"
-    title = "Invalid subject data"
+    title = "Missing or invalid subject measurements"
+
+
+class InvalidAugmenterModel(AnatomocapError):
+    """Augmenter model files that are missing, fail their SHA-256 pin, or do not fit the model's layout."""
+
+    type = "invalid-augmenter-model"
+    title = "Invalid augmenter model"
 
 
 class NoStaticPose(AnatomocapError):
