@@ -1,5 +1,6 @@
-"""The kinematics stage through the service: asked for by name, it fails with one clear problem when the
-subject record lacks its mass or no static pose exists, and its results then answer 404 problems."""
+"""The kinematics stage through the service: asked for by name; a clear problem when the subject record lacks
+its mass or no static pose exists; with the session's static trial, the summary, the motion, the model and
+the plots, for the trial's own lab only."""
 
 from __future__ import annotations
 
@@ -9,17 +10,55 @@ from tests.api.conftest import assert_problem
 from tests.api.trial_files import make_trial, upload_inputs
 
 
-def test_kinematics_needs_the_subjects_mass_and_a_static_pose(world, app, scene):
+def _process(world, app, trial_id: int, stages: list[str]):
+    job = world.call("clinician_a", "POST", f"/trials/{trial_id}/process", json={"stages": stages}).json()
+    return job, run_inline(app.state.database, app.state.storage, job["id"])
+
+
+def test_kinematics_stage_problems_then_results(world, app, scene):
     trial = make_trial(world, scene)
     upload_inputs(world, "clinician_a", trial["id"], scene, ground_truth=False)
-    job = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process", json={"stages": ["kinematics"]}).json()
+    default = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process", json={}).json()
+    assert "kinematics" not in default["stages"]
+    run_inline(app.state.database, app.state.storage, default["id"])
+
+    job, finished = _process(world, app, trial["id"], ["kinematics"])
     assert job["stages"] == ["detect", "triangulate", "kinematics"]
-    finished = run_inline(app.state.database, app.state.storage, job["id"])
     assert finished.status is JobStatus.failed
     assert finished.problem["type"] == "invalid-subject" and finished.problem["stage"] == "kinematics"
     problem = assert_problem(world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics"), 404,
-                             "not-processed")
-    assert "process" in problem["detail"]
-    assert world.call("clinician_b", "GET", f"/trials/{trial['id']}/kinematics").status_code == 404
-    default = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process", json={}).json()
-    assert "kinematics" not in default["stages"]
+                             "result-not-produced")
+    assert "kinematics" in problem["detail"]
+
+    session = world.call("clinician_a", "GET", f"/sessions/{trial['session_id']}").json()
+    patched = world.call("clinician_a", "PATCH", f"/subjects/{session['subject_id']}",
+                         json={"height_m": 1.7, "mass_kg": 65.0})
+    assert patched.status_code == 200, patched.text
+    _, finished = _process(world, app, trial["id"], ["kinematics"])
+    assert finished.status is JobStatus.failed and finished.problem["type"] == "no-static-pose"
+
+    static = world.call("clinician_a", "POST", "/trials", json={
+        "session_id": trial["session_id"], "rig_id": trial["rig_id"], "kind": "static", "name": "static"}).json()
+    upload_inputs(world, "clinician_a", static["id"], scene, ground_truth=False)
+    _, finished = _process(world, app, static["id"], ["triangulate"])
+    assert finished.status is JobStatus.succeeded
+    _, finished = _process(world, app, trial["id"], ["kinematics"])
+    assert finished.status is JobStatus.succeeded, finished.problem
+
+    summary = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics").json()
+    assert summary["static"]["source"] == "static-trial" and summary["static"]["trial_id"] == static["id"]
+    assert summary["simulated"] is True and summary["marker_set"] == "rris40"
+    assert len(summary["time_s"]) == len(summary["angles_deg"]["knee_angle_r"]) == summary["frames"]
+    assert summary["coordinates"]["knee_angle_r"]["rmse_deg"] is None
+    motion = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/ik.mot")
+    assert motion.status_code == 200 and "knee_angle_r" in motion.text
+    model = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/scaled.osim")
+    assert model.status_code == 200 and "<Model" in model.text
+    gait = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/gait.json").json()
+    assert gait == summary["gait"]
+    plots = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots").json()
+    assert "angles" in plots
+    png = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots/angles")
+    assert png.status_code == 200 and png.content[:4] == b"\x89PNG"
+    for path in ("kinematics", "kinematics/ik.mot", "kinematics/plots/angles"):
+        assert world.call("clinician_b", "GET", f"/trials/{trial['id']}/{path}").status_code == 404

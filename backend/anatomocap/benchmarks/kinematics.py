@@ -6,10 +6,12 @@ into a simulated 8-camera ring with the documented detector corruption, strategi
 same scaling and IK (RRIS40 marker set). The RMSE per coordinate (degrees) is over the frames both have, no
 offset removed. Published anchors (ALGORITHMS.md §8, mean error against marker-based IK): video keypoints
 without augmentation 9.6°, OpenCap's original augmenter 5.3°, the 2024 marker enhancer 4.1° (Falisse et al.,
-IEEE TBME 2025). Real video: the peer's BODY_25B triangulation of the pose2sim demo trial through scaling
-(its stillest window) and IK with the wheel's BODY_25B marker set.
+IEEE TBME 2025). Augmented: OpenCap's LSTM augmenter on the strategic triangulation of simulated wild-keypoint
+detections, IK with OpenCap's ``Markers_LSTM.xml``. Real video: our strategic triangulation of the peer's own
+2D BODY_25B keypoints of the pose2sim demo trial against the peer's triangulation, both through the same
+scaling and IK with the wheel's BODY_25B marker set (agreement per coordinate).
 
-Run: ``python -m anatomocap.benchmarks.kinematics [--record]``. Markerless inputs are SIMULATED.
+Run: ``python -m anatomocap.benchmarks.kinematics [--record]``. Markerless RRIS inputs are SIMULATED.
 """
 
 from __future__ import annotations
@@ -47,6 +49,57 @@ def _markerless(source: Path, seed: int) -> tuple[Trajectories, Trajectories]:
                          {**markers.metadata, "simulated": True}), truth)
 
 
+def _augmented(source: Path, seed: int) -> Trajectories:
+    """OpenCap's augmenter on the strategic triangulation of simulated wild-keypoint detections of ``source``
+    (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
+    from anatomocap.augmentation_files import augment_trajectories
+    from anatomocap.core.synthetic.corruption import CorruptionModel
+    from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
+    from anatomocap.pipeline import source_trajectories
+
+    wild = simulate_wild_scene(source_trajectories(source), None, CorruptionModel.preset("default"), seed)
+    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, "strategic").markers
+    keypoints = Trajectories(keypoints.points, keypoints.names, keypoints.frame_rate, wild.anatomical.time_s,
+                             {**keypoints.metadata, "simulated": True})
+    return augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers
+
+
+#: The pose2sim demo's participant mass (its Config.toml; the height there is 'auto').
+VIDEO_SUBJECT = Subject(1.72, 70.0)
+
+
+def _video_agreement(data: Path, work: Path) -> dict:
+    """Our strategic triangulation of the peer's own 2D BODY_25B keypoints of the pose2sim demo trial against
+    the peer's triangulation, both through the same scaling (the whole trial: the subject never stands still)
+    and IK with the wheel's BODY_25B marker set: RMSE per coordinate."""
+    import zipfile
+
+    from anatomocap.core.kinematics import coordinate_summary
+    from anatomocap.detect import openpose_detections
+    from anatomocap.io.calibration import read_calibration
+    from anatomocap.io.trc import read_trc
+    from anatomocap.kinematics.marker_sets import body25b_named
+
+    demo = data / "video" / "pose2sim-demo"
+    with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
+        archive.extractall(work / "json")
+    calibration = demo / "calibration" / "Calib_qualisys.toml"
+    folders = sorted(p for p in (work / "json").iterdir() if p.is_dir())
+    detections = openpose_detections(calibration, folders, work / "det.npz", frame_rate=60.0)
+    ours = body25b_named(reconstruct(read_calibration(calibration), detections, "strategic").markers)
+    peer = read_trc(demo / "reference" / "pose2sim-body25b-triangulated.trc", y_up=True)
+    n = min(ours.n_frames, peer.n_frames)
+    ours = Trajectories(ours.points[:n], ours.names, ours.frame_rate, ours.time_s[:n])
+    peer = Trajectories(peer.points[:n], peer.names, peer.frame_rate, ours.time_s[:n])   # frame k ↔ frame k
+    summaries = {}
+    for label, markers in (("ours", ours), ("peer", peer)):
+        (work / label).mkdir()
+        summaries[label] = run_kinematics(markers, VIDEO_SUBJECT, static=markers, marker_set="body25b",
+                                          work=work / label)
+    agreement = coordinate_summary(summaries["ours"].ik.angles, summaries["peer"].ik.angles)
+    return {"agreement": agreement, "ours": summaries["ours"].summary, "peer": summaries["peer"].summary}
+
+
 def run(seed: int = 0, record: bool = False) -> dict:
     data = shared_data_dir()
     rows = {}
@@ -63,66 +116,80 @@ def run(seed: int = 0, record: bool = False) -> dict:
         stage_s = time.perf_counter() - started
         rows["markerless"] = markerless.summary
         rows["reference"] = ref_summary
-        video = data / "video" / "pose2sim-demo" / "reference" / "pose2sim-body25b-triangulated.trc"
-        if video.is_file():
-            from anatomocap.io.trc import read_trc
-
-            (work / "video").mkdir()
-            try:
-                rows["video"] = run_kinematics(read_trc(video, y_up=True), SUBJECT, marker_set="body25b",
-                                               work=work / "video").summary
-            except AnatomocapError as exc:
-                rows["video_problem"] = f"{exc.type}: {exc.detail}"
+        (work / "aug").mkdir()
+        rows["augmented"] = run_kinematics(
+            _augmented(data / "mocap" / "rris-walking.tsv", seed), SUBJECT,
+            static=_augmented(data / "mocap" / "rris-static.tsv", seed), marker_set="lstm", reference=reference,
+            reference_label="IK of rris-walking.tsv markers", work=work / "aug").summary
+        (work / "video").mkdir()
+        try:
+            rows["video"] = _video_agreement(data, work / "video")
+        except AnatomocapError as exc:
+            rows["video_problem"] = f"{exc.type}: {exc.detail}"
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    ml = rows["markerless"]
-    table = ["| coordinate | markerless RMSE (°) | reference range (°) |", "|---|---|---|"]
+    ml, aug, video = rows["markerless"], rows["augmented"], rows.get("video")
+    table = ["| coordinate | anatomical markers: RMSE (°) | augmented (OpenCap LSTM): RMSE (°) | reference range (°) "
+             "| real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|"]
     for name in COORDINATES:
-        rmse = ml["coordinates"][name]["rmse_deg"]
         lo, hi = rows["reference"]["coordinates"][name]["range_deg"]
-        table.append(f"| {name} | {rmse:.2f} | {lo:.1f} … {hi:.1f} |")
-    mean = sum(ml["coordinates"][n]["rmse_deg"] for n in COORDINATES) / len(COORDINATES)
+        agree = video["agreement"][name]["rmse_deg"] if video else None
+        agree_text = "n/a" if agree is None else f"{agree:.2f}"
+        table.append(f"| {name} | {ml['coordinates'][name]['rmse_deg']:.2f} | "
+                     f"{aug['coordinates'][name]['rmse_deg']:.2f} | {lo:.1f} … {hi:.1f} | {agree_text} |")
+    video_mean = f"**{_mean(video['agreement']):.2f}**" if video else "n/a"
+    table.append(f"| **mean** | **{_mean(ml['coordinates']):.2f}** | **{_mean(aug['coordinates']):.2f}** | | "
+                 f"{video_mean} |")
     lines = [
-        "## Kinematics: markerless against marker-based IK (SIMULATED detections of real mocap)",
+        "## Kinematics: markerless against marker-based IK",
         "",
         f"`python -m anatomocap.benchmarks.kinematics --seed {seed} --record` on {today()}, {machine_description()},"
-        f" load average {os.getloadavg()[0]:.1f}. Model_Pose2Sim_simple.osim, RRIS40 marker set, OpenSim 4.6 "
-        f"ScaleTool + MarkerPlacer + InverseKinematicsTool for both. Reference: IK of `rris-walking.tsv`'s "
-        f"markers at the {ml['frames']} simulated video frames (50 fps), scaled from `rris-static.tsv`; "
-        f"markerless: strategic triangulation of simulated detections (8-camera ring, default corruption, seed "
-        f"{seed}) of both trials, same scaling and IK. RMSE over all frames, no offset removed.",
+        f" load average {os.getloadavg()[0]:.1f}. Model_Pose2Sim_simple.osim and OpenSim 4.6 ScaleTool + "
+        "MarkerPlacer + InverseKinematicsTool throughout. Reference: IK of `rris-walking.tsv`'s own markers "
+        f"(RRIS40 set) at the {ml['frames']} simulated video frames (50 fps), scaled from `rris-static.tsv`. "
+        "Anatomical markers: strategic triangulation of SIMULATED anatomical detections (8-camera ring, default "
+        f"corruption, seed {seed}) of both trials, RRIS40 set. Augmented: SIMULATED wild-keypoint detections of "
+        "both trials (`core/synthetic/wild_keypoints.py`), strategic triangulation, OpenCap's LSTM augmenter "
+        "v0.3, OpenCap's `Markers_LSTM.xml` set. RMSE over all frames, no offset removed. Real video: the "
+        "pose2sim demo trial (real, 4 cameras, 100 frames at 60 fps), our strategic triangulation of the peer's "
+        "own 2D BODY_25B keypoints against the peer's triangulation, both scaled from the whole trial (the "
+        "subject never stands still) and solved with the wheel's BODY_25B set: agreement, not accuracy.",
         "",
         *table,
         "",
-        f"Mean over these {len(COORDINATES)} coordinates: **{mean:.2f}°** (published anchors, mean error against "
-        "marker-based IK: video keypoints without augmentation 9.6°, OpenCap's original augmenter 5.3°, the 2024 "
-        "marker enhancer 4.1°). The augmented path (OpenCap's LSTM markers from simulated wild keypoints) is not "
-        "measured yet.",
+        "Published anchors (mean error against marker-based IK, ALGORITHMS.md §8): video keypoints without "
+        "augmentation 9.6°, OpenCap's original augmenter 5.3°, the 2024 marker enhancer 4.1°. Our figures come "
+        "from simulated detections of one subject's real motion and are not comparable one to one: the "
+        "simulated detector errs by the documented corruption model only (no soft-tissue or clothing effects, "
+        "the camera model is exact).",
         "",
-        f"IK residuals: markerless mean {ml['ik_residuals_mm']['mean']} mm per marker, reference "
-        f"{rows['reference']['ik_residuals_mm']['mean']} mm. Gait (markerless): right cadence "
-        f"{_fmt(ml, 'right', 'cadence_steps_per_min')} steps/min, speed {_fmt(ml, 'right', 'speed_m_s')} m/s; "
-        f"reference {_fmt(rows['reference'], 'right', 'cadence_steps_per_min')} steps/min, "
-        f"{_fmt(rows['reference'], 'right', 'speed_m_s')} m/s.",
+        f"IK residuals (mean per marker): reference {rows['reference']['ik_residuals_mm']['mean']} mm, anatomical "
+        f"{ml['ik_residuals_mm']['mean']} mm, augmented {aug['ik_residuals_mm']['mean']} mm. Gait, right side "
+        f"(reference / anatomical / augmented): cadence {_fmt(rows['reference'], 'right', 'cadence_steps_per_min')}"
+        f" / {_fmt(ml, 'right', 'cadence_steps_per_min')} / {_fmt(aug, 'right', 'cadence_steps_per_min')} "
+        f"steps/min, speed {_fmt(rows['reference'], 'right', 'speed_m_s')} / {_fmt(ml, 'right', 'speed_m_s')} / "
+        f"{_fmt(aug, 'right', 'speed_m_s')} m/s, stance {_fmt(rows['reference'], 'right', 'stance_share_percent')} "
+        f"/ {_fmt(ml, 'right', 'stance_share_percent')} / {_fmt(aug, 'right', 'stance_share_percent')} %.",
         "",
-        f"Speed: IK of the markerless trial {ml['ik_ms_per_frame']:.2f} ms per frame, **{ml['ik_ms_per_frame']:.2f} s "
-        f"per 1,000 frames** (InverseKinematicsTool.run() alone); scaling + IK + report {stage_s:.1f} s; peak "
-        f"resident memory of the benchmark process {peak_mib:.0f} MiB (an upper bound of the stage's: it holds "
-        f"the simulation and triangulation too).",
+        f"Speed: IK of the anatomical-marker trial {ml['ik_ms_per_frame']:.2f} ms per frame, "
+        f"**{ml['ik_ms_per_frame']:.2f} s per 1,000 frames** (InverseKinematicsTool.run() alone, 36 marker tasks, "
+        f"on this shared, loaded machine); scaling + IK + report {stage_s:.1f} s; peak resident memory of the "
+        f"benchmark process {peak_mib:.0f} MiB (an upper bound of the stage's: it also holds the simulation, "
+        "triangulation and augmenter).",
     ]
-    if "video" in rows:
-        video = rows["video"]
-        lines += ["", f"Real video (pose2sim demo, the peer's BODY_25B triangulation, wheel's BODY_25B marker set): "
-                  f"scaled from its stillest window ({video['static']['start_s']}–{video['static']['end_s']} s), "
-                  f"{video['frames']} frames, IK residual mean {video['ik_residuals_mm']['mean']} mm. Our own "
-                  "triangulation of this trial is not yet compared (no BODY_25B-named markers from our detector)."]
+    if video:
+        lines += ["", f"Real video: IK residual mean {video['ours']['ik_residuals_mm']['mean']} mm (ours), "
+                  f"{video['peer']['ik_residuals_mm']['mean']} mm (peer's); {video['ours']['gait']['note']}."]
     if "video_problem" in rows:
-        lines += ["", "Real video (pose2sim demo, the peer's BODY_25B triangulation): not scaled — "
-                  f"{rows['video_problem']}."]
+        lines += ["", f"Real video: not computed — {rows['video_problem']}."]
     text = "\n".join(lines)
     print(text)
     if record:
         record_section("kinematics", text)
     return rows
+
+
+def _mean(coordinates: dict) -> float:
+    return sum(coordinates[n]["rmse_deg"] for n in COORDINATES) / len(COORDINATES)
 
 
 def _fmt(summary: dict, side: str, key: str) -> str:

@@ -12,13 +12,14 @@ Files are read through ``importlib.resources``; nothing of the wheel is imported
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib.resources import files
 from importlib.resources.abc import Traversable
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.gait import GaitMarkers
+from anatomocap.core.trajectories import Trajectories
 
 #: The model every marker set is placed on (pose2sim wheel).
 MODEL = ("Pose2Sim", "OpenSim_Setup/Model_Pose2Sim_simple.osim")
@@ -87,3 +88,34 @@ def choose_profile(names: Sequence[str], requested: str = "auto") -> MarkerSetPr
         return PROFILES[requested]
     present = set(names)
     return max(PROFILES.values(), key=lambda p: sum(n in present for n in p.required) / len(p.required))
+
+
+def _renamed(markers: Trajectories, names: Mapping[str, str]) -> Trajectories:
+    """``markers`` with the names in ``names`` replaced (a target already present keeps its own column)."""
+    present = set(markers.names)
+    new = tuple(names[n] if n in names and names[n] not in present else n for n in markers.names)
+    return Trajectories(markers.points, new, markers.frame_rate, markers.time_s, dict(markers.metadata))
+
+
+def opencap_named(markers: Trajectories) -> Trajectories:
+    """Augmented markers renamed back to OpenCap's ``_study`` names (the augmenter's outputs carry RRIS40
+    labels where the landmark is the same, ``core.augmentation.names``), for the ``lstm`` marker set."""
+    from anatomocap.core.augmentation.names import OPENCAP_TO_RRIS40
+
+    return _renamed(markers, {rris: opencap for opencap, rris in OPENCAP_TO_RRIS40.items()})
+
+
+#: COCO-WholeBody names of our keypoints (``io/openpose_json.py``'s BODY_25B layout) → the wheel's BODY_25B
+#: marker names (``Markers_Body25b.xml``; BODY_25B's UpperNeck and HeadTop are Pose2Sim's Neck and Head).
+WILD_TO_BODY25B: dict[str, str] = {
+    "nose": "Nose", "UpperNeck": "Neck", "HeadTop": "Head",
+    **{f"{side}_{part}": f"{s}{name}" for side, s in (("right", "R"), ("left", "L"))
+       for part, name in (("shoulder", "Shoulder"), ("elbow", "Elbow"), ("wrist", "Wrist"), ("hip", "Hip"),
+                          ("knee", "Knee"), ("ankle", "Ankle"), ("big_toe", "BigToe"), ("small_toe", "SmallToe"),
+                          ("heel", "Heel"))},
+}
+
+
+def body25b_named(keypoints: Trajectories) -> Trajectories:
+    """Triangulated wild keypoints renamed to the BODY_25B marker set's names."""
+    return _renamed(keypoints, WILD_TO_BODY25B)

@@ -39,7 +39,7 @@ from anatomocap.core.kinematics import (
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
-from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, choose_profile
+from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, choose_profile, opencap_named
 from anatomocap.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
@@ -133,6 +133,9 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajector
         KinematicsFailed: OpenSim failed.
     """
     profile = choose_profile(markers.names, marker_set)
+    if profile.name == "lstm":
+        markers = opencap_named(markers)
+        static = opencap_named(static) if static is not None else None
     check_trial(markers, profile.required, config, "trial")
     if static is not None:
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
