@@ -111,3 +111,14 @@ def test_bad_input_fails_cleanly_and_writes_nothing(rris, tmp_path):
         assert not out.exists()
     assert "RFLE" in _invoke(tmp_path / "no_knee.trc", "-o", tmp_path / "x", "--static", tmp_path / "static.trc",
                              "--height-m", 1.7, "--mass-kg", 65).output
+
+
+def test_the_peers_body25b_triangulation_goes_through_the_body25b_marker_set(shared_data, tmp_path):
+    trc = shared_data / "video" / "pose2sim-demo" / "reference" / "pose2sim-body25b-triangulated.trc"
+    out = tmp_path / "out"
+    result = _invoke(trc, "-o", out, "--static", trc, "--y-up", "--height-m", 1.72, "--mass-kg", 70)
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["marker_set"] == "body25b" and summary["frames"] == 100
+    assert {"walking", "note", "events", "spatiotemporal", "curves"} <= set(summary["gait"])
+    assert summary["ik_residuals_mm"]["mean"] < 40.0

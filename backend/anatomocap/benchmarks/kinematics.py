@@ -102,18 +102,22 @@ def _video_agreement(data: Path, work: Path) -> dict:
     return {"agreement": agreement, "ours": summaries["ours"].summary, "peer": summaries["peer"].summary}
 
 
-def _command_peak(markers: Trajectories, static: Trajectories, work: Path) -> dict:
-    """Peak resident memory (MiB) and wall time (s) of ``anatomocap kinematics`` on these trials, in a fresh
-    process (the stage's work without the service around it)."""
+def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path) -> dict:
+    """Peak resident memory (MiB) and wall time (s) of ``kinematics_files`` on these trials in a fresh Python
+    process that imports only the kinematics modules (the stage's computation, without the service or the
+    command's other imports)."""
     from anatomocap.io.trc import write_trc
 
     work.mkdir()
     write_trc(markers, work / "walk.trc")
     write_trc(static, work / "static.trc")
+    code = ("import sys; from pathlib import Path; from anatomocap.core.kinematics import Subject; "
+            "from anatomocap.kinematics.run import kinematics_files; "
+            "kinematics_files(Path(sys.argv[1]), Path(sys.argv[2]), Subject(float(sys.argv[4]), "
+            "float(sys.argv[5])), static_path=Path(sys.argv[3]))")
     started = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "anatomocap.cli", "kinematics", str(work / "walk.trc"), "-o",
-                    str(work / "out"), "--static", str(work / "static.trc"), "--height-m", str(SUBJECT.height_m),
-                    "--mass-kg", str(SUBJECT.mass_kg)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-c", code, str(work / "walk.trc"), str(work / "out"), str(work / "static.trc"),
+                    str(SUBJECT.height_m), str(SUBJECT.mass_kg)], check=True, capture_output=True)
     return {"seconds": time.perf_counter() - started,
             "peak_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}
 
@@ -134,7 +138,7 @@ def run(seed: int = 0, record: bool = False) -> dict:
         stage_s = time.perf_counter() - started
         rows["markerless"] = markerless.summary
         rows["reference"] = ref_summary
-        rows["command"] = _command_peak(walk, static, work / "command")
+        rows["command"] = _fresh_process_peak(walk, static, work / "command")
         (work / "aug").mkdir()
         rows["augmented"] = run_kinematics(
             _augmented(data / "mocap" / "rris-walking.tsv", seed), SUBJECT,
@@ -191,11 +195,11 @@ def run(seed: int = 0, record: bool = False) -> dict:
         "",
         f"Speed: IK of the anatomical-marker trial {ml['ik_ms_per_frame']:.2f} ms per frame, "
         f"**{ml['ik_ms_per_frame']:.2f} s per 1,000 frames** (InverseKinematicsTool.run() alone, 36 marker tasks, "
-        f"on this shared, loaded machine); scaling + IK + report {stage_s:.1f} s. The `anatomocap kinematics` "
-        f"command on the same trial in a fresh process: {rows['command']['seconds']:.1f} s wall, **peak "
-        f"resident memory {rows['command']['peak_mib']:.0f} MiB** (the stage's computation; the whole benchmark "
-        f"process peaked at {peak_mib:.0f} MiB). ALGORITHMS.md §8 measured ≈ 2 ms per frame on a quiet machine; "
-        "this figure was taken with the load average above on 2 cores shared by eight engineers.",
+        f"on this shared, loaded machine); scaling + IK + report {stage_s:.1f} s. Scaling, IK and report files of the "
+        f"same trial in a fresh process importing only the kinematics modules: {rows['command']['seconds']:.1f} s "
+        f"wall, **peak resident memory {rows['command']['peak_mib']:.0f} MiB** (the stage's computation; the "
+        f"whole benchmark process peaked at {peak_mib:.0f} MiB). ALGORITHMS.md §8 measured ≈ 2 ms per frame "
+        "on a quiet machine; this figure was taken with the load average above on 2 cores shared by eight engineers.",
     ]
     if video:
         lines += ["", f"Real video: IK residual mean {video['ours']['ik_residuals_mm']['mean']} mm (ours), "

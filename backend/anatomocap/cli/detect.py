@@ -148,13 +148,22 @@ def process(
                                          "require it; no: never")] = "auto",
     height_m: Annotated[float | None, typer.Option("--height-m", help="the subject's height (augment)")] = None,
     mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (augment)")] = None,
+    kinematics: Annotated[bool, typer.Option("--kinematics", help="then OpenSim scaling and IK into "
+                                             "OUT/kinematics/ (needs --height-m and --mass-kg)")] = False,
+    static: Annotated[Path | None, typer.Option("--static", help="static trial's markers for --kinematics "
+                                                "(default: the trial's stillest standing window)")] = None,
 ) -> None:
-    """One shot: detect → triangulate → (augment) → joint centres → report, on a folder of per-camera videos."""
+    """One shot: detect → triangulate → (augment) → joint centres → (kinematics) → report, on a folder of
+    per-camera videos."""
     from anatomocap.detect import detect_files, parse_detector
     from anatomocap.pipeline import triangulate_files
 
     if augment not in ("auto", "yes", "no"):
         raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
+    if kinematics:
+        from anatomocap.core.kinematics import Subject
+
+        subject = Subject(height_m, mass_kg)
     calibration, videos = find_trial_files(folder, calibration)
     spec = parse_detector(detector, device=device)
     output.mkdir(parents=True, exist_ok=True)
@@ -178,6 +187,14 @@ def process(
     note = centres.metadata.get("joint_centres", {}).get("note")
     if note:
         typer.echo(f"note: {note}")
+    if kinematics:
+        from anatomocap.kinematics.run import kinematics_files
+
+        augmented = output / "markers-augmented.trc"
+        paths = kinematics_files(augmented if augmented.is_file() else markers, output / "kinematics",
+                                 subject, static_path=static,
+                                 marker_set="lstm" if augmented.is_file() else "auto")
+        typer.echo(f"{paths['ik_mot']}: joint angles; {paths['summary']}: summary and gait report")
 
 
 def _augment_or_joint_centres(keypoints, markers_path: Path, output: Path, augment: str, height_m, mass_kg):

@@ -39,7 +39,14 @@ from anatomocap.core.kinematics import (
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
-from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, choose_profile, opencap_named
+from anatomocap.kinematics.marker_sets import (
+    MODEL,
+    WILD_TO_BODY25B,
+    MarkerSetProfile,
+    body25b_named,
+    choose_profile,
+    opencap_named,
+)
 from anatomocap.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
@@ -122,6 +129,8 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajector
     Args:
         markers: the dynamic trial, (F, K, 3) metres, Z up.
         subject: height and mass (from the subject record, or the command line).
+            Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, augmented
+            markers to OpenCap's for the ``lstm`` set.
         static: a static trial; without one, the stillest window of ``markers`` (reported in ``static``).
         marker_set: ``auto`` or a key of ``marker_sets.PROFILES``.
         reference: joint angles to compare with (e.g. IK of marker-based ground truth): ``rmse_deg``.
@@ -132,6 +141,9 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajector
         NoStaticPose: no static trial and no standing window.
         KinematicsFailed: OpenSim failed.
     """
+    if WILD_TO_BODY25B.keys() & set(markers.names):
+        markers = body25b_named(markers)
+        static = body25b_named(static) if static is not None else None
     profile = choose_profile(markers.names, marker_set)
     if profile.name == "lstm":
         markers = opencap_named(markers)
