@@ -63,8 +63,8 @@ def test_scaling_and_ik_of_real_mocap_fit_the_markers(rris, tmp_path):
     angles = read_mot(result.ik.motion)
     assert np.isfinite(angles.values).all() and len(angles.time_s) == walking.n_frames
     # the same trial as its own reference has zero RMSE
-    again = run_kinematics(walking, Subject(1.70, 65.0), static=static, reference=angles,
-                           work=tmp_path / "again" if (tmp_path / "again").mkdir() is None else None)
+    (tmp_path / "again").mkdir()
+    again = run_kinematics(walking, Subject(1.70, 65.0), static=static, reference=angles, work=tmp_path / "again")
     assert again.summary["mean_rmse_deg"] == pytest.approx(0.0, abs=1e-3)
 
 

@@ -120,21 +120,21 @@ def _residual_summary(residuals_mm: dict[str, np.ndarray]) -> dict:
             "max": max((v["max"] for v in per_marker.values()), default=None)}
 
 
-def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajectories | None = None,
+def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, static: Trajectories | None = None,
                    marker_set: str = "auto", config: KinematicsConfig = PRESETS["default"],
-                   reference: JointAngles | None = None, reference_label: str | None = None,
-                   work: Path | None = None) -> KinematicsResult:
+                   reference: JointAngles | None = None, reference_label: str | None = None) -> KinematicsResult:
     """Scale the model from the static pose, run IK on ``markers`` and summarise.
+
+    Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, and augmented
+    markers back to OpenCap's names for the ``lstm`` set.
 
     Args:
         markers: the dynamic trial, (F, K, 3) metres, Z up.
         subject: height and mass (from the subject record, or the command line).
-            Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, augmented
-            markers to OpenCap's for the ``lstm`` set.
+        work: an existing scratch folder for OpenSim's files (the caller removes it).
         static: a static trial; without one, the stillest window of ``markers`` (reported in ``static``).
         marker_set: ``auto`` or a key of ``marker_sets.PROFILES``.
         reference: joint angles to compare with (e.g. IK of marker-based ground truth): ``rmse_deg``.
-        work: scratch folder (a new temporary one by default; the caller removes it).
 
     Raises:
         MissingMarkers, InvalidTrajectories: a trial lacks required markers or has too few frames.
@@ -153,7 +153,6 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, static: Trajector
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
     pose: StaticPose = static_pose_of(static if static is not None else markers, profile.required, config,
                                       static_trial=static is not None)
-    work = Path(tempfile.mkdtemp(prefix="anatomocap-kinematics-")) if work is None else work
     model = scale_model(static if static is not None else markers, pose, profile, subject, work)
     ik = inverse_kinematics(markers, model, profile, work)
     angles = ik.angles
@@ -203,8 +202,8 @@ def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> di
     return paths
 
 
-def reference_from_markers(ground_truth: Trajectories, subject: Subject, *, static: Trajectories | None = None,
-                           config: KinematicsConfig = PRESETS["default"], work: Path | None = None
+def reference_from_markers(ground_truth: Trajectories, subject: Subject, *, work: Path,
+                           static: Trajectories | None = None, config: KinematicsConfig = PRESETS["default"]
                            ) -> tuple[JointAngles, dict]:
     """IK of marker-based ground truth (RRIS40 names) with the same model, marker set and tools: the
     reference of markerless kinematics. Returns the angles and the reference's summary."""
