@@ -64,4 +64,5 @@ def test_rmse_per_coordinate_against_an_interpolated_reference():
     summary = coordinate_summary(angles, reference)
     assert set(summary) == {"knee_angle_r"}          # translations are not angles
     assert summary["knee_angle_r"]["rmse_deg"] == pytest.approx(3.0)
+    assert summary["knee_angle_r"]["bias_deg"] == pytest.approx(3.0)
     assert summary["knee_angle_r"]["range_deg"] == [10.0, 10.0]

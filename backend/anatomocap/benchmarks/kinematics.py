@@ -151,16 +151,17 @@ def run(seed: int = 0, record: bool = False) -> dict:
             rows["video_problem"] = f"{exc.type}: {exc.detail}"
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     ml, aug, video = rows["markerless"], rows["augmented"], rows.get("video")
-    table = ["| coordinate | anatomical markers: RMSE (°) | augmented (OpenCap LSTM): RMSE (°) | reference range (°) "
-             "| real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|"]
+    table = ["| coordinate | anatomical markers: RMSE (°) | augmented (OpenCap LSTM): RMSE (°) | augmented: bias (°) "
+             "| reference range (°) | real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|---|"]
     for name in COORDINATES:
         lo, hi = rows["reference"]["coordinates"][name]["range_deg"]
         agree = video["agreement"][name]["rmse_deg"] if video else None
         agree_text = "n/a" if agree is None else f"{agree:.2f}"
         table.append(f"| {name} | {ml['coordinates'][name]['rmse_deg']:.2f} | "
-                     f"{aug['coordinates'][name]['rmse_deg']:.2f} | {lo:.1f} … {hi:.1f} | {agree_text} |")
+                     f"{aug['coordinates'][name]['rmse_deg']:.2f} | {aug['coordinates'][name]['bias_deg']:+.2f} | "
+                     f"{lo:.1f} … {hi:.1f} | {agree_text} |")
     video_mean = f"**{_mean(video['agreement']):.2f}**" if video else "n/a"
-    table.append(f"| **mean** | **{_mean(ml['coordinates']):.2f}** | **{_mean(aug['coordinates']):.2f}** | | "
+    table.append(f"| **mean** | **{_mean(ml['coordinates']):.2f}** | **{_mean(aug['coordinates']):.2f}** | | | "
                  f"{video_mean} |")
     lines = [
         "## Kinematics: markerless against marker-based IK",
@@ -183,7 +184,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
         "augmentation 9.6°, OpenCap's original augmenter 5.3°, the 2024 marker enhancer 4.1°. Our figures come "
         "from simulated detections of one subject's real motion and are not comparable one to one: the "
         "simulated detector errs by the documented corruption model only (no soft-tissue or clothing effects, "
-        "the camera model is exact).",
+        "the camera model is exact). The augmented path's error is mostly a constant offset at the knees and "
+        "ankles (bias column; the spread about it is ≈ 5°): scaling from the walking trial instead of the T-pose "
+        "static, or without the MarkerPlacer, did not remove it (checked by hand, 9.95° and 8.89° mean). The "
+        "synthetic wild keypoints are true joint centres (`core/synthetic/wild_keypoints.py`), while the "
+        "augmenter was trained on OpenPose keypoints, whose knee and ankle sit elsewhere: a likely cause, not "
+        "proven here.",
         "",
         f"IK residuals (mean per marker): reference {rows['reference']['ik_residuals_mm']['mean']} mm, anatomical "
         f"{ml['ik_residuals_mm']['mean']} mm, augmented {aug['ik_residuals_mm']['mean']} mm. Gait, right side "

@@ -179,21 +179,24 @@ class JointAngles:
 
 def coordinate_summary(angles: JointAngles, reference: JointAngles | None = None) -> dict[str, dict]:
     """Per rotational coordinate: ``range_deg`` [min, max] and, with a reference, ``rmse_deg`` over the
-    frames both cover (the reference interpolated at ``angles.time_s``), else ``rmse_deg`` is ``None``.
+    frames both cover (the reference interpolated at ``angles.time_s``) and ``bias_deg``, the mean of
+    (angle − reference); both ``None`` without a reference.
 
-    The RMSE is taken after nothing else: no offset removal, so a static offset counts as error.
+    The RMSE is taken after nothing else: no offset removal, so a static offset counts as error (``bias_deg``
+    tells how much of it is one).
     """
     ref = reference.at(angles.time_s) if reference is not None else None
     summary = {}
     for name in angles.rotations:
         values = angles.column(name)
         entry = {"range_deg": [round(float(np.nanmin(values)), 4), round(float(np.nanmax(values)), 4)],
-                 "rmse_deg": None}
+                 "rmse_deg": None, "bias_deg": None}
         if ref is not None and name in reference.names:
             diff = values - ref[:, reference.names.index(name)]
             diff = diff[np.isfinite(diff)]
             if diff.size:
                 entry["rmse_deg"] = round(float(np.sqrt(np.mean(diff ** 2))), 4)
+                entry["bias_deg"] = round(float(np.mean(diff)), 4)
         summary[name] = entry
     return summary
 
