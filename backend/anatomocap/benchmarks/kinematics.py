@@ -186,7 +186,7 @@ def run(seed: int = 0, record: bool = False) -> dict:
         "simulated detector errs by the documented corruption model only (no soft-tissue or clothing effects, "
         "the camera model is exact). The augmented path's error is mostly a constant offset at the knees and "
         "ankles (bias column; the spread about it is ≈ 5°): scaling from the walking trial instead of the T-pose "
-        "static, or without the MarkerPlacer, did not remove it (checked by hand, 9.95° and 8.89° mean). The "
+        "static, or without the MarkerPlacer, did not remove it in a check by hand on seed 0. The "
         "synthetic wild keypoints are true joint centres (`core/synthetic/wild_keypoints.py`), while the "
         "augmenter was trained on OpenPose keypoints, whose knee and ankle sit elsewhere: a likely cause, not "
         "proven here.",

@@ -5,7 +5,7 @@ Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` st
 The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
 version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the pose was chosen:
 ``source`` static-trial | standing-window, ``start_s``, ``end_s``, ``mean_speed_m_s``), ``frames``,
-``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg (null without a reference)}},
+``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
 ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
 {mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
 RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and :func:`gait_report`: ``walking``,

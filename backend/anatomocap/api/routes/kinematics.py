@@ -4,7 +4,8 @@
 ``GET /trials/{id}/kinematics`` answers the summary document (``anatomocap-kinematics`` version 1), shaped
 for charts:
 
-- ``coordinates`` {name: {``range_deg`` [min, max], ``rmse_deg`` (null without a reference)}},
+- ``coordinates`` {name: {``range_deg`` [min, max], ``rmse_deg`` and ``bias_deg`` (mean difference; both
+  null without a reference)}},
   ``mean_rmse_deg``;
 - ``time_s`` [F] and ``angles_deg`` {coordinate: [F]} (degrees; pelvis translations only in ``ik.mot``);
 - ``ik_residuals_mm`` {``per_marker`` {name: {mean, rms, max}}, ``mean``, ``max``};
