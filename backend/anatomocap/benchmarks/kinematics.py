@@ -122,6 +122,17 @@ def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path)
             "peak_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}
 
 
+def _anatomical_only(trial: Path, static_trial: Path, seed: int, work: Path) -> dict:
+    """Markerless (anatomical markers) against marker-based IK of another recording with its static trial."""
+    walk, walk_truth = _markerless(trial, seed)
+    static, static_truth = _markerless(static_trial, seed)
+    for name in ("ref", "ml"):
+        (work / name).mkdir(parents=True)
+    reference, _ = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
+    return run_kinematics(walk, SUBJECT, static=static, marker_set="rris40", reference=reference,
+                          work=work / "ml").summary
+
+
 def run(seed: int = 0, record: bool = False) -> dict:
     data = shared_data_dir()
     rows = {}
@@ -144,6 +155,8 @@ def run(seed: int = 0, record: bool = False) -> dict:
             _augmented(data / "mocap" / "rris-walking.tsv", seed), SUBJECT,
             static=_augmented(data / "mocap" / "rris-static.tsv", seed), marker_set="lstm", reference=reference,
             reference_label="IK of rris-walking.tsv markers", work=work / "aug").summary
+        rows["biobuddy"] = _anatomical_only(data / "mocap" / "biobuddy-right-hip.c3d",
+                                            data / "mocap" / "biobuddy-static.c3d", seed, work / "biobuddy")
         (work / "video").mkdir()
         try:
             rows["video"] = _video_agreement(data, work / "video")
@@ -151,18 +164,20 @@ def run(seed: int = 0, record: bool = False) -> dict:
             rows["video_problem"] = f"{exc.type}: {exc.detail}"
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     ml, aug, video = rows["markerless"], rows["augmented"], rows.get("video")
-    table = ["| coordinate | anatomical markers: RMSE (°) | augmented (OpenCap LSTM): RMSE (°) | augmented: bias (°) "
-             "| reference range (°) | real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|---|"]
+    bio = rows["biobuddy"]
+    table = ["| coordinate | RRIS walk, anatomical markers: RMSE (°) | RRIS walk, augmented (OpenCap LSTM): RMSE (°) "
+             "| augmented: bias (°) | RRIS reference range (°) | biobuddy hip movements, anatomical: RMSE (°) "
+             "| real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|---|---|"]
     for name in COORDINATES:
         lo, hi = rows["reference"]["coordinates"][name]["range_deg"]
         agree = video["agreement"][name]["rmse_deg"] if video else None
         agree_text = "n/a" if agree is None else f"{agree:.2f}"
         table.append(f"| {name} | {ml['coordinates'][name]['rmse_deg']:.2f} | "
                      f"{aug['coordinates'][name]['rmse_deg']:.2f} | {aug['coordinates'][name]['bias_deg']:+.2f} | "
-                     f"{lo:.1f} … {hi:.1f} | {agree_text} |")
+                     f"{lo:.1f} … {hi:.1f} | {bio['coordinates'][name]['rmse_deg']:.2f} | {agree_text} |")
     video_mean = f"**{_mean(video['agreement']):.2f}**" if video else "n/a"
     table.append(f"| **mean** | **{_mean(ml['coordinates']):.2f}** | **{_mean(aug['coordinates']):.2f}** | | | "
-                 f"{video_mean} |")
+                 f"**{_mean(bio['coordinates']):.2f}** | {video_mean} |")
     lines = [
         "## Kinematics: markerless against marker-based IK",
         "",
@@ -176,7 +191,11 @@ def run(seed: int = 0, record: bool = False) -> dict:
         "v0.3, OpenCap's `Markers_LSTM.xml` set. RMSE over all frames, no offset removed. Real video: the "
         "pose2sim demo trial (real, 4 cameras, 100 frames at 60 fps), our strategic triangulation of the peer's "
         "own 2D BODY_25B keypoints against the peer's triangulation, both scaled from the whole trial (the "
-        "subject never stands still) and solved with the wheel's BODY_25B set: agreement, not accuracy.",
+        "subject never stands still) and solved with the wheel's BODY_25B set: agreement, not accuracy. "
+        "biobuddy: `biobuddy-right-hip.c3d` with `biobuddy-static.c3d`, anatomical markers as for RRIS. Not "
+        "measured: `bmc-walk1.trc` (a walk without a static trial or a standing window) and "
+        "`pig-stairs-movement.c3d` (Plug-in Gait lacks the medial knee, ankle and 5th metatarsal markers the "
+        "RRIS40 set needs).",
         "",
         *table,
         "",
