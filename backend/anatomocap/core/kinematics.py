@@ -100,11 +100,12 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
         static_trial: ``markers`` is a trial of kind ``static``: the whole trial is used (ScaleTool averages
             it), its mean speed reported, not limited (triangulated markers jitter).
 
-    The window is ``config.standing_window_s`` long (at least 2 frames); its score is the mean speed of the
-    required markers, every one present in every frame of it.
+    In a dynamic trial the window is ``config.standing_window_s`` long (at least 2 frames); its score is the
+    mean speed of the required markers, every one present in every frame of it.
 
     Raises:
-        NoStaticPose: no window with every required marker, or none slower than ``standing_speed_m_s``.
+        NoStaticPose: a static trial that never has every required marker; a dynamic trial without a window
+            with every required marker, or none slower than ``standing_speed_m_s``.
     """
     speed = _mean_speed(markers, required)
     if static_trial:
