@@ -18,8 +18,8 @@ from pathlib import Path
 import httpx
 from typer.testing import CliRunner
 
-from anatomocap.db.migrate import upgrade_database
 from anatomocap.cli.service import users_app
+from anatomocap.db.migrate import upgrade_database
 from anatomocap.settings import get_settings
 from tests.agent.helpers import CAMERAS
 from tests.api.conftest import make_settings

@@ -15,9 +15,9 @@ import httpx
 import pytest
 from typer.testing import CliRunner
 
+from anatomocap.cli.service import users_app
 from anatomocap.db.migrate import upgrade_database
 from anatomocap.io.trc import parse_trc
-from anatomocap.cli.service import users_app
 from anatomocap.settings import Settings, get_settings
 from tests.api.conftest import make_settings
 from tests.api.live_server import free_port

@@ -23,7 +23,7 @@ def test_kinematics_stage_problems_then_results(world, app, scene):
     run_inline(app.state.database, app.state.storage, default["id"])
 
     job, finished = _process(world, app, trial["id"], ["kinematics"])
-    assert job["stages"] == ["detect", "triangulate", "kinematics"]
+    assert job["stages"] == ["detect", "triangulate", "augment", "kinematics"]
     assert finished.status is JobStatus.failed
     assert finished.problem["type"] == "invalid-subject" and finished.problem["stage"] == "kinematics"
     problem = assert_problem(world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics"), 404,

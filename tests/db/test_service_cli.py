@@ -7,10 +7,10 @@ from argon2 import PasswordHasher
 from sqlalchemy import inspect, select
 from typer.testing import CliRunner
 
+from anatomocap.cli.service import db_app, users_app
 from anatomocap.db.enums import Role
 from anatomocap.db.models import AuditLog, Lab, User
 from anatomocap.db.session import Database
-from anatomocap.cli.service import db_app, users_app
 from anatomocap.settings import get_settings
 
 runner = CliRunner()

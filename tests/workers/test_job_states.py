@@ -11,10 +11,10 @@ import pytest
 from sqlalchemy import select, update
 from typer.testing import CliRunner
 
+from anatomocap.cli.service import jobs_app
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
-from anatomocap.cli.service import jobs_app
 from anatomocap.services import jobs, processing
 from anatomocap.services.runner import execute_stage
 from anatomocap.settings import get_settings
