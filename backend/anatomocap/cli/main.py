@@ -72,7 +72,8 @@ def _config(preset: str, acceptance_limit_mm: float | None, two_ray_multiplier: 
     return StrategicConfig.from_dict(values)
 
 
-Method = Annotated[str, typer.Option("--method", help="strategic (paper §III-D) or weighted (all cameras, eq. 2)")]
+Method = Annotated[str, typer.Option("--method", help="strategic (paper §III-D), weighted (all cameras, eq. 2) "
+                                     "or temporal (strategic + robust smoother, docs/temporal-model.md)")]
 Preset = Annotated[str, typer.Option("--preset", help="parameter preset")]
 Limit = Annotated[float | None, typer.Option("--acceptance-limit-mm", help="override the acceptance limit")]
 Multiplier = Annotated[float | None, typer.Option("--two-ray-multiplier", help="override the 1.5 multiplier")]

@@ -12,6 +12,7 @@ from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import (
     PRESETS,
     StrategicConfig,
+    TemporalConfig,
     TriangulationResult,
     detection_rays,
     triangulate_detections,
@@ -37,21 +38,25 @@ class Reconstruction:
 
 
 def reconstruct(rig: Rig, detections: Detections, method: str = "strategic",
-                config: StrategicConfig | None = None, progress=None) -> Reconstruction:
+                config: StrategicConfig | None = None, progress=None,
+                temporal: TemporalConfig | None = None) -> Reconstruction:
     """Triangulate every keypoint of a trial (paper §III-D; ALGORITHMS.md §3).
 
     Args:
         rig: the calibration.
         detections: (C, F, K, 3) keypoints; every keypoint is triangulated.
-        method: ``"strategic"`` or ``"weighted"`` (all cameras).
+        method: ``"strategic"``, ``"weighted"`` (all cameras) or ``"temporal"`` (strategic + temporal model).
         config: parameters, default the ``paper`` preset.
         progress: ``progress(done_frames, total_frames)``.
+        temporal: the temporal model's parameters (``"temporal"`` only; default ``robust-smoother``); they
+            are recorded in the metadata as ``temporal``, and the filled samples as ``filled`` (see
+            ``filled_runs``).
 
     Raises:
         InvalidDetections, InvalidConfig, InvalidCalibration: see ``triangulate_detections``.
     """
     config = config or PRESETS["paper"]
-    result = triangulate_detections(rig, detections, method, config, progress)
+    result = triangulate_detections(rig, detections, method, config, progress, temporal)
     metadata = {
         "method": method,
         "config": config.to_dict(),
@@ -60,9 +65,26 @@ def reconstruct(rig: Rig, detections: Detections, method: str = "strategic",
         "detector": detections.metadata.get("detector"),
         "cameras": list(rig.names),
     }
+    if method == "temporal":
+        metadata["temporal"] = (temporal or TemporalConfig()).to_dict()
+        metadata["filled"] = filled_runs(result.filled, detections.keypoint_names)
     markers = Trajectories(result.points_world, detections.keypoint_names, detections.frame_rate,
                            metadata=metadata)
     return Reconstruction(markers, result, rig.names)
+
+
+def filled_runs(filled: np.ndarray, names) -> list[dict]:
+    """Runs of filled samples as ``[{"marker", "first_frame", "last_frame"}, ...]`` (0-based, inclusive).
+
+    Args:
+        filled: (F, K) bool; names: (K,) marker names.
+    """
+    runs = []
+    for k, name in enumerate(names):
+        edges = np.diff(np.concatenate([[0], filled[:, k].astype(np.int8), [0]]))
+        for first, stop in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+            runs.append({"marker": name, "first_frame": int(first), "last_frame": int(stop - 1)})
+    return runs
 
 
 def subset_triangulator(rig: Rig, detections: Detections, method: str = "strategic",
@@ -75,7 +97,7 @@ def subset_triangulator(rig: Rig, detections: Detections, method: str = "strateg
         InvalidConfig: an unknown method (at once, not at the first call).
     """
     config = config or PRESETS["paper"]
-    run = triangulation_function(method)
+    run = triangulation_function(method, frame_rate=detections.frame_rate)
     centers, directions, weights = detection_rays(rig, detections)
 
     def triangulate(camera_indices: tuple[int, ...]) -> np.ndarray:

@@ -11,7 +11,9 @@ convention of Qualisys' exported Time column.
 ezc3d reads a file cut short without complaint and returns the frames that are there; the reader compares
 that with the frame range in the file's own header and reports a truncated file.
 
-Writing: markers in mm, labels, rate, residual -1 where a position is missing, 0 elsewhere. C3D stores a
+Writing: markers in mm, labels, rate, residual -1 where a position is missing, 0 elsewhere; filled samples
+(``metadata["filled"]``, a temporal model's bridged gaps) are listed in ``ANATOMOCAP:FILLED``, one
+``NAME:FIRST-LAST`` string per run (``anatomocap.io.filled_runs``), and read back into the metadata. C3D stores a
 constant rate from a whole first frame, so the times must be evenly spaced at the rate; the first frame is
 ``round(time_s[0] * rate)`` (a sub-frame offset is not kept).
 """
@@ -28,6 +30,7 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 from anatomocap.io.trc import METRES_PER_UNIT
 
 #: Parameter group whose ``SIMULATED`` parameter marks a file made from simulated data.
@@ -133,8 +136,11 @@ def read_c3d(path: str | os.PathLike, *, markers_only: bool = True) -> Trajector
     first_frame = int(c3d["header"]["points"]["first_frame"])
     metadata = {"source": source, "format": "c3d", "units": units, "first_frame": first_frame + 1,
                 "left_out": left_out}
-    if c3d["parameters"].get(SIMULATED_GROUP, {}).get("SIMULATED", {}).get("value") is not None:
+    group = c3d["parameters"].get(SIMULATED_GROUP, {})
+    if group.get("SIMULATED", {}).get("value") is not None:
         metadata["simulated"] = True
+    if group.get("FILLED", {}).get("value") is not None:
+        metadata[FILLED_KEY] = parse_run_strings([str(v) for v in group["FILLED"]["value"]], source)
     try:
         return Trajectories(points, tuple(labels), rate, (first_frame + np.arange(n_frames)) / rate, metadata)
     except InvalidTrajectories as exc:
@@ -174,5 +180,8 @@ def write_c3d(trajectories: Trajectories, path: str | os.PathLike) -> None:
                                   "camera_masks": np.zeros((7, n_markers, n_frames), dtype=bool)}
     if trajectories.metadata.get("simulated", False):
         c3d.add_parameter(SIMULATED_GROUP, "SIMULATED", [1])
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
+    if filled:
+        c3d.add_parameter(SIMULATED_GROUP, "FILLED", filled)
     with atomic_path(path) as tmp:
         c3d.write(str(tmp))

@@ -3,7 +3,9 @@
 Columns: ``frame`` (0-based frame index k), ``time_s``, then per marker ``<name>_x_mm``, ``<name>_y_mm``,
 ``<name>_z_mm`` and, when given, ``<name>_ray_count`` and ``<name>_max_ray_distance_mm`` (the triangulation's
 quality figures, ALGORITHMS.md §3). A blank cell is a missing value. The file carries no frame rate: the
-reader takes it from the time column (or from its caller, for a single frame).
+reader takes it from the time column (or from its caller, for a single frame). Filled samples (a temporal
+model's bridged gaps: a position with ray count 0) are listed in a comment line ``# FILLED NAME:FIRST-LAST;...``
+(``anatomocap.io.filled_runs``), read back into the metadata.
 """
 
 from __future__ import annotations
@@ -20,12 +22,15 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
 _AXES = ("_x_mm", "_y_mm", "_z_mm")
 _RAY_COUNT = "_ray_count"
 #: First line of a CSV made from simulated data (lines starting with ``#`` are comments).
 SIMULATED_COMMENT = "# SIMULATED data"
 _MAX_RAY_DISTANCE = "_max_ray_distance_mm"
+#: Start of the comment line listing filled samples (``anatomocap.io.filled_runs``).
+FILLED_COMMENT = "# FILLED "
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +92,9 @@ def markers_csv_text(trajectories: Trajectories, *, ray_count: np.ndarray | None
     buffer = io.StringIO()
     if trajectories.metadata.get("simulated", False):
         buffer.write(SIMULATED_COMMENT + "\n")
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
+    if filled:
+        buffer.write(FILLED_COMMENT + ";".join(filled) + "\n")
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(columns)
 
@@ -190,10 +198,13 @@ def parse_markers_csv(text: str, source: str = "<string>", *, frame_rate: float 
             raise InvalidTrajectories(f"{source}: ray counts must be non-negative integers", source=source)
         ray_count = counts.astype(np.int64)
     distance = groups[..., group - 1] * 1e-3 if with_distance else None
+    metadata = {"source": source, "format": "csv", "units": "mm",
+                **({"simulated": True} if SIMULATED_COMMENT in comments else {})}
+    for comment in comments:
+        if comment.startswith(FILLED_COMMENT):
+            metadata[FILLED_KEY] = parse_run_strings(comment[len(FILLED_COMMENT):].split(";"), source)
     try:
-        trajectories = Trajectories(points, tuple(names), frame_rate, time_s,
-                                    {"source": source, "format": "csv", "units": "mm",
-                                     **({"simulated": True} if SIMULATED_COMMENT in comments else {})})
+        trajectories = Trajectories(points, tuple(names), frame_rate, time_s, metadata)
     except InvalidTrajectories as exc:
         raise InvalidTrajectories(f"{source}: {exc.detail}", source=source, **exc.fields) from exc
     return MarkersCsv(trajectories, ray_count, distance)

@@ -32,6 +32,7 @@ import numpy as np
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
 #: Metres per file unit, for the units the TRC and C3D readers accept.
 METRES_PER_UNIT: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
@@ -60,6 +61,8 @@ def _header_int(header: dict[str, str], key: str, source: str) -> int:
 
 #: The first-line field that marks a file as made from simulated data.
 SIMULATED_TAG = "SIMULATED"
+#: Prefix of the first line's field listing filled samples (``anatomocap.io.filled_runs``).
+FILLED_TAG = "FILLED="
 
 
 def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Trajectories:
@@ -137,8 +140,12 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
         raise _fail(source, "a data row lacks its frame number or time")
     metadata = {"source": source, "format": "trc", "units": units, "y_up": bool(y_up),
                 "frame_numbers": [int(frames[0]), int(frames[-1])] if n_frames else []}
-    if SIMULATED_TAG in (c.strip() for c in lines[0].split("\t")[4:]):
+    tags = [c.strip() for c in lines[0].split("\t")[4:]]
+    if SIMULATED_TAG in tags:
         metadata["simulated"] = True
+    for tag in tags:
+        if tag.startswith(FILLED_TAG):
+            metadata[FILLED_KEY] = parse_run_strings(tag[len(FILLED_TAG):].split(";"), source)
     try:
         return Trajectories(points, tuple(names), rate, data[:, 1], metadata)
     except InvalidTrajectories as exc:
@@ -177,7 +184,9 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
         file_name: the name on the first header line.
 
     Trajectories whose metadata says ``simulated`` get a fifth field ``SIMULATED`` on the first line (which
-    TRC readers such as OpenSim ignore); ``parse_trc`` reads it back into the metadata.
+    TRC readers such as OpenSim ignore); ``parse_trc`` reads it back into the metadata. Filled samples
+    (``metadata["filled"]``, a temporal model's bridged gaps) are listed in a further field ``FILLED=...``
+    (``anatomocap.io.filled_runs``), read back the same way.
 
     Returns:
         The file text: frame numbers 1..F, times from ``trajectories.time_s``, blank cells where a marker
@@ -191,13 +200,15 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
                                   units=units)
     _check_names(trajectories.names, "TRC")
     simulated = bool(trajectories.metadata.get("simulated", False))
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
     points = trajectories.points[..., list(Y_UP_AXES)] if y_up else trajectories.points
     values = points / METRES_PER_UNIT[units]
     values[~np.isfinite(values).all(axis=-1)] = np.nan
     n_frames, n_markers = values.shape[:2]
     rate = format(trajectories.frame_rate, ".10g")
     lines = [
-        f"PathFileType\t4\t(X/Y/Z)\t{file_name}" + (f"\t{SIMULATED_TAG}" if simulated else ""),
+        f"PathFileType\t4\t(X/Y/Z)\t{file_name}" + (f"\t{SIMULATED_TAG}" if simulated else "")
+        + (f"\t{FILLED_TAG}{';'.join(filled)}" if filled else ""),
         "\t".join(_HEADER_KEYS),
         "\t".join([rate, rate, str(n_frames), str(n_markers), units, rate, "1", str(n_frames)]),
         "\t".join(["Frame#", "Time", *(f"{name}\t\t" for name in trajectories.names)]),

@@ -43,12 +43,13 @@ from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.core.triangulation import METHODS, PRESETS, StrategicConfig
+from anatomocap.core.triangulation import METHODS, PRESETS, TEMPORAL_PRESETS, StrategicConfig, TemporalConfig
 from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, Job, Trial, Video
 from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
+from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
@@ -125,8 +126,10 @@ class ProcessOptions:
 
     Attributes:
         stages: stages to run (the stages they need are added).
-        method: ``strategic`` (paper §III-D) or ``weighted`` (all cameras, eq. 2).
+        method: ``strategic`` (paper §III-D), ``weighted`` (all cameras, eq. 2) or ``temporal`` (strategic,
+            then the temporal model of docs/temporal-model.md).
         preset: the triangulation preset (``paper``); ``triangulation`` overrides its fields.
+        temporal: ``temporal`` only: overrides of the ``robust-smoother`` preset's fields.
         joint_centre_preset: ``c-motion`` (the paper's) or ``bell-1990-abstract``; ``joint_centres``
             overrides its coefficients.
         time_offset_s: added to each video frame's time to find the ground truth (trigger delay plus half
@@ -141,6 +144,7 @@ class ProcessOptions:
     method: str = "strategic"
     preset: str = "paper"
     triangulation: Mapping[str, Any] = field(default_factory=dict)
+    temporal: Mapping[str, Any] = field(default_factory=dict)
     joint_centre_preset: str = "c-motion"
     joint_centres: Mapping[str, Any] = field(default_factory=dict)
     time_offset_s: float = 0.0
@@ -161,6 +165,9 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
     if options.preset not in PRESETS:
         raise InvalidConfig(f"unknown preset {options.preset!r}; known: {sorted(PRESETS)}", field="preset")
     triangulation = StrategicConfig.from_dict({**PRESETS[options.preset].to_dict(), **options.triangulation})
+    if options.temporal and options.method != "temporal":
+        raise InvalidConfig("temporal model parameters apply to the temporal method only", field="temporal")
+    temporal = TemporalConfig.from_dict({**TEMPORAL_PRESETS["robust-smoother"].to_dict(), **options.temporal})
     if options.joint_centre_preset not in JOINT_CENTRE_PRESETS:
         raise InvalidConfig(f"unknown joint-centre preset {options.joint_centre_preset!r}; known: "
                             f"{sorted(JOINT_CENTRE_PRESETS)}", field="joint_centre_preset")
@@ -188,6 +195,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "method": options.method,
         "preset": options.preset,
         "triangulation": triangulation.to_dict(),
+        **({"temporal": temporal.to_dict()} if options.method == "temporal" else {}),
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
@@ -271,11 +279,12 @@ def _input(db: Session, artifact_id: int | None, checksum: str | None, what: str
 
 def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
     if stage == "triangulate":
-        return {"method": config["method"], "triangulation": config["triangulation"]}
+        return {key: config[key] for key in ("method", "triangulation", "temporal") if key in config}
     if stage == "joint_centres":
         return {"joint_centres": config["joint_centres"]}
     if stage == "report":
-        return {key: config[key] for key in ("method", "triangulation", "joint_centres", "report")}
+        return {key: config[key] for key in ("method", "triangulation", "temporal", "joint_centres", "report")
+                if key in config}
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
@@ -451,14 +460,17 @@ def _read_markers(storage: Storage, file: InputFile):
     csv = read_markers_csv(storage.local_path(file.key), frame_rate=file.meta["frame_rate"])
     t = csv.trajectories
     metadata = {key: file.meta[key] for key in ("simulated", "method", "source") if key in file.meta}
+    if FILLED_KEY in t.metadata:
+        metadata[FILLED_KEY] = t.metadata[FILLED_KEY]
     return Trajectories(t.points, t.names, t.frame_rate, t.time_s, metadata), csv
 
 
 def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     config = StrategicConfig.from_dict(plan.config["triangulation"])
+    temporal = TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None
     reconstruction = reconstruct(plan.rig, detections, plan.config["method"], config,
-                                 lambda done, total: progress(done / max(total, 1)))
+                                 lambda done, total: progress(done / max(total, 1)), temporal)
     markers, result = reconstruction.markers, reconstruction.result
     path = folder / "markers.csv"
     write_markers(markers, path, ray_count=result.ray_count, max_ray_distance_m=result.max_ray_distance_m)

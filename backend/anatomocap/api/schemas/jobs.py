@@ -19,12 +19,16 @@ class ProcessIn(In):
     """What to run; every field has the default of the paper's method. The stages a stage needs are added."""
 
     stages: list[Stage] = Field(default_factory=lambda: list(STAGES), min_length=1)
-    method: Literal["strategic", "weighted"] = Field(
-        "strategic", description="strategic (paper §III-D) or weighted (all cameras, eq. 2).")
+    method: Literal["strategic", "weighted", "temporal"] = Field(
+        "strategic", description="strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal "
+        "(strategic, then gated re-triangulation and a robust smoother; filled samples flagged).")
     preset: str = Field("paper", max_length=64, description="Triangulation preset.")
     triangulation: dict[str, float | int] = Field(
         default_factory=dict, description="Overrides of the preset: acceptance_limit_m, two_ray_multiplier, "
         "min_rays, chunk_frames.")
+    temporal: dict[str, float | int] = Field(
+        default_factory=dict, description="temporal method only: overrides of the robust-smoother preset: "
+        "gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s, chunk_frames.")
     joint_centre_preset: Literal["c-motion", "bell-1990-abstract"] = "c-motion"
     joint_centres: dict[str, float] = Field(
         default_factory=dict,
@@ -40,7 +44,7 @@ class ProcessIn(In):
 
     def options(self) -> ProcessOptions:
         return ProcessOptions(stages=tuple(self.stages), method=self.method, preset=self.preset,
-                              triangulation=dict(self.triangulation),
+                              triangulation=dict(self.triangulation), temporal=dict(self.temporal),
                               joint_centre_preset=self.joint_centre_preset,
                               joint_centres=dict(self.joint_centres), time_offset_s=self.time_offset_s,
                               export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector)

@@ -3,11 +3,15 @@
 - ``triangulate_rays``: weighted ray-distance triangulation of batches of rays (eq. 2).
 - ``triangulate_strategic``: the paper's strategic triangulation over a trial (compiled).
 - ``triangulate_all_cameras``: eq. 2 with every camera that saw the marker (the "weighted" method).
-- ``triangulate_detections``: either method from a calibrated ``Rig`` and ``Detections``.
+- ``temporal.triangulate_temporal``: strategic triangulation, then gated re-triangulation and a robust smoother
+  over time (beyond the paper; docs/temporal-model.md).
+- ``triangulate_detections``: any method from a calibrated ``Rig`` and ``Detections``.
 - ``reference.triangulate_strategic_reference``: the literal, slow implementation used as the oracle.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -21,9 +25,10 @@ from anatomocap.core.triangulation.strategic import (
     triangulate_all_cameras,
     triangulate_strategic,
 )
+from anatomocap.core.triangulation.temporal import TEMPORAL_PRESETS, TemporalConfig, triangulate_temporal
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN, triangulate_rays
 
-METHODS = ("strategic", "weighted")
+METHODS = ("strategic", "weighted", "temporal")
 
 __all__ = [
     "MAX_STRATEGIC_CAMERAS",
@@ -31,12 +36,15 @@ __all__ = [
     "PRESETS",
     "RELATIVE_DETERMINANT_MIN",
     "StrategicConfig",
+    "TEMPORAL_PRESETS",
+    "TemporalConfig",
     "TriangulationResult",
     "detection_rays",
     "triangulate_all_cameras",
     "triangulate_detections",
     "triangulate_rays",
     "triangulate_strategic",
+    "triangulate_temporal",
     "triangulation_function",
 ]
 
@@ -64,8 +72,11 @@ def detection_rays(rig: Rig, detections: Detections) -> tuple[np.ndarray, np.nda
     return rig.centers_world, directions, weights
 
 
-def triangulation_function(method: str):
-    """The trial-level triangulation of ``method``: ``triangulate_strategic`` or ``triangulate_all_cameras``.
+def triangulation_function(method: str, *, frame_rate: float = 50.0, temporal: TemporalConfig | None = None):
+    """The trial-level triangulation of ``method``: ``run(centers, directions, weights, config, progress)``.
+
+    ``triangulate_strategic``, ``triangulate_all_cameras``, or ``triangulate_temporal`` bound to the trial's
+    ``frame_rate`` and ``temporal`` parameters (default: the ``robust-smoother`` preset).
 
     Raises:
         InvalidConfig: an unknown method.
@@ -73,20 +84,25 @@ def triangulation_function(method: str):
     if method not in METHODS:
         raise InvalidConfig(f"unknown triangulation method {method!r}; use one of {list(METHODS)}",
                             field="method", value=method, allowed=list(METHODS))
+    if method == "temporal":
+        return functools.partial(triangulate_temporal, frame_rate=frame_rate, temporal=temporal)
     return triangulate_strategic if method == "strategic" else triangulate_all_cameras
 
 
 def triangulate_detections(rig: Rig, detections: Detections, method: str = "strategic",
                            config: StrategicConfig | None = None,
-                           progress: Progress | None = None) -> TriangulationResult:
+                           progress: Progress | None = None,
+                           temporal: TemporalConfig | None = None) -> TriangulationResult:
     """Triangulate every keypoint of ``detections`` (select the markers first with ``select_keypoints``).
 
     Args:
         rig: the trial's calibration; bit c of ``camera_mask`` is ``rig.cameras[c]``.
         detections: 2D keypoints with confidences (the weights), any camera order.
-        method: ``"strategic"`` (paper §III-D) or ``"weighted"`` (all cameras, no acceptance limit).
+        method: ``"strategic"`` (paper §III-D), ``"weighted"`` (all cameras, no acceptance limit) or
+            ``"temporal"`` (strategic, then the temporal model at the detections' frame rate).
         config: parameters (default: the ``paper`` preset).
         progress: ``progress(done_frames, total_frames)`` after each chunk of frames.
+        temporal: the temporal model's parameters (``"temporal"`` only; default ``robust-smoother``).
 
     Returns:
         ``TriangulationResult`` (F, K) in the order of ``detections.keypoint_names``.
@@ -96,6 +112,6 @@ def triangulate_detections(rig: Rig, detections: Detections, method: str = "stra
         InvalidDetections: detections that do not match the rig.
         InvalidCalibration: a rig too large for the method.
     """
-    run = triangulation_function(method)
+    run = triangulation_function(method, frame_rate=detections.frame_rate, temporal=temporal)
     centers, directions, weights = detection_rays(rig, detections)
     return run(centers, directions, weights, config, progress)

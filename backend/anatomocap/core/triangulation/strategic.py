@@ -47,7 +47,9 @@ class TriangulationResult:
         ray_count: (F, K) int32 number of cameras used; 0 where no estimate.
         max_ray_distance_m: (F, K) largest perpendicular distance from the point to a used ray, metres; NaN
             where no estimate.
-        method: ``"strategic"`` or ``"weighted"`` (all cameras), or ``"reference-strategic"``.
+        method: ``"strategic"``, ``"weighted"`` (all cameras), ``"temporal"`` or ``"reference-strategic"``.
+        filled: (F, K) bool, True where a point bridges a short gap without rays (the temporal model's gap
+            filling: ray count 0, no cameras); None for methods that never fill.
     """
 
     points_world: np.ndarray
@@ -55,6 +57,7 @@ class TriangulationResult:
     ray_count: np.ndarray
     max_ray_distance_m: np.ndarray
     method: str
+    filled: np.ndarray | None = None
 
     @classmethod
     def empty(cls, n_frames: int, n_markers: int, method: str) -> TriangulationResult:

@@ -1,0 +1,294 @@
+"""A temporal model over strategic triangulation: gated re-triangulation and a robust smoother.
+
+Beyond the paper (ALGORITHMS.md §3 solves each frame on its own); the method, its parameters and the scenes
+they were chosen on are in ``docs/temporal-model.md``. Per marker (anatomical or wild keypoint alike):
+
+1. the strategic track (paper §III-D, ``triangulate_strategic``) is cut into segments at gaps longer than
+   ``max_gap_s``; each segment of at least ``MIN_SEGMENT_SAMPLES`` estimates is smoothed by a robust
+   Whittaker smoother (penalised least squares on third differences, Huber-weighted by iterated reweighting)
+   with the cut-off ``gate_cutoff_hz``: the *prediction*;
+2. every ray of the frame whose angular distance from the prediction (perpendicular distance / range) is
+   below ``gate_rad`` is an inlier; the inliers are triangulated with eq. 2, weighted by confidence² /
+   range² (angular detector noise that grows as confidence falls). With fewer than two inliers (or a
+   singular set) the strategic estimate is kept;
+3. the re-triangulated track is cut at long gaps again and smoothed by the same robust smoother with the
+   cut-off ``cutoff_hz``: the output. Frames of a segment without any estimate (a gap of at most
+   ``max_gap_s``) get the smoother's value and are *filled*: no rays, ``filled`` True. Nothing is made up
+   across longer gaps or beyond a segment's ends.
+
+The smoother solves ``(W + λ DᵀD) x = W y`` per axis (D the third-difference matrix, a banded system) and
+λ follows from the cut-off: the smoother's gain ``1 / (1 + λ (2 sin(π f / f_s))⁶)`` is ½ at f = cut-off
+(Eilers 2003, "A perfect smoother", Anal. Chem. 75:3631). The whole trial is processed at once per marker
+for the smoother (O(F) memory per marker), the rays in chunks of ``chunk_frames`` frames: the result does
+not depend on the chunk size.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+from scipy.linalg import solveh_banded
+
+from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.triangulation.config import StrategicConfig
+from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
+from anatomocap.core.triangulation.weighted import triangulate_rays
+
+#: Order of the differences the smoother penalises (3: the jerk of a minimum-jerk movement).
+PENALTY_ORDER = 3
+#: A segment with fewer estimates than this is left as it is (the smoother needs at least order + 1).
+MIN_SEGMENT_SAMPLES = PENALTY_ORDER + 1
+
+
+@dataclass(frozen=True)
+class TemporalConfig:
+    """Parameters of the temporal model (``docs/temporal-model.md`` says how each was chosen).
+
+    Attributes:
+        gate_cutoff_hz: cut-off of the smoother that predicts each frame's point for ray gating, Hz; > 0.
+        cutoff_hz: cut-off of the output smoother, Hz; > 0 (below the Nyquist frequency of the trial).
+        gate_rad: a ray is an inlier when its perpendicular distance from the prediction divided by its
+            range is below this, radians (0.01 ≈ 15 px at f = 1500 px); > 0.
+        huber_m: the Huber threshold of both smoothers: residuals beyond it weigh δ/r, metres; > 0.
+        huber_iterations: reweighting passes of each smoother; ≥ 1 (1: plain least squares).
+        max_gap_s: longest run of frames without an estimate that is bridged (and flagged filled), seconds;
+            ≥ 0 (0: never fill). Longer gaps split a trajectory into independently smoothed segments.
+        chunk_frames: frames of rays processed at a time (memory); the result does not depend on it; ≥ 1.
+
+    Raises:
+        InvalidConfig: a value outside its range, naming the field.
+    """
+
+    gate_cutoff_hz: float = 5.5
+    cutoff_hz: float = 7.0
+    gate_rad: float = 0.01
+    huber_m: float = 0.01
+    huber_iterations: int = 5
+    max_gap_s: float = 0.1
+    chunk_frames: int = 2000
+
+    def __post_init__(self) -> None:
+        for item in fields(self):
+            value = getattr(self, item.name)
+            integer = item.name in ("huber_iterations", "chunk_frames")
+            if isinstance(value, bool) or not isinstance(value, int if integer else int | float):
+                kind = "an integer" if integer else "a number"
+                raise InvalidConfig(f"temporal model: {item.name} must be {kind}, got {value!r}",
+                                    field=item.name, value=repr(value))
+            low_ok = value >= 1 if integer else (value >= 0 if item.name == "max_gap_s" else value > 0)
+            if not (math.isfinite(value) and low_ok):
+                bound = ">= 1" if integer else ">= 0" if item.name == "max_gap_s" else "> 0"
+                raise InvalidConfig(f"temporal model: {item.name} must be finite and {bound}, got {value}",
+                                    field=item.name, value=value)
+            if not integer:
+                object.__setattr__(self, item.name, float(value))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable parameters, every field named."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> TemporalConfig:
+        """Parameters stored by ``to_dict``; absent fields take their defaults.
+
+        Raises:
+            InvalidConfig: an unknown field, or a value outside its range.
+        """
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise InvalidConfig(f"unknown temporal model parameters: {unknown}; known: {sorted(known)}",
+                                field="temporal", unknown=unknown)
+        return cls(**values)
+
+
+TEMPORAL_PRESETS: dict[str, TemporalConfig] = {"robust-smoother": TemporalConfig()}
+
+
+def smoothing_lambda(cutoff_hz: float, frame_rate: float) -> float:
+    """λ of the third-difference Whittaker smoother whose gain is ½ at ``cutoff_hz``.
+
+    Raises:
+        InvalidConfig: a cut-off at or above the Nyquist frequency.
+    """
+    if not cutoff_hz < frame_rate / 2:
+        raise InvalidConfig(f"temporal model: a cut-off of {cutoff_hz} Hz is not below the Nyquist frequency "
+                            f"({frame_rate / 2} Hz) of the trial", field="cutoff_hz", value=cutoff_hz)
+    return (2.0 * math.sin(math.pi * cutoff_hz / frame_rate)) ** (-2 * PENALTY_ORDER)
+
+
+def _penalty_band(n: int, lam: float) -> np.ndarray:
+    """λ DᵀD in ``solveh_banded``'s upper form, (order + 1, n)."""
+    coefficients = np.diff(np.eye(PENALTY_ORDER + 1), PENALTY_ORDER, axis=0)[0]
+    band = np.zeros((PENALTY_ORDER + 1, n))
+    for a in range(PENALTY_ORDER + 1):
+        for b in range(a, PENALTY_ORDER + 1):
+            band[PENALTY_ORDER - (b - a), b: n - PENALTY_ORDER + b] += lam * coefficients[a] * coefficients[b]
+    return band
+
+
+def robust_smooth(points: np.ndarray, lam: float, huber_m: float, iterations: int) -> np.ndarray:
+    """Huber-robust Whittaker smoothing of one segment of a 3D track.
+
+    Args:
+        points: (N, 3) metres, NaN where there is no estimate (weight 0: the smoother bridges it); N ≥ 4
+            with at least ``MIN_SEGMENT_SAMPLES`` estimates.
+        lam: the penalty weight (``smoothing_lambda``).
+        huber_m: residual norm beyond which a sample's weight is ``huber_m / residual``, metres.
+        iterations: reweighting passes.
+
+    Returns:
+        (N, 3) the smoothed track, finite everywhere.
+    """
+    n = points.shape[0]
+    known = np.isfinite(points).all(axis=1)
+    y = np.where(known[:, None], points, 0.0)
+    base = known.astype(np.float64)
+    penalty = _penalty_band(n, lam)
+    weights = base
+    for _ in range(iterations):
+        band = penalty.copy()
+        band[PENALTY_ORDER] += weights
+        smoothed = solveh_banded(band, weights[:, None] * y, check_finite=False)
+        residual = np.linalg.norm(y - smoothed, axis=1)
+        weights = base * np.minimum(1.0, huber_m / np.maximum(residual, 1e-12))
+    return smoothed
+
+
+def segments(known: np.ndarray, max_gap_frames: int) -> list[tuple[int, int]]:
+    """Maximal frame ranges [start, stop) of a track that hold no gap longer than ``max_gap_frames``.
+
+    Args:
+        known: (F,) True where the track has an estimate.
+
+    Returns:
+        Ranges that start and end on an estimate, in time order (empty when there is none).
+    """
+    frames = np.flatnonzero(known)
+    if frames.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(frames) > max_gap_frames + 1)
+    starts = np.concatenate([[frames[0]], frames[breaks + 1]])
+    stops = np.concatenate([frames[breaks], [frames[-1]]]) + 1
+    return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+def smooth_tracks(points: np.ndarray, lam: float, config: TemporalConfig, max_gap_frames: int) -> np.ndarray:
+    """Robust smoothing of every marker's track, segment by segment (see the module docstring).
+
+    Args:
+        points: (F, K, 3) metres, NaN where there is no estimate.
+
+    Returns:
+        (F, K, 3): smoothed segments, bridged gaps of at most ``max_gap_frames``; NaN across longer gaps and
+        outside the segments; segments with fewer than ``MIN_SEGMENT_SAMPLES`` estimates as they were.
+    """
+    out = np.full_like(points, np.nan)
+    known = np.isfinite(points).all(axis=2)
+    for k in range(points.shape[1]):
+        for start, stop in segments(known[:, k], max_gap_frames):
+            if known[start:stop, k].sum() < MIN_SEGMENT_SAMPLES:
+                out[start:stop, k] = points[start:stop, k]
+            else:
+                out[start:stop, k] = robust_smooth(points[start:stop, k], lam, config.huber_m,
+                                                   config.huber_iterations)
+    return out
+
+
+def _gated_triangulation(centers: np.ndarray, directions: np.ndarray, weights: np.ndarray,
+                         predicted: np.ndarray, gate_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 2 with each frame's rays near the prediction (one chunk of frames).
+
+    Args:
+        centers: (C, 3); directions (C, F, K, 3); weights (C, F, K); predicted (F, K, 3), NaN where none.
+
+    Returns:
+        ``(points (F, K, 3), inlier (C, F, K) bool)``; points NaN where fewer than two inliers or singular.
+    """
+    norm = np.linalg.norm(directions, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = directions / norm[..., None]
+        offset = predicted[None] - centers[:, None, None, :]
+        along = np.einsum("cfki,cfki->cfk", offset, unit)
+        perpendicular = np.linalg.norm(offset - unit * along[..., None], axis=-1)
+        angle = perpendicular / np.linalg.norm(offset, axis=-1)
+        used = np.isfinite(norm) & (norm > 0) & (weights > 0)
+        inlier = used & (angle < gate_rad)
+        ray_weights = np.where(inlier, weights ** 2 / np.linalg.norm(offset, axis=-1) ** 2, 0.0)
+    origins = np.broadcast_to(centers[:, None, None, :], directions.shape)
+    points, _ = triangulate_rays(origins.transpose(1, 2, 0, 3), np.nan_to_num(directions).transpose(1, 2, 0, 3),
+                                 ray_weights.transpose(1, 2, 0))
+    return points, inlier
+
+
+def _ray_diagnostics(centers: np.ndarray, directions: np.ndarray, points: np.ndarray,
+                     used: np.ndarray) -> np.ndarray:
+    """(F, K) largest perpendicular distance from each point to its used rays, metres; NaN where none."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = directions / np.linalg.norm(directions, axis=-1, keepdims=True)
+        offset = points[None] - centers[:, None, None, :]
+        along = np.einsum("cfki,cfki->cfk", offset, unit)
+        distance = np.linalg.norm(offset - unit * along[..., None], axis=-1)
+    distance = np.where(used, distance, -np.inf).max(axis=0)
+    return np.where(np.isfinite(distance), distance, np.nan)
+
+
+def triangulate_temporal(centers_world: np.ndarray, directions_world: np.ndarray, weights: np.ndarray,
+                         config: StrategicConfig | None = None, progress: Progress | None = None, *,
+                         frame_rate: float, temporal: TemporalConfig | None = None) -> TriangulationResult:
+    """Strategic triangulation followed by the temporal model (module docstring; docs/temporal-model.md).
+
+    Args:
+        centers_world, directions_world, weights: the trial's rays, as for ``triangulate_strategic``.
+        config: the strategic stage's parameters (default: the ``paper`` preset).
+        progress: ``progress(done_frames, total_frames)``, reported by the strategic stage.
+        frame_rate: frames per second of the trial (the cut-offs are in Hz).
+        temporal: the temporal model's parameters (default: the ``robust-smoother`` preset).
+
+    Returns:
+        ``TriangulationResult`` with ``method="temporal"``: the smoothed points; per point the inlier
+        cameras, their count and the largest distance from the point to them (the strategic choice's where
+        it was kept); ``filled`` True where a short gap was bridged (no rays; ray count 0); NaN across
+        longer gaps.
+
+    Raises:
+        ValueError, InvalidCalibration: as ``triangulate_strategic``.
+        InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
+    """
+    temporal = TemporalConfig() if temporal is None else temporal
+    if not (math.isfinite(frame_rate) and frame_rate > 0):
+        raise InvalidConfig(f"temporal model: the frame rate must be > 0, got {frame_rate}", field="frame_rate",
+                            value=frame_rate)
+    gate_lambda = smoothing_lambda(temporal.gate_cutoff_hz, frame_rate)
+    output_lambda = smoothing_lambda(temporal.cutoff_hz, frame_rate)
+    max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
+    strategic = triangulate_strategic(centers_world, directions_world, weights, config, progress)
+    centers, directions, weights = check_rays(centers_world, directions_world, weights, 32)
+    n_cameras, n_frames, n_markers = weights.shape
+    predicted = smooth_tracks(strategic.points_world, gate_lambda, temporal, max_gap_frames)
+    measured = strategic.points_world.copy()
+    camera_mask = strategic.camera_mask.copy()
+    ray_count = strategic.ray_count.copy()
+    bits = (np.uint32(1) << np.arange(n_cameras, dtype=np.uint32))[:, None, None]
+    for start in range(0, n_frames, temporal.chunk_frames):
+        frames = slice(start, min(n_frames, start + temporal.chunk_frames))
+        points, inlier = _gated_triangulation(centers, directions[:, frames], weights[:, frames],
+                                              predicted[frames], temporal.gate_rad)
+        ok = np.isfinite(points).all(axis=-1)
+        measured[frames][ok] = points[ok]
+        camera_mask[frames][ok] = (inlier * bits).sum(axis=0, dtype=np.uint32)[ok]
+        ray_count[frames][ok] = inlier.sum(axis=0)[ok]
+    smoothed = smooth_tracks(measured, output_lambda, temporal, max_gap_frames)
+    has_rays = np.isfinite(measured).all(axis=-1)
+    filled = np.isfinite(smoothed).all(axis=-1) & ~has_rays
+    camera_mask[~has_rays] = 0
+    ray_count[~has_rays] = 0
+    used = ((camera_mask[None] & bits) != 0) & has_rays[None]
+    max_distance = np.full((n_frames, n_markers), np.nan)
+    for start in range(0, n_frames, temporal.chunk_frames):
+        frames = slice(start, min(n_frames, start + temporal.chunk_frames))
+        max_distance[frames] = _ray_diagnostics(centers, directions[:, frames], smoothed[frames], used[:, frames])
+    return TriangulationResult(smoothed, camera_mask, ray_count, max_distance, "temporal", filled)
