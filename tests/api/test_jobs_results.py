@@ -8,9 +8,12 @@ import numpy as np
 from sqlalchemy import select
 
 from anatomocap.core.detections import Detections
+from anatomocap.core.reconstruction import reconstruct
+from anatomocap.core.triangulation import TemporalConfig
 from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job
 from anatomocap.io.c3d import read_c3d
+from anatomocap.io.calibration import read_calibration
 from anatomocap.io.csv_markers import parse_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.trc import parse_trc
@@ -222,3 +225,19 @@ def test_a_repeated_job_reuses_the_stored_outputs(world, app, scene):
     run_inline(app.state.database, app.state.storage, weighted["id"])
     report = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report").json()
     assert report["method"]["name"] == "weighted" and report["config"]["method"] == "weighted"
+
+
+def test_the_temporal_method_runs_in_the_service_and_records_its_parameters(world, app, scene, tmp_path):
+    trial, job = _processed(world, app, scene, {"method": "temporal", "temporal": {"cutoff_hz": 6.0}})
+    config = world.call("clinician_a", "GET", f"/jobs/{job['id']}").json()["config"]
+    assert config["method"] == "temporal"
+    assert config["temporal"]["cutoff_hz"] == 6.0 and config["temporal"]["gate_rad"] == 0.01
+    expected = reconstruct(read_calibration(scene.files.calibration), read_detections(scene.files.detections),
+                           "temporal", temporal=TemporalConfig(cutoff_hz=6.0))
+    markers = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers").json()
+    assert markers["metadata"]["method"] == "temporal"
+    np.testing.assert_allclose(_points_mm(markers), expected.markers.points * 1e3, atol=1e-6)
+    np.testing.assert_array_equal(np.array(markers["ray_count"]), expected.result.ray_count)
+    wrong = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process",
+                       json={"method": "strategic", "temporal": {"cutoff_hz": 6.0}})
+    assert wrong.status_code == 422 and "temporal" in wrong.text

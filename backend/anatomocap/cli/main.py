@@ -236,6 +236,22 @@ def bench_accuracy(
                            echo=typer.echo)
 
 
+@bench_app.command("temporal")
+@fails_cleanly
+def bench_temporal(
+    sources: Annotated[list[str] | None, typer.Argument(help="recordings or 'procedural' (default: every mocap "
+                                                        "recording that is here, and the procedural subject)")]
+    = None,
+    seeds: Annotated[int, typer.Option(help="scenes per source and corruption")] = 3,
+    record: Annotated[bool, typer.Option(help="write the figures into docs/benchmarks.md")] = False,
+    cost: Annotated[bool, typer.Option(help="time the temporal model on a 12,000-frame trial")] = True,
+) -> None:
+    """The temporal model vs paper-strategic vs weighted: errors, speed/acceleration, peak speeds, cost."""
+    from anatomocap.benchmarks.temporal import default_sources, run
+
+    run(sources or default_sources(), seeds=seeds, record=record, with_cost=cost, echo=typer.echo)
+
+
 @bench_app.command("speed")
 @fails_cleanly
 def bench_speed(
