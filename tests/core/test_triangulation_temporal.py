@@ -10,6 +10,7 @@ from anatomocap.core.evaluation import error_stats, marker_errors
 from anatomocap.core.reconstruction import filled_runs, reconstruct
 from anatomocap.core.triangulation import (
     TEMPORAL_PRESETS,
+    StrategicConfig,
     TemporalConfig,
     detection_rays,
     triangulate_strategic,
@@ -38,7 +39,7 @@ def _stats(points, scene):
 
 @pytest.mark.parametrize(("field", "value"), [("cutoff_hz", 0.0), ("gate_rad", -1.0), ("huber_m", float("nan")),
                                               ("huber_iterations", 0), ("max_gap_s", -0.1),
-                                              ("chunk_frames", 1.5), ("gate_cutoff_hz", True)])
+                                              ("huber_iterations", 1.5), ("gate_cutoff_hz", True)])
 def test_config_rejects_values_out_of_range_naming_the_field(field, value):
     with pytest.raises(InvalidConfig, match=field) as caught:
         TemporalConfig(**{field: value})
@@ -132,7 +133,7 @@ def test_short_gaps_are_filled_and_flagged_long_gaps_stay_empty(scene, rays):
 
 def test_the_result_does_not_depend_on_the_chunk_size(rays):
     whole = triangulate_temporal(*rays, frame_rate=50.0)
-    chunked = triangulate_temporal(*rays, frame_rate=50.0, temporal=TemporalConfig(chunk_frames=37))
+    chunked = triangulate_temporal(*rays, StrategicConfig(chunk_frames=37), frame_rate=50.0)
     assert np.allclose(whole.points_world, chunked.points_world, atol=1e-12, equal_nan=True)
     assert np.array_equal(whole.camera_mask, chunked.camera_mask)
 

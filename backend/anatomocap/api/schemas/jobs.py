@@ -28,7 +28,7 @@ class ProcessIn(In):
         "min_rays, chunk_frames.")
     temporal: dict[str, float | int] = Field(
         default_factory=dict, description="temporal method only: overrides of the robust-smoother preset: "
-        "gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s, chunk_frames.")
+        "gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s.")
     joint_centre_preset: Literal["c-motion", "bell-1990-abstract"] = "c-motion"
     joint_centres: dict[str, float] = Field(
         default_factory=dict,

@@ -18,9 +18,10 @@ they were chosen on are in ``docs/temporal-model.md``. Per marker (anatomical or
 
 The smoother solves ``(W + λ DᵀD) x = W y`` per axis (D the third-difference matrix, a banded system) and
 λ follows from the cut-off: the smoother's gain ``1 / (1 + λ (2 sin(π f / f_s))⁶)`` is ½ at f = cut-off
-(Eilers 2003, "A perfect smoother", Anal. Chem. 75:3631). The whole trial is processed at once per marker
-for the smoother (O(F) memory per marker), the rays in chunks of ``chunk_frames`` frames: the result does
-not depend on the chunk size.
+(Eilers 2003, "A perfect smoother", Anal. Chem. 75:3631). Long trials: the strategic stage runs in its chunks
+(``StrategicConfig.chunk_frames``); the temporal stages are compiled loops over frames and markers that hold
+nothing larger than the result (F × K) plus one segment's banded system, so their memory grows with the
+trial as the result does, never with the rays (C × F × K).
 """
 
 from __future__ import annotations
@@ -30,12 +31,11 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.linalg import solveh_banded
 
 from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.triangulation import _temporal_kernels
 from anatomocap.core.triangulation.config import StrategicConfig
 from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
-from anatomocap.core.triangulation.weighted import triangulate_rays
 
 #: Order of the differences the smoother penalises (3: the jerk of a minimum-jerk movement).
 PENALTY_ORDER = 3
@@ -56,7 +56,6 @@ class TemporalConfig:
         huber_iterations: reweighting passes of each smoother; ≥ 1 (1: plain least squares).
         max_gap_s: longest run of frames without an estimate that is bridged (and flagged filled), seconds;
             ≥ 0 (0: never fill). Longer gaps split a trajectory into independently smoothed segments.
-        chunk_frames: frames of rays processed at a time (memory); the result does not depend on it; ≥ 1.
 
     Raises:
         InvalidConfig: a value outside its range, naming the field.
@@ -66,14 +65,13 @@ class TemporalConfig:
     cutoff_hz: float = 7.0
     gate_rad: float = 0.01
     huber_m: float = 0.01
-    huber_iterations: int = 5
+    huber_iterations: int = 3
     max_gap_s: float = 0.1
-    chunk_frames: int = 2000
 
     def __post_init__(self) -> None:
         for item in fields(self):
             value = getattr(self, item.name)
-            integer = item.name in ("huber_iterations", "chunk_frames")
+            integer = item.name == "huber_iterations"
             if isinstance(value, bool) or not isinstance(value, int if integer else int | float):
                 kind = "an integer" if integer else "a number"
                 raise InvalidConfig(f"temporal model: {item.name} must be {kind}, got {value!r}",
@@ -134,27 +132,24 @@ def robust_smooth(points: np.ndarray, lam: float, huber_m: float, iterations: in
     """Huber-robust Whittaker smoothing of one segment of a 3D track.
 
     Args:
-        points: (N, 3) metres, NaN where there is no estimate (weight 0: the smoother bridges it); N ≥ 4
-            with at least ``MIN_SEGMENT_SAMPLES`` estimates.
+        points: (N, 3) metres, NaN where there is no estimate (weight 0: the smoother bridges it); at least
+            ``MIN_SEGMENT_SAMPLES`` estimates.
         lam: the penalty weight (``smoothing_lambda``).
         huber_m: residual norm beyond which a sample's weight is ``huber_m / residual``, metres.
         iterations: reweighting passes.
 
     Returns:
         (N, 3) the smoothed track, finite everywhere.
+
+    Raises:
+        ValueError: fewer than ``MIN_SEGMENT_SAMPLES`` estimates (the system is singular).
     """
-    n = points.shape[0]
+    points = np.ascontiguousarray(points, dtype=np.float64)
     known = np.isfinite(points).all(axis=1)
-    y = np.where(known[:, None], points, 0.0)
-    base = known.astype(np.float64)
-    penalty = _penalty_band(n, lam)
-    weights = base
-    for _ in range(iterations):
-        band = penalty.copy()
-        band[PENALTY_ORDER] += weights
-        smoothed = solveh_banded(band, weights[:, None] * y, check_finite=False)
-        residual = np.linalg.norm(y - smoothed, axis=1)
-        weights = base * np.minimum(1.0, huber_m / np.maximum(residual, 1e-12))
+    smoothed = np.empty_like(points)
+    if known.sum() < MIN_SEGMENT_SAMPLES or not _temporal_kernels.robust_smooth_kernel(
+            points, known, _penalty_band(points.shape[0], lam), huber_m, iterations, smoothed):
+        raise ValueError(f"a segment needs at least {MIN_SEGMENT_SAMPLES} estimates to be smoothed")
     return smoothed
 
 
@@ -198,44 +193,6 @@ def smooth_tracks(points: np.ndarray, lam: float, config: TemporalConfig, max_ga
     return out
 
 
-def _gated_triangulation(centers: np.ndarray, directions: np.ndarray, weights: np.ndarray,
-                         predicted: np.ndarray, gate_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 2 with each frame's rays near the prediction (one chunk of frames).
-
-    Args:
-        centers: (C, 3); directions (C, F, K, 3); weights (C, F, K); predicted (F, K, 3), NaN where none.
-
-    Returns:
-        ``(points (F, K, 3), inlier (C, F, K) bool)``; points NaN where fewer than two inliers or singular.
-    """
-    norm = np.linalg.norm(directions, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = directions / norm[..., None]
-        offset = predicted[None] - centers[:, None, None, :]
-        along = np.einsum("cfki,cfki->cfk", offset, unit)
-        perpendicular = np.linalg.norm(offset - unit * along[..., None], axis=-1)
-        angle = perpendicular / np.linalg.norm(offset, axis=-1)
-        used = np.isfinite(norm) & (norm > 0) & (weights > 0)
-        inlier = used & (angle < gate_rad)
-        ray_weights = np.where(inlier, weights ** 2 / np.linalg.norm(offset, axis=-1) ** 2, 0.0)
-    origins = np.broadcast_to(centers[:, None, None, :], directions.shape)
-    points, _ = triangulate_rays(origins.transpose(1, 2, 0, 3), np.nan_to_num(directions).transpose(1, 2, 0, 3),
-                                 ray_weights.transpose(1, 2, 0))
-    return points, inlier
-
-
-def _ray_diagnostics(centers: np.ndarray, directions: np.ndarray, points: np.ndarray,
-                     used: np.ndarray) -> np.ndarray:
-    """(F, K) largest perpendicular distance from each point to its used rays, metres; NaN where none."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = directions / np.linalg.norm(directions, axis=-1, keepdims=True)
-        offset = points[None] - centers[:, None, None, :]
-        along = np.einsum("cfki,cfki->cfk", offset, unit)
-        distance = np.linalg.norm(offset - unit * along[..., None], axis=-1)
-    distance = np.where(used, distance, -np.inf).max(axis=0)
-    return np.where(np.isfinite(distance), distance, np.nan)
-
-
 def triangulate_temporal(centers_world: np.ndarray, directions_world: np.ndarray, weights: np.ndarray,
                          config: StrategicConfig | None = None, progress: Progress | None = None, *,
                          frame_rate: float, temporal: TemporalConfig | None = None) -> TriangulationResult:
@@ -267,28 +224,18 @@ def triangulate_temporal(centers_world: np.ndarray, directions_world: np.ndarray
     max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
     strategic = triangulate_strategic(centers_world, directions_world, weights, config, progress)
     centers, directions, weights = check_rays(centers_world, directions_world, weights, 32)
-    n_cameras, n_frames, n_markers = weights.shape
+    n_frames, n_markers = weights.shape[1:]
     predicted = smooth_tracks(strategic.points_world, gate_lambda, temporal, max_gap_frames)
     measured = strategic.points_world.copy()
     camera_mask = strategic.camera_mask.copy()
     ray_count = strategic.ray_count.copy()
-    bits = (np.uint32(1) << np.arange(n_cameras, dtype=np.uint32))[:, None, None]
-    for start in range(0, n_frames, temporal.chunk_frames):
-        frames = slice(start, min(n_frames, start + temporal.chunk_frames))
-        points, inlier = _gated_triangulation(centers, directions[:, frames], weights[:, frames],
-                                              predicted[frames], temporal.gate_rad)
-        ok = np.isfinite(points).all(axis=-1)
-        measured[frames][ok] = points[ok]
-        camera_mask[frames][ok] = (inlier * bits).sum(axis=0, dtype=np.uint32)[ok]
-        ray_count[frames][ok] = inlier.sum(axis=0)[ok]
+    _temporal_kernels.gated_triangulation(centers, directions, weights, predicted, temporal.gate_rad, measured,
+                                          camera_mask, ray_count)
     smoothed = smooth_tracks(measured, output_lambda, temporal, max_gap_frames)
     has_rays = np.isfinite(measured).all(axis=-1)
     filled = np.isfinite(smoothed).all(axis=-1) & ~has_rays
     camera_mask[~has_rays] = 0
     ray_count[~has_rays] = 0
-    used = ((camera_mask[None] & bits) != 0) & has_rays[None]
     max_distance = np.full((n_frames, n_markers), np.nan)
-    for start in range(0, n_frames, temporal.chunk_frames):
-        frames = slice(start, min(n_frames, start + temporal.chunk_frames))
-        max_distance[frames] = _ray_diagnostics(centers, directions[:, frames], smoothed[frames], used[:, frames])
+    _temporal_kernels.max_ray_distance(centers, directions, smoothed, camera_mask, max_distance)
     return TriangulationResult(smoothed, camera_mask, ray_count, max_distance, "temporal", filled)
