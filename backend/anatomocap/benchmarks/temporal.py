@@ -178,7 +178,9 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
                 results[(_label(source), corruption, method)] = row
                 if corruption == "default" and not tuned:
                     for name, values in pool.peak_speed.items():
-                        per_marker.setdefault(name, {}).setdefault(method, []).extend(values)
+                        cell = per_marker.setdefault(name, {}).setdefault(method, ([], []))
+                        cell[0].extend(values)
+                        cell[1].extend(pool.peak_shift[name])
                 text = (f"| {_label(source)} | {tuned_text} | {corruption} | {frames} | {method} | "
                         f"{row['mean_mm']:.2f} | {row['p95_mm']:.2f} | {row['auc']:.3f} | {row['coverage']:.2%} | "
                         f"{row['velocity_rms_m_s']:.3f} | {row['acceleration_rms_m_s2']:.1f} | "
@@ -191,8 +193,8 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
     for name, methods in per_marker.items():
         cells = []
         for method in METHODS:
-            values = np.array(methods.get(method, [np.nan]))
-            cells.append(f"{np.mean(np.abs(values)):.3f} ({np.mean(values):+.3f})")
+            values, shifts = (np.array(v) for v in methods[method])
+            cells.append(f"{np.mean(np.abs(values)):.3f} ({np.mean(values):+.3f}); {np.mean(shifts) * 1e3:.0f} ms")
         marker_lines.append(f"| {name} | " + " | ".join(cells) + " |")
     cost = temporal_cost() if with_cost else None
     if cost is not None:
@@ -223,7 +225,7 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
             *lines,
             "",
             "Peak-speed error per marker, default corruption, pooled over the scenes not tuned on: mean "
-            "absolute error (mean signed error), m/s.",
+            "absolute error (mean signed error) in m/s; mean shift of the peak's time in ms (one frame = 20 ms).",
             "",
             *marker_lines,
             "",

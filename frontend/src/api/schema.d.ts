@@ -2142,11 +2142,11 @@ export interface components {
             };
             /**
              * Method
-             * @description strategic (paper §III-D) or weighted (all cameras, eq. 2).
+             * @description strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal (strategic, then gated re-triangulation and a robust smoother; filled samples flagged).
              * @default strategic
              * @enum {string}
              */
-            method: "strategic" | "weighted";
+            method: "strategic" | "weighted" | "temporal";
             /**
              * Preset
              * @description Triangulation preset.
@@ -2155,6 +2155,13 @@ export interface components {
             preset: string;
             /** Stages */
             stages?: ("detect" | "triangulate" | "joint_centres" | "report" | "export")[];
+            /**
+             * Temporal
+             * @description temporal method only: overrides of the robust-smoother preset: gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s.
+             */
+            temporal?: {
+                [key: string]: number;
+            };
             /**
              * Time Offset S
              * @description Ground-truth time of a video frame minus its nominal time (trigger delay + exposure/2), seconds.
