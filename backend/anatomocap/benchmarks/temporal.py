@@ -42,6 +42,20 @@ RECORDINGS = ("rris-walking.tsv", "biobuddy-right-hip.c3d", "pig-stairs-movement
 TUNED_ON = ("rris-walking.tsv", "default", (0, 1))
 #: Half-width of the window around the true peak in which the estimate's peak is looked for, frames.
 PEAK_WINDOW_FRAMES = 10
+#: A marker's peak counts for the time shift only when its true peak speed is this many times its median
+#: speed (a marked event such as a foot's swing; a flat speed profile has no well-defined peak time).
+PEAK_PROMINENCE = 2.0
+
+
+def _peak_time(speed: np.ndarray, index: int) -> float:
+    """Sub-frame time (in frames) of the maximum at ``index``: the vertex of the parabola through it and its
+    two neighbours (the index itself at the ends or next to a missing value)."""
+    if 0 < index < speed.size - 1 and np.isfinite(speed[index - 1: index + 2]).all():
+        left, middle, right = speed[index - 1: index + 2]
+        curvature = left - 2 * middle + right
+        if curvature < 0:
+            return index + 0.5 * (left - right) / curvature
+    return float(index)
 
 
 def default_sources() -> list[str]:
@@ -104,13 +118,16 @@ class _Pool:
             if not np.isfinite(window).any():
                 continue
             self.peak_speed.setdefault(name, []).append(float(np.nanmax(window) - s_true[peak, k]))
-            shift = int(np.nanargmax(window)) - min(peak, PEAK_WINDOW_FRAMES)
-            self.peak_shift.setdefault(name, []).append(abs(shift) / rate)
+            if s_true[peak, k] >= PEAK_PROMINENCE * np.nanmedian(s_true[:, k]):
+                first = max(0, peak - PEAK_WINDOW_FRAMES)
+                found = first + int(np.nanargmax(window))
+                shift = _peak_time(s_est[:, k], found) - _peak_time(s_true[:, k], peak)
+                self.peak_shift.setdefault(name, []).append(abs(shift) / rate)
 
     def summary(self) -> dict:
         stats = error_stats(np.concatenate(self.errors), np.concatenate(self.truth)).to_dict()
         peak = np.concatenate([v for v in self.peak_speed.values()])
-        shift = np.concatenate([v for v in self.peak_shift.values()])
+        shift = np.concatenate([v for v in self.peak_shift.values()] or [[np.nan]])
         rms = lambda values: float(np.sqrt(np.nanmean(np.concatenate(values) ** 2)))  # noqa: E731
         return {**stats, "velocity_rms_m_s": rms(self.velocity), "acceleration_rms_m_s2": rms(self.acceleration),
                 "peak_speed_error_mean_abs_m_s": float(np.mean(np.abs(peak))),
@@ -180,13 +197,13 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
                     for name, values in pool.peak_speed.items():
                         cell = per_marker.setdefault(name, {}).setdefault(method, ([], []))
                         cell[0].extend(values)
-                        cell[1].extend(pool.peak_shift[name])
+                        cell[1].extend(pool.peak_shift.get(name, []))
                 text = (f"| {_label(source)} | {tuned_text} | {corruption} | {frames} | {method} | "
                         f"{row['mean_mm']:.2f} | {row['p95_mm']:.2f} | {row['auc']:.3f} | {row['coverage']:.2%} | "
                         f"{row['velocity_rms_m_s']:.3f} | {row['acceleration_rms_m_s2']:.1f} | "
                         f"{row['peak_speed_error_mean_abs_m_s']:.3f} / {row['peak_speed_error_mean_m_s']:+.3f} / "
                         f"{row['peak_speed_error_worst_m_s']:+.3f} | {row['peak_time_shift_mean_ms']:.1f} / "
-                        f"{row['peak_time_shift_max_ms']:.0f} |")
+                        f"{row['peak_time_shift_max_ms']:.1f} |")
                 lines.append(text)
                 echo(text)
     marker_lines = ["| marker | strategic | temporal | weighted |", "|---|---|---|---|"]
@@ -194,7 +211,8 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
         cells = []
         for method in METHODS:
             values, shifts = (np.array(v) for v in methods[method])
-            cells.append(f"{np.mean(np.abs(values)):.3f} ({np.mean(values):+.3f}); {np.mean(shifts) * 1e3:.0f} ms")
+            shift = f"{np.mean(shifts) * 1e3:.1f} ms" if shifts.size else "–"
+            cells.append(f"{np.mean(np.abs(values)):.3f} ({np.mean(values):+.3f}); {shift}")
         marker_lines.append(f"| {name} | " + " | ".join(cells) + " |")
     cost = temporal_cost() if with_cost else None
     if cost is not None:
@@ -220,12 +238,15 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
             f"{TUNED_ON[2][0]} and {TUNED_ON[2][1]}: every other row is a scene it was not tuned on. Errors "
             "pooled over markers, frames and seeds; speed and acceleration by central differences of the "
             "positions (the ground truth's alike); peak speed: each marker's largest speed in the trial, "
-            f"the estimate's looked for within ±{PEAK_WINDOW_FRAMES} frames of the true peak.",
+            f"the estimate's looked for within ±{PEAK_WINDOW_FRAMES} frames of the true peak; peak time "
+            "shift: between the two peaks' sub-frame times (parabola through the peak and its neighbours), "
+            f"for the markers whose true peak is at least {PEAK_PROMINENCE:g}× their median speed.",
             "",
             *lines,
             "",
             "Peak-speed error per marker, default corruption, pooled over the scenes not tuned on: mean "
-            "absolute error (mean signed error) in m/s; mean shift of the peak's time in ms (one frame = 20 ms).",
+            "absolute error (mean signed error) in m/s; mean shift of the peak's time in ms (one frame = 20 ms; "
+            "– where the peak is not marked enough).",
             "",
             *marker_lines,
             "",
