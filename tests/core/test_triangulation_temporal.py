@@ -12,6 +12,8 @@ from anatomocap.core.triangulation import (
     TEMPORAL_PRESETS,
     StrategicConfig,
     TemporalConfig,
+    TriangulationResult,
+    apply_temporal_model,
     detection_rays,
     triangulate_strategic,
     triangulate_temporal,
@@ -168,3 +170,14 @@ def test_rris_walking_default_corruption(shared_data):
     assert after.coverage == 1.0
     assert after.mean_m < 0.75 * before.mean_m
     assert after.p95_m < before.p95_m
+
+
+def test_the_model_applies_to_an_existing_strategic_result(rays):
+    strategic = triangulate_strategic(*rays)
+    applied = apply_temporal_model(*rays, strategic, frame_rate=50.0)
+    whole = triangulate_temporal(*rays, frame_rate=50.0)
+    assert np.array_equal(applied.points_world, whole.points_world)
+    with pytest.raises(ValueError, match="strategic result"):
+        apply_temporal_model(*rays, TriangulationResult.empty(3, 2, "strategic"), frame_rate=50.0)
+    with pytest.raises(InvalidConfig, match="frame rate"):
+        apply_temporal_model(*rays, strategic, frame_rate=0.0)

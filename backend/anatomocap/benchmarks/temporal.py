@@ -29,6 +29,7 @@ from anatomocap.benchmarks.record import machine_description, record_section, to
 from anatomocap.core.evaluation import error_stats
 from anatomocap.core.triangulation import (
     TemporalConfig,
+    apply_temporal_model,
     detection_rays,
     triangulate_all_cameras,
     triangulate_strategic,
@@ -158,20 +159,22 @@ def evaluate_source(source: str, corruption: str, seeds: Sequence[int],
 
 
 def temporal_cost(n_frames: int = 12_000, repeats: int = 3) -> dict:
-    """Seconds of strategic triangulation and of the temporal model on one long simulated trial (8 × 40)."""
+    """Best-of seconds of strategic triangulation and of the temporal model applied to its result, on one
+    long simulated trial (8 cameras × 40 markers)."""
     from anatomocap.benchmarks.speed import make_trial
 
     rig, _, directions, weights, _ = make_trial(n_frames, 50.0, seed=0)
-    best = {"strategic": np.inf, "temporal": np.inf}
-    triangulate_strategic(rig.centers_world, directions[:, :50], weights[:, :50])
+    centers = rig.centers_world
+    warm = triangulate_strategic(centers, directions[:, :50], weights[:, :50])
+    apply_temporal_model(centers, directions[:, :50], weights[:, :50], warm, frame_rate=50.0)
+    best = {"strategic": np.inf, "temporal_model": np.inf}
     for _ in range(repeats):
-        for method in best:
-            start = time.perf_counter()
-            if method == "strategic":
-                triangulate_strategic(rig.centers_world, directions, weights)
-            else:
-                triangulate_temporal(rig.centers_world, directions, weights, frame_rate=50.0)
-            best[method] = min(best[method], time.perf_counter() - start)
+        start = time.perf_counter()
+        strategic = triangulate_strategic(centers, directions, weights)
+        best["strategic"] = min(best["strategic"], time.perf_counter() - start)
+        start = time.perf_counter()
+        apply_temporal_model(centers, directions, weights, strategic, frame_rate=50.0)
+        best["temporal_model"] = min(best["temporal_model"], time.perf_counter() - start)
     return {"frames": n_frames, **{f"{m}_s": s for m, s in best.items()}}
 
 
@@ -216,13 +219,14 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
         marker_lines.append(f"| {name} | " + " | ".join(cells) + " |")
     cost = temporal_cost() if with_cost else None
     if cost is not None:
-        extra = cost["temporal_s"] - cost["strategic_s"]
+        total = cost["strategic_s"] + cost["temporal_model_s"]
         cost_text = (f"Cost on one trial of {cost['frames']:,} frames × 40 markers × 8 cameras (the speed "
-                     f"benchmark's tiled procedural walk, default corruption, best of 3): strategic "
-                     f"{cost['strategic_s']:.2f} s ({cost['frames'] / cost['strategic_s']:,.0f} frames/s), "
-                     f"temporal (strategic included) {cost['temporal_s']:.2f} s "
-                     f"({cost['frames'] / cost['temporal_s']:,.0f} frames/s): the temporal model adds "
-                     f"{extra / cost['frames'] * 1e6:.0f} µs per frame.")
+                     f"benchmark's tiled procedural walk, default corruption, one pinned core if run as "
+                     f"recorded, best of 3): strategic triangulation {cost['strategic_s']:.2f} s "
+                     f"({cost['frames'] / cost['strategic_s']:,.0f} frames/s); the temporal model on its result "
+                     f"{cost['temporal_model_s']:.2f} s ({cost['temporal_model_s'] / cost['frames'] * 1e6:.0f} µs "
+                     f"per frame, {cost['temporal_model_s'] / cost['strategic_s']:.0%} of strategic); "
+                     f"method `temporal` in all {cost['frames'] / total:,.0f} frames/s.")
         echo(cost_text)
         results["cost"] = cost
     elapsed = time.perf_counter() - started

@@ -25,7 +25,12 @@ from anatomocap.core.triangulation.strategic import (
     triangulate_all_cameras,
     triangulate_strategic,
 )
-from anatomocap.core.triangulation.temporal import TEMPORAL_PRESETS, TemporalConfig, triangulate_temporal
+from anatomocap.core.triangulation.temporal import (
+    TEMPORAL_PRESETS,
+    TemporalConfig,
+    apply_temporal_model,
+    triangulate_temporal,
+)
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN, triangulate_rays
 
 METHODS = ("strategic", "weighted", "temporal")
@@ -39,6 +44,7 @@ __all__ = [
     "TEMPORAL_PRESETS",
     "TemporalConfig",
     "TriangulationResult",
+    "apply_temporal_model",
     "detection_rays",
     "triangulate_all_cameras",
     "triangulate_detections",

@@ -34,7 +34,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.triangulation import _temporal_kernels
-from anatomocap.core.triangulation.config import StrategicConfig
+from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
 from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
 
 #: Order of the differences the smoother penalises (3: the jerk of a minimum-jerk movement).
@@ -206,25 +206,55 @@ def triangulate_temporal(centers_world: np.ndarray, directions_world: np.ndarray
         temporal: the temporal model's parameters (default: the ``robust-smoother`` preset).
 
     Returns:
-        ``TriangulationResult`` with ``method="temporal"``: the smoothed points; per point the inlier
-        cameras, their count and the largest distance from the point to them (the strategic choice's where
-        it was kept); ``filled`` True where a short gap was bridged (no rays; ray count 0); NaN across
-        longer gaps.
+        See ``apply_temporal_model``.
 
     Raises:
         ValueError, InvalidCalibration: as ``triangulate_strategic``.
         InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
     """
     temporal = TemporalConfig() if temporal is None else temporal
+    _lambdas(temporal, frame_rate)
+    strategic = triangulate_strategic(centers_world, directions_world, weights, config, progress)
+    return apply_temporal_model(centers_world, directions_world, weights, strategic, frame_rate=frame_rate,
+                                temporal=temporal)
+
+
+def _lambdas(temporal: TemporalConfig, frame_rate: float) -> tuple[float, float]:
     if not (math.isfinite(frame_rate) and frame_rate > 0):
         raise InvalidConfig(f"temporal model: the frame rate must be > 0, got {frame_rate}", field="frame_rate",
                             value=frame_rate)
-    gate_lambda = smoothing_lambda(temporal.gate_cutoff_hz, frame_rate)
-    output_lambda = smoothing_lambda(temporal.cutoff_hz, frame_rate)
+    return smoothing_lambda(temporal.gate_cutoff_hz, frame_rate), smoothing_lambda(temporal.cutoff_hz, frame_rate)
+
+
+def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray, weights: np.ndarray,
+                         strategic: TriangulationResult, *, frame_rate: float,
+                         temporal: TemporalConfig | None = None) -> TriangulationResult:
+    """Steps 2–6 of the module docstring on a strategic result of the same rays.
+
+    Args:
+        centers_world, directions_world, weights: the trial's rays, as for ``triangulate_strategic``.
+        strategic: ``triangulate_strategic``'s result for those rays (F, K).
+        frame_rate: frames per second (the cut-offs are in Hz).
+        temporal: parameters (default: the ``robust-smoother`` preset).
+
+    Returns:
+        ``TriangulationResult`` with ``method="temporal"``: the smoothed points; per point the inlier
+        cameras, their count and the largest distance from the point to them (the strategic choice's where
+        it was kept); ``filled`` True where a short gap was bridged (no rays; ray count 0); NaN across
+        longer gaps.
+
+    Raises:
+        ValueError: rays that ``check_rays`` rejects, or a strategic result of another shape.
+        InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
+    """
+    temporal = TemporalConfig() if temporal is None else temporal
+    gate_lambda, output_lambda = _lambdas(temporal, frame_rate)
     max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
-    strategic = triangulate_strategic(centers_world, directions_world, weights, config, progress)
-    centers, directions, weights = check_rays(centers_world, directions_world, weights, 32)
+    centers, directions, weights = check_rays(centers_world, directions_world, weights, MAX_STRATEGIC_CAMERAS)
     n_frames, n_markers = weights.shape[1:]
+    if strategic.points_world.shape != (n_frames, n_markers, 3):
+        raise ValueError(f"the strategic result is {strategic.points_world.shape[:2]} (F, K), the rays "
+                         f"{(n_frames, n_markers)}")
     predicted = smooth_tracks(strategic.points_world, gate_lambda, temporal, max_gap_frames)
     measured = strategic.points_world.copy()
     camera_mask = strategic.camera_mask.copy()
