@@ -142,7 +142,7 @@ def process(
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
-    method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
+    method: Annotated[str, typer.Option("--method", help="strategic, weighted or temporal")] = "strategic",
 ) -> None:
     """One shot: detect → triangulate → joint centres → report, on a folder of per-camera videos."""
     from anatomocap.detect import detect_files, parse_detector
