@@ -181,3 +181,8 @@ def test_the_model_applies_to_an_existing_strategic_result(rays):
         apply_temporal_model(*rays, TriangulationResult.empty(3, 2, "strategic"), frame_rate=50.0)
     with pytest.raises(InvalidConfig, match="frame rate"):
         apply_temporal_model(*rays, strategic, frame_rate=0.0)
+
+
+def test_the_temporal_method_needs_the_frame_rate():
+    with pytest.raises(InvalidConfig, match="frame rate"):
+        triangulation_function("temporal")

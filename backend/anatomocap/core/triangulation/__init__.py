@@ -78,19 +78,22 @@ def detection_rays(rig: Rig, detections: Detections) -> tuple[np.ndarray, np.nda
     return rig.centers_world, directions, weights
 
 
-def triangulation_function(method: str, *, frame_rate: float = 50.0, temporal: TemporalConfig | None = None):
+def triangulation_function(method: str, *, frame_rate: float | None = None,
+                           temporal: TemporalConfig | None = None):
     """The trial-level triangulation of ``method``: ``run(centers, directions, weights, config, progress)``.
 
     ``triangulate_strategic``, ``triangulate_all_cameras``, or ``triangulate_temporal`` bound to the trial's
-    ``frame_rate`` and ``temporal`` parameters (default: the ``robust-smoother`` preset).
+    ``frame_rate`` (required for it) and ``temporal`` parameters (default: the ``robust-smoother`` preset).
 
     Raises:
-        InvalidConfig: an unknown method.
+        InvalidConfig: an unknown method, or ``"temporal"`` without a frame rate.
     """
     if method not in METHODS:
         raise InvalidConfig(f"unknown triangulation method {method!r}; use one of {list(METHODS)}",
                             field="method", value=method, allowed=list(METHODS))
     if method == "temporal":
+        if frame_rate is None:
+            raise InvalidConfig("the temporal method needs the trial's frame rate", field="frame_rate")
         return functools.partial(triangulate_temporal, frame_rate=frame_rate, temporal=temporal)
     return triangulate_strategic if method == "strategic" else triangulate_all_cameras
 
