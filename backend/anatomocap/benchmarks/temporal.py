@@ -17,6 +17,7 @@ triangulation on a long trial. Everything here is SIMULATED data.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -175,7 +176,7 @@ def temporal_cost(n_frames: int = 12_000, repeats: int = 3) -> dict:
         start = time.perf_counter()
         apply_temporal_model(centers, directions, weights, strategic, frame_rate=50.0)
         best["temporal_model"] = min(best["temporal_model"], time.perf_counter() - start)
-    return {"frames": n_frames, **{f"{m}_s": s for m, s in best.items()}}
+    return {"frames": n_frames, "cores": len(os.sched_getaffinity(0)), **{f"{m}_s": s for m, s in best.items()}}
 
 
 def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = ("default", "harsh"),
@@ -221,8 +222,8 @@ def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = 
     if cost is not None:
         total = cost["strategic_s"] + cost["temporal_model_s"]
         cost_text = (f"Cost on one trial of {cost['frames']:,} frames × 40 markers × 8 cameras (the speed "
-                     f"benchmark's tiled procedural walk, default corruption, one pinned core if run as "
-                     f"recorded, best of 3): strategic triangulation {cost['strategic_s']:.2f} s "
+                     f"benchmark's tiled procedural walk, default corruption, {cost['cores']} core(s) allowed, "
+                     f"best of 3, both in the same run): strategic triangulation {cost['strategic_s']:.2f} s "
                      f"({cost['frames'] / cost['strategic_s']:,.0f} frames/s); the temporal model on its result "
                      f"{cost['temporal_model_s']:.2f} s ({cost['temporal_model_s'] / cost['frames'] * 1e6:.0f} µs "
                      f"per frame, {cost['temporal_model_s'] / cost['strategic_s']:.0%} of strategic); "
