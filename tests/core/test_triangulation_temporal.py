@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from anatomocap.core.detections import Detections
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.evaluation import error_stats, marker_errors
+from anatomocap.core.markerset import WILD27
 from anatomocap.core.reconstruction import filled_runs, reconstruct
 from anatomocap.core.triangulation import (
     TEMPORAL_PRESETS,
@@ -186,3 +188,13 @@ def test_the_model_applies_to_an_existing_strategic_result(rays):
 def test_the_temporal_method_needs_the_frame_rate():
     with pytest.raises(InvalidConfig, match="frame rate"):
         triangulation_function("temporal")
+
+
+def test_wild_keypoints_are_smoothed_alike(scene):
+    """Nothing depends on the keypoint names: MediaPipe's wild keypoints go through the same model."""
+    anatomical = scene.detections.select_keypoints(scene.detections.keypoint_names[:len(WILD27)])
+    wild = Detections(anatomical.keypoints, anatomical.camera_names, WILD27, anatomical.frame_rate)
+    a = reconstruct(scene.rig, anatomical, "temporal")
+    b = reconstruct(scene.rig, wild, "temporal")
+    assert b.markers.names == WILD27
+    assert np.array_equal(a.markers.points, b.markers.points, equal_nan=True)
