@@ -198,3 +198,21 @@ def test_wild_keypoints_are_smoothed_alike(scene):
     b = reconstruct(scene.rig, wild, "temporal")
     assert b.markers.names == WILD27
     assert np.array_equal(a.markers.points, b.markers.points, equal_nan=True)
+
+
+def test_the_banded_solver_agrees_with_lapack():
+    from scipy.linalg import solveh_banded
+
+    from anatomocap.core.triangulation._temporal_kernels import solve_banded_spd
+    from anatomocap.core.triangulation.temporal import _penalty_band
+
+    rng = np.random.default_rng(1)
+    for n in (4, 5, 7, 300):
+        band = _penalty_band(n, 2.5)
+        band[3] += rng.uniform(0.1, 1.0, n)
+        rhs = rng.normal(size=(n, 3))
+        out = np.empty_like(rhs)
+        assert solve_banded_spd(band, rhs, np.empty((n + 3, 4)), out)
+        np.testing.assert_allclose(out, solveh_banded(band, rhs), rtol=1e-9, atol=1e-12)
+    singular = _penalty_band(10, 1.0)
+    assert not solve_banded_spd(singular, np.ones((10, 3)), np.empty((13, 4)), np.empty((10, 3)))

@@ -135,42 +135,62 @@ def max_ray_distance(centers, directions, points, camera_mask, out):
 
 @njit(cache=True, error_model="numpy")
 def solve_banded_spd(band, rhs, lower, out):
-    """Solve ``A x = rhs`` for a symmetric positive definite banded A by Cholesky (A = L Lᵀ).
+    """Solve ``A x = rhs`` for a symmetric positive definite A of half-bandwidth 3 by Cholesky (A = L Lᵀ).
 
     Args:
-        band: (p + 1, n) A in LAPACK's upper form: ``band[p + i - j, j] = A[i, j]`` for i ≤ j ≤ i + p.
+        band: (4, n) A in LAPACK's upper form: ``band[3 + i - j, j] = A[i, j]`` for i ≤ j ≤ i + 3
+            (``scipy.linalg.solveh_banded``'s layout).
         rhs: (n, m) right-hand sides.
-        lower: (n, p + 1) work array: ``lower[i, q] = L[i, i - q]``.
+        lower: (n + 3, 4) work array: row i + 3 holds ``L[i, i - q]`` in column q (three rows of padding).
         out: (n, m) the solutions.
 
     Returns:
         False (``out`` not meaningful) when A is not positive definite.
     """
-    p = band.shape[0] - 1
     n = band.shape[1]
-    for j in range(n):
-        for i in range(j, min(n, j + p + 1)):
-            value = band[p - (i - j), i]
-            for q in range(max(0, i - p), j):
-                value -= lower[i, i - q] * lower[j, j - q]
-            if i == j:
-                if not (value > 0.0):
-                    return False
-                lower[j, 0] = math.sqrt(value)
-            else:
-                lower[i, i - j] = value / lower[j, 0]
+    for q in range(4):
+        for i in range(3):
+            lower[i, q] = 1.0 if q == 0 else 0.0
+    for i in range(n):
+        r = i + 3
+        a3 = band[0, i] if i >= 3 else 0.0
+        a2 = band[1, i] if i >= 2 else 0.0
+        a1 = band[2, i] if i >= 1 else 0.0
+        l3 = a3 / lower[r - 3, 0]
+        l2 = (a2 - l3 * lower[r - 2, 1]) / lower[r - 2, 0]
+        l1 = (a1 - l3 * lower[r - 1, 2] - l2 * lower[r - 1, 1]) / lower[r - 1, 0]
+        pivot = band[3, i] - l3 * l3 - l2 * l2 - l1 * l1
+        if not (pivot > 0.0):
+            return False
+        lower[r, 0] = math.sqrt(pivot)
+        lower[r, 1] = l1
+        lower[r, 2] = l2
+        lower[r, 3] = l3
     m = rhs.shape[1]
     for col in range(m):
+        z1 = z2 = z3 = 0.0
         for i in range(n):
-            value = rhs[i, col]
-            for q in range(max(0, i - p), i):
-                value -= lower[i, i - q] * out[q, col]
-            out[i, col] = value / lower[i, 0]
+            r = i + 3
+            z = (rhs[i, col] - lower[r, 1] * z1 - lower[r, 2] * z2 - lower[r, 3] * z3) / lower[r, 0]
+            out[i, col] = z
+            z3 = z2
+            z2 = z1
+            z1 = z
+        x1 = x2 = x3 = 0.0
         for i in range(n - 1, -1, -1):
+            r = i + 3
             value = out[i, col]
-            for q in range(i + 1, min(n, i + p + 1)):
-                value -= lower[q, q - i] * out[q, col]
-            out[i, col] = value / lower[i, 0]
+            if i + 1 < n:
+                value -= lower[r + 1, 1] * x1
+            if i + 2 < n:
+                value -= lower[r + 2, 2] * x2
+            if i + 3 < n:
+                value -= lower[r + 3, 3] * x3
+            x = value / lower[r, 0]
+            out[i, col] = x
+            x3 = x2
+            x2 = x1
+            x1 = x
     return True
 
 
@@ -180,7 +200,7 @@ def robust_smooth_kernel(y, known, penalty, huber_m, iterations, out):
 
     Args:
         y: (n, 3) samples (any value where not known); known: (n,) bool.
-        penalty: (p + 1, n) λ DᵀD in upper banded form.
+        penalty: (4, n) λ DᵀD in upper banded form (third differences: half-bandwidth 3).
         out: (n, 3) the smoothed samples.
 
     Returns:
@@ -189,7 +209,7 @@ def robust_smooth_kernel(y, known, penalty, huber_m, iterations, out):
     n = y.shape[0]
     p = penalty.shape[0] - 1
     band = np.empty_like(penalty)
-    lower = np.empty((n, p + 1))
+    lower = np.empty((n + 3, 4))
     rhs = np.empty((n, 3))
     weights = np.empty(n)
     for i in range(n):
