@@ -143,7 +143,7 @@ def process(
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
-    method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
+    method: Annotated[str, typer.Option("--method", help="strategic, weighted or temporal")] = "strategic",
     augment: Annotated[str, typer.Option("--augment", help="auto: anatomical markers from wild keypoints with "
                                          "OpenCap's augmenter when --height-m and --mass-kg are given; yes: "
                                          "require it; no: never")] = "auto",
