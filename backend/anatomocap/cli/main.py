@@ -10,6 +10,7 @@ import typer
 from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
+from anatomocap.cli.augment import augment as augment_command
 from anatomocap.cli.bench import bench_app
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
 from anatomocap.cli.dataset import build_dataset as build_dataset_command
@@ -18,6 +19,7 @@ from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app
 from anatomocap.core.errors import InvalidConfig
 
@@ -37,10 +39,12 @@ app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (
 
 
 app.command("detect")(fails_cleanly(detect_command))
+app.command("augment")(fails_cleanly(augment_command))
 app.command("process")(fails_cleanly(process_command))
 dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")
 app.command("train")(fails_cleanly(train_command))
+app.command("kinematics")(fails_cleanly(kinematics_command))
 
 
 class _Progress:
@@ -74,7 +78,8 @@ def _config(preset: str, acceptance_limit_mm: float | None, two_ray_multiplier: 
     return StrategicConfig.from_dict(values)
 
 
-Method = Annotated[str, typer.Option("--method", help="strategic (paper §III-D) or weighted (all cameras, eq. 2)")]
+Method = Annotated[str, typer.Option("--method", help="strategic (paper §III-D), weighted (all cameras, eq. 2) "
+                                     "or temporal (strategic + robust smoother, docs/temporal-model.md)")]
 Preset = Annotated[str, typer.Option("--preset", help="parameter preset")]
 Limit = Annotated[float | None, typer.Option("--acceptance-limit-mm", help="override the acceptance limit")]
 Multiplier = Annotated[float | None, typer.Option("--two-ray-multiplier", help="override the 1.5 multiplier")]

@@ -112,3 +112,39 @@ class DetectionFailed(AnatomocapError):
 
     type = "detection-failed"
     title = "Detection failed for some cameras"
+
+
+class MissingMarkers(InvalidTrajectories):
+    """Markers the kinematic marker set needs are absent from the trajectories (``missing`` names them)."""
+
+    type = "missing-markers"
+    title = "Markers missing for kinematics"
+
+
+class InvalidSubject(AnatomocapError):
+    """Subject measurements a stage needs that are missing or implausible (the augmenter's and kinematics'
+    height and mass)."""
+
+    type = "invalid-subject"
+    title = "Missing or invalid subject measurements"
+
+
+class InvalidAugmenterModel(AnatomocapError):
+    """Augmenter model files that are missing, fail their SHA-256 pin, or do not fit the model's layout."""
+
+    type = "invalid-augmenter-model"
+    title = "Invalid augmenter model"
+
+
+class NoStaticPose(AnatomocapError):
+    """No static pose to scale the model from: no static trial, and no standing window in the trial."""
+
+    type = "no-static-pose"
+    title = "No static pose"
+
+
+class KinematicsFailed(AnatomocapError):
+    """OpenSim's scaling or inverse kinematics failed or did not write its outputs (``step`` names which)."""
+
+    type = "kinematics-failed"
+    title = "Kinematics failed"

@@ -4,7 +4,8 @@ Stages, in order (DESIGN.md "One trial through the pipeline"): ``detect`` (uploa
 checked against the calibration; otherwise the trial's videos are detected with the job's detector, the
 bundled MediaPipe Pose or a lab's registered Keypoint R-CNN model, cameras already finished by an earlier
 attempt being kept), ``triangulate`` (strategic or weighted, ALGORITHMS.md §3), ``joint_centres``
-(§4), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
+(§4), ``kinematics`` (OpenSim scaling and IK with a gait report, ``services.kinematics``; only when asked
+for), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
 ``export`` (markers and joint centres as JSON, TRC, C3D and CSV).
 
 A stage's outputs are keyed by (trial, stage, config hash, inputs hash): the hash of the part of the job's
@@ -36,39 +37,47 @@ from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from anatomocap.augmentation_files import augmented_joint_centres
 from anatomocap.core.camera import Rig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
+from anatomocap.core.kinematics import PRESETS as KINEMATICS_PRESETS
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.core.triangulation import METHODS, PRESETS, StrategicConfig
+from anatomocap.core.triangulation import METHODS, PRESETS, TEMPORAL_PRESETS, StrategicConfig, TemporalConfig
 from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, Job, Trial, Video
 from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
+from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth
+from anatomocap.services import augmentation
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.storage import Storage
 
-STAGES = ("detect", "triangulate", "joint_centres", "report", "export")
+STAGES = ("detect", "triangulate", "augment", "joint_centres", "kinematics", "report", "export")
+#: The stages of a request that names none: kinematics needs the subject's height and mass, so it is asked for.
+DEFAULT_STAGES = tuple(s for s in STAGES if s != "kinematics")
 #: The stages each stage needs the outputs of (added to a job that asks for a stage without them).
 REQUIRES: dict[str, tuple[str, ...]] = {
     "detect": (),
     "triangulate": ("detect",),
+    "augment": ("triangulate",),
     "joint_centres": ("triangulate",),
+    "kinematics": ("augment",),
     "report": ("triangulate",),
     "export": ("triangulate",),
 }
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
-STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
-                 "calibrate": 1.0, "train": 1.0}
+STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "kinematics": 3.0,
+                 "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
@@ -125,8 +134,10 @@ class ProcessOptions:
 
     Attributes:
         stages: stages to run (the stages they need are added).
-        method: ``strategic`` (paper §III-D) or ``weighted`` (all cameras, eq. 2).
+        method: ``strategic`` (paper §III-D), ``weighted`` (all cameras, eq. 2) or ``temporal`` (strategic,
+            then the temporal model of docs/temporal-model.md).
         preset: the triangulation preset (``paper``); ``triangulation`` overrides its fields.
+        temporal: ``temporal`` only: overrides of the ``robust-smoother`` preset's fields.
         joint_centre_preset: ``c-motion`` (the paper's) or ``bell-1990-abstract``; ``joint_centres``
             overrides its coefficients.
         time_offset_s: added to each video frame's time to find the ground truth (trigger delay plus half
@@ -135,12 +146,15 @@ class ProcessOptions:
         detector: for detection from video: ``mediapipe`` (bundled) or ``model:<id>`` (a registered detector
             model of the trial's lab, pinned by its checksum when the job is created).
         detect_queue: the queue detection from video is sent to (the deployment's ``detect_queue`` setting).
+        augment: ``auto`` (augment wild keypoints when the subject has height and mass), ``yes``, ``no``
+            (``services/augmentation.py``).
     """
 
-    stages: tuple[str, ...] = STAGES
+    stages: tuple[str, ...] = DEFAULT_STAGES
     method: str = "strategic"
     preset: str = "paper"
     triangulation: Mapping[str, Any] = field(default_factory=dict)
+    temporal: Mapping[str, Any] = field(default_factory=dict)
     joint_centre_preset: str = "c-motion"
     joint_centres: Mapping[str, Any] = field(default_factory=dict)
     time_offset_s: float = 0.0
@@ -148,6 +162,7 @@ class ProcessOptions:
     y_up: bool = False
     detector: str = MEDIAPIPE
     detect_queue: str = "gpu"
+    augment: str = "auto"
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:
@@ -161,6 +176,9 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
     if options.preset not in PRESETS:
         raise InvalidConfig(f"unknown preset {options.preset!r}; known: {sorted(PRESETS)}", field="preset")
     triangulation = StrategicConfig.from_dict({**PRESETS[options.preset].to_dict(), **options.triangulation})
+    if options.temporal and options.method != "temporal":
+        raise InvalidConfig("temporal model parameters apply to the temporal method only", field="temporal")
+    temporal = TemporalConfig.from_dict({**TEMPORAL_PRESETS["robust-smoother"].to_dict(), **options.temporal})
     if options.joint_centre_preset not in JOINT_CENTRE_PRESETS:
         raise InvalidConfig(f"unknown joint-centre preset {options.joint_centre_preset!r}; known: "
                             f"{sorted(JOINT_CENTRE_PRESETS)}", field="joint_centre_preset")
@@ -188,10 +206,13 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "method": options.method,
         "preset": options.preset,
         "triangulation": triangulation.to_dict(),
+        **({"temporal": temporal.to_dict()} if options.method == "temporal" else {}),
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
         "detect": {"detector": options.detector, "queue": options.detect_queue},
+        "augment": augmentation.check_mode(options.augment),
+        "kinematics": {"marker_set": "auto", **KINEMATICS_PRESETS["default"].to_dict()},
     }
 
 
@@ -271,16 +292,28 @@ def _input(db: Session, artifact_id: int | None, checksum: str | None, what: str
 
 def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
     if stage == "triangulate":
-        return {"method": config["method"], "triangulation": config["triangulation"]}
+        return {key: config[key] for key in ("method", "triangulation", "temporal") if key in config}
     if stage == "joint_centres":
         return {"joint_centres": config["joint_centres"]}
     if stage == "report":
-        return {key: config[key] for key in ("method", "triangulation", "joint_centres", "report")}
+        return {**{key: config[key] for key in ("method", "triangulation", "temporal", "joint_centres", "report")
+                   if key in config}, "detector": detector_label(config)}
+    if stage == "augment":
+        return {"augment": config.get("augment", "auto")}
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
         return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
+    if stage == "kinematics":
+        return {"kinematics": config.get("kinematics", {})}
     return {}
+
+
+def detector_label(config: dict[str, Any]) -> str:
+    """``uploaded`` for a job of uploaded detections, else its detector (``mediapipe``, ``model:ID``)."""
+    if config["inputs"][DETECTIONS] is not None:
+        return "uploaded"
+    return config.get("detect", {}).get("detector", MEDIAPIPE)
 
 
 def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
@@ -316,14 +349,24 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
             raise Conflict(f"the calibration of trial {job.trial_id} changed after job {job.id} was created",
                            problem_type="inputs-changed", input="calibration")
         rig = core_rig(calibration)
-    if stage in ("joint_centres", "report", "export"):
+    if stage in ("augment", "joint_centres", "report", "export"):
         files[MARKERS] = earlier(MARKERS)
+    if stage == "report" and augmentation.AUGMENTATION in outputs:
+        files[augmentation.AUGMENTATION] = earlier(augmentation.AUGMENTATION)
     if stage == "report" and pinned[GROUND_TRUTH] is not None:
         truth = pinned[GROUND_TRUTH]
         files[GROUND_TRUTH] = _input(db, truth["artifact_id"], truth["checksum"], "ground truth", job)
     if stage == "export" and JOINT_CENTRES in outputs:
         files[JOINT_CENTRES] = earlier(JOINT_CENTRES)
     stage_config = _stage_config(config, stage)
+    if stage == "augment":
+        stage_config["subject"] = augmentation.subject_measurements(db, job.trial_id)
+    if stage == "kinematics":
+        from anatomocap.services.kinematics import kinematics_inputs
+
+        files[MARKERS] = earlier(MARKERS)
+        extra_files, stage_config["subject"] = kinematics_inputs(db, job)
+        files.update(extra_files)
     config_hash = canonical_hash(stage_config)
     inputs_hash = canonical_hash({
         "calibration": pinned["calibration"]["checksum"] if rig is not None else None,
@@ -450,15 +493,19 @@ def _read_markers(storage: Storage, file: InputFile):
     """Markers stored by a stage as CSV, with their recorded metadata and frame rate."""
     csv = read_markers_csv(storage.local_path(file.key), frame_rate=file.meta["frame_rate"])
     t = csv.trajectories
-    metadata = {key: file.meta[key] for key in ("simulated", "method", "source") if key in file.meta}
+    metadata = {key: file.meta[key] for key in ("simulated", "method", "source", "marker_sources")
+                if key in file.meta}
+    if FILLED_KEY in t.metadata:
+        metadata[FILLED_KEY] = t.metadata[FILLED_KEY]
     return Trajectories(t.points, t.names, t.frame_rate, t.time_s, metadata), csv
 
 
 def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     config = StrategicConfig.from_dict(plan.config["triangulation"])
+    temporal = TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None
     reconstruction = reconstruct(plan.rig, detections, plan.config["method"], config,
-                                 lambda done, total: progress(done / max(total, 1)))
+                                 lambda done, total: progress(done / max(total, 1)), temporal)
     markers, result = reconstruction.markers, reconstruction.result
     path = folder / "markers.csv"
     write_markers(markers, path, ray_count=result.ray_count, max_ray_distance_m=result.max_ray_distance_m)
@@ -472,7 +519,11 @@ def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: 
 def _joint_centres(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     markers, _ = _read_markers(storage, plan.files[MARKERS])
     parameters = {k: v for k, v in plan.config["joint_centres"].items() if k != "preset"}
-    centres = joint_centres_from(markers, JointCentreConfig(**parameters))
+    config = JointCentreConfig(**parameters)
+    if "marker_sources" in markers.metadata:
+        centres, _ = augmented_joint_centres(markers, config)
+    else:
+        centres = joint_centres_from(markers, config)
     path = folder / "joint_centres.csv"
     write_markers(centres, path)
     progress(1.0)
@@ -499,10 +550,14 @@ def _report(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                           joint_centre_config=(JointCentreConfig(**centre_parameters)
                                                if ground_truth is not None else None),
                           ray_count=csv.ray_count, max_ray_distance_m=csv.max_ray_distance_m)
+    summary = (augmentation.read_summary(storage.local_path(plan.files[augmentation.AUGMENTATION].key))
+               if augmentation.AUGMENTATION in plan.files else None)
+    report = replace(report, marker_set=augmentation.marker_set(estimate, plan.config["detector"], summary))
     path = folder / "report.json"
     write_report_json(report, path)
     progress(0.5)
-    meta = {"simulated": report.simulated, "ground_truth": ground_truth is not None}
+    meta = {"simulated": report.simulated, "ground_truth": ground_truth is not None,
+            "marker_set": report.marker_set}
     outputs = [OutputFile(REPORT, path, MEDIA_TYPES["json"], meta)]
     plots = write_report_plots(report, folder / "plots")
     outputs += [OutputFile(kind, plot, MEDIA_TYPES["png"], {"plot": True}) for kind, plot in plots.items()]
@@ -536,8 +591,23 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
     return outputs
 
 
-_COMPUTE = {"detect": _detect, "triangulate": _triangulate, "joint_centres": _joint_centres,
-            "report": _report, "export": _export}
+def _augment(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    markers, csv = _read_markers(storage, plan.files[MARKERS])
+    files = augmentation.augment_stage(markers, csv.ray_count, csv.max_ray_distance_m, plan.files[MARKERS].meta,
+                                       plan.config, folder)
+    progress(1.0)
+    return [OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
+            for kind, path, meta in files]
+
+
+def _kinematics(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    from anatomocap.services.kinematics import compute_kinematics
+
+    return compute_kinematics(plan, storage, progress, folder)
+
+
+_COMPUTE = {"detect": _detect, "triangulate": _triangulate, "augment": _augment, "joint_centres": _joint_centres,
+            "kinematics": _kinematics, "report": _report, "export": _export}
 
 
 def compute_stage(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
