@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 
@@ -21,6 +20,8 @@ def augment(
 ) -> None:
     """Anatomical markers (ASIS, PSIS, epicondyles, malleoli, C7, …) from wild keypoints with OpenCap's LSTM
     augmenter v0.3; every output says which markers were detected and which augmented, by which model."""
+    import numpy as np
+
     from anatomocap.augmentation_files import augment_files
 
     result = augment_files(keypoints, output, height_m=height_m, mass_kg=mass_kg,
