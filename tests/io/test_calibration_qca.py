@@ -13,7 +13,8 @@ TOML_NAMES = {f"cam0{i}": f"cam_0{i}" for i in range(1, 5)}
 
 
 def test_same_cameras_as_pose2sim_toml(shared_data):
-    from_qca = read_calibration_qca(shared_data / CALIBRATION / "Calib.qca.txt", camera_names=TOML_NAMES)
+    from_qca = read_calibration_qca(shared_data / CALIBRATION / "Calib.qca.txt", camera_names=TOML_NAMES,
+                                    distortion_reading="pose2sim")
     from_toml = read_calibration_toml(shared_data / CALIBRATION / "Calib_qualisys.toml")
     assert from_qca.names == from_toml.names == ("cam_01", "cam_02", "cam_03", "cam_04")
     for a, b in zip(from_qca, from_toml, strict=True):
@@ -24,10 +25,10 @@ def test_same_cameras_as_pose2sim_toml(shared_data):
         np.testing.assert_allclose(a.translation, b.translation, atol=1e-9)
 
 
-def test_serials_are_the_default_names_and_distortion_scaling_is_a_choice(shared_data):
+def test_serials_are_the_default_names_and_distortion_is_read_as_written(shared_data):
     path = shared_data / CALIBRATION / "Calib.qca.txt"
-    pose2sim = read_calibration_qca(path)
-    as_written = read_calibration_qca(path, divide_distortion_by_64=False)
+    pose2sim = read_calibration_qca(path, distortion_reading="pose2sim")
+    as_written = read_calibration_qca(path)
     assert pose2sim.names == ("cam01", "cam02", "cam03", "cam04")
     # cam01: radialDistortion1, 2 = -0.046183, 0.139983; tangentalDistortion1, 2 = 0.000608, 0.00069.
     np.testing.assert_allclose(as_written["cam01"].distortion, [-0.046183, 0.139983, 0.000608, 0.00069])
@@ -48,9 +49,9 @@ def test_pose_convention_by_hand(shared_data):
         ahead = centre - 2.0 * rows[2]
         np.testing.assert_allclose(camera.project(ahead[None])[0], camera.matrix[:2, 2], atol=1e-9)
         above, right = camera.project(np.stack([ahead + 0.1 * rows[1], ahead + 0.1 * rows[0]]))
-        # Off the image axes only by the tangential distortion (< 1e-3 px here).
-        assert above[1] < camera.matrix[1, 2] - 50 and abs(above[0] - camera.matrix[0, 2]) < 1e-3
-        assert right[0] > camera.matrix[0, 2] + 50 and abs(right[1] - camera.matrix[1, 2]) < 1e-3
+        # Off the image axes only by the tangential distortion (< 0.01 px here).
+        assert above[1] < camera.matrix[1, 2] - 50 and abs(above[0] - camera.matrix[0, 2]) < 0.01
+        assert right[0] > camera.matrix[0, 2] + 50 and abs(right[1] - camera.matrix[1, 2]) < 0.01
 
 
 def _camera(serial, model="none", left=0, top=0, right=1087, bottom=1919, viewrotation="0", skew="0.0",
@@ -78,7 +79,7 @@ def test_crop_offset_models_and_k3():
     a = rig["a"]
     assert a.size_px == (800, 600)
     np.testing.assert_allclose(a.matrix, [[1500.0, 0.0, 544.0 - 100], [0.0, 1501.0, 960.0 - 40], [0, 0, 1]])
-    np.testing.assert_allclose(a.distortion, np.array([-0.064, 0.128, 0.0064, -0.0032, 0.0128]) / 64)
+    np.testing.assert_allclose(a.distortion, [-0.064, 0.128, 0.0064, -0.0032, 0.0128])
     assert rig["b"].distortion.size == 4
     everything = parse_calibration_qca(_document(_camera("a"), _camera("marker", model="Oqus 7+")),
                                        video_only=False)
@@ -110,3 +111,8 @@ def test_unusable_files(tmp_path):
         parse_calibration_qca(_document(_camera("a"), _camera("m", model="Miqus M3")))
     with pytest.raises(InvalidCalibration, match="cannot read calibration file"):
         read_calibration_qca(tmp_path / "absent.qca.txt")
+
+
+def test_an_unknown_distortion_reading_is_refused():
+    with pytest.raises(InvalidCalibration, match="unknown distortion reading 'x64'"):
+        parse_calibration_qca(_document(_camera("a"), _camera("b")), distortion_reading="x64")

@@ -13,11 +13,14 @@ rounding (tests/io/test_calibration_qca.py).
   so cx = centerPointU / 64 - left, cy = centerPointV / 64 - top (Pose2Sim's rule; the demo has left = top
   = 0, so the offset itself is not checked by data). Image size: (right - left + 1, bottom - top + 1).
 - Distortion. (k1, k2, p1, p2) = (radialDistortion1, radialDistortion2, tangentalDistortion1,
-  tangentalDistortion2) / 64, plus k3 = radialDistortion3 / 64 where it is non-zero. **The division by 64
-  follows Pose2Sim and is questionable**: distortion coefficients are dimensionless in OpenCV's model (they
-  multiply powers of normalised coordinates), so no pixel unit should scale them. It is kept as the default
-  so that this reader and Pose2Sim's TOML agree; ``divide_distortion_by_64=False`` takes the file's values
-  as they are. Which one matches Qualisys' own model has not been verified against images.
+  tangentalDistortion2), plus k3 = radialDistortion3 where it is non-zero, **as written** (the default,
+  ``distortion_reading="as-written"``). Pose2Sim divides them by 64 like the focal length; distortion
+  coefficients are dimensionless in OpenCV's model (they multiply powers of normalised coordinates), and the
+  checkerboard evidence settles it: OpenCV's k1, k2 from the demo's own board images (``calibrate board``,
+  docs/benchmarks.md) are −0.051/0.149, −0.047/0.134, −0.041/0.083, −0.048/0.130 against the file's raw
+  −0.046/0.140, −0.048/0.137, −0.047/0.138, −0.048/0.135 — and 64× smaller values would be ≈ 0. The
+  Pose2Sim-compatible reading stays as ``distortion_reading="pose2sim"`` (it reproduces Pose2Sim's TOML, and
+  so the shared demo's ``Calib_qualisys.toml``, whose distortion is therefore 64× too small).
 - Pose. ``x, y, z`` is the camera centre in the world, in mm. The matrix M = [[r11, r12, r13], [r21, r22,
   r23], [r31, r32, r33]] maps world to *Qualisys* camera axes, whose y and z point opposite to OpenCV's
   (Qualisys: x right, y up, z out of the lens toward the viewer; OpenCV: x right, y down, z into the
@@ -47,6 +50,10 @@ from anatomocap.core.errors import AnatomocapError, InvalidCalibration
 #: Qualisys stores focal length and principal point in 1/64 pixel.
 SUBPIXELS_PER_PIXEL = 64.0
 
+#: Readings of the file's distortion coefficients: name → divisor. ``as-written`` (the default, what the
+#: checkerboard evidence supports) or ``pose2sim`` (÷ 64, as Pose2Sim converts them).
+DISTORTION_READINGS = {"as-written": 1.0, "pose2sim": SUBPIXELS_PER_PIXEL}
+
 #: OpenCV camera axes from Qualisys camera axes: y and z flip (a rotation by π about x).
 OPENCV_FROM_QUALISYS_CAMERA = np.diag([1.0, -1.0, -1.0])
 
@@ -74,7 +81,7 @@ def _is_video_camera(model: str) -> bool:
     return "video" in model or model == "none"
 
 
-def _camera(element: ET.Element, name: str, divide_distortion: bool, source: str) -> Camera:
+def _camera(element: ET.Element, name: str, distortion_divisor: float, source: str) -> Camera:
     serial = element.attrib.get("serial", "")
     view_rotation = element.attrib.get("viewrotation", "0").strip()
     if view_rotation not in ("0", "0.0", ""):
@@ -100,9 +107,7 @@ def _camera(element: ET.Element, name: str, divide_distortion: bool, source: str
         raise _fail(source, f"camera {serial!r}: the transform r11..r33 is not a rotation matrix",
                     camera=serial, field="transform")
     rotation = OPENCV_FROM_QUALISYS_CAMERA @ qualisys_from_world
-    distortion = np.array([k1, k2, p1, p2] + ([k3] if k3 != 0 else []))
-    if divide_distortion:
-        distortion = distortion / SUBPIXELS_PER_PIXEL
+    distortion = np.array([k1, k2, p1, p2] + ([k3] if k3 != 0 else [])) / distortion_divisor
     matrix = np.array([[focal_u / SUBPIXELS_PER_PIXEL, 0.0, centre_u / SUBPIXELS_PER_PIXEL - left],
                        [0.0, focal_v / SUBPIXELS_PER_PIXEL, centre_v / SUBPIXELS_PER_PIXEL - top],
                        [0.0, 0.0, 1.0]])
@@ -115,7 +120,7 @@ def _camera(element: ET.Element, name: str, divide_distortion: bool, source: str
 
 
 def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
-                          camera_names: Mapping[str, str] | None = None, divide_distortion_by_64: bool = True,
+                          camera_names: Mapping[str, str] | None = None, distortion_reading: str = "as-written",
                           video_only: bool = True) -> Rig:
     """Parse a Qualisys ``.qca.txt`` calibration (see the module docstring for the conventions).
 
@@ -123,17 +128,20 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
         text: the XML document (bytes are decoded as their XML declaration says).
         source: file name used in error messages.
         camera_names: {serial: name}; serials not in it keep their serial as name.
-        divide_distortion_by_64: divide the distortion coefficients by 64 as Pose2Sim does (default, so the
-            result matches Pose2Sim's TOML), or take them as written.
+        distortion_reading: a key of ``DISTORTION_READINGS``: the coefficients ``as-written`` (default) or
+            divided by 64 as ``pose2sim`` does (then the result matches Pose2Sim's TOML).
         video_only: keep only video cameras (``model`` naming a video camera, or ``none``).
 
     Returns:
         The rig, cameras in file order; world frame of the Qualisys calibration, metres.
 
     Raises:
-        InvalidCalibration: not XML, no cameras, a camera missing an element or attribute, a non-rotation
+        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras, a camera missing an element or attribute, a non-rotation
             transform, a rotated view or skew, or fewer than two (video) cameras.
     """
+    if distortion_reading not in DISTORTION_READINGS:
+        raise _fail(source, f"unknown distortion reading {distortion_reading!r}; use one of "
+                            f"{sorted(DISTORTION_READINGS)}", field="distortion_reading")
     try:
         root = ET.fromstring(text)
     except (ET.ParseError, ValueError) as exc:
@@ -150,7 +158,8 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
         if video_only and not _is_video_camera(element.attrib.get("model", "")):
             left_out.append(serial)
             continue
-        cameras.append(_camera(element, names.get(serial, serial), divide_distortion_by_64, source))
+        cameras.append(_camera(element, names.get(serial, serial), DISTORTION_READINGS[distortion_reading],
+                               source))
     try:
         return Rig(tuple(cameras))
     except InvalidCalibration as exc:
@@ -159,7 +168,7 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
 
 
 def read_calibration_qca(path: str | os.PathLike, *, camera_names: Mapping[str, str] | None = None,
-                         divide_distortion_by_64: bool = True, video_only: bool = True) -> Rig:
+                         distortion_reading: str = "as-written", video_only: bool = True) -> Rig:
     """Read a Qualisys ``.qca.txt`` calibration. See ``parse_calibration_qca``.
 
     Raises:
@@ -171,4 +180,4 @@ def read_calibration_qca(path: str | os.PathLike, *, camera_names: Mapping[str, 
     except OSError as exc:
         raise InvalidCalibration(f"cannot read calibration file {path}: {exc}", source=str(path)) from exc
     return parse_calibration_qca(document, source=str(path), camera_names=camera_names,
-                                 divide_distortion_by_64=divide_distortion_by_64, video_only=video_only)
+                                 distortion_reading=distortion_reading, video_only=video_only)
