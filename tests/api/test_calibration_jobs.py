@@ -125,6 +125,14 @@ def test_a_wand_recording_becomes_a_draft_calibration_with_its_report(world, app
     assert png.status_code == 200 and png.headers["content-type"] == "image/png"
     assert report["camera_map_url"].endswith(f"/api/v1/calibrations/{calibration['id']}/report/camera-map.png")
     assert Image.open(io.BytesIO(png.content)).size[0] > 300
+    # Each camera's image coverage: in the report, and as a picture (not another lab's).
+    assert all(0 < c["image_coverage"]["share"] <= 1 for c in quality["cameras"])
+    assert report["coverage_url"].endswith(f"/calibrations/{calibration['id']}/report/coverage.png")
+    coverage = world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report/coverage.png")
+    assert coverage.status_code == 200 and coverage.headers["content-type"] == "image/png"
+    assert Image.open(io.BytesIO(coverage.content)).size[0] > 600
+    assert_problem(world.call("manager_b", "GET", f"/calibrations/{calibration['id']}/report/coverage.png"),
+                   404, "not-found")
 
     activated = world.call("manager_a", "POST", f"/calibrations/{calibration['id']}/activate")
     assert activated.status_code == 200 and activated.json()["status"] == "active"

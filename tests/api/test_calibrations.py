@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import tomllib
 
 import numpy as np
 import pytest
 import tomli_w
+from PIL import Image
 
 from anatomocap.io.calibration_toml import parse_calibration_toml, read_calibration_toml
 from tests.api.calibration_files import NAMES, ring_rig, ring_toml
@@ -172,6 +174,23 @@ def test_one_active_calibration_per_rig(world):
         "manager_a", "GET", "/audit-log", params={"target_type": "calibration", "target_id": ids[0]}
     ).json()
     assert [e["action"] for e in log["items"]] == ["retire", "activate", "retire", "activate", "create"]
+
+
+def test_an_imported_calibration_has_a_camera_map_from_its_extrinsics_and_no_coverage(world, shared_data):
+    path = shared_data / POSE2SIM_CALIB
+    rig = _rig(world, cameras=())
+    calibration = _upload(world, rig["id"], path.read_bytes(), filename=path.name).json()
+    report = world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report").json()
+    assert report["camera_map_url"].endswith(f"/calibrations/{calibration['id']}/report/camera-map.png")
+    assert report["coverage_url"] is None
+    png = world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report/camera-map.png")
+    assert png.status_code == 200 and png.headers["content-type"] == "image/png"
+    image = Image.open(io.BytesIO(png.content))
+    assert image.size[0] > 300 and np.asarray(image.convert("L")).std() > 5  # drawn, not blank
+    assert_problem(world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report/coverage.png"),
+                   404, "not-found")
+    assert_problem(world.call("manager_b", "GET", f"/calibrations/{calibration['id']}/report/camera-map.png"),
+                   404, "not-found")
 
 
 def test_calibration_routes_are_documented(world):

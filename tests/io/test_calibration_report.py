@@ -6,15 +6,18 @@ import json
 
 import cv2
 import numpy as np
+import pytest
 
 from anatomocap.core.calibration.frames import leading_split
 from anatomocap.core.calibration.mocap import calibrate_mocap
 from anatomocap.core.calibration.quality import board_report, wand_report
 from anatomocap.core.calibration.synthetic import SmoothPath, simulate_wand
+from anatomocap.core.errors import InvalidCalibration
 from anatomocap.core.synthetic.rig import ring_rig
 from anatomocap.io.calibration_report import (
     calibration_metadata,
     plot_camera_map,
+    plot_image_coverage,
     report_json_text,
     write_calibration_report,
 )
@@ -33,7 +36,7 @@ def wand_case():
 def test_report_files(tmp_path):
     recording, fit, calibration = wand_case()
     report = wand_report(calibration.rig, recording, fit, calibration.time_offsets_s, {"method": "test"})
-    json_path, png_path = write_calibration_report(report, tmp_path / "report")
+    json_path, png_path, coverage_path = write_calibration_report(report, tmp_path / "report")
     document = json.loads(json_path.read_text())
     assert [c["name"] for c in document["cameras"]] == list(recording.camera_names)
     assert document["held_out_3d_error"]["count"] == report.held_out.summary.count > 250
@@ -43,6 +46,19 @@ def test_report_files(tmp_path):
     image = cv2.imread(str(png_path))
     assert image is not None and image.shape[0] > 400 and image.shape[1] > 400
     assert image.std() > 10  # not a blank canvas
+    coverage = document["cameras"][0]["image_coverage"]
+    assert coverage["share"] == report.image_coverage[0].share and 0 < coverage["share"] < 1
+    assert len(coverage["grid"]) == 10 and {len(row) for row in coverage["grid"]} == {16}
+    picture = cv2.imread(str(coverage_path))
+    assert picture is not None and picture.std() > 10 and coverage_path.name == "coverage.png"
+
+
+def test_a_report_without_calibration_points_has_no_coverage_picture(tmp_path):
+    report = board_report(ring_rig(3), {}, {}, None)
+    with pytest.raises(InvalidCalibration, match="no image coverage"):
+        plot_image_coverage(report)
+    assert [p.name for p in write_calibration_report(report, tmp_path)] == ["calibration_report.json",
+                                                                           "camera_map.png"]
 
 
 def test_undefined_figures_are_null_in_strict_json(tmp_path):

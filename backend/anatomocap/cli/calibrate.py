@@ -25,6 +25,7 @@ from anatomocap.core.calibration.board import (
     floor_extrinsics,
 )
 from anatomocap.core.calibration.bundle import BundleConfig, bundle_adjust_board
+from anatomocap.core.calibration.coverage import coverage_from_metadata, coverage_metadata
 from anatomocap.core.calibration.frames import interleaved_split, leading_split, ranges_mask
 from anatomocap.core.calibration.mocap import (
     PRESETS,
@@ -185,6 +186,7 @@ def calibrate_mocap_command(
     metadata = {**calibration.metadata(preset_name),
                 "source": str(centroids if centroids is not None else videos)}
     quality = wand_report(calibration.rig, recording, fit, calibration.time_offsets_s, metadata)
+    metadata["image_coverage"] = coverage_metadata(quality.image_coverage)
     if save_centroids is not None:
         write_wand_npz(recording, save_centroids)
     write_calibration_toml(calibration.rig, output, metadata)
@@ -226,11 +228,13 @@ def _named_media(folder: Path, names: str | None) -> dict[str, Path]:
     return dict(zip(wanted, media.values(), strict=True))
 
 
-def _board_intrinsics(media: dict[str, Path], spec: BoardSpec, every: int) -> list[IntrinsicsFit]:
-    """Each camera's intrinsics from its board images or video; a failure names the images without a board."""
+def _board_intrinsics(media: dict[str, Path], spec: BoardSpec,
+                      every: int) -> tuple[list[IntrinsicsFit], dict[str, np.ndarray]]:
+    """Each camera's intrinsics from its board images or video, and the corners of the views each fit used
+    ({camera: (N, 2) px}); a failure names the images without a board."""
     from anatomocap.io.calibration_inputs import frame_names, image_size, iter_frames
 
-    fits = []
+    fits, corners = [], {}
     for name, source in media.items():
         views = [detect_board(frame, spec) for frame in iter_frames(source, every)]
         try:
@@ -241,11 +245,12 @@ def _board_intrinsics(media: dict[str, Path], spec: BoardSpec, every: int) -> li
             raise CalibrationFailed(f"{exc.detail} [{source}; board not found in: "
                                     f"{', '.join(missing) or 'none'}]", **exc.fields) from exc
         fits.append(fit)
+        corners[name] = np.concatenate([views[i].corners_px.reshape(-1, 2) for i in fit.used_views])
         k = fit.matrix
         typer.echo(f"{name}: fx {k[0, 0]:.1f} fy {k[1, 1]:.1f} cx {k[0, 2]:.1f} cy {k[1, 2]:.1f} px, RMS "
                    f"{fit.rms_px:.3f} px over {len(fit.used_views)} views (board not found in "
                    f"{len(fit.missing_views)}, dropped {len(fit.rejected_views)})")
-    return fits
+    return fits, corners
 
 
 EXTRINSICS = ("floor", "moving", "none")
@@ -289,7 +294,7 @@ def calibrate_board_command(
         raise InvalidConfig(f"--extrinsics {extrinsics} needs --extrinsics-media", field="extrinsics_media")
     if every < 1:
         raise InvalidConfig("--every must be >= 1", field="every")
-    fits = _board_intrinsics(_named_media(intrinsics, camera_names), spec, every)
+    fits, corners_px = _board_intrinsics(_named_media(intrinsics, camera_names), spec, every)
     cameras = [fit.camera_at_origin() for fit in fits]
     names = [c.name for c in cameras]
     metadata = {"method": f"board-{extrinsics}", "board": spec.describe(),
@@ -323,7 +328,8 @@ def calibrate_board_command(
             corners_world = bundle.corners_world(spec)
             metadata["world"] = f"the board in frame {bundle.world_view}, metres"
     metadata["rms_px"] = rms
-    quality = board_report(rig, rms, counts, corners_world, metadata)
+    quality = board_report(rig, rms, counts, corners_world, metadata, corners_px=corners_px)
+    metadata["image_coverage"] = coverage_metadata(quality.image_coverage)
     write_calibration_toml(rig, output, metadata)
     if report is not None:
         write_report_json(quality, report)
@@ -364,11 +370,17 @@ def calibration_report_command(
             fit = None
         report = wand_report(rig, recording, fit, metadata.get("time_offsets_s"),
                              {"calibration": str(calibration), "centroids": str(centroids), **metadata})
+        used = np.ones(recording.n_frames, dtype=bool) if fit is None else fit
+        points_px = {name: recording.centroids_px[used, i] for i, name in enumerate(recording.camera_names)}
     else:
         rms = {name: float(v) for name, v in metadata.get("rms_px", {}).items()}
+        image = coverage_from_metadata(rig, metadata)
+        known = "the image coverage is the file's" if image else "no image coverage (the file records none)"
         report = board_report(rig, rms, {}, None, {"calibration": str(calibration), **metadata},
-                              notes=("no wand recording: no 3D error and no coverage (give --centroids)",))
-    json_path, png_path = write_calibration_report(report, output)
+                              notes=(f"no wand recording: no 3D error and no volume coverage (give "
+                                     f"--centroids); {known}",), image=image)
+        points_px = None
+    written = write_calibration_report(report, output, points_px)
     typer.echo(f"{'camera':12s} {'RMS px':>7s} {'held-out px':>11s}  inliers")
     for quality in report.cameras:
         typer.echo(f"{quality.name:12s} {quality.rms_px:7.3f} {quality.held_out_rms_px:11.3f}  "
@@ -377,8 +389,10 @@ def calibration_report_command(
         c = report.coverage
         typer.echo(f"coverage: {c.share:.1%} of {c.n_volume_voxels} voxels ({c.voxel_m:g} m) seen by "
                    f"{c.min_cameras} cameras")
+    for image in report.image_coverage:
+        typer.echo(f"image coverage {image.camera}: {image.share:.0%} of the cells")
     if centroids is not None:
         _echo_held_out(report)
     for note in report.notes:
         typer.echo(f"note: {note}")
-    typer.echo(f"{json_path}, {png_path}")
+    typer.echo(", ".join(str(path) for path in written))

@@ -1,5 +1,10 @@
-"""Calibration reports on disk: ``calibration_report.json`` and ``camera_map.png`` (the paper's Fig. 4: the
-cameras seen from above), and the ``[metadata]`` of a calibration TOML that a report reads back.
+"""Calibration reports on disk: ``calibration_report.json``, ``camera_map.png`` (the paper's Fig. 4: the
+cameras seen from above), ``coverage.png`` (each camera's image cells the calibration points covered), and the
+``[metadata]`` of a calibration TOML that a report reads back.
+
+The coverage picture has one panel per camera: its image (top row at the top), covered cells shaded, the
+calibration points, the share of covered cells in the title, in red when below
+``core.calibration.coverage.LOW_COVERAGE_SHARE``.
 
 The map draws, in the world's x–y plane (from above in a Z-up world), each camera's centre and name, its
 optical axis and the horizontal edges of its field of view (rays through the left and right image-edge
@@ -9,6 +14,7 @@ board corners). Files are written atomically; matplotlib is used without pyplot 
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -25,6 +31,7 @@ from anatomocap.io._files import atomic_path
 
 REPORT_JSON = "calibration_report.json"
 CAMERA_MAP_PNG = "camera_map.png"
+COVERAGE_PNG = "coverage.png"
 
 _DPI = 100
 
@@ -49,9 +56,62 @@ def report_json_text(report: CalibrationReport) -> str:
     return json.dumps(_strict(report.to_dict()), indent=2, allow_nan=False) + "\n"
 
 
-def plot_camera_map(report: CalibrationReport, path: str | os.PathLike, *,
-                    axis_length_m: float = 1.0) -> None:
-    """The cameras from above (module docstring), written as PNG."""
+def _save_png(figure: Figure, path: str | os.PathLike | None) -> bytes | None:
+    """Write the figure to ``path`` atomically, or return its PNG bytes when ``path`` is None."""
+    if path is None:
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="png", dpi=_DPI)
+        return buffer.getvalue()
+    with atomic_path(path) as tmp:
+        figure.savefig(tmp, format="png", dpi=_DPI)
+    return None
+
+
+def plot_image_coverage(report: CalibrationReport, path: str | os.PathLike | None = None,
+                        points_px: dict[str, np.ndarray] | None = None) -> bytes | None:
+    """Each camera's covered image cells (module docstring) as PNG, written to ``path`` or returned.
+
+    Args:
+        report: a report with ``image_coverage``.
+        path: the PNG file; None returns the PNG's bytes.
+        points_px: {camera: (N, 2) calibration points} to draw over the cells.
+
+    Raises:
+        InvalidCalibration: the report has no image coverage (the calibration points are unknown).
+    """
+    if not report.image_coverage:
+        raise InvalidCalibration("the calibration's points are unknown: no image coverage to draw",
+                                 field="image_coverage")
+    n = len(report.image_coverage)
+    columns = min(n, 4)
+    rows = math.ceil(n / columns)
+    figure = Figure(figsize=(3.6 * columns, 3.0 * rows + 0.4), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    for index, coverage in enumerate(report.image_coverage):
+        axes = figure.add_subplot(rows, columns, index + 1)
+        width, height = coverage.size_px
+        extent = (-0.5, coverage.covered.shape[1] * coverage.cell_px - 0.5,
+                  coverage.covered.shape[0] * coverage.cell_px - 0.5, -0.5)
+        axes.imshow(coverage.covered, cmap="Greens", vmin=0, vmax=1.6, extent=extent, interpolation="nearest")
+        points = (points_px or {}).get(coverage.camera)
+        if points is not None and len(points):
+            axes.scatter(points[:, 0], points[:, 1], s=0.5, c="tab:orange", alpha=0.4, linewidths=0)
+        axes.set_xlim(-0.5, width - 0.5)
+        axes.set_ylim(height - 0.5, -0.5)
+        axes.set_aspect("equal")
+        axes.set_xticks([])
+        axes.set_yticks([])
+        low = " — LOW" if coverage.low else ""
+        axes.set_title(f"{coverage.camera}: {coverage.share:.0%} covered{low}", fontsize=9,
+                       color="tab:red" if coverage.low else "black")
+    figure.suptitle("Image cells holding calibration points (green); elsewhere the lens model extrapolates",
+                    fontsize=10)
+    return _save_png(figure, path)
+
+
+def plot_camera_map(report: CalibrationReport, path: str | os.PathLike | None = None, *,
+                    axis_length_m: float = 1.0) -> bytes | None:
+    """The cameras from above (module docstring), as PNG written to ``path`` (or returned when None)."""
     figure = Figure(figsize=(8.0, 7.0), dpi=_DPI, layout="constrained")
     FigureCanvasAgg(figure)
     axes = figure.add_subplot()
@@ -89,15 +149,16 @@ def plot_camera_map(report: CalibrationReport, path: str | os.PathLike, *,
     axes.grid(True, linewidth=0.3)
     if samples.size or report.coverage is not None:
         axes.legend(loc="best", fontsize=8)
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, format="png", dpi=_DPI)
+    return _save_png(figure, path)
 
 
-def write_calibration_report(report: CalibrationReport, folder: str | os.PathLike) -> tuple[Path, Path]:
-    """Write ``calibration_report.json`` and ``camera_map.png`` into ``folder`` (created if needed).
+def write_calibration_report(report: CalibrationReport, folder: str | os.PathLike,
+                             points_px: dict[str, np.ndarray] | None = None) -> list[Path]:
+    """Write ``calibration_report.json``, ``camera_map.png`` and, when the report has image coverage,
+    ``coverage.png`` (with ``points_px`` drawn) into ``folder`` (created if needed).
 
     Returns:
-        ``(json path, png path)``.
+        The paths written.
     """
     folder = Path(folder)
     json_path, png_path = folder / REPORT_JSON, folder / CAMERA_MAP_PNG
@@ -105,7 +166,11 @@ def write_calibration_report(report: CalibrationReport, folder: str | os.PathLik
     with atomic_path(json_path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     plot_camera_map(report, png_path)
-    return json_path, png_path
+    written = [json_path, png_path]
+    if report.image_coverage:
+        plot_image_coverage(report, folder / COVERAGE_PNG, points_px)
+        written.append(folder / COVERAGE_PNG)
+    return written
 
 
 def write_report_json(report: CalibrationReport, path: str | os.PathLike) -> None:

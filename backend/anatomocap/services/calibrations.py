@@ -14,11 +14,14 @@ from typing import Any
 from sqlalchemy import exists, select
 from sqlalchemy.orm import Session
 
+from anatomocap.core.calibration.coverage import ImageCoverage
+from anatomocap.core.calibration.quality import board_report
 from anatomocap.core.camera import Camera as CoreCamera
 from anatomocap.core.camera import Rig as CoreRig
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.db.enums import CalibrationStatus, Role
 from anatomocap.db.models import Calibration, Camera, Rig, Trial
+from anatomocap.io.calibration_report import plot_camera_map, plot_image_coverage
 from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibration_toml
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate, scoped
@@ -196,3 +199,32 @@ def calibration_toml(calibration: Calibration) -> str:
     """The calibration as Pose2Sim/anipose TOML text."""
     return calibration_toml_text(core_rig(calibration), metadata={"calibration_id": calibration.id,
                                                                   "status": calibration.status.value})
+
+
+def image_coverage(calibration: Calibration) -> tuple[ImageCoverage, ...]:
+    """Each camera's covered image cells as its report recorded them (``quality.cameras[].image_coverage``);
+    empty when the report has none (an imported file)."""
+    rig = core_rig(calibration)
+    recorded = {c.get("name"): c.get("image_coverage") for c in (calibration.quality or {}).get("cameras", [])}
+    return tuple(ImageCoverage.from_dict(camera.name, camera.size_px, recorded[camera.name])
+                 for camera in rig if recorded.get(camera.name))
+
+
+def camera_map_png(calibration: Calibration) -> bytes:
+    """The cameras from above (``io.calibration_report.plot_camera_map``) drawn from the calibration's
+    extrinsics alone: the map of a calibration that has no stored one (an imported file)."""
+    return plot_camera_map(board_report(core_rig(calibration), {}, {}, None))
+
+
+def coverage_png(db: Session, actor: Actor, calibration_id: int) -> bytes:
+    """Each camera's covered image cells as PNG (``io.calibration_report.plot_image_coverage``).
+
+    Raises:
+        NotFound: another lab's calibration, or one whose report records no image coverage (an imported
+            file: its calibration points are unknown).
+    """
+    calibration = get_calibration(db, actor, calibration_id)
+    coverages = image_coverage(calibration)
+    if not coverages:
+        raise NotFound("image coverage of calibration", calibration.id)
+    return plot_image_coverage(board_report(core_rig(calibration), {}, {}, None, image=coverages))

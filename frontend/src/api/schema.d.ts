@@ -344,7 +344,10 @@ export interface paths {
         /**
          * Get Calibration Report
          * @description The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
-         *     error (mean, median, p95, mm), the coverage of the capture volume; and the camera map's address.
+         *     error (mean, median, p95, mm), the coverage of the capture volume and of each image (``quality.cameras[]
+         *     .image_coverage``: share of covered cells, the grid, ``low``; warnings in ``quality.notes``); the
+         *     addresses of the camera map (every calibration) and of the coverage picture (null when the calibration
+         *     points are unknown).
          */
         get: operations["get_calibration_report_api_v1_calibrations__calibration_id__report_get"];
         put?: never;
@@ -364,9 +367,32 @@ export interface paths {
         };
         /**
          * Get Calibration Camera Map
-         * @description The cameras and the wand samples seen from above (world x–y), as PNG (404 for an imported file).
+         * @description The cameras and the wand samples seen from above (world x–y), as PNG; for a calibration without a
+         *     stored map (an imported file) the cameras alone, drawn from its extrinsics.
          */
         get: operations["get_calibration_camera_map_api_v1_calibrations__calibration_id__report_camera_map_png_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/calibrations/{calibration_id}/report/coverage.png": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Calibration Coverage
+         * @description Each camera's image, the cells that held calibration points shaded, the covered share in each title
+         *     (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
+         *     calibration's points are unknown (an imported file).
+         */
+        get: operations["get_calibration_coverage_api_v1_calibrations__calibration_id__report_coverage_png_get"];
         put?: never;
         post?: never;
         delete?: never;
@@ -1600,13 +1626,16 @@ export interface components {
         /**
          * CalibrationReportOut
          * @description A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
-         *     an imported file) and the address of its camera map (null when there is none).
+         *     an imported file), the address of its camera map (every calibration has one) and of its image-coverage
+         *     picture (null when the calibration points are unknown).
          */
         CalibrationReportOut: {
             /** Calibration Id */
             calibration_id: number;
             /** Camera Map Url */
             camera_map_url: string | null;
+            /** Coverage Url */
+            coverage_url?: string | null;
             /** Method */
             method: string;
             /** Quality */
@@ -4484,6 +4513,78 @@ export interface operations {
         requestBody?: never;
         responses: {
             /** @description The cameras seen from above. */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "image/png": unknown;
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_calibration_coverage_api_v1_calibrations__calibration_id__report_coverage_png_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                calibration_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Each camera's image cells that held calibration points. */
             200: {
                 headers: {
                     [name: string]: unknown;

@@ -21,7 +21,6 @@ from anatomocap.api.schemas.rigs import CalibrationOut, CalibrationReportOut
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import CalibrationStatus
 from anatomocap.services import calibration_jobs, calibrations
-from anatomocap.services.errors import NotFound
 from anatomocap.services.storage import new_key
 
 router = APIRouter(prefix="/calibrations", tags=["calibrations"], route_class=ApiRoute,
@@ -147,23 +146,40 @@ async def calibrate_rig_from_wand(
 def get_calibration_report(calibration_id: int, request: Request, actor: CurrentActor,
                            db: Db) -> CalibrationReportOut:
     """The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
-    error (mean, median, p95, mm), the coverage of the capture volume; and the camera map's address."""
+    error (mean, median, p95, mm), the coverage of the capture volume and of each image (``quality.cameras[]
+    .image_coverage``: share of covered cells, the grid, ``low``; warnings in ``quality.notes``); the
+    addresses of the camera map (every calibration) and of the coverage picture (null when the calibration
+    points are unknown)."""
     calibration = calibrations.get_calibration(db, actor, calibration_id)
-    camera_map = (str(request.url_for("get_calibration_camera_map", calibration_id=calibration.id))
-                  if calibration.camera_map_path else None)
+    camera_map = str(request.url_for("get_calibration_camera_map", calibration_id=calibration.id))
+    coverage = (str(request.url_for("get_calibration_coverage", calibration_id=calibration.id))
+                if calibrations.image_coverage(calibration) else None)
     return CalibrationReportOut(calibration_id=calibration.id, method=calibration.method,
                                 status=calibration.status, quality=calibration.quality,
-                                camera_map_url=camera_map)
+                                camera_map_url=camera_map, coverage_url=coverage)
 
 
 @router.get("/{calibration_id}/report/camera-map.png", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}, "description": "The cameras seen from above."}})
 def get_calibration_camera_map(calibration_id: int, request: Request, actor: CurrentActor,
-                               db: Db) -> FileResponse:
-    """The cameras and the wand samples seen from above (world x–y), as PNG (404 for an imported file)."""
+                               db: Db) -> Response:
+    """The cameras and the wand samples seen from above (world x–y), as PNG; for a calibration without a
+    stored map (an imported file) the cameras alone, drawn from its extrinsics."""
     calibration = calibrations.get_calibration(db, actor, calibration_id)
     if not calibration.camera_map_path:
-        raise NotFound("camera map of calibration", calibration.id)
+        return Response(calibrations.camera_map_png(calibration),
+                        media_type=calibration_jobs.CAMERA_MAP_MEDIA_TYPE)
     path = request.app.state.storage.local_path(calibration.camera_map_path)
     return FileResponse(path, media_type=calibration_jobs.CAMERA_MAP_MEDIA_TYPE,
                         filename=f"calibration-{calibration.id}-camera-map.png")
+
+
+@router.get("/{calibration_id}/report/coverage.png", response_class=Response,
+            responses={200: {"content": {"image/png": {}},
+                             "description": "Each camera's image cells that held calibration points."}})
+def get_calibration_coverage(calibration_id: int, actor: CurrentActor, db: Db) -> Response:
+    """Each camera's image, the cells that held calibration points shaded, the covered share in each title
+    (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
+    calibration's points are unknown (an imported file)."""
+    return Response(calibrations.coverage_png(db, actor, calibration_id),
+                    media_type=calibration_jobs.CAMERA_MAP_MEDIA_TYPE)

@@ -77,10 +77,12 @@ class CalibrationOut(Out):
 
 class CalibrationReportOut(Out):
     """A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
-    an imported file) and the address of its camera map (null when there is none)."""
+    an imported file), the address of its camera map (every calibration has one) and of its image-coverage
+    picture (null when the calibration points are unknown)."""
 
     calibration_id: int
     method: str
     status: CalibrationStatus
     quality: dict[str, Any]
     camera_map_url: str | None
+    coverage_url: str | None = None

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anatomocap.core.calibration.coverage import LOW_COVERAGE_SHARE, ImageCoverage, image_coverage
 from anatomocap.core.calibration.mocap import WandRecording, correspondences, inlier_mask
 from anatomocap.core.camera import Camera, Rig
 from anatomocap.core.errors import InvalidConfig
@@ -262,8 +263,10 @@ class CalibrationReport:
         samples_world: (N, 3) the calibration samples (wand positions, board corners), metres.
         held_out: 3D wand error on held-out frames against the mocap at the nominal mid-exposure time.
         held_out_fitted_time: the same against the mocap at the rig's fitted exposure time (mean offset).
-        notes: plain-language remarks (what was evaluated on what).
+        notes: plain-language remarks (what was evaluated on what; low image coverage).
         metadata: provenance (method, preset, files).
+        image_coverage: per camera, the image cells its calibration points covered (``core.calibration.
+            coverage``); empty when the points are unknown (an imported file).
     """
 
     rig: Rig
@@ -274,9 +277,11 @@ class CalibrationReport:
     held_out_fitted_time: WandError | None = None
     notes: tuple[str, ...] = ()
     metadata: dict | None = None
+    image_coverage: tuple[ImageCoverage, ...] = ()
 
     def to_dict(self) -> dict:
         cameras = []
+        coverages = {c.camera: c for c in self.image_coverage}
         for camera, quality in zip(self.rig, self.cameras, strict=True):
             k = camera.matrix
             cameras.append({
@@ -285,7 +290,8 @@ class CalibrationReport:
                 "distortion": camera.distortion.tolist(), "centre_m": camera.center_world.tolist(),
                 "optical_axis": camera.cam_from_world_rotation[2].tolist(), "rms_px": quality.rms_px,
                 "n_correspondences": quality.n_correspondences, "n_inliers": quality.n_inliers,
-                "held_out_rms_px": quality.held_out_rms_px, "time_offset_s": quality.time_offset_s})
+                "held_out_rms_px": quality.held_out_rms_px, "time_offset_s": quality.time_offset_s,
+                "image_coverage": (coverages[camera.name].to_dict() if camera.name in coverages else None)})
         return {
             "cameras": cameras,
             "coverage": None if self.coverage is None else self.coverage.to_dict(),
@@ -295,6 +301,13 @@ class CalibrationReport:
             "notes": list(self.notes),
             "metadata": dict(self.metadata or {}),
         }
+
+
+def coverage_notes(coverages: tuple[ImageCoverage, ...]) -> list[str]:
+    """One warning per camera whose calibration points cover less than ``LOW_COVERAGE_SHARE`` of its image."""
+    return [f"camera {c.camera}: the calibration points cover only {c.share:.0%} of the image (below "
+            f"{LOW_COVERAGE_SHARE:.0%}); rays through the uncovered cells rely on extrapolated distortion"
+            for c in coverages if c.low]
 
 
 def wand_report(rig: Rig, recording: WandRecording, fit_frames: np.ndarray | None = None,
@@ -313,7 +326,8 @@ def wand_report(rig: Rig, recording: WandRecording, fit_frames: np.ndarray | Non
 
     Returns:
         ``CalibrationReport`` with per-camera RMS on fit and held-out frames, coverage of the fit frames' wand
-        positions, and the held-out 3D error at the nominal and at the fitted exposure time.
+        positions (capture volume and each image), and the held-out 3D error at the nominal and at the fitted
+        exposure time.
 
     Raises:
         InvalidConfig: a recording camera missing from the rig, or ``fit_frames`` of the wrong length.
@@ -350,6 +364,9 @@ def wand_report(rig: Rig, recording: WandRecording, fit_frames: np.ndarray | Non
                                        n_correspondences=int(errors.size), n_inliers=int(good.sum()),
                                        held_out_rms_px=_rms(figures["held"][0][figures["held"][1]]),
                                        time_offset_s=offsets[camera.name]))
+    image = tuple(image_coverage(camera.name, camera.size_px, recording.centroids_px[fit, index])
+                  for index, camera in enumerate(rig))
+    notes += coverage_notes(image)
     samples = recording.mocap_at(times[fit & (recording.seen().sum(axis=1) >= 2)])
     samples = samples[np.isfinite(samples).all(axis=1)]
     coverage = volume_coverage(rig, samples, voxel_m) if rig.centers_world[:, 2].max() > 0 else None
@@ -368,12 +385,13 @@ def wand_report(rig: Rig, recording: WandRecording, fit_frames: np.ndarray | Non
         notes.append("no held-out frames: no 3D error (fit on part of the recording to get one)")
     return CalibrationReport(rig=rig, cameras=tuple(qualities), coverage=coverage, samples_world=samples,
                              held_out=held_out, held_out_fitted_time=held_fitted, notes=tuple(notes),
-                             metadata=dict(metadata or {}))
+                             metadata=dict(metadata or {}), image_coverage=image)
 
 
 def board_report(rig: Rig, rms_px: dict[str, float], n_corners: dict[str, int],
                  corners_world: np.ndarray | None, metadata: dict | None = None, voxel_m: float = 0.25,
-                 notes: tuple[str, ...] = ()) -> CalibrationReport:
+                 notes: tuple[str, ...] = (), corners_px: dict[str, np.ndarray] | None = None,
+                 image: tuple[ImageCoverage, ...] = ()) -> CalibrationReport:
     """Report of a board calibration: per-camera RMS and corner counts, coverage of the board corners.
 
     Args:
@@ -381,6 +399,9 @@ def board_report(rig: Rig, rms_px: dict[str, float], n_corners: dict[str, int],
         rms_px, n_corners: {camera: reprojection RMS px / corners used}.
         corners_world: (N, 3) board corners in the world (moving board or floor board), or None.
         metadata, voxel_m, notes: as ``wand_report``.
+        corners_px: {camera: (N, 2) the intrinsic fit's corners, pixels}: each image's coverage.
+        image: the cameras' image coverage when already known (e.g. read back from a calibration file);
+            ignored for cameras in ``corners_px``.
     """
     qualities = tuple(CameraQuality(name=name, rms_px=float(rms_px.get(name, float("nan"))),
                                     n_correspondences=int(n_corners.get(name, 0)),
@@ -392,5 +413,10 @@ def board_report(rig: Rig, rms_px: dict[str, float], n_corners: dict[str, int],
         coverage = volume_coverage(rig, samples, voxel_m)
     elif samples.size:
         notes.append("no coverage: the default capture box needs a Z-up world with the floor at z = 0")
+    known = {c.camera: c for c in image}
+    known.update({camera.name: image_coverage(camera.name, camera.size_px, corners_px[camera.name])
+                  for camera in rig if camera.name in (corners_px or {})})
+    image = tuple(known[name] for name in rig.names if name in known)
+    notes += coverage_notes(image)
     return CalibrationReport(rig=rig, cameras=qualities, coverage=coverage, samples_world=samples,
-                             notes=tuple(notes), metadata=dict(metadata or {}))
+                             notes=tuple(notes), metadata=dict(metadata or {}), image_coverage=image)
