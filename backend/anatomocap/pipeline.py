@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from anatomocap.core.calibration.coverage import coverage_from_metadata, coverage_summary, uncovered_points
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.evaluation import SubsetStudy, camera_subset_study
 from anatomocap.core.evaluation.report import TrialReport, trial_report
@@ -22,12 +23,13 @@ from anatomocap.core.synthetic.corruption import CorruptionModel
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.core.synthetic.rig import fit_ring_rig
 from anatomocap.core.synthetic.scene import Scene, simulate_scene
-from anatomocap.core.timing import resample
+from anatomocap.core.timing import resample, rig_exposure_offset_s
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import PRESETS, StrategicConfig
 from anatomocap.core.vertical import to_z_up
 from anatomocap.io._files import atomic_path
 from anatomocap.io.calibration import read_calibration
+from anatomocap.io.calibration_report import calibration_metadata
 from anatomocap.io.calibration_toml import write_calibration_toml
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.ground_truth import read_ground_truth
@@ -57,27 +59,57 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
         detections_path: detections ``.npz`` (DESIGN.md contract); every keypoint is triangulated.
         output_path: markers file, mm in the calibration's world frame (``y_up`` for OpenSim's axes, TRC only).
         report_path: optional JSON report of the triangulation quality (ray counts, maxRayDistance, gaps).
-        diagnostics_path: optional ``.npz`` of per-point cameras used, ray counts and maxRayDistance.
+        diagnostics_path: optional ``.npz`` of per-point cameras used, ray counts, maxRayDistance and the
+            ``uncovered`` flags.
+
+    The calibration file's ``[metadata]`` is used when it has them: ``time_offsets_s`` (the cameras' fitted
+    exposure offsets) move the markers' time stamps to the rig's mean exposure time
+    (``core.timing.rig_exposure_offset_s``); ``image_coverage`` flags, per point, the rays through image cells
+    the calibration points did not cover (``core.calibration.coverage``: the report's
+    ``calibration_coverage``, the diagnostics' ``uncovered`` (F, K)).
 
     Raises:
         InvalidCalibration, InvalidDetections, InvalidConfig, InvalidTrajectories: nothing is written then.
     """
     config = config or PRESETS["paper"]
     rig = read_calibration(calibration_path)
+    metadata = calibration_metadata(calibration_path)
+    coverages = {c.camera: c for c in coverage_from_metadata(rig, metadata)}
     detections = read_detections(detections_path)
     reconstruction = reconstruct(rig, detections, method, config, progress)
+    reconstruction = replace(reconstruction, markers=exposure_timed(
+        reconstruction.markers, metadata.get("time_offsets_s"), reconstruction.camera_names))
     result = reconstruction.result
     report = trial_report(reconstruction.markers, method=_method_description(reconstruction, method),
                           config=config.to_dict(), ray_count=result.ray_count,
                           max_ray_distance_m=result.max_ray_distance_m)
+    uncovered = None
+    if coverages:
+        keypoints = np.stack([detections.keypoints[detections.camera_names.index(name)]
+                              for name in reconstruction.camera_names])
+        uncovered = uncovered_points(coverages, reconstruction.camera_names, keypoints, result.camera_mask)
+        report = replace(report, calibration_coverage=coverage_summary(
+            uncovered, reconstruction.markers.points, reconstruction.markers.names))
     write_markers(reconstruction.markers, output_path, y_up=y_up, ray_count=result.ray_count,
                   max_ray_distance_m=result.max_ray_distance_m)
     if diagnostics_path is not None:
         write_triangulation_diagnostics(result, reconstruction.camera_names, reconstruction.markers.names,
-                                        diagnostics_path)
+                                        diagnostics_path, uncovered=uncovered)
     if report_path is not None:
         write_report_json(report, report_path)
     return reconstruction, report
+
+
+def exposure_timed(markers: Trajectories, time_offsets_s: dict | None,
+                   camera_names: tuple[str, ...]) -> Trajectories:
+    """Triangulated markers with their time stamps at the rig's mean exposure time: the nominal time plus
+    ``core.timing.rig_exposure_offset_s`` of the calibration's per-camera offsets, recorded as the metadata's
+    ``exposure_offset_s`` (the markers unchanged without offsets)."""
+    offset_s = rig_exposure_offset_s(time_offsets_s or {}, camera_names)
+    if offset_s == 0.0:
+        return markers
+    return Trajectories(markers.points, markers.names, markers.frame_rate, markers.time_s + offset_s,
+                        {**markers.metadata, "exposure_offset_s": offset_s})
 
 
 def joint_centres_files(markers_path: str | os.PathLike, output_path: str | os.PathLike, *,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -85,6 +85,7 @@ def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxe
                    progress: Progress | None) -> dict[str, Any]:
     from anatomocap.detect import check_videos, match_videos
     from anatomocap.io.calibration import read_calibration
+    from anatomocap.io.calibration_report import calibration_metadata
     from anatomocap.io.ground_truth import READERS, read_ground_truth
     from anatomocap.io.video import read_frames
 
@@ -99,7 +100,11 @@ def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxe
     infos, warnings = check_videos(videos, rig)
     rig = rig.subset(list(videos))
     n_frames = next(iter(infos.values())).frame_count
-    labels = label_session(markers, rig, trial.timing, n_frames, config.labels)
+    timing = trial.timing
+    fitted = calibration_metadata(trial.calibration).get("time_offsets_s") or {}
+    if fitted and not timing.camera_offsets_s:  # the calibration's fitted exposure offsets, per camera
+        timing = replace(timing, camera_offsets_s={str(k): float(v) for k, v in fitted.items()})
+    labels = label_session(markers, rig, timing, n_frames, config.labels)
     physical_points = resample(physical, labels.times_s).points
     kept = 0
     for camera in rig:
@@ -124,7 +129,7 @@ def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxe
                 progress(f"{trial.name}/{camera.name}", first + len(frames), n_frames)
     return {"name": trial.name, "frames": n_frames, "cameras": list(rig.names), "samples": kept,
             "marker_set": markers.metadata.get("marker_set"), "simulated": trial.simulated,
-            "timing": trial.timing.to_dict(), "warnings": warnings}
+            "timing": timing.to_dict(), "warnings": warnings}
 
 
 def build_dataset_files(out_dir: str | os.PathLike, trials: Sequence[TrialFiles],

@@ -201,3 +201,41 @@ def test_camera_subset_study(tmp_path):
     # More cameras help: the best pair is worse than the full rig.
     assert sizes[2]["best"]["mean_mm"] > sizes[4]["best"]["mean_mm"]
     assert (tmp_path / "subsets.png").stat().st_size > 10_000
+
+
+def test_calibration_coverage_and_exposure_offsets_reach_the_trial(scene, tmp_path):
+    """A calibration whose first camera's points covered only the left half of its image, with fitted
+    exposure offsets: the trial's points seen by that camera on the right half are flagged, and the markers'
+    time stamps move by the rig's mean offset."""
+    from anatomocap.core.calibration.coverage import coverage_metadata, image_coverage
+    from anatomocap.io.calibration_toml import write_calibration_toml
+
+    rig = read_calibration_toml(scene / "calibration.toml")
+    width, height = rig.cameras[0].size_px
+    grid = np.stack(np.meshgrid(np.arange(0, width, 20.0), np.arange(0, height, 20.0)), -1).reshape(-1, 2)
+    coverages = [image_coverage(c.name, c.size_px, grid[grid[:, 0] < width / 2] if i == 0 else grid)
+                 for i, c in enumerate(rig)]
+    offsets = {c.name: 0.001 * (i % 2) for i, c in enumerate(rig)}
+    calibration = tmp_path / "calibration.toml"
+    write_calibration_toml(rig, calibration, {"image_coverage": coverage_metadata(coverages),
+                                              "time_offsets_s": offsets})
+    out = tmp_path / "markers.trc"
+    result = invoke("triangulate", calibration, scene / "detections.npz", "-o", out, "--report",
+                    tmp_path / "quality.json", "--diagnostics", tmp_path / "diag.npz")
+    assert result.exit_code == 0, result.output
+    detections = read_detections(scene / "detections.npz")
+    with np.load(tmp_path / "diag.npz") as diag:
+        flags, mask = diag["uncovered"], diag["camera_mask"]
+    first = detections.keypoints[detections.camera_names.index(rig.cameras[0].name)]
+    expected = ((mask & 1) == 1) & (first[..., 0] >= width / 2 - 0.5)
+    np.testing.assert_array_equal(flags, expected)
+    assert 0.05 < flags.mean() < 0.95
+    report = json.loads((tmp_path / "quality.json").read_text())["calibration_coverage"]
+    markers = read_trc(out)
+    triangulated = np.isfinite(markers.points).all(axis=2)
+    assert report["n_uncovered"] == int((flags & triangulated).sum()) > 0
+    assert report["share_uncovered"] == pytest.approx((flags & triangulated).sum() / triangulated.sum())
+    assert set(report["per_marker"]) == set(RRIS40_LABELS)
+    mean_offset = np.mean(list(offsets.values()))
+    np.testing.assert_allclose(markers.time_s, np.arange(markers.n_frames) / markers.frame_rate + mean_offset,
+                               atol=1e-5)

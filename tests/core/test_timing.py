@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from anatomocap.core.errors import InvalidConfig, InvalidTrajectories
-from anatomocap.core.timing import mid_exposure_times, resample
+from anatomocap.core.timing import mid_exposure_times, resample, rig_exposure_offset_s
 from anatomocap.core.trajectories import Trajectories
 
 
@@ -79,3 +79,11 @@ def test_resample_rejects_unsorted_sample_times_and_nan_queries():
         resample(shuffled, [2.666])
     with pytest.raises(InvalidTrajectories):
         resample(markers, [np.nan])
+
+
+def test_the_rigs_exposure_offset_is_the_mean_of_its_cameras():
+    offsets = {"a": 0.001, "b": 0.0002, "c": float("nan")}
+    assert rig_exposure_offset_s(offsets, ("a", "b", "z")) == pytest.approx(0.0004)  # z: no offset
+    assert rig_exposure_offset_s({}, ("a",)) == 0.0 and rig_exposure_offset_s(offsets, ()) == 0.0
+    with pytest.raises(InvalidConfig, match="finite"):
+        rig_exposure_offset_s(offsets, ("a", "c"))

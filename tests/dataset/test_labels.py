@@ -16,7 +16,7 @@ from anatomocap.core.dataset.labels import (
     VideoTiming,
     label_session,
 )
-from anatomocap.core.errors import InvalidDataset
+from anatomocap.core.errors import InvalidConfig, InvalidDataset
 from anatomocap.core.markerset import KEYPOINTS67, RRIS40_LABELS
 from anatomocap.core.synthetic.rig import look_at_rotation
 from tests.dataset.scenes import rig_for, walking
@@ -68,6 +68,30 @@ def test_projection_matches_opencv_with_mid_exposure_interpolation(shared_data):
     ok = np.isfinite(got).all(axis=-1) & np.isfinite(naive).all(axis=-1)
     print(f"nearest-sample projection is off by up to {np.abs(naive[ok] - got[ok]).max():.2f} px")
     assert np.abs(naive[ok] - got[ok]).max() > 1.0
+
+
+def test_each_camera_is_labelled_at_its_fitted_exposure_offset(shared_data):
+    markers, _ = walking(shared_data)
+    offset = float(markers.time_s[0]) + 0.1
+    rig = rig_for(markers, [0, 300])
+    late = rig.cameras[1].name
+    timing = VideoTiming(time_offset_s=offset, camera_offsets_s={late: 0.0012}, **TIMING)
+    labels = label_session(markers, rig, timing, 60)
+    nominal = offset + np.arange(60) * 0.02 + 6.969e-5 + 0.003888 / 2
+    np.testing.assert_allclose(timing.times_s(60, late), nominal + 0.0012, atol=1e-12)
+    anatomical = markers.select(RRIS40_LABELS, allow_missing=True)
+    for camera, times in ((rig.cameras[0], nominal), (rig.cameras[1], nominal + 0.0012)):
+        expected = _independent_labels(anatomical.points, markers.time_s, camera, times)
+        got = labels.view(camera.name).keypoints_px[:, : len(RRIS40_LABELS)]
+        both = np.isfinite(got).all(axis=-1) & np.isfinite(expected).all(axis=-1)
+        assert both.sum() > 100 and np.abs(got[both] - expected[both]).max() < 1e-3
+    # At walking speed 1.2 ms moves the labels by a visible fraction of a pixel.
+    at_nominal = _independent_labels(anatomical.points, markers.time_s, rig.cameras[1], nominal)
+    got = labels.view(late).keypoints_px[:, : len(RRIS40_LABELS)]
+    both = np.isfinite(got).all(axis=-1) & np.isfinite(at_nominal).all(axis=-1)
+    assert np.abs(got[both] - at_nominal[both]).max() > 0.05
+    with pytest.raises(InvalidConfig, match="finite"):
+        VideoTiming(frame_period_s=0.02, camera_offsets_s={late: float("nan")})
 
 
 def test_wild_joint_centres_are_augmented_and_other_wild_keypoints_unlabelled(shared_data):

@@ -7,6 +7,8 @@ exposure before projecting them into the image.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 
 from anatomocap.core.errors import InvalidConfig, InvalidTrajectories
@@ -41,6 +43,27 @@ def mid_exposure_times(n_frames: int, frame_period_s: float, trigger_delay_s: fl
             raise InvalidConfig(f"{name} must be {'positive' if positive else 'non-negative'}, got {value}",
                                 field=name, value=value)
     return np.arange(int(n_frames)) * float(frame_period_s) + float(trigger_delay_s) + 0.5 * float(exposure_s)
+
+
+def rig_exposure_offset_s(time_offsets_s: Mapping[str, float], camera_names: Sequence[str]) -> float:
+    """The rig's exposure time against the nominal mid-exposure model: the mean of its cameras' fitted
+    offsets (mocap-assisted calibration, ``core.calibration.mocap``), 0 for a camera without one.
+
+    A point triangulated from several cameras is best compared with a reference at this time: on the MCalib
+    wand record the held-out 3D error is 0.54 mm at it and 1.14 mm at the nominal time (docs/benchmarks.md).
+
+    Args:
+        time_offsets_s: {camera name: offset, seconds}, e.g. a calibration file's ``time_offsets_s``.
+        camera_names: the trial's cameras.
+
+    Raises:
+        InvalidConfig: a non-finite offset.
+    """
+    offsets = [float(time_offsets_s.get(name, 0.0)) for name in camera_names]
+    if not all(np.isfinite(offsets)):
+        raise InvalidConfig(f"exposure offsets must be finite, got {dict(time_offsets_s)}",
+                            field="time_offsets_s")
+    return float(np.mean(offsets)) if offsets else 0.0
 
 
 def resample(trajectories: Trajectories, times_s: np.ndarray, *, frame_rate: float | None = None) -> Trajectories:

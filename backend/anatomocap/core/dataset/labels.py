@@ -3,8 +3,10 @@
 Paper §III-B.1: "the 3D marker trajectories with a sampling rate of 200 Hz are linearly interpolated from the
 two nearest samples at the middle timing of the video camera exposure and projected to each video camera".
 Video frame k is exposed around ``t_k = time_offset + k·T + delay + exposure/2`` on the mocap clock
-(:func:`anatomocap.core.timing.mid_exposure_times`); a frame whose neighbouring mocap samples are missing has
-no label for that marker (:func:`anatomocap.core.timing.resample`, no gap filling).
+(:func:`anatomocap.core.timing.mid_exposure_times`), plus each camera's exposure offset when the calibration
+fitted one (``VideoTiming.camera_offsets_s``: each camera's labels are projected at its own time); a frame
+whose neighbouring mocap samples are missing has no label for that marker
+(:func:`anatomocap.core.timing.resample`, no gap filling).
 
 The 67 keypoints (:data:`KEYPOINTS67`) are the 40 RRIS40 markers followed by the 27 wild keypoints. Paper
 §III-C: "12 keypoints containing the joint centers ... are augmented in the annotation if possible": the wild
@@ -24,7 +26,7 @@ joints).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -51,22 +53,29 @@ class VideoTiming:
         trigger_delay_s: trigger pulse to exposure start, seconds.
         exposure_s: exposure time, seconds (the paper's people recordings: 3.888 ms).
         time_offset_s: mocap time of the first trigger pulse, seconds (0 when both start together).
+        camera_offsets_s: {camera: exposure offset, seconds} against the nominal mid-exposure time, as a
+            mocap-assisted calibration fits them (its file's ``time_offsets_s``); a camera not named has none.
     """
 
     frame_period_s: float
     trigger_delay_s: float = 0.0
     exposure_s: float = 0.0
     time_offset_s: float = 0.0
+    camera_offsets_s: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.time_offset_s):
-            raise InvalidConfig("time_offset_s must be finite", field="time_offset_s")
+        offsets = {str(k): float(v) for k, v in dict(self.camera_offsets_s).items()}
+        if not np.isfinite(self.time_offset_s) or not all(np.isfinite(list(offsets.values()))):
+            raise InvalidConfig("time_offset_s and camera_offsets_s must be finite", field="time_offset_s")
+        object.__setattr__(self, "camera_offsets_s", offsets)
         mid_exposure_times(1, self.frame_period_s, self.trigger_delay_s, self.exposure_s)
 
-    def times_s(self, n_frames: int) -> np.ndarray:
-        """(F,) mid-exposure time of video frames 0…F−1 on the mocap clock, seconds."""
+    def times_s(self, n_frames: int, camera: str | None = None) -> np.ndarray:
+        """(F,) mid-exposure time of video frames 0…F−1 on the mocap clock, seconds; of ``camera`` (its
+        exposure offset added) when named."""
+        offset_s = self.camera_offsets_s.get(camera, 0.0) if camera is not None else 0.0
         return mid_exposure_times(n_frames, self.frame_period_s, self.trigger_delay_s,
-                                  self.exposure_s) + float(self.time_offset_s)
+                                  self.exposure_s) + float(self.time_offset_s) + offset_s
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -338,8 +347,12 @@ def label_session(markers: Trajectories, rig: Rig, timing: VideoTiming, n_frames
                              frames=int(n_frames))
     views = []
     for camera in rig:
-        keypoints_px, depth_m = project_keypoints(points.points, camera)
-        hidden = (self_occlusion(points.points, camera.center_world, config.occlusion_model)
+        at_camera = points.points
+        if timing.camera_offsets_s.get(camera.name, 0.0) != 0.0:
+            at_camera = keypoints67_world(resample(markers, timing.times_s(n_frames, camera.name),
+                                                   frame_rate=1.0 / timing.frame_period_s)).points
+        keypoints_px, depth_m = project_keypoints(at_camera, camera)
+        hidden = (self_occlusion(at_camera, camera.center_world, config.occlusion_model)
                   if config.occlusion else None)
         flags = visibility(keypoints_px, camera.size_px, hidden=hidden, margin_px=config.image_margin_px)
         keypoints_px = np.where((flags > 0)[..., None], keypoints_px, np.nan)

@@ -155,6 +155,9 @@ class TrialReport:
         subset_study: camera-subset study, or None.
         quality: triangulation quality figures, or None.
         notes: remarks on what was left out and why.
+        calibration_coverage: which triangulated points rely on image regions the calibration points did not
+            cover (``core.calibration.coverage.coverage_summary``), or None when the calibration records no
+            image coverage.
     """
 
     method: dict
@@ -167,6 +170,7 @@ class TrialReport:
     subset_study: SubsetStudy | None = None
     quality: TriangulationQuality | None = None
     notes: tuple[str, ...] = ()
+    calibration_coverage: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict: distances in mm, ``None`` for NaN, absent parts as ``None``."""
@@ -183,6 +187,8 @@ class TrialReport:
             "joint_centres": self.joint_centres.to_dict() if self.joint_centres is not None else None,
             "subset_study": self.subset_study.to_dict() if self.subset_study is not None else None,
             "triangulation_quality": self.quality.to_dict() if self.quality is not None else None,
+            "calibration_coverage": (dict(self.calibration_coverage) if self.calibration_coverage is not None
+                                     else None),
             "notes": list(self.notes),
         }
 
