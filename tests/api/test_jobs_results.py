@@ -222,3 +222,42 @@ def test_a_repeated_job_reuses_the_stored_outputs(world, app, scene):
     run_inline(app.state.database, app.state.storage, weighted["id"])
     report = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report").json()
     assert report["method"]["name"] == "weighted" and report["config"]["method"] == "weighted"
+
+
+def test_a_calibrations_coverage_and_exposure_offsets_reach_the_trial(world, app, scene, tmp_path):
+    """An uploaded calibration whose metadata says its first camera's points covered only the left half of
+    the image, with fitted exposure offsets: the processed trial's report flags the points seen there, and
+    the markers' time stamps are at the rig's mean exposure time."""
+    from anatomocap.core.calibration.coverage import coverage_metadata, image_coverage
+    from anatomocap.io.calibration_toml import read_calibration_toml, write_calibration_toml
+
+    rig = read_calibration_toml(scene.files.calibration)
+    width, height = rig.cameras[0].size_px
+    grid = np.stack(np.meshgrid(np.arange(0, width, 20.0), np.arange(0, height, 20.0)), -1).reshape(-1, 2)
+    coverages = [image_coverage(c.name, c.size_px, grid[grid[:, 0] < width / 2] if i == 0 else grid)
+                 for i, c in enumerate(rig)]
+    offsets = {c.name: 0.002 * (i % 2) for i, c in enumerate(rig)}
+    path = tmp_path / "calibration.toml"
+    write_calibration_toml(rig, path, {"image_coverage": coverage_metadata(coverages), "time_offsets_s": offsets})
+    trial = make_trial(world, scene, calibration_toml=path.read_bytes())
+    upload_inputs(world, "clinician_a", trial["id"], scene)
+    job = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process").json()
+    assert run_inline(app.state.database, app.state.storage, job["id"]).status is JobStatus.succeeded
+
+    calibration = world.call("clinician_a", "GET", f"/calibrations/{trial['calibration_id']}/report").json()
+    assert calibration["coverage_url"] is not None
+    assert calibration["quality"]["cameras"][0]["image_coverage"]["share"] == 0.5
+    report = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report").json()["calibration_coverage"]
+    reference, _ = triangulate_files(path, scene.files.detections, tmp_path / "ref.csv",
+                                     diagnostics_path=tmp_path / "diag.npz")
+    with np.load(tmp_path / "diag.npz") as diagnostics:
+        flagged = diagnostics["uncovered"] & np.isfinite(reference.markers.points).all(axis=-1)
+    assert report["n_uncovered"] == int(flagged.sum()) > 0 and 0 < report["share_uncovered"] < 1
+    name = reference.markers.names[int(np.argmax(flagged.sum(axis=0)))]
+    k = reference.markers.names.index(name)
+    frames = [f for first, last in report["uncovered_frames"][name] for f in range(first, last + 1)]
+    assert frames == np.flatnonzero(flagged[:, k]).tolist()
+    markers = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers", params={"format": "json"}).json()
+    mean_offset = np.mean(list(offsets.values()))
+    np.testing.assert_allclose(markers["time_s"], np.arange(scene.n_frames) / markers["frame_rate"] + mean_offset,
+                               atol=1e-6)

@@ -36,8 +36,10 @@ def make_trial(
     user: str | None = None,
     code: str = "S01",
     rig_name: str = "ring",
+    calibration_toml: bytes | None = None,
 ) -> dict:
-    """Subject, session, rig with the scene's cameras, its activated calibration and a trial, via the API."""
+    """Subject, session, rig with the scene's cameras, its activated calibration (the scene's, or
+    ``calibration_toml``) and a trial, via the API."""
     user = user or manager
 
     def ok(response, status=201):
@@ -55,7 +57,8 @@ def make_trial(
             "POST",
             "/calibrations",
             data={"rig_id": str(rig["id"])},
-            files={"file": ("calib.toml", scene.files.calibration.read_bytes(), "application/toml")},
+            files={"file": ("calib.toml", calibration_toml or scene.files.calibration.read_bytes(),
+                            "application/toml")},
         )
     )
     ok(world.call(manager, "POST", f"/calibrations/{calibration['id']}/activate"), 200)

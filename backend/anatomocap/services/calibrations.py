@@ -7,6 +7,7 @@ camera order, so a trial's calibration is self-contained and can be written back
 from __future__ import annotations
 
 import hashlib
+import tomllib
 from collections.abc import Sequence
 from datetime import datetime
 from typing import Any
@@ -14,8 +15,8 @@ from typing import Any
 from sqlalchemy import exists, select
 from sqlalchemy.orm import Session
 
-from anatomocap.core.calibration.coverage import ImageCoverage
-from anatomocap.core.calibration.quality import board_report
+from anatomocap.core.calibration.coverage import ImageCoverage, coverage_from_metadata
+from anatomocap.core.calibration.quality import board_report, coverage_notes
 from anatomocap.core.camera import Camera as CoreCamera
 from anatomocap.core.camera import Rig as CoreRig
 from anatomocap.core.errors import InvalidCalibration
@@ -103,7 +104,8 @@ def create_from_toml(db: Session, actor: Actor, *, rig_id: int, data: bytes, sou
         raise InvalidCalibration(f"{source}: not UTF-8 text (byte {exc.start})", source=source) from exc
     cameras = match_rig(rig, parse_calibration_toml(text, source=source), source)
     calibration = Calibration(rig=rig, method="toml-import", status=CalibrationStatus.draft,
-                              cameras=[camera_parameters(c) for c in cameras], quality={}, source_name=source,
+                              cameras=[camera_parameters(c) for c in cameras],
+                              quality=recorded_quality(CoreRig(tuple(cameras)), text), source_name=source,
                               checksum=hashlib.sha256(data).hexdigest(), created_by_id=actor.user_id)
     db.add(calibration)
     db.flush()
@@ -201,13 +203,40 @@ def calibration_toml(calibration: Calibration) -> str:
                                                                   "status": calibration.status.value})
 
 
+def recorded_quality(rig: CoreRig, text: str) -> dict[str, Any]:
+    """What an imported TOML's ``[metadata]`` says about its cameras, in the report's layout: ``cameras[]``
+    with ``time_offset_s`` and ``image_coverage`` (as ``calibrate mocap``/``board`` write them), and the
+    metadata itself; {} when it records neither.
+
+    Raises:
+        InvalidCalibration: a malformed ``image_coverage`` entry.
+    """
+    metadata = tomllib.loads(text).get("metadata", {})
+    if not isinstance(metadata, dict) or not ({"time_offsets_s", "image_coverage"} & set(metadata)):
+        return {}
+    coverages = {c.camera: c for c in coverage_from_metadata(rig, metadata)}
+    offsets = metadata.get("time_offsets_s") or {}
+    return {"cameras": [{"name": camera.name, "time_offset_s": float(offsets.get(camera.name, 0.0)),
+                         "image_coverage": (coverages[camera.name].to_dict() if camera.name in coverages
+                                            else None)} for camera in rig],
+            "notes": coverage_notes(tuple(coverages.values())), "metadata": metadata}
+
+
+def recorded_timing_and_coverage(rig: CoreRig, quality: dict[str, Any]) -> tuple[dict[str, float],
+                                                                               dict[str, ImageCoverage]]:
+    """The cameras' fitted exposure offsets ({name: s}) and image coverage ({name: ``ImageCoverage``}) as a
+    calibration's report recorded them (``quality.cameras[]``); none for an imported file."""
+    recorded = {c.get("name"): c for c in (quality or {}).get("cameras", [])}
+    offsets = {name: float(c.get("time_offset_s") or 0.0) for name, c in recorded.items()}
+    coverages = {camera.name: ImageCoverage.from_dict(camera.name, camera.size_px,
+                                                      recorded[camera.name]["image_coverage"])
+                 for camera in rig if (recorded.get(camera.name) or {}).get("image_coverage")}
+    return offsets, coverages
+
+
 def image_coverage(calibration: Calibration) -> tuple[ImageCoverage, ...]:
-    """Each camera's covered image cells as its report recorded them (``quality.cameras[].image_coverage``);
-    empty when the report has none (an imported file)."""
-    rig = core_rig(calibration)
-    recorded = {c.get("name"): c.get("image_coverage") for c in (calibration.quality or {}).get("cameras", [])}
-    return tuple(ImageCoverage.from_dict(camera.name, camera.size_px, recorded[camera.name])
-                 for camera in rig if recorded.get(camera.name))
+    """Each camera's covered image cells as the calibration's report recorded them; empty when it has none."""
+    return tuple(recorded_timing_and_coverage(core_rig(calibration), calibration.quality)[1].values())
 
 
 def camera_map_png(calibration: Calibration) -> bytes:

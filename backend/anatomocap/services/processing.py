@@ -36,6 +36,8 @@ from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from anatomocap.core.calibration.coverage import coverage_summary, uncovered_points
+from anatomocap.core.calibration.frames import frame_ranges
 from anatomocap.core.camera import Rig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
@@ -52,8 +54,8 @@ from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
-from anatomocap.pipeline import align_ground_truth
-from anatomocap.services.calibrations import core_rig
+from anatomocap.pipeline import align_ground_truth, exposure_timed
+from anatomocap.services.calibrations import core_rig, recorded_timing_and_coverage
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.storage import Storage
 
@@ -245,6 +247,7 @@ class StagePlan:
     rig: Rig | None = None
     has_videos: bool = False
     done: dict[str, int] | None = None
+    calibration_quality: dict[str, Any] | None = None
 
     @property
     def folder(self) -> str:
@@ -302,7 +305,7 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
                            problem_type="stage-outputs-missing", kind=kind)
         return InputFile(artifact.path, artifact.checksum, dict(artifact.meta))
 
-    rig = None
+    rig = quality = None
     if stage in ("detect", "triangulate") and pinned[DETECTIONS] is not None:
         files[DETECTIONS] = _input(db, pinned[DETECTIONS]["artifact_id"], pinned[DETECTIONS]["checksum"],
                                    "detections", job)
@@ -315,7 +318,7 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
         if calibration is None or calibration.checksum != pinned["calibration"]["checksum"]:
             raise Conflict(f"the calibration of trial {job.trial_id} changed after job {job.id} was created",
                            problem_type="inputs-changed", input="calibration")
-        rig = core_rig(calibration)
+        rig, quality = core_rig(calibration), dict(calibration.quality or {})
     if stage in ("joint_centres", "report", "export"):
         files[MARKERS] = earlier(MARKERS)
     if stage == "report" and pinned[GROUND_TRUTH] is not None:
@@ -330,7 +333,7 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
         **{name: file.checksum for name, file in files.items()},
     })
     plan = StagePlan(job.id, job.trial_id, stage, stage_config, files, config_hash, inputs_hash, rig,
-                     bool(pinned["videos"]))
+                     bool(pinned["videos"]), calibration_quality=quality)
     if stage == "detect" and DETECTIONS in files:
         return plan
     existing = db.scalars(select(Artifact).where(
@@ -459,13 +462,23 @@ def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: 
     config = StrategicConfig.from_dict(plan.config["triangulation"])
     reconstruction = reconstruct(plan.rig, detections, plan.config["method"], config,
                                  lambda done, total: progress(done / max(total, 1)))
-    markers, result = reconstruction.markers, reconstruction.result
+    result, names = reconstruction.result, reconstruction.camera_names
+    offsets, coverages = recorded_timing_and_coverage(plan.rig, plan.calibration_quality or {})
+    markers = exposure_timed(reconstruction.markers, offsets, names)
     path = folder / "markers.csv"
     write_markers(markers, path, ray_count=result.ray_count, max_ray_distance_m=result.max_ray_distance_m)
     meta = {"source": "triangulation", "method": plan.config["method"],
             "simulated": markers.metadata["simulated"], "detector": markers.metadata["detector"],
-            "cameras": list(reconstruction.camera_names), "markers": list(markers.names),
-            "n_frames": markers.n_frames, "frame_rate": markers.frame_rate}
+            "cameras": list(names), "markers": list(markers.names),
+            "n_frames": markers.n_frames, "frame_rate": markers.frame_rate,
+            "exposure_offset_s": markers.metadata.get("exposure_offset_s", 0.0)}
+    if coverages:
+        uncovered = uncovered_points(coverages, names, detections.keypoints, result.camera_mask)
+        flagged = uncovered & np.isfinite(markers.points).all(axis=-1)
+        meta["calibration_coverage"] = {
+            **coverage_summary(uncovered, markers.points, markers.names),
+            "uncovered_frames": {name: [list(r) for r in frame_ranges(np.flatnonzero(flagged[:, k]))]
+                                 for k, name in enumerate(markers.names) if flagged[:, k].any()}}
     return [OutputFile(MARKERS, path, MEDIA_TYPES["csv"], meta)]
 
 
@@ -499,6 +512,7 @@ def _report(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                           joint_centre_config=(JointCentreConfig(**centre_parameters)
                                                if ground_truth is not None else None),
                           ray_count=csv.ray_count, max_ray_distance_m=csv.max_ray_distance_m)
+    report = replace(report, calibration_coverage=markers_meta.get("calibration_coverage"))
     path = folder / "report.json"
     write_report_json(report, path)
     progress(0.5)
