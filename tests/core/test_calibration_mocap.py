@@ -3,21 +3,26 @@ oracle of the plain fit, typed errors for bad input, and the held-out 3D error o
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import cv2
 import numpy as np
 import pytest
 
 from anatomocap.core.calibration.blobs import BlobDetections
-from anatomocap.core.calibration.frames import leading_split
+from anatomocap.core.calibration.frames import central_frames, leading_split
 from anatomocap.core.calibration.mocap import (
     PRESETS,
+    MocapCalibrationConfig,
     WandRecording,
     calibrate_mocap,
     correspondences,
+    radial_fold,
     recording_from_blobs,
 )
 from anatomocap.core.calibration.quality import wand_error
 from anatomocap.core.calibration.synthetic import SmoothPath, simulate_wand
+from anatomocap.core.camera import Camera
 from anatomocap.core.errors import CalibrationFailed
 from anatomocap.core.synthetic.rig import ring_rig
 
@@ -42,7 +47,9 @@ def rotation_deg(a, b):
 
 
 def test_round_trip_recovers_cameras_and_exposure_offsets(rig):
-    calibration = calibrate_mocap(scene(rig, 3), PRESETS["default"])
+    # The default's fit with the truth's lens model (its choice among models is tested on real data below).
+    config = replace(PRESETS["default"], distortion="k1k2p1p2", lens_candidates=())
+    calibration = calibrate_mocap(scene(rig, 3), config)
     for truth, fit in zip(rig, calibration.fits, strict=True):
         found = fit.camera
         assert abs(found.matrix[0, 0] / truth.matrix[0, 0] - 1) < 0.002  # focal within 0.2 %
@@ -170,3 +177,45 @@ def test_held_out_error_on_the_mcalib_record(shared_data):
     assert 0.0 < offset < 0.002
     assert fitted.summary.mean_mm < 0.8 * nominal.summary.mean_mm
     assert max(f.rms_px for f in calibration.fits) < 0.3
+
+
+def test_a_folding_radial_model_is_recognised(rig):
+    camera = rig.cameras[0]
+    assert not radial_fold(camera)  # the test rig's k1 -0.25, k2 0.08 grow monotonically over its image
+    folded = Camera(name="wide", size_px=camera.size_px, matrix=camera.matrix, distortion=(-0.6, 0.0, 0, 0),
+                    rotation=camera.rotation, translation=camera.translation)
+    assert radial_fold(folded)  # r(1 - 0.6 r²) turns back at r = 0.75, inside 1.2 × the corner's r ≈ 0.76
+    # As strong a barrel (18 % at the corner) from the rational model's denominator does not fold.
+    bounded = Camera(name="rational", size_px=camera.size_px, matrix=camera.matrix,
+                     distortion=(0.1, 0, 0, 0, 0, 0.4, 0, 0), rotation=camera.rotation,
+                     translation=camera.translation)
+    assert not radial_fold(bounded)
+
+
+@pytest.mark.realdata
+def test_the_default_extrapolates_beyond_the_fitted_image_region(shared_data):
+    """The issue's spatial hold-out on a subset (3 cameras, every other frame): fitted on the central part of
+    the images, the default stays close outside it, where the polynomial lens model of the former default
+    goes astray."""
+    from anatomocap.io.calibration_inputs import read_wand_npz
+
+    full = read_wand_npz(shared_data / "calibration/mcalib-benchmark-first60s/wand.npz")
+    recording = replace(full, camera_names=full.camera_names[:3], image_sizes_px=full.image_sizes_px[:3],
+                        centroids_px=full.centroids_px[:, :3])
+    seen2 = recording.seen().sum(axis=1) >= 2
+    central = central_frames(recording.centroids_px, recording.image_sizes_px, 0.6) & seen2
+    every_other = np.arange(recording.n_frames) % 2 == 0
+    fit, inside, outside = central & every_other, central & ~every_other, ~central & seen2
+    errors = {}
+    for name, config in (("default", PRESETS["default"]), ("former", MocapCalibrationConfig())):
+        calibration = calibrate_mocap(recording, config, fit)
+        reference = recording.mocap_at(recording.frame_times_s + calibration.mean_time_offset_s)
+        errors[name] = [wand_error(calibration.rig, recording.centroids_px, reference, frames).summary.mean_mm
+                        for frames in (inside, outside)]
+        if name == "default":
+            assert all(set(f.holdout_px) == set(config.lens_candidates) for f in calibration.fits)
+    (inside_mm, outside_mm), (_, former_outside_mm) = errors["default"], errors["former"]
+    print(f"inside {inside_mm:.2f} mm, outside {outside_mm:.2f} mm; former default outside "
+          f"{former_outside_mm:.2f} mm")
+    assert inside_mm <= 1.3  # the issue's goals: inside <= 1.3 mm, outside <= 1.5 × inside
+    assert outside_mm <= 1.5 * inside_mm and outside_mm < 0.5 * former_outside_mm

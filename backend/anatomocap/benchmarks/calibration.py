@@ -2,11 +2,13 @@
 the Pose2Sim demo against its Qualisys calibration.
 
 Run ``python -m anatomocap.benchmarks.calibration [--record]``. Mocap: each preset (``plain`` — the baseline,
-a plain per-camera least-squares fit; ``paper``; ``default``) is fitted on one part of the first 60 s and the
-held-out part is triangulated (weighted ray-distance triangulation, weights 1, every camera that saw the
-wand) and compared with Qualisys, for two splits: the first 30 s against the last 30 s, and alternating 1 s
-blocks. Board: the 4×7 checkerboard images of each Pose2Sim camera against the same camera in
-``Calib_qualisys.toml``.
+a plain per-camera least-squares fit; ``paper``; ``default``) and the default until issue 17 (k1 k2 p1 p2 k3
+with exposure offsets, no lens-model choice) is fitted on one part of the first 60 s and the held-out part is
+triangulated (weighted ray-distance triangulation, weights 1, every camera that saw the wand) and compared
+with Qualisys, for two splits in time (the first 30 s against the last 30 s, alternating 1 s blocks) and a
+spatial hold-out (``SPATIAL``). The exposure offsets' effect is measured through the pipeline's own timing
+(``pipeline.exposure_timed``, ``align_ground_truth``). Board: the 4×7 checkerboard images of each Pose2Sim
+camera against the same camera in ``Calib_qualisys.toml``.
 """
 
 from __future__ import annotations
@@ -21,9 +23,16 @@ import numpy as np
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.calibration.board import BoardSpec, calibrate_intrinsics, detect_board
-from anatomocap.core.calibration.frames import interleaved_split, leading_split
-from anatomocap.core.calibration.mocap import PRESETS, MocapCalibration, WandRecording, calibrate_mocap
-from anatomocap.core.calibration.quality import wand_error
+from anatomocap.core.calibration.frames import central_frames, interleaved_split, leading_split
+from anatomocap.core.calibration.mocap import (
+    PRESETS,
+    MocapCalibration,
+    MocapCalibrationConfig,
+    WandRecording,
+    calibrate_mocap,
+)
+from anatomocap.core.calibration.quality import ErrorSummary, triangulate_wand, wand_error
+from anatomocap.core.trajectories import Trajectories
 
 WAND = Path("calibration/mcalib-benchmark-first60s/wand.npz")
 POSE2SIM = Path("video/pose2sim-demo/calibration")
@@ -31,7 +40,61 @@ POSE2SIM = Path("video/pose2sim-demo/calibration")
 POSE2SIM_BOARD = BoardSpec.checkerboard((4, 7), 0.060)
 SPLITS = {"first 30 s / last 30 s": lambda n: leading_split(n, 0.5),
           "alternating 1 s blocks": lambda n: interleaved_split(n, 50)}
+#: The default until issue 17: k1 k2 p1 p2 k3 for every camera, exposure offsets, no lens-model choice.
+PREVIOUS_DEFAULT = "default until now"
+CONFIGS = {"plain": PRESETS["plain"], "paper": PRESETS["paper"],
+           PREVIOUS_DEFAULT: MocapCalibrationConfig(distortion="k1k2p1p2k3"), "default": PRESETS["default"]}
 MOCAP_PRESETS = ("plain", "paper", "default")
+#: The spatial hold-out: the central part of every image (``frames.central_frames``).
+CENTRAL_SHARE = 0.6
+#: Within the fitted region, alternating blocks of this many frames are fitted / held out ("inside").
+INSIDE_BLOCK_FRAMES = 50
+
+
+def spatial_benchmark(recording: WandRecording) -> list[dict]:
+    """Fit on the frames of one image region (central or outer, every other 1 s block of them), test on the
+    held-out blocks of that region (inside) and on the other region (outside), at the fitted exposure time."""
+    seen2 = recording.seen().sum(axis=1) >= 2
+    central = central_frames(recording.centroids_px, recording.image_sizes_px, CENTRAL_SHARE) & seen2
+    outer = ~central & seen2
+    blocks = interleaved_split(recording.n_frames, INSIDE_BLOCK_FRAMES)
+    rows = []
+    for direction, region, other in (("central → outer", central, outer), ("outer → central", outer, central)):
+        for name, config in CONFIGS.items():
+            started = time.perf_counter()
+            calibration = calibrate_mocap(recording, config, region & blocks)
+            seconds = time.perf_counter() - started
+            offset = calibration.mean_time_offset_s
+            reference = recording.mocap_at(recording.frame_times_s + offset)
+            inside = wand_error(calibration.rig, recording.centroids_px, reference, region & ~blocks, offset)
+            outside = wand_error(calibration.rig, recording.centroids_px, reference, other, offset)
+            rows.append({"direction": direction, "config": name, "inside": inside.summary,
+                         "outside": outside.summary, "seconds": seconds, "offset_s": offset,
+                         "fit_frames": int((region & blocks).sum()),
+                         "models": [fit.distortion_model for fit in calibration.fits]})
+    return rows
+
+
+def timing_effect(recording: WandRecording, calibration: MocapCalibration, held: np.ndarray) -> dict:
+    """Held-out 3D error against the mocap through the pipeline's timing: the triangulated wand as a trial's
+    markers (time stamps k·T + delay + exposure/2), moved by ``pipeline.exposure_timed`` with and without the
+    calibration's offsets, then ``align_ground_truth`` to the mocap."""
+    from anatomocap.pipeline import align_ground_truth, exposure_timed
+
+    frames = np.flatnonzero(held)
+    points, _ = triangulate_wand(calibration.rig, recording.centroids_px[frames])
+    times = recording.frame_times_s[frames]
+    rate = 1.0 / recording.frame_period_s
+    estimate = Trajectories(points[:, None, :], ("wand",), rate, times)
+    mocap = Trajectories(recording.mocap_points_world[:, None, :], ("wand",), 1.0 / recording.mocap_period_s,
+                         recording.mocap_time_s)
+    figures = {}
+    for label, offsets in (("nominal", None), ("with offsets", calibration.time_offsets_s)):
+        timed = exposure_timed(estimate, offsets, calibration.rig.names)
+        truth = align_ground_truth(timed, mocap)
+        errors = np.linalg.norm(timed.points[:, 0] - truth.points[:, 0], axis=1)
+        figures[label] = ErrorSummary.of(errors)
+    return figures
 
 
 def mocap_benchmark(recording: WandRecording) -> list[dict]:
@@ -101,6 +164,13 @@ def run(data: Path, record: bool = False, echo: Callable[[str], None] = print) -
     offset_ms = by_preset["default"].mean_time_offset_s * 1000
     echo(f"mean wand speed {speed:.2f} m/s × mean fitted offset {offset_ms:.3f} ms = "
          f"{speed * offset_ms:.2f} mm")
+    timing = timing_effect(recording, by_preset["default"], ~SPLITS[first_split](recording.n_frames))
+    echo("through the pipeline's timing: " + ", ".join(f"{k} {v.mean_mm:.2f} mm" for k, v in timing.items()))
+    spatial_rows = spatial_benchmark(recording)
+    for row in spatial_rows:
+        i, o = row["inside"], row["outside"]
+        echo(f"{row['direction']} {row['config']:18s} inside {i.mean_mm:.2f}/{i.p95_mm:.2f} outside "
+             f"{o.mean_mm:.2f}/{o.p95_mm:.2f} mm (ratio {o.mean_mm / i.mean_mm:.2f}) {row['models']}")
     board_rows = board_benchmark(data / POSE2SIM)
     for row in board_rows:
         echo(f"{row['camera']}: fx {row['fx']:.1f} vs {row['q_fx']:.1f} ({row['focal_pct']:+.2f} %), "
@@ -109,8 +179,54 @@ def run(data: Path, record: bool = False, echo: Callable[[str], None] = print) -
              f"RMS {row['fit'].rms_px:.3f} px, {len(row['fit'].used_views)}/{row['n_images']} images")
     elapsed = time.perf_counter() - started
     if record:
-        record_section("calibration", _markdown(recording, mocap_rows, by_preset, speed, board_rows, elapsed))
-    return {"mocap": mocap_rows, "board": board_rows, "wand_speed_m_s": speed}
+        record_section("calibration", _markdown(recording, mocap_rows, by_preset, speed, board_rows, elapsed,
+                                                spatial_rows, timing))
+    return {"mocap": mocap_rows, "board": board_rows, "wand_speed_m_s": speed, "spatial": spatial_rows,
+            "timing": timing}
+
+
+def _spatial_markdown(rows: list[dict], timing: dict) -> list[str]:
+    lines = [
+        "### Spatial hold-out: does the lens model extrapolate?",
+        "",
+        f"*Central* frames: the wand's blob lies within the central {CENTRAL_SHARE:.0%} of the half-width and "
+        "half-height of every image that saw it (`frames.central_frames`); *outer*: the other frames seen by "
+        f">= 2 cameras. Each configuration is fitted on every other {INSIDE_BLOCK_FRAMES}-frame block of one "
+        "region; *inside* is the error on that region's held-out blocks, *outside* on the other region; 3D "
+        "error of the triangulated wand against Qualisys at the calibration's fitted exposure time (the "
+        "nominal time for `plain` and `paper`), mm. *Default until now*: k1 k2 p1 p2 k3 on every camera with "
+        "exposure offsets. `default` chooses each camera's lens model by a spatial hold-out inside its fit "
+        "points (`mocap.choose_distortion`).",
+        "",
+        "| fit → test | configuration | fit frames | inside mean | inside p95 | outside mean | outside p95 | "
+        "outside / inside | lens models | fit s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        i, o = row["inside"], row["outside"]
+        models = ", ".join(f"{m} ×{row['models'].count(m)}" for m in dict.fromkeys(row["models"]))
+        lines.append(f"| {row['direction']} | {row['config']} | {row['fit_frames']} | {i.mean_mm:.2f} | "
+                     f"{i.p95_mm:.2f} | {o.mean_mm:.2f} | {o.p95_mm:.2f} | {o.mean_mm / i.mean_mm:.2f} | "
+                     f"{models} | {row['seconds']:.0f} |")
+    nominal, timed = timing["nominal"], timing["with offsets"]
+    lines += [
+        "",
+        "Exposure offsets through the pipeline's own timing (first 30 s / last 30 s, `default`): the held-out "
+        "wand triangulated as a trial's markers, time-stamped by `pipeline.exposure_timed` and aligned with "
+        f"the mocap by `align_ground_truth`: nominal time stamps {nominal.mean_mm:.2f} mm mean "
+        f"({nominal.p95_mm:.2f} p95), with the calibration's offsets {timed.mean_mm:.2f} mm "
+        f"({timed.p95_mm:.2f} p95).",
+        "",
+        "How the candidates were found (a scratch experiment on 2026-12-17, not rerun by this script: every "
+        "camera with one model, exposure offsets, fitted on all central frames, outside mean / p95 mm): no "
+        "distortion 47.3 / 123; k1 21.8 / 107; k1 p1 p2 19.2 / 92; k1 k2 3.47 / 14.3; k1 k2 p1 p2 k3 2.42 / "
+        "9.1; k1 k2 p1 p2 k4 3.73 / 18.3; k1 k2 k4 7.16 / 36.7; k4 alone 5.31 / 17.9; k1 k4 0.76 / 1.64. "
+        "Fewer polynomial coefficients extrapolate worse, not better, on these lenses; the rational k1 k4 — "
+        "(1 + k1 r²) / (1 + k4 r²), which tends to a constant instead of growing like a polynomial — is the "
+        "one that stays close. The per-camera choice adds the other candidates for lenses and data where "
+        "they extrapolate better on the held-out ring of the camera's own points.",
+    ]
+    return lines
 
 
 def _mocap_markdown(recording: WandRecording, rows: list[dict], by_preset: dict[str, MocapCalibration],
@@ -126,8 +242,8 @@ def _mocap_markdown(recording: WandRecording, rows: list[dict], by_preset: dict[
         f"{recording.trigger_delay_s * 1e6:.2f} µs + {recording.exposure_s * 1e6 / 2:.0f} µs (the data's "
         "contract). *Fitted time*: at t_k plus the mean of the cameras' exposure offsets fitted on the fit "
         "frames. `plain` is the baseline (per-camera least squares, k1 k2 p1 p2, no outlier rejection, "
-        "nominal timing); `paper` adds the soft-L1 loss and outlier rejection; `default` adds k3 and a "
-        "per-camera exposure time offset.",
+        "nominal timing); `paper` adds the soft-L1 loss and outlier rejection; `default` adds a per-camera "
+        "exposure time offset and chooses each camera's lens model by a spatial hold-out (below).",
         "",
         "| split | held-out frames | preset | mean mm | median mm | p95 mm | fitted time: mean | median | "
         "p95 | offset ms | fit s |",
@@ -197,15 +313,16 @@ def _board_markdown(rows: list[dict]) -> list[str]:
         "",
         f"Focal lengths agree within {focal:.2f} %; cx − Qualisys cx ranges {min(dcx):+.0f} to "
         f"{max(dcx):+.0f} px and cy − Qualisys cy {min(dcy):+.0f} to {max(dcy):+.0f} px: a handful of nearly "
-        "frontal views constrains the principal point weakly. Compare the board's k1, k2 with the Qualisys "
-        "values multiplied by 64: where they agree, the division by 64 that Pose2Sim (and "
-        "`io/calibration_qca.py` "
-        "by default) applies to the Qualisys distortion is wrong.",
+        "frontal views constrains the principal point weakly. The board's k1, k2 agree with the Qualisys file's "
+        "values as written (the last column is the TOML's ÷64 values × 64; cam_03's k2 aside), and 64× smaller "
+        "ones would be a lens without distortion: `io/calibration_qca.py` reads the distortion as written by "
+        "default, Pose2Sim's ÷64 is `distortion_reading=\"pose2sim\"`, and the demo's Pose2Sim-written "
+        "`Calib_qualisys.toml` holds distortion 64× too small.",
     ]
     return lines
 
 
-def _markdown(recording, mocap_rows, by_preset, speed, board_rows, elapsed) -> str:
+def _markdown(recording, mocap_rows, by_preset, speed, board_rows, elapsed, spatial_rows, timing) -> str:
     return "\n".join([
         "## Calibration on real data",
         "",
@@ -213,6 +330,8 @@ def _markdown(recording, mocap_rows, by_preset, speed, board_rows, elapsed) -> s
         f"{elapsed:.0f} s.",
         "",
         *_mocap_markdown(recording, mocap_rows, by_preset, speed),
+        "",
+        *_spatial_markdown(spatial_rows, timing),
         "",
         *_board_markdown(board_rows),
     ])

@@ -85,3 +85,24 @@ def interleaved_split(n_frames: int, block_frames: int) -> np.ndarray:
         raise InvalidConfig(f"block length must be a positive number of frames, got {block_frames}",
                             field="block_frames")
     return (np.arange(int(n_frames)) // int(block_frames)) % 2 == 0
+
+
+def central_frames(centroids_px: np.ndarray, image_sizes_px: Sequence[tuple[int, int]],
+                   central_share: float = 0.6) -> np.ndarray:
+    """(F,) bool: frames whose blob lies, in every camera that saw it, in the central part of the image —
+    within ``central_share`` of the half-width and of the half-height from the image centre (a box of
+    ``central_share`` × the image's sides); frames no camera saw are False. The spatial hold-out of the
+    calibration benchmark fits on one side of this split and tests on the other.
+
+    Args:
+        centroids_px: (F, C, 2) blob centres, NaN where not seen.
+        image_sizes_px: C (width, height).
+        central_share: in (0, 1).
+    """
+    if not 0 < central_share < 1:
+        raise InvalidConfig(f"central_share must lie in (0, 1), got {central_share}", field="central_share")
+    centroids = np.asarray(centroids_px, dtype=np.float64)
+    sizes = np.asarray(image_sizes_px, dtype=np.float64).reshape(1, -1, 2)
+    seen = np.isfinite(centroids).all(axis=2)
+    inside = (np.abs(centroids - (sizes - 1) / 2) <= central_share * sizes / 2).all(axis=2)
+    return seen.any(axis=1) & np.where(seen, inside, True).all(axis=1)

@@ -48,8 +48,24 @@ from anatomocap.core.errors import AnatomocapError, CalibrationFailed, InvalidCo
 from anatomocap.core.timing import mid_exposure_times, resample
 from anatomocap.core.trajectories import Trajectories
 
-#: Distortion models: name → number of OpenCV coefficients (k1, k2, p1, p2[, k3]).
-DISTORTION_MODELS = {"k1k2p1p2": 4, "k1k2p1p2k3": 5}
+#: Distortion models: name → the OpenCV coefficients (k1, k2, p1, p2, k3, k4, k5, k6 = indices 0…7) that are
+#: fitted; the others stay 0. A model writes four coefficients, five with k3, eight with any of k4…k6
+#: (OpenCV's rational model: radial factor (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶)).
+DISTORTION_MODELS = {"k1k2p1p2": (0, 1, 2, 3), "k1k2p1p2k3": (0, 1, 2, 3, 4), "k1k4": (0, 5),
+                     "k1p1p2k4": (0, 2, 3, 5)}
+
+
+def _n_coefficients(model: str) -> int:
+    free = DISTORTION_MODELS[model]
+    return 8 if max(free, default=0) >= 5 else 5 if 4 in free else 4
+
+
+def _fitted(n_params: int, model: str) -> np.ndarray:
+    """(n_params,) bool: every parameter but the distortion coefficients the model keeps at 0."""
+    free = np.ones(n_params, dtype=bool)
+    free[4:4 + _n_coefficients(model)] = False
+    free[[4 + i for i in DISTORTION_MODELS[model]]] = True
+    return free
 
 #: Robust losses of ``scipy.optimize.least_squares`` that may be chosen.
 LOSSES = ("linear", "soft_l1", "huber", "cauchy")
@@ -72,6 +88,14 @@ class MocapCalibrationConfig:
         min_correspondences: fewer 2D–3D pairs in a camera's fit frames is an error.
         min_inlier_share: fewer inliers than this share of the pairs is an error.
         max_rms_px: a final inlier RMS above this is an error, not a calibration.
+        lens_candidates: when not empty, each camera's distortion model is chosen among these (simplest
+            first) by spatially held-out error instead of ``distortion`` (``choose_distortion``).
+        holdout_inner_share: the spatial hold-out fits on this share of a camera's points nearest the image
+            centre and tests on the rest.
+        simpler_within: a simpler candidate is kept when its held-out error is within this fraction of the
+            best one's.
+        holdout_max_points: the spatial hold-out uses at most this many of a camera's points (evenly spaced
+            in time), to keep the choice cheap.
     """
 
     focal_guesses: tuple[float, ...] = (0.6, 0.8, 1.0, 1.3)
@@ -87,11 +111,20 @@ class MocapCalibrationConfig:
     min_correspondences: int = 50
     min_inlier_share: float = 0.8
     max_rms_px: float = 2.0
+    lens_candidates: tuple[str, ...] = ()
+    holdout_inner_share: float = 0.7
+    simpler_within: float = 0.05
+    holdout_max_points: int = 800
 
     def __post_init__(self) -> None:
-        if self.distortion not in DISTORTION_MODELS:
-            raise InvalidConfig(f"unknown distortion model {self.distortion!r}; use one of "
-                                f"{sorted(DISTORTION_MODELS)}", field="distortion", value=self.distortion)
+        for model in (self.distortion, *self.lens_candidates):
+            if model not in DISTORTION_MODELS:
+                raise InvalidConfig(f"unknown distortion model {model!r}; use one of "
+                                    f"{sorted(DISTORTION_MODELS)}", field="distortion", value=model)
+        if not 0 < self.holdout_inner_share < 1 or self.simpler_within < 0 or self.holdout_max_points < 100:
+            raise InvalidConfig("holdout_inner_share must lie in (0, 1), simpler_within be >= 0 and "
+                                "holdout_max_points >= 100",
+                                field="holdout_inner_share")
         if self.loss not in LOSSES:
             raise InvalidConfig(f"unknown loss {self.loss!r}; use one of {list(LOSSES)}", field="loss")
         if not self.focal_guesses or min(self.focal_guesses) <= 0:
@@ -110,14 +143,19 @@ class MocapCalibrationConfig:
     def to_dict(self) -> dict:
         values = asdict(self)
         values["focal_guesses"] = list(self.focal_guesses)
+        values["lens_candidates"] = list(self.lens_candidates)
         return values
 
 
-#: Named presets. ``plain``: the textbook fit (least squares, no rejection, nominal timing) — the baseline;
-#: ``paper``: the paper's robust fit with outlier rejection; ``default``: ``paper`` plus per-camera time
-#: offsets and k3.
+#: Named presets. ``plain``: the textbook fit (least squares, k1 k2 p1 p2, no rejection, nominal timing) — the
+#: baseline; ``paper``: the paper's robust fit (soft-L1, outlier rejection, k1 k2 p1 p2); ``default``: the
+#: robust fit plus per-camera exposure time offsets and, per camera, the lens model that extrapolates best
+#: (spatially held out, simplest first, no radial fold inside the image) among the bounded rational k1 k4, k1
+#: p1 p2 k4 and the polynomial k1 k2 p1 p2 [k3]. On the MCalib record the polynomial models fitted on the central
+#: part of the images are off by 2.4–9 mm outside it, the rational k1 k4 by 0.8 mm (docs/benchmarks.md).
 PRESETS = {
-    "default": MocapCalibrationConfig(),
+    "default": MocapCalibrationConfig(distortion="k1k4",
+                                      lens_candidates=("k1k4", "k1p1p2k4", "k1k2p1p2", "k1k2p1p2k3")),
     "paper": MocapCalibrationConfig(distortion="k1k2p1p2", fit_time_offset=False),
     "plain": MocapCalibrationConfig(distortion="k1k2p1p2", fit_time_offset=False, loss="linear",
                                     rejection_rounds=0, min_inlier_share=1.0),
@@ -233,6 +271,9 @@ class CameraFit:
         residuals_px: (N,) reprojection error of each, pixels (with the fitted time offset).
         inliers: (N,) bool, kept by the outlier rejection.
         focal_guess_px: the initial focal length that won.
+        distortion_model: the key of ``DISTORTION_MODELS`` fitted.
+        holdout_px: {candidate model: mean reprojection error on the spatially held-out points, px} when the
+            model was chosen (``choose_distortion``), else empty.
     """
 
     camera: Camera
@@ -242,6 +283,8 @@ class CameraFit:
     residuals_px: np.ndarray
     inliers: np.ndarray
     focal_guess_px: float
+    distortion_model: str = ""
+    holdout_px: dict = field(default_factory=dict)
 
     @property
     def n_correspondences(self) -> int:
@@ -256,7 +299,8 @@ class CameraFit:
         return {"camera": self.camera.name, "fx_px": float(k[0, 0]), "fy_px": float(k[1, 1]),
                 "cx_px": float(k[0, 2]), "cy_px": float(k[1, 2]),
                 "distortion": self.camera.distortion.tolist(), "time_offset_s": self.time_offset_s,
-                "rms_px": self.rms_px,
+                "rms_px": self.rms_px, "distortion_model": self.distortion_model,
+                "spatial_holdout_px": dict(self.holdout_px),
                 "n_correspondences": self.n_correspondences, "n_inliers": self.n_inliers}
 
 
@@ -296,6 +340,7 @@ class MocapCalibration:
             "fit_frames": [list(r) for r in frame_ranges(self.fit_frames)],
             "time_offsets_s": self.time_offsets_s,
             "rms_px": {fit.camera.name: fit.rms_px for fit in self.fits},
+            "distortion_models": {fit.camera.name: fit.distortion_model for fit in self.fits},
             "config": self.config.to_dict(),
         }
 
@@ -318,8 +363,9 @@ def _project(params: np.ndarray, n_dist: int, points: np.ndarray, velocity: np.n
 def _solve(params: np.ndarray, n_dist: int, points: np.ndarray, pixels: np.ndarray,
            velocity: np.ndarray | None, config: MocapCalibrationConfig,
            free: np.ndarray | None = None) -> np.ndarray:
-    """Least-squares refinement of the parameters marked ``free`` (all by default)."""
-    free = np.ones(params.size, dtype=bool) if free is None else free
+    """Least-squares refinement of the parameters marked ``free`` (by default all those of
+    ``config.distortion``)."""
+    free = _fitted(params.size, config.distortion) if free is None else free
     lower = np.full(params.size, -np.inf)
     upper = np.full(params.size, np.inf)
     if velocity is not None:
@@ -423,11 +469,12 @@ def fit_camera(points_world: np.ndarray, points_px: np.ndarray, size_px: tuple[i
             f"fewer than the {config.min_correspondences} needed", camera=name,
             n_correspondences=int(points.shape[0]), needed=config.min_correspondences,
             frames=[list(r) for r in frame_ranges(frames)])
-    n_dist = DISTORTION_MODELS[config.distortion]
+    n_dist = _n_coefficients(config.distortion)
     try:
         if initial is not None:
             distortion = np.zeros(n_dist)
             distortion[:min(n_dist, initial.distortion.size)] = initial.distortion[:n_dist]
+            distortion[~_fitted(4 + n_dist, config.distortion)[4:]] = 0.0
             k = initial.matrix
             params = np.r_[k[0, 0], k[1, 1], k[0, 2], k[1, 2], distortion, initial.rotation,
                            initial.translation]
@@ -468,7 +515,70 @@ def fit_camera(points_world: np.ndarray, points_px: np.ndarray, size_px: tuple[i
         raise CalibrationFailed(f"{where}: the fit gave an invalid camera ({exc.detail})",
                                 camera=name) from exc
     return CameraFit(camera=camera, time_offset_s=offset, rms_px=rms, frames=frames, residuals_px=errors,
-                     inliers=inliers, focal_guess_px=focal_guess)
+                     inliers=inliers, focal_guess_px=focal_guess, distortion_model=config.distortion)
+
+
+def radial_fold(camera: Camera, margin: float = 1.2) -> bool:
+    """True when the camera's radial distortion folds inside its image: the distorted radius
+    r·(1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶) stops growing with the undistorted radius r
+    (normalised coordinates) before ``margin`` × the pinhole radius of the farthest image corner. A fold maps
+    two directions to one pixel: the model is extrapolating wildly there."""
+    k = np.zeros(8)
+    k[:min(8, camera.distortion.size)] = camera.distortion[:8]
+    width, height = camera.size_px
+    matrix = camera.matrix
+    corners = np.array([[0, 0], [width - 1, 0], [0, height - 1], [width - 1, height - 1]], dtype=np.float64)
+    reach = np.max(np.hypot((corners[:, 0] - matrix[0, 2]) / matrix[0, 0],
+                            (corners[:, 1] - matrix[1, 2]) / matrix[1, 1])) * margin
+    r = np.linspace(0.0, reach, 512)
+    r2 = r * r
+    radial = (1 + k[0] * r2 + k[1] * r2 ** 2 + k[4] * r2 ** 3) / (1 + k[5] * r2 + k[6] * r2 ** 2 + k[7] * r2 ** 3)
+    return bool(np.any(np.diff(r * radial) <= 0) or np.any(radial <= 0))
+
+
+def choose_distortion(points_world: np.ndarray, points_px: np.ndarray, size_px: tuple[int, int], name: str,
+                      config: MocapCalibrationConfig, velocity_world: np.ndarray | None = None,
+                      initial_matrix: np.ndarray | None = None) -> tuple[str, dict[str, float]]:
+    """The lens model of ``config.lens_candidates`` that extrapolates best for one camera.
+
+    Each candidate is fitted (``fit_camera``) on the ``holdout_inner_share`` of the points nearest the image
+    centre and scored by its mean reprojection error on the others (at its fitted time offset); candidates
+    whose fit folds inside the image (``radial_fold``) or fails are out. The first candidate (simplest first)
+    within ``simpler_within`` of the best score wins; when every candidate is out, ``config.distortion``.
+
+    Returns:
+        ``(model, {candidate: held-out mean error px, NaN when out})``.
+    """
+    pixels = np.asarray(points_px, dtype=np.float64).reshape(-1, 2)
+    points_world = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
+    step = max(1, int(np.ceil(pixels.shape[0] / config.holdout_max_points)))
+    pixels, points_world = pixels[::step], points_world[::step]
+    if velocity_world is not None:
+        velocity_world = np.asarray(velocity_world, dtype=np.float64).reshape(-1, 3)[::step]
+    centre = (np.asarray(size_px, dtype=np.float64) - 1) / 2
+    radius = np.linalg.norm((pixels - centre) / centre, axis=1)
+    inner = radius <= np.quantile(radius, config.holdout_inner_share)
+    scores: dict[str, float] = {}
+    for model in config.lens_candidates:
+        trial = replace(config, distortion=model, lens_candidates=())
+        try:
+            fit = fit_camera(points_world[inner], pixels[inner], size_px, name, trial,
+                             velocity_world=None if velocity_world is None else velocity_world[inner],
+                             initial_matrix=initial_matrix)
+        except CalibrationFailed:
+            scores[model] = float("nan")
+            continue
+        moved = points_world[~inner]
+        if velocity_world is not None:
+            moved = moved + fit.time_offset_s * velocity_world[~inner]
+        errors = np.linalg.norm(fit.camera.project(moved) - pixels[~inner], axis=1)
+        scores[model] = float("nan") if radial_fold(fit.camera) else float(np.nanmean(errors))
+    valid = {m: v for m, v in scores.items() if np.isfinite(v)}
+    if not valid:
+        return config.distortion, scores
+    best = min(valid.values())
+    return next(m for m in config.lens_candidates if valid.get(m, np.inf) <= best * (1 + config.simpler_within)), \
+        scores
 
 
 def calibrate_mocap(recording: WandRecording, config: MocapCalibrationConfig = MocapCalibrationConfig(),
@@ -511,18 +621,25 @@ def calibrate_mocap(recording: WandRecording, config: MocapCalibrationConfig = M
         frames = np.flatnonzero(fit & seen[:, index])
         pixels = recording.centroids_px[frames, index]
         matrix = None if initial_matrices is None else initial_matrices.get(name)
-        result = fit_camera(recording.mocap_at(times[frames]), pixels, recording.image_sizes_px[index], name,
-                            config, velocity_world=recording.mocap_velocity_at(times[frames]), frames=frames,
+        points, velocity = recording.mocap_at(times[frames]), recording.mocap_velocity_at(times[frames])
+        size = recording.image_sizes_px[index]
+        camera_config, scores = config, {}
+        if config.lens_candidates:
+            usable = np.isfinite(points).all(axis=1) & np.isfinite(velocity).all(axis=1)
+            model, scores = choose_distortion(points[usable], pixels[usable], size, name, config,
+                                              velocity[usable] if config.fit_time_offset else None, matrix)
+            camera_config = replace(config, distortion=model, lens_candidates=())
+        result = fit_camera(points, pixels, size, name, camera_config, velocity_world=velocity, frames=frames,
                             initial_matrix=matrix)
         if config.fit_time_offset:
             # Pair again at the fitted time, so that the first-order motion model is exact at convergence.
             at = times[frames] + result.time_offset_s
-            again = fit_camera(recording.mocap_at(at), pixels, recording.image_sizes_px[index], name, config,
+            again = fit_camera(recording.mocap_at(at), pixels, size, name, camera_config,
                                velocity_world=recording.mocap_velocity_at(at), frames=frames,
                                initial=result.camera)
             result = replace(again, time_offset_s=result.time_offset_s + again.time_offset_s,
                              focal_guess_px=result.focal_guess_px)
-        fits.append(result)
+        fits.append(replace(result, holdout_px=scores))
     return MocapCalibration(rig=Rig(tuple(f.camera for f in fits)), fits=tuple(fits), config=config,
                             fit_frames=fit)
 
