@@ -73,6 +73,12 @@ def test_mocap_from_centroids_then_report(wand, tmp_path):
     assert document["held_out_3d_error"]["count"] == 300
     assert document["held_out_3d_error"]["mean_mm"] == pytest.approx(quality["held_out_3d_error"]["mean_mm"])
     assert (tmp_path / "report" / "camera_map.png").stat().st_size > 10_000
+    # Each camera's image coverage: in the file's metadata, in the report, drawn.
+    assert set(metadata["image_coverage"]) == set(rig.names)
+    assert [c["image_coverage"]["share"] for c in document["cameras"]] == \
+        [metadata["image_coverage"][name]["share"] for name in rig.names]
+    assert (tmp_path / "report" / "coverage.png").stat().st_size > 10_000
+    assert "image coverage cam01:" in result.output
 
 
 def test_mocap_options_that_conflict(wand, tmp_path):
@@ -179,6 +185,12 @@ def test_board_intrinsics_and_floor_extrinsics(tmp_path):
         assert found.center_world[2] == pytest.approx(truth.center_world[2], abs=0.02)
     report = json.loads((tmp_path / "b.json").read_text())
     assert all(c["rms_px"] < 0.5 for c in report["cameras"])
+    # The intrinsic fit's corners give each image's coverage, recorded in the file and read back.
+    assert all(0 < c["image_coverage"]["share"] <= 1 for c in report["cameras"])
+    result = invoke("calibration", "report", out, "-o", tmp_path / "report")
+    assert result.exit_code == 0, result.output
+    assert "the image coverage is the file's" in result.output
+    assert (tmp_path / "report" / "coverage.png").is_file()
 
 
 def test_board_never_found_names_the_camera_and_images(tmp_path):

@@ -136,8 +136,9 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
         The rig, cameras in file order; world frame of the Qualisys calibration, metres.
 
     Raises:
-        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras, a camera missing an element or attribute, a non-rotation
-            transform, a rotated view or skew, or fewer than two (video) cameras.
+        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras, a camera missing an
+            element or attribute, a non-rotation transform, a rotated view or skew, or fewer than two (video)
+            cameras.
     """
     if distortion_reading not in DISTORTION_READINGS:
         raise _fail(source, f"unknown distortion reading {distortion_reading!r}; use one of "

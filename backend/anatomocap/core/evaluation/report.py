@@ -158,6 +158,8 @@ class TrialReport:
         calibration_coverage: which triangulated points rely on image regions the calibration points did not
             cover (``core.calibration.coverage.coverage_summary``), or None when the calibration records no
             image coverage.
+        marker_set: what the markers are (``{"kind": "anatomical" | "augmented" | "wild", "detector",
+            "augmenter", "reason", "sources"}``, ``services/augmentation.marker_set``), or None.
     """
 
     method: dict
@@ -171,6 +173,7 @@ class TrialReport:
     quality: TriangulationQuality | None = None
     notes: tuple[str, ...] = ()
     calibration_coverage: dict | None = None
+    marker_set: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict: distances in mm, ``None`` for NaN, absent parts as ``None``."""
@@ -190,6 +193,7 @@ class TrialReport:
             "calibration_coverage": (dict(self.calibration_coverage) if self.calibration_coverage is not None
                                      else None),
             "notes": list(self.notes),
+            "marker_set": self.marker_set,
         }
 
 
