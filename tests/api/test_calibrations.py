@@ -11,7 +11,7 @@ import pytest
 import tomli_w
 from PIL import Image
 
-from anatomocap.io.calibration_toml import parse_calibration_toml, read_calibration_toml
+from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibration_toml, read_calibration_toml
 from tests.api.calibration_files import NAMES, ring_rig, ring_toml
 from tests.api.conftest import API, assert_problem
 
@@ -191,6 +191,28 @@ def test_an_imported_calibration_has_a_camera_map_from_its_extrinsics_and_no_cov
                    404, "not-found")
     assert_problem(world.call("manager_b", "GET", f"/calibrations/{calibration['id']}/report/camera-map.png"),
                    404, "not-found")
+
+
+def test_an_imported_toml_keeps_the_coverage_and_offsets_its_metadata_records(world):
+    rig = ring_rig(NAMES)
+    width, height = rig.cameras[0].size_px
+    grid = ["#" * 16] * 3 + ["." * 16] * 6  # the top third of a 1920×1080 image covered, 120 px cells
+    metadata = {"time_offsets_s": {NAMES[0]: 0.001},
+                "image_coverage": {NAMES[0]: {"grid": grid, "cell_px": max(width, height) / 16}}}
+    data = calibration_toml_text(rig, metadata=metadata).encode()
+    calibration = _upload(world, _rig(world)["id"], data)
+    assert calibration.status_code == 201, calibration.text
+    quality = calibration.json()["quality"]
+    assert quality["cameras"][0] == {"name": NAMES[0], "time_offset_s": 0.001,
+                                     "image_coverage": {"share": pytest.approx(1 / 3), "cell_px": 120.0,
+                                                        "low": True, "grid": grid}}
+    assert "cover only 33%" in quality["notes"][0]
+    assert quality["cameras"][1]["image_coverage"] is None and quality["cameras"][1]["time_offset_s"] == 0.0
+    report = world.call("clinician_a", "GET", f"/calibrations/{calibration.json()['id']}/report").json()
+    assert report["coverage_url"] is not None
+    metadata["image_coverage"][NAMES[0]]["grid"] = grid[:8]
+    response = _upload(world, _rig(world, name="other")["id"], calibration_toml_text(rig, metadata=metadata).encode())
+    assert "not 9 rows of 16" in assert_problem(response, 422, "invalid-calibration")["detail"]
 
 
 def test_calibration_routes_are_documented(world):
