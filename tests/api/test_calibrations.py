@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import tomllib
 
 import numpy as np
 import pytest
 import tomli_w
+from PIL import Image
 
-from anatomocap.io.calibration_toml import parse_calibration_toml, read_calibration_toml
+from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibration_toml, read_calibration_toml
 from tests.api.calibration_files import NAMES, ring_rig, ring_toml
 from tests.api.conftest import API, assert_problem
 
@@ -172,6 +174,45 @@ def test_one_active_calibration_per_rig(world):
         "manager_a", "GET", "/audit-log", params={"target_type": "calibration", "target_id": ids[0]}
     ).json()
     assert [e["action"] for e in log["items"]] == ["retire", "activate", "retire", "activate", "create"]
+
+
+def test_an_imported_calibration_has_a_camera_map_from_its_extrinsics_and_no_coverage(world, shared_data):
+    path = shared_data / POSE2SIM_CALIB
+    rig = _rig(world, cameras=())
+    calibration = _upload(world, rig["id"], path.read_bytes(), filename=path.name).json()
+    report = world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report").json()
+    assert report["camera_map_url"].endswith(f"/calibrations/{calibration['id']}/report/camera-map.png")
+    assert report["coverage_url"] is None
+    png = world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report/camera-map.png")
+    assert png.status_code == 200 and png.headers["content-type"] == "image/png"
+    image = Image.open(io.BytesIO(png.content))
+    assert image.size[0] > 300 and np.asarray(image.convert("L")).std() > 5  # drawn, not blank
+    assert_problem(world.call("clinician_a", "GET", f"/calibrations/{calibration['id']}/report/coverage.png"),
+                   404, "not-found")
+    assert_problem(world.call("manager_b", "GET", f"/calibrations/{calibration['id']}/report/camera-map.png"),
+                   404, "not-found")
+
+
+def test_an_imported_toml_keeps_the_coverage_and_offsets_its_metadata_records(world):
+    rig = ring_rig(NAMES)
+    width, height = rig.cameras[0].size_px
+    grid = ["#" * 16] * 3 + ["." * 16] * 6  # the top third of a 1920×1080 image covered, 120 px cells
+    metadata = {"time_offsets_s": {NAMES[0]: 0.001},
+                "image_coverage": {NAMES[0]: {"grid": grid, "cell_px": max(width, height) / 16}}}
+    data = calibration_toml_text(rig, metadata=metadata).encode()
+    calibration = _upload(world, _rig(world)["id"], data)
+    assert calibration.status_code == 201, calibration.text
+    quality = calibration.json()["quality"]
+    assert quality["cameras"][0] == {"name": NAMES[0], "time_offset_s": 0.001,
+                                     "image_coverage": {"share": pytest.approx(1 / 3), "cell_px": 120.0,
+                                                        "low": True, "grid": grid}}
+    assert "cover only 33%" in quality["notes"][0]
+    assert quality["cameras"][1]["image_coverage"] is None and quality["cameras"][1]["time_offset_s"] == 0.0
+    report = world.call("clinician_a", "GET", f"/calibrations/{calibration.json()['id']}/report").json()
+    assert report["coverage_url"] is not None
+    metadata["image_coverage"][NAMES[0]]["grid"] = grid[:8]
+    response = _upload(world, _rig(world, name="other")["id"], calibration_toml_text(rig, metadata=metadata).encode())
+    assert "not 9 rows of 16" in assert_problem(response, 422, "invalid-calibration")["detail"]
 
 
 def test_calibration_routes_are_documented(world):
