@@ -1,0 +1,168 @@
+"""Parameters of a lab augmenter and of its training, with named presets.
+
+``default`` is what ``anatomocap augmenter train`` uses: a 2-layer bidirectional GRU of 96 units (about
+0.3 M weights) trained on 1.28 s windows at 50 Hz, small enough to train in minutes on two CPU cores.
+``tiny`` is for tests: a few iterations of a very small network.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from anatomocap.core.errors import InvalidConfig
+
+ARCHITECTURES = ("bigru", "tcn")
+
+
+@dataclass(frozen=True)
+class AugmentationConfig:
+    """Random changes applied to every training window (inputs and targets together where geometric).
+
+    Attributes:
+        yaw: rotate the whole window about the vertical by a uniform angle in [−π, π).
+        scale_range: uniform scale of all positions (and the height; the mass by its square, BMI kept).
+        mirror_probability: reflect the window in a vertical plane and swap every left/right label pair of
+            keypoints and markers (RRIS40 and COCO-WholeBody mirrors, ``markerset.mirror``).
+        noise_m: per-axis white noise of a triangulated keypoint (m).
+        bias_m, bias_time_s: per-axis slowly varying offset of each keypoint (an AR(1) process with this
+            correlation time): the detector's correlated error (``CorruptionModel.bias_time_s`` = 0.3 s).
+        dropout_rate_hz, dropout_duration_s: gaps in a keypoint's trajectory (Markov bursts), filled by linear
+            interpolation as at inference.
+        swap_rate_hz, swap_duration_s: bursts where a left/right keypoint pair trade places (the commonest gross
+            error of 2D detectors, MARKERSET.md), surviving triangulation.
+        outlier_probability, outlier_m: single-frame gross errors of a keypoint and their per-axis spread (m).
+    """
+
+    yaw: bool = True
+    scale_range: tuple[float, float] = (0.9, 1.1)
+    mirror_probability: float = 0.5
+    noise_m: float = 0.006
+    bias_m: float = 0.010
+    bias_time_s: float = 0.3
+    dropout_rate_hz: float = 0.1
+    dropout_duration_s: float = 0.2
+    swap_rate_hz: float = 0.05
+    swap_duration_s: float = 0.1
+    outlier_probability: float = 0.003
+    outlier_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        low, high = self.scale_range
+        if not 0 < low <= high:
+            raise InvalidConfig(f"scale_range must be 0 < low ≤ high, got {self.scale_range}", field="scale_range")
+        for name in ("mirror_probability", "outlier_probability"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise InvalidConfig(f"{name} must be in [0, 1]", field=name)
+        for name in ("noise_m", "bias_m", "dropout_rate_hz", "swap_rate_hz", "outlier_m"):
+            if getattr(self, name) < 0:
+                raise InvalidConfig(f"{name} must be ≥ 0", field=name)
+        for name in ("bias_time_s", "dropout_duration_s", "swap_duration_s"):
+            if getattr(self, name) <= 0:
+                raise InvalidConfig(f"{name} must be > 0", field=name)
+
+
+#: No augmentation at all (evaluation on clean keypoints, tests).
+NO_AUGMENTATION = AugmentationConfig(yaw=False, scale_range=(1.0, 1.0), mirror_probability=0.0, noise_m=0.0,
+                                     bias_m=0.0, dropout_rate_hz=0.0, swap_rate_hz=0.0, outlier_probability=0.0)
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Attributes:
+        architecture: ``"bigru"`` (bidirectional GRU) or ``"tcn"`` (non-causal dilated temporal convolution).
+        hidden: units per direction (GRU) or channels (TCN).
+        layers: GRU layers or TCN blocks (dilations 1, 2, 4, …).
+        kernel: TCN kernel size (odd).
+        dropout: between layers, in training.
+    """
+
+    architecture: str = "bigru"
+    hidden: int = 96
+    layers: int = 2
+    kernel: int = 5
+    dropout: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.architecture not in ARCHITECTURES:
+            raise InvalidConfig(f"architecture must be one of {ARCHITECTURES}, got {self.architecture!r}",
+                                field="architecture")
+        if self.hidden < 1 or self.layers < 1 or self.kernel < 1 or self.kernel % 2 == 0:
+            raise InvalidConfig("hidden and layers must be ≥ 1 and kernel odd", field="network")
+        if not 0 <= self.dropout < 1:
+            raise InvalidConfig("dropout must be in [0, 1)", field="dropout")
+
+
+@dataclass(frozen=True)
+class AugmenterTrainingConfig:
+    """Attributes:
+        rate_hz: every recording is resampled to this rate; the model runs at it (inputs are resampled to it
+            and its outputs back to the input's times).
+        window_frames: training windows (at ``rate_hz``).
+        batch_size: windows per step.
+        max_iterations: the run ends here at the latest.
+        eval_every: iterations between held-out evaluations (early stopping, loss log).
+        patience: stop after this many evaluations without a better held-out error; the best weights are kept.
+        learning_rate, weight_decay: AdamW.
+        min_frames: the training recordings must give at least this many frames at ``rate_hz`` together.
+        holdout_fraction: with a single training recording, the held-out set is its last contiguous block of
+            this share (a block of time, never scattered frames); with several, whole recordings are held out.
+        seed: weights, windows and augmentations.
+        threads: torch CPU threads.
+    """
+
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    augmentation: AugmentationConfig = field(default_factory=AugmentationConfig)
+    rate_hz: float = 50.0
+    window_frames: int = 64
+    batch_size: int = 16
+    max_iterations: int = 3000
+    eval_every: int = 100
+    patience: int = 6
+    learning_rate: float = 2e-3
+    weight_decay: float = 1e-4
+    min_frames: int = 256
+    holdout_fraction: float = 0.25
+    seed: int = 0
+    threads: int = 2
+
+    def __post_init__(self) -> None:
+        if self.rate_hz <= 0 or self.window_frames < 8 or self.batch_size < 1:
+            raise InvalidConfig("rate_hz > 0, window_frames ≥ 8 and batch_size ≥ 1 are needed", field="training")
+        if self.max_iterations < 1 or self.eval_every < 1 or self.patience < 1:
+            raise InvalidConfig("max_iterations, eval_every and patience must be ≥ 1", field="training")
+        if not 0 < self.holdout_fraction < 1:
+            raise InvalidConfig("holdout_fraction must be in (0, 1)", field="holdout_fraction")
+        if self.min_frames < self.window_frames:
+            raise InvalidConfig("min_frames must be at least window_frames", field="min_frames")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> AugmenterTrainingConfig:
+        data = dict(data)
+        network = NetworkConfig(**data.pop("network", {}))
+        augmentation = dict(data.pop("augmentation", {}))
+        if "scale_range" in augmentation:
+            augmentation["scale_range"] = tuple(augmentation["scale_range"])
+        return cls(network=network, augmentation=AugmentationConfig(**augmentation), **data)
+
+
+PRESETS: dict[str, AugmenterTrainingConfig] = {
+    "default": AugmenterTrainingConfig(),
+    "tcn": AugmenterTrainingConfig(network=NetworkConfig(architecture="tcn", hidden=96, layers=4)),
+    "tiny": AugmenterTrainingConfig(network=NetworkConfig(hidden=16, layers=1, dropout=0.0), window_frames=32,
+                                    batch_size=4, max_iterations=30, eval_every=10, patience=2, min_frames=64),
+}
+
+
+def preset(name: str, **overrides: Any) -> AugmenterTrainingConfig:
+    """A named preset with some fields replaced.
+
+    Raises:
+        InvalidConfig: an unknown preset.
+    """
+    if name not in PRESETS:
+        raise InvalidConfig(f"unknown augmenter preset {name!r}; known: {sorted(PRESETS)}", field="preset")
+    return replace(PRESETS[name], **overrides)
