@@ -18,8 +18,6 @@ checksum no longer matches.
 from __future__ import annotations
 
 import os
-import pickle
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +29,7 @@ from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, model_keypoint_count
 from anatomocap.core.errors import InvalidCheckpoint
 from anatomocap.io._files import atomic_path, file_sha256
+from anatomocap.io.torch_payload import read_payload
 
 FORMAT = "anatomocap.keypoint-rcnn"
 VERSION = 1
@@ -73,25 +72,7 @@ def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = Non
     Raises:
         InvalidCheckpoint: missing or unreadable file, another format, or a checksum other than ``sha256``.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidCheckpoint(f"{path}: no such checkpoint file", source=str(path))
-    actual = file_sha256(path)
-    if sha256 is not None and actual != sha256.lower():
-        raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
-                                source=str(path), expected_sha256=sha256, sha256=actual)
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
-        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint ({exc})", source=str(path)) from exc
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise InvalidCheckpoint(f"{path.name}: not an anatomocap Keypoint R-CNN checkpoint (format "
-                                f"{payload.get('format') if isinstance(payload, dict) else type(payload).__name__!r})",
-                                source=str(path))
-    if payload.get("version") != VERSION:
-        raise InvalidCheckpoint(f"{path.name}: checkpoint version {payload.get('version')} is not {VERSION}",
-                                source=str(path))
-    return payload, actual
+    return read_payload(path, FORMAT, VERSION, sha256=sha256)
 
 
 def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | None = None,

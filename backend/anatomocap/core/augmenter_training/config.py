@@ -78,7 +78,7 @@ class NetworkConfig:
     """
 
     architecture: str = "bigru"
-    hidden: int = 96
+    hidden: int = 64
     layers: int = 2
     kernel: int = 5
     dropout: float = 0.1
@@ -116,15 +116,15 @@ class AugmenterTrainingConfig:
     rate_hz: float = 50.0
     window_frames: int = 64
     batch_size: int = 16
-    max_iterations: int = 3000
+    max_iterations: int = 1500
     eval_every: int = 100
     patience: int = 6
     learning_rate: float = 2e-3
     weight_decay: float = 1e-4
-    min_frames: int = 256
+    min_frames: int = 128
     holdout_fraction: float = 0.25
     seed: int = 0
-    threads: int = 2
+    threads: int = 1
 
     def __post_init__(self) -> None:
         if self.rate_hz <= 0 or self.window_frames < 8 or self.batch_size < 1:

@@ -197,7 +197,7 @@ def train_augmenter(recordings: Sequence[TrainingRecording], keypoint_names: Seq
         torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
         optimizer.step()
         scheduler.step()
-        losses.append(float(loss) * float(np.mean([w.height_m for w in windows])) * 1000)
+        losses.append(loss.item() * float(np.mean([w.height_m for w in windows])) * 1000)
         if iteration % config.eval_every == 0 or iteration == config.max_iterations:
             error = _holdout_error_mm(net, held, held_inputs, keypoint_names, config)
             record = {"iteration": iteration, "train_loss_mm": float(np.mean(losses)), "holdout_error_mm": error,

@@ -1,0 +1,85 @@
+"""Lab augmenter checkpoint files: what ``anatomocap augmenter train`` writes and ``anatomocap augment --model``
+and the service's augment stage load.
+
+A ``torch.save`` file of a plain dictionary, loaded with ``weights_only=True``:
+
+- ``format``: ``"anatomocap.lab-augmenter"``, ``version``: 1;
+- ``keypoint_names``: the K input keypoints (COCO-WholeBody names), in order; ``marker_names``: the M output
+  markers (RRIS40 labels);
+- ``config``: the training parameters (``AugmenterTrainingConfig.to_dict``: network, rate, augmentations);
+- ``model``: the network's ``state_dict`` (the input standardisation included);
+- ``meta``: JSON-like provenance: ``name``, the training and held-out recordings, the held-out error, the
+  best iteration, training time, the loss log.
+
+The file's SHA-256 is its identity (checked against the registered one before the file is read).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from anatomocap.core.augmenter_training.config import AugmenterTrainingConfig
+from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
+from anatomocap.core.augmenter_training.train import TrainedAugmenter
+from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
+from anatomocap.io._files import atomic_path, file_sha256
+from anatomocap.io.torch_payload import read_payload
+
+FORMAT = "anatomocap.lab-augmenter"
+VERSION = 1
+
+
+def save_augmenter(path: str | os.PathLike, trained: TrainedAugmenter, *, name: str,
+                   meta: dict[str, Any] | None = None) -> str:
+    """Write a trained augmenter atomically and return the file's SHA-256."""
+    info = {"name": name, "training": trained.training, "holdout_error_mm": trained.holdout_error_mm,
+            "best_iteration": trained.best_iteration, "log": trained.log, **dict(meta or {})}
+    payload = {"format": FORMAT, "version": VERSION, "keypoint_names": list(trained.keypoint_names),
+               "marker_names": list(trained.marker_names), "config": trained.config.to_dict(),
+               "model": trained.net.state_dict(), "meta": info}
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+    return file_sha256(path)
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedAugmenter:
+    """A lab augmenter read back: the network (eval mode, CPU) and what it needs and gives."""
+
+    net: SequenceAugmenterNet
+    keypoint_names: tuple[str, ...]
+    marker_names: tuple[str, ...]
+    config: AugmenterTrainingConfig
+    sha256: str
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return str(self.meta.get("name", "lab augmenter"))
+
+
+def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> LoadedAugmenter:
+    """Build the network a checkpoint describes and load its weights.
+
+    Raises:
+        InvalidCheckpoint: see ``torch_payload.read_payload`` (a detector checkpoint or any other file given
+            as an augmenter is named as such); parameters or weights that do not fit the network.
+    """
+    payload, actual = read_payload(path, FORMAT, VERSION, sha256=sha256)
+    name = Path(path).name
+    try:
+        config = AugmenterTrainingConfig.from_dict(payload["config"])
+        keypoints = tuple(str(n) for n in payload["keypoint_names"])
+        markers = tuple(str(n) for n in payload["marker_names"])
+        net = SequenceAugmenterNet(3 * len(keypoints) + 2, len(markers), config.network)
+        net.load_state_dict(payload["model"])
+    except (KeyError, TypeError, RuntimeError, InvalidConfig) as exc:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter's parameters or weights do not fit ({exc})"[:600],
+                                source=str(path)) from exc
+    net.eval()
+    return LoadedAugmenter(net, keypoints, markers, config, actual, dict(payload.get("meta", {})))
