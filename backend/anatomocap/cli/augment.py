@@ -18,13 +18,21 @@ def augment(
                                                        "centres from the augmented markers")] = None,
     y_up: Annotated[bool, typer.Option("--y-up", help="the TRC input is in OpenSim's Y-up axes; so are the "
                                                       "outputs")] = False,
+    model: Annotated[Path | None, typer.Option("--model", help="a lab augmenter checkpoint (anatomocap "
+                                               "augmenter train); default: OpenCap's LSTM v0.3")] = None,
 ) -> None:
     """Anatomical markers (ASIS, PSIS, epicondyles, malleoli, C7, …) from wild keypoints with OpenCap's LSTM
-    augmenter v0.3; every output says which markers were detected and which augmented, by which model."""
+    augmenter v0.3 or a lab's own (``--model``); every output says which markers were detected and which
+    augmented, by which model."""
     from anatomocap.augmentation_files import augment_files
 
+    augmenter = None
+    if model is not None:
+        from anatomocap.io.augmenter_checkpoint import load_lab_augmenter
+
+        augmenter = load_lab_augmenter(model)
     result = augment_files(keypoints, output, height_m=height_m, mass_kg=mass_kg,
-                           joint_centres_path=joint_centres, y_up=y_up)
+                           joint_centres_path=joint_centres, y_up=y_up, augmenter=augmenter)
     augmented = result.augmented
     block = augmented.markers.select(augmented.augmented_names).points
     coverage = np.isfinite(block).all(axis=(1, 2)).mean()

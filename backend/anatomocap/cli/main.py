@@ -11,6 +11,7 @@ from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
 from anatomocap.cli.augment import augment as augment_command
+from anatomocap.cli.augmenter import augmenter_app
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
 from anatomocap.cli.errors import fails_cleanly
 from anatomocap.core.errors import InvalidConfig
@@ -35,6 +36,7 @@ app.add_typer(calibration_app, name="calibration", help="Calibration quality rep
 app.add_typer(serve_app, name="serve")
 app.add_typer(jobs_app, name="jobs", help="Processing jobs of the service.")
 app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (its own settings file).")
+app.add_typer(augmenter_app, name="augmenter")
 
 
 app.command("detect")(fails_cleanly(detect_command))

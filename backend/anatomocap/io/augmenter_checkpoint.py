@@ -24,6 +24,7 @@ from typing import Any
 import torch
 
 from anatomocap.core.augmenter_training.config import AugmenterTrainingConfig
+from anatomocap.core.augmenter_training.lab import LabAugmenter
 from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
 from anatomocap.core.augmenter_training.train import TrainedAugmenter
 from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
@@ -83,3 +84,11 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> Loa
                                 source=str(path)) from exc
     net.eval()
     return LoadedAugmenter(net, keypoints, markers, config, actual, dict(payload.get("meta", {})))
+
+
+def load_lab_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> LabAugmenter:
+    """The checkpoint as an ``Augmenter`` (``core.augmenter_training.lab.LabAugmenter``); see
+    :func:`load_augmenter`."""
+    loaded = load_augmenter(path, sha256=sha256)
+    return LabAugmenter(loaded.net, loaded.keypoint_names, loaded.marker_names, loaded.config.rate_hz,
+                        loaded.name, loaded.sha256)

@@ -35,10 +35,15 @@ def read_payload(path: str | os.PathLike, fmt: str, version: int, *,
     if sha256 is not None and actual != sha256.lower():
         raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
                                 source=str(path), expected_sha256=sha256, sha256=actual)
+    if not zipfile.is_zipfile(path):
+        raise InvalidCheckpoint(f"{path.name}: not a checkpoint file (a torch.save archive is expected; is it a "
+                                f"markers, ONNX or other file?)", source=str(path))
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except (OSError, RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
-        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint ({exc})"[:600], source=str(path)) from exc
+        first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint file ({first_line})"[:400],
+                                source=str(path)) from exc
     found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
     if found != fmt:
         raise InvalidCheckpoint(f"{path.name}: {KNOWN_FORMATS.get(str(found), f'format {found!r}')}, not "

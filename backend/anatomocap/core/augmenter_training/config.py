@@ -116,7 +116,7 @@ class AugmenterTrainingConfig:
     rate_hz: float = 50.0
     window_frames: int = 64
     batch_size: int = 16
-    max_iterations: int = 1500
+    max_iterations: int = 1000
     eval_every: int = 100
     patience: int = 6
     learning_rate: float = 2e-3

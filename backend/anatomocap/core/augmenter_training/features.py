@@ -69,6 +69,7 @@ def fill_gaps(points: np.ndarray, names: Sequence[str]) -> np.ndarray:
 
 def _moving_mean(values: np.ndarray, width: int) -> np.ndarray:
     """Centred moving mean along axis 0 (edges averaged over what exists)."""
+    width = min(width, len(values))
     if width <= 1:
         return values
     kernel = np.ones(width)

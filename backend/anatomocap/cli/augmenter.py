@@ -1,0 +1,57 @@
+"""``anatomocap augmenter train``: a lab's own augmenter (wild keypoints → the lab's anatomical markers) learnt
+on the CPU from its marker-based recordings; ``anatomocap augment --model`` runs it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from anatomocap.cli.errors import fails_cleanly
+
+augmenter_app = typer.Typer(help="A lab's own marker augmenter, learnt from its marker-based sessions.",
+                            no_args_is_help=True)
+
+
+@augmenter_app.command("train")
+@fails_cleanly
+def train(
+    recordings: Annotated[list[Path], typer.Argument(help="marker-based recordings (.c3d, .trc, Qualisys .tsv)")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the augmenter checkpoint to write (.pt)")],
+    static: Annotated[list[Path] | None, typer.Option("--static", help="a static trial, trained on too "
+                                                                       "(repeatable)")] = None,
+    holdout: Annotated[list[Path] | None, typer.Option("--holdout", help="a recording for early stopping only "
+                                                       "(repeatable; default: the last recording, or the last "
+                                                       "quarter of a single one)")] = None,
+    height_m: Annotated[float | None, typer.Option("--height-m", help="the subject's height (default: estimated "
+                                                                      "from the markers)")] = None,
+    mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (default: 70 kg, "
+                                                                    "recorded as assumed)")] = None,
+    marker_set: Annotated[str, typer.Option("--marker-set", help="the recordings' marker set (auto, rris, "
+                                                                 "biobuddy, plug-in-gait, …)")] = "auto",
+    preset: Annotated[str, typer.Option("--preset", help="default (bidirectional GRU), tcn, tiny (tests)")]
+        = "default",
+    iterations: Annotated[int | None, typer.Option("--iterations", help="at most this many steps")] = None,
+    name: Annotated[str | None, typer.Option("--name", help="the model's name in outputs (default: the file's "
+                                                            "stem)")] = None,
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+) -> None:
+    """Synthesise the wild keypoints from the markers, train with augmentations and early stopping on held-out
+    recordings, write a checksummed checkpoint and its loss log (OUTPUT.losses.jsonl)."""
+    from anatomocap.augmenter_files import train_files
+    from anatomocap.core.augmenter_training.config import preset as training_preset
+
+    overrides = {"seed": seed, **({"max_iterations": iterations} if iterations is not None else {})}
+    config = training_preset(preset, **overrides)
+
+    def show(record: dict) -> None:
+        typer.echo(f"iteration {record['iteration']}: train {record['train_loss_mm']:.1f} mm, held out "
+                   f"{record['holdout_error_mm']:.1f} mm ({record['elapsed_s']:.0f} s)", err=True)
+
+    trained, sha256 = train_files(recordings, output, config, static=static or (), holdout=holdout or (),
+                                  height_m=height_m, mass_kg=mass_kg, marker_set=marker_set, name=name,
+                                  preset=preset, progress=show)
+    typer.echo(f"{output}: {len(trained.marker_names)} markers from {len(trained.keypoint_names)} keypoints, "
+               f"held-out error {trained.holdout_error_mm:.1f} mm at iteration {trained.best_iteration} "
+               f"({trained.training['stopped']}, {trained.training['seconds']:.0f} s), sha256 {sha256}")
