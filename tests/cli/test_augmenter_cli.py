@@ -41,7 +41,7 @@ def trained(tmp_path_factory):
 def test_train_writes_a_checksummed_checkpoint_and_a_loss_log(trained):
     folder, model, output = trained
     sha256 = file_sha256(model)
-    assert f"sha256 {sha256}" in output and "40 markers from 18 keypoints" in output
+    assert f"sha256 {sha256}" in output and "40 markers from 16 keypoints" in output
     loaded = load_lab_augmenter(model, sha256=sha256)
     assert loaded.name == "our-lab" and loaded.sha256 == sha256 and "RASIS" in loaded.marker_names
     log = (folder / "lab.pt.losses.jsonl").read_text().splitlines()

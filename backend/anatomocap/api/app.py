@@ -13,6 +13,7 @@ from anatomocap.api.problems import install_problem_handlers
 from anatomocap.api.routes import (
     agents,
     audit,
+    augmenter_models,
     auth,
     calibrations,
     datasets,
@@ -42,7 +43,7 @@ API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
            results.router, audit.router, agents.router, agents.trial_router, review.router,
-           detector_models.router, datasets.router)
+           detector_models.router, augmenter_models.router, datasets.router)
 
 
 def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAPI:

@@ -161,7 +161,7 @@ def _markdown(result: dict, per_marker: dict) -> str:
                      f"{r['iterations']} ({r['best']}) | {r['stopped']} | {r['seconds']:.0f} s | "
                      f"{r['holdout_mm']:.1f} mm | {r['rss_after_mb']:.0f} MB |")
     lines += ["", "Mean error (mm) on the scenes; `common` = the markers both models give (OpenCap has no head, "
-              "sternum, xiphoid, T10 or styloid-specific markers); `all` = every marker of the lab model:", "",
+              "sternum, xiphoid or T10 markers); `all` = every marker of the lab model:", "",
               "| lab model | scene | same lab | keypoints | lab model, all | lab model, common | OpenCap, common "
               "| markers (common/all) |", "|---|---|---|---|---|---|---|---|"]
     for r in result["scenes"]:

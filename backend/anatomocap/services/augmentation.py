@@ -19,6 +19,7 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from anatomocap.augmentation_files import augment_trajectories, is_wild
+from anatomocap.core.augmentation import Augmenter
 from anatomocap.core.errors import InvalidConfig, InvalidSubject
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.db.models import Trial
@@ -77,7 +78,8 @@ def _skip_reason(markers: Trajectories, mode: str, subject: dict[str, Any]) -> s
 
 
 def augment_stage(markers: Trajectories, ray_count: np.ndarray | None, max_ray_distance_m: np.ndarray | None,
-                  meta: dict[str, Any], config: dict[str, Any], folder: Path) -> list[tuple[str, Path, dict]]:
+                  meta: dict[str, Any], config: dict[str, Any], folder: Path,
+                  augmenter: Augmenter | None = None) -> list[tuple[str, Path, dict]]:
     """Compute the augment stage on the triangulated markers.
 
     Args:
@@ -85,6 +87,7 @@ def augment_stage(markers: Trajectories, ray_count: np.ndarray | None, max_ray_d
         meta: the triangulated markers' artifact metadata (copied to the augmented markers').
         config: the stage's configuration: ``augment`` (the mode) and ``subject`` (code, height_m, mass_kg).
         folder: scratch folder for the output files.
+        augmenter: the job's lab augmenter model (``augmenter: model:ID`` or the lab's default); None: OpenCap's.
 
     Returns:
         [(kind, path, meta)]: the ``augmentation`` JSON, and the augmented ``markers`` CSV when it applied.
@@ -97,7 +100,7 @@ def augment_stage(markers: Trajectories, ray_count: np.ndarray | None, max_ray_d
     summary: dict[str, Any] = {"applied": reason is None, "mode": mode, "reason": reason}
     outputs = []
     if reason is None:
-        result = augment_trajectories(markers, subject["height_m"], subject["mass_kg"])
+        result = augment_trajectories(markers, subject["height_m"], subject["mass_kg"], augmenter=augmenter)
         augmented = result.augmented
         extra = len(augmented.augmented_names)
         rays = None if ray_count is None else np.concatenate([ray_count, np.zeros((markers.n_frames, extra), int)], 1)
@@ -120,6 +123,10 @@ def read_summary(path: Path) -> dict[str, Any]:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+def _augmenter_kind(name: str) -> str:
+    return "OpenCap's LSTM marker augmenter" if name.startswith("opencap") else "the lab's own augmenter model"
+
+
 def marker_set(markers: Trajectories, detector: str, summary: dict[str, Any] | None) -> dict[str, Any]:
     """The report's and results' ``marker_set`` object.
 
@@ -132,7 +139,8 @@ def marker_set(markers: Trajectories, detector: str, summary: dict[str, Any] | N
     if sources is not None:
         return {"kind": "augmented", "detector": detector, "augmenter": sources["augmenter"],
                 "reason": ("Anatomical markers were augmented from the detector's wild keypoints by "
-                           f"{sources['augmenter']['name']} (OpenCap's LSTM marker augmenter) with the subject's "
+                           f"{sources['augmenter']['name']} ({_augmenter_kind(sources['augmenter']['name'])}) with the "
+                           "subject's "
                            "height and mass; the detected keypoints are kept beside them."),
                 "sources": dict(sources["sources"])}
     detected = {name: "detected" for name in markers.names}

@@ -1,12 +1,15 @@
-"""Detector models: Keypoint R-CNN checkpoints a lab registers (uploaded, or made by a training job) and chooses
-for its trials (``detector=model:<id>`` when processing, see ``services.jobs``).
+"""A lab's models: Keypoint R-CNN detector checkpoints (kind ``keypoint-rcnn``, uploaded or made by a training
+job; ``detector=model:<id>`` when processing) and lab augmenter checkpoints (kind ``lab-augmenter``, written by
+``anatomocap augmenter train``; ``augmenter=model:<id>`` when processing, or the lab's default augmenter), see
+``services.jobs``. Every function takes the ``kind`` it works on; a model of another kind is not found.
 
-A model is registered only after its file has been validated as a 67-keypoint checkpoint of this project
-(:func:`anatomocap.io.keypoint_checkpoint.load_checkpoint`: format, keypoint names, weights that fit the
-architecture); its SHA-256 is stored and checked again wherever the file is used. The file is stored under a
-key the service makes (``detector-models/<random>.pt``) and is visible only once the database row exists:
-a rejected file leaves nothing behind. Lab managers and admins register and enable/disable; every lab member
-lists the lab's models and the bundled ones (``lab_id`` NULL, registered by an admin).
+A model is registered only after its file has been validated as a checkpoint of its kind
+(:func:`anatomocap.io.keypoint_checkpoint.load_checkpoint`: format, the 67 keypoint names, weights that fit
+the architecture; :func:`anatomocap.io.augmenter_checkpoint.load_augmenter`); its SHA-256 is stored and
+checked again wherever the file is used. The file is stored under a key the service makes
+(``detector-models/<random>.pt``) and is visible only once the database row exists: a rejected file leaves
+nothing behind. Lab managers and admins register and enable/disable; every lab member lists the lab's models
+and the bundled ones (``lab_id`` NULL, registered by an admin).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.db.enums import Role
 from anatomocap.db.models import DetectorModel
+from anatomocap.io.augmenter_checkpoint import load_augmenter
 from anatomocap.io.keypoint_checkpoint import load_checkpoint
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate
@@ -27,28 +31,41 @@ from anatomocap.services.labs import get_lab
 from anatomocap.services.storage import PendingObject, Storage, new_key
 
 KIND = "keypoint-rcnn"
+AUGMENTER_KIND = "lab-augmenter"
+#: What each kind is called in messages.
+LABELS = {KIND: "detector model", AUGMENTER_KIND: "augmenter model"}
 KEY_PREFIX = "detector-models"
 _COPY_BYTES = 1 << 20
 
 
-def _visible(actor: Actor):
-    statement = select(DetectorModel)
+def _validated(path: Path, kind: str) -> tuple[list[str], str, dict]:
+    """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise."""
+    if kind == AUGMENTER_KIND:
+        loaded = load_augmenter(path)
+        return list(loaded.marker_names), loaded.sha256, loaded.meta
+    checkpoint = load_checkpoint(path, keypoint_names=KEYPOINTS67)
+    return list(checkpoint.keypoint_names), checkpoint.sha256, checkpoint.meta
+
+
+def _visible(actor: Actor, kind: str):
+    statement = select(DetectorModel).where(DetectorModel.kind == kind)
     if actor.is_admin:
         return statement
     return statement.where(or_(DetectorModel.lab_id == actor.lab_id, DetectorModel.lab_id.is_(None)))
 
 
-def get_model(db: Session, actor: Actor, model_id: int) -> DetectorModel:
-    """A model the actor may see (another lab's id is not found)."""
-    model = db.scalar(_visible(actor).where(DetectorModel.id == model_id))
+def get_model(db: Session, actor: Actor, model_id: int, kind: str = KIND) -> DetectorModel:
+    """A model of ``kind`` the actor may see (another lab's id, or another kind's, is not found)."""
+    model = db.scalar(_visible(actor, kind).where(DetectorModel.id == model_id))
     if model is None:
-        raise NotFound("detector model", model_id)
+        raise NotFound(LABELS[kind], model_id)
     return model
 
 
-def list_models(db: Session, actor: Actor, *, enabled: bool | None, limit: int, offset: int) -> Page[DetectorModel]:
-    """The actor's lab's models and the bundled ones, newest first."""
-    statement = _visible(actor)
+def list_models(db: Session, actor: Actor, *, enabled: bool | None, limit: int, offset: int,
+                kind: str = KIND) -> Page[DetectorModel]:
+    """The actor's lab's models of ``kind`` and the bundled ones, newest first."""
+    statement = _visible(actor, kind)
     if enabled is not None:
         statement = statement.where(DetectorModel.is_enabled.is_(enabled))
     return paginate(db, statement.order_by(DetectorModel.id.desc()), limit, offset)
@@ -83,28 +100,30 @@ def check_registration(db: Session, actor: Actor | None, name: str, lab_id: int 
 
 
 def register_pending(db: Session, storage: Storage, actor: Actor | None, pending: PendingObject, *, name: str,
-                     lab_id: int | None, display_name: str, created_by_id: int | None = None) -> DetectorModel:
-    """Validate the checkpoint being written to ``pending``, then store and register it in one go.
+                     lab_id: int | None, display_name: str, created_by_id: int | None = None,
+                     kind: str = KIND) -> DetectorModel:
+    """Validate the checkpoint being written to ``pending`` as one of ``kind``, then store and register it.
 
     Raises:
-        InvalidCheckpoint: not a 67-keypoint checkpoint of this project (format, keypoints, weights); the
-            pending object is then left for its writer to abort.
+        InvalidCheckpoint: not a checkpoint of ``kind`` (format — a file of another kind is named —, keypoints,
+            weights); the pending object is then left for its writer to abort.
         Conflict, PermissionDenied, NotFound, InvalidInput: see :func:`check_registration`.
     """
     lab = check_registration(db, actor, name, lab_id)
-    loaded = load_checkpoint(pending.local_path, keypoint_names=KEYPOINTS67)
+    names, sha256, meta = _validated(pending.local_path, kind)
     stored = pending.commit()
     try:
-        model = DetectorModel(lab_id=lab, name=name.strip(), kind=KIND, keypoint_names=list(loaded.keypoint_names),
-                              path=stored.key, checksum=loaded.sha256, is_enabled=True,
+        model = DetectorModel(lab_id=lab, name=name.strip(), kind=kind, keypoint_names=names,
+                              path=stored.key, checksum=sha256, is_enabled=True,
                               created_by_id=actor.user_id if actor is not None else created_by_id)
         with conflict_on_integrity(db, f"a detector model named {name.strip()!r} exists in this lab",
                                    field="name", name=name.strip()):
             db.add(model)
             db.flush()
-            audit.record(db, actor, "create", "detector_model", model.id, lab, source=display_name,
-                         checksum=loaded.sha256, meta={k: v for k, v in loaded.meta.items()
-                                                       if k in ("preset", "iteration", "simulated", "dataset")})
+            audit.record(db, actor, "create", "detector_model", model.id, lab, source=display_name, kind=kind,
+                         checksum=sha256, meta={k: v for k, v in meta.items()
+                                                if k in ("preset", "iteration", "simulated", "dataset", "name",
+                                                         "holdout_error_mm")})
             db.commit()
     except BaseException:
         storage.delete(stored.key)
@@ -113,24 +132,57 @@ def register_pending(db: Session, storage: Storage, actor: Actor | None, pending
 
 
 def register_file(db: Session, storage: Storage, actor: Actor | None, path: Path, *, name: str,
-                  lab_id: int | None, created_by_id: int | None = None) -> DetectorModel:
+                  lab_id: int | None, created_by_id: int | None = None, kind: str = KIND) -> DetectorModel:
     """Register a local checkpoint file (a training job's result); see :func:`register_pending`."""
     with storage.create(new_key(KEY_PREFIX, ".pt")) as pending, open(path, "rb") as f:
         for block in iter(lambda: f.read(_COPY_BYTES), b""):
             pending.write(block)
         return register_pending(db, storage, actor, pending, name=name, lab_id=lab_id, display_name=path.name,
-                                created_by_id=created_by_id)
+                                created_by_id=created_by_id, kind=kind)
 
 
-def set_enabled(db: Session, actor: Actor, model_id: int, enabled: bool) -> DetectorModel:
+def set_enabled(db: Session, actor: Actor, model_id: int, enabled: bool, kind: str = KIND) -> DetectorModel:
     """Enable or disable a model of the actor's lab (admins: any, including bundled ones). A disabled model
-    cannot be chosen for new jobs, and queued jobs pinned to it fail with ``inputs-changed``."""
+    cannot be chosen for new jobs (nor stays the lab's default), and queued jobs pinned to it fail with
+    ``inputs-changed``."""
     actor.require(Role.admin, Role.lab_manager)
-    model = get_model(db, actor, model_id)
+    model = get_model(db, actor, model_id, kind)
     if model.lab_id is None and not actor.is_admin:
-        raise NotFound("detector model", model_id)
+        raise NotFound(LABELS[kind], model_id)
     if model.is_enabled != enabled:
         model.is_enabled = enabled
+        model.is_default = model.is_default and enabled
         audit.record(db, actor, "enable" if enabled else "disable", "detector_model", model.id, model.lab_id)
         db.commit()
     return model
+
+
+def set_default_augmenter(db: Session, actor: Actor, model_id: int) -> DetectorModel:
+    """Make an enabled augmenter model of the actor's lab the lab's default (jobs with ``augmenter: default``
+    use it); the lab's previous default stops being one. Lab managers and admins.
+
+    Raises:
+        PermissionDenied: a clinician. NotFound: another lab's model, a bundled one, another kind.
+        Conflict: the model is disabled.
+    """
+    actor.require(Role.admin, Role.lab_manager)
+    model = get_model(db, actor, model_id, AUGMENTER_KIND)
+    if model.lab_id is None:
+        raise NotFound(LABELS[AUGMENTER_KIND], model_id)
+    if not model.is_enabled:
+        raise Conflict(f"augmenter model {model_id} is disabled: enable it first", field="is_enabled")
+    for other in db.scalars(select(DetectorModel).where(DetectorModel.lab_id == model.lab_id,
+                                                        DetectorModel.kind == AUGMENTER_KIND,
+                                                        DetectorModel.is_default.is_(True))):
+        other.is_default = False
+    model.is_default = True
+    audit.record(db, actor, "default", "detector_model", model.id, model.lab_id, kind=AUGMENTER_KIND)
+    db.commit()
+    return model
+
+
+def default_augmenter(db: Session, lab_id: int) -> DetectorModel | None:
+    """The lab's enabled default augmenter model, if it has one."""
+    return db.scalar(select(DetectorModel).where(DetectorModel.lab_id == lab_id, DetectorModel.kind == AUGMENTER_KIND,
+                                                 DetectorModel.is_default.is_(True),
+                                                 DetectorModel.is_enabled.is_(True)))

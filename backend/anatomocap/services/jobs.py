@@ -36,7 +36,7 @@ from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import JobStatus, TrialStatus, UploadStatus
 from anatomocap.db.models import Artifact, CaptureSession, DetectorModel, Job, Rig, Subject, Trial, Upload, Video
-from anatomocap.services import audit, augmentation
+from anatomocap.services import audit, augmentation, detector_models
 from anatomocap.services.common import Actor, Page, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
 from anatomocap.services.processing import (
@@ -88,9 +88,31 @@ def pinned_detector_model(db: Session, trial: Trial, detector: str) -> dict[str,
     """
     model = db.get(DetectorModel, int(detector[len(MODEL_PREFIX):]))
     lab_id = trial.session.subject.lab_id
-    if model is None or not model.is_enabled or model.lab_id not in (None, lab_id) or not model.path:
+    if (model is None or model.kind != detector_models.KIND or not model.is_enabled
+            or model.lab_id not in (None, lab_id) or not model.path):
         raise InvalidInput(f"detector {detector!r}: no enabled detector model of this lab has that id",
                            problem_type="unknown-detector-model", field="detector")
+    return {"id": model.id, "checksum": model.checksum}
+
+
+def pinned_augmenter_model(db: Session, trial: Trial, augmenter: str) -> dict[str, Any] | None:
+    """{id, checksum} of the lab augmenter model a job of ``trial`` uses: ``model:<id>``, or for ``default`` the
+    lab's default augmenter model; None for OpenCap's (``opencap``, or ``default`` in a lab without one).
+
+    Raises:
+        InvalidInput: ``model:<id>`` is no enabled augmenter model of the trial's lab (``unknown-augmenter-model``).
+    """
+    lab_id = trial.session.subject.lab_id
+    if augmenter == "opencap":
+        return None
+    if augmenter == "default":
+        model = detector_models.default_augmenter(db, lab_id)
+        return None if model is None else {"id": model.id, "checksum": model.checksum}
+    model = db.get(DetectorModel, int(augmenter[len(MODEL_PREFIX):]))
+    if (model is None or model.kind != detector_models.AUGMENTER_KIND or not model.is_enabled
+            or model.lab_id not in (None, lab_id) or not model.path):
+        raise InvalidInput(f"augmenter {augmenter!r}: no enabled augmenter model of this lab has that id",
+                           problem_type="unknown-augmenter-model", field="augmenter")
     return {"id": model.id, "checksum": model.checksum}
 
 
@@ -170,6 +192,7 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
                        problem_type="missing-inputs", trial_id=trial.id)
     if config["inputs"][DETECTIONS] is None and options.detector.startswith(MODEL_PREFIX):
         config["inputs"]["detector_model"] = pinned_detector_model(db, trial, options.detector)
+    config["inputs"]["augmenter_model"] = pinned_augmenter_model(db, trial, options.augmenter)
     fingerprint = canonical_hash(config)
 
     def existing() -> Job | None:

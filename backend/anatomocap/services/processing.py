@@ -140,6 +140,9 @@ class ProcessOptions:
         detect_queue: the queue detection from video is sent to (the deployment's ``detect_queue`` setting).
         augment: ``auto`` (augment wild keypoints when the subject has height and mass), ``yes``, ``no``
             (``services/augmentation.py``).
+        augmenter: ``default`` (the lab's default augmenter model, else OpenCap's), ``opencap`` or
+            ``model:<id>`` (a registered augmenter model of the lab, pinned by its checksum when the job is
+            created).
     """
 
     stages: tuple[str, ...] = STAGES
@@ -154,6 +157,7 @@ class ProcessOptions:
     detector: str = MEDIAPIPE
     detect_queue: str = "gpu"
     augment: str = "auto"
+    augmenter: str = "default"
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:
@@ -189,6 +193,10 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
                                               and options.detector[len(MODEL_PREFIX):].isdigit()):
         raise InvalidConfig(f"unknown detector {options.detector!r}: use 'mediapipe' or 'model:<id>' of a "
                             f"registered detector model", field="detector")
+    if options.augmenter not in (DEFAULT_AUGMENTER, OPENCAP) and not (
+            options.augmenter.startswith(MODEL_PREFIX) and options.augmenter[len(MODEL_PREFIX):].isdigit()):
+        raise InvalidConfig(f"unknown augmenter {options.augmenter!r}: use 'default', 'opencap' or 'model:<id>' "
+                            f"of a registered augmenter model", field="augmenter")
     return {
         "stages": list(expand_stages(options.stages)),
         "method": options.method,
@@ -199,6 +207,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "export": {"formats": formats, "y_up": bool(options.y_up)},
         "detect": {"detector": options.detector, "queue": options.detect_queue},
         "augment": augmentation.check_mode(options.augment),
+        "augmenter": options.augmenter,
     }
 
 
@@ -285,12 +294,18 @@ def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
         return {**{key: config[key] for key in ("method", "triangulation", "joint_centres", "report")},
                 "detector": detector_label(config)}
     if stage == "augment":
-        return {"augment": config.get("augment", "auto")}
+        return {"augment": config.get("augment", "auto"), "augmenter": augmenter_label(config)}
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
         return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
     return {}
+
+
+def augmenter_label(config: dict[str, Any]) -> str:
+    """``opencap`` or ``model:ID``: the augmenter a job uses (``default`` is resolved when the job is created)."""
+    model = config["inputs"].get(AUGMENTER_MODEL)
+    return OPENCAP if model is None else f"{MODEL_PREFIX}{model['id']}"
 
 
 def detector_label(config: dict[str, Any]) -> str:
@@ -345,6 +360,7 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     stage_config = _stage_config(config, stage)
     if stage == "augment":
         stage_config["subject"] = augmentation.subject_measurements(db, job.trial_id)
+        files.update(_pinned_model(db, job, AUGMENTER_MODEL))
     config_hash = canonical_hash(stage_config)
     inputs_hash = canonical_hash({
         "calibration": pinned["calibration"]["checksum"] if rig is not None else None,
@@ -364,6 +380,25 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
 
 VIDEO_PREFIX = "video:"
 DETECTOR_MODEL = "detector_model"
+AUGMENTER_MODEL = "augmenter_model"
+DEFAULT_AUGMENTER = "default"
+OPENCAP = "opencap"
+
+
+def _pinned_model(db: Session, job: Job, key: str) -> dict[str, InputFile]:
+    """{key: the pinned model's file} when the job pins a registered model under ``key``, else {}.
+
+    Raises:
+        Conflict: the model changed, was removed or disabled after the job was created (``inputs-changed``).
+    """
+    model = job.config["inputs"].get(key)
+    if model is None:
+        return {}
+    row = db.get(DetectorModel, model["id"])
+    if row is None or row.checksum != model["checksum"] or not row.is_enabled:
+        raise Conflict(f"{key.replace('_', ' ')} {model['id']} was changed, removed or disabled after job {job.id} "
+                       "was created", problem_type="inputs-changed", input=key)
+    return {key: InputFile(row.path, row.checksum, {"name": row.name})}
 
 
 def _video_inputs(db: Session, job: Job) -> dict[str, InputFile]:
@@ -382,13 +417,7 @@ def _video_inputs(db: Session, job: Job) -> dict[str, InputFile]:
                            "process the trial again", problem_type="inputs-changed", input="videos")
         camera = db.get_one(Camera, video.camera_id)
         files[VIDEO_PREFIX + camera.name] = InputFile(video.path, video.checksum, {"camera": camera.name})
-    model = pinned.get(DETECTOR_MODEL)
-    if model is not None:
-        row = db.get(DetectorModel, model["id"])
-        if row is None or row.checksum != model["checksum"] or not row.is_enabled:
-            raise Conflict(f"detector model {model['id']} was changed, removed or disabled after job {job.id} was "
-                           "created", problem_type="inputs-changed", input="detector_model")
-        files[DETECTOR_MODEL] = InputFile(row.path, row.checksum, {"name": row.name})
+    files.update(_pinned_model(db, job, DETECTOR_MODEL))
     return files
 
 
@@ -568,8 +597,14 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
 
 def _augment(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     markers, csv = _read_markers(storage, plan.files[MARKERS])
+    augmenter = None
+    if AUGMENTER_MODEL in plan.files:
+        from anatomocap.io.augmenter_checkpoint import load_lab_augmenter
+
+        model = plan.files[AUGMENTER_MODEL]
+        augmenter = load_lab_augmenter(storage.local_path(model.key), sha256=model.checksum)
     files = augmentation.augment_stage(markers, csv.ray_count, csv.max_ray_distance_m, plan.files[MARKERS].meta,
-                                       plan.config, folder)
+                                       plan.config, folder, augmenter=augmenter)
     progress(1.0)
     return [OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
             for kind, path, meta in files]

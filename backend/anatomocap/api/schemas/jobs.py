@@ -41,6 +41,9 @@ class ProcessIn(In):
         "auto", description="Anatomical markers from wild keypoints with OpenCap's LSTM augmenter v0.3: 'auto' "
         "when the markers are wild keypoints and the subject has height and mass (else the report says why), "
         "'yes' (refused while the subject lacks height or mass), 'no'.")
+    augmenter: str = Field("default", pattern=r"^(default|opencap|model:[0-9]+)$", description="Which "
+                           "augmenter: 'default' (the lab's default augmenter model, else OpenCap's), 'opencap', "
+                           "or 'model:<id>' (a registered augmenter model of the lab, /augmenter-models).")
 
     def options(self) -> ProcessOptions:
         return ProcessOptions(stages=tuple(self.stages), method=self.method, preset=self.preset,
@@ -48,7 +51,7 @@ class ProcessIn(In):
                               joint_centre_preset=self.joint_centre_preset,
                               joint_centres=dict(self.joint_centres), time_offset_s=self.time_offset_s,
                               export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector,
-                              augment=self.augment)
+                              augment=self.augment, augmenter=self.augmenter)
 
 
 class JobOut(Out):

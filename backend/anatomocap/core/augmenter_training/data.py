@@ -13,11 +13,10 @@ from anatomocap.core.markerset import RRIS40_LABELS, WILD_JOINT_CENTRES
 from anatomocap.core.synthetic.wild_keypoints import WILD_KEYPOINT_INPUTS, wild_keypoints
 from anatomocap.core.trajectories import Trajectories
 
-#: The augmenter's inputs: the 12 joint keypoints and the 6 foot points every video detector of the project
-#: gives (MediaPipe, the 67-keypoint model's wild part). OpenCap's two models take the same information
-#: (neck, shoulders, elbows, wrists, hips, knees, ankles, heels, toes).
-INPUT_KEYPOINTS: tuple[str, ...] = WILD_JOINT_CENTRES + (
-    "left_big_toe", "left_small_toe", "left_heel", "right_big_toe", "right_small_toe", "right_heel")
+#: The augmenter's inputs: the 12 joint keypoints, the heels and the big toes — what every video detector of the
+#: project gives (MediaPipe has no small toes; OpenCap's augmenter derives them). OpenCap's two models take
+#: about the same information (neck, shoulders, elbows, wrists, hips, knees, ankles, heels, toes).
+INPUT_KEYPOINTS: tuple[str, ...] = WILD_JOINT_CENTRES + ("left_big_toe", "left_heel", "right_big_toe", "right_heel")
 
 #: Height of the vertex above the eyebrow markers (RHEAD/LHEAD), m: the forehead-to-vertex distance of an
 #: adult head is about 0.11–0.13 m (a stated approximation for recordings without a height).

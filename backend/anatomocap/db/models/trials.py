@@ -179,7 +179,9 @@ class Job(CreatedAt, Base):
 
 
 class DetectorModel(CreatedAt, Base):
-    """A 2D keypoint detector a lab can choose for its trials (``lab_id`` NULL: bundled, for every lab)."""
+    """A model a lab can choose for its trials (``lab_id`` NULL: bundled, for every lab): a 2D keypoint detector
+    (``kind`` ``keypoint-rcnn``) or a lab augmenter (``lab-augmenter``; ``keypoint_names`` are then its output
+    markers, ``is_default`` marks the lab's default augmenter)."""
 
     __tablename__ = "detector_models"
     __table_args__ = (UniqueConstraint("lab_id", "name"),)
@@ -192,4 +194,5 @@ class DetectorModel(CreatedAt, Base):
     path: Mapped[str] = mapped_column(String(512), default="")
     checksum: Mapped[str] = mapped_column(String(64), default="")
     is_enabled: Mapped[bool] = mapped_column(default=True)
+    is_default: Mapped[bool] = mapped_column(default=False, server_default=text("false"))
     created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
