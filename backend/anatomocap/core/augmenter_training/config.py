@@ -1,7 +1,7 @@
 """Parameters of a lab augmenter and of its training, with named presets.
 
-``default`` is what ``anatomocap augmenter train`` uses: a 2-layer bidirectional GRU of 96 units (about
-0.3 M weights) trained on 1.28 s windows at 50 Hz, small enough to train in minutes on two CPU cores.
+``default`` is what ``anatomocap augmenter train`` uses: a 2-layer bidirectional GRU of 64 units (about
+0.13 M weights) trained on 1.28 s windows at 50 Hz, small enough to train in minutes on two CPU cores.
 ``tiny`` is for tests: a few iterations of a very small network.
 """
 
