@@ -9,7 +9,6 @@ import threading
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from tqdm import tqdm
 
@@ -97,6 +96,8 @@ def detect(
 
 
 def _report_detections(output: Path, detections) -> None:
+    import numpy as np
+
     seen = np.isfinite(detections.keypoints[..., 0])
     typer.echo(f"{output}: {len(detections.camera_names)} cameras × {detections.keypoints.shape[1]} frames × "
                f"{len(detections.keypoint_names)} keypoints ({detections.metadata['detector']}); "
@@ -150,11 +151,17 @@ def process(
     mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (augment)")] = None,
 ) -> None:
     """One shot: detect → triangulate → (augment) → joint centres → report, on a folder of per-camera videos."""
+    import numpy as np
+
     from anatomocap.detect import detect_files, parse_detector
     from anatomocap.pipeline import triangulate_files
 
     if augment not in ("auto", "yes", "no"):
         raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
+    if augment == "yes":
+        from anatomocap.core.augmentation.opencap import check_subject
+
+        check_subject(height_m, mass_kg)
     calibration, videos = find_trial_files(folder, calibration)
     spec = parse_detector(detector, device=device)
     output.mkdir(parents=True, exist_ok=True)
@@ -182,6 +189,8 @@ def process(
 
 def _augment_or_joint_centres(keypoints, markers_path: Path, output: Path, augment: str, height_m, mass_kg):
     """The augment stage when it applies (wild keypoints, or asked), then the joint centres."""
+    import numpy as np
+
     from anatomocap.augmentation_files import augment_files, is_wild
     from anatomocap.pipeline import joint_centres_files
 
