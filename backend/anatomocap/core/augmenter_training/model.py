@@ -26,19 +26,27 @@ class _TemporalBlock(nn.Module):
 
 
 class SequenceAugmenterNet(nn.Module):
-    """(B, T, F_in) standardised-on-the-fly features → (B, T, 3M) marker positions in heights (heading frame).
+    """(B, T, F_in) features (standardised on the fly) → (B, T, 3M) marker positions in heights (heading frame).
+
+    Each marker is predicted as an offset from its anchor, the input keypoint nearest to it in the training
+    data (``anchors``, e.g. the knee keypoint for the femoral epicondyles): what the network learns is where a
+    lab puts a marker relative to the joint, which holds in poses the training recordings do not show.
 
     Args:
         n_inputs: 3K + 2 (keypoints, height, mass).
         n_markers: M.
         config: the architecture.
+        anchors: (M,) keypoint index per marker (loaded with the weights when omitted).
     """
 
-    def __init__(self, n_inputs: int, n_markers: int, config: NetworkConfig) -> None:
+    def __init__(self, n_inputs: int, n_markers: int, config: NetworkConfig,
+                 anchors: torch.Tensor | None = None) -> None:
         super().__init__()
         self.config = config
         self.register_buffer("input_mean", torch.zeros(n_inputs))
         self.register_buffer("input_std", torch.ones(n_inputs))
+        self.register_buffer("anchors", torch.zeros(n_markers, dtype=torch.long) if anchors is None
+                             else torch.as_tensor(anchors, dtype=torch.long))
         if config.architecture == "bigru":
             self.body = nn.GRU(n_inputs, config.hidden, config.layers, batch_first=True, bidirectional=True,
                                dropout=config.dropout if config.layers > 1 else 0.0)
@@ -56,4 +64,7 @@ class SequenceAugmenterNet(nn.Module):
             x, _ = self.body(x)
         else:
             x = self.body(x.transpose(1, 2)).transpose(1, 2)
-        return self.head(x)
+        batch, frames, _ = features.shape
+        keypoints = features[..., :-2].reshape(batch, frames, -1, 3)
+        offsets = self.head(x).reshape(batch, frames, -1, 3)
+        return (keypoints[:, :, self.anchors] + offsets).reshape(batch, frames, -1)

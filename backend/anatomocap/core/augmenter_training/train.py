@@ -12,6 +12,7 @@ after ``patience`` evaluations without improvement and keeps the best weights.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -176,7 +177,8 @@ def train_augmenter(recordings: Sequence[TrainingRecording], keypoint_names: Seq
 
     # Standardisation from augmented training windows (the inputs the network will see).
     sample_features = torch.cat([batch()[0].reshape(-1, 3 * len(keypoint_names) + 2) for _ in range(8)])
-    net = SequenceAugmenterNet(sample_features.shape[1], len(marker_names), config.network)
+    net = SequenceAugmenterNet(sample_features.shape[1], len(marker_names), config.network,
+                               anchors=torch.from_numpy(nearest_keypoints(windows)))
     net.input_mean.copy_(sample_features.mean(dim=0))
     net.input_std.copy_(sample_features.std(dim=0).clamp(min=1e-3))
     optimizer = torch.optim.AdamW(net.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
@@ -221,6 +223,18 @@ def train_augmenter(recordings: Sequence[TrainingRecording], keypoint_names: Seq
     trained.training = {"recordings": [r.name for r in recordings], "holdout": [r.name for r in holdout],
                         "frames": frames, "seconds": time.perf_counter() - started, "stopped": stopped}
     return trained
+
+
+def nearest_keypoints(windows: Sequence[Window]) -> np.ndarray:
+    """(M,) for each marker the keypoint with the smallest median distance to it over the windows' frames
+    (the network's anchors); keypoint 0 for a marker never recorded."""
+    keypoints = np.concatenate([w.keypoints for w in windows])
+    markers = np.concatenate([w.markers for w in windows])
+    distance = np.linalg.norm(markers[:, :, None] - keypoints[:, None], axis=-1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: markers a recording lacks
+        median = np.nanmedian(distance, axis=0)
+    return np.argmin(np.nan_to_num(median, nan=np.inf), axis=1)
 
 
 def _corrupted(window: Window, keypoint_names: Sequence[str], config: AugmenterTrainingConfig,
