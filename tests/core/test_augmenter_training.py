@@ -17,7 +17,7 @@ from anatomocap.core.augmenter_training.config import NO_AUGMENTATION, Augmentat
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS, lab_marker_names, training_recording
 from anatomocap.core.augmenter_training.features import input_features, to_local, to_world
 from anatomocap.core.augmenter_training.lab import LabAugmenter
-from anatomocap.core.augmenter_training.train import train_augmenter
+from anatomocap.core.augmenter_training.train import nearest_keypoints, train_augmenter
 from anatomocap.core.errors import InvalidConfig, InvalidDataset, UnknownMarkers
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.core.trajectories import Trajectories
@@ -131,3 +131,11 @@ def test_bad_parameters_are_refused():
         AugmentationConfig(scale_range=(1.2, 0.8))
     with pytest.raises(InvalidConfig, match="unknown augmenter preset"):
         preset("huge")
+
+
+def test_each_marker_is_anchored_to_its_nearest_keypoint():
+    rec = _recording(10, frames=100)
+    anchors = nearest_keypoints([Window(rec.keypoints, rec.markers, 1.7, 70.0)])
+    anchor = {marker: INPUT_KEYPOINTS[k] for marker, k in zip(MARKERS, anchors, strict=True)}
+    assert anchor["RFLE"] == "right_knee" and anchor["LTAM"] == "left_ankle" and anchor["RHME"] == "right_elbow"
+    assert anchor["LFCC"] == "left_heel" and anchor["RUSP"] == "right_wrist"
