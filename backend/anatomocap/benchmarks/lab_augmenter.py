@@ -106,8 +106,11 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False) -> d
         models[lab] = (best[1], load_lab_augmenter(best[2]))
     for lab, (preset_name, augmenter) in models.items():
         for other_lab, (train_file, test_file) in LABS.items():
-            for file in ((test_file,) if other_lab == lab else (train_file, test_file)):
-                recording = read_recordings([mocap / file])[0]
+            scenes_of = ([(test_file, read_recordings([mocap / test_file])[0]),
+                          (f"{train_file} last quarter*", _last_quarter(read_recordings([mocap / train_file])[0]))]
+                         if other_lab == lab else
+                         [(file, read_recordings([mocap / file])[0]) for file in (train_file, test_file)])
+            for file, recording in scenes_of:
                 for condition in CONDITIONS:
                     keypoints = _keypoints(recording, condition, augmenter.rate_hz, seed=7)
                     ours = _errors_mm(augmenter, recording, keypoints)
@@ -119,7 +122,7 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False) -> d
                            "common": len(common), "ours_markers": len(ours)}
                     scenes.append(row)
                     print(row, flush=True)
-                    if other_lab == lab:
+                    if other_lab == lab and file == test_file:
                         per_marker[(lab, file, condition)] = (ours, theirs)
     speed = _inference_speed(models["RRIS"][1], opencap, mocap / LABS["RRIS"][0])
     elapsed = time.perf_counter() - started
@@ -128,6 +131,15 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False) -> d
     if record:
         record_section("lab-augmenter", _markdown(result, per_marker))
     return result
+
+
+def _last_quarter(recording):
+    """The block of time the training held out for early stopping (``TrainingRecording.split``)."""
+    cut = int(round(recording.markers.n_frames * (1 - PRESETS["default"].holdout_fraction)))
+    markers = recording.markers
+    block = Trajectories(markers.points[cut:], markers.names, markers.frame_rate, markers.time_s[cut:],
+                         dict(markers.metadata))
+    return replace(recording, markers=block)
 
 
 def _inference_speed(augmenter, opencap, walking: Path) -> dict:
@@ -161,7 +173,9 @@ def _markdown(result: dict, per_marker: dict) -> str:
                      f"{r['iterations']} ({r['best']}) | {r['stopped']} | {r['seconds']:.0f} s | "
                      f"{r['holdout_mm']:.1f} mm | {r['rss_after_mb']:.0f} MB |")
     lines += ["", "Mean error (mm) on the scenes; `common` = the markers both models give (OpenCap has no head, "
-              "sternum, xiphoid or T10 markers); `all` = every marker of the lab model:", "",
+              "sternum, xiphoid or T10 markers); `all` = every marker of the lab model. *The last quarter of the "
+              "training recording was held out of training but chose the stopping point: same recording, same "
+              "motion, not an independent test:", "",
               "| lab model | scene | same lab | keypoints | lab model, all | lab model, common | OpenCap, common "
               "| markers (common/all) |", "|---|---|---|---|---|---|---|---|"]
     for r in result["scenes"]:
