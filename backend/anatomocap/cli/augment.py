@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 
@@ -24,6 +23,8 @@ def augment(
     """Anatomical markers (ASIS, PSIS, epicondyles, malleoli, C7, …) from wild keypoints with OpenCap's LSTM
     augmenter v0.3 or a lab's own (``--model``); every output says which markers were detected and which
     augmented, by which model."""
+    import numpy as np
+
     from anatomocap.augmentation_files import augment_files
 
     augmenter = None

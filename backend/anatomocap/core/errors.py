@@ -114,8 +114,16 @@ class DetectionFailed(AnatomocapError):
     title = "Detection failed for some cameras"
 
 
+class MissingMarkers(InvalidTrajectories):
+    """Markers the kinematic marker set needs are absent from the trajectories (``missing`` names them)."""
+
+    type = "missing-markers"
+    title = "Markers missing for kinematics"
+
+
 class InvalidSubject(AnatomocapError):
-    """Subject measurements a stage needs that are missing or implausible (the augmenter's height and mass)."""
+    """Subject measurements a stage needs that are missing or implausible (the augmenter's and kinematics'
+    height and mass)."""
 
     type = "invalid-subject"
     title = "Missing or invalid subject measurements"
@@ -126,3 +134,17 @@ class InvalidAugmenterModel(AnatomocapError):
 
     type = "invalid-augmenter-model"
     title = "Invalid augmenter model"
+
+
+class NoStaticPose(AnatomocapError):
+    """No static pose to scale the model from: no static trial, and no standing window in the trial."""
+
+    type = "no-static-pose"
+    title = "No static pose"
+
+
+class KinematicsFailed(AnatomocapError):
+    """OpenSim's scaling or inverse kinematics failed or did not write its outputs (``step`` names which)."""
+
+    type = "kinematics-failed"
+    title = "Kinematics failed"

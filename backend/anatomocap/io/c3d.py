@@ -11,7 +11,9 @@ convention of Qualisys' exported Time column.
 ezc3d reads a file cut short without complaint and returns the frames that are there; the reader compares
 that with the frame range in the file's own header and reports a truncated file.
 
-Writing: markers in mm, labels, rate, residual -1 where a position is missing, 0 elsewhere. C3D stores a
+Writing: markers in mm, labels, rate, residual -1 where a position is missing, 0 elsewhere; filled samples
+(``metadata["filled"]``, a temporal model's bridged gaps) are listed in ``ANATOMOCAP:FILLED``, one
+``NAME:FIRST-LAST`` string per run (``anatomocap.io.filled_runs``), and read back into the metadata. C3D stores a
 constant rate from a whole first frame, so the times must be evenly spaced at the rate; the first frame is
 ``round(time_s[0] * rate)`` (a sub-frame offset is not kept).
 """
@@ -29,6 +31,7 @@ from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 from anatomocap.io.trc import METRES_PER_UNIT
 
 #: Parameter group whose ``SIMULATED`` parameter marks a file made from simulated data.
@@ -141,6 +144,8 @@ def read_c3d(path: str | os.PathLike, *, markers_only: bool = True) -> Trajector
         metadata["marker_sources"] = marker_sources.sources_from_fields(
             str(group["AUGMENTER"]["value"][0]).strip(), str(group["AUGMENTER_SHA256"]["value"][0]).strip(),
             [str(v).strip() for v in group.get("AUGMENTED", {}).get("value", [])], labels)
+    if group.get("FILLED", {}).get("value") is not None:
+        metadata[FILLED_KEY] = parse_run_strings([str(v) for v in group["FILLED"]["value"]], source)
     try:
         return Trajectories(points, tuple(labels), rate, (first_frame + np.arange(n_frames)) / rate, metadata)
     except InvalidTrajectories as exc:
@@ -185,5 +190,8 @@ def write_c3d(trajectories: Trajectories, path: str | os.PathLike) -> None:
         c3d.add_parameter(SIMULATED_GROUP, "AUGMENTER", [augmented[0]])
         c3d.add_parameter(SIMULATED_GROUP, "AUGMENTER_SHA256", [augmented[1]])
         c3d.add_parameter(SIMULATED_GROUP, "AUGMENTED", list(augmented[2]))
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
+    if filled:
+        c3d.add_parameter(SIMULATED_GROUP, "FILLED", filled)
     with atomic_path(path) as tmp:
         c3d.write(str(tmp))

@@ -4,7 +4,8 @@ Stages, in order (DESIGN.md "One trial through the pipeline"): ``detect`` (uploa
 checked against the calibration; otherwise the trial's videos are detected with the job's detector, the
 bundled MediaPipe Pose or a lab's registered Keypoint R-CNN model, cameras already finished by an earlier
 attempt being kept), ``triangulate`` (strategic or weighted, ALGORITHMS.md §3), ``joint_centres``
-(§4), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
+(§4), ``kinematics`` (OpenSim scaling and IK with a gait report, ``services.kinematics``; only when asked
+for), ``report`` (quality figures and, with ground truth, the error report of §5, with plots) and
 ``export`` (markers and joint centres as JSON, TRC, C3D and CSV).
 
 A stage's outputs are keyed by (trial, stage, config hash, inputs hash): the hash of the part of the job's
@@ -42,14 +43,16 @@ from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.core.evaluation.report import trial_report
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig, joint_centres_from
+from anatomocap.core.kinematics import PRESETS as KINEMATICS_PRESETS
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.core.triangulation import METHODS, PRESETS, StrategicConfig
+from anatomocap.core.triangulation import METHODS, PRESETS, TEMPORAL_PRESETS, StrategicConfig, TemporalConfig
 from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, Job, Trial, Video
 from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
+from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
@@ -59,19 +62,22 @@ from anatomocap.services.calibrations import core_rig
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.storage import Storage
 
-STAGES = ("detect", "triangulate", "augment", "joint_centres", "report", "export")
+STAGES = ("detect", "triangulate", "augment", "joint_centres", "kinematics", "report", "export")
+#: The stages of a request that names none: kinematics needs the subject's height and mass, so it is asked for.
+DEFAULT_STAGES = tuple(s for s in STAGES if s != "kinematics")
 #: The stages each stage needs the outputs of (added to a job that asks for a stage without them).
 REQUIRES: dict[str, tuple[str, ...]] = {
     "detect": (),
     "triangulate": ("detect",),
     "augment": ("triangulate",),
     "joint_centres": ("triangulate",),
+    "kinematics": ("augment",),
     "report": ("triangulate",),
     "export": ("triangulate",),
 }
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
-STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "report": 3.0, "export": 1.0,
-                 "calibrate": 1.0, "train": 1.0}
+STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "kinematics": 3.0,
+                 "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
@@ -128,8 +134,10 @@ class ProcessOptions:
 
     Attributes:
         stages: stages to run (the stages they need are added).
-        method: ``strategic`` (paper §III-D) or ``weighted`` (all cameras, eq. 2).
+        method: ``strategic`` (paper §III-D), ``weighted`` (all cameras, eq. 2) or ``temporal`` (strategic,
+            then the temporal model of docs/temporal-model.md).
         preset: the triangulation preset (``paper``); ``triangulation`` overrides its fields.
+        temporal: ``temporal`` only: overrides of the ``robust-smoother`` preset's fields.
         joint_centre_preset: ``c-motion`` (the paper's) or ``bell-1990-abstract``; ``joint_centres``
             overrides its coefficients.
         time_offset_s: added to each video frame's time to find the ground truth (trigger delay plus half
@@ -145,10 +153,11 @@ class ProcessOptions:
             created).
     """
 
-    stages: tuple[str, ...] = STAGES
+    stages: tuple[str, ...] = DEFAULT_STAGES
     method: str = "strategic"
     preset: str = "paper"
     triangulation: Mapping[str, Any] = field(default_factory=dict)
+    temporal: Mapping[str, Any] = field(default_factory=dict)
     joint_centre_preset: str = "c-motion"
     joint_centres: Mapping[str, Any] = field(default_factory=dict)
     time_offset_s: float = 0.0
@@ -171,6 +180,9 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
     if options.preset not in PRESETS:
         raise InvalidConfig(f"unknown preset {options.preset!r}; known: {sorted(PRESETS)}", field="preset")
     triangulation = StrategicConfig.from_dict({**PRESETS[options.preset].to_dict(), **options.triangulation})
+    if options.temporal and options.method != "temporal":
+        raise InvalidConfig("temporal model parameters apply to the temporal method only", field="temporal")
+    temporal = TemporalConfig.from_dict({**TEMPORAL_PRESETS["robust-smoother"].to_dict(), **options.temporal})
     if options.joint_centre_preset not in JOINT_CENTRE_PRESETS:
         raise InvalidConfig(f"unknown joint-centre preset {options.joint_centre_preset!r}; known: "
                             f"{sorted(JOINT_CENTRE_PRESETS)}", field="joint_centre_preset")
@@ -202,12 +214,14 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "method": options.method,
         "preset": options.preset,
         "triangulation": triangulation.to_dict(),
+        **({"temporal": temporal.to_dict()} if options.method == "temporal" else {}),
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
         "detect": {"detector": options.detector, "queue": options.detect_queue},
         "augment": augmentation.check_mode(options.augment),
         "augmenter": options.augmenter,
+        "kinematics": {"marker_set": "auto", **KINEMATICS_PRESETS["default"].to_dict()},
     }
 
 
@@ -287,18 +301,20 @@ def _input(db: Session, artifact_id: int | None, checksum: str | None, what: str
 
 def _stage_config(config: dict[str, Any], stage: str) -> dict[str, Any]:
     if stage == "triangulate":
-        return {"method": config["method"], "triangulation": config["triangulation"]}
+        return {key: config[key] for key in ("method", "triangulation", "temporal") if key in config}
     if stage == "joint_centres":
         return {"joint_centres": config["joint_centres"]}
     if stage == "report":
-        return {**{key: config[key] for key in ("method", "triangulation", "joint_centres", "report")},
-                "detector": detector_label(config)}
+        return {**{key: config[key] for key in ("method", "triangulation", "temporal", "joint_centres", "report")
+                   if key in config}, "detector": detector_label(config)}
     if stage == "augment":
         return {"augment": config.get("augment", "auto"), "augmenter": augmenter_label(config)}
     if stage == "export":
         return {"export": config["export"]}
     if stage == "detect":
         return {"detector": config.get("detect", {}).get("detector", MEDIAPIPE)}
+    if stage == "kinematics":
+        return {"kinematics": config.get("kinematics", {})}
     return {}
 
 
@@ -361,6 +377,12 @@ def plan_stage(db: Session, job: Job, stage: str) -> StagePlan:
     if stage == "augment":
         stage_config["subject"] = augmentation.subject_measurements(db, job.trial_id)
         files.update(_pinned_model(db, job, AUGMENTER_MODEL))
+    if stage == "kinematics":
+        from anatomocap.services.kinematics import kinematics_inputs
+
+        files[MARKERS] = earlier(MARKERS)
+        extra_files, stage_config["subject"] = kinematics_inputs(db, job)
+        files.update(extra_files)
     config_hash = canonical_hash(stage_config)
     inputs_hash = canonical_hash({
         "calibration": pinned["calibration"]["checksum"] if rig is not None else None,
@@ -502,14 +524,17 @@ def _read_markers(storage: Storage, file: InputFile):
     t = csv.trajectories
     metadata = {key: file.meta[key] for key in ("simulated", "method", "source", "marker_sources")
                 if key in file.meta}
+    if FILLED_KEY in t.metadata:
+        metadata[FILLED_KEY] = t.metadata[FILLED_KEY]
     return Trajectories(t.points, t.names, t.frame_rate, t.time_s, metadata), csv
 
 
 def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     config = StrategicConfig.from_dict(plan.config["triangulation"])
+    temporal = TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None
     reconstruction = reconstruct(plan.rig, detections, plan.config["method"], config,
-                                 lambda done, total: progress(done / max(total, 1)))
+                                 lambda done, total: progress(done / max(total, 1)), temporal)
     markers, result = reconstruction.markers, reconstruction.result
     path = folder / "markers.csv"
     write_markers(markers, path, ray_count=result.ray_count, max_ray_distance_m=result.max_ray_distance_m)
@@ -610,8 +635,14 @@ def _augment(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
             for kind, path, meta in files]
 
 
+def _kinematics(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    from anatomocap.services.kinematics import compute_kinematics
+
+    return compute_kinematics(plan, storage, progress, folder)
+
+
 _COMPUTE = {"detect": _detect, "triangulate": _triangulate, "augment": _augment, "joint_centres": _joint_centres,
-            "report": _report, "export": _export}
+            "kinematics": _kinematics, "report": _report, "export": _export}
 
 
 def compute_stage(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
