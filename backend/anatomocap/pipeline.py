@@ -69,7 +69,7 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
     Raises:
         InvalidCalibration, InvalidDetections, InvalidConfig, InvalidTrajectories: nothing is written then.
     """
-    from anatomocap.io.calibration_report import calibration_metadata  # matplotlib: not at start-up
+    from anatomocap.io.calibration_report import calibration_metadata
 
     config = config or PRESETS["paper"]
     rig = read_calibration(calibration_path)

@@ -20,14 +20,16 @@ import math
 import os
 import tomllib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from anatomocap.core.calibration.quality import CalibrationReport
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.io._files import atomic_path
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 REPORT_JSON = "calibration_report.json"
 CAMERA_MAP_PNG = "camera_map.png"
@@ -49,6 +51,17 @@ def _strict(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def _new_figure(**kwargs) -> Figure:
+    """A pyplot-free Agg figure; matplotlib is loaded here, not when the module is (``calibration_metadata``
+    is read by ``triangulate``, which must start without it)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(dpi=_DPI, layout="constrained", **kwargs)
+    FigureCanvasAgg(figure)
+    return figure
 
 
 def report_json_text(report: CalibrationReport) -> str:
@@ -85,8 +98,7 @@ def plot_image_coverage(report: CalibrationReport, path: str | os.PathLike | Non
     n = len(report.image_coverage)
     columns = min(n, 4)
     rows = math.ceil(n / columns)
-    figure = Figure(figsize=(3.6 * columns, 3.0 * rows + 0.4), dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = _new_figure(figsize=(3.6 * columns, 3.0 * rows + 0.4))
     for index, coverage in enumerate(report.image_coverage):
         axes = figure.add_subplot(rows, columns, index + 1)
         width, height = coverage.size_px
@@ -112,8 +124,7 @@ def plot_image_coverage(report: CalibrationReport, path: str | os.PathLike | Non
 def plot_camera_map(report: CalibrationReport, path: str | os.PathLike | None = None, *,
                     axis_length_m: float = 1.0) -> bytes | None:
     """The cameras from above (module docstring), as PNG written to ``path`` (or returned when None)."""
-    figure = Figure(figsize=(8.0, 7.0), dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = _new_figure(figsize=(8.0, 7.0))
     axes = figure.add_subplot()
     samples = np.asarray(report.samples_world).reshape(-1, 3)
     if samples.size:
