@@ -21,6 +21,8 @@ from typing import Literal
 from pydantic import Field, SecretStr, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES, DEFAULT_MAX_UNPACKED_BYTES
+
 SECRET_KEY_FILE = "secret_key"
 _MIN_SECRET_BYTES = 32
 
@@ -42,6 +44,12 @@ class Settings(BaseSettings):
     max_detections_bytes: int = Field(1 << 30, gt=0, description="Largest 2D detections .npz accepted.")
     max_wand_bytes: int = Field(256 << 20, gt=0, description="Largest wand recording .npz accepted.")
     max_video_bytes: int = Field(50 << 30, gt=0, description="Largest video accepted (per camera).")
+    max_unpacked_bytes: int = Field(DEFAULT_MAX_UNPACKED_BYTES, gt=0, description=(
+        "Largest decompressed size of an uploaded .npz (detections, wand recording): the sizes its zip "
+        "directory and .npy headers declare are checked before anything is decompressed."))
+    max_checkpoint_bytes: int = Field(DEFAULT_MAX_CHECKPOINT_BYTES, gt=0, description=(
+        "Largest detector checkpoint accepted, as uploaded and as unpacked (a ResNet-50 FPN Keypoint R-CNN "
+        "is about 240 MB)."))
     max_ground_truth_bytes: int = Field(1 << 30, gt=0, description="Largest ground-truth recording accepted.")
     upload_chunk_bytes: int = Field(8 << 20, gt=0, description="Largest chunk of a resumable upload.")
     upload_lifetime_s: int = Field(7 * 24 * 3600, gt=0, description=(

@@ -27,6 +27,7 @@ import numpy as np
 
 from anatomocap.core.calibration.mocap import WandRecording
 from anatomocap.core.errors import CalibrationFailed, InvalidTrajectories
+from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES, ArchiveRefused, check_npz
 from anatomocap.io._files import atomic_path
 from anatomocap.io.ground_truth import READERS
 
@@ -37,14 +38,21 @@ _REQUIRED = ("centroids_px", "mocap_marker_mm", "camera_ids", "image_size_px", "
              "trigger_to_exposure_start_s", "exposure_s")
 
 
-def read_wand_npz(path: str | os.PathLike) -> WandRecording:
+def read_wand_npz(path: str | os.PathLike, *, max_unpacked_bytes: int = DEFAULT_MAX_UNPACKED_BYTES) -> WandRecording:
     """Read a wand recording (contract in the module docstring); mm become metres.
 
+    The arrays' headers are checked first: nothing is decompressed unless the file unpacks to at most
+    ``max_unpacked_bytes`` (:func:`anatomocap.io._archive.check_npz`).
+
     Raises:
-        CalibrationFailed: not a readable ``.npz``, a missing array, neither ``mocap_rate_hz`` nor
-            ``mocap_time_s``, or shapes that do not fit together.
+        CalibrationFailed: not a readable ``.npz``, over the unpacked-size budget, a missing array, neither
+            ``mocap_rate_hz`` nor ``mocap_time_s``, or shapes that do not fit together.
     """
     path = Path(path)
+    try:
+        check_npz(path, max_unpacked_bytes=max_unpacked_bytes)
+    except ArchiveRefused as exc:
+        raise CalibrationFailed(f"{path}: {exc}", source=str(path), **exc.fields) from exc
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}

@@ -15,18 +15,29 @@ import numpy as np
 
 from anatomocap.core.detections import Detections
 from anatomocap.core.errors import InvalidDetections
+from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES, ArchiveRefused, check_npz
 from anatomocap.io._files import atomic_path
 
 REQUIRED = ("keypoints", "camera_names", "keypoint_names", "frame_rate")
 
 
-def read_detections(path: str | os.PathLike) -> Detections:
+def read_detections(path: str | os.PathLike, *,
+                    max_unpacked_bytes: int = DEFAULT_MAX_UNPACKED_BYTES) -> Detections:
     """Read and validate a detections file.
 
+    The arrays' headers are checked first (:func:`anatomocap.io._archive.check_npz`): nothing is decompressed
+    unless the whole file unpacks to at most ``max_unpacked_bytes``.
+
     Raises:
-        InvalidDetections: unreadable or corrupt file, missing arrays, or contents that break the contract.
+        InvalidDetections: unreadable or corrupt file, over the unpacked-size budget, missing arrays, or
+            contents that break the contract (``metadata_json`` included: valid JSON, nested at most a few
+            hundred levels).
     """
     path = Path(path)
+    try:
+        check_npz(path, max_unpacked_bytes=max_unpacked_bytes)
+    except ArchiveRefused as exc:
+        raise InvalidDetections(f"{path.name}: {exc}", source=str(path), **exc.fields) from exc
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [k for k in REQUIRED if k not in data.files]
@@ -40,6 +51,9 @@ def read_detections(path: str | os.PathLike) -> Detections:
             metadata = json.loads(str(data["metadata_json"])) if "metadata_json" in data.files else {}
     except InvalidDetections:
         raise
+    except RecursionError as exc:
+        raise InvalidDetections(f"{path.name}: metadata_json is nested too deeply", source=str(path),
+                                field="metadata_json") from exc
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as exc:
         raise InvalidDetections(f"{path.name}: not a readable detections .npz ({exc})", source=str(path)) from exc
     if keypoints.dtype.kind != "f":

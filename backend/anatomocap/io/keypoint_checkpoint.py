@@ -30,6 +30,7 @@ from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
 
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, model_keypoint_count
 from anatomocap.core.errors import InvalidCheckpoint
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES, ArchiveRefused, check_zip
 from anatomocap.io._files import atomic_path, file_sha256
 
 FORMAT = "anatomocap.keypoint-rcnn"
@@ -67,47 +68,61 @@ class LoadedCheckpoint:
     training: dict[str, Any] | None = None
 
 
-def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = None) -> tuple[dict[str, Any], str]:
+def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = None,
+                            max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> tuple[dict[str, Any], str]:
     """The checkpoint's dictionary and the file's SHA-256, after checking format and checksum.
 
+    Only torch's zip format (``torch.save``'s default since torch 1.6) is read, and only when its members
+    unpack to at most ``max_unpacked_bytes`` (:func:`anatomocap.io._archive.check_zip`), before
+    ``torch.load`` sees it. Errors name the file, never its folder (``source`` is the file name).
+
     Raises:
-        InvalidCheckpoint: missing or unreadable file, another format, or a checksum other than ``sha256``.
+        InvalidCheckpoint: missing or unreadable file, not a zip, over the budget, another format, or a
+            checksum other than ``sha256``.
     """
     path = Path(path)
     if not path.is_file():
-        raise InvalidCheckpoint(f"{path}: no such checkpoint file", source=str(path))
+        raise InvalidCheckpoint(f"{path.name}: no such checkpoint file", source=path.name)
     actual = file_sha256(path)
     if sha256 is not None and actual != sha256.lower():
         raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
-                                source=str(path), expected_sha256=sha256, sha256=actual)
+                                source=path.name, expected_sha256=sha256, sha256=actual)
+    try:
+        check_zip(path, max_unpacked_bytes=max_unpacked_bytes)
+    except ArchiveRefused as exc:
+        raise InvalidCheckpoint(f"{path.name}: not a checkpoint that can be read ({exc})", source=path.name,
+                                **exc.fields) from exc
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as exc:
-        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint ({exc})", source=str(path)) from exc
+    except (OSError, RuntimeError, EOFError, IndexError, pickle.UnpicklingError, zipfile.BadZipFile,
+            ValueError) as exc:
+        raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint ({exc})", source=path.name) from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise InvalidCheckpoint(f"{path.name}: not an anatomocap Keypoint R-CNN checkpoint (format "
                                 f"{payload.get('format') if isinstance(payload, dict) else type(payload).__name__!r})",
-                                source=str(path))
+                                source=path.name)
     if payload.get("version") != VERSION:
         raise InvalidCheckpoint(f"{path.name}: checkpoint version {payload.get('version')} is not {VERSION}",
-                                source=str(path))
+                                source=path.name)
     return payload, actual
 
 
 def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | None = None,
-                    sha256: str | None = None) -> LoadedCheckpoint:
+                    sha256: str | None = None,
+                    max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> LoadedCheckpoint:
     """Build the model the checkpoint describes and load its weights.
 
     Args:
         path: the checkpoint file.
         keypoint_names: the keypoint set the caller needs (e.g. KEYPOINTS67); ``None`` accepts the file's.
         sha256: the registered checksum, checked before the file is read.
+        max_unpacked_bytes: budget of the file's unpacked bytes (see :func:`read_checkpoint_payload`).
 
     Raises:
         InvalidCheckpoint: see :func:`read_checkpoint_payload`; a keypoint set other than ``keypoint_names``
             (count or names); weights that do not fit the architecture.
     """
-    payload, actual = read_checkpoint_payload(path, sha256=sha256)
+    payload, actual = read_checkpoint_payload(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
     name = Path(path).name
     names = tuple(str(n) for n in payload.get("keypoint_names", ()))
     if keypoint_names is not None and tuple(keypoint_names) != names:
@@ -116,13 +131,13 @@ def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | 
                   if len(names) != len(expected) else
                   f"{name}: the checkpoint's keypoints differ from the ones needed: "
                   f"{sorted(set(names) ^ set(expected))[:6] or 'same names in another order'}")
-        raise InvalidCheckpoint(detail, source=str(path), keypoints=len(names), expected_keypoints=len(expected))
+        raise InvalidCheckpoint(detail, source=name, keypoints=len(names), expected_keypoints=len(expected))
     model = build_keypoint_rcnn(len(names))
     try:
         model.load_state_dict(payload["model"])
     except (KeyError, RuntimeError) as exc:
         raise InvalidCheckpoint(f"{name}: weights do not fit a {len(names)}-keypoint Keypoint R-CNN ({exc})"[:600],
-                                source=str(path)) from exc
+                                source=name) from exc
     meta = dict(payload.get("meta", {}))
     if "input_min_size_px" in meta and "input_max_size_px" in meta:
         # A model runs at the input scale it was trained at (the small test preset trains on small images).

@@ -35,6 +35,7 @@ from anatomocap.core.camera import Rig as CoreRig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.db.enums import CalibrationStatus, JobStatus, Role
 from anatomocap.db.models import Calibration, Job, Rig
+from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES
 from anatomocap.io.calibration_inputs import read_wand_npz
 from anatomocap.io.calibration_report import plot_camera_map, report_json_text
 from anatomocap.services import audit, jobs
@@ -97,9 +98,9 @@ def fit_frames(n_frames: int, fit: dict[str, Any]) -> np.ndarray:
     return leading_split(n_frames, 1.0 if fit["fit_fraction"] is None else fit["fit_fraction"])
 
 
-def _read_wand(path: Path) -> WandRecording:
+def _read_wand(path: Path, max_unpacked_bytes: int = DEFAULT_MAX_UNPACKED_BYTES) -> WandRecording:
     try:
-        return read_wand_npz(path)
+        return read_wand_npz(path, max_unpacked_bytes=max_unpacked_bytes)
     except AnatomocapError as exc:
         raise renamed_error(exc, path, WAND_DISPLAY_NAME) from None
 
@@ -117,7 +118,8 @@ def check_request(db: Session, actor: Actor, rig_id: int, options: MocapOptions)
 
 
 def create_job(db: Session, storage: Storage, actor: Actor, rig_id: int, pending: PendingObject,
-               options: MocapOptions, now: datetime) -> tuple[Job, Dispatch]:
+               options: MocapOptions, now: datetime, *,
+               max_unpacked_bytes: int = DEFAULT_MAX_UNPACKED_BYTES) -> tuple[Job, Dispatch]:
     """Validate the uploaded wand recording, store it, and queue the rig's calibration job. Nothing is stored
     on failure.
 
@@ -127,12 +129,13 @@ def create_job(db: Session, storage: Storage, actor: Actor, rig_id: int, pending
     Raises:
         PermissionDenied, NotFound: not a manager of the rig's lab.
         InvalidConfig: bad options, or a split that leaves no fit frame for this recording.
-        CalibrationFailed: the file breaks the wand contract (corrupt, missing arrays, shapes).
+        CalibrationFailed: the file breaks the wand contract (corrupt, more than ``max_unpacked_bytes`` once
+            unpacked, missing arrays, shapes).
         InvalidCalibration: its cameras are not the rig's.
     """
     rig = check_request(db, actor, rig_id, options)
     config = calibration_config(options)
-    recording = _read_wand(pending.local_path)
+    recording = _read_wand(pending.local_path, max_unpacked_bytes)
     check_camera_names([c.name for c in rig.cameras], recording.camera_names, WAND_DISPLAY_NAME,
                        rig_name=rig.name, rig_id=rig.id)
     fit_frames(recording.n_frames, config["fit"])

@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.db.enums import Role
 from anatomocap.db.models import DetectorModel
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
 from anatomocap.io.keypoint_checkpoint import load_checkpoint
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate
@@ -83,16 +84,18 @@ def check_registration(db: Session, actor: Actor | None, name: str, lab_id: int 
 
 
 def register_pending(db: Session, storage: Storage, actor: Actor | None, pending: PendingObject, *, name: str,
-                     lab_id: int | None, display_name: str, created_by_id: int | None = None) -> DetectorModel:
+                     lab_id: int | None, display_name: str, created_by_id: int | None = None,
+                     max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> DetectorModel:
     """Validate the checkpoint being written to ``pending``, then store and register it in one go.
 
     Raises:
-        InvalidCheckpoint: not a 67-keypoint checkpoint of this project (format, keypoints, weights); the
+        InvalidCheckpoint: not a 67-keypoint checkpoint of this project (not a zip, more than
+            ``max_unpacked_bytes`` unpacked, format, keypoints, weights); the
             pending object is then left for its writer to abort.
         Conflict, PermissionDenied, NotFound, InvalidInput: see :func:`check_registration`.
     """
     lab = check_registration(db, actor, name, lab_id)
-    loaded = load_checkpoint(pending.local_path, keypoint_names=KEYPOINTS67)
+    loaded = load_checkpoint(pending.local_path, keypoint_names=KEYPOINTS67, max_unpacked_bytes=max_unpacked_bytes)
     stored = pending.commit()
     try:
         model = DetectorModel(lab_id=lab, name=name.strip(), kind=KIND, keypoint_names=list(loaded.keypoint_names),

@@ -24,6 +24,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.errors import AnatomocapError
 from anatomocap.db.enums import UploadStatus, UploadTarget
 from anatomocap.db.models import Artifact, Camera, Trial, Upload, Video
+from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.services import audit
@@ -135,19 +136,20 @@ def _commit_input(db: Session, storage: Storage, actor: Actor, trial: Trial, pen
 
 
 def store_detections(db: Session, storage: Storage, actor: Actor, trial_id: int, pending: PendingObject,
-                     content_type: str) -> Artifact:
+                     content_type: str, *, max_unpacked_bytes: int = DEFAULT_MAX_UNPACKED_BYTES) -> Artifact:
     """Validate an uploaded detections ``.npz`` (DESIGN.md contract) against the trial's calibration and
     store it as the trial's detections, replacing any (and the results derived from them).
 
     Raises:
-        InvalidDetections: corrupt file, broken contract, cameras the calibration lacks or fewer than two
+        InvalidDetections: corrupt file, more than ``max_unpacked_bytes`` once unpacked (checked from the
+            headers, before anything is decompressed), broken contract, cameras the calibration lacks or fewer than two
             of its cameras.
         InvalidInput: a frame rate that contradicts the trial's (``frame-rate-mismatch``).
         Conflict: ``trial-busy``.
     """
     trial = accepting_trial(db, actor, trial_id)
     try:
-        detections = read_detections(pending.local_path)
+        detections = read_detections(pending.local_path, max_unpacked_bytes=max_unpacked_bytes)
         detections.for_rig(core_rig(trial.calibration))
     except AnatomocapError as exc:
         raise renamed_error(exc, pending.local_path, "detections.npz") from None

@@ -137,7 +137,8 @@ async def calibrate_rig_from_wand(
         if size == 0:
             raise ApiProblem(422, "empty-body", "the wand recording is empty")
         job, dispatch = await run_in_threadpool(calibration_jobs.create_job, db, storage, actor, rig_id,
-                                                pending, options, utcnow())
+                                                pending, options, utcnow(),
+                                                max_unpacked_bytes=settings.max_unpacked_bytes)
     request.app.state.dispatcher.send(dispatch)
     response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
     return JobOut.of(job)

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from starlette.concurrency import run_in_threadpool
 
 from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
-from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
+from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routes.calibrations import display_name
 from anatomocap.api.routing import ApiRoute
@@ -22,14 +22,12 @@ from anatomocap.services.storage import new_key
 router = APIRouter(prefix="/detector-models", tags=["detector-models"], route_class=ApiRoute,
                    responses=PROBLEM_RESPONSES)
 
-#: Largest checkpoint accepted (a ResNet-50 FPN Keypoint R-CNN is about 240 MB).
-MAX_CHECKPOINT_BYTES = 2 << 30
 CHECKPOINT_MEDIA_TYPES = frozenset({"application/octet-stream"})
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
 async def register_detector_model(
-    request: Request, response: Response, actor: ManagerActor, db: Db,
+    request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
     lab_id: Annotated[int | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
     filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
@@ -39,19 +37,21 @@ async def register_detector_model(
     ``anatomocap train``) after validating it: the project's format, the 67 keypoints, weights that fit the
     model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored."""
     media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
-    declared_length(request, MAX_CHECKPOINT_BYTES, "the checkpoint")
+    limit = settings.max_checkpoint_bytes
+    declared_length(request, limit, "the checkpoint")
     await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
     db.close()  # hold no transaction while the body streams
     storage = request.app.state.storage
     with storage.create(new_key(detector_models.KEY_PREFIX, ".pt")) as pending:
         try:
-            size = await stream_body(request, pending.write, MAX_CHECKPOINT_BYTES, "the checkpoint")
+            size = await stream_body(request, pending.write, limit, "the checkpoint")
         except ClientGone:
             return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
         if size == 0:
             raise ApiProblem(422, "empty-body", "the checkpoint is empty")
         model = await run_in_threadpool(detector_models.register_pending, db, storage, actor, pending, name=name,
-                                        lab_id=lab_id, display_name=display_name(filename or "checkpoint.pt"))
+                                        lab_id=lab_id, display_name=display_name(filename or "checkpoint.pt"),
+                                        max_unpacked_bytes=limit)
     response.headers["Location"] = str(request.url_for("get_detector_model", model_id=model.id))
     return DetectorModelOut.model_validate(model)
 

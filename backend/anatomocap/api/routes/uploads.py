@@ -113,7 +113,7 @@ async def put_detections(trial_id: int, request: Request, actor: CurrentActor, d
         except ClientGone:
             return _disconnected()
         artifact = await run_in_threadpool(uploads.store_detections, db, storage, actor, trial_id, pending,
-                                           content_type)
+                                           content_type, max_unpacked_bytes=settings.max_unpacked_bytes)
     return InputOut.model_validate(artifact)
 
 
