@@ -85,6 +85,15 @@ class Settings(BaseSettings):
     cookie_samesite: Literal["lax", "strict"] = "lax"
     csrf_header: str = "X-CSRF-Token"
 
+    login_account_attempts: int = Field(5, ge=1, description=(
+        "Login attempts per account within login_window_s (a success clears them); more answer 429."))
+    login_address_attempts: int = Field(20, ge=1, description=(
+        "Failed login attempts per client address within login_window_s; more answer 429."))
+    login_window_s: float = Field(300.0, gt=0, description="The sliding window of the login attempt limits.")
+    login_hash_concurrency: int = Field(2, ge=1, description=(
+        "Password verifications running at once per API process (each takes argon2_memory_kib)."))
+    login_hash_wait_s: float = Field(2.0, gt=0, description=(
+        "Longest wait for a verification slot before a login answers 429 login-busy."))
     argon2_time_cost: int = Field(3, ge=1, description="Argon2id passes (RFC 9106 second recommendation).")
     argon2_memory_kib: int = Field(64 * 1024, ge=8, description="Argon2id memory in KiB.")
     argon2_parallelism: int = Field(4, ge=1)

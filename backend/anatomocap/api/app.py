@@ -31,6 +31,7 @@ from anatomocap.api.routes import (
 from anatomocap.api.routes.frontend import install_frontend
 from anatomocap.db.session import Database
 from anatomocap.services.auth import Passwords
+from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
 from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_app
 from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, resolve_secret_key
@@ -73,7 +74,11 @@ def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAP
     app.state.settings = settings
     app.state.database = database
     app.state.passwords = Passwords(settings.argon2_time_cost, settings.argon2_memory_kib,
-                                    settings.argon2_parallelism)
+                                    settings.argon2_parallelism, workers=settings.login_hash_concurrency)
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(
+        account_attempts=settings.login_account_attempts, address_attempts=settings.login_address_attempts,
+        window_s=settings.login_window_s, hash_concurrency=settings.login_hash_concurrency,
+        hash_wait_s=settings.login_hash_wait_s))
     app.state.secret_key = resolve_secret_key(settings)
     app.state.storage = LocalStorage(settings.storage_dir)
     app.state.dispatcher = dispatcher

@@ -4,7 +4,7 @@ A document has ``type`` (a stable slug, the same as the error class's ``type``),
 ``detail``, ``instance`` (the request path) and the error's structured fields. Sources:
 
 - ``ServiceError`` (use-cases): not found 404, conflict 409, forbidden 403, unauthenticated 401, invalid
-  input 422;
+  input 422, too many requests 429 (with ``Retry-After``);
 - ``anatomocap.core.errors.AnatomocapError`` (content the pipeline cannot use: corrupt calibration,
   detections, trajectories): 422 with its type and fields;
 - ``ApiProblem`` (HTTP-level: unsupported media type 415, too large 413, CSRF 403);
@@ -36,6 +36,7 @@ from anatomocap.services.errors import (
     NotFound,
     PermissionDenied,
     ServiceError,
+    TooManyRequests,
 )
 
 PROBLEM_JSON = "application/problem+json"
@@ -43,6 +44,7 @@ logger = logging.getLogger(__name__)
 
 _SERVICE_STATUS: dict[type[ServiceError], int] = {
     NotFound: 404, Conflict: 409, PermissionDenied: 403, AuthenticationFailed: 401, InvalidInput: 422,
+    TooManyRequests: 429,
 }
 _HTTP_TYPES = {
     400: "bad-request", 401: "unauthorized", 403: "forbidden", 404: "not-found", 405: "method-not-allowed",
@@ -102,6 +104,8 @@ def problem_response(request: Request, status: int, problem_type: str, detail: s
 def _service_error(request: Request, exc: ServiceError) -> JSONResponse:
     status = next(code for cls, code in _SERVICE_STATUS.items() if isinstance(exc, cls))
     headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
+    if status == 429:
+        headers = {"Retry-After": str(exc.fields["retry_after_s"])}
     return problem_response(request, status, exc.type, exc.detail, title=exc.title, headers=headers,
                             **exc.fields)
 

@@ -141,9 +141,10 @@ def _rss_bytes(pid: int) -> int:
     raise RuntimeError(f"no VmRSS for process {pid}")
 
 
-def _prepare(data_dir: Path) -> tuple[Path, str]:
+def _prepare(data_dir: Path) -> tuple[Path, list[str], str]:
     """A migrated SQLite database with a lab, its manager and clinician; the SIMULATED procedural scene's
-    calibration (4 cameras) to make a trial on. Returns the calibration file and the users' password."""
+    calibration (4 cameras) to make a trial on. Returns the calibration file, its cameras and the users'
+    password."""
     import secrets
 
     from anatomocap.db.enums import Role
@@ -168,10 +169,10 @@ def _prepare(data_dir: Path) -> tuple[Path, str]:
         database.dispose()
     scene = simulate_scene_from(PROCEDURAL, n_cameras=4, seed=3)
     files = write_scene(scene, data_dir.parent / "scene", {"source": PROCEDURAL, "cameras": 4, "seed": 3})
-    return files.calibration, password
+    return files.calibration, list(scene.rig.names), password
 
 
-def _make_trial(http, base: str, calibration: Path, password: str) -> tuple[int, dict[str, str]]:
+def _make_trial(http, base: str, calibration: Path, cameras: list[str], password: str) -> tuple[int, dict[str, str]]:
     def token(user: str) -> dict[str, str]:
         answer = http.post(f"{base}/auth/token", data={"username": user, "password": password})
         return {"Authorization": f"Bearer {answer.raise_for_status().json()['access_token']}"}
@@ -181,7 +182,6 @@ def _make_trial(http, base: str, calibration: Path, password: str) -> tuple[int,
     def made(answer) -> dict:
         return answer.raise_for_status().json()
 
-    cameras = [f"cam_{i:02d}" for i in range(1, 5)]
     subject = made(http.post(f"{base}/subjects", json={"code": "H01"}, headers=clinician))
     session = made(http.post(f"{base}/sessions", json={"subject_id": subject["id"], "date": "2024-03-04"},
                              headers=clinician))
@@ -208,7 +208,7 @@ def measure(megabytes: float, workdir: Path) -> dict:
     bomb = workdir / "bomb.npz"
     file_bytes, declared = hostile_detections(bomb, megabytes)
     data_dir = workdir / "data"
-    calibration, password = _prepare(data_dir)
+    calibration, cameras, password = _prepare(data_dir)
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -229,7 +229,7 @@ def measure(megabytes: float, workdir: Path) -> dict:
                 if time.monotonic() > deadline or server.poll() is not None:
                     raise SystemExit("the API did not start")
                 time.sleep(0.2)
-            trial_id, clinician = _make_trial(http, base, calibration, password)
+            trial_id, clinician = _make_trial(http, base, calibration, cameras, password)
             time.sleep(0.5)
             baseline = _rss_bytes(server.pid)
             peak = [baseline]

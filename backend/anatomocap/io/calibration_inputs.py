@@ -52,7 +52,7 @@ def read_wand_npz(path: str | os.PathLike, *, max_unpacked_bytes: int = DEFAULT_
     try:
         check_npz(path, max_unpacked_bytes=max_unpacked_bytes)
     except ArchiveRefused as exc:
-        raise CalibrationFailed(f"{path}: {exc}", source=str(path), **exc.fields) from exc
+        raise CalibrationFailed(f"{path}: not a readable .npz file ({exc})", source=str(path), **exc.fields) from exc
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}

@@ -37,7 +37,8 @@ def read_detections(path: str | os.PathLike, *,
     try:
         check_npz(path, max_unpacked_bytes=max_unpacked_bytes)
     except ArchiveRefused as exc:
-        raise InvalidDetections(f"{path.name}: {exc}", source=str(path), **exc.fields) from exc
+        raise InvalidDetections(f"{path.name}: not a readable detections .npz ({exc})", source=str(path),
+                                **exc.fields) from exc
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [k for k in REQUIRED if k not in data.files]

@@ -9,10 +9,14 @@ secret key, so a forged cookie is refused before any lookup and changing the key
 from __future__ import annotations
 
 import base64
+import contextlib
 import hashlib
 import hmac
+import os
 import re
 import secrets
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timedelta
 
 from argon2 import PasswordHasher, Type
@@ -48,24 +52,37 @@ def validate_password(password: str) -> None:
                            problem_type="weak-password", max_length=MAX_PASSWORD_LENGTH)
 
 
-class Passwords:
-    """argon2id hashing with the deployment's cost parameters (time passes, memory KiB, lanes)."""
+def _background_priority() -> None:
+    """Lower the calling thread to the lowest CPU priority (Linux: nice is per thread, and the lanes argon2
+    starts inherit it), so that hashing never takes the cores from the requests being answered."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
 
-    def __init__(self, time_cost: int, memory_kib: int, parallelism: int) -> None:
+
+class Passwords:
+    """argon2id hashing with the deployment's cost parameters (time passes, memory KiB, lanes).
+
+    Hashes are computed by ``workers`` threads of the lowest CPU priority (at most that many at once, each
+    taking ``memory_kib``); the caller waits for its result.
+    """
+
+    def __init__(self, time_cost: int, memory_kib: int, parallelism: int, *, workers: int = 2) -> None:
         self._hasher = PasswordHasher(time_cost=time_cost, memory_cost=memory_kib, parallelism=parallelism,
                                       type=Type.ID)
+        self._pool = ThreadPoolExecutor(workers, thread_name_prefix="argon2", initializer=_background_priority)
         # Verified against when the user does not exist, so that the answer takes as long either way.
-        self._absent_user_hash = self._hasher.hash(secrets.token_urlsafe(16))
+        self._absent_user_hash = self._pool.submit(self._hasher.hash, secrets.token_urlsafe(16)).result()
 
     def hash(self, password: str) -> str:
         """The PHC string of an acceptable password. Raises ``InvalidInput`` (see ``validate_password``)."""
         validate_password(password)
-        return self._hasher.hash(password)
+        return self._pool.submit(self._hasher.hash, password).result()
 
     def verify(self, password_hash: str | None, password: str) -> bool:
         """Whether ``password`` matches; ``None`` (no such user) costs a full verification and is False."""
         try:
-            matches = self._hasher.verify(password_hash or self._absent_user_hash, password)
+            matches = self._pool.submit(self._hasher.verify, password_hash or self._absent_user_hash,
+                                        password).result()
         except (VerificationError, InvalidHashError):
             return False
         return matches and password_hash is not None

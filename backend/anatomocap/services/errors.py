@@ -58,6 +58,13 @@ class AuthenticationFailed(ServiceError):
     title = "Authentication required"
 
 
+class TooManyRequests(ServiceError):
+    """Too many attempts in a short time (login throttling); ``retry_after_s`` says when to try again."""
+
+    type = "too-many-requests"
+    title = "Too many requests"
+
+
 class InvalidInput(ServiceError):
     """A value that passed the schema but breaks a rule of the use-case (e.g. a too short password)."""
 

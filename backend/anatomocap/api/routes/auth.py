@@ -9,7 +9,7 @@ from fastapi import APIRouter, Depends, Request, Response, status
 from fastapi.security import OAuth2PasswordRequestForm
 
 from anatomocap.api.deps import CurrentActor, CurrentPrincipal, CurrentSettings, Db, PageWindow, PasswordsDep
-from anatomocap.api.problems import PROBLEM_RESPONSES
+from anatomocap.api.problems import PROBLEM_JSON, PROBLEM_RESPONSES, Problem
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.auth import (
     ApiTokenCreate,
@@ -28,14 +28,25 @@ from anatomocap.services import auth
 
 router = APIRouter(prefix="/auth", tags=["auth"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 _NO_STORE = {"Cache-Control": "no-store"}
+#: The login routes also answer 429 (throttled or busy, with ``Retry-After``).
+_THROTTLED = {429: {"model": Problem, "content": {PROBLEM_JSON: {}}, "description": "Too Many Requests",
+                    "headers": {"Retry-After": {"schema": {"type": "integer"},
+                                                "description": "Seconds until a login may be tried again."}}}}
 
 
-@router.post("/token")
-def issue_token(form: Annotated[OAuth2PasswordRequestForm, Depends()], response: Response, db: Db,
-                passwords: PasswordsDep, settings: CurrentSettings) -> TokenOut:
+def _authenticate(request: Request, db, passwords, username: str, password: str, now):
+    """:func:`auth.authenticate` under the app's login throttle (429 before any hashing when over a limit)."""
+    address = request.client.host if request.client else None
+    with request.app.state.login_throttle.attempt(username, address):
+        return auth.authenticate(db, passwords, username, password, now)
+
+
+@router.post("/token", responses=_THROTTLED)
+def issue_token(form: Annotated[OAuth2PasswordRequestForm, Depends()], request: Request, response: Response,
+                db: Db, passwords: PasswordsDep, settings: CurrentSettings) -> TokenOut:
     """Exchange a username and password (form fields) for a bearer token (OAuth2 password flow)."""
     now = utcnow()
-    user = auth.authenticate(db, passwords, form.username, form.password, now)
+    user = _authenticate(request, db, passwords, form.username, form.password, now)
     token, secret = auth.issue_token(db, user, TokenKind.login, "POST /auth/token",
                                      timedelta(seconds=settings.token_lifetime_s), now)
     db.commit()
@@ -43,12 +54,12 @@ def issue_token(form: Annotated[OAuth2PasswordRequestForm, Depends()], response:
     return TokenOut(access_token=secret, expires_at=token.expires_at)
 
 
-@router.post("/login")
+@router.post("/login", responses=_THROTTLED)
 def login(body: LoginIn, request: Request, response: Response, db: Db, passwords: PasswordsDep,
           settings: CurrentSettings) -> LoginOut:
     """Browser login: sets the httpOnly session cookie and returns the CSRF token for unsafe methods."""
     now = utcnow()
-    user = auth.authenticate(db, passwords, body.username, body.password, now)
+    user = _authenticate(request, db, passwords, body.username, body.password, now)
     session, cookie = auth.start_browser_session(db, user, timedelta(seconds=settings.session_lifetime_s),
                                                  request.app.state.secret_key, now)
     db.commit()

@@ -1,0 +1,136 @@
+"""Login throttling (issue 16, finding 3): attempts per account and per address answer 429 with
+``Retry-After`` before any hashing, a success clears its account, and under a burst of wrong logins at the
+deployment's argon2 cost the health check stays fast (the API served by uvicorn in its own process, as the
+lab deployment runs it)."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx
+
+from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
+from anatomocap.settings import Settings
+from tests.api.conftest import API, PASSWORD, assert_problem
+from tests.api.live_server import free_port, wait_for
+from tests.processes import settings_environment
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _login(world, username: str, password: str, route: str = "token"):
+    if route == "token":
+        return world.client.post(f"{API}/auth/token", data={"username": username, "password": password})
+    return world.client.post(f"{API}/auth/login", json={"username": username, "password": password})
+
+
+def test_wrong_passwords_for_one_account_are_throttled_then_let_through(world, app):
+    clock = FakeClock()
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(account_attempts=5, address_attempts=50,
+                                                            window_s=60), clock)
+    for attempt in range(5):
+        assert_problem(_login(world, "clinician_a", "wrong password", "token" if attempt % 2 else "login"), 401,
+                       "invalid-credentials")
+    for route in ("token", "login"):
+        response = _login(world, "Clinician_A ", PASSWORD, route)  # the right password too, any spelling
+        problem = assert_problem(response, 429, "login-throttled")
+        assert problem["scope"] == "account" and problem["retry_after_s"] == 60
+        assert response.headers["retry-after"] == "60"
+    assert _login(world, "manager_a", PASSWORD).status_code == 200  # other accounts are not locked out
+    clock.now += 60.5
+    assert _login(world, "clinician_a", PASSWORD).status_code == 200
+    for _ in range(5):  # the success cleared the account's attempts
+        assert_problem(_login(world, "clinician_a", "wrong password"), 401, "invalid-credentials")
+
+
+def test_many_accounts_from_one_address_are_throttled(world, app):
+    clock = FakeClock()
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(account_attempts=5, address_attempts=8,
+                                                            window_s=30), clock)
+    for index in range(8):
+        assert_problem(_login(world, f"guess{index}", "wrong password"), 401, "invalid-credentials")
+    response = _login(world, "manager_b", PASSWORD)
+    problem = assert_problem(response, 429, "login-throttled")
+    assert problem["scope"] == "address" and response.headers["retry-after"] == "30"
+    clock.now += 31
+    assert _login(world, "manager_b", PASSWORD).status_code == 200
+
+
+def _serve_api(settings: Settings, port: int, log: Path) -> subprocess.Popen:
+    """The API as the lab deployment runs it (uvicorn on ``anatomocap.serve:asgi_app``) on these settings,
+    but at the deployment's default argon2 cost and login limits."""
+    env = {name: value for name, value in settings_environment(settings).items()
+           if not name.startswith(("ANATOMOCAP_ARGON2_", "ANATOMOCAP_LOGIN_"))}
+    with open(log, "ab") as output:
+        return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+                                 "--host", "127.0.0.1", "--port", str(port)], env={**os.environ, **env},
+                                stdout=output, stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def test_health_stays_fast_while_64_wrong_logins_arrive_32_at_a_time(world, settings, tmp_path):
+    defaults = Settings(data_dir=tmp_path)
+    assert defaults.argon2_memory_kib == 64 * 1024  # the probe's cost: each verification takes 64 MiB
+    port = free_port()
+    server = _serve_api(settings, port, tmp_path / "api.log")
+    limits = httpx.Limits(max_connections=64)
+    base = f"http://127.0.0.1:{port}{API}"
+    try:
+        with (httpx.Client(base_url=base, timeout=60) as http,
+              httpx.Client(base_url=base, timeout=60, limits=limits) as attacker):
+
+            def healthy() -> bool:
+                assert server.poll() is None, (tmp_path / "api.log").read_text()
+                try:
+                    return http.get("/health").status_code == 200
+                except httpx.TransportError:
+                    return False
+
+            wait_for(healthy, 90, "the API server")
+            health_s: list[float] = []
+            done = threading.Event()
+
+            def probe_health() -> None:
+                while not done.is_set():
+                    start = time.perf_counter()
+                    assert http.get("/health").status_code == 200
+                    health_s.append(time.perf_counter() - start)
+                    time.sleep(0.02)
+
+            def wrong_login(index: int) -> httpx.Response:
+                # An account that does not exist costs the same full verification as a wrong password.
+                return attacker.post("/auth/token", data={"username": "target", "password": f"wrong {index}"})
+
+            prober = threading.Thread(target=probe_health)
+            prober.start()
+            answers: list[httpx.Response] = []
+            try:
+                with ThreadPoolExecutor(32) as pool:
+                    for burst in range(2):
+                        answers += pool.map(wrong_login, range(burst * 32, burst * 32 + 32))
+                time.sleep(0.5)
+            finally:
+                done.set()
+                prober.join()
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    statuses = [answer.status_code for answer in answers]
+    assert len(statuses) == 64 and set(statuses) <= {401, 429}, statuses
+    assert 1 <= statuses.count(401) <= defaults.login_account_attempts  # verified at most this often
+    assert all(answer.headers["retry-after"].isdigit() for answer in answers if answer.status_code == 429)
+    assert len(health_s) >= 10
+    p95_s = statistics.quantiles(health_s, n=20)[-1]
+    assert p95_s < 0.100, f"/health p95 {p95_s * 1000:.0f} ms over {len(health_s)} requests"
