@@ -102,6 +102,9 @@ def test_parts_keep_committed_chunks_and_drop_a_cut_one(storage):
     first = storage.open_part(key, 0)
     first.write(b"a" * 100)
     assert first.commit() == 100
+    with pytest.raises(PartBusy):  # a committed chunk keeps the lock until its offset is recorded
+        storage.open_part(key, 100)
+    first.release()
     cut = storage.open_part(key, 100)
     cut.write(b"b" * 50)
     with pytest.raises(PartBusy):
@@ -113,6 +116,7 @@ def test_parts_keep_committed_chunks_and_drop_a_cut_one(storage):
     again = storage.open_part(key, 100)
     again.write(b"c" * 20)
     assert again.commit() == 120
+    again.release()
     expected = b"a" * 100 + b"c" * 20
     with pytest.raises(ChecksumMismatch) as mismatch:
         storage.finish_part(key, "trials/1/videos/2/v.mp4", hashlib.sha256(b"other").hexdigest())

@@ -10,6 +10,9 @@
 
 Routes that stream a raw body themselves (uploads of videos and detections) declare no body parameters and
 are left alone: they apply their own limits.
+
+Every route with a request body documents these problems in the OpenAPI document: 400 (a body that cannot
+be parsed, e.g. malformed JSON, or a client gone mid-body), 413 and 415.
 """
 
 from __future__ import annotations
@@ -21,7 +24,12 @@ from fastapi import Request, Response, params
 from fastapi.routing import APIRoute
 from starlette.types import Message, Receive
 
-from anatomocap.api.problems import ApiProblem
+from anatomocap.api.problems import PROBLEM_JSON, ApiProblem
+
+#: Problems of any route with a request body, for the OpenAPI document.
+BODY_PROBLEMS: dict[int, str] = {400: "The body cannot be parsed (malformed JSON or form, a client gone "
+                                      "mid-body)", 413: "The body is too large", 415: "Unsupported media type"}
+_PROBLEM_CONTENT = {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}}
 
 _FORM = ("application/x-www-form-urlencoded", "multipart/form-data")
 
@@ -67,6 +75,12 @@ def _limited(receive: Receive, limit: int) -> Receive:
 
 class ApiRoute(APIRoute):
     """``APIRoute`` that checks the media type (415) and size (413) of request bodies."""
+
+    def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
+        super().__init__(path, endpoint, **kwargs)
+        if self.body_field is not None or "requestBody" in (self.openapi_extra or {}):
+            for status, description in BODY_PROBLEMS.items():
+                self.responses.setdefault(status, {"description": description, "content": _PROBLEM_CONTENT})
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()

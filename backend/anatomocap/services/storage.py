@@ -103,7 +103,12 @@ class PendingObject(Protocol):
 
 
 class PartWriter(Protocol):
-    """One chunk being appended to a part at ``offset``."""
+    """One chunk being appended to a part at ``offset``, holding the part's lock until :meth:`release`.
+
+    Nothing in the part changes before the first :meth:`write` (which drops any bytes beyond ``offset``),
+    so a writer that finds, under the lock, that ``offset`` is no longer the committed one can be released
+    without touching the part.
+    """
 
     offset: int
     size_bytes: int
@@ -111,10 +116,13 @@ class PartWriter(Protocol):
     def write(self, data: bytes) -> None: ...
 
     def commit(self) -> int:
-        """Flush the chunk; returns the part's new length."""
+        """Flush the chunk to disk; returns the part's new length. The lock is kept (see :meth:`release`)."""
 
     def abort(self) -> None:
-        """Cut the part back to ``offset`` (the chunk is lost, the committed bytes are kept)."""
+        """Cut the part back to ``offset`` if anything was written (the committed bytes are kept); release."""
+
+    def release(self) -> None:
+        """Let other writers in (idempotent)."""
 
 
 class Storage(Protocol):
@@ -327,26 +335,28 @@ class _LocalPart:
         self._handle = handle
         self.offset = offset
         self.size_bytes = 0
-        handle.truncate(offset)
-        handle.seek(offset)
+        self._started = False
 
     def write(self, data: bytes) -> None:
+        if not self._started:
+            self._handle.truncate(self.offset)
+            self._handle.seek(self.offset)
+            self._started = True
         self._handle.write(data)
         self.size_bytes += len(data)
 
-    def _close(self) -> None:
-        fcntl.flock(self._handle.fileno(), fcntl.LOCK_UN)
-        self._handle.close()
+    def release(self) -> None:
+        if not self._handle.closed:
+            fcntl.flock(self._handle.fileno(), fcntl.LOCK_UN)
+            self._handle.close()
 
     def commit(self) -> int:
         self._handle.flush()
         os.fsync(self._handle.fileno())
-        length = self.offset + self.size_bytes
-        self._close()
-        return length
+        return self.offset + self.size_bytes
 
     def abort(self) -> None:
-        if not self._handle.closed:
+        if not self._handle.closed and self._started:
             self._handle.flush()
             self._handle.truncate(self.offset)
-            self._close()
+        self.release()

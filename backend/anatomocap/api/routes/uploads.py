@@ -236,7 +236,11 @@ def _chunk_range(request: Request) -> tuple[int, int | None, int | None]:
 async def put_chunk(trial_id: int, camera: str, upload_id: str, request: Request, response: Response,
                     actor: CurrentActor, db: Db, settings: CurrentSettings) -> UploadOut:
     """Append a chunk at the committed offset (``Content-Range`` or ``Upload-Offset``; at most
-    ``upload_chunk_bytes``). 409 ``offset-mismatch`` names the offset to resume from."""
+    ``upload_chunk_bytes``). 409 ``offset-mismatch`` names the offset to resume from.
+
+    The part's lock is held from before the offset is checked until the new offset is committed, so the
+    part's bytes and the committed offset change together or not at all: a chunk refused with 409 never
+    touches the part."""
     media_type(request, CHUNK_MEDIA_TYPES, "a chunk")
     start, end, total = _chunk_range(request)
     length = declared_length(request, settings.upload_chunk_bytes, "a chunk")
@@ -257,17 +261,23 @@ async def put_chunk(trial_id: int, camera: str, upload_id: str, request: Request
         raise ApiProblem(409, "upload-busy", f"another chunk of upload {upload_id} is being received; retry "
                          "after it", upload_id=upload_id) from None
     try:
+        # Under the lock: the offset another chunk may have committed meanwhile.
+        upload = await run_in_threadpool(uploads.open_part_for, db, actor, trial_id, camera, upload_id,
+                                         start=start, length=length, total=total, now=utcnow())
+        db.close()
         received = await stream_body(request, writer.write, length, "the chunk")
         if received != length:
             raise ApiProblem(400, "bad-range", f"the chunk has {received} bytes, its range says {length}")
         committed = await run_in_threadpool(writer.commit)
+        upload = await run_in_threadpool(uploads.commit_chunk, db, upload, start, committed, utcnow())
     except ClientGone:
         await run_in_threadpool(writer.abort)
         return _disconnected()
     except BaseException:
         await run_in_threadpool(writer.abort)
         raise
-    upload = await run_in_threadpool(uploads.commit_chunk, db, upload, start, committed, utcnow())
+    finally:
+        await run_in_threadpool(writer.release)
     response.headers.update({**_NO_STORE, "Upload-Offset": str(upload.received_bytes)})
     return _upload_out(camera, upload)
 
