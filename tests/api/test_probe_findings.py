@@ -9,10 +9,11 @@ import threading
 import time
 
 import httpx
+import numpy as np
 
 from anatomocap.db.models import Upload
 from anatomocap.services import uploads
-from tests.api.conftest import API
+from tests.api.conftest import API, assert_problem
 from tests.api.live_server import live_server
 from tests.api.trial_files import make_trial
 
@@ -64,3 +65,70 @@ def test_finding_2_concurrent_chunks_of_one_range_keep_offset_and_part_together(
         assert rest.status_code == 200, rest.text
         done = httpx.post(f"{base}{path}/complete", headers=world.headers("clinician_a"), timeout=30)
         assert done.status_code == 200, done.text
+
+
+HUGE = 2**70
+
+
+def test_finding_4_integers_beyond_64_bits_are_validation_errors(world, scene):
+    make_trial(world, scene)
+    for path, params in ((f"/subjects/{HUGE}", None), ("/subjects", {"offset": HUGE}),
+                         (f"/trials/{HUGE}/inputs", None), ("/jobs", {"trial_id": HUGE})):
+        assert_problem(world.call("manager_a", "GET", path, params=params), 422, "validation-error")
+    body = {"subject_id": HUGE, "date": "2024-03-04"}
+    assert_problem(world.call("manager_a", "POST", "/sessions", json=body), 422, "validation-error")
+    assert world.call("manager_a", "GET", "/sessions").json()["total"] == 1
+
+
+def _nested_metadata_npz(tmp_path, depth: int) -> bytes:
+    path = tmp_path / "deep.npz"
+    np.savez(path, keypoints=np.zeros((4, 2, 1, 3), np.float32), camera_names=np.array(["a", "b", "c", "d"]),
+             keypoint_names=np.array(["k"]), frame_rate=np.float64(50.0),
+             metadata_json=np.array("[" * depth + "]" * depth))
+    return path.read_bytes()
+
+
+def test_finding_5_deep_nesting_non_zip_checkpoints_and_nan_are_client_errors(world, app, scene, storage, tmp_path):
+    trial = make_trial(world, scene)
+    rig_id = world.call("manager_a", "GET", f"/trials/{trial['id']}").json()["rig_id"]
+    deep_toml = "a = " + "[" * 200_000 + "]" * 200_000
+    response = world.call("manager_a", "POST", "/calibrations", data={"rig_id": str(rig_id)},
+                          files={"file": ("calib.toml", deep_toml.encode(), "application/toml")})
+    assert "nested too deeply" in assert_problem(response, 422, "invalid-calibration")["detail"]
+    response = world.call("manager_a", "PUT", f"/trials/{trial['id']}/detections",
+                          content=_nested_metadata_npz(tmp_path, 100_000),
+                          headers={"Content-Type": "application/octet-stream"})
+    assert "nested too deeply" in assert_problem(response, 422, "invalid-detections")["detail"]
+    response = world.call("manager_a", "POST", "/detector-models", params={"name": "junk"},
+                          content=b"\x80\x02}q\x00." + bytes(200), headers={"Content-Type": "application/octet-stream"})
+    problem = assert_problem(response, 422, "invalid-checkpoint")
+    assert str(storage.root) not in response.text and "/" not in problem["source"]  # finding 10: no path
+    for settings_body in ('{"triangulation": {"acceptance_limit_mm": NaN}}',
+                          '{"joint_centres": {"shoulder_fraction": Infinity}}'):
+        response = world.call("manager_a", "POST", f"/trials/{trial['id']}/process", content=settings_body,
+                              headers={"Content-Type": "application/json"})
+        assert "not a JSON number" in assert_problem(response, 400, "invalid-json")["detail"]
+    assert world.call("manager_a", "GET", "/jobs").json()["total"] == 0
+    assert world.call("manager_a", "GET", "/detector-models").json()["total"] == 0
+    assert world.call("manager_a", "GET", f"/trials/{trial['id']}/inputs").json()["detections"] is None
+
+
+def test_finding_8_values_are_refused_not_changed_or_unbounded(world, scene):
+    trial = make_trial(world, scene)
+    rig_id = world.call("manager_a", "GET", f"/trials/{trial['id']}").json()["rig_id"]
+    state = {"status": "idle", "message": "", "cameras": [], "free_disk_bytes": 1, "spool_bytes": 0,
+             "spool_trials": []}
+    agent = world.call("clinician_a", "POST", "/agents", json={"rig_id": rig_id, "name": "pc", "state": state})
+    assert agent.status_code == 201, agent.text
+    beat = world.call("clinician_a", "PUT", f"/agents/{agent.json()['id']}/state",
+                      json={**state, "spool_trials": list(range(300_000))})
+    assert_problem(beat, 422, "validation-error")
+    report = (f'{{"agent_id": {agent.json()["id"]}, "report": {{"ok": true, "frame_rate": 60.0, '
+              '"tolerance_s": Infinity, "frame_counts": {}, "problems": []}}')
+    response = world.call("clinician_a", "PUT", f"/trials/{trial['id']}/capture", content=report,
+                          headers={"Content-Type": "application/json"})
+    assert_problem(response, 400, "invalid-json")
+    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}/capture").status_code == 404
+    response = world.call("clinician_a", "POST", "/subjects", json={"code": "S02", "notes": "a\x00b"})
+    assert_problem(response, 422, "validation-error")
+    assert world.call("clinician_a", "GET", "/subjects", params={"code": "S02"}).json()["total"] == 0

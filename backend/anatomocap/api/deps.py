@@ -123,7 +123,7 @@ class Window:
 
 
 def page_window(limit: Annotated[int, Query(ge=1, le=500, description="Items per page.")] = 50,
-                offset: Annotated[int, Query(ge=0, description="Items skipped.")] = 0) -> Window:
+                offset: Annotated[int, Query(ge=0, le=2**63 - 1, description="Items skipped.")] = 0) -> Window:
     return Window(limit=limit, offset=offset)
 
 

@@ -5,6 +5,8 @@
   (FastAPI alone reads a JSON body sent as ``text/plain`` as raw bytes and answers an obscure 422.)
   Requiring ``application/json`` also keeps cross-site HTML forms, which cannot send it, away from the
   cookie-authenticated JSON routes.
+- A JSON body with NaN or Infinity (not JSON: RFC 8259 §6), or nested too deeply to parse, is refused with
+  400 ``invalid-json`` before validation, so no non-finite number reaches a use-case or a stored record.
 - Such bodies are limited to the settings' ``max_request_bytes`` (413): a too large ``Content-Length`` is
   refused at once, a chunked body as soon as it passes the limit, so nothing large is read or spooled.
 
@@ -17,6 +19,7 @@ be parsed, e.g. malformed JSON, or a client gone mid-body), 413 and 415.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Coroutine
 from typing import Any
 
@@ -56,6 +59,34 @@ def _media_type_accepted(media_type: str, accepted: tuple[str, ...]) -> bool:
 def _too_large(limit: int) -> ApiProblem:
     return ApiProblem(413, "content-too-large", f"the request body exceeds the limit of {limit} bytes",
                       limit_bytes=limit)
+
+
+def _not_json(constant: str) -> None:
+    raise ValueError(f"{constant} is not a JSON number")
+
+
+def _check_json(body: bytes) -> None:
+    """400 ``invalid-json`` for NaN/Infinity or too deep nesting; malformed JSON is left to FastAPI (400)."""
+    try:
+        json.loads(body, parse_constant=_not_json)
+    except json.JSONDecodeError:
+        return
+    except (ValueError, RecursionError) as exc:
+        detail = str(exc) if isinstance(exc, ValueError) else "the JSON body is nested too deeply"
+        raise ApiProblem(400, "invalid-json", f"the request body is not acceptable JSON: {detail}") from None
+
+
+def _replay(body: bytes) -> Receive:
+    sent = False
+
+    async def receive() -> Message:
+        nonlocal sent
+        if sent:
+            return {"type": "http.disconnect"}
+        sent = True
+        return {"type": "http.request", "body": body, "more_body": False}
+
+    return receive
 
 
 def _limited(receive: Receive, limit: int) -> Receive:
@@ -101,6 +132,11 @@ class ApiRoute(APIRoute):
             limit = request.app.state.settings.max_request_bytes
             if length is not None and length.isdigit() and int(length) > limit:
                 raise _too_large(limit)
-            return await handler(Request(request.scope, _limited(request.receive, limit)))
+            limited = Request(request.scope, _limited(request.receive, limit))
+            if accepted == ("application/json",):
+                body = await limited.body()
+                _check_json(body)
+                limited = Request(request.scope, _replay(body))
+            return await handler(limited)
 
         return checked

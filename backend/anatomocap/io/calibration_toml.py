@@ -24,12 +24,15 @@ def parse_calibration_toml(text: str, source: str = "<string>") -> Rig:
     """Parse calibration TOML text into a rig, cameras in file order.
 
     Raises:
-        InvalidCalibration: not TOML, a camera table missing a field, a singular camera, fewer than two cameras.
+        InvalidCalibration: not TOML (or nested too deeply to parse), a camera table missing a field, a
+            singular camera, fewer than two cameras.
     """
     try:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InvalidCalibration(f"{source}: not a valid TOML file ({exc})", source=source) from exc
+    except RecursionError as exc:
+        raise InvalidCalibration(f"{source}: the TOML is nested too deeply", source=source) from exc
     cameras = []
     for key, table in document.items():
         if key == "metadata" or not isinstance(table, dict):

@@ -36,7 +36,7 @@ from anatomocap.api.schemas.agents import (
     CommandOut,
     CommandResult,
 )
-from anatomocap.api.schemas.common import Page
+from anatomocap.api.schemas.common import DbInt, Page
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import Agent
 from anatomocap.services import agents
@@ -69,7 +69,7 @@ def register_agent(body: AgentRegister, actor: CurrentActor, db: Db, response: R
 
 @router.get("")
 def list_agents(actor: ManagerActor, db: Db, window: PageWindow,
-                rig_id: Annotated[int | None, Query(description="One rig's agents.")] = None) -> Page[AgentOut]:
+                rig_id: Annotated[DbInt | None, Query(description="One rig's agents.")] = None) -> Page[AgentOut]:
     """The lab's agents: online or offline, cameras, free disk, spool backlog (lab managers, admins)."""
     page = agents.list_agents(db, actor, rig_id=rig_id, limit=window.limit, offset=window.offset)
     return Page[AgentOut](items=[_agent_out(a) for a in page.items], total=page.total, limit=page.limit,
@@ -77,18 +77,18 @@ def list_agents(actor: ManagerActor, db: Db, window: PageWindow,
 
 
 @router.get("/{agent_id}")
-def get_agent(agent_id: int, actor: ManagerActor, db: Db) -> AgentOut:
+def get_agent(agent_id: DbInt, actor: ManagerActor, db: Db) -> AgentOut:
     return _agent_out(agents.view_agent(db, actor, agent_id))
 
 
 @router.put("/{agent_id}/state")
-def report_state(agent_id: int, body: AgentState, actor: CurrentActor, db: Db) -> AgentOut:
+def report_state(agent_id: DbInt, body: AgentState, actor: CurrentActor, db: Db) -> AgentOut:
     """The agent's heartbeat."""
     return _agent_out(agents.report_state(db, actor, agent_id, body.model_dump(), utcnow()))
 
 
 @router.post("/{agent_id}/commands", status_code=status.HTTP_201_CREATED)
-def queue_command(agent_id: int, body: CommandIn, actor: ManagerActor, db: Db) -> CommandOut:
+def queue_command(agent_id: DbInt, body: CommandIn, actor: ManagerActor, db: Db) -> CommandOut:
     """Queue start (into a trial of the agent's rig) or stop; the agent fetches it with its long poll."""
     command = agents.queue_command(db, actor, agent_id, action=body.action, trial_id=body.trial_id,
                                    process=body.process, now=utcnow())
@@ -96,14 +96,14 @@ def queue_command(agent_id: int, body: CommandIn, actor: ManagerActor, db: Db) -
 
 
 @router.get("/{agent_id}/commands")
-def list_commands(agent_id: int, actor: ManagerActor, db: Db, window: PageWindow) -> Page[CommandOut]:
+def list_commands(agent_id: DbInt, actor: ManagerActor, db: Db, window: PageWindow) -> Page[CommandOut]:
     page = agents.list_commands(db, actor, agent_id, limit=window.limit, offset=window.offset)
     return Page[CommandOut](items=[CommandOut.model_validate(c) for c in page.items], total=page.total,
                             limit=page.limit, offset=page.offset)
 
 
 @router.get("/{agent_id}/commands/next", responses={204: {"description": "No command within wait_s"}})
-async def next_command(agent_id: int, actor: CurrentActor, db: Db,
+async def next_command(agent_id: DbInt, actor: CurrentActor, db: Db,
                        wait_s: Annotated[float, Query(ge=0, le=60, description="Long poll: seconds to wait "
                                                                                 "for a command.")] = 25.0,
                        ) -> CommandOut:
@@ -120,7 +120,7 @@ async def next_command(agent_id: int, actor: CurrentActor, db: Db,
 
 
 @router.post("/{agent_id}/commands/{command_id}/result")
-def finish_command(agent_id: int, command_id: int, body: CommandResult, actor: CurrentActor,
+def finish_command(agent_id: DbInt, command_id: DbInt, body: CommandResult, actor: CurrentActor,
                    db: Db) -> CommandOut:
     result = {"detail": body.detail, **({"problem": body.problem} if body.problem else {})}
     command = agents.finish_command(db, actor, agent_id, command_id, status=body.status, result=result,
@@ -129,7 +129,7 @@ def finish_command(agent_id: int, command_id: int, body: CommandResult, actor: C
 
 
 @trial_router.put("/{trial_id}/capture")
-def put_capture(trial_id: int, body: CaptureIn, actor: CurrentActor, db: Db) -> CaptureOut:
+def put_capture(trial_id: DbInt, body: CaptureIn, actor: CurrentActor, db: Db) -> CaptureOut:
     """Attach the synchronisation report of the trial's recording (frame counts, missing frames per camera,
     timestamp skew between cameras against the tolerance)."""
     capture = agents.put_capture(db, actor, trial_id, agent_id=body.agent_id, report=body.report.model_dump(),
@@ -138,6 +138,6 @@ def put_capture(trial_id: int, body: CaptureIn, actor: CurrentActor, db: Db) -> 
 
 
 @trial_router.get("/{trial_id}/capture")
-def get_capture(trial_id: int, actor: CurrentActor, db: Db) -> CaptureOut:
+def get_capture(trial_id: DbInt, actor: CurrentActor, db: Db) -> CaptureOut:
     """How the trial was captured: its agent and synchronisation report."""
     return CaptureOut.model_validate(agents.get_capture(db, actor, trial_id))

@@ -20,7 +20,7 @@ from anatomocap.api.schemas.auth import (
     MeOut,
     TokenOut,
 )
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.users import UserOut
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import TokenKind
@@ -108,11 +108,11 @@ def create_token(body: ApiTokenCreate, actor: CurrentActor, response: Response, 
 
 
 @router.get("/tokens/{token_id}")
-def get_token(token_id: int, actor: CurrentActor, db: Db) -> ApiTokenOut:
+def get_token(token_id: DbInt, actor: CurrentActor, db: Db) -> ApiTokenOut:
     return ApiTokenOut.model_validate(auth.get_token(db, actor, token_id))
 
 
 @router.delete("/tokens/{token_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_token(token_id: int, actor: CurrentActor, db: Db) -> None:
+def delete_token(token_id: DbInt, actor: CurrentActor, db: Db) -> None:
     """Revoke one of your tokens at once."""
     auth.delete_token(db, actor, token_id)

@@ -15,7 +15,7 @@ from anatomocap.api.bodies import ClientGone, binary_body, declared_length, medi
 from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.jobs import JobOut
 from anatomocap.api.schemas.rigs import CalibrationOut, CalibrationReportOut
 from anatomocap.db.base import utcnow
@@ -44,7 +44,7 @@ def display_name(filename: str | None) -> str:
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def upload_calibration(rig_id: Annotated[int, Form()],
+def upload_calibration(rig_id: Annotated[DbInt, Form()],
                        file: Annotated[UploadFile, File(description="Pose2Sim/anipose calibration TOML.")],
                        actor: CurrentActor, request: Request, response: Response, db: Db,
                        settings: CurrentSettings) -> CalibrationOut:
@@ -66,7 +66,7 @@ def upload_calibration(rig_id: Annotated[int, Form()],
 
 
 @router.get("")
-def list_calibrations(actor: CurrentActor, db: Db, window: PageWindow, rig_id: int | None = None,
+def list_calibrations(actor: CurrentActor, db: Db, window: PageWindow, rig_id: DbInt | None = None,
                       status: CalibrationStatus | None = None) -> Page[CalibrationOut]:
     """Calibrations newest first."""
     page = calibrations.list_calibrations(db, actor, rig_id=rig_id, status=status, limit=window.limit,
@@ -75,13 +75,13 @@ def list_calibrations(actor: CurrentActor, db: Db, window: PageWindow, rig_id: i
 
 
 @router.get("/{calibration_id}")
-def get_calibration(calibration_id: int, actor: CurrentActor, db: Db) -> CalibrationOut:
+def get_calibration(calibration_id: DbInt, actor: CurrentActor, db: Db) -> CalibrationOut:
     return CalibrationOut.model_validate(calibrations.get_calibration(db, actor, calibration_id))
 
 
 @router.get("/{calibration_id}/toml", response_class=Response,
             responses={200: {"content": {TOML_MEDIA_TYPE: {}}, "description": "Pose2Sim/anipose TOML."}})
-def download_calibration(calibration_id: int, actor: CurrentActor, db: Db) -> Response:
+def download_calibration(calibration_id: DbInt, actor: CurrentActor, db: Db) -> Response:
     """The calibration as a Pose2Sim/anipose TOML file."""
     calibration = calibrations.get_calibration(db, actor, calibration_id)
     disposition = f'attachment; filename="calibration-{calibration.id}.toml"'
@@ -90,18 +90,18 @@ def download_calibration(calibration_id: int, actor: CurrentActor, db: Db) -> Re
 
 
 @router.post("/{calibration_id}/activate")
-def activate_calibration(calibration_id: int, actor: ManagerActor, db: Db) -> CalibrationOut:
+def activate_calibration(calibration_id: DbInt, actor: ManagerActor, db: Db) -> CalibrationOut:
     """Make it the rig's active calibration (new trials link it); the previous one is retired."""
     return CalibrationOut.model_validate(calibrations.activate(db, actor, calibration_id, utcnow()))
 
 
 @router.post("/{calibration_id}/retire")
-def retire_calibration(calibration_id: int, actor: ManagerActor, db: Db) -> CalibrationOut:
+def retire_calibration(calibration_id: DbInt, actor: ManagerActor, db: Db) -> CalibrationOut:
     return CalibrationOut.model_validate(calibrations.retire(db, actor, calibration_id, utcnow()))
 
 
 @router.delete("/{calibration_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_calibration(calibration_id: int, request: Request, actor: ManagerActor, db: Db) -> None:
+def delete_calibration(calibration_id: DbInt, request: Request, actor: ManagerActor, db: Db) -> None:
     """Delete a draft (409 for a calibration that has been active)."""
     calibrations.delete_draft(db, request.app.state.storage, actor, calibration_id)
 
@@ -109,7 +109,7 @@ def delete_calibration(calibration_id: int, request: Request, actor: ManagerActo
 @rig_router.post("/{rig_id}/calibrations/mocap", status_code=status.HTTP_202_ACCEPTED,
                  openapi_extra=binary_body("application/octet-stream"))
 async def calibrate_rig_from_wand(
-    rig_id: int, request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
+    rig_id: DbInt, request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
     fit_fraction: Annotated[float | None, Query(gt=0, le=1, description=(
         "Fit on this leading share of the frames, hold out the rest for the 3D error."))] = None,
     interleave: Annotated[int | None, Query(ge=1, description=(
@@ -145,7 +145,7 @@ async def calibrate_rig_from_wand(
 
 
 @router.get("/{calibration_id}/report")
-def get_calibration_report(calibration_id: int, request: Request, actor: CurrentActor,
+def get_calibration_report(calibration_id: DbInt, request: Request, actor: CurrentActor,
                            db: Db) -> CalibrationReportOut:
     """The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
     error (mean, median, p95, mm), the coverage of the capture volume; and the camera map's address."""
@@ -159,7 +159,7 @@ def get_calibration_report(calibration_id: int, request: Request, actor: Current
 
 @router.get("/{calibration_id}/report/camera-map.png", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}, "description": "The cameras seen from above."}})
-def get_calibration_camera_map(calibration_id: int, request: Request, actor: CurrentActor,
+def get_calibration_camera_map(calibration_id: DbInt, request: Request, actor: CurrentActor,
                                db: Db) -> FileResponse:
     """The cameras and the wand samples seen from above (world x–y), as PNG (404 for an imported file)."""
     calibration = calibrations.get_calibration(db, actor, calibration_id)

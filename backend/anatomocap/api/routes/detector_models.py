@@ -14,7 +14,7 @@ from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor,
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routes.calibrations import display_name
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.detector_models import DetectorModelOut
 from anatomocap.services import detector_models
 from anatomocap.services.storage import new_key
@@ -29,7 +29,7 @@ CHECKPOINT_MEDIA_TYPES = frozenset({"application/octet-stream"})
 async def register_detector_model(
     request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
-    lab_id: Annotated[int | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
+    lab_id: Annotated[DbInt | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
     filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
         = None,
 ) -> DetectorModelOut:
@@ -65,16 +65,16 @@ def list_detector_models(actor: CurrentActor, db: Db, window: PageWindow,
 
 
 @router.get("/{model_id}")
-def get_detector_model(model_id: int, actor: CurrentActor, db: Db) -> DetectorModelOut:
+def get_detector_model(model_id: DbInt, actor: CurrentActor, db: Db) -> DetectorModelOut:
     return DetectorModelOut.model_validate(detector_models.get_model(db, actor, model_id))
 
 
 @router.post("/{model_id}/enable")
-def enable_detector_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+def enable_detector_model(model_id: DbInt, actor: ManagerActor, db: Db) -> DetectorModelOut:
     return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, True))
 
 
 @router.post("/{model_id}/disable")
-def disable_detector_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+def disable_detector_model(model_id: DbInt, actor: ManagerActor, db: Db) -> DetectorModelOut:
     """New jobs cannot choose it; queued jobs pinned to it fail with ``inputs-changed``."""
     return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, False))

@@ -16,7 +16,7 @@ from starlette.concurrency import run_in_threadpool
 from anatomocap.api.deps import CurrentActor, Db, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page
+from anatomocap.api.schemas.common import DbInt, Page
 from anatomocap.api.schemas.jobs import JobOut, ProcessIn
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus
@@ -33,7 +33,7 @@ EVENTS_KEEPALIVE_S = 15.0
 
 @router.post("/trials/{trial_id}/process", status_code=status.HTTP_202_ACCEPTED)
 def process_trial(
-    trial_id: int, actor: CurrentActor, request: Request, response: Response, db: Db,
+    trial_id: DbInt, actor: CurrentActor, request: Request, response: Response, db: Db,
     body: ProcessIn | None = None,
     idempotency_key: Annotated[str | None, Header(alias="Idempotency-Key", pattern=IDEMPOTENCY_KEY_PATTERN,
                                                   description="Repeating a request with the same key returns "
@@ -52,7 +52,7 @@ def process_trial(
 
 
 @router.get("/jobs")
-def list_jobs(actor: CurrentActor, db: Db, window: PageWindow, trial_id: int | None = None,
+def list_jobs(actor: CurrentActor, db: Db, window: PageWindow, trial_id: DbInt | None = None,
               status: JobStatus | None = None) -> Page[JobOut]:
     """Jobs newest first."""
     page = jobs.list_jobs(db, actor, trial_id=trial_id, status=status, limit=window.limit,
@@ -62,19 +62,19 @@ def list_jobs(actor: CurrentActor, db: Db, window: PageWindow, trial_id: int | N
 
 
 @router.get("/jobs/{job_id}")
-def get_job(job_id: int, actor: CurrentActor, db: Db) -> JobOut:
+def get_job(job_id: DbInt, actor: CurrentActor, db: Db) -> JobOut:
     """Status, stage, progress (0..1), timings, the problem document of a failure, the config snapshot."""
     return JobOut.of(jobs.get_job(db, actor, job_id))
 
 
 @router.post("/jobs/{job_id}/cancel")
-def cancel_job(job_id: int, actor: CurrentActor, db: Db) -> JobOut:
+def cancel_job(job_id: DbInt, actor: CurrentActor, db: Db) -> JobOut:
     """Cancel a queued or running job (409 ``job-finished`` otherwise); its worker stops at its next
     heartbeat, and the stages it finished keep their outputs for a later job."""
     return JobOut.of(jobs.cancel_job(db, actor, job_id, utcnow()))
 
 
-def _job_document(request: Request, actor: Actor, job_id: int) -> str:
+def _job_document(request: Request, actor: Actor, job_id: DbInt) -> str:
     with request.app.state.database.sessions() as db:
         return JobOut.of(jobs.get_job(db, actor, job_id)).model_dump_json()
 
@@ -82,7 +82,7 @@ def _job_document(request: Request, actor: Actor, job_id: int) -> str:
 @router.get("/jobs/{job_id}/events", response_class=StreamingResponse,
             responses={200: {"content": {"text/event-stream": {}},
                              "description": "`job` events (the job as JSON) until `end`."}})
-async def job_events(job_id: int, request: Request, actor: CurrentActor, db: Db) -> StreamingResponse:
+async def job_events(job_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> StreamingResponse:
     """Server-sent events: a ``job`` event with the job whenever it changes, then ``end`` once it has
     finished (succeeded, failed or cancelled)."""
     first = await run_in_threadpool(_job_document, request, actor, job_id)

@@ -14,6 +14,7 @@ from pydantic import BaseModel
 from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
+from anatomocap.api.schemas.common import DbInt
 from anatomocap.services import results
 from anatomocap.services.processing import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
 
@@ -35,8 +36,8 @@ class OutputOut(BaseModel):
 class ResultsOut(BaseModel):
     """What the latest succeeded job of the trial produced."""
 
-    trial_id: int
-    job_id: int
+    trial_id: DbInt
+    job_id: DbInt
     finished_at: datetime | None
     simulated: bool
     outputs: list[OutputOut]
@@ -49,7 +50,7 @@ def _file(request: Request, artifact, filename: str, attachment: bool = True) ->
 
 
 @router.get("/{trial_id}/results")
-def get_results(trial_id: int, actor: CurrentActor, db: Db) -> ResultsOut:
+def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
     """The outputs of the trial's latest succeeded job."""
     found = results.latest_results(db, actor, trial_id)
     outputs = [OutputOut(kind=a.kind, stage=a.stage, content_type=a.content_type, checksum=a.checksum,
@@ -60,7 +61,7 @@ def get_results(trial_id: int, actor: CurrentActor, db: Db) -> ResultsOut:
 
 
 @router.get("/{trial_id}/markers", response_class=FileResponse, responses=_FILE_RESPONSES)
-def get_markers(trial_id: int, request: Request, actor: CurrentActor, db: Db,
+def get_markers(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                 format: Format = "json") -> FileResponse:
     """The 3D virtual markers, mm in the calibration's world frame (TRC in OpenSim's axes if processed with
     ``y_up``); CSV and JSON add the rays used and maxRayDistance per point."""
@@ -69,7 +70,7 @@ def get_markers(trial_id: int, request: Request, actor: CurrentActor, db: Db,
 
 
 @router.get("/{trial_id}/joint-centres", response_class=FileResponse, responses=_FILE_RESPONSES)
-def get_joint_centres(trial_id: int, request: Request, actor: CurrentActor, db: Db,
+def get_joint_centres(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                       format: Format = "json") -> FileResponse:
     """The 12 joint centres (Bell & Brand hips, Rab shoulders, midpoints), mm."""
     kind = f"{JOINT_CENTRES}_{format}"
@@ -79,7 +80,7 @@ def get_joint_centres(trial_id: int, request: Request, actor: CurrentActor, db: 
 
 @router.get("/{trial_id}/report", response_class=FileResponse,
             responses={200: {"content": {"application/json": {}}, "description": "The trial report."}})
-def get_report(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_report(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     """The report: triangulation quality (rays, maxRayDistance, gaps) and, with ground truth, the errors per
     marker and overall, the accuracy profile and AUC, and joint-centre errors; ``simulated`` says whether
     the inputs were simulated. Plots: ``/report/plots``."""
@@ -88,14 +89,14 @@ def get_report(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> 
 
 
 @router.get("/{trial_id}/report/plots")
-def list_plots(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> list[str]:
+def list_plots(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> list[str]:
     """Names of the report's plots (with ground truth: accuracy_profile, marker_errors, joint-centre ones)."""
     return results.plot_names(results.result_artifact(db, actor, trial_id, REPORT, "a report"))
 
 
 @router.get("/{trial_id}/report/plots/{name}", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}, "description": "The plot."}})
-def get_plot(trial_id: int, name: str, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_plot(trial_id: DbInt, name: str, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     found = results.latest_results(db, actor, trial_id)
     if name not in results.plot_names(found):
         raise results.ResultNotAvailable(f"trial {trial_id}'s report has no plot {name!r}; it has "

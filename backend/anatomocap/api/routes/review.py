@@ -15,7 +15,7 @@ from pydantic import BaseModel, Field
 from anatomocap.api.deps import CurrentPrincipal, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import In
+from anatomocap.api.schemas.common import DbInt, In
 from anatomocap.services import trials, uploads
 from anatomocap.services.errors import NotFound
 
@@ -28,7 +28,7 @@ router = APIRouter(prefix="/trials", tags=["review"], route_class=ApiRoute, resp
 class ViewerOut(BaseModel):
     """The viser page showing the trial; it opens with the browser's session cookie."""
 
-    trial_id: int
+    trial_id: DbInt
     url: str
 
 
@@ -60,7 +60,7 @@ def _viewer(request: Request) -> ReviewViewer:
 
 
 @router.get("/{trial_id}/viewer")
-def get_viewer(trial_id: int, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerOut:
+def get_viewer(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerOut:
     """The address of the 3D viewer for the trial (for an iframe of the review page)."""
     trials.get_trial(db, principal.actor, trial_id)
     viewer = _viewer(request)
@@ -68,7 +68,7 @@ def get_viewer(trial_id: int, request: Request, principal: CurrentPrincipal, db:
 
 
 @router.put("/{trial_id}/viewer/state")
-def put_viewer_state(trial_id: int, body: ViewerStateIn, request: Request, principal: CurrentPrincipal,
+def put_viewer_state(trial_id: DbInt, body: ViewerStateIn, request: Request, principal: CurrentPrincipal,
                      db: Db) -> ViewerStateOut:
     """Show ``frame`` with ``selected`` highlighted in this browser's viewers of the trial (cookie sessions
     only: a bearer token has no viewer, so 0 clients)."""
@@ -82,7 +82,7 @@ def put_viewer_state(trial_id: int, body: ViewerStateIn, request: Request, princ
 
 
 @router.get("/{trial_id}/viewer/state")
-def get_viewer_state(trial_id: int, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
+def get_viewer_state(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
     """The markers selected by clicking in this browser's 3D view of the trial."""
     trials.get_trial(db, principal.actor, trial_id)
     viewer = _viewer(request)
@@ -95,7 +95,7 @@ def get_viewer_state(trial_id: int, request: Request, principal: CurrentPrincipa
 
 @router.get("/{trial_id}/videos/{camera}", response_class=FileResponse,
             responses={200: {"content": {"video/*": {}}, "description": "The stored video (range requests)."}})
-def get_video(trial_id: int, camera: str, request: Request, principal: CurrentPrincipal, db: Db) -> FileResponse:
+def get_video(trial_id: DbInt, camera: str, request: Request, principal: CurrentPrincipal, db: Db) -> FileResponse:
     """The uploaded video of one camera of the trial, for the review page's overlay."""
     videos = dict(uploads.trial_inputs(db, principal.actor, trial_id)["videos"])
     if camera not in videos:

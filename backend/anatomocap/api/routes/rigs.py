@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.rigs import RigCamerasIn, RigCreate, RigOut, RigUpdate
 from anatomocap.services import rigs
 
@@ -34,23 +34,23 @@ def create_rig(body: RigCreate, actor: ManagerActor, request: Request, response:
 
 
 @router.get("/{rig_id}")
-def get_rig(rig_id: int, actor: CurrentActor, db: Db) -> RigOut:
+def get_rig(rig_id: DbInt, actor: CurrentActor, db: Db) -> RigOut:
     return RigOut.model_validate(rigs.get_rig(db, actor, rig_id))
 
 
 @router.patch("/{rig_id}")
-def update_rig(rig_id: int, body: RigUpdate, actor: ManagerActor, db: Db) -> RigOut:
+def update_rig(rig_id: DbInt, body: RigUpdate, actor: ManagerActor, db: Db) -> RigOut:
     return RigOut.model_validate(rigs.update_rig(db, actor, rig_id, name=body.name,
                                                  description=body.description))
 
 
 @router.put("/{rig_id}/cameras")
-def set_cameras(rig_id: int, body: RigCamerasIn, actor: ManagerActor, db: Db) -> RigOut:
+def set_cameras(rig_id: DbInt, body: RigCamerasIn, actor: ManagerActor, db: Db) -> RigOut:
     """Replace the cameras, in order; only before the rig's first calibration (409 after)."""
     return RigOut.model_validate(rigs.set_cameras(db, actor, rig_id, body.cameras))
 
 
 @router.delete("/{rig_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_rig(rig_id: int, actor: ManagerActor, db: Db) -> None:
+def delete_rig(rig_id: DbInt, actor: ManagerActor, db: Db) -> None:
     """Delete a rig that has no calibrations (409 otherwise)."""
     rigs.delete_rig(db, actor, rig_id)

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from anatomocap.api.deps import CurrentActor, Db, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.subjects import SessionCreate, SessionOut, SessionUpdate
 from anatomocap.services import capture_sessions
 
@@ -18,7 +18,7 @@ router = APIRouter(prefix="/sessions", tags=["sessions"], route_class=ApiRoute, 
 
 
 @router.get("")
-def list_sessions(actor: CurrentActor, db: Db, window: PageWindow, subject_id: int | None = None,
+def list_sessions(actor: CurrentActor, db: Db, window: PageWindow, subject_id: DbInt | None = None,
                   date_from: Annotated[dt.date | None, Query(description="On or after.")] = None,
                   date_to: Annotated[dt.date | None, Query(description="On or before.")] = None,
                   condition: Annotated[str | None, Query(max_length=200, description="Substring.")] = None,
@@ -39,16 +39,16 @@ def create_session(body: SessionCreate, actor: CurrentActor, request: Request, r
 
 
 @router.get("/{session_id}")
-def get_session(session_id: int, actor: CurrentActor, db: Db) -> SessionOut:
+def get_session(session_id: DbInt, actor: CurrentActor, db: Db) -> SessionOut:
     return SessionOut.model_validate(capture_sessions.get_session(db, actor, session_id))
 
 
 @router.patch("/{session_id}")
-def update_session(session_id: int, body: SessionUpdate, actor: CurrentActor, db: Db) -> SessionOut:
+def update_session(session_id: DbInt, body: SessionUpdate, actor: CurrentActor, db: Db) -> SessionOut:
     return SessionOut.model_validate(capture_sessions.update_session(db, actor, session_id, body.changes()))
 
 
 @router.delete("/{session_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_session(session_id: int, actor: CurrentActor, db: Db) -> None:
+def delete_session(session_id: DbInt, actor: CurrentActor, db: Db) -> None:
     """Delete a session that has no trials (409 otherwise)."""
     capture_sessions.delete_session(db, actor, session_id)

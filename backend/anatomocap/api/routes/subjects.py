@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from anatomocap.api.deps import CurrentActor, Db, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.subjects import SubjectCreate, SubjectOut, SubjectUpdate
 from anatomocap.services import subjects
 
@@ -19,7 +19,7 @@ router = APIRouter(prefix="/subjects", tags=["subjects"], route_class=ApiRoute, 
 @router.get("")
 def list_subjects(actor: CurrentActor, db: Db, window: PageWindow,
                   code: Annotated[str | None, Query(max_length=64, description="Substring.")] = None,
-                  lab_id: Annotated[int | None, Query(description="Admins: one lab only.")] = None,
+                  lab_id: Annotated[DbInt | None, Query(description="Admins: one lab only.")] = None,
                   ) -> Page[SubjectOut]:
     """Subjects ordered by code."""
     page = subjects.list_subjects(db, actor, code=code, lab_id=lab_id, limit=window.limit,
@@ -36,16 +36,16 @@ def create_subject(body: SubjectCreate, actor: CurrentActor, request: Request, r
 
 
 @router.get("/{subject_id}")
-def get_subject(subject_id: int, actor: CurrentActor, db: Db) -> SubjectOut:
+def get_subject(subject_id: DbInt, actor: CurrentActor, db: Db) -> SubjectOut:
     return SubjectOut.model_validate(subjects.get_subject(db, actor, subject_id))
 
 
 @router.patch("/{subject_id}")
-def update_subject(subject_id: int, body: SubjectUpdate, actor: CurrentActor, db: Db) -> SubjectOut:
+def update_subject(subject_id: DbInt, body: SubjectUpdate, actor: CurrentActor, db: Db) -> SubjectOut:
     return SubjectOut.model_validate(subjects.update_subject(db, actor, subject_id, body.changes()))
 
 
 @router.delete("/{subject_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_subject(subject_id: int, actor: CurrentActor, db: Db) -> None:
+def delete_subject(subject_id: DbInt, actor: CurrentActor, db: Db) -> None:
     """Delete a subject that has no sessions (409 otherwise)."""
     subjects.delete_subject(db, actor, subject_id)

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from anatomocap.api.deps import CurrentActor, Db, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.trials import TrialCreate, TrialOut, TrialUpdate
 from anatomocap.db.enums import TrialKind, TrialStatus
 from anatomocap.services import trials
@@ -18,8 +18,8 @@ router = APIRouter(prefix="/trials", tags=["trials"], route_class=ApiRoute, resp
 
 
 @router.get("")
-def list_trials(actor: CurrentActor, db: Db, window: PageWindow, session_id: int | None = None,
-                subject_id: int | None = None, status: TrialStatus | None = None,
+def list_trials(actor: CurrentActor, db: Db, window: PageWindow, session_id: DbInt | None = None,
+                subject_id: DbInt | None = None, status: TrialStatus | None = None,
                 kind: TrialKind | None = None,
                 name: Annotated[str | None, Query(max_length=120, description="Substring.")] = None,
                 ) -> Page[TrialOut]:
@@ -39,16 +39,16 @@ def create_trial(body: TrialCreate, actor: CurrentActor, request: Request, respo
 
 
 @router.get("/{trial_id}")
-def get_trial(trial_id: int, actor: CurrentActor, db: Db) -> TrialOut:
+def get_trial(trial_id: DbInt, actor: CurrentActor, db: Db) -> TrialOut:
     return TrialOut.model_validate(trials.get_trial(db, actor, trial_id))
 
 
 @router.patch("/{trial_id}")
-def update_trial(trial_id: int, body: TrialUpdate, actor: CurrentActor, db: Db) -> TrialOut:
+def update_trial(trial_id: DbInt, body: TrialUpdate, actor: CurrentActor, db: Db) -> TrialOut:
     return TrialOut.model_validate(trials.update_trial(db, actor, trial_id, body.changes()))
 
 
 @router.delete("/{trial_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_trial(trial_id: int, actor: CurrentActor, db: Db) -> None:
+def delete_trial(trial_id: DbInt, actor: CurrentActor, db: Db) -> None:
     """Delete a trial with no videos, uploads, results or jobs (409 otherwise)."""
     trials.delete_trial(db, actor, trial_id)

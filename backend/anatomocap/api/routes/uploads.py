@@ -32,6 +32,7 @@ from anatomocap.api.bodies import (
 from anatomocap.api.deps import CurrentActor, CurrentSettings, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
+from anatomocap.api.schemas.common import DbInt
 from anatomocap.api.schemas.uploads import (
     InputOut,
     TrialInputsOut,
@@ -84,7 +85,7 @@ async def _receive(request: Request, pending, limit: int, what: str) -> int:
 
 
 @router.get("/{trial_id}/inputs")
-def get_inputs(trial_id: int, actor: CurrentActor, db: Db) -> TrialInputsOut:
+def get_inputs(trial_id: DbInt, actor: CurrentActor, db: Db) -> TrialInputsOut:
     """What has been uploaded for the trial: detections, ground truth, videos, open resumable uploads."""
     found = uploads.trial_inputs(db, actor, trial_id)
     return TrialInputsOut(
@@ -97,7 +98,7 @@ def get_inputs(trial_id: int, actor: CurrentActor, db: Db) -> TrialInputsOut:
 
 
 @router.put("/{trial_id}/detections", openapi_extra=binary_body("application/octet-stream"))
-async def put_detections(trial_id: int, request: Request, actor: CurrentActor, db: Db,
+async def put_detections(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                          settings: CurrentSettings) -> InputOut:
     """The trial's 2D detections (``.npz``: keypoints (C, F, K, 3), camera_names matching the calibration,
     keypoint_names, frame_rate). Replaces earlier detections and removes the results derived from them."""
@@ -131,7 +132,7 @@ def _ground_truth_format(request: Request, fmt: str | None) -> str:
 
 @router.put("/{trial_id}/ground-truth", openapi_extra=binary_body("application/octet-stream"))
 async def put_ground_truth(
-    trial_id: int, request: Request, actor: CurrentActor, db: Db, settings: CurrentSettings,
+    trial_id: DbInt, request: Request, actor: CurrentActor, db: Db, settings: CurrentSettings,
     format: Annotated[str | None, Query(description="c3d, trc or tsv (Qualisys); else from the "
                                                     "Content-Disposition file name's suffix")] = None,
     marker_set: Annotated[str, Query(max_length=64, description="Name map to RRIS40 labels (auto, rris, "
@@ -159,7 +160,7 @@ async def put_ground_truth(
 
 
 @router.put("/{trial_id}/videos/{camera}", openapi_extra=binary_body("video/*"))
-async def put_video(trial_id: int, camera: str, request: Request, actor: CurrentActor, db: Db,
+async def put_video(trial_id: DbInt, camera: str, request: Request, actor: CurrentActor, db: Db,
                     settings: CurrentSettings) -> VideoOut:
     """The whole video of one camera of the trial's calibration (replacing any). For large files use the
     resumable upload (``POST …/uploads``)."""
@@ -185,7 +186,7 @@ async def put_video(trial_id: int, camera: str, request: Request, actor: Current
 
 
 @router.post("/{trial_id}/videos/{camera}/uploads", status_code=status.HTTP_201_CREATED)
-def open_upload(trial_id: int, camera: str, body: UploadCreate, request: Request, response: Response,
+def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, request: Request, response: Response,
                 actor: CurrentActor, db: Db, settings: CurrentSettings) -> UploadOut:
     """Start a resumable upload of the camera's video; send chunks with PATCH, then complete it."""
     if body.size_bytes > settings.max_video_bytes:
@@ -199,7 +200,7 @@ def open_upload(trial_id: int, camera: str, body: UploadCreate, request: Request
 
 
 @router.get("/{trial_id}/videos/{camera}/uploads/{upload_id}")
-def get_upload(trial_id: int, camera: str, upload_id: str, actor: CurrentActor, db: Db,
+def get_upload(trial_id: DbInt, camera: str, upload_id: str, actor: CurrentActor, db: Db,
                response: Response) -> UploadOut:
     upload = uploads.get_upload(db, actor, trial_id, camera, upload_id)
     response.headers.update({**_NO_STORE, "Upload-Offset": str(upload.received_bytes)})
@@ -207,7 +208,7 @@ def get_upload(trial_id: int, camera: str, upload_id: str, actor: CurrentActor, 
 
 
 @router.head("/{trial_id}/videos/{camera}/uploads/{upload_id}", response_class=Response)
-def head_upload(trial_id: int, camera: str, upload_id: str, actor: CurrentActor, db: Db) -> Response:
+def head_upload(trial_id: DbInt, camera: str, upload_id: str, actor: CurrentActor, db: Db) -> Response:
     """The committed offset (``Upload-Offset``) and the declared size (``Upload-Length``)."""
     upload = uploads.get_upload(db, actor, trial_id, camera, upload_id)
     return Response(headers={**_NO_STORE, "Upload-Offset": str(upload.received_bytes),
@@ -233,7 +234,7 @@ def _chunk_range(request: Request) -> tuple[int, int | None, int | None]:
 
 @router.patch("/{trial_id}/videos/{camera}/uploads/{upload_id}",
               openapi_extra=binary_body("application/octet-stream"))
-async def put_chunk(trial_id: int, camera: str, upload_id: str, request: Request, response: Response,
+async def put_chunk(trial_id: DbInt, camera: str, upload_id: str, request: Request, response: Response,
                     actor: CurrentActor, db: Db, settings: CurrentSettings) -> UploadOut:
     """Append a chunk at the committed offset (``Content-Range`` or ``Upload-Offset``; at most
     ``upload_chunk_bytes``). 409 ``offset-mismatch`` names the offset to resume from.
@@ -283,7 +284,7 @@ async def put_chunk(trial_id: int, camera: str, upload_id: str, request: Request
 
 
 @router.post("/{trial_id}/videos/{camera}/uploads/{upload_id}/complete")
-def complete_upload(trial_id: int, camera: str, upload_id: str, request: Request, actor: CurrentActor, db: Db,
+def complete_upload(trial_id: DbInt, camera: str, upload_id: str, request: Request, actor: CurrentActor, db: Db,
                     body: UploadComplete | None = None) -> VideoOut:
     """Verify the size and SHA-256 of the complete upload and make it the camera's video (a mismatch
     discards the upload: 422 ``checksum-mismatch``)."""
@@ -293,7 +294,7 @@ def complete_upload(trial_id: int, camera: str, upload_id: str, request: Request
 
 
 @router.delete("/{trial_id}/videos/{camera}/uploads/{upload_id}", status_code=status.HTTP_204_NO_CONTENT)
-def abort_upload(trial_id: int, camera: str, upload_id: str, request: Request, actor: CurrentActor,
+def abort_upload(trial_id: DbInt, camera: str, upload_id: str, request: Request, actor: CurrentActor,
                  db: Db) -> None:
     """Abandon an upload and its bytes."""
     uploads.abort_upload(db, request.app.state.storage, actor, trial_id, camera, upload_id)

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 from anatomocap.api.deps import AdminActor, CurrentActor, Db, ManagerActor, PageWindow, PasswordsDep
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.users import LabCreate, LabOut, UserCreate, UserOut
 from anatomocap.db.enums import Role
 from anatomocap.services import labs, users
@@ -18,7 +18,7 @@ router = APIRouter(tags=["users"], route_class=ApiRoute, responses=PROBLEM_RESPO
 
 
 @router.get("/users")
-def list_users(actor: ManagerActor, db: Db, window: PageWindow, lab_id: int | None = None,
+def list_users(actor: ManagerActor, db: Db, window: PageWindow, lab_id: DbInt | None = None,
                role: Role | None = None, active: bool | None = None,
                username: Annotated[str | None, Query(max_length=64, description="Substring.")] = None,
                ) -> Page[UserOut]:
@@ -38,18 +38,18 @@ def create_user(body: UserCreate, actor: ManagerActor, request: Request, respons
 
 
 @router.get("/users/{user_id}")
-def get_user(user_id: int, actor: ManagerActor, db: Db) -> UserOut:
+def get_user(user_id: DbInt, actor: ManagerActor, db: Db) -> UserOut:
     return UserOut.model_validate(users.get_user(db, actor, user_id))
 
 
 @router.post("/users/{user_id}/deactivate")
-def deactivate_user(user_id: int, actor: ManagerActor, db: Db) -> UserOut:
+def deactivate_user(user_id: DbInt, actor: ManagerActor, db: Db) -> UserOut:
     """Deactivate an account; its tokens and browser sessions end at once."""
     return UserOut.model_validate(users.set_active(db, actor, user_id, False))
 
 
 @router.post("/users/{user_id}/activate")
-def activate_user(user_id: int, actor: ManagerActor, db: Db) -> UserOut:
+def activate_user(user_id: DbInt, actor: ManagerActor, db: Db) -> UserOut:
     return UserOut.model_validate(users.set_active(db, actor, user_id, True))
 
 
@@ -69,5 +69,5 @@ def create_lab(body: LabCreate, actor: AdminActor, request: Request, response: R
 
 
 @router.get("/labs/{lab_id}")
-def get_lab(lab_id: int, actor: CurrentActor, db: Db) -> LabOut:
+def get_lab(lab_id: DbInt, actor: CurrentActor, db: Db) -> LabOut:
     return LabOut.model_validate(labs.get_lab(db, actor, lab_id))

@@ -7,8 +7,11 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from anatomocap.api.schemas.common import In, Label, Out
+from anatomocap.api.schemas.common import DbInt, In, Label, Out
 from anatomocap.db.models.agents import AgentAction, CommandStatus
+
+#: Trials an agent may report in its spool (a rig's backlog is a handful; 300,000 was a probe's).
+MAX_SPOOL_TRIALS = 1000
 
 #: What an agent is doing: ``idle``; ``recording``; ``delivering`` (uploading spooled segments);
 #: ``waiting-for-server`` (unreachable or failing: retried with backoff); ``spool-full`` (recording stopped
@@ -35,13 +38,14 @@ class AgentState(BaseModel):
     cameras: list[CameraState] = Field(default_factory=list, max_length=64)
     free_disk_bytes: int = Field(ge=0, description="Free space where the spool is.")
     spool_bytes: int = Field(ge=0, description="Bytes of segments waiting in the spool.")
-    spool_trials: list[int] = Field(default_factory=list, description="Trials with segments in the spool.")
-    trial_id: int | None = Field(None, description="The trial being recorded or delivered.")
+    spool_trials: list[DbInt] = Field(default_factory=list, max_length=MAX_SPOOL_TRIALS,
+                                      description="Trials with segments in the spool.")
+    trial_id: DbInt | None = Field(None, description="The trial being recorded or delivered.")
     frames_recorded: int = Field(0, ge=0, description="Frame sets recorded into that trial so far.")
 
 
 class AgentRegister(In):
-    rig_id: int
+    rig_id: DbInt
     name: Label = Field(min_length=1, max_length=120)
     version: str = Field("", max_length=32)
     heartbeat_s: float = Field(5.0, gt=0, le=3600, description="Seconds between the agent's heartbeats.")
@@ -49,9 +53,9 @@ class AgentRegister(In):
 
 
 class AgentOut(Out):
-    id: int
-    rig_id: int
-    lab_id: int
+    id: DbInt
+    rig_id: DbInt
+    lab_id: DbInt
     name: str
     version: str
     online: bool = Field(description="Heard of within three heartbeat intervals.")
@@ -63,13 +67,13 @@ class AgentOut(Out):
 
 class CommandIn(In):
     action: AgentAction
-    trial_id: int | None = Field(None, description="start: the trial to record into (of the agent's rig).")
+    trial_id: DbInt | None = Field(None, description="start: the trial to record into (of the agent's rig).")
     process: bool = Field(False, description="start: request processing once the videos are delivered.")
 
 
 class CommandOut(Out):
-    id: int
-    agent_id: int
+    id: DbInt
+    agent_id: DbInt
     action: AgentAction
     status: CommandStatus
     params: dict[str, Any]
@@ -88,7 +92,7 @@ class CommandResult(In):
 class SyncReport(BaseModel):
     """``anatomocap.agent.sync.check_sync``'s report; its fields beyond these are kept as sent."""
 
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
 
     ok: bool
     frame_rate: float = Field(gt=0)
@@ -98,12 +102,12 @@ class SyncReport(BaseModel):
 
 
 class CaptureIn(In):
-    agent_id: int
+    agent_id: DbInt
     report: SyncReport
 
 
 class CaptureOut(Out):
-    trial_id: int
-    agent_id: int | None
+    trial_id: DbInt
+    agent_id: DbInt | None
     report: dict[str, Any]
     updated_at: datetime

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from anatomocap.api.schemas.common import In, Label, Out
+from anatomocap.api.schemas.common import DbInt, In, Label, Out
 from anatomocap.api.schemas.users import UserOut
 from anatomocap.db.enums import TokenKind
 
@@ -39,7 +39,7 @@ class MeOut(UserOut):
 
 
 class ApiTokenOut(Out):
-    id: int
+    id: DbInt
     name: str
     kind: TokenKind
     prefix: str = Field(description="The token's first characters, to recognise it.")

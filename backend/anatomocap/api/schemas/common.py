@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar, Generic, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints, model_validator
+import annotated_types
+from pydantic import BaseModel, ConfigDict, StringConstraints, model_validator
 
 T = TypeVar("T")
 
 #: A short human label (names, conditions): trimmed, no control characters.
 Label = Annotated[str, StringConstraints(strip_whitespace=True, max_length=200,
                                          pattern=r"^[^\x00-\x1f\x7f]*$")]
-Notes = Annotated[str, Field(max_length=10_000)]
+#: Free text (newlines and tabs allowed, no NUL, which PostgreSQL cannot store and SQLite truncates at).
+Notes = Annotated[str, StringConstraints(max_length=10_000, pattern=r"^[^\x00]*$")]
+#: An integer the database can hold (ids, offsets: signed 64 bits); larger ones are a 422, not a 500.
+DbInt = Annotated[int, annotated_types.Interval(ge=-(2**63), le=2**63 - 1)]
 
 
 class Out(BaseModel):
@@ -23,7 +27,7 @@ class Out(BaseModel):
 class In(BaseModel):
     """A request model: unknown fields are errors, not silently dropped."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Patch(In):

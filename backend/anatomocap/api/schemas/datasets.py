@@ -6,12 +6,12 @@ from typing import Any
 
 from pydantic import Field
 
-from anatomocap.api.schemas.common import In
+from anatomocap.api.schemas.common import DbInt, In
 
 
 class TrainingJobIn(In):
-    rig_id: int = Field(description="The rig the sessions were recorded with (its calibrations are the trials').")
-    session_ids: list[int] = Field(min_length=1, max_length=200, description="Marker-based sessions: trials with "
+    rig_id: DbInt = Field(description="The rig the sessions were recorded with (its calibrations are the trials').")
+    session_ids: list[DbInt] = Field(min_length=1, max_length=200, description="Marker-based sessions: trials with "
                                    "videos of at least two cameras, a calibration and a ground-truth upload.")
     model_name: str = Field(min_length=1, max_length=120, description="Name of the detector model to register.")
     preset: str = Field("small", max_length=32, description="Training preset: small, or paper (needs initial "

@@ -6,16 +6,16 @@ from datetime import datetime
 
 from pydantic import Field
 
-from anatomocap.api.schemas.common import Out
+from anatomocap.api.schemas.common import DbInt, Out
 
 
 class DetectorModelOut(Out):
-    id: int
-    lab_id: int | None = Field(description="The lab; null for a bundled model every lab may use.")
+    id: DbInt
+    lab_id: DbInt | None = Field(description="The lab; null for a bundled model every lab may use.")
     name: str
     kind: str = Field(description="keypoint-rcnn")
     keypoint_names: list[str]
     checksum: str = Field(description="SHA-256 of the checkpoint file; checked whenever the file is used.")
     is_enabled: bool
-    created_by_id: int | None
+    created_by_id: DbInt | None
     created_at: datetime

@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
-from anatomocap.api.schemas.common import In, Out
+from anatomocap.api.schemas.common import DbInt, In, Out
 from anatomocap.db.enums import JobStatus
 from anatomocap.services.processing import EXPORT_FORMATS, STAGES, ProcessOptions
 
@@ -52,10 +52,10 @@ class JobOut(Out):
     A job processes a trial (``trial_id``) or calibrates a rig (``rig_id``; ``calibration_id``: the draft
     calibration it made, once succeeded)."""
 
-    id: int
-    trial_id: int | None
-    rig_id: int | None
-    calibration_id: int | None
+    id: DbInt
+    trial_id: DbInt | None
+    rig_id: DbInt | None
+    calibration_id: DbInt | None
     status: JobStatus
     stage: str | None = Field(description="The stage queued or running (null once finished successfully).")
     stages: list[str]
@@ -66,7 +66,7 @@ class JobOut(Out):
     timings: dict[str, float] = Field(description="Seconds per finished stage.")
     outputs: list[str] = Field(description="Kinds of the outputs stored so far.")
     idempotency_key: str | None
-    created_by_id: int | None
+    created_by_id: DbInt | None
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None

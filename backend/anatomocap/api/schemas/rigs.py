@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import Field, StringConstraints
 
-from anatomocap.api.schemas.common import In, Label, Notes, Out
+from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out
 from anatomocap.db.enums import CalibrationStatus
 
 CameraName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64,
@@ -16,7 +16,7 @@ RigName = Annotated[Label, Field(min_length=1, max_length=120)]
 
 
 class CameraOut(Out):
-    id: int
+    id: DbInt
     name: str
     index: int
 
@@ -27,7 +27,7 @@ class RigCreate(In):
     cameras: list[CameraName] = Field(default_factory=list, max_length=64,
                                       description="Camera names in order; empty: taken from the first "
                                                   "calibration uploaded.")
-    lab_id: int | None = Field(None, description="Admins only: the lab; others create in their own.")
+    lab_id: DbInt | None = Field(None, description="Admins only: the lab; others create in their own.")
 
 
 class RigUpdate(In):
@@ -40,8 +40,8 @@ class RigCamerasIn(In):
 
 
 class RigOut(Out):
-    id: int
-    lab_id: int
+    id: DbInt
+    lab_id: DbInt
     name: str
     description: str
     cameras: list[CameraOut]
@@ -52,7 +52,7 @@ class CalibrationCameraOut(Out):
     """One camera: pixels, metres, Rodrigues rotation of cam_from_world (x_cam = R x_world + t)."""
 
     name: str
-    size_px: list[int]
+    size_px: list[DbInt]
     matrix: list[list[float]]
     distortion: list[float]
     rotation: list[float]
@@ -61,15 +61,15 @@ class CalibrationCameraOut(Out):
 
 
 class CalibrationOut(Out):
-    id: int
-    rig_id: int
+    id: DbInt
+    rig_id: DbInt
     method: str
     status: CalibrationStatus
     cameras: list[CalibrationCameraOut]
     quality: dict[str, Any]
     source_name: str
     checksum: str = Field(description="SHA-256 of the uploaded file.")
-    created_by_id: int | None
+    created_by_id: DbInt | None
     created_at: datetime
     activated_at: datetime | None
     retired_at: datetime | None
@@ -79,7 +79,7 @@ class CalibrationReportOut(Out):
     """A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
     an imported file) and the address of its camera map (null when there is none)."""
 
-    calibration_id: int
+    calibration_id: DbInt
     method: str
     status: CalibrationStatus
     quality: dict[str, Any]

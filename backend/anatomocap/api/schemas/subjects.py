@@ -7,14 +7,14 @@ from typing import Annotated
 
 from pydantic import Field, StringConstraints, field_validator
 
-from anatomocap.api.schemas.common import In, Label, Notes, Out, Patch
+from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out, Patch
 from anatomocap.db.enums import Sex
 
 Code = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64,
                                         pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")]
 HeightM = Annotated[float, Field(gt=0.3, lt=3.0, description="Standing height, metres.")]
 MassKg = Annotated[float, Field(gt=1.0, lt=500.0, description="Body mass, kilograms.")]
-BirthYear = Annotated[int, Field(ge=1900)]
+BirthYear = Annotated[int, Field(ge=1900, le=2200)]
 
 
 def _not_future(year: int | None) -> int | None:
@@ -35,7 +35,7 @@ class SubjectFields(In):
 
 class SubjectCreate(SubjectFields):
     code: Code = Field(description="Pseudonymous code, unique within the lab (no names).")
-    lab_id: int | None = Field(None, description="Admins only: the lab; others create in their own.")
+    lab_id: DbInt | None = Field(None, description="Admins only: the lab; others create in their own.")
 
 
 class SubjectUpdate(Patch):
@@ -52,8 +52,8 @@ class SubjectUpdate(Patch):
 
 
 class SubjectOut(Out):
-    id: int
-    lab_id: int
+    id: DbInt
+    lab_id: DbInt
     code: str
     sex: Sex | None
     height_m: float | None
@@ -64,7 +64,7 @@ class SubjectOut(Out):
 
 
 class SessionCreate(In):
-    subject_id: int
+    subject_id: DbInt
     date: dt.date
     condition: Label = ""
     assistive_device: Label = ""
@@ -81,8 +81,8 @@ class SessionUpdate(Patch):
 
 
 class SessionOut(Out):
-    id: int
-    subject_id: int
+    id: DbInt
+    subject_id: DbInt
     date: dt.date
     condition: str
     assistive_device: str

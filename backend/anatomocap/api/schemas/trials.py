@@ -7,15 +7,15 @@ from typing import Annotated, Any
 
 from pydantic import AliasPath, Field
 
-from anatomocap.api.schemas.common import In, Label, Notes, Out, Patch
+from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out, Patch
 from anatomocap.db.enums import TrialKind, TrialStatus
 
 FrameRate = Annotated[float, Field(gt=0, le=10_000, description="Frames per second.")]
 
 
 class TrialCreate(In):
-    session_id: int
-    rig_id: int = Field(description="The rig recorded with; its active calibration is linked now.")
+    session_id: DbInt
+    rig_id: DbInt = Field(description="The rig recorded with; its active calibration is linked now.")
     kind: TrialKind
     name: Label = ""
     frame_rate: FrameRate | None = None
@@ -32,25 +32,25 @@ class TrialUpdate(Patch):
 
 
 class TrialOut(Out):
-    id: int
-    session_id: int
-    calibration_id: int
-    rig_id: int = Field(validation_alias=AliasPath("calibration", "rig_id"))
+    id: DbInt
+    session_id: DbInt
+    calibration_id: DbInt
+    rig_id: DbInt = Field(validation_alias=AliasPath("calibration", "rig_id"))
     name: str
     kind: TrialKind
     frame_rate: float | None
     status: TrialStatus
     notes: str
-    created_by_id: int | None
+    created_by_id: DbInt | None
     created_at: datetime
 
 
 class AuditOut(Out):
-    id: int
+    id: DbInt
     at: datetime
-    user_id: int | None
-    lab_id: int | None
+    user_id: DbInt | None
+    lab_id: DbInt | None
     action: str
     target_type: str
-    target_id: int | None
+    target_id: DbInt | None
     details: dict[str, Any]

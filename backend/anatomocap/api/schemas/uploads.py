@@ -7,7 +7,7 @@ from typing import Any
 
 from pydantic import Field
 
-from anatomocap.api.schemas.common import In, Out
+from anatomocap.api.schemas.common import DbInt, In, Out
 from anatomocap.db.enums import UploadStatus
 
 SHA256_PATTERN = r"^[0-9a-f]{64}$"
@@ -59,7 +59,7 @@ class UploadOut(Out):
 
 
 class TrialInputsOut(Out):
-    trial_id: int
+    trial_id: DbInt
     detections: InputOut | None
     ground_truth: InputOut | None
     videos: list[VideoOut]

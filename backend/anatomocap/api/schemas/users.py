@@ -7,7 +7,7 @@ from typing import Annotated
 
 from pydantic import Field, StringConstraints
 
-from anatomocap.api.schemas.common import In, Out
+from anatomocap.api.schemas.common import DbInt, In, Out
 from anatomocap.db.enums import Role
 from anatomocap.services.auth import USERNAME_PATTERN
 
@@ -17,10 +17,10 @@ Username = Annotated[str, Field(min_length=1, max_length=80,
 
 
 class UserOut(Out):
-    id: int
+    id: DbInt
     username: str
     role: Role
-    lab_id: int | None
+    lab_id: DbInt | None
     is_active: bool
     created_at: datetime
     last_login_at: datetime | None
@@ -31,12 +31,12 @@ class UserCreate(In):
     password: str = Field(min_length=1, max_length=1024, repr=False,
                           description="At least 8 characters.")
     role: Role
-    lab_id: int | None = Field(None, description="Required for lab managers and clinicians "
+    lab_id: DbInt | None = Field(None, description="Required for lab managers and clinicians "
                                                  "(lab managers: their own lab, the default).")
 
 
 class LabOut(Out):
-    id: int
+    id: DbInt
     name: str
     created_at: datetime
 
