@@ -118,8 +118,18 @@ class Settings(BaseSettings):
         return self.data_dir / "storage"
 
 
+def private_folder(path: Path) -> Path:
+    """``path`` created owner-only (0700) with its missing parents; an existing folder keeps its mode."""
+    if not path.is_dir():
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return path
+
+
 def resolve_secret_key(settings: Settings) -> bytes:
     """The key that signs session cookies: the configured one, else the one kept in ``data_dir``.
+
+    The data folder is made owner-only (0700) on the way: it holds the SQLite database and broker (password
+    hashes, tokens' digests), the storage and the key, which no other local user may read.
 
     On first start (no key configured, no key file) a 256-bit key is generated and written to
     ``<data_dir>/secret_key`` with owner-only permissions (mkstemp's 0600). The complete file is hard-linked
@@ -129,13 +139,14 @@ def resolve_secret_key(settings: Settings) -> bytes:
     Raises:
         ValueError: a configured or stored key shorter than 32 bytes.
     """
+    private_folder(settings.data_dir)
+    os.chmod(settings.data_dir, 0o700)
     if settings.secret_key is not None:
         key = settings.secret_key.get_secret_value().encode()
         source = "ANATOMOCAP_SECRET_KEY"
     else:
         path = settings.data_dir / SECRET_KEY_FILE
         if not path.exists():
-            settings.data_dir.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(prefix=".secret_key.", dir=settings.data_dir)
             try:
                 with os.fdopen(fd, "w") as handle:

@@ -132,3 +132,60 @@ def test_finding_8_values_are_refused_not_changed_or_unbounded(world, scene):
     response = world.call("clinician_a", "POST", "/subjects", json={"code": "S02", "notes": "a\x00b"})
     assert_problem(response, 422, "validation-error")
     assert world.call("clinician_a", "GET", "/subjects", params={"code": "S02"}).json()["total"] == 0
+
+
+def test_finding_7_a_calibration_cannot_give_a_rig_cameras_it_could_not_have(world, scene):
+    rig = world.call("manager_a", "POST", "/rigs", json={"name": "empty"}).json()
+    text = scene.files.calibration.read_text()
+    hostile = "../../../etc/x<script>" + "y" * 317
+    renamed = text.replace(f'name = "{scene.camera_names[0]}"', f'name = "{hostile}"', 1)
+    assert hostile in renamed
+
+    def upload(user: str, toml: str):
+        return world.call(user, "POST", "/calibrations", data={"rig_id": str(rig["id"])},
+                          files={"file": ("calib.toml", toml.encode(), "application/toml")})
+
+    assert_problem(upload("manager_a", renamed), 422, "invalid-camera-name")
+    assert_problem(upload("clinician_a", text), 403, "forbidden")  # as PUT /rigs/{id}/cameras
+    shown = world.call("manager_a", "GET", f"/rigs/{rig['id']}").json()
+    assert shown["cameras"] == [] and world.call("manager_a", "GET", "/calibrations").json()["total"] == 0
+    assert upload("manager_a", text).status_code == 201
+
+
+def test_finding_9_another_labs_model_is_refused_even_when_detections_make_it_unused(world, app, scene):
+    trial = make_trial(world, scene)
+    other = make_trial(world, scene, manager="manager_b", code="B01", rig_name="ring b")
+    response = world.call("manager_a", "PUT", f"/trials/{trial['id']}/detections",
+                          content=scene.files.detections.read_bytes(),
+                          headers={"Content-Type": "application/octet-stream"})
+    assert response.status_code == 200, response.text
+    from anatomocap.db.models import DetectorModel
+
+    with app.state.database.sessions() as db:
+        lab_b = world.lab_ids["B"]
+        model = DetectorModel(lab_id=lab_b, name="b's model", kind="keypoint-rcnn", keypoint_names=[], path="x.pt",
+                              checksum="0" * 64, is_enabled=True)
+        db.add(model)
+        db.commit()
+        model_id = model.id
+    assert other["id"] != trial["id"]
+    response = world.call("manager_a", "POST", f"/trials/{trial['id']}/process",
+                          json={"stages": ["triangulate"], "detector": f"model:{model_id}"})
+    assert_problem(response, 422, "unknown-detector-model")
+    assert world.call("manager_a", "GET", "/jobs").json()["total"] == 0
+
+
+def test_finding_10_private_files_and_an_access_log_without_query_strings(settings, app, caplog):
+    import logging
+    import stat
+
+    from anatomocap.api.access_log import ACCESS_LOGGER
+
+    assert stat.S_IMODE(settings.data_dir.stat().st_mode) == 0o700
+    if settings.database_url.startswith("sqlite:///"):
+        database = settings.database_url.removeprefix("sqlite:///")
+        assert stat.S_IMODE(os.stat(database).st_mode) == 0o600
+    with caplog.at_level(logging.INFO, logger=ACCESS_LOGGER):
+        logging.getLogger(ACCESS_LOGGER).info('%s - "%s %s HTTP/%s" %d', "127.0.0.1:5", "GET",
+                                              "/api/v1/trials?access_token=amc_secret", "1.1", 200)
+    assert "amc_secret" not in caplog.text and "/api/v1/trials" in caplog.text

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 from fastapi import FastAPI
 
 from anatomocap import __version__
+from anatomocap.api.access_log import install_access_log_filter
 from anatomocap.api.problems import install_problem_handlers
 from anatomocap.api.routes import (
     agents,
@@ -84,6 +85,7 @@ def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAP
     app.state.dispatcher = dispatcher
     app.state.viewer = viewer
     install_problem_handlers(app)
+    install_access_log_filter()
     for router in ROUTERS:
         app.include_router(router, prefix=API_PREFIX)
     install_frontend(app)

@@ -2,20 +2,23 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
-from anatomocap.settings import Settings
+from anatomocap.settings import Settings, private_folder
 
 
 def create_db_engine(url: str) -> Engine:
     """An engine for ``url``.
 
-    SQLite: the file's folder is created, foreign keys are enforced, writers wait up to 30 s for the lock
-    (the api and the worker share the file) and the journal is WAL so readers do not block the writer.
+    SQLite: a missing folder of the file is created owner-only (0700) and the file itself is 0600 (it holds
+    password hashes; SQLite gives its -wal and -shm files the same mode), foreign keys are enforced, writers
+    wait up to 30 s for the lock (the api and the worker share the file) and the journal is WAL so readers do
+    not block the writer.
     Other backends: pooled connections checked before use, so a restarted database server costs one failed
     check, not a failed request.
     """
@@ -23,7 +26,9 @@ def create_db_engine(url: str) -> Engine:
     if parsed.get_backend_name() != "sqlite":
         return create_engine(url, pool_pre_ping=True)
     if parsed.database and parsed.database != ":memory:":
-        Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
+        private_folder(Path(parsed.database).parent)
+        os.close(os.open(parsed.database, os.O_CREAT | os.O_RDWR, 0o600))
+        os.chmod(parsed.database, 0o600)
     engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30})
 
     @event.listens_for(engine, "connect")

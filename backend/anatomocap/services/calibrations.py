@@ -23,7 +23,7 @@ from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibrat
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate, scoped
 from anatomocap.services.errors import Conflict, NotFound
-from anatomocap.services.rigs import get_rig
+from anatomocap.services.rigs import get_rig, validate_camera_names
 from anatomocap.services.storage import Storage
 
 
@@ -70,14 +70,17 @@ def check_camera_names(expected: Sequence[str], names: Sequence[str], source: st
 
 
 def match_rig(rig: Rig, parsed: CoreRig, source: str) -> list[CoreCamera]:
-    """The parsed cameras in the rig's order; a rig without cameras takes the file's.
+    """The parsed cameras in the rig's order; a rig without cameras takes the file's, if they are valid
+    camera names (:func:`anatomocap.services.rigs.validate_camera_names`).
 
     Raises:
         InvalidCalibration: the file's camera names differ from the rig's.
+        InvalidInput: a rig without cameras and names it cannot have.
     """
     check_camera_names([c.name for c in rig.cameras], parsed.names, source, rig_name=rig.name,
                        rig_id=rig.id)
     if not rig.cameras:
+        validate_camera_names(parsed.names)
         rig.cameras.extend(Camera(name=name, index=i) for i, name in enumerate(parsed.names))
         return list(parsed)
     return [parsed[c.name] for c in rig.cameras]
@@ -92,8 +95,13 @@ def create_from_toml(db: Session, actor: Actor, *, rig_id: int, data: bytes, sou
     Raises:
         NotFound: the rig is not the actor's lab's.
         InvalidCalibration: not UTF-8, not TOML, a bad camera, or cameras that do not match the rig.
+        PermissionDenied: a clinician's file would set the cameras of a rig without cameras (only lab
+            managers and admins set a rig's cameras, as ``PUT /rigs/{id}/cameras``).
+        InvalidInput: camera names a rig cannot have (``invalid-camera-name``).
     """
     rig = get_rig(db, actor, rig_id)
+    if not rig.cameras:
+        actor.require(Role.admin, Role.lab_manager)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:

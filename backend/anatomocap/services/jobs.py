@@ -157,7 +157,8 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
         NotFound: the trial is not the actor's lab's.
         InvalidConfig: bad options (unknown stage, method, preset, parameter).
         Conflict: the trial has nothing to process (``missing-inputs``).
-        InvalidInput: the idempotency key was used for a different request (``idempotency-key-reused``).
+        InvalidInput: the idempotency key was used for a different request (``idempotency-key-reused``);
+            ``model:<id>`` that is not an enabled model of the trial's lab (``unknown-detector-model``).
     """
     trial = get_trial(db, actor, trial_id)
     config = job_config(options)
@@ -166,8 +167,12 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     if config["inputs"][DETECTIONS] is None and not config["inputs"]["videos"]:
         raise Conflict(f"trial {trial.id} has nothing to process: upload detections (or videos) first",
                        problem_type="missing-inputs", trial_id=trial.id)
-    if config["inputs"][DETECTIONS] is None and options.detector.startswith(MODEL_PREFIX):
-        config["inputs"]["detector_model"] = pinned_detector_model(db, trial, options.detector)
+    if options.detector.startswith(MODEL_PREFIX):
+        # Checked even when uploaded detections make the detect stage skip it: another lab's model or an
+        # unknown one is refused, never queued.
+        model = pinned_detector_model(db, trial, options.detector)
+        if config["inputs"][DETECTIONS] is None:
+            config["inputs"]["detector_model"] = model
     fingerprint = canonical_hash(config)
 
     def existing() -> Job | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 
 from sqlalchemy import exists, select
@@ -14,8 +15,19 @@ from anatomocap.services.common import Actor, Page, conflict_on_integrity, conta
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
 from anatomocap.services.labs import lab_for_new_record
 
+#: A camera name: what ``PUT /rigs/{id}/cameras`` accepts, and a calibration file that names a new rig's
+#: cameras must follow (1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit).
+CAMERA_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$"
 
-def _check_camera_names(names: Sequence[str]) -> None:
+
+def validate_camera_names(names: Sequence[str]) -> None:
+    """Refuse names that break :data:`CAMERA_NAME_PATTERN` (``invalid-camera-name``) or repeat
+    (``duplicate-camera``), with ``InvalidInput``."""
+    bad = [n for n in names if not re.fullmatch(CAMERA_NAME_PATTERN, n)]
+    if bad:
+        shown = [n[:70] for n in bad[:5]]
+        raise InvalidInput(f"camera names must be 1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit: {shown}",
+                           problem_type="invalid-camera-name", cameras=shown, pattern=CAMERA_NAME_PATTERN)
     duplicates = sorted({n for n in names if list(names).count(n) > 1})
     if duplicates:
         raise InvalidInput(f"camera names must be unique within a rig; repeated: {duplicates}",
@@ -35,7 +47,7 @@ def create_rig(db: Session, actor: Actor, *, lab_id: int | None, name: str, desc
                camera_names: Sequence[str]) -> Rig:
     """A rig with cameras in the given order (may be empty: the first calibration then names them)."""
     actor.require(Role.admin, Role.lab_manager)
-    _check_camera_names(camera_names)
+    validate_camera_names(camera_names)
     rig = Rig(lab_id=lab_for_new_record(db, actor, lab_id), name=name, description=description,
               cameras=[Camera(name=n, index=i) for i, n in enumerate(camera_names)])
     with _duplicate_name(db, name):
@@ -82,7 +94,7 @@ def set_cameras(db: Session, actor: Actor, rig_id: int, camera_names: Sequence[s
     its cameras); a changed rig after that is a new rig. Raises ``Conflict`` (``rig-calibrated``)."""
     actor.require(Role.admin, Role.lab_manager)
     rig = get_rig(db, actor, rig_id)
-    _check_camera_names(camera_names)
+    validate_camera_names(camera_names)
     if _has_calibrations(db, rig):
         raise Conflict(f"rig {rig.name!r} has calibrations, so its cameras are fixed; create a new rig",
                        problem_type="rig-calibrated", rig_id=rig.id)

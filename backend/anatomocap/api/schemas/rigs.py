@@ -9,9 +9,10 @@ from pydantic import Field, StringConstraints
 
 from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out
 from anatomocap.db.enums import CalibrationStatus
+from anatomocap.services.rigs import CAMERA_NAME_PATTERN
 
 CameraName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64,
-                                              pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")]
+                                              pattern=CAMERA_NAME_PATTERN)]
 RigName = Annotated[Label, Field(min_length=1, max_length=120)]
 
 
