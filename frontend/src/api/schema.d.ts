@@ -1508,6 +1508,13 @@ export interface components {
             /** User Id */
             user_id: number | null;
         };
+        /** AugmenterOut */
+        AugmenterOut: {
+            /** Name */
+            name: string;
+            /** Sha256 */
+            sha256: string;
+        };
         /** Body_issue_token_api_v1_auth_token_post */
         Body_issue_token_api_v1_auth_token_post: {
             /** Client Id */
@@ -1914,6 +1921,31 @@ export interface components {
             expires_at: string;
             user: components["schemas"]["UserOut"];
         };
+        /**
+         * MarkerSetOut
+         * @description What the trial's markers are: anatomical landmarks from the detector, anatomical markers augmented from
+         *     wild keypoints (and by which model), or wild keypoints only, with the reason in one sentence and each
+         *     marker's source.
+         */
+        MarkerSetOut: {
+            augmenter: components["schemas"]["AugmenterOut"] | null;
+            /**
+             * Detector
+             * @description mediapipe, model:ID or uploaded
+             */
+            detector: string;
+            /**
+             * Kind
+             * @enum {string}
+             */
+            kind: "anatomical" | "augmented" | "wild";
+            /** Reason */
+            reason: string;
+            /** Sources */
+            sources: {
+                [key: string]: "detected" | "augmented";
+            };
+        };
         /** MeOut */
         MeOut: {
             /**
@@ -2120,6 +2152,13 @@ export interface components {
          */
         ProcessIn: {
             /**
+             * Augment
+             * @description Anatomical markers from wild keypoints with OpenCap's LSTM augmenter v0.3: 'auto' when the markers are wild keypoints and the subject has height and mass (else the report says why), 'yes' (refused while the subject lacks height or mass), 'no'.
+             * @default auto
+             * @enum {string}
+             */
+            augment: "auto" | "yes" | "no";
+            /**
              * Detector
              * @description Detection from video: 'mediapipe' (bundled, wild keypoints only) or 'model:<id>' (a registered anatomical Keypoint R-CNN model of the lab).
              * @default mediapipe
@@ -2154,7 +2193,7 @@ export interface components {
              */
             preset: string;
             /** Stages */
-            stages?: ("detect" | "triangulate" | "joint_centres" | "report" | "export")[];
+            stages?: ("detect" | "triangulate" | "augment" | "joint_centres" | "report" | "export")[];
             /**
              * Time Offset S
              * @description Ground-truth time of a video frame minus its nominal time (trigger delay + exposure/2), seconds.
@@ -2184,6 +2223,8 @@ export interface components {
             finished_at: string | null;
             /** Job Id */
             job_id: number;
+            /** @description The report's marker_set (null before the report stage ran) */
+            marker_set: components["schemas"]["MarkerSetOut"] | null;
             /** Outputs */
             outputs: components["schemas"]["OutputOut"][];
             /** Plots */
