@@ -1,5 +1,13 @@
 # One image for the api, the workers and the migrations of the lab deployment (docker-compose.yml).
 #   docker build -t anatomocap .
+# Two stages: the review front end is built with Node (npm ci from the committed lockfile, then vite build),
+# and only its frontend/dist goes into the Python image, where the api serves it at / (no Node at run time).
+FROM node:20-slim AS frontend
+WORKDIR /build
+COPY package.json package-lock.json ./
+COPY frontend ./frontend
+RUN npm ci --no-audit --no-fund && npm run build
+
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -14,6 +22,7 @@ COPY pyproject.toml README.md alembic.ini ./
 COPY backend ./backend
 COPY workers ./workers
 COPY migrations ./migrations
+COPY --from=frontend /build/frontend/dist ./frontend/dist
 # Editable, so that the migrations and alembic.ini stay beside the package (anatomocap.db.migrate finds them).
 # The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs.
 RUN pip install -e '.[ml]' \

@@ -5,7 +5,9 @@
 # The database is migrated at start ("migrate" runs first; the api and workers wait for it). Uploads and
 # results live in the "data" volume that the api and the workers share; the secret key that signs
 # session cookies is generated there on first start unless ANATOMOCAP_SECRET_KEY is set.
-# No viewer or frontend service yet: neither exists in the project so far.
+# The image is built in two stages (Dockerfile): the review front end (frontend/dist) is built with Node
+# and served by the api at http://HOST:8000/. The 3D viewer is not a service yet: it runs inside
+# `anatomocap serve` only, and the review page shows plots and videos without it here.
 name: anatomocap
 
 x-app: &app

@@ -110,3 +110,49 @@ def test_the_worker_commands_are_the_served_worker_on_their_queue(tmp_path, serv
     )
     tasks = str(sorted(f"anatomocap.{stage}" for stage in (*STAGES, CALIBRATION_STAGE, TRAINING_STAGE)))
     assert result.stdout.strip() == f"anatomocap ['cpu', 'gpu'] {tasks}"
+
+
+def test_the_image_builds_the_front_end_in_a_node_stage():
+    """Multi-stage build: Node builds frontend/dist from the lockfile; the Python image copies only the result
+    to where the api serves it (``anatomocap.api.routes.frontend.FRONTEND_DIST`` under WORKDIR /app)."""
+    from anatomocap.api.routes.frontend import FRONTEND_DIST
+
+    dockerfile = (REPO / "Dockerfile").read_text()
+    stages = re.findall(r"^FROM (\S+)(?: AS (\S+))?$", dockerfile, re.M)
+    assert stages[0][0].startswith("node:") and stages[0][1] == "frontend"
+    assert stages[-1][0].startswith("python:3.11")
+    assert "npm ci" in dockerfile and "npm run build" in dockerfile
+    assert "COPY --from=frontend /build/frontend/dist ./frontend/dist" in dockerfile
+    assert re.search(r"^WORKDIR /app$", dockerfile, re.M)
+    assert FRONTEND_DIST == REPO / "frontend" / "dist"
+    package = (REPO / "package.json").read_text()
+    assert '"build": "npm run build --workspace frontend"' in package
+    assert (REPO / "package-lock.json").is_file()
+    ignored = (REPO / ".dockerignore").read_text().split()
+    assert {"**/node_modules", "frontend/dist"} <= set(ignored)
+
+
+def _compose_client() -> list[str] | None:
+    for command in (["docker", "compose"], ["docker-compose"]):
+        try:
+            if subprocess.run([*command, "version"], capture_output=True, timeout=30).returncode == 0:
+                return command
+        except (OSError, subprocess.TimeoutExpired):
+            continue
+    return None
+
+
+def test_docker_compose_config_validates():
+    """``docker compose config`` (no daemon needed) accepts the file, with and without the gpu profile."""
+    command = _compose_client()
+    if command is None:
+        pytest.skip("no Docker Compose client (docker compose or docker-compose) on this machine")
+    env = {**os.environ, "POSTGRES_PASSWORD": "compose-config-check"}
+    for profile in ([], ["--profile", "gpu"]):
+        result = subprocess.run([*command, "-f", str(REPO / "docker-compose.yml"), *profile, "config", "--quiet"],
+                                capture_output=True, text=True, env=env, timeout=60)
+        assert result.returncode == 0, result.stderr
+    missing = subprocess.run([*command, "-f", str(REPO / "docker-compose.yml"), "config", "--quiet"],
+                             capture_output=True, text=True, timeout=60,
+                             env={k: v for k, v in os.environ.items() if k != "POSTGRES_PASSWORD"})
+    assert missing.returncode != 0 and "POSTGRES_PASSWORD" in missing.stderr
