@@ -133,4 +133,6 @@ def test_health_stays_fast_while_64_wrong_logins_arrive_32_at_a_time(world, sett
     assert all(answer.headers["retry-after"].isdigit() for answer in answers if answer.status_code == 429)
     assert len(health_s) >= 10
     p95_s = statistics.quantiles(health_s, n=20)[-1]
+    print(f"/health p95 {p95_s * 1000:.1f} ms over {len(health_s)} requests; logins {sorted(set(statuses))}: "
+          f"{statuses.count(401)} verified, {statuses.count(429)} refused with 429")
     assert p95_s < 0.100, f"/health p95 {p95_s * 1000:.0f} ms over {len(health_s)} requests"
