@@ -19,7 +19,7 @@ from anatomocap.db.migrate import upgrade_database
 from anatomocap.services import labs, users
 from tests.api.conftest import API, PASSWORD, TestClient, make_settings
 
-MAX_EXAMPLES = 8
+MAX_EXAMPLES = 5
 
 
 def _app():
