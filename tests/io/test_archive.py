@@ -23,6 +23,7 @@ from anatomocap.io.keypoint_checkpoint import read_checkpoint_payload
 
 #: The probe's file: 1 MB deflated, zeros of shape (8, 279620, 40, 3) float32, 1 GiB unpacked.
 BOMB_SHAPE = (8, 279620, 40, 3)
+BOMB_BYTES = 8 * 279620 * 40 * 3 * 4
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +32,7 @@ def bomb(tmp_path_factory) -> Path:
     size = write_detections_bomb(path, BOMB_SHAPE)
     assert size < 1_100_000
     with zipfile.ZipFile(path) as archive:
-        assert archive.getinfo("keypoints.npy").file_size > 1 << 30 - 1
+        assert archive.getinfo("keypoints.npy").file_size >= BOMB_BYTES
     return path
 
 
@@ -54,7 +55,7 @@ def test_a_deflated_bomb_is_refused_before_anything_is_decompressed(bomb):
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
-    assert refused.value.fields["unpacked_bytes"] > 1 << 30 - 1
+    assert refused.value.fields["unpacked_bytes"] >= BOMB_BYTES
     assert refused.value.fields["limit_bytes"] == 512 << 20
     assert "more than the limit" in refused.value.detail
     assert peak < 2 << 20, f"{peak} bytes allocated while refusing"
