@@ -21,6 +21,8 @@ from typing import Literal
 from pydantic import Field, SecretStr, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES, DEFAULT_MAX_UNPACKED_BYTES
+
 SECRET_KEY_FILE = "secret_key"
 _MIN_SECRET_BYTES = 32
 
@@ -42,6 +44,12 @@ class Settings(BaseSettings):
     max_detections_bytes: int = Field(1 << 30, gt=0, description="Largest 2D detections .npz accepted.")
     max_wand_bytes: int = Field(256 << 20, gt=0, description="Largest wand recording .npz accepted.")
     max_video_bytes: int = Field(50 << 30, gt=0, description="Largest video accepted (per camera).")
+    max_unpacked_bytes: int = Field(DEFAULT_MAX_UNPACKED_BYTES, gt=0, description=(
+        "Largest decompressed size of an uploaded .npz (detections, wand recording): the sizes its zip "
+        "directory and .npy headers declare are checked before anything is decompressed."))
+    max_checkpoint_bytes: int = Field(DEFAULT_MAX_CHECKPOINT_BYTES, gt=0, description=(
+        "Largest detector checkpoint accepted, as uploaded and as unpacked (a ResNet-50 FPN Keypoint R-CNN "
+        "is about 240 MB)."))
     max_ground_truth_bytes: int = Field(1 << 30, gt=0, description="Largest ground-truth recording accepted.")
     upload_chunk_bytes: int = Field(8 << 20, gt=0, description="Largest chunk of a resumable upload.")
     upload_lifetime_s: int = Field(7 * 24 * 3600, gt=0, description=(
@@ -80,6 +88,15 @@ class Settings(BaseSettings):
     cookie_samesite: Literal["lax", "strict"] = "lax"
     csrf_header: str = "X-CSRF-Token"
 
+    login_account_attempts: int = Field(5, ge=1, description=(
+        "Login attempts per account within login_window_s (a success clears them); more answer 429."))
+    login_address_attempts: int = Field(20, ge=1, description=(
+        "Failed login attempts per client address within login_window_s; more answer 429."))
+    login_window_s: float = Field(300.0, gt=0, description="The sliding window of the login attempt limits.")
+    login_hash_concurrency: int = Field(2, ge=1, description=(
+        "Password verifications running at once per API process (each takes argon2_memory_kib)."))
+    login_hash_wait_s: float = Field(2.0, gt=0, description=(
+        "Longest wait for a verification slot before a login answers 429 login-busy."))
     argon2_time_cost: int = Field(3, ge=1, description="Argon2id passes (RFC 9106 second recommendation).")
     argon2_memory_kib: int = Field(64 * 1024, ge=8, description="Argon2id memory in KiB.")
     argon2_parallelism: int = Field(4, ge=1)
@@ -104,8 +121,18 @@ class Settings(BaseSettings):
         return self.data_dir / "storage"
 
 
+def private_folder(path: Path) -> Path:
+    """``path`` created owner-only (0700) with its missing parents; an existing folder keeps its mode."""
+    if not path.is_dir():
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return path
+
+
 def resolve_secret_key(settings: Settings) -> bytes:
     """The key that signs session cookies: the configured one, else the one kept in ``data_dir``.
+
+    The data folder is made owner-only (0700) on the way: it holds the SQLite database and broker (password
+    hashes, tokens' digests), the storage and the key, which no other local user may read.
 
     On first start (no key configured, no key file) a 256-bit key is generated and written to
     ``<data_dir>/secret_key`` with owner-only permissions (mkstemp's 0600). The complete file is hard-linked
@@ -115,13 +142,14 @@ def resolve_secret_key(settings: Settings) -> bytes:
     Raises:
         ValueError: a configured or stored key shorter than 32 bytes.
     """
+    private_folder(settings.data_dir)
+    os.chmod(settings.data_dir, 0o700)
     if settings.secret_key is not None:
         key = settings.secret_key.get_secret_value().encode()
         source = "ANATOMOCAP_SECRET_KEY"
     else:
         path = settings.data_dir / SECRET_KEY_FILE
         if not path.exists():
-            settings.data_dir.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(prefix=".secret_key.", dir=settings.data_dir)
             try:
                 with os.fdopen(fd, "w") as handle:

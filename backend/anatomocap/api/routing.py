@@ -5,15 +5,21 @@
   (FastAPI alone reads a JSON body sent as ``text/plain`` as raw bytes and answers an obscure 422.)
   Requiring ``application/json`` also keeps cross-site HTML forms, which cannot send it, away from the
   cookie-authenticated JSON routes.
+- A JSON body with NaN or Infinity (not JSON: RFC 8259 §6), or nested too deeply to parse, is refused with
+  400 ``invalid-json`` before validation, so no non-finite number reaches a use-case or a stored record.
 - Such bodies are limited to the settings' ``max_request_bytes`` (413): a too large ``Content-Length`` is
   refused at once, a chunked body as soon as it passes the limit, so nothing large is read or spooled.
 
 Routes that stream a raw body themselves (uploads of videos and detections) declare no body parameters and
 are left alone: they apply their own limits.
+
+Every route with a request body documents these problems in the OpenAPI document: 400 (a body that cannot
+be parsed, e.g. malformed JSON, or a client gone mid-body), 413 and 415.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Coroutine
 from typing import Any
 
@@ -21,7 +27,12 @@ from fastapi import Request, Response, params
 from fastapi.routing import APIRoute
 from starlette.types import Message, Receive
 
-from anatomocap.api.problems import ApiProblem
+from anatomocap.api.problems import PROBLEM_JSON, ApiProblem
+
+#: Problems of any route with a request body, for the OpenAPI document.
+BODY_PROBLEMS: dict[int, str] = {400: "The body cannot be parsed (malformed JSON or form, a client gone "
+                                      "mid-body)", 413: "The body is too large", 415: "Unsupported media type"}
+_PROBLEM_CONTENT = {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}}
 
 _FORM = ("application/x-www-form-urlencoded", "multipart/form-data")
 
@@ -50,6 +61,34 @@ def _too_large(limit: int) -> ApiProblem:
                       limit_bytes=limit)
 
 
+def _not_json(constant: str) -> None:
+    raise ValueError(f"{constant} is not a JSON number")
+
+
+def _check_json(body: bytes) -> None:
+    """400 ``invalid-json`` for NaN/Infinity or too deep nesting; malformed JSON is left to FastAPI (400)."""
+    try:
+        json.loads(body, parse_constant=_not_json)
+    except json.JSONDecodeError:
+        return
+    except (ValueError, RecursionError) as exc:
+        detail = str(exc) if isinstance(exc, ValueError) else "the JSON body is nested too deeply"
+        raise ApiProblem(400, "invalid-json", f"the request body is not acceptable JSON: {detail}") from None
+
+
+def _replay(body: bytes) -> Receive:
+    sent = False
+
+    async def receive() -> Message:
+        nonlocal sent
+        if sent:
+            return {"type": "http.disconnect"}
+        sent = True
+        return {"type": "http.request", "body": body, "more_body": False}
+
+    return receive
+
+
 def _limited(receive: Receive, limit: int) -> Receive:
     received = 0
 
@@ -67,6 +106,12 @@ def _limited(receive: Receive, limit: int) -> Receive:
 
 class ApiRoute(APIRoute):
     """``APIRoute`` that checks the media type (415) and size (413) of request bodies."""
+
+    def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
+        super().__init__(path, endpoint, **kwargs)
+        if self.body_field is not None or "requestBody" in (self.openapi_extra or {}):
+            for status, description in BODY_PROBLEMS.items():
+                self.responses.setdefault(status, {"description": description, "content": _PROBLEM_CONTENT})
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()
@@ -87,6 +132,11 @@ class ApiRoute(APIRoute):
             limit = request.app.state.settings.max_request_bytes
             if length is not None and length.isdigit() and int(length) > limit:
                 raise _too_large(limit)
-            return await handler(Request(request.scope, _limited(request.receive, limit)))
+            limited = Request(request.scope, _limited(request.receive, limit))
+            if accepted == ("application/json",):
+                body = await limited.body()
+                _check_json(body)
+                limited = Request(request.scope, _replay(body))
+            return await handler(limited)
 
         return checked

@@ -28,6 +28,7 @@ from anatomocap.core.augmenter_training.lab import LabAugmenter
 from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
 from anatomocap.core.augmenter_training.train import TrainedAugmenter
 from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
 from anatomocap.io._files import atomic_path, file_sha256
 from anatomocap.io.torch_payload import read_payload
 
@@ -64,14 +65,15 @@ class LoadedAugmenter:
         return str(self.meta.get("name", "lab augmenter"))
 
 
-def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> LoadedAugmenter:
+def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
+                   max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> LoadedAugmenter:
     """Build the network a checkpoint describes and load its weights.
 
     Raises:
         InvalidCheckpoint: see ``torch_payload.read_payload`` (a detector checkpoint or any other file given
             as an augmenter is named as such); parameters or weights that do not fit the network.
     """
-    payload, actual = read_payload(path, FORMAT, VERSION, sha256=sha256)
+    payload, actual = read_payload(path, FORMAT, VERSION, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
     name = Path(path).name
     try:
         config = AugmenterTrainingConfig.from_dict(payload["config"])
@@ -81,7 +83,7 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> Loa
         net.load_state_dict(payload["model"])
     except (KeyError, TypeError, RuntimeError, InvalidConfig) as exc:
         raise InvalidCheckpoint(f"{name}: the lab augmenter's parameters or weights do not fit ({exc})"[:600],
-                                source=str(path)) from exc
+                                source=name) from exc
     net.eval()
     return LoadedAugmenter(net, keypoints, markers, config, actual, dict(payload.get("meta", {})))
 

@@ -22,6 +22,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.db.enums import Role
 from anatomocap.db.models import DetectorModel
+from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
 from anatomocap.io.augmenter_checkpoint import load_augmenter
 from anatomocap.io.keypoint_checkpoint import load_checkpoint
 from anatomocap.services import audit
@@ -38,12 +39,12 @@ KEY_PREFIX = "detector-models"
 _COPY_BYTES = 1 << 20
 
 
-def _validated(path: Path, kind: str) -> tuple[list[str], str, dict]:
+def _validated(path: Path, kind: str, max_unpacked_bytes: int) -> tuple[list[str], str, dict]:
     """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise."""
     if kind == AUGMENTER_KIND:
-        loaded = load_augmenter(path)
+        loaded = load_augmenter(path, max_unpacked_bytes=max_unpacked_bytes)
         return list(loaded.marker_names), loaded.sha256, loaded.meta
-    checkpoint = load_checkpoint(path, keypoint_names=KEYPOINTS67)
+    checkpoint = load_checkpoint(path, keypoint_names=KEYPOINTS67, max_unpacked_bytes=max_unpacked_bytes)
     return list(checkpoint.keypoint_names), checkpoint.sha256, checkpoint.meta
 
 
@@ -101,16 +102,17 @@ def check_registration(db: Session, actor: Actor | None, name: str, lab_id: int 
 
 def register_pending(db: Session, storage: Storage, actor: Actor | None, pending: PendingObject, *, name: str,
                      lab_id: int | None, display_name: str, created_by_id: int | None = None,
-                     kind: str = KIND) -> DetectorModel:
+                     kind: str = KIND, max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> DetectorModel:
     """Validate the checkpoint being written to ``pending`` as one of ``kind``, then store and register it.
 
     Raises:
-        InvalidCheckpoint: not a checkpoint of ``kind`` (format — a file of another kind is named —, keypoints,
-            weights); the pending object is then left for its writer to abort.
+        InvalidCheckpoint: not a checkpoint of ``kind`` (not a zip, more than ``max_unpacked_bytes`` unpacked,
+            format — a file of another kind is named —, keypoints, weights); the pending object is then left
+            for its writer to abort.
         Conflict, PermissionDenied, NotFound, InvalidInput: see :func:`check_registration`.
     """
     lab = check_registration(db, actor, name, lab_id)
-    names, sha256, meta = _validated(pending.local_path, kind)
+    names, sha256, meta = _validated(pending.local_path, kind, max_unpacked_bytes)
     stored = pending.commit()
     try:
         model = DetectorModel(lab_id=lab, name=name.strip(), kind=kind, keypoint_names=names,

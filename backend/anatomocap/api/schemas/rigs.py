@@ -7,16 +7,17 @@ from typing import Annotated, Any
 
 from pydantic import Field, StringConstraints
 
-from anatomocap.api.schemas.common import In, Label, Notes, Out
+from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out
 from anatomocap.db.enums import CalibrationStatus
+from anatomocap.services.rigs import CAMERA_NAME_PATTERN
 
 CameraName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=64,
-                                              pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")]
+                                              pattern=CAMERA_NAME_PATTERN)]
 RigName = Annotated[Label, Field(min_length=1, max_length=120)]
 
 
 class CameraOut(Out):
-    id: int
+    id: DbInt
     name: str
     index: int
 
@@ -27,7 +28,7 @@ class RigCreate(In):
     cameras: list[CameraName] = Field(default_factory=list, max_length=64,
                                       description="Camera names in order; empty: taken from the first "
                                                   "calibration uploaded.")
-    lab_id: int | None = Field(None, description="Admins only: the lab; others create in their own.")
+    lab_id: DbInt | None = Field(None, description="Admins only: the lab; others create in their own.")
 
 
 class RigUpdate(In):
@@ -40,8 +41,8 @@ class RigCamerasIn(In):
 
 
 class RigOut(Out):
-    id: int
-    lab_id: int
+    id: DbInt
+    lab_id: DbInt
     name: str
     description: str
     cameras: list[CameraOut]
@@ -52,7 +53,7 @@ class CalibrationCameraOut(Out):
     """One camera: pixels, metres, Rodrigues rotation of cam_from_world (x_cam = R x_world + t)."""
 
     name: str
-    size_px: list[int]
+    size_px: list[DbInt]
     matrix: list[list[float]]
     distortion: list[float]
     rotation: list[float]
@@ -61,15 +62,15 @@ class CalibrationCameraOut(Out):
 
 
 class CalibrationOut(Out):
-    id: int
-    rig_id: int
+    id: DbInt
+    rig_id: DbInt
     method: str
     status: CalibrationStatus
     cameras: list[CalibrationCameraOut]
     quality: dict[str, Any]
     source_name: str
     checksum: str = Field(description="SHA-256 of the uploaded file.")
-    created_by_id: int | None
+    created_by_id: DbInt | None
     created_at: datetime
     activated_at: datetime | None
     retired_at: datetime | None
@@ -80,7 +81,7 @@ class CalibrationReportOut(Out):
     an imported file), the address of its camera map (every calibration has one) and of its image-coverage
     picture (null when the calibration points are unknown)."""
 
-    calibration_id: int
+    calibration_id: DbInt
     method: str
     status: CalibrationStatus
     quality: dict[str, Any]
