@@ -42,8 +42,8 @@ def read_payload(path: str | os.PathLike, fmt: str, version: int, *, sha256: str
         raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
                                 source=path.name, expected_sha256=sha256, sha256=actual)
     if not zipfile.is_zipfile(path):
-        raise InvalidCheckpoint(f"{path.name}: not a checkpoint file (a torch.save archive is expected; is it a "
-                                f"markers, ONNX or other file?)", source=path.name)
+        raise InvalidCheckpoint(f"{path.name}: not a checkpoint file: not a zip archive (torch.save writes one; is "
+                                f"it a markers, ONNX or other file?)", source=path.name)
     try:
         check_zip(path, max_unpacked_bytes=max_unpacked_bytes)
     except ArchiveRefused as exc:
