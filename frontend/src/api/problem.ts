@@ -35,6 +35,11 @@ export function isProblem(value: unknown): value is Problem {
   return typeof value === "object" && value !== null && "type" in value && "detail" in value;
 }
 
+/** A problem found in the browser before anything is sent (a file of the wrong kind or size). */
+export function fileProblem(detail: string, type = "invalid-file"): Problem {
+  return { type, title: type === "content-too-large" ? "The file is too large" : "This file cannot be used", status: 0, detail };
+}
+
 /** The problem of any failure: API problems as they are; network and other errors as `network-error`. */
 export function asProblem(error: unknown): Problem {
   if (error instanceof ApiError) return error.problem;

@@ -1,6 +1,9 @@
 /** Routes: the trial, frame and camera of a review are in its URL (`/trials/12/review?frame=40&camera=cam03`). */
 import { QueryClient, QueryClientProvider } from "@tanstack/react-query";
-import { BrowserRouter, Navigate, NavLink, Outlet, Route, Routes, useLocation } from "react-router-dom";
+import type { ComponentType, ReactNode } from "react";
+import { BrowserRouter, Navigate, NavLink, Outlet, Route, Routes, useLocation, useParams } from "react-router-dom";
+import { ErrorBoundary } from "../components/ErrorBoundary";
+import { BadId, RequireRole } from "../components/PageGuards";
 import { AdminPage } from "../features/admin/AdminPage";
 import { SignInPage } from "../features/auth/SignInPage";
 import { CalibrationPage } from "../features/calibration/CalibrationPage";
@@ -11,10 +14,26 @@ import { SubjectsPage } from "../features/subjects-sessions/SubjectsPage";
 import { TrialPage } from "../features/subjects-sessions/TrialPage";
 import { ReviewPage } from "../features/trial-review/ReviewPage";
 import { AuthProvider, isManager, useAuth } from "./auth";
+import { parseId } from "./routeIds";
 
 const queryClient = new QueryClient({
   defaultOptions: { queries: { retry: (count, error) => count < 2 && !("problem" in (error as object)), staleTime: 5_000 } },
 });
+
+/** A page in its own error boundary (reset when the address changes). */
+function Page({ name, children }: { name: string; children: ReactNode }) {
+  const location = useLocation();
+  return <ErrorBoundary key={location.pathname} page={name}>{children}</ErrorBoundary>;
+}
+
+/** A page of one record: the link's id checked first (`/trials/abc` names no trial). */
+function RecordPage({ param, what, page: Inner }: { param: string; what: string; page: ComponentType<{ id: number }> }) {
+  const text = useParams()[param];
+  const id = parseId(text);
+  return <Page name={what}>{id === null ? <BadId what={what} text={text} /> : <Inner key={id} id={id} />}</Page>;
+}
+
+const MANAGERS = ["admin", "lab_manager"] as const;
 
 function Layout() {
   const { me, loading, signOut } = useAuth();
@@ -29,7 +48,7 @@ function Layout() {
         <nav aria-label="Main">
           <NavLink to="/subjects">Subjects</NavLink>
           {isManager(me) && <NavLink to="/rigs">Rigs &amp; calibrations</NavLink>}
-          {isManager(me) && <NavLink to="/admin">Admin</NavLink>}
+          {isManager(me) ? <NavLink to="/admin">Admin</NavLink> : <NavLink to="/admin">My API tokens</NavLink>}
         </nav>
         <span className="who">{me.username} · {me.role.replace("_", " ")}{me.lab_name ? ` · ${me.lab_name}` : ""}</span>
         <button type="button" onClick={() => void signOut()}>Sign out</button>
@@ -50,14 +69,14 @@ export function App() {
             <Route path="/sign-in" element={<SignInPage />} />
             <Route element={<Layout />}>
               <Route index element={<Navigate to="/subjects" replace />} />
-              <Route path="/subjects" element={<SubjectsPage />} />
-              <Route path="/subjects/:subjectId" element={<SubjectPage />} />
-              <Route path="/sessions/:sessionId" element={<SessionPage />} />
-              <Route path="/trials/:trialId" element={<TrialPage />} />
-              <Route path="/trials/:trialId/review" element={<ReviewPage />} />
-              <Route path="/rigs" element={<RigsPage />} />
-              <Route path="/calibrations/:calibrationId" element={<CalibrationPage />} />
-              <Route path="/admin" element={<AdminPage />} />
+              <Route path="/subjects" element={<Page name="subjects"><SubjectsPage /></Page>} />
+              <Route path="/subjects/:subjectId" element={<RecordPage param="subjectId" what="subject" page={SubjectPage} />} />
+              <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" page={SessionPage} />} />
+              <Route path="/trials/:trialId" element={<RecordPage param="trialId" what="trial" page={TrialPage} />} />
+              <Route path="/trials/:trialId/review" element={<RecordPage param="trialId" what="trial" page={ReviewPage} />} />
+              <Route path="/rigs" element={<Page name="rigs"><RequireRole roles={[...MANAGERS]} page="Rigs & calibrations"><RigsPage /></RequireRole></Page>} />
+              <Route path="/calibrations/:calibrationId" element={<RecordPage param="calibrationId" what="calibration" page={CalibrationPage} />} />
+              <Route path="/admin" element={<Page name="administration"><AdminPage /></Page>} />
               <Route path="*" element={<p>There is no page here. <NavLink to="/subjects">Go to the subjects</NavLink>.</p>} />
             </Route>
           </Routes>

@@ -12,16 +12,22 @@ const NEXT_STEPS: Record<string, string> = {
   "missing-inputs": "Upload the 2D detections (.npz) or one video per camera above, then process the trial.",
 };
 
+/** The problem's stable type, apart from its message (for a report to the lab's support). */
+export function ProblemType({ type }: { type: string | undefined }) {
+  if (!type) return null;
+  return <div className="problem-type">Problem type: <code>{type}</code></div>;
+}
+
 export function ProblemAlert({ error, action }: { error: unknown; action?: string }) {
   if (!error) return null;
   const problem = asProblem(error);
   const next = NEXT_STEPS[problem.type];
   return (
     <div role="alert" className="problem">
-      <strong>{action ? `${action} failed: ` : ""}{problem.title}</strong>
-      <span> — {problem.detail}</span>
+      <div><strong>{action ? `${action} failed: ` : ""}{problem.title}</strong></div>
+      {problem.detail && problem.detail !== problem.title && <div className="problem-detail">{problem.detail}</div>}
       {next && <div className="next-step">{next}</div>}
-      <code className="problem-type">{problem.type}</code>
+      <ProblemType type={problem.type} />
     </div>
   );
 }

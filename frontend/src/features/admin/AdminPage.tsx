@@ -5,11 +5,22 @@ import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { isManager, useAuth } from "../../app/auth";
 import { DetectorModels } from "./DetectorModels";
 
 const ROLES = ["clinician", "lab_manager", "admin"];
 
 export function AdminPage() {
+  const { me } = useAuth();
+  if (!isManager(me)) {
+    return (
+      <section>
+        <h1>My API tokens</h1>
+        <p className="muted" role="status">Users, roles and detector models are managed by your lab’s managers; here you manage your own API tokens.</p>
+        <Tokens />
+      </section>
+    );
+  }
   return (
     <section>
       <h1>Administration</h1>
@@ -22,17 +33,29 @@ export function AdminPage() {
   );
 }
 
+/** The lab a new user of `role` goes to by default: none for an admin; else the signed-in user's lab, or the first. */
+function defaultLab(role: string, myLab: number | null, labs: { id: number }[]): string {
+  if (role === "admin") return "";
+  return String(myLab ?? labs[0]?.id ?? "");
+}
+
 function Users() {
   const queryClient = useQueryClient();
   const users = useQuery({ queryKey: ["users"], queryFn: async () => unwrap(await api.GET("/api/v1/users", { params: { query: { limit: 200 } } })) });
   const labs = useQuery({ queryKey: ["labs"], queryFn: async () => unwrap(await api.GET("/api/v1/labs", { params: { query: { limit: 200 } } })) });
-  const [form, setForm] = useState({ username: "", password: "", role: "clinician", lab_id: "" });
+  const { me } = useAuth();
+  const [form, setForm] = useState({ username: "", password: "", role: "clinician", lab_id: null as string | null });
+  const labId = form.lab_id ?? defaultLab(form.role, me?.lab_id ?? null, labs.data?.items ?? []);
+  const [created, setCreated] = useState<string | null>(null);
+  const [changed, setChanged] = useState<string | null>(null);
   const create = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/users", { body: {
       username: form.username, password: form.password, role: form.role as never,
-      lab_id: form.lab_id ? Number(form.lab_id) : null } })),
-    onSuccess: () => {
-      setForm({ username: "", password: "", role: "clinician", lab_id: "" });
+      lab_id: labId ? Number(labId) : null } })),
+    onMutate: () => setCreated(null),
+    onSuccess: (user) => {
+      setCreated(`User ${user.username} created (${user.role.replace("_", " ")}${user.lab_id !== null ? `, ${labName(user.lab_id)}` : ""}); they can sign in now.`);
+      setForm({ username: "", password: "", role: "clinician", lab_id: null });
       void queryClient.invalidateQueries({ queryKey: ["users"] });
     },
   });
@@ -40,7 +63,11 @@ function Users() {
     mutationFn: async ({ id, active }: { id: number; active: boolean }) => unwrap(active
       ? await api.POST("/api/v1/users/{user_id}/deactivate", { params: { path: { user_id: id } } })
       : await api.POST("/api/v1/users/{user_id}/activate", { params: { path: { user_id: id } } })),
-    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["users"] }),
+    onMutate: () => setChanged(null),
+    onSuccess: (user) => {
+      setChanged(`${user.username} is ${user.is_active ? "active again" : "deactivated: they can no longer sign in"}.`);
+      void queryClient.invalidateQueries({ queryKey: ["users"] });
+    },
   });
   const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
   const labName = (id: number | null) => labs.data?.items.find((l) => l.id === id)?.name ?? (id === null ? "—" : `lab ${id}`);
@@ -54,24 +81,30 @@ function Users() {
           {users.data?.items.map((u) => (
             <tr key={u.id}>
               <td>{u.username}</td><td>{u.role.replace("_", " ")}</td><td>{labName(u.lab_id)}</td><td>{u.is_active ? "yes" : "no"}</td>
-              <td><button type="button" onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? "Deactivate" : "Activate"}</button></td>
+              <td>{u.id === me?.id
+                ? <span className="muted">you</span>
+                : <button type="button" onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? `Deactivate ${u.username}` : `Activate ${u.username}`}</button>}</td>
             </tr>
           ))}
         </tbody>
       </table>
       <ProblemAlert error={toggle.error} action="Changing the user" />
+      {changed && <p role="status">{changed}</p>}
       <form aria-label="New user" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); create.mutate(); }}>
         <h3>New user</h3>
         <div className="grid">
           <Field label="Username" name="username" value={form.username} autoComplete="off" onChange={(e) => setForm({ ...form, username: e.target.value })} error={errors.username} />
           <Field label="Password (at least 8 characters)" name="password" type="password" autoComplete="new-password" value={form.password}
                  onChange={(e) => setForm({ ...form, password: e.target.value })} error={errors.password} />
-          <Select label="Role" name="role" value={form.role} onChange={(v) => setForm({ ...form, role: v })} options={ROLES.map((r) => ({ value: r, label: r.replace("_", " ") }))} error={errors.role} />
-          <Select label="Lab" name="lab_id" value={form.lab_id} onChange={(v) => setForm({ ...form, lab_id: v })} error={errors.lab_id}
-                  options={[{ value: "", label: "(my lab / none for admins)" }, ...(labs.data?.items ?? []).map((l) => ({ value: String(l.id), label: l.name }))]} />
+          <Select label="Role" name="role" value={form.role} onChange={(v) => setForm({ ...form, role: v, lab_id: null })}
+                  options={ROLES.filter((r) => r !== "admin" || me?.role === "admin").map((r) => ({ value: r, label: r.replace("_", " ") }))} error={errors.role} />
+          <Select label="Lab" name="lab_id" value={labId} onChange={(v) => setForm({ ...form, lab_id: v })} error={errors.lab_id}
+                  options={[...(form.role === "admin" ? [{ value: "", label: "none (administrators see every lab)" }] : []),
+                            ...(labs.data?.items ?? []).map((l) => ({ value: String(l.id), label: l.name }))]} />
         </div>
         {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the user" />}
         <button type="submit" disabled={create.isPending}>Create user</button>
+        {created && <p role="status">{created}</p>}
       </form>
     </div>
   );

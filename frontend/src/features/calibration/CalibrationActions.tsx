@@ -2,17 +2,23 @@
 import { useMutation, useQueryClient } from "@tanstack/react-query";
 import { api, unwrap } from "../../api/client";
 import type { Calibration } from "../../api/types";
+import { isManager, useAuth } from "../../app/auth";
 import { ProblemAlert } from "../../components/ProblemAlert";
 
 export function CalibrationActions({ calibration }: { calibration: Calibration }) {
   const queryClient = useQueryClient();
   const path = { params: { path: { calibration_id: calibration.id } } };
+  const { me } = useAuth();
   const done = () => {
     void queryClient.invalidateQueries({ queryKey: ["calibrations", calibration.rig_id] });
+    // Activating a calibration sets the rig's cameras: the rig cards show them at once.
+    void queryClient.invalidateQueries({ queryKey: ["rigs"] });
+    void queryClient.invalidateQueries({ queryKey: ["rig", calibration.rig_id] });
     void queryClient.invalidateQueries({ queryKey: ["calibration", calibration.id] });
   };
   const activate = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/activate", path)), onSuccess: done });
   const retire = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/retire", path)), onSuccess: done });
+  if (!isManager(me)) return null;
   return (
     <span className="actions">
       {calibration.status !== "active" && calibration.status !== "retired" && (

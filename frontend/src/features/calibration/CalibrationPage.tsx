@@ -1,6 +1,6 @@
 /** One calibration: its cameras, the quality report's figures and the camera map. */
 import { useQuery } from "@tanstack/react-query";
-import { Link, useParams } from "react-router-dom";
+import { Link } from "react-router-dom";
 import { API_BASE, api, unwrap } from "../../api/client";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { CalibrationActions } from "./CalibrationActions";
@@ -25,8 +25,7 @@ function FiguresTable({ figures }: { figures: Figures }) {
   return <div className="figures">{Object.entries(figures).map(([k, v]) => <Figure key={k} name={k} value={v} />)}</div>;
 }
 
-export function CalibrationPage() {
-  const calibrationId = Number(useParams().calibrationId);
+export function CalibrationPage({ id: calibrationId }: { id: number }) {
   const path = { params: { path: { calibration_id: calibrationId } } };
   const calibration = useQuery({ queryKey: ["calibration", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", path)) });
   const report = useQuery({ queryKey: ["calibration-report", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}/report", path)) });

@@ -3,7 +3,8 @@ import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
-import { asProblem, fieldErrors } from "../../api/problem";
+import { asProblem, fieldErrors, fileProblem } from "../../api/problem";
+import { checkFile, LIMITS } from "../subjects-sessions/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -31,14 +32,19 @@ function RigCard({ rig }: { rig: Rig }) {
   });
   const [error, setError] = useState<unknown>(null);
   const [busy, setBusy] = useState<string | null>(null);
-  const refresh = () => void queryClient.invalidateQueries({ queryKey: ["calibrations", rig.id] });
+  const refresh = () => {
+    void queryClient.invalidateQueries({ queryKey: ["calibrations", rig.id] });
+    void queryClient.invalidateQueries({ queryKey: ["rigs"] });
+  };
+  const refused = (kind: "calibration" | "wand", file: File) => {
+    const reason = checkFile(kind, file);
+    if (reason) setError(fileProblem(reason, file.size > LIMITS[kind] ? "content-too-large" : "invalid-file"));
+    return reason !== null;
+  };
   const uploadToml = async (file: File | undefined) => {
     if (!file) return;
     setError(null);
-    if (!file.name.toLowerCase().endsWith(".toml")) {
-      setError(new Error(`${file.name} is not a calibration TOML (Pose2Sim/anipose)`));
-      return;
-    }
+    if (refused("calibration", file)) return;
     const body = new FormData();
     body.set("rig_id", String(rig.id));
     body.set("file", file, file.name);
@@ -55,6 +61,7 @@ function RigCard({ rig }: { rig: Rig }) {
   const uploadWand = async (file: File | undefined) => {
     if (!file) return;
     setError(null);
+    if (refused("wand", file)) return;
     setBusy("Sending the wand recording…");
     try {
       const job = await (await request(`/rigs/${rig.id}/calibrations/mocap`, {

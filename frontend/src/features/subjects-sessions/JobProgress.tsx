@@ -3,6 +3,7 @@ import { useQueryClient } from "@tanstack/react-query";
 import { useEffect, useState } from "react";
 import { API_BASE } from "../../api/client";
 import type { Job } from "../../api/types";
+import { ProblemType } from "../../components/ProblemAlert";
 
 export function stageRows(job: Job): { stage: string; state: "done" | "running" | "waiting" | "failed"; seconds?: number }[] {
   const running = job.stage;
@@ -62,9 +63,10 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
       </ol>
       {problem && (
         <div role="alert" className="problem">
-          <strong>{problem.title ?? "The job failed"}</strong> — {problem.detail}
+          <div><strong>{problem.title ?? "The job failed"}</strong></div>
+          {problem.detail && <div className="problem-detail">{problem.detail}</div>}
           <div className="next-step">{NEXT[problem.type ?? ""] ?? "Correct the input it names, upload it again and process the trial again; earlier inputs are kept."}</div>
-          <code className="problem-type">{problem.type}</code>
+          <ProblemType type={problem.type} />
         </div>
       )}
     </div>

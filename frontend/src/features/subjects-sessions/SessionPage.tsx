@@ -1,7 +1,7 @@
 /** One session: its trials (search by name, filter by status and kind) and a form for a new trial. */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
-import { Link, useNavigate, useParams } from "react-router-dom";
+import { Link, useNavigate } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { Field, Select } from "../../components/Field";
@@ -11,8 +11,7 @@ import { useUrlFilter } from "../../components/useUrlFilter";
 const KINDS = ["static", "dynamic", "validation"];
 const STATUSES = ["created", "ready", "processing", "processed", "failed"];
 
-export function SessionPage() {
-  const sessionId = Number(useParams().sessionId);
+export function SessionPage({ id: sessionId }: { id: number }) {
   const [params, setFilter] = useUrlFilter();
   const filter = { name: params.get("name") ?? "", status: params.get("status") ?? "", kind: params.get("kind") ?? "" };
   const session = useQuery({

@@ -1,16 +1,16 @@
 /** One subject: edit it; its sessions (filter by condition and dates) and a form for a new one. */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
-import { Link, useParams } from "react-router-dom";
+import { Link } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import type { Subject } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { numberFieldErrors } from "./SubjectsPage";
 import { useUrlFilter } from "../../components/useUrlFilter";
 
-export function SubjectPage() {
-  const subjectId = Number(useParams().subjectId);
+export function SubjectPage({ id: subjectId }: { id: number }) {
   const [params, setFilter] = useUrlFilter();
   const subject = useQuery({
     queryKey: ["subject", subjectId],
@@ -61,13 +61,20 @@ function EditSubject({ subject }: { subject: Subject }) {
   const save = useMutation({
     mutationFn: async () => unwrap(await api.PATCH("/api/v1/subjects/{subject_id}", {
       params: { path: { subject_id: subject.id } },
-      body: { height_m: height.trim() === "" ? null : Number(height), notes },
+      body: { height_m: height.trim() === "" ? null : Number(height.trim().replace(",", ".")), notes },
     })),
     onSuccess: (data) => queryClient.setQueryData(["subject", subject.id], data),
   });
-  const errors = save.error ? fieldErrors(asProblem(save.error)) : {};
+  const [local, setLocal] = useState<Record<string, string>>({});
+  const errors = { ...(save.error ? fieldErrors(asProblem(save.error)) : {}), ...local };
+  const submit = (event: FormEvent) => {
+    event.preventDefault();
+    const found = numberFieldErrors({ height_m: height, mass_kg: "", birth_year: "" });
+    setLocal(found);
+    if (Object.keys(found).length === 0) save.mutate();
+  };
   return (
-    <form className="card" aria-label="Edit subject" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); save.mutate(); }}>
+    <form className="card" aria-label="Edit subject" noValidate onSubmit={submit}>
       <div className="grid">
         <Field label="Height (m)" name="height_m" inputMode="decimal" value={height} onChange={(e) => setHeight(e.target.value)} error={errors.height_m} />
         <Field label="Notes" name="notes" value={notes} onChange={(e) => setNotes(e.target.value)} error={errors.notes} />

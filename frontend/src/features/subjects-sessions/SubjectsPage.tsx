@@ -45,7 +45,19 @@ export function SubjectsPage() {
 }
 
 function numberOrNull(text: string): number | null {
-  return text.trim() === "" ? null : Number(text);
+  return text.trim() === "" ? null : Number(text.trim().replace(",", "."));
+}
+
+const NUMBER_FIELDS = { height_m: "a height in metres, e.g. 1.72", mass_kg: "a mass in kilograms, e.g. 70.5", birth_year: "a year, e.g. 1984" } as const;
+
+/** Messages for number fields whose text is not a number ("seventy"), checked before anything is sent. */
+export function numberFieldErrors(form: Record<keyof typeof NUMBER_FIELDS, string>): Record<string, string> {
+  const out: Record<string, string> = {};
+  for (const [key, example] of Object.entries(NUMBER_FIELDS)) {
+    const value = numberOrNull(form[key as keyof typeof NUMBER_FIELDS]);
+    if (value !== null && !Number.isFinite(value)) out[key] = `“${form[key as keyof typeof NUMBER_FIELDS].trim()}” is not a number: enter ${example}`;
+  }
+  return out;
 }
 
 function NewSubject() {
@@ -61,10 +73,17 @@ function NewSubject() {
       void queryClient.invalidateQueries({ queryKey: ["subjects"] });
     },
   });
-  const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
+  const [local, setLocal] = useState<Record<string, string>>({});
+  const errors = { ...(create.error ? fieldErrors(asProblem(create.error)) : {}), ...local };
   const set = (key: keyof typeof form) => (e: { target: { value: string } }) => setForm({ ...form, [key]: e.target.value });
   const submit = (event: FormEvent) => {
     event.preventDefault();
+    const found = numberFieldErrors(form);
+    setLocal(found);
+    if (Object.keys(found).length > 0) {
+      create.reset();
+      return;
+    }
     create.mutate();
   };
   return (
@@ -79,7 +98,7 @@ function NewSubject() {
         <Field label="Notes" name="notes" value={form.notes} onChange={set("notes")} error={errors.notes} />
       </div>
       {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the subject" />}
-      {create.error && Object.keys(errors).length > 0 && <p role="alert" className="field-error">Correct the fields marked above.</p>}
+      {Object.keys(errors).length > 0 && <p role="alert" className="field-error">Correct the fields marked above.</p>}
       <button type="submit" disabled={create.isPending}>Create subject</button>
       {create.data && <p role="status">Subject <Link to={`/subjects/${create.data.id}`}>{create.data.code}</Link> created.</p>}
     </form>

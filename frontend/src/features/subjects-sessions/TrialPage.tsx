@@ -4,15 +4,15 @@
  */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useCallback, useState } from "react";
-import { Link, useParams } from "react-router-dom";
+import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import type { Trial } from "../../api/types";
+import { fileProblem } from "../../api/problem";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { JobProgress } from "./JobProgress";
 import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "./upload";
 
-export function TrialPage() {
-  const trialId = Number(useParams().trialId);
+export function TrialPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
     queryKey: ["trial", trialId],
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
@@ -37,13 +37,17 @@ function TrialView({ trial }: { trial: Trial }) {
     queryFn: async () => unwrap(await api.GET("/api/v1/jobs", { params: { query: { trial_id: trial.id, limit: 5 } } })),
   });
   const refresh = () => {
+    process.reset();
     void queryClient.invalidateQueries({ queryKey: ["inputs", trial.id] });
     void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
   };
   const process = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/trials/{trial_id}/process", {
       params: { path: { trial_id: trial.id } }, body: { method: "strategic" } as never })),
-    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["jobs", trial.id] }),
+    onSuccess: () => {
+      void queryClient.invalidateQueries({ queryKey: ["jobs", trial.id] });
+      void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+    },
   });
   const onFinished = useCallback(() => {
     void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
@@ -65,10 +69,12 @@ function TrialView({ trial }: { trial: Trial }) {
           <h3>Videos, one per camera</h3>
           {rig.data?.cameras.map((camera) => {
             const stored = inputs.data?.videos.find((v) => v.camera === camera.name);
+            const open = inputs.data?.uploads.find((u) => u.camera === camera.name && u.offset < u.size_bytes);
             return (
               <FileUpload key={camera.name} kind="video" label={camera.name} accept="video/*,.mp4,.mov,.avi,.mkv"
                           present={stored ? `${formatBytes(stored.size_bytes)} stored` : null}
-                          send={(file, progress) => uploadVideo(trial.id, camera.name, file, (p) => progress(p.fraction, p.retrying))}
+                          interrupted={open && !stored ? `An upload of this camera's video stopped at ${formatBytes(open.offset)} of ${formatBytes(open.size_bytes)} (${Math.floor((open.offset / open.size_bytes) * 100)} %): choose the same file again to resume it from there.` : null}
+                          send={(file, progress) => uploadVideo(trial.id, camera.name, file, (p) => progress(p.fraction, p.retrying, p.sentBytes))}
                           onDone={refresh} />
             );
           })}
@@ -91,12 +97,15 @@ interface FileUploadProps {
   label: string;
   accept: string;
   present: string | null;
-  send: (file: File, progress: (fraction: number, note?: string | null) => void) => Promise<void>;
+  send: (file: File, progress: (fraction: number, note?: string | null, sentBytes?: number) => void) => Promise<void>;
   onDone: () => void;
+  /** An earlier upload left unfinished (after a reload or a closed tab), and how to resume it. */
+  interrupted?: string | null;
 }
 
-function FileUpload({ kind, label, accept, present, send, onDone }: FileUploadProps) {
+function FileUpload({ kind, label, accept, present, send, onDone, interrupted }: FileUploadProps) {
   const [fraction, setFraction] = useState<number | null>(null);
+  const [bytes, setBytes] = useState<{ sent: number; total: number } | null>(null);
   const [note, setNote] = useState<string | null>(null);
   const [error, setError] = useState<unknown>(null);
   const [invalid, setInvalid] = useState<string | null>(null);
@@ -107,8 +116,13 @@ function FileUpload({ kind, label, accept, present, send, onDone }: FileUploadPr
     setInvalid(invalidReason);
     if (invalidReason) return;
     setFraction(0);
+    setBytes({ sent: 0, total: file.size });
     try {
-      await send(file, (f, n) => { setFraction(f); setNote(n ?? null); });
+      await send(file, (f, n, sent) => {
+        setFraction(f);
+        setNote(n ?? null);
+        setBytes({ sent: sent ?? f * file.size, total: file.size });
+      });
       setNote(null);
       onDone();
     } catch (e) {
@@ -123,7 +137,8 @@ function FileUpload({ kind, label, accept, present, send, onDone }: FileUploadPr
       <input id={id} type="file" accept={accept} onChange={(e) => void choose(e.target.files?.[0])} />
       {present && <span className="muted"> {present}</span>}
       {fraction !== null && <progress max={1} value={fraction} aria-label={`${label} upload`}>{Math.round(fraction * 100)} %</progress>}
-      {fraction !== null && <span className="muted"> {Math.round(fraction * 100)} %</span>}
+      {fraction !== null && <span className="muted" data-testid="upload-bytes"> {Math.floor(fraction * 100)} %{bytes ? ` · ${formatBytes(bytes.sent)} of ${formatBytes(bytes.total)}` : ""}</span>}
+      {interrupted && fraction === null && <div className="notice" role="status">{interrupted}</div>}
       {note && <div className="muted" role="status">{note}</div>}
       {invalid && <div className="field-error" role="alert">{invalid}</div>}
       <ProblemAlert error={error} action={`Uploading ${label}`} />
@@ -139,7 +154,7 @@ function GroundTruthUpload({ trialId, present, onDone }: { trialId: number; pres
     const format = file.name.split(".").pop()?.toLowerCase();
     setError(null);
     if (!format || !["c3d", "trc", "tsv"].includes(format)) {
-      setError(new Error(`${file.name} is not a marker recording (.c3d, .trc or Qualisys .tsv)`));
+      setError(fileProblem(`${file.name} is not a marker recording (.c3d, .trc or Qualisys .tsv)`));
       return;
     }
     setBusy(true);

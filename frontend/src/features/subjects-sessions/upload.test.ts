@@ -13,8 +13,15 @@ describe("checkFile", () => {
     expect(checkFile("detections", { name: "walk.c3d", size: 10, type: "" })).toMatch(/not 2D detections/);
     expect(checkFile("video", { name: "notes.txt", size: 10, type: "text/plain" })).toMatch(/not a video/);
     expect(checkFile("video", { name: "cam01.mp4", size: 0, type: "video/mp4" })).toMatch(/empty/);
-    expect(checkFile("detections", { name: "d.npz", size: 2048, type: "" }, { detections: 1024, video: 1 }))
-      .toBe("d.npz is 2.0 KiB; detections may be at most 1.0 KiB");
+    expect(checkFile("detections", { name: "d.npz", size: 2048, type: "" }, { detections: 1024, video: 1, calibration: 1, wand: 1 }))
+      .toBe("d.npz is 2.0 KiB; the service takes at most 1.0 KiB");
+  });
+
+  it("refuses a video chosen as a calibration or a wand recording, naming what is wanted", () => {
+    expect(checkFile("calibration", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a calibration: choose a Pose2Sim\/anipose .toml/);
+    expect(checkFile("wand", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a wand recording/);
+    expect(checkFile("calibration", { name: "c.toml", size: 3 << 20, type: "" })).toMatch(/3.0 MiB; the service takes at most 1.0 MiB/);
+    expect(checkFile("calibration", { name: "Calib.TOML", size: 100, type: "" })).toBeNull();
   });
 });
 

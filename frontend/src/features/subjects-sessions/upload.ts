@@ -10,11 +10,11 @@ import { ApiError, asProblem } from "../../api/problem";
 
 export const VIDEO_EXTENSIONS = [".mp4", ".mov", ".avi", ".mkv", ".webm"];
 /** The service's default limits (the service checks again and answers 413 past its own). */
-export const LIMITS = { detections: 1 << 30, video: 50 * 2 ** 30 };
+export const LIMITS = { detections: 1 << 30, video: 50 * 2 ** 30, calibration: 1 << 20, wand: 256 << 20 };
 export const CHUNK_BYTES = 2 << 20;
 const RETRY_DELAYS_MS = [500, 1000, 2000, 4000, 8000];
 
-export type UploadKind = "detections" | "video";
+export type UploadKind = "detections" | "video" | "calibration" | "wand";
 
 export interface FileLike {
   name: string;
@@ -28,13 +28,14 @@ export function checkFile(kind: UploadKind, file: FileLike, limits = LIMITS): st
   if (file.size === 0) return `${file.name} is empty`;
   if (kind === "detections") {
     if (!name.endsWith(".npz")) return `${file.name} is not 2D detections: choose the .npz file (keypoints, camera_names, keypoint_names, frame_rate)`;
-    if (file.size > limits.detections) return `${file.name} is ${formatBytes(file.size)}; detections may be at most ${formatBytes(limits.detections)}`;
-  } else {
-    if (!file.type.startsWith("video/") && !VIDEO_EXTENSIONS.some((ext) => name.endsWith(ext))) {
-      return `${file.name} is not a video (${VIDEO_EXTENSIONS.join(", ")})`;
-    }
-    if (file.size > limits.video) return `${file.name} is ${formatBytes(file.size)}; a video may be at most ${formatBytes(limits.video)}`;
+  } else if (kind === "calibration") {
+    if (!name.endsWith(".toml")) return `${file.name} is not a calibration: choose a Pose2Sim/anipose .toml file`;
+  } else if (kind === "wand") {
+    if (!name.endsWith(".npz")) return `${file.name} is not a wand recording: choose the .npz of wand marker centroids`;
+  } else if (!file.type.startsWith("video/") && !VIDEO_EXTENSIONS.some((ext) => name.endsWith(ext))) {
+    return `${file.name} is not a video (${VIDEO_EXTENSIONS.join(", ")})`;
   }
+  if (file.size > limits[kind]) return `${file.name} is ${formatBytes(file.size)}; the service takes at most ${formatBytes(limits[kind])}`;
   return null;
 }
 
@@ -56,27 +57,38 @@ export function chunkRanges(size: number, offset: number, chunk = CHUNK_BYTES): 
   return out;
 }
 
-/** PUT the detections with upload progress (0..1); rejects with the API's problem. */
-export function putDetections(trialId: number, file: File, onProgress: (fraction: number) => void): Promise<void> {
+/**
+ * One request sent with XMLHttpRequest, for its upload progress (`onBytes(sent)` as the body goes out).
+ * Resolves with the response headers of a 2xx answer; rejects with the API's problem, or a plain Error when
+ * the connection drops (a `network-error` problem).
+ */
+export function sendWithProgress(method: string, path: string, headers: Record<string, string>, body: Blob,
+                                 onBytes: (sent: number) => void): Promise<{ header: (name: string) => string | null }> {
   return new Promise((resolve, reject) => {
     const xhr = new XMLHttpRequest();
-    xhr.open("PUT", `${API_BASE}/trials/${trialId}/detections`);
+    xhr.open(method, `${API_BASE}${path}`);
     xhr.withCredentials = true;
-    xhr.setRequestHeader("Content-Type", "application/octet-stream");
-    for (const [name, value] of Object.entries(authHeaders("PUT"))) xhr.setRequestHeader(name, value);
-    xhr.upload.onprogress = (e) => e.lengthComputable && onProgress(e.loaded / e.total);
+    for (const [name, value] of Object.entries({ ...headers, ...authHeaders(method) })) xhr.setRequestHeader(name, value);
+    xhr.upload.onprogress = (e) => onBytes(e.loaded);
     xhr.onload = async () => {
       if (xhr.status >= 200 && xhr.status < 300) {
-        onProgress(1);
-        resolve();
+        onBytes(body.size);
+        resolve({ header: (name) => xhr.getResponseHeader(name) });
         return;
       }
-      const response = new Response(xhr.responseText, { status: xhr.status, statusText: xhr.statusText });
+      const response = new Response(xhr.responseText, { status: xhr.status, statusText: xhr.statusText,
+                                                         headers: { "Content-Type": xhr.getResponseHeader("Content-Type") ?? "application/json" } });
       reject(new ApiError(await problemOf(response)));
     };
-    xhr.onerror = () => reject(new Error("the connection dropped while sending the detections"));
-    xhr.send(file);
+    xhr.onerror = () => reject(new Error("the connection dropped while sending the file"));
+    xhr.send(body);
   });
+}
+
+/** PUT the detections with upload progress (0..1); rejects with the API's problem. */
+export async function putDetections(trialId: number, file: File, onProgress: (fraction: number) => void): Promise<void> {
+  await sendWithProgress("PUT", `/trials/${trialId}/detections`, { "Content-Type": "application/octet-stream" }, file,
+                         (sent) => onProgress(file.size > 0 ? sent / file.size : 1));
 }
 
 /** SHA-256 (hex) of a file, read a slice at a time (the service checks it when the upload completes). */
@@ -100,6 +112,8 @@ const sleep = (ms: number) => new Promise((resolve) => setTimeout(resolve, ms));
 
 export interface VideoProgress {
   fraction: number;
+  /** Bytes the service has (committed) plus those of the chunk on its way. */
+  sentBytes: number;
   /** Set while waiting to retry after a failed chunk. */
   retrying: string | null;
 }
@@ -134,19 +148,17 @@ export async function uploadVideo(trialId: number, camera: string, file: File,
   while (offset < file.size) {
     const [start, end] = chunkRanges(file.size, offset)[0];
     try {
-      const response = await request(path, {
-        method: "PATCH",
-        headers: { "Content-Type": "application/octet-stream", "Content-Range": `bytes ${start}-${end - 1}/${file.size}` },
-        body: file.slice(start, end),
-      });
-      offset = Number(response.headers.get("Upload-Offset") ?? end);
+      const response = await sendWithProgress("PATCH", path,
+        { "Content-Type": "application/octet-stream", "Content-Range": `bytes ${start}-${end - 1}/${file.size}` },
+        file.slice(start, end), (sent) => onProgress({ fraction: (start + sent) / file.size, sentBytes: start + sent, retrying: null }));
+      offset = Number(response.header("Upload-Offset") ?? end);
       failures = 0;
-      onProgress({ fraction: offset / file.size, retrying: null });
+      onProgress({ fraction: offset / file.size, sentBytes: offset, retrying: null });
     } catch (error) {
       const problem = asProblem(error);
       const transient = problem.status === 0 || problem.status >= 500 || problem.type === "offset-mismatch" || problem.type === "upload-busy";
       if (!transient || failures >= RETRY_DELAYS_MS.length) throw error;
-      onProgress({ fraction: offset / file.size, retrying: `${problem.detail}; resuming…` });
+      onProgress({ fraction: offset / file.size, sentBytes: offset, retrying: `${problem.detail}; resuming…` });
       await sleep(RETRY_DELAYS_MS[failures]);
       failures += 1;
       try {
@@ -156,10 +168,10 @@ export async function uploadVideo(trialId: number, camera: string, file: File,
       }
     }
   }
-  onProgress({ fraction: 1, retrying: "checking the file…" });
+  onProgress({ fraction: 1, sentBytes: file.size, retrying: "checking the file…" });
   const checksum = await fileSha256(file);
   await request(`${path}/complete`, { method: "POST", headers: { "Content-Type": "application/json" },
                                       body: JSON.stringify({ sha256: checksum }) });
   localStorage.removeItem(key);
-  onProgress({ fraction: 1, retrying: null });
+  onProgress({ fraction: 1, sentBytes: file.size, retrying: null });
 }

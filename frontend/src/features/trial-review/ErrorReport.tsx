@@ -1,6 +1,13 @@
-/** The error report of a validation trial: accuracy profile with AUC, per-marker box plots, the table of
- * per-marker errors and the camera-subset study. */
-import { boxRows, linearScale, linePath, type MarkerErrorStats } from "./plotData";
+/**
+ * The error report of a validation trial (ECharts): the accuracy profile with its AUC, per-marker and
+ * per-joint-centre box plots, sortable tables with mean, median, std, p95, max and coverage, the
+ * camera-subset study, and the service's own plots (PNG).
+ */
+import { useQuery } from "@tanstack/react-query";
+import { useMemo, useState } from "react";
+import { API_BASE, request } from "../../api/client";
+import { EChart, type ChartOption } from "../../components/charts/EChart";
+import { boxRows, sortErrorRows, type ErrorColumn, type MarkerErrorStats } from "./plotData";
 
 export interface ErrorsSection {
   markers: string[];
@@ -16,41 +23,55 @@ interface SubsetRow {
   worst: { camera_names: string[]; mean_mm: number | null; median_mm: number | null };
 }
 
+/** The trial report's `marker_set` (issue 12): which markers the result holds and why. */
+export interface MarkerSetInfo {
+  kind: "anatomical" | "augmented" | "wild";
+  detector: string;
+  augmenter: { name: string; sha256: string } | null;
+  reason: string;
+  sources?: Record<string, "detected" | "augmented">;
+}
+
 export interface TrialReportDocument {
   simulated: boolean;
   n_frames: number;
   markers: ErrorsSection | null;
+  joint_centres?: ErrorsSection | null;
   subset_study: { per_size: SubsetRow[] } | null;
   triangulation_quality: { overall: Record<string, number | null> } | null;
   notes: string[];
+  marker_set?: MarkerSetInfo | null;
 }
 
 const fmt = (v: number | null | undefined, digits = 1) => (v === null || v === undefined ? "—" : v.toFixed(digits));
 
-export function ErrorReport({ report, selected, onSelect }: { report: TrialReportDocument; selected: string[]; onSelect: (label: string) => void }) {
+interface ReportProps {
+  trialId: number;
+  report: TrialReportDocument;
+  selected: string[];
+  onSelect: (label: string) => void;
+}
+
+export function ErrorReport({ trialId, report, selected, onSelect }: ReportProps) {
   const errors = report.markers;
   if (!errors) {
     return <p className="muted">No ground truth for this trial: upload the marker-based recording (validation trials) for an error report.</p>;
   }
   return (
     <div className="error-report">
-      <AccuracyProfile profile={errors.accuracy_profile} />
-      <BoxPlots perMarker={errors.per_marker} selected={selected} onSelect={onSelect} />
-      <table aria-label="Per-marker errors">
-        <thead><tr><th>Marker</th><th>Mean (mm)</th><th>Median (mm)</th><th>p95 (mm)</th><th>Coverage</th></tr></thead>
-        <tbody>
-          <tr className="overall"><td>all</td><td>{fmt(errors.overall.mean_mm)}</td><td>{fmt(errors.overall.median_mm)}</td>
-            <td>{fmt(errors.overall.p95_mm)}</td><td>{fmt((errors.overall.coverage ?? 0) * 100, 0)} %</td></tr>
-          {Object.entries(errors.per_marker).map(([label, s]) => (
-            <tr key={label} className={selected.includes(label) ? "selected" : ""}>
-              <td><button type="button" className="link" onClick={() => onSelect(label)} aria-pressed={selected.includes(label)}>{label}</button></td>
-              <td>{fmt(s.mean_mm)}</td><td>{fmt(s.median_mm)}</td><td>{fmt(s.p95_mm)}</td><td>{fmt((s.coverage ?? 0) * 100, 0)} %</td>
-            </tr>
-          ))}
-        </tbody>
-      </table>
+      <div className="report-row">
+        <AccuracyProfile profile={errors.accuracy_profile} />
+        <ErrorTable title="Per-marker errors" section={errors} selected={selected} onSelect={onSelect} />
+      </div>
+      <BoxPlot title="Errors per marker" perMarker={errors.per_marker} selected={selected} onSelect={onSelect} />
+      {report.joint_centres && (
+        <div className="report-row">
+          <BoxPlot title="Errors per joint centre" perMarker={report.joint_centres.per_marker} selected={[]} />
+          <ErrorTable title="Joint-centre errors" section={report.joint_centres} selected={[]} />
+        </div>
+      )}
       {report.subset_study && (
-        <table aria-label="Camera-subset study">
+        <table aria-label="Camera-subset study" className="card-table">
           <caption>Camera subsets: best and worst combination per number of cameras (mean error)</caption>
           <thead><tr><th>Cameras</th><th>Combinations</th><th>Best</th><th>Mean (mm)</th><th>Worst</th><th>Mean (mm)</th></tr></thead>
           <tbody>
@@ -64,59 +85,125 @@ export function ErrorReport({ report, selected, onSelect }: { report: TrialRepor
           </tbody>
         </table>
       )}
+      <ServerPlots trialId={trialId} />
+    </div>
+  );
+}
+
+const COLUMNS: { key: ErrorColumn; label: string }[] = [
+  { key: "label", label: "Name" }, { key: "mean_mm", label: "Mean (mm)" }, { key: "median_mm", label: "Median (mm)" },
+  { key: "std_mm", label: "Std (mm)" }, { key: "p95_mm", label: "p95 (mm)" }, { key: "max_mm", label: "Max (mm)" },
+  { key: "coverage", label: "Coverage" },
+];
+
+function ErrorTable({ title, section, selected, onSelect }: { title: string; section: ErrorsSection; selected: string[]; onSelect?: (label: string) => void }) {
+  const [sort, setSort] = useState<{ column: ErrorColumn; descending: boolean }>({ column: "mean_mm", descending: true });
+  const rows = useMemo(() => sortErrorRows(section.per_marker, sort.column, sort.descending), [section, sort]);
+  const cells = (s: MarkerErrorStats) => (
+    <>
+      <td>{fmt(s.mean_mm)}</td><td>{fmt(s.median_mm)}</td><td>{fmt(s.std_mm)}</td><td>{fmt(s.p95_mm)}</td><td>{fmt(s.max_mm)}</td>
+      <td>{s.coverage === null || s.coverage === undefined ? "—" : `${(s.coverage * 100).toFixed(0)} %`}</td>
+    </>
+  );
+  return (
+    <div className="table-scroll">
+      <table aria-label={title} className="card-table sortable">
+        <caption>{title} (choose a heading to sort)</caption>
+        <thead>
+          <tr>
+            {COLUMNS.map((c) => (
+              <th key={c.key} aria-sort={sort.column === c.key ? (sort.descending ? "descending" : "ascending") : "none"}>
+                <button type="button" className="link" onClick={() => setSort({ column: c.key, descending: sort.column === c.key ? !sort.descending : c.key !== "label" })}>
+                  {c.label}{sort.column === c.key ? (sort.descending ? " ▼" : " ▲") : ""}
+                </button>
+              </th>
+            ))}
+          </tr>
+        </thead>
+        <tbody>
+          <tr className="overall"><td><strong>all</strong></td>{cells(section.overall)}</tr>
+          {rows.map(({ label, stats }) => (
+            <tr key={label} className={selected.includes(label) ? "selected" : ""}>
+              <td>{onSelect
+                ? <button type="button" className="link" onClick={() => onSelect(label)} aria-pressed={selected.includes(label)}>{label}</button>
+                : label}</td>
+              {cells(stats)}
+            </tr>
+          ))}
+        </tbody>
+      </table>
     </div>
   );
 }
 
 function AccuracyProfile({ profile }: { profile: ErrorsSection["accuracy_profile"] }) {
-  const W = 360;
-  const H = 200;
   const maxT = profile.thresholds_mm[profile.thresholds_mm.length - 1] ?? 100;
-  const x = linearScale([0, maxT], [40, W - 10]);
-  const y = linearScale([0, 1], [H - 28, 10]);
-  const path = linePath(profile.share, (i) => x(profile.thresholds_mm[i]), y);
+  const option = useMemo<ChartOption>(() => ({
+    animation: false,
+    grid: { left: 56, right: 20, top: 20, bottom: 48 },
+    tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)} %` : "—") },
+    xAxis: { type: "value", name: "error threshold (mm)", nameLocation: "middle", nameGap: 28, min: 0, max: maxT },
+    yAxis: { type: "value", name: "share within (%)", nameLocation: "middle", nameGap: 40, min: 0, max: 100 },
+    dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
+    series: [{ name: "share within", type: "line", showSymbol: false, color: "#1e64c8", areaStyle: { opacity: 0.12 },
+               data: profile.share.map((s, i) => [profile.thresholds_mm[i], s === null ? null : s * 100]) }],
+  }), [profile, maxT]);
   return (
     <figure className="plot">
-      <svg viewBox={`0 0 ${W} ${H}`} role="img" aria-label="Accuracy profile">
-        <line x1={40} x2={40} y1={10} y2={H - 28} className="axis" />
-        <line x1={40} x2={W - 10} y1={H - 28} y2={H - 28} className="axis" />
-        <text x={36} y={16} className="tick" textAnchor="end">100 %</text>
-        <text x={36} y={H - 28} className="tick" textAnchor="end">0</text>
-        <text x={W - 10} y={H - 12} className="tick" textAnchor="end">{maxT} mm</text>
-        <path d={path} className="series" stroke="#1e64c8" />
-      </svg>
+      <EChart option={option} label="Accuracy profile" className="chart chart-profile" />
       <figcaption>Accuracy profile: share of ground-truth samples within each error; AUC {fmt(profile.auc, 3)} (of 1, to {maxT} mm)</figcaption>
     </figure>
   );
 }
 
-function BoxPlots({ perMarker, selected, onSelect }: { perMarker: Record<string, MarkerErrorStats>; selected: string[]; onSelect: (label: string) => void }) {
-  const rows = boxRows(perMarker);
-  const W = 560;
-  const rowH = 14;
-  const H = rows.length * rowH + 30;
-  const top = Math.max(...rows.map((r) => r.max), 1);
-  const x = linearScale([0, top], [60, W - 10]);
+function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perMarker: Record<string, MarkerErrorStats>; selected: string[]; onSelect?: (label: string) => void }) {
+  const rows = useMemo(() => boxRows(perMarker).reverse(), [perMarker]);
+  const option = useMemo<ChartOption>(() => ({
+    animation: false,
+    grid: { left: 80, right: 24, top: 16, bottom: 48 },
+    tooltip: {
+      trigger: "item",
+      formatter: (p: { name: string; seriesType: string; data: number[] | { value: number[] } }) => {
+        const row = rows.find((r) => r.label === p.name);
+        return row ? `<b>${row.label}</b><br/>median ${row.median.toFixed(1)} mm · mean ${row.mean.toFixed(1)} mm<br/>`
+          + `quartiles ${row.q1.toFixed(1)}–${row.q3.toFixed(1)} mm<br/>range ${row.min.toFixed(1)}–${row.max.toFixed(1)} mm` : p.name;
+      },
+    },
+    legend: { top: 0, right: 8, data: ["errors", "mean"] },
+    xAxis: { type: "value", name: "error (mm)", nameLocation: "middle", nameGap: 28, min: 0 },
+    yAxis: { type: "category", data: rows.map((r) => r.label), axisLabel: { fontSize: 12, interval: 0 } },
+    dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
+    series: [
+      { name: "errors", type: "boxplot", boxWidth: [4, 12],
+        data: rows.map((r) => ({ name: r.label, value: [r.min, r.q1, r.median, r.q3, r.max],
+                                 itemStyle: selected.includes(r.label) ? { color: "#ffcc80", borderColor: "#ff8c00", borderWidth: 2 } : { color: "#d7e5f5", borderColor: "#1e64c8" } })) },
+      { name: "mean", type: "scatter", symbolSize: 6, color: "#0d2a4d", data: rows.map((r) => [r.mean, r.label]) },
+    ],
+  }), [rows, selected]);
+  const height = Math.max(rows.length * 22 + 72, 180);
   return (
     <figure className="plot">
-      <svg viewBox={`0 0 ${W} ${H}`} role="img" aria-label="Per-marker error box plots">
-        {rows.map((r, i) => {
-          const cy = 10 + i * rowH + rowH / 2;
-          const on = selected.includes(r.label);
-          return (
-            <g key={r.label} className={on ? "box selected" : "box"} onClick={() => onSelect(r.label)}>
-              <text x={56} y={cy + 4} className="tick" textAnchor="end">{r.label}</text>
-              <line x1={x(r.min)} x2={x(r.max)} y1={cy} y2={cy} className="whisker" />
-              <rect x={x(r.q1)} width={Math.max(x(r.q3) - x(r.q1), 1)} y={cy - 5} height={10} className="iqr" />
-              <line x1={x(r.median)} x2={x(r.median)} y1={cy - 5} y2={cy + 5} className="median" />
-              <title>{`${r.label}: median ${r.median.toFixed(1)} mm, IQR ${r.q1.toFixed(1)}–${r.q3.toFixed(1)}, range ${r.min.toFixed(1)}–${r.max.toFixed(1)}`}</title>
-            </g>
-          );
-        })}
-        <text x={W - 10} y={H - 6} className="tick" textAnchor="end">{top.toFixed(0)} mm</text>
-        <text x={60} y={H - 6} className="tick">0</text>
-      </svg>
-      <figcaption>Errors per marker (box: quartiles, line: median, whiskers: min–max), largest median first</figcaption>
+      <figcaption className="plot-heading">{title} (box: quartiles, line: median, whiskers: min–max, dot: mean), largest median at the top{onSelect ? "; click a box to select the marker" : ""}</figcaption>
+      <EChart option={option} label={title} style={{ height }} className="chart"
+              onItemClick={onSelect ? (name) => onSelect(name) : undefined} />
     </figure>
+  );
+}
+
+function ServerPlots({ trialId }: { trialId: number }) {
+  const plots = useQuery({ queryKey: ["report-plots", trialId], queryFn: async () => (await (await request(`/trials/${trialId}/report/plots`)).json()) as string[] });
+  if (!plots.data || plots.data.length === 0) return null;
+  return (
+    <details className="card server-plots">
+      <summary>The service’s report plots ({plots.data.length}, PNG, as in the exported report)</summary>
+      <div className="server-plot-grid">
+        {plots.data.map((name) => (
+          <figure key={name} className="plot">
+            <img src={`${API_BASE}/trials/${trialId}/report/plots/${encodeURIComponent(name)}`} alt={`Report plot ${name.replaceAll("_", " ")}`} loading="lazy" />
+            <figcaption>{name.replaceAll("_", " ")}</figcaption>
+          </figure>
+        ))}
+      </div>
+    </details>
   );
 }

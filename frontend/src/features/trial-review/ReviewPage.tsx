@@ -6,14 +6,15 @@
  */
 import { useQuery } from "@tanstack/react-query";
 import { useCallback, useEffect, useMemo, useRef, useState } from "react";
-import { Link, useParams, useSearchParams } from "react-router-dom";
+import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
-import { LinePlot } from "./LinePlot";
+import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { frameQuality, markerSeries, type MarkersDocument } from "./plotData";
 import type { CameraModel } from "./projection";
-import { formatReviewState, parseReviewState, SPEEDS, toggleMarker, type ReviewState } from "./urlState";
+import { TimePlot } from "./TimePlot";
+import { formatReviewState, SPEEDS, toggleMarker, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
 import { VideoOverlay } from "./VideoOverlay";
 
 const AXIS_COLORS = { x: "#d62728", y: "#2ca02c", z: "#1f77b4" };
@@ -23,8 +24,7 @@ async function json<T>(path: string): Promise<T> {
   return (await (await request(path)).json()) as T;
 }
 
-export function ReviewPage() {
-  const trialId = Number(useParams().trialId);
+export function ReviewPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
     queryKey: ["trial", trialId],
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
@@ -73,9 +73,12 @@ interface ReviewProps {
 function Review({ trialId, title, sessionId, markers, report, reportError, cameras, videoCameras }: ReviewProps) {
   const frameCount = markers.positions_mm.length;
   const [params, setParams] = useSearchParams();
+  const limits = useMemo<ReviewLimits>(() => ({ frameCount, markerNames: markers.names, cameraNames: cameras.map((c) => c.name) }),
+                                       [frameCount, markers.names, cameras]);
+  const [notes, setNotes] = useState<string[]>(() => validateReviewState(params, limits).notes);
   // The state changes at once here (the router applies URL changes in a transition, which would drop fast
   // key presses); the URL follows, and a URL changed from outside (back, a pasted link) is read back.
-  const [state, setLocal] = useState(() => parseReviewState(params, frameCount));
+  const [state, setLocal] = useState(() => validateReviewState(params, limits).state);
   const stateRef = useRef(state);
   stateRef.current = state;
   const written = useRef(new Set<string>());
@@ -89,8 +92,16 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
   }, [setParams]);
   const search = params.toString();
   useEffect(() => {
-    if (!written.current.has(search)) setLocal(parseReviewState(search, frameCount));
-  }, [search, frameCount]);
+    if (written.current.has(search)) return;
+    const checked = validateReviewState(search, limits);
+    setLocal(checked.state);
+    if (checked.notes.length > 0) {
+      setNotes(checked.notes);
+      // The link's bad parts are dropped from the address too, so that it shows what the page shows.
+      setState(checked.state);
+    }
+  }, [search, limits, setState]);
+  const [enlarged, setEnlarged] = useState(false);
   const [playing, setPlaying] = useState(false);
   const camera = cameras.find((c) => c.name === state.camera) ?? cameras[0];
 
@@ -130,13 +141,30 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
     }
   };
   const plotted = state.markers.slice(0, MAX_PLOTTED);
-  const quality = useMemo(() => frameQuality(markers, state.markers), [markers, state.markers]);
+  const quality = useMemo(() => {
+    const q = frameQuality(markers, state.markers);
+    return q && { rayLines: [{ name: "rays", values: q.rayCount, color: "#6a3d9a" }],
+                  distanceLines: [{ name: "maxRayDistance", values: q.maxRayDistanceMm, color: "#b15928" }] };
+  }, [markers, state.markers]);
   const select = (label: string) => setState(toggleMarker(state, label));
   const time = markers.time_s[state.frame] ?? state.frame / markers.frame_rate;
+  const markerSet = markerSetOf(report?.marker_set, markers.names, markers.metadata);
   return (
     <section className="review" onKeyDown={onKey}>
       <p className="crumbs"><Link to={`/sessions/${sessionId}`}>Session</Link> › <Link to={`/trials/${trialId}`}>{title}</Link> ›</p>
-      <h1>Review: {title}{report?.simulated || markers.metadata?.simulated ? <span className="badge">SIMULATED</span> : null}</h1>
+      <h1>Review: {title}{report?.simulated || markers.metadata?.simulated ? <span className="badge">SIMULATED</span> : null}
+        <span className={`badge badge-${markerSet.kind}`} data-testid="marker-set">{KIND_LABELS[markerSet.kind]}</span></h1>
+      <p className="marker-set-reason" data-testid="marker-set-reason">
+        <strong>{KIND_LABELS[markerSet.kind]}</strong> · detector {markerSet.detector}
+        {markerSet.augmenter ? ` · augmenter ${markerSet.augmenter.name} (SHA-256 ${markerSet.augmenter.sha256.slice(0, 12)}…)` : ""} — {markerSet.reason}
+      </p>
+      {notes.length > 0 && (
+        <div role="alert" className="notice" data-testid="url-notes">
+          <strong>Parts of this link were left out:</strong>
+          <ul>{notes.map((n) => <li key={n}>{n}</li>)}</ul>
+          <button type="button" className="link" onClick={() => setNotes([])}>Dismiss</button>
+        </div>
+      )}
       <div className="controls" role="group" aria-label="Playback">
         <button type="button" onClick={() => setPlaying(!playing)} aria-pressed={playing}>{playing ? "Pause" : "Play"}</button>
         <button type="button" onClick={() => seek(state.frame - 1)} aria-label="Previous frame">◀</button>
@@ -154,8 +182,13 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
           {cameras.map((c) => <option key={c.name} value={c.name}>{c.name}{videoCameras.includes(c.name) ? "" : " (no video)"}</option>)}
         </select>
       </div>
-      <div className="review-grid">
-        <Viewer3D trialId={trialId} />
+      <div className={`review-grid${enlarged ? " review-grid-enlarged" : ""}`}>
+        <div className="viewer-box">
+          <Viewer3D trialId={trialId} />
+          <button type="button" className="viewer-size" aria-pressed={enlarged} onClick={() => setEnlarged(!enlarged)}>
+            {enlarged ? "Shrink the 3D view" : "Enlarge the 3D view"}
+          </button>
+        </div>
         <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} names={markers.names}
                       framePositionsMm={markers.positions_mm[state.frame]} frame={state.frame} frameRate={markers.frame_rate}
                       selected={state.markers} />
@@ -170,29 +203,21 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
       </fieldset>
       <div className="plots">
         {plotted.length === 0 && <p className="muted">Select markers to plot their x, y, z over time.</p>}
-        {plotted.map((label) => {
-          const series = markerSeries(markers, label);
-          return (
-            <LinePlot key={label} title={`${label} position`} unit="mm" frameCount={frameCount} frame={state.frame}
-                      frameRate={markers.frame_rate} gaps={series.gaps} highlighted onSeek={seek}
-                      lines={[{ name: "x", values: series.x, color: AXIS_COLORS.x }, { name: "y", values: series.y, color: AXIS_COLORS.y },
-                              { name: "z", values: series.z, color: AXIS_COLORS.z }]} />
-          );
-        })}
+        {plotted.map((label) => <MarkerPlot key={label} markers={markers} label={label} frame={state.frame} onSeek={seek} />)}
         {quality && (
           <>
-            <LinePlot title={`Ray count (${state.markers.length ? "selected markers" : "all markers"}, mean)`} unit="rays"
-                      frameCount={frameCount} frame={state.frame} frameRate={markers.frame_rate} onSeek={seek}
-                      lines={[{ name: "rays", values: quality.rayCount, color: "#6a3d9a" }]} />
-            <LinePlot title={`maxRayDistance (${state.markers.length ? "selected markers" : "all markers"}, largest)`} unit="mm"
-                      frameCount={frameCount} frame={state.frame} frameRate={markers.frame_rate} onSeek={seek}
-                      lines={[{ name: "maxRayDistance", values: quality.maxRayDistanceMm, color: "#b15928" }]} />
+            <TimePlot title={`Ray count (${state.markers.length ? "selected markers" : "all markers"}, mean)`} unit="rays"
+                      time_s={markers.time_s} frameRate={markers.frame_rate} frame={state.frame} onSeek={seek}
+                      lines={quality.rayLines} />
+            <TimePlot title={`maxRayDistance (${state.markers.length ? "selected markers" : "all markers"}, largest)`} unit="mm"
+                      time_s={markers.time_s} frameRate={markers.frame_rate} frame={state.frame} onSeek={seek}
+                      lines={quality.distanceLines} />
           </>
         )}
       </div>
       <h2>Error report</h2>
       <ProblemAlert error={reportError} action="Loading the report" />
-      {report && <ErrorReport report={report} selected={state.markers} onSelect={select} />}
+      {report && <ErrorReport trialId={trialId} report={report} selected={state.markers} onSelect={select} />}
       <h2>Export</h2>
       <div className="exports">
         <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=c3d`} download>Markers C3D</a>
@@ -203,6 +228,17 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
       </div>
     </section>
   );
+}
+
+/** x, y, z of one marker over time, the series built once per marker (not per frame step). */
+function MarkerPlot({ markers, label, frame, onSeek }: { markers: MarkersDocument; label: string; frame: number; onSeek: (frame: number) => void }) {
+  const { lines, gaps } = useMemo(() => {
+    const series = markerSeries(markers, label);
+    return { gaps: series.gaps, lines: [{ name: "x", values: series.x, color: AXIS_COLORS.x }, { name: "y", values: series.y, color: AXIS_COLORS.y },
+                                        { name: "z", values: series.z, color: AXIS_COLORS.z }] };
+  }, [markers, label]);
+  return <TimePlot title={`${label} position`} unit="mm" time_s={markers.time_s} frameRate={markers.frame_rate} frame={frame}
+                   gaps={gaps} highlighted onSeek={onSeek} lines={lines} />;
 }
 
 function Viewer3D({ trialId }: { trialId: number }) {
@@ -220,6 +256,7 @@ function Viewer3D({ trialId }: { trialId: number }) {
 function useViewerSync(trialId: number, frame: number, selected: string[]) {
   const pending = useRef<{ frame: number; selected: string[] } | null>(null);
   const busy = useRef(false);
+  const tries = useRef(0);
   const key = selected.join(",");
   useEffect(() => {
     pending.current = { frame, selected: key ? key.split(",") : [] };
@@ -229,7 +266,16 @@ function useViewerSync(trialId: number, frame: number, selected: string[]) {
       pending.current = null;
       busy.current = true;
       try {
-        await api.PUT("/api/v1/trials/{trial_id}/viewer/state", { params: { path: { trial_id: trialId } }, body: { ...body, show_ground_truth: true } });
+        const answer = await api.PUT("/api/v1/trials/{trial_id}/viewer/state", { params: { path: { trial_id: trialId } }, body: { ...body, show_ground_truth: true } });
+        // No 3D view connected yet (the frame is still loading): send the state again shortly, so that a
+        // shared link's frame and selection reach the view when it opens.
+        if (answer.data?.clients === 0 && !pending.current && tries.current < 40) {
+          tries.current += 1;
+          window.setTimeout(() => {
+            if (!pending.current) pending.current = body;
+            void flush();
+          }, 500);
+        }
       } finally {
         busy.current = false;
         if (pending.current) void flush();

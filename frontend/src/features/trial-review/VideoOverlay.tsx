@@ -4,6 +4,7 @@
  */
 import { useEffect, useRef } from "react";
 import { API_BASE } from "../../api/client";
+import { placeLabels } from "./labelLayout";
 import { projectFrame, type CameraModel } from "./projection";
 
 interface VideoOverlayProps {
@@ -38,11 +39,28 @@ export function VideoOverlay({ trialId, camera, hasVideo, names, framePositionsM
       context.arc(p.x, p.y, isSelected ? radius * 2 : radius, 0, 2 * Math.PI);
       context.fillStyle = isSelected ? "#ff8c00" : "#1e90ff";
       context.fill();
-      if (isSelected) {
-        context.font = `${radius * 5}px sans-serif`;
-        context.fillText(p.label, p.x + radius * 2.5, p.y - radius * 2.5);
-      }
     }
+    const fontPx = radius * 5;
+    context.font = `600 ${fontPx}px sans-serif`;
+    const charWidth = context.measureText("M").width * 0.8;
+    const labels = placeLabels(points.filter((p) => selected.includes(p.label)),
+                               { charWidth, lineHeight: fontPx * 1.25, gap: radius * 2.5, imageWidth: width, imageHeight: height });
+    context.textBaseline = "middle";
+    for (const box of labels) {
+      if (box.leader) {
+        context.beginPath();
+        context.moveTo(box.x, box.y);
+        context.lineTo(Math.min(Math.max(box.x, box.left), box.left + box.width), Math.min(Math.max(box.y, box.top), box.top + box.height));
+        context.strokeStyle = "#ffb347";
+        context.lineWidth = radius / 2;
+        context.stroke();
+      }
+      context.fillStyle = "rgba(0, 0, 0, 0.6)";
+      context.fillRect(box.left, box.top, box.width, box.height);
+      context.fillStyle = "#ffcc80";
+      context.fillText(box.label, box.left + 2, box.top + box.height / 2);
+    }
+    canvas.current!.dataset.labels = JSON.stringify(labels.map((b) => [b.left, b.top, b.width, b.height]));
   });
   return (
     <figure className="overlay" style={{ aspectRatio: `${width} / ${height}` }}>

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { boxRows, extent, frameQuality, gapRanges, linePath, linearScale, markerSeries, type MarkersDocument } from "./plotData";
+import { boxRows, frameAt, frameQuality, gapRanges, gapSpans, markerSeries, sortErrorRows, timePoints, type MarkersDocument } from "./plotData";
 
 const doc: MarkersDocument = {
   names: ["RASIS", "LASIS"],
@@ -54,22 +54,39 @@ describe("frameQuality", () => {
   });
 });
 
-describe("scales and paths", () => {
-  it("extent skips gaps and widens a constant", () => {
-    expect(extent([[3, null, -1], [7]])).toEqual([-1, 7]);
-    expect(extent([[2, 2]])).toEqual([1.5, 2.5]);
-    expect(extent([[null]])).toEqual([0, 1]);
+describe("chart data", () => {
+  it("pairs times with values and keeps gaps as null", () => {
+    expect(timePoints(doc.time_s, markerSeries(doc, "RASIS").x)).toEqual([[0, 1], [0.02, null], [0.04, null], [0.06, 4]]);
+    expect(timePoints([0, 1], [NaN, 2])).toEqual([[0, null], [1, 2]]);
   });
 
-  it("linearScale maps the ends of the domain onto the range", () => {
-    const s = linearScale([0, 10], [100, 0]);
-    expect(s(0)).toBe(100);
-    expect(s(10)).toBe(0);
-    expect(s(2.5)).toBe(75);
+  it("shades a gap over its whole frames", () => {
+    const [[start, end]] = gapSpans([{ start: 1, end: 2 }], doc.time_s, 50);
+    expect(start).toBeCloseTo(0.01, 12);
+    expect(end).toBeCloseTo(0.05, 12);
   });
 
-  it("linePath lifts the pen over gaps", () => {
-    expect(linePath([1, 2, null, 4], (i) => i * 10, (v) => v)).toBe("M0.0,1.0L10.0,2.0M30.0,4.0");
+  it("finds the frame nearest a time", () => {
+    expect(frameAt(doc.time_s, -1)).toBe(0);
+    expect(frameAt(doc.time_s, 0.029)).toBe(1);
+    expect(frameAt(doc.time_s, 0.031)).toBe(2);
+    expect(frameAt(doc.time_s, 9)).toBe(3);
+    const long = Array.from({ length: 30_000 }, (_, i) => i / 50);
+    expect(frameAt(long, 412.345)).toBe(20617);
+  });
+});
+
+describe("sortErrorRows", () => {
+  const stat = (mean: number | null, std: number | null) => ({ count: 1, mean_mm: mean, median_mm: mean, min_mm: 0, q1_mm: 0,
+                                                                 q3_mm: 0, max_mm: 0, std_mm: std, coverage: 1 });
+  const table = { C7: stat(5, 2), RASIS: stat(9, 1), LASIS: stat(null, null), RPSIS: stat(5, 3) };
+  it("sorts by a figure either way, missing values last, ties by name", () => {
+    expect(sortErrorRows(table, "mean_mm", true).map((r) => r.label)).toEqual(["RASIS", "C7", "RPSIS", "LASIS"]);
+    expect(sortErrorRows(table, "mean_mm", false).map((r) => r.label)).toEqual(["C7", "RPSIS", "RASIS", "LASIS"]);
+    expect(sortErrorRows(table, "std_mm", false).map((r) => r.label)).toEqual(["RASIS", "C7", "RPSIS", "LASIS"]);
+  });
+  it("sorts by name", () => {
+    expect(sortErrorRows(table, "label", false).map((r) => r.label)).toEqual(["C7", "LASIS", "RASIS", "RPSIS"]);
   });
 });
 

@@ -1,6 +1,7 @@
 /**
  * Shaping the trial's results for the review plots: per-marker x/y/z series with their gaps, per-frame
- * ray count and maxRayDistance, box-plot rows of the error report, and scales for SVG.
+ * ray count and maxRayDistance, chart points and gap spans, box-plot rows and the sortable table of the error
+ * report.
  */
 
 /** The API's markers JSON (`anatomocap-markers` version 1); positions mm, null where missing. */
@@ -75,39 +76,27 @@ export function frameQuality(doc: MarkersDocument, labels: string[]): { rayCount
   return { rayCount, maxRayDistanceMm };
 }
 
-/** [min, max] of the finite values (a unit range around a constant; [0, 1] when there are none). */
-export function extent(values: Series[]): [number, number] {
-  let lo = Infinity;
-  let hi = -Infinity;
-  for (const series of values) for (const v of series) {
-    if (v === null || !Number.isFinite(v)) continue;
-    lo = Math.min(lo, v);
-    hi = Math.max(hi, v);
+/** [time_s, value] pairs of a series for a chart (null values stay null: the line is broken there). */
+export function timePoints(time_s: readonly number[], values: Series): [number, number | null][] {
+  return values.map((v, i) => [time_s[i], v === null || !Number.isFinite(v) ? null : v]);
+}
+
+/** Gap ranges as time spans (s) from the start of the first missing frame to the end of the last, for shading. */
+export function gapSpans(gaps: FrameRange[], time_s: readonly number[], frameRate: number): [number, number][] {
+  const half = 0.5 / frameRate;
+  return gaps.map((g) => [(time_s[g.start] ?? g.start / frameRate) - half, (time_s[g.end] ?? g.end / frameRate) + half]);
+}
+
+/** The frame whose time is nearest `t` (s), within the trial. */
+export function frameAt(time_s: readonly number[], t: number): number {
+  let lo = 0;
+  let hi = time_s.length - 1;
+  if (hi < 0) return 0;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (time_s[mid] <= t) lo = mid; else hi = mid;
   }
-  if (!Number.isFinite(lo)) return [0, 1];
-  if (lo === hi) return [lo - 0.5, hi + 0.5];
-  return [lo, hi];
-}
-
-/** The affine map of `domain` onto `range`. */
-export function linearScale([d0, d1]: [number, number], [r0, r1]: [number, number]): (v: number) => number {
-  const k = d1 === d0 ? 0 : (r1 - r0) / (d1 - d0);
-  return (v) => r0 + (v - d0) * k;
-}
-
-/** An SVG path through the series; a gap (null) starts a new sub-path. */
-export function linePath(series: Series, x: (i: number) => number, y: (v: number) => number): string {
-  let path = "";
-  let pen = false;
-  series.forEach((v, i) => {
-    if (v === null || !Number.isFinite(v)) {
-      pen = false;
-      return;
-    }
-    path += `${pen ? "L" : "M"}${x(i).toFixed(1)},${y(v).toFixed(1)}`;
-    pen = true;
-  });
-  return path;
+  return Math.abs(time_s[hi] - t) < Math.abs(time_s[lo] - t) ? hi : lo;
 }
 
 /** Error statistics of one marker in the report (mm). */
@@ -141,4 +130,22 @@ export function boxRows(perMarker: Record<string, MarkerErrorStats>): BoxRow[] {
     .map(([label, s]) => ({ label, min: s.min_mm!, q1: s.q1_mm!, median: s.median_mm!, q3: s.q3_mm!, max: s.max_mm!,
                             mean: s.mean_mm! }))
     .sort((a, b) => b.median - a.median);
+}
+
+/** A column of the per-marker error table. */
+export type ErrorColumn = "label" | "mean_mm" | "median_mm" | "std_mm" | "p95_mm" | "max_mm" | "coverage";
+
+/**
+ * Table rows sorted by a column, ascending or descending; missing values (null) always last, ties by label.
+ */
+export function sortErrorRows(perMarker: Record<string, MarkerErrorStats>, column: ErrorColumn,
+                              descending: boolean): { label: string; stats: MarkerErrorStats }[] {
+  const rows = Object.entries(perMarker).map(([label, stats]) => ({ label, stats }));
+  const value = (row: { label: string; stats: MarkerErrorStats }) => (column === "label" ? row.label : row.stats[column] ?? null);
+  return rows.sort((a, b) => {
+    const [va, vb] = [value(a), value(b)];
+    if (va === null || vb === null) return va === vb ? a.label.localeCompare(b.label) : va === null ? 1 : -1;
+    const order = typeof va === "string" ? va.localeCompare(vb as string) : (va as number) - (vb as number);
+    return (descending ? -order : order) || a.label.localeCompare(b.label);
+  });
 }

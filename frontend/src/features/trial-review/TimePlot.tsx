@@ -1,0 +1,89 @@
+/**
+ * A time-series chart (ECharts): several series over the trial's time axis (s) with a unit on the value
+ * axis, ticks, legend, hover read-out, zoom (wheel, drag, slider), gaps shaded and the current frame as a
+ * cursor. The cursor is an overlay moved without redrawing the chart, so a frame step stays cheap on long
+ * trials; a click in the plot seeks to that time.
+ */
+import type { ECharts } from "echarts/core";
+import { useCallback, useEffect, useMemo, useRef } from "react";
+import { EChart, type ChartOption } from "../../components/charts/EChart";
+import { frameAt, gapSpans, timePoints, type FrameRange, type Series } from "./plotData";
+
+export interface PlotLine {
+  name: string;
+  values: Series;
+  color: string;
+}
+
+interface TimePlotProps {
+  title: string;
+  unit: string;
+  lines: PlotLine[];
+  time_s: readonly number[];
+  frameRate: number;
+  frame: number;
+  gaps?: FrameRange[];
+  highlighted?: boolean;
+  onSeek?: (frame: number) => void;
+}
+
+export function TimePlot({ title, unit, lines, time_s, frameRate, frame, gaps, highlighted, onSeek }: TimePlotProps) {
+  const chart = useRef<ECharts | null>(null);
+  const cursor = useRef<HTMLDivElement>(null);
+  const frameRef = useRef(frame);
+  frameRef.current = frame;
+  const option = useMemo<ChartOption>(() => {
+    const spans = gapSpans(gaps ?? [], time_s, frameRate);
+    return {
+      animation: false,
+      title: { text: title, left: 8, top: 2, textStyle: { fontSize: 13, fontWeight: 600 } },
+      legend: { top: 2, right: 8, itemHeight: 8, textStyle: { fontSize: 12 } },
+      grid: { left: 64, right: 16, top: 32, bottom: 62 },
+      tooltip: { trigger: "axis", axisPointer: { type: "line" },
+                 valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)} ${unit}` : "—") },
+      xAxis: { type: "value", name: "time (s)", nameLocation: "middle", nameGap: 24, min: time_s[0] ?? 0,
+               max: time_s[time_s.length - 1] ?? 1, axisLabel: { fontSize: 11 } },
+      yAxis: { type: "value", name: unit, nameLocation: "middle", nameGap: 48, scale: true, axisLabel: { fontSize: 11 } },
+      dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" },
+                 { type: "slider", xAxisIndex: 0, height: 14, bottom: 4, filterMode: "none", labelFormatter: (v: number) => `${v.toFixed(1)} s` }],
+      series: lines.map((line, i) => ({
+        id: line.name, name: line.name, type: "line", showSymbol: false, connectNulls: false, color: line.color,
+        lineStyle: { width: 1.5 }, data: timePoints(time_s, line.values), large: true,
+        markArea: i === 0 && spans.length > 0
+          ? { silent: true, itemStyle: { color: "rgba(230, 120, 120, 0.22)" }, data: spans.map(([a, b]) => [{ xAxis: a }, { xAxis: b }]) }
+          : undefined,
+      })),
+    };
+  }, [title, unit, lines, time_s, frameRate, gaps]);
+  const place = useCallback(() => {
+    const instance = chart.current;
+    const node = cursor.current;
+    if (!instance || !node) return;
+    const t = time_s[frameRef.current] ?? frameRef.current / frameRate;
+    const [x] = instance.convertToPixel({ gridIndex: 0 }, [t, 0]) as number[];
+    const inside = Number.isFinite(x) && instance.containPixel({ gridIndex: 0 }, [x, 40]);
+    node.style.display = inside ? "block" : "none";
+    node.style.transform = `translateX(${x}px)`;
+  }, [time_s, frameRate]);
+  useEffect(place, [frame, place]);
+  const onChart = useCallback((instance: ECharts) => {
+    chart.current = instance;
+    place();
+  }, [place]);
+  const onClickX = useCallback((t: number) => onSeek?.(frameAt(time_s, t)), [onSeek, time_s]);
+  const at = (values: Series) => {
+    const v = values[frame];
+    return v === null || v === undefined || !Number.isFinite(v) ? "—" : `${v.toFixed(1)} ${unit}`;
+  };
+  return (
+    <figure className={`plot${highlighted ? " plot-highlighted" : ""}`}>
+      <div className="chart-frame">
+        <EChart option={option} label={`${title} over time`} onChart={onChart} onClickX={onSeek ? onClickX : undefined} className="chart chart-time" />
+        <div ref={cursor} className="chart-cursor" aria-hidden="true" />
+      </div>
+      <figcaption>
+        At frame {frame}: {lines.map((l) => <span key={l.name} style={{ color: l.color }}>{l.name} {at(l.values)} </span>)}
+      </figcaption>
+    </figure>
+  );
+}
