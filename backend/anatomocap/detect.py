@@ -158,19 +158,32 @@ def check_videos(videos: dict[str, Path], rig: Rig) -> tuple[dict[str, VideoInfo
     reference = next(iter(rates.values()))
     if any(abs(rate - reference) > 1e-3 * reference for rate in rates.values()):
         raise InvalidVideo(f"the cameras' videos have different frame rates: {rates}", frame_rates=rates)
-    warnings = []
-    for camera, info in infos.items():
-        width, height = rig[camera].size_px
-        short_x, short_y = width - info.width_px, height - info.height_px
-        if not (0 <= short_x <= SIZE_TOLERANCE_PX and 0 <= short_y <= SIZE_TOLERANCE_PX):
-            raise InvalidVideo(f"{info.path.name}: the video is {info.width_px}×{info.height_px} px but camera "
-                               f"{camera!r} is calibrated at {width}×{height} px", source=str(info.path),
-                               camera=camera, video_size_px=[info.width_px, info.height_px],
-                               calibration_size_px=[width, height])
-        if short_x or short_y:
-            warnings.append(f"{info.path.name} is {info.width_px}×{info.height_px} px, camera {camera!r} is calibrated "
-                            f"at {width}×{height} px: pixels taken to share the top-left origin")
+    warnings = [warning for camera, info in infos.items()
+                if (warning := check_video_size(info, camera, rig[camera].size_px)) is not None]
     return infos, warnings
+
+
+def check_video_size(info: VideoInfo, camera: str, size_px: tuple[int, int]) -> str | None:
+    """Check that a video fits its camera's calibrated image ``size_px`` (width, height), or is at most
+    ``SIZE_TOLERANCE_PX`` smaller (codec padding).
+
+    Returns:
+        A warning when the video is a little smaller (pixels then share the top-left origin), else None.
+
+    Raises:
+        InvalidVideo: another size (``camera``, ``video_size_px``, ``calibration_size_px``).
+    """
+    width, height = size_px
+    short_x, short_y = width - info.width_px, height - info.height_px
+    if not (0 <= short_x <= SIZE_TOLERANCE_PX and 0 <= short_y <= SIZE_TOLERANCE_PX):
+        raise InvalidVideo(f"{info.path.name}: the video is {info.width_px}×{info.height_px} px but camera "
+                           f"{camera!r} is calibrated at {width}×{height} px", source=str(info.path),
+                           camera=camera, video_size_px=[info.width_px, info.height_px],
+                           calibration_size_px=[width, height])
+    if short_x or short_y:
+        return (f"{info.path.name} is {info.width_px}×{info.height_px} px, camera {camera!r} is calibrated "
+                f"at {width}×{height} px: pixels taken to share the top-left origin")
+    return None
 
 
 def _part_path(work_dir: Path, camera: str) -> Path:

@@ -140,8 +140,8 @@ test("a clinician uploads a trial, watches it process, reviews it and downloads 
   expect(trc.split("\n").length).toBeGreaterThan(179);
 });
 
-test("a dropped connection during a video upload resumes; bad files, a failed job and a job that cannot run are explained", async ({ page }) => {
-  const { users, video } = state();
+test("a dropped connection during a video upload resumes; bad files and a job that cannot run are explained", async ({ page }) => {
+  const { users, video, fitVideo } = state();
   await signIn(page, users.clinician);
   await page.goto(sessionUrl);
   await createTrial(page, "video only", "dynamic");
@@ -158,19 +158,19 @@ test("a dropped connection during a video upload resumes; bad files, a failed jo
     }
     await route.continue();
   });
-  await cam01.locator("input[type=file]").setInputFiles(video);
+  await cam01.locator("input[type=file]").setInputFiles(fitVideo);
   await expect(cam01.getByRole("status")).toContainText("resuming");
   await expect(cam01).toContainText("stored", { timeout: 60_000 });
   expect(dropped).toBe(1);
 
-  // The stored video is a real portrait video, but this rig's camera is calibrated at 1920×1200: the job's
-  // detect stage fails, and the page shows its problem with what to do next.
-  await page.getByRole("button", { name: "Process the trial" }).click();
-  const failed = page.locator(".card", { hasText: "Processing" }).getByRole("alert");
-  await expect(failed).toBeVisible({ timeout: 120_000 });
-  await expect(failed).toContainText("calibrated at 1920×1200");
-  await expect(failed).toContainText("Replace the video it names");
-  await expect(failed).toContainText("invalid-video");
+  // A real portrait video for a camera calibrated at 1920×1200: probed when its upload completes and
+  // refused at once, naming the camera (not the storage file); the trial is not ready with one video of four.
+  const cam02 = page.getByTestId("upload-video-cam02");
+  await cam02.locator("input[type=file]").setInputFiles(video);
+  await expect(cam02.getByRole("alert")).toContainText("calibrated at 1920×1200", { timeout: 60_000 });
+  await expect(cam02.getByRole("alert")).toContainText("the video of camera cam02");
+  await expect(cam02.getByRole("alert")).toContainText("Problem type: invalid-video");
+  await expect(page.getByTestId("trial-status")).toHaveText("created");
 
   await createTrialAndProcessWithoutInputs(page);
 });

@@ -58,13 +58,21 @@ export default async function globalSetup(): Promise<void> {
   execFileSync(BIN, ["users", "create", users.clinician, "--role", "clinician", "--lab", "gait lab"], { env, input: `${password}\n` });
   const scene = join(work, "scene");
   execFileSync(BIN, ["simulate", recording, "-o", scene, "--cameras", "4"], { env, stdio: "inherit" });
+  // A video that fits the scene's 1920×1200 cameras (3 noise frames, Motion-JPEG, ≈2.7 MB: two upload chunks).
+  const fitVideo = join(work, "fit-cam.avi");
+  execFileSync(join(REPO, ".venv/bin/python"), ["-c", [
+    "import sys, cv2, numpy as np",
+    "w = cv2.VideoWriter(sys.argv[1], cv2.VideoWriter_fourcc(*'MJPG'), 50.0, (1920, 1200))",
+    "rng = np.random.default_rng(0)",
+    "[w.write(rng.integers(0, 256, (1200, 1920, 3), dtype=np.uint8)) for _ in range(3)]",
+    "w.release()"].join("\n"), fitVideo], { env, stdio: "inherit" });
   const [port, viewerPort] = [await freePort(), await freePort()];
   const log = openSync(join(work, "serve.log"), "a");
   const serve = spawn(BIN, ["serve", "--no-example", "--port", String(port), "--viewer-port", String(viewerPort), "--data-dir", dataDir],
                       { env, stdio: ["ignore", log, log], detached: true });
   const baseURL = `http://127.0.0.1:${port}`;
   await waitForHealth(`${baseURL}/api/v1/health`, 90);
-  const state = { baseURL, pid: serve.pid, work, password, users, scene, video, log: join(work, "serve.log") };
+  const state = { baseURL, pid: serve.pid, work, password, users, scene, video, fitVideo, log: join(work, "serve.log") };
   writeFileSync(STATE, JSON.stringify(state, null, 1));
   process.env.E2E_STATE = STATE;
 }

@@ -10,6 +10,8 @@ export interface E2eState {
   users: { admin: string; manager: string; clinician: string };
   scene: string;
   video: string;
+  /** A real video that fits the scene's cameras (1920×1200). */
+  fitVideo: string;
   log: string;
 }
 

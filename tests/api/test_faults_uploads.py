@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
-import os
 import socket
 
 import httpx
@@ -13,7 +12,7 @@ import httpx
 from tests.api.conftest import assert_problem
 from tests.api.live_server import live_server, wait_for
 from tests.api.test_uploads import artifacts, stored_files
-from tests.api.trial_files import make_trial
+from tests.api.trial_files import make_trial, video_bytes
 
 
 def _send_partial(
@@ -43,7 +42,7 @@ def _locked(path) -> bool:
 
 def test_disconnect_mid_chunk_keeps_the_committed_part(world, app, scene, storage):
     trial = make_trial(world, scene)
-    video = os.urandom(200_000)
+    video = video_bytes()
     upload = world.call(
         "clinician_a",
         "POST",

@@ -6,15 +6,16 @@ from __future__ import annotations
 import json
 import sqlite3
 import threading
+from pathlib import Path
 
 import httpx
-from sqlalchemy import make_url
+from sqlalchemy import make_url, select
 
 from anatomocap.core.detections import Detections
 from anatomocap.core.triangulation import PRESETS
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus, Role
-from anatomocap.db.models import Job
+from anatomocap.db.models import Camera, Job, Video
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.services import jobs
 from anatomocap.services.common import Actor
@@ -22,7 +23,7 @@ from anatomocap.services.processing import ProcessOptions
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.live_server import live_server
-from tests.api.trial_files import make_trial, put_file, upload_inputs
+from tests.api.trial_files import make_trial, put_file, upload_inputs, video_bytes
 
 
 def _ready(world, scene, user="clinician_a", ground_truth=True) -> dict:
@@ -209,11 +210,17 @@ def test_cancel_stops_the_job_and_frees_the_inputs(world, app, scene):
     assert _process(world, trial["id"]).json()["id"] != job["id"]
 
 
-def test_an_unreadable_video_fails_detection_with_a_clear_problem(world, app, scene):
+def test_an_unreadable_video_fails_detection_with_a_problem_naming_the_camera(world, app, scene):
     trial = make_trial(world, scene)
     for camera in scene.camera_names[:2]:
-        response = put_file(world, "clinician_a", trial["id"], f"videos/{camera}", b"\x00" * 100, "video/mp4")
+        response = put_file(world, "clinician_a", trial["id"], f"videos/{camera}", video_bytes(), "video/mp4")
         assert response.status_code == 200
+    # The stored file of the first camera is damaged after its upload was probed.
+    camera = scene.camera_names[0]
+    with app.state.database.sessions() as db:
+        stored = db.scalar(select(Video.path).join(Camera, Camera.id == Video.camera_id)
+                           .where(Video.trial_id == trial["id"], Camera.name == camera))
+    app.state.storage.local_path(stored).write_bytes(b"\x00" * 100)
     job = _process(world, trial["id"]).json()
     with app.state.database.sessions() as db:
         assert jobs.dispatch_of(db.get_one(Job, job["id"])).queue == "gpu"
@@ -222,7 +229,8 @@ def test_an_unreadable_video_fails_detection_with_a_clear_problem(world, app, sc
     document = world.call("clinician_a", "GET", f"/jobs/{job['id']}").json()
     problem = document["problem"]
     assert problem["type"] == "invalid-video" and problem["stage"] == "detect"
-    assert "not a readable video" in problem["detail"]
+    assert "not a readable video" in problem["detail"] and f"the video of camera {camera}" in problem["detail"]
+    assert Path(stored).name not in json.dumps(problem)
     assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "failed"
     assert_problem(world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers"), 404, "not-processed")
 

@@ -20,7 +20,7 @@ from anatomocap.io.c3d import write_c3d
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.trc import read_trc, trc_text
 from tests.api.conftest import assert_problem
-from tests.api.trial_files import make_trial, put_file
+from tests.api.trial_files import make_trial, put_file, video_bytes
 
 
 def stored_files(storage) -> list[str]:
@@ -215,12 +215,12 @@ def test_ground_truth_formats_name_maps_and_bad_files(world, app, scene, storage
 
 def test_whole_videos_per_calibration_camera(world, app, scene, storage):
     trial = make_trial(world, scene)
-    first = bytes(range(256)) * 1000
+    first = video_bytes()
     response = put_file(world, "clinician_a", trial["id"], "videos/cam02", first, "video/mp4")
     assert response.status_code == 200, response.text
     assert response.json()["camera"] == "cam02"
     assert response.json()["checksum"] == hashlib.sha256(first).hexdigest()
-    second = b"\x00" * 5000
+    second = video_bytes(seed=1)
     response = put_file(world, "clinician_a", trial["id"], "videos/cam02", second, "application/octet-stream")
     assert response.status_code == 200 and response.json()["size_bytes"] == len(second)
     with app.state.database.sessions() as db:
@@ -294,3 +294,44 @@ def test_expired_and_missing_tokens_store_nothing(world, app, scene, storage):
     )
     assert_problem(response, 401, "token-expired")
     assert artifacts(app, trial["id"]) == [] and stored_files(storage) == []
+
+
+def test_videos_are_probed_when_stored_and_refused_naming_the_camera(world, app, scene, storage):
+    trial = make_trial(world, scene)
+    text = b"these are my notes, not a video\n" * 10
+    problem = assert_problem(put_file(world, "clinician_a", trial["id"], "videos/cam01", text, "video/mp4"),
+                             422, "invalid-video")
+    assert "the video of camera cam01" in problem["detail"] and "not a readable video" in problem["detail"]
+    assert ".mp4" not in problem["detail"] and "inputs" not in problem["detail"]
+    small = video_bytes((640, 480))
+    problem = assert_problem(put_file(world, "clinician_a", trial["id"], "videos/cam02", small, "video/mp4"),
+                             422, "invalid-video")
+    assert problem["camera"] == "cam02" and problem["video_size_px"] == [640, 480]
+    assert "calibrated at 1920×1200" in problem["detail"]
+    # A resumable upload of a file that is no video is refused when it completes, and closed.
+    upload = world.call("clinician_a", "POST", f"/trials/{trial['id']}/videos/cam03/uploads",
+                        json={"size_bytes": len(text), "sha256": hashlib.sha256(text).hexdigest()}).json()
+    path = f"/trials/{trial['id']}/videos/cam03/uploads/{upload['id']}"
+    assert world.call("clinician_a", "PATCH", path, content=text,
+                      headers={"Content-Type": "application/octet-stream", "Upload-Offset": "0"}).status_code == 200
+    problem = assert_problem(world.call("clinician_a", "POST", f"{path}/complete", json={}), 422, "invalid-video")
+    assert "the video of camera cam03" in problem["detail"]
+    assert world.call("clinician_a", "GET", path).json()["status"] == "aborted"
+    assert stored_files(storage) == []
+    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "created"
+
+    # Every camera's video must hold the same frames: a camera with another frame count is refused, naming both.
+    names = scene.camera_names
+
+    def put_video(camera: str, data: bytes):
+        return put_file(world, "clinician_a", trial["id"], f"videos/{camera}", data, "video/mp4")
+
+    assert put_video(names[0], video_bytes()).status_code == 200
+    problem = assert_problem(put_video(names[1], video_bytes(frames=4)), 422, "invalid-video")
+    assert problem["frame_counts"] == {names[1]: 4, names[0]: 3} and names[0] in problem["detail"]
+    # The trial is ready only once every camera of its calibration has a usable video.
+    for name in names[1:-1]:
+        assert put_video(name, video_bytes()).status_code == 200
+        assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "created"
+    assert put_video(names[-1], video_bytes()).status_code == 200
+    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "ready"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import os
 from datetime import timedelta
 
 from sqlalchemy import select, update
@@ -14,9 +13,9 @@ from anatomocap.db.models import Upload, Video
 from anatomocap.services import jobs
 from tests.api.conftest import assert_problem
 from tests.api.test_uploads import stored_files
-from tests.api.trial_files import make_trial
+from tests.api.trial_files import make_trial, video_bytes
 
-VIDEO = os.urandom(300_000)
+VIDEO = video_bytes()
 
 
 def _open(world, trial_id, camera="cam01", data=VIDEO, sha256=True, user="clinician_a"):

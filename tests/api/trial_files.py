@@ -3,8 +3,13 @@ written by the pipeline's own writers, and the API calls that make a trial on it
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
+
+import cv2
+import numpy as np
 
 from anatomocap.core.camera import Rig
 from anatomocap.pipeline import PROCEDURAL, SceneFiles, simulate_scene_from, write_scene
@@ -97,3 +102,17 @@ def upload_inputs(world, user: str, trial_id: int, scene: Scene, ground_truth: b
             format="trc",
         )
         assert response.status_code == 200, response.text
+
+
+@cache
+def video_bytes(size_px: tuple[int, int] = (1920, 1200), frames: int = 3, fps: float = 50.0, seed: int = 0) -> bytes:
+    """A real Motion-JPEG AVI of noise frames (``size_px`` = width, height): what the upload probe reads.
+    Noise keeps it a few MB, large enough for the chunked-upload tests."""
+    rng = np.random.default_rng(seed)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "video.avi"
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, size_px)
+        for _ in range(frames):
+            writer.write(rng.integers(0, 256, (size_px[1], size_px[0], 3), dtype=np.uint8))
+        writer.release()
+        return path.read_bytes()

@@ -27,6 +27,7 @@ from anatomocap.viewer.server import (
     nearest_to_ray,
     segments,
     session_cookie,
+    subject_view,
     trial_id_from_path,
 )
 from tests.api.live_server import wait_for
@@ -183,3 +184,18 @@ def test_a_click_picks_the_marker_nearest_to_its_ray():
     assert nearest_to_ray(points, np.array([0.0, 0, 5]), np.array([0.0, 0, -1])) == 0
     assert nearest_to_ray(points, np.array([0.0, 0, -6]), np.array([0.0, 0, -1])) is None, "all behind the eye"
     assert nearest_to_ray(points, np.array([3.0, 3, 5]), np.array([0.0, 0, -1])) is None, "too far from any"
+
+
+def test_the_view_frames_the_subject_from_between_the_cameras():
+    rng = np.random.default_rng(0)
+    walk = rng.normal([1.0, 0.5, 1.0], [1.5, 0.2, 0.4], (2000, 3))
+    cameras = np.array([[5.0, 0.5, 1.7], [1.0, 4.5, 1.7], [-3.0, 0.5, 1.7], [1.0, -3.5, 1.7]])
+    look_at, position = subject_view(walk, cameras)
+    np.testing.assert_allclose(look_at, [1.0, 0.5, 1.0], atol=0.1)
+    eye = np.degrees(np.arctan2(position[1] - look_at[1], position[0] - look_at[0]))
+    nearest = min(abs((eye - np.degrees(np.arctan2(c[1] - 0.5, c[0] - 1.0)) + 180) % 360 - 180) for c in cameras)
+    assert nearest >= 40  # no camera frustum between the eye and the subject
+    distance = np.linalg.norm(position - look_at)
+    extent = np.ptp(np.percentile(walk, [1, 99], axis=0), axis=0).max()
+    assert extent < distance < 2.5 * extent  # the whole walk in view, not a speck
+    assert position[2] > look_at[2]

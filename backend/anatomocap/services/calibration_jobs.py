@@ -40,12 +40,11 @@ from anatomocap.io.calibration_report import plot_camera_map, report_json_text
 from anatomocap.services import audit, jobs
 from anatomocap.services.calibrations import camera_parameters, check_camera_names, match_rig
 from anatomocap.services.common import Actor
-from anatomocap.services.errors import Conflict
+from anatomocap.services.errors import Conflict, renamed_error
 from anatomocap.services.processing import Progress, canonical_hash
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.rigs import get_rig
 from anatomocap.services.storage import PendingObject, Storage, new_key
-from anatomocap.services.uploads import renamed_error
 
 STAGE = "calibrate"
 METHOD = "mocap"
@@ -101,7 +100,7 @@ def _read_wand(path: Path) -> WandRecording:
     try:
         return read_wand_npz(path)
     except AnatomocapError as exc:
-        raise renamed_error(exc, path, WAND_DISPLAY_NAME) from None
+        raise renamed_error(exc, {path: WAND_DISPLAY_NAME}) from None
 
 
 def check_request(db: Session, actor: Actor, rig_id: int, options: MocapOptions) -> Rig:

@@ -4,7 +4,11 @@ fields."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+from anatomocap.core.errors import AnatomocapError
 
 
 class ServiceError(Exception):
@@ -63,3 +67,22 @@ class InvalidInput(ServiceError):
 
     type = "invalid-input"
     title = "Invalid input"
+
+
+def renamed_error(exc: AnatomocapError, names: Mapping[Path, str]) -> AnatomocapError:
+    """The error with each file's path (and bare file name) replaced by its display name: the upload's
+    name, or the camera a stored video belongs to, never a temporary or storage file name. Strings nested
+    in the error's fields (lists, dicts: a failure per camera) are renamed too."""
+
+    def clean(value: Any) -> Any:
+        if isinstance(value, str):
+            for path, display in names.items():
+                value = value.replace(str(path), display).replace(path.name, display)
+            return value
+        if isinstance(value, dict):
+            return {clean(key): clean(item) for key, item in value.items()}
+        if isinstance(value, list | tuple):
+            return [clean(item) for item in value]
+        return value
+
+    return type(exc)(clean(exc.detail), **{key: clean(value) for key, value in exc.fields.items()})

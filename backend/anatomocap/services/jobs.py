@@ -35,7 +35,18 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import JobStatus, TrialStatus, UploadStatus
-from anatomocap.db.models import Artifact, CaptureSession, DetectorModel, Job, Rig, Subject, Trial, Upload, Video
+from anatomocap.db.models import (
+    Artifact,
+    Camera,
+    CaptureSession,
+    DetectorModel,
+    Job,
+    Rig,
+    Subject,
+    Trial,
+    Upload,
+    Video,
+)
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
@@ -110,12 +121,20 @@ def dispatch_of(job: Job) -> Dispatch:
     return Dispatch(job.id, job.stage, job.celery_task_id, stage_queue(job, job.stage))
 
 
+def _every_camera_has_a_video(db: Session, trial: Trial) -> bool:
+    names = {camera["name"] for camera in trial.calibration.cameras}
+    with_video = set(db.scalars(select(Camera.name).join(Video, Video.camera_id == Camera.id)
+                                .where(Video.trial_id == trial.id)))
+    return bool(names) and names <= with_video
+
+
 def refresh_trial_status(db: Session, trial_id: int) -> TrialStatus:
     """Set the trial's status from its jobs and inputs (caller commits).
 
     ``processing`` with a queued or running job; else ``processed`` if the latest finished job succeeded and
     its outputs still exist (replacing an input removes the results derived from it), ``failed`` if it
-    failed; else ``ready`` with inputs, ``created`` without.
+    failed; else ``ready`` with 2D detections or a (probed, usable) video for every camera of its
+    calibration, ``created`` otherwise.
     """
     trial = db.get_one(Trial, trial_id)
     if db.scalar(select(exists().where(Job.trial_id == trial_id, Job.status.in_(ACTIVE)))):
@@ -127,9 +146,10 @@ def refresh_trial_status(db: Session, trial_id: int) -> TrialStatus:
         ids = set((latest.outputs or {}).values()) if latest is not None else set()
         intact = bool(ids) and db.scalar(select(func.count()).select_from(Artifact)
                                          .where(Artifact.id.in_(ids))) == len(ids)
-        has_inputs = db.scalar(select(or_(
-            exists().where(Artifact.trial_id == trial_id, Artifact.stage == UPLOAD_STAGE),
-            exists().where(Video.trial_id == trial_id))))
+        has_detections = db.scalar(select(exists().where(Artifact.trial_id == trial_id,
+                                                         Artifact.stage == UPLOAD_STAGE,
+                                                         Artifact.kind == DETECTIONS)))
+        has_inputs = has_detections or _every_camera_has_a_video(db, trial)
         if latest is not None and latest.status is JobStatus.failed:
             status = TrialStatus.failed
         elif latest is not None and intact:

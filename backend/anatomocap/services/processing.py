@@ -54,7 +54,7 @@ from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth
 from anatomocap.services.calibrations import core_rig
-from anatomocap.services.errors import Conflict, ServiceError
+from anatomocap.services.errors import Conflict, ServiceError, renamed_error
 from anatomocap.services.storage import Storage
 
 STAGES = ("detect", "triangulate", "joint_centres", "report", "export")
@@ -383,6 +383,11 @@ def detection_spec(plan: StagePlan, storage: Storage) -> DetectorSpec:
                         batch_size=8 if device == "cuda" else 1)
 
 
+def camera_video_name(camera: str) -> str:
+    """How problems name a camera's stored video (never by its storage file name)."""
+    return f"the video of camera {camera}"
+
+
 def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     if DETECTIONS in plan.files:
         read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
@@ -400,8 +405,12 @@ def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
         progress(sum(frames_done.values()) / (total * len(videos)))
 
     work = storage.work_folder(plan.folder)
-    detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=DETECT_WORKERS,
-                               progress=camera_progress)
+    try:
+        detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=DETECT_WORKERS,
+                                   progress=camera_progress)
+    except AnatomocapError as exc:
+        # The job's problem names the cameras, never the storage files their videos are kept in.
+        raise renamed_error(exc, {path: camera_video_name(camera) for camera, path in videos.items()}) from None
     path = folder / "detections.npz"
     write_detections(detections, path)
     storage.remove_work_folder(plan.folder)

@@ -15,23 +15,24 @@ from __future__ import annotations
 import math
 import uuid
 from datetime import datetime, timedelta
-from pathlib import Path
 from typing import Any
 
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session
 
-from anatomocap.core.errors import AnatomocapError
+from anatomocap.core.errors import AnatomocapError, InvalidVideo
 from anatomocap.db.enums import UploadStatus, UploadTarget
 from anatomocap.db.models import Artifact, Camera, Trial, Upload, Video
+from anatomocap.detect import check_video_size
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.ground_truth import read_ground_truth
+from anatomocap.io.video import VideoInfo, probe_video
 from anatomocap.services import audit
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.common import Actor
-from anatomocap.services.errors import Conflict, InvalidInput, NotFound
+from anatomocap.services.errors import Conflict, InvalidInput, NotFound, renamed_error
 from anatomocap.services.jobs import has_active_job, lock_trial, refresh_trial_status
-from anatomocap.services.processing import DETECTIONS, GROUND_TRUTH, UPLOAD_STAGE
+from anatomocap.services.processing import DETECTIONS, GROUND_TRUTH, UPLOAD_STAGE, camera_video_name
 from anatomocap.services.storage import ChecksumMismatch, PendingObject, Storage, new_key
 from anatomocap.services.trials import get_trial
 
@@ -73,17 +74,6 @@ def trial_camera(db: Session, trial: Trial, name: str) -> Camera:
         raise InvalidInput(f"trial {trial.id}'s calibration has no camera {name!r}; it has {names}",
                            problem_type="unknown-camera", camera=name, cameras=names)
     return camera
-
-
-def renamed_error(exc: AnatomocapError, path: Path, display: str) -> AnatomocapError:
-    """The error with the temporary file's path replaced by the upload's display name."""
-
-    def clean(value: Any) -> Any:
-        if isinstance(value, str):
-            return value.replace(str(path), display).replace(path.name, display)
-        return value
-
-    return type(exc)(clean(exc.detail), **{key: clean(value) for key, value in exc.fields.items()})
 
 
 def _replace_input(db: Session, trial: Trial, kind: str) -> list[str]:
@@ -150,7 +140,7 @@ def store_detections(db: Session, storage: Storage, actor: Actor, trial_id: int,
         detections = read_detections(pending.local_path)
         detections.for_rig(core_rig(trial.calibration))
     except AnatomocapError as exc:
-        raise renamed_error(exc, pending.local_path, "detections.npz") from None
+        raise renamed_error(exc, {pending.local_path: "detections.npz"}) from None
     rate = detections.frame_rate
     if trial.frame_rate is not None and not math.isclose(trial.frame_rate, rate, rel_tol=1e-6):
         raise InvalidInput(f"the detections are at {rate:g} frames/s but trial {trial.id} at "
@@ -185,7 +175,7 @@ def store_ground_truth(db: Session, storage: Storage, actor: Actor, trial_id: in
     try:
         recording = read_ground_truth(pending.local_path, marker_set, strict=strict)
     except AnatomocapError as exc:
-        raise renamed_error(exc, pending.local_path, display) from None
+        raise renamed_error(exc, {pending.local_path: display}) from None
     meta = {"format": fmt, "marker_set": recording.metadata["marker_set"], "markers": list(recording.names),
             "unmapped_labels": recording.metadata["unmapped_labels"],
             "approximate": recording.metadata["approximate"], "n_frames": recording.n_frames,
@@ -197,11 +187,41 @@ def video_key(trial: Trial, camera: Camera, content_type: str) -> str:
     return new_key(f"trials/{trial.id}/videos/{camera.id}", VIDEO_SUFFIXES.get(content_type, ".bin"))
 
 
+def probe_camera_video(db: Session, storage: Storage, trial: Trial, camera: Camera, key: str) -> VideoInfo:
+    """Probe the stored video ``key`` of ``camera``: a container and codec OpenCV's FFmpeg decodes, frames and
+    a frame rate, the camera's calibrated image size, and the frame count and rate of the trial's other
+    cameras' videos.
+
+    Raises:
+        InvalidVideo: the first of those it fails, naming the camera (and the other camera it disagrees with).
+    """
+    path = storage.local_path(key)
+    try:
+        info = probe_video(path)
+        check_video_size(info, camera.name, core_rig(trial.calibration)[camera.name].size_px)
+    except InvalidVideo as exc:
+        raise renamed_error(exc, {path: camera_video_name(camera.name)}) from None
+    others = db.execute(select(Camera.name, Video.path).join(Camera, Camera.id == Video.camera_id)
+                        .where(Video.trial_id == trial.id, Video.camera_id != camera.id)
+                        .order_by(Camera.name)).all()
+    for other_name, other_key in others:
+        other = probe_video(storage.local_path(other_key))
+        if other.frame_count != info.frame_count or abs(other.frame_rate - info.frame_rate) > 1e-3 * other.frame_rate:
+            raise InvalidVideo(f"{camera_video_name(camera.name)} has {info.frame_count} frames at "
+                               f"{info.frame_rate:g} fps but {camera_video_name(other_name)} has "
+                               f"{other.frame_count} at {other.frame_rate:g} fps; every camera's video must "
+                               "hold the same frames", camera=camera.name, other_camera=other_name,
+                               frame_counts={camera.name: info.frame_count, other_name: other.frame_count},
+                               frame_rates={camera.name: info.frame_rate, other_name: other.frame_rate})
+    return info
+
+
 def _put_video(db: Session, storage: Storage, actor: Actor, trial: Trial, camera: Camera, key: str,
                checksum: str, size_bytes: int, content_type: str, upload: Upload | None = None) -> Video:
-    """Record the stored video ``key`` as the camera's video of the trial (replacing any). On failure the
-    stored file is deleted."""
+    """Probe the stored video ``key`` (:func:`probe_camera_video`) and record it as the camera's video of the
+    trial (replacing any). On failure the stored file is deleted (and the resumable upload closed)."""
     try:
+        info = probe_camera_video(db, storage, trial, camera, key)
         lock_trial(db, trial.id)
         if has_active_job(db, trial.id):
             raise _busy_during_upload(trial)
@@ -218,11 +238,16 @@ def _put_video(db: Session, storage: Storage, actor: Actor, trial: Trial, camera
         db.flush()
         refresh_trial_status(db, trial.id)
         audit.record(db, actor, "upload", "trial", trial.id, trial.session.subject.lab_id, input="video",
-                     camera=camera.name, checksum=checksum, size_bytes=size_bytes)
+                     camera=camera.name, checksum=checksum, size_bytes=size_bytes, codec=info.codec,
+                     frame_count=info.frame_count, frame_rate=info.frame_rate,
+                     size_px=[info.width_px, info.height_px])
         db.commit()
     except BaseException:
         db.rollback()
         storage.delete(key)
+        if upload is not None:
+            db.execute(update(Upload).where(Upload.id == upload.id).values(status=UploadStatus.aborted))
+            db.commit()
         raise
     if old_key is not None and old_key != key:
         storage.delete(old_key)

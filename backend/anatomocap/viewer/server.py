@@ -122,6 +122,31 @@ _MARKER_FACES = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5],
                          dtype=np.int32)
 
 
+def subject_view(points_m: np.ndarray, cameras_m: np.ndarray, *,
+                 fov_rad: float = np.deg2rad(60.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Where to look from so that the subject fills the view: the centre of the box around all its points
+    over the trial (N, 3, metres, z up), seen from a height a little above it, from the horizontal direction
+    farthest (in angle) from every camera of the rig (so that no frustum stands between the eye and the
+    subject), at the distance where the box's largest side fits ``fov_rad``.
+
+    Returns:
+        (look_at, position), metres, world frame.
+    """
+    low, high = np.percentile(points_m, 1, axis=0), np.percentile(points_m, 99, axis=0)
+    centre = (low + high) / 2
+    extent = float(np.max(high - low))
+    distance = max(1.0, extent / (2 * np.tan(fov_rad / 2)) + extent / 4)
+    azimuths = np.deg2rad(np.arange(0, 360, 5.0))
+    if len(cameras_m):
+        camera_azimuths = np.arctan2(cameras_m[:, 1] - centre[1], cameras_m[:, 0] - centre[0])
+        gaps = np.abs(np.angle(np.exp(1j * (azimuths[:, None] - camera_azimuths[None, :]))))
+        azimuth = azimuths[int(np.argmax(gaps.min(axis=1)))]
+    else:
+        azimuth = np.deg2rad(-45.0)
+    direction = np.array([np.cos(azimuth), np.sin(azimuth), 0.35])
+    return centre, centre + distance * direction / np.linalg.norm(direction)
+
+
 def segments(points_m: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """(S, 2, 3) bone segments of one frame's (K, 3) points, leaving out bones with a missing end."""
     if len(edges) == 0:
@@ -254,10 +279,11 @@ class ReviewViewer:
             client.scene.add_label(f"/cameras/{camera.name}/label", camera.name, position=(0.0, 0.0, 0.0))
         present = scene.markers.points_m[np.isfinite(scene.markers.points_m).all(axis=-1)]
         if len(present):
-            centre = present.mean(axis=0)
+            cameras_m = np.array([frustum_pose(c)[1] for c in scene.cameras]).reshape(-1, 3)
+            centre, position = subject_view(present, cameras_m)
             # viser moves look_at along with a new position: position first, then look_at.
             client.camera.up_direction = (0.0, 0.0, 1.0)
-            client.camera.position = centre + np.array([3.5, -3.5, 2.0])
+            client.camera.position = position
             client.camera.look_at = centre
         label = "SIMULATED · " if scene.simulated else ""
         client.gui.add_markdown(f"{label}trial {scene.trial_id}: {scene.n_frames} frames at "

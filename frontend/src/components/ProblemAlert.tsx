@@ -9,6 +9,8 @@ const NEXT_STEPS: Record<string, string> = {
   "unsupported-media-type": "Choose a file of the kind asked for.",
   "results-invalidated": "An input was replaced: process the trial again.",
   "not-processed": "Process the trial first.",
+  "invalid-video": "Choose this camera’s own recording: a video OpenCV/FFmpeg reads (H.264, VP9, MJPEG…), at the camera’s calibrated image size, with the same frame count and rate as the other cameras.",
+  "invalid-file": "Choose a file of the kind named above.",
   "missing-inputs": "Upload the 2D detections (.npz) or one video per camera above, then process the trial.",
 };
 

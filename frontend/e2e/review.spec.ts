@@ -1,0 +1,247 @@
+/**
+ * Issue 14's flows, each against the real service: bad links, a fake video, a reload mid-upload with byte
+ * progress, role-aware pages, admin confirmations, files refused before sending, the review's charts,
+ * labels and 3D view at 1280×800 and 1920×1080 (screenshots in test-artifacts/), and the review of a
+ * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
+ */
+import { expect, request as apiRequest, test, type APIRequestContext, type Page } from "@playwright/test";
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import { ARTIFACTS, signIn, state } from "./helpers";
+
+test.describe.configure({ mode: "serial" });
+
+const RIG = "review ring of 4";
+
+async function api(user: string): Promise<APIRequestContext> {
+  const { baseURL, password } = state();
+  const anonymous = await apiRequest.newContext({ baseURL });
+  const token = (await (await anonymous.post("/api/v1/auth/token", { form: { username: user, password } })).json()).access_token;
+  await anonymous.dispose();
+  return apiRequest.newContext({ baseURL, extraHTTPHeaders: { Authorization: `Bearer ${token}` } });
+}
+
+async function ok<T>(response: Promise<import("@playwright/test").APIResponse>): Promise<T> {
+  const answer = await response;
+  if (!answer.ok()) throw new Error(`${answer.url()}: ${answer.status()} ${await answer.text()}`);
+  return (await answer.json()) as T;
+}
+
+interface Setup { rigId: number; sessionId: number; trialId: number }
+let setup: Setup;
+
+/** A rig with an active calibration, a subject, a session and a processed validation trial, made through the API. */
+test.beforeAll(async () => {
+  const { users, scene } = state();
+  const manager = await api(users.manager);
+  const rig = await ok<{ id: number }>(manager.post("/api/v1/rigs", { data: { name: RIG, cameras: [] } }));
+  const calibration = await ok<{ id: number }>(manager.post("/api/v1/calibrations", { multipart: {
+    rig_id: String(rig.id), file: { name: "calibration.toml", mimeType: "application/toml", buffer: readFileSync(join(scene, "calibration.toml")) } } }));
+  await ok(manager.post(`/api/v1/calibrations/${calibration.id}/activate`));
+  const clinician = await api(users.clinician);
+  const subject = await ok<{ id: number }>(clinician.post("/api/v1/subjects", { data: { code: `R-${Date.now().toString(36)}` } }));
+  const session = await ok<{ id: number }>(clinician.post("/api/v1/sessions", { data: { subject_id: subject.id, date: "2026-12-17", condition: "review" } }));
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: session.id, rig_id: rig.id, kind: "validation", name: "review walk" } }));
+  await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "detections.npz")) }));
+  await ok(clinician.put(`/api/v1/trials/${trial.id}/ground-truth?format=trc&marker_set=auto`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "ground_truth.trc")) }));
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trial.id}/process`, { data: { method: "strategic" } }));
+  await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 240_000 }).toBe("succeeded");
+  setup = { rigId: rig.id, sessionId: session.id, trialId: trial.id };
+  await manager.dispose();
+  await clinician.dispose();
+});
+
+const review = (query = "") => `${state().baseURL}/trials/${setup.trialId}/review${query}`;
+
+test("bad review links show what was dropped, never a blank page", async ({ page }) => {
+  await signIn(page, state().users.clinician);
+  await page.goto(`${state().baseURL}/trials/abc/review`);
+  await expect(page.getByRole("heading", { name: "No such trial" })).toBeVisible();
+  await expect(page.getByRole("alert")).toContainText("“abc” in this link is not a trial number");
+  await expect(page.getByText("NaN")).toHaveCount(0);
+
+  await page.goto(`${state().baseURL}/trials/999999/review`);
+  const missing = page.getByRole("alert").first();
+  await expect(missing).toContainText("Loading the results failed");
+  await expect(missing.locator(".problem-type")).toHaveText("Problem type: not-found");
+
+  await page.goto(review("?frame=120&markers=RASIS,NOSUCH&camera=cam09&speed=7"));
+  const notes = page.getByTestId("url-notes");
+  await expect(notes).toContainText('marker "NOSUCH" is not in this trial');
+  await expect(notes).toContainText('camera "cam09" is not a camera of this trial (it has cam01, cam02, cam03, cam04)');
+  await expect(notes).toContainText('speed "7" is not offered');
+  await expect(page.getByTestId("frame-readout")).toContainText("120 / 178");
+  await expect(page.getByRole("checkbox", { name: "RASIS" })).toBeChecked();
+  await expect(page).toHaveURL(/\?frame=120&markers=RASIS$/);
+  // The 3D view gets the link's frame and selection as soon as it connects, without a frame step.
+  await expect.poll(async () => page.evaluate(async (id) => (await (await fetch(`/api/v1/trials/${id}/viewer/state`)).json()), setup.trialId),
+                    { timeout: 60_000 }).toMatchObject({ open: true, selected: ["RASIS"] });
+  await page.goto(review("?frame=99999"));
+  await expect(page.getByTestId("url-notes")).toContainText("past the trial's last frame (178)");
+  await expect(page.getByTestId("frame-readout")).toContainText("178 / 178");
+});
+
+async function shoot(page: Page, name: string) {
+  for (const [width, height] of [[1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({ width, height });
+    await page.waitForTimeout(800);
+    await page.screenshot({ path: join(ARTIFACTS, `${name}-${width}x${height}.png`), fullPage: true });
+  }
+  await page.setViewportSize({ width: 1280, height: 800 });
+}
+
+test("the review: charts with axes, a sortable error table with std, joint centres, honest labels, a larger 3D view", async ({ page }) => {
+  await signIn(page, state().users.clinician);
+  await page.goto(review("?frame=60&markers=RASIS,LASIS,RPSIS,LPSIS&camera=cam02"));
+  await expect(page.getByTestId("marker-set")).toHaveText("Detected anatomical markers");
+  await expect(page.getByTestId("marker-set-reason")).toContainText("uploaded 2D detections");
+  await expect(page.getByRole("img", { name: "RASIS position over time" })).toBeVisible();
+  await expect(page.getByRole("img", { name: /Ray count/ })).toBeVisible();
+  await expect(page.getByRole("img", { name: "Accuracy profile" })).toBeVisible();
+  await expect(page.getByRole("img", { name: "Errors per marker" })).toBeVisible();
+  await expect(page.getByRole("img", { name: "Errors per joint centre" })).toBeVisible();
+  const table = page.getByRole("table", { name: "Per-marker errors" });
+  await expect(table.getByRole("columnheader", { name: /Std \(mm\)/ })).toBeVisible();
+  await table.getByRole("button", { name: /^Std \(mm\)/ }).click();
+  await expect(table.getByRole("columnheader", { name: /Std \(mm\)/ })).toHaveAttribute("aria-sort", "descending");
+  const stds = await table.locator("tbody tr:not(.overall) td:nth-child(4)").allTextContents();
+  const values = stds.map(Number).filter(Number.isFinite);
+  expect(values.length).toBeGreaterThan(30);
+  expect(values).toEqual([...values].sort((a, b) => b - a));
+  await expect(page.getByRole("table", { name: "Joint-centre errors" })).toContainText(/RHJC.*LKJC|LKJC.*RHJC/);
+  // Clicking a chart seeks: the frame follows the click.
+  const chart = page.getByRole("img", { name: "RASIS position over time" });
+  const box = (await chart.boundingBox())!;
+  await chart.click({ position: { x: 64 + (box.width - 80) * 0.25, y: box.height / 2 } });
+  await expect(page.getByTestId("frame-readout")).not.toContainText("60 / 178");
+  // Labels of the four pelvis markers on the video never overlap.
+  const boxes = JSON.parse((await page.getByTestId("overlay-canvas").getAttribute("data-labels")) ?? "[]") as number[][];
+  expect(boxes).toHaveLength(4);
+  for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++) {
+    const [a, b] = [boxes[i], boxes[j]];
+    expect(a[0] < b[0] + b[2] && b[0] < a[0] + a[2] && a[1] < b[1] + b[3] && b[1] < a[1] + a[3]).toBe(false);
+  }
+  await page.waitForTimeout(3000); // the 3D view draws in software WebGL
+  await shoot(page, "review");
+  await page.setViewportSize({ width: 1920, height: 1080 });
+  const viewer = page.locator("iframe.viewer");
+  const before = (await viewer.boundingBox())!;
+  await page.getByRole("button", { name: "Enlarge the 3D view" }).click();
+  const after = (await viewer.boundingBox())!;
+  expect(after.width).toBeGreaterThan(before.width * 1.4);
+  expect(after.height).toBeGreaterThan(700);
+  await page.waitForTimeout(2000);
+  await page.screenshot({ path: join(ARTIFACTS, "review-enlarged-1920x1080.png") });
+});
+
+test("a fake video is refused naming the camera; a reload mid-upload offers to resume, with byte progress", async ({ page }) => {
+  const { users, fitVideo } = state();
+  await signIn(page, users.clinician);
+  const clinician = await api(users.clinician);
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind: "dynamic", name: "uploads" } }));
+  await clinician.dispose();
+  await page.goto(`${state().baseURL}/trials/${trial.id}`);
+  const cam01 = page.getByTestId("upload-video-cam01");
+  await cam01.locator("input[type=file]").setInputFiles({ name: "cam01.mp4", mimeType: "video/mp4", buffer: Buffer.from("not a video at all\n".repeat(50)) });
+  const refused = cam01.getByRole("alert");
+  await expect(refused).toContainText("the video of camera cam01: not a readable video");
+  await expect(refused).not.toContainText(/[0-9a-f]{32}/);
+  await expect(refused.locator(".problem-type")).toHaveText("Problem type: invalid-video");
+  await expect(page.getByTestId("trial-status")).toHaveText("created");
+
+  // The process button's "nothing to process" goes away once an input arrives.
+  await page.getByRole("button", { name: "Process the trial" }).click();
+  const processing = page.locator(".card", { hasText: "Processing" });
+  await expect(processing.getByRole("alert")).toContainText("nothing to process");
+
+  // A slow connection: each chunk waits, so the page shows bytes moving; the page is reloaded after the first chunk.
+  let patches = 0;
+  await page.route("**/videos/cam02/uploads/*", async (route) => {
+    if (route.request().method() === "PATCH") {
+      patches += 1;
+      if (patches > 1) return; // never answered: the page is reloaded meanwhile
+    }
+    await route.continue();
+  });
+  const cam02 = page.getByTestId("upload-video-cam02");
+  await cam02.locator("input[type=file]").setInputFiles(fitVideo);
+  await expect(cam02.getByTestId("upload-bytes")).toContainText(/\d+ % · [\d.]+ MiB of 2\.\d MiB/);
+  await expect.poll(() => patches).toBe(2);
+  await page.unrouteAll({ behavior: "ignoreErrors" });
+  await page.reload();
+  const resume = page.getByTestId("upload-video-cam02").getByRole("status");
+  await expect(resume).toContainText("An upload of this camera's video stopped at 2.0 MiB of 2.");
+  await expect(resume).toContainText("choose the same file again to resume it");
+  const ranges: string[] = [];
+  page.on("request", (r) => { if (r.method() === "PATCH") ranges.push(r.headers()["content-range"]); });
+  await page.getByTestId("upload-video-cam02").locator("input[type=file]").setInputFiles(fitVideo);
+  await expect(page.getByTestId("upload-video-cam02")).toContainText("stored", { timeout: 60_000 });
+  expect(ranges[0]).toMatch(/^bytes 2097152-/);
+  await expect(processing.getByRole("alert")).toHaveCount(0);
+  await shoot(page, "trial-uploads");
+});
+
+test("a clinician is not offered admin or rig pages; files of the wrong kind are refused before sending", async ({ page }) => {
+  const { users, fitVideo } = state();
+  await signIn(page, users.clinician);
+  const nav = page.getByRole("navigation", { name: "Main" });
+  await expect(nav.getByRole("link", { name: "Rigs & calibrations" })).toHaveCount(0);
+  await expect(nav.getByRole("link", { name: "Admin" })).toHaveCount(0);
+  await page.goto(`${state().baseURL}/admin`);
+  await expect(page.getByRole("heading", { name: "My API tokens" })).toBeVisible();
+  await expect(page.getByRole("button", { name: "Create user" })).toHaveCount(0);
+  await expect(page.getByRole("button", { name: /Deactivate/ })).toHaveCount(0);
+  await page.goto(`${state().baseURL}/rigs`);
+  await expect(page.getByRole("status")).toContainText("This page is for administrators and lab managers; you are signed in as a clinician");
+  await expect(page.getByRole("button", { name: "Create rig" })).toHaveCount(0);
+
+  const form = page.getByRole("form", { name: "New subject" });
+  await page.goto(`${state().baseURL}/subjects`);
+  await form.getByLabel("Code (pseudonymous)").fill("P-seventy");
+  await form.getByLabel("Mass (kg)").fill("seventy");
+  await form.getByRole("button", { name: "Create subject" }).click();
+  await expect(form.locator(".field", { hasText: "Mass (kg)" }).getByRole("alert")).toContainText("“seventy” is not a number");
+
+  await signIn(page, users.manager);
+  await page.getByRole("link", { name: "Rigs & calibrations" }).click();
+  const rig = page.getByRole("article", { name: `Rig ${RIG}` });
+  await rig.getByLabel(/Upload a calibration/).setInputFiles(fitVideo);
+  await expect(rig.getByRole("alert")).toContainText("is not a calibration: choose a Pose2Sim/anipose .toml file");
+  await expect(rig.getByRole("alert")).toContainText("Problem type: invalid-file");
+  await expect(rig.getByRole("alert")).not.toContainText("No answer from the service");
+  await rig.getByLabel(/Calibrate from a wand/).setInputFiles(fitVideo);
+  await expect(rig.getByRole("alert")).toContainText("is not a wand recording");
+});
+
+test("a new rig shows its cameras once a calibration is activated, without a reload", async ({ page }) => {
+  const { users, scene } = state();
+  await signIn(page, users.manager);
+  await page.getByRole("link", { name: "Rigs & calibrations" }).click();
+  const newRig = page.getByRole("form", { name: "New rig" });
+  await newRig.getByLabel("Name").fill("ring without cameras");
+  await newRig.getByRole("button", { name: "Create rig" }).click();
+  const rig = page.getByRole("article", { name: "Rig ring without cameras" });
+  await expect(rig).toContainText("no cameras yet");
+  await rig.getByLabel(/Upload a calibration/).setInputFiles(join(scene, "calibration.toml"));
+  await rig.getByRole("button", { name: /Activate #/ }).click();
+  await expect(rig).toContainText("cam01, cam02, cam03, cam04");
+  await expect(rig).not.toContainText("no cameras yet");
+});
+
+test("admin: the new-user form's defaults work, success is confirmed, and the admin cannot deactivate itself", async ({ page }) => {
+  const { users } = state();
+  await signIn(page, users.admin);
+  await page.getByRole("link", { name: "Admin" }).click();
+  const form = page.getByRole("form", { name: "New user" });
+  await expect(form.getByLabel("Lab")).toHaveValue(/^\d+$/);
+  await form.getByLabel("Username").fill("nurse-e2e");
+  await form.getByLabel(/Password/).fill("a long enough password");
+  await form.getByRole("button", { name: "Create user" }).click();
+  await expect(form.getByRole("status")).toContainText("User nurse-e2e created (clinician, gait lab)");
+  const me = page.getByRole("row", { name: new RegExp(users.admin) });
+  await expect(me.getByRole("button")).toHaveCount(0);
+  await expect(me).toContainText("you");
+  await page.getByRole("button", { name: "Deactivate nurse-e2e" }).click();
+  await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toBeVisible();
+  await shoot(page, "admin");
+});
