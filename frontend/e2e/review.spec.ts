@@ -5,7 +5,7 @@
  * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
  */
 import { expect, request as apiRequest, test, type APIRequestContext, type Page } from "@playwright/test";
-import { readFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { ARTIFACTS, signIn, state } from "./helpers";
 
@@ -159,16 +159,17 @@ test("a fake video is refused naming the camera; a reload mid-upload offers to r
   await page.route("**/videos/cam02/uploads/*", async (route) => {
     if (route.request().method() === "PATCH") {
       patches += 1;
-      if (patches > 1) return; // never answered: the page is reloaded meanwhile
+      // After the first chunk the connection fails (the page retries, then is reloaded meanwhile).
+      if (patches > 1) return route.abort("connectionreset");
     }
     await route.continue();
   });
   const cam02 = page.getByTestId("upload-video-cam02");
   await cam02.locator("input[type=file]").setInputFiles(fitVideo);
   await expect(cam02.getByTestId("upload-bytes")).toContainText(/\d+ % · [\d.]+ MiB of 2\.\d MiB/);
-  await expect.poll(() => patches).toBe(2);
-  await page.unrouteAll({ behavior: "ignoreErrors" });
+  await expect.poll(() => patches).toBeGreaterThanOrEqual(2);
   await page.reload();
+  await page.unrouteAll({ behavior: "ignoreErrors" });
   const resume = page.getByTestId("upload-video-cam02").getByRole("status");
   await expect(resume).toContainText("An upload of this camera's video stopped at 2.0 MiB of 2.");
   await expect(resume).toContainText("choose the same file again to resume it");
@@ -244,4 +245,55 @@ test("admin: the new-user form's defaults work, success is confirmed, and the ad
   await page.getByRole("button", { name: "Deactivate nurse-e2e" }).click();
   await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toBeVisible();
   await shoot(page, "admin");
+});
+
+test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
+  const { users } = state();
+  await signIn(page, users.clinician);
+  // The trial's real markers (179 frames, 36 markers) tiled to 10 minutes at 50 Hz and widened to 40
+  // markers: the page gets the document the API would send for such a trial.
+  const real = await page.evaluate(async (id) => (await fetch(`/api/v1/trials/${id}/markers?format=json`)).json(), setup.trialId);
+  const FRAMES = 30_000;
+  const extra = ["XA", "XB", "XC", "XD"].slice(0, 40 - real.names.length);
+  const source = (f: number) => f % real.positions_mm.length;
+  const widen = <T,>(row: T[]) => [...row, ...extra.map((_, k) => row[k])];
+  const long = {
+    ...real, names: [...real.names, ...extra],
+    time_s: Array.from({ length: FRAMES }, (_, f) => f / real.frame_rate),
+    positions_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.positions_mm[source(f)])),
+    ray_count: Array.from({ length: FRAMES }, (_, f) => widen(real.ray_count[source(f)])),
+    max_ray_distance_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.max_ray_distance_mm[source(f)])),
+  };
+  expect(long.names).toHaveLength(40);
+  const body = JSON.stringify(long);
+  await page.route(`**/api/v1/trials/${setup.trialId}/markers?format=json`, (route) => route.fulfill({ body, contentType: "application/json" }));
+  const started = Date.now();
+  await page.goto(review("?frame=15000&markers=RASIS,LASIS,RPSIS,LPSIS"));
+  await expect(page.getByTestId("frame-readout")).toContainText("15000 / 29999");
+  await expect(page.getByRole("img", { name: "LPSIS position over time" })).toBeVisible();
+  await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0))));
+  const loadMs = Date.now() - started;
+  const steps = await page.evaluate(async () => {
+    const next = document.querySelector<HTMLButtonElement>('button[aria-label="Next frame"]')!;
+    const readout = document.querySelector('[data-testid="frame-readout"]')!;
+    const out: number[] = [];
+    for (let i = 0; i < 40; i++) {
+      const before = readout.textContent;
+      const t0 = performance.now();
+      next.click();
+      await new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0)));
+      if (readout.textContent === before) throw new Error("the frame did not change");
+      out.push(performance.now() - t0);
+    }
+    return out.sort((a, b) => a - b);
+  });
+  const median = steps[Math.floor(steps.length / 2)];
+  const p95 = steps[Math.floor(steps.length * 0.95)];
+  const figures = { frames: FRAMES, markers: 40, json_mb: +(body.length / 2 ** 20).toFixed(1), load_ms: loadMs,
+                    step_median_ms: +median.toFixed(1), step_p95_ms: +p95.toFixed(1), step_max_ms: +steps[steps.length - 1].toFixed(1) };
+  console.log(`10-minute trial in the review: ${JSON.stringify(figures)}`);
+  writeFileSync(join(ARTIFACTS, "long-trial-timing.json"), JSON.stringify(figures, null, 1));
+  await page.screenshot({ path: join(ARTIFACTS, "long-trial-1280x800.png") });
+  expect(loadMs).toBeLessThanOrEqual(2000);
+  expect(median).toBeLessThanOrEqual(50);
 });

@@ -196,6 +196,7 @@ def test_the_view_frames_the_subject_from_between_the_cameras():
     nearest = min(abs((eye - np.degrees(np.arctan2(c[1] - 0.5, c[0] - 1.0)) + 180) % 360 - 180) for c in cameras)
     assert nearest >= 40  # no camera frustum between the eye and the subject
     distance = np.linalg.norm(position - look_at)
-    extent = np.ptp(np.percentile(walk, [1, 99], axis=0), axis=0).max()
-    assert extent < distance < 2.5 * extent  # the whole walk in view, not a speck
+    low, high = np.percentile(walk, [1, 99], axis=0)
+    walked = (high - low)[:2].max()
+    assert 2.2 * (high - low)[2] <= distance < 1.2 * walked  # most of the walk in view, the subject not a speck
     assert position[2] > look_at[2]

@@ -125,17 +125,20 @@ _MARKER_FACES = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5],
 def subject_view(points_m: np.ndarray, cameras_m: np.ndarray, *,
                  fov_rad: float = np.deg2rad(60.0)) -> tuple[np.ndarray, np.ndarray]:
     """Where to look from so that the subject fills the view: the centre of the box around all its points
-    over the trial (N, 3, metres, z up), seen from a height a little above it, from the horizontal direction
-    farthest (in angle) from every camera of the rig (so that no frustum stands between the eye and the
-    subject), at the distance where the box's largest side fits ``fov_rad``.
+    over the trial (F, K, 3 or N, 3, metres, z up), from a little above, from the horizontal direction farthest
+    (in angle) from every camera of the rig (so that no frustum stands between the eye and the subject), at the
+    distance where three quarters of the area walked fits ``fov_rad`` but no closer than 2.2 body heights.
 
     Returns:
         (look_at, position), metres, world frame.
     """
-    low, high = np.percentile(points_m, 1, axis=0), np.percentile(points_m, 99, axis=0)
+    points = points_m.reshape(-1, 3)
+    points = points[np.isfinite(points).all(axis=1)]
+    low, high = np.percentile(points, 1, axis=0), np.percentile(points, 99, axis=0)
     centre = (low + high) / 2
-    extent = float(np.max(high - low))
-    distance = max(1.0, extent / (2 * np.tan(fov_rad / 2)) + extent / 4)
+    area = float(np.max((high - low)[:2]))
+    body = float(high[2] - low[2])
+    distance = max(1.0, 0.75 * area / (2 * np.tan(fov_rad / 2)), 2.2 * body)
     azimuths = np.deg2rad(np.arange(0, 360, 5.0))
     if len(cameras_m):
         camera_azimuths = np.arctan2(cameras_m[:, 1] - centre[1], cameras_m[:, 0] - centre[0])
@@ -143,7 +146,7 @@ def subject_view(points_m: np.ndarray, cameras_m: np.ndarray, *,
         azimuth = azimuths[int(np.argmax(gaps.min(axis=1)))]
     else:
         azimuth = np.deg2rad(-45.0)
-    direction = np.array([np.cos(azimuth), np.sin(azimuth), 0.35])
+    direction = np.array([np.cos(azimuth), np.sin(azimuth), 0.25])
     return centre, centre + distance * direction / np.linalg.norm(direction)
 
 
@@ -277,10 +280,9 @@ class ReviewViewer:
                 f"/cameras/{camera.name}", fov=float(2 * np.arctan2(height / 2, camera.matrix[1, 1])),
                 aspect=width / height, scale=0.25, color=CAMERA_RGB, wxyz=wxyz, position=position)
             client.scene.add_label(f"/cameras/{camera.name}/label", camera.name, position=(0.0, 0.0, 0.0))
-        present = scene.markers.points_m[np.isfinite(scene.markers.points_m).all(axis=-1)]
-        if len(present):
+        if np.isfinite(scene.markers.points_m).all(axis=-1).any():
             cameras_m = np.array([frustum_pose(c)[1] for c in scene.cameras]).reshape(-1, 3)
-            centre, position = subject_view(present, cameras_m)
+            centre, position = subject_view(scene.markers.points_m, cameras_m)
             # viser moves look_at along with a new position: position first, then look_at.
             client.camera.up_direction = (0.0, 0.0, 1.0)
             client.camera.position = position

@@ -5,6 +5,7 @@ import { BrowserRouter, Navigate, NavLink, Outlet, Route, Routes, useLocation, u
 import { ErrorBoundary } from "../components/ErrorBoundary";
 import { BadId, RequireRole } from "../components/PageGuards";
 import { AdminPage } from "../features/admin/AdminPage";
+import { KinematicsPage } from "../features/kinematics/KinematicsPage";
 import { SignInPage } from "../features/auth/SignInPage";
 import { CalibrationPage } from "../features/calibration/CalibrationPage";
 import { RigsPage } from "../features/calibration/RigsPage";
@@ -74,6 +75,7 @@ export function App() {
               <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" page={SessionPage} />} />
               <Route path="/trials/:trialId" element={<RecordPage param="trialId" what="trial" page={TrialPage} />} />
               <Route path="/trials/:trialId/review" element={<RecordPage param="trialId" what="trial" page={ReviewPage} />} />
+              <Route path="/trials/:trialId/kinematics" element={<RecordPage param="trialId" what="trial" page={KinematicsPage} />} />
               <Route path="/rigs" element={<Page name="rigs"><RequireRole roles={[...MANAGERS]} page="Rigs & calibrations"><RigsPage /></RequireRole></Page>} />
               <Route path="/calibrations/:calibrationId" element={<RecordPage param="calibrationId" what="calibration" page={CalibrationPage} />} />
               <Route path="/admin" element={<Page name="administration"><AdminPage /></Page>} />

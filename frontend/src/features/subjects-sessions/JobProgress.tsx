@@ -16,6 +16,17 @@ export function stageRows(job: Job): { stage: string; state: "done" | "running" 
   });
 }
 
+/**
+ * Seconds left, estimated from the progress so far at a steady pace (null until there is enough progress
+ * to judge, or once the job ended).
+ */
+export function secondsLeft(job: Pick<Job, "status" | "progress" | "started_at">, nowMs: number): number | null {
+  if (job.status !== "running" || !job.started_at || job.progress < 0.02 || job.progress >= 1) return null;
+  const elapsed = (nowMs - Date.parse(job.started_at)) / 1000;
+  if (!(elapsed > 0)) return null;
+  return (elapsed * (1 - job.progress)) / job.progress;
+}
+
 const NEXT: Record<string, string> = {
   "invalid-video": "Replace the video it names (one per camera, the same frame count and rate on every camera, the calibrated image size), or upload 2D detections instead, then process the trial again.",
   "detection-failed": "Replace the videos of the cameras it names and process the trial again; the other cameras' detections are kept and not redone.",
@@ -46,6 +57,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
   useEffect(() => {
     if (["succeeded", "failed", "cancelled"].includes(job.status)) onFinished?.(job);
   }, [job, onFinished]);
+  const left = secondsLeft(job, Date.now());
   const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
   return (
     <div className="job" aria-label={`Job ${job.id}`}>
@@ -54,6 +66,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
         {connection === "reconnecting" && <span className="muted"> (connection lost, reconnecting…)</span>}
       </div>
       <progress max={1} value={job.progress} aria-label="Overall progress">{Math.round(job.progress * 100)} %</progress>
+      <span className="muted" data-testid="job-time-left"> {Math.floor(job.progress * 100)} %{left !== null ? ` · about ${left < 90 ? `${Math.ceil(left)} s` : `${Math.ceil(left / 60)} min`} left` : ""}</span>
       <ol className="stages">
         {stageRows(job).map((row) => (
           <li key={row.stage} className={`stage stage-${row.state}`}>

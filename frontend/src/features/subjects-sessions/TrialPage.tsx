@@ -69,7 +69,7 @@ function TrialView({ trial }: { trial: Trial }) {
           <h3>Videos, one per camera</h3>
           {rig.data?.cameras.map((camera) => {
             const stored = inputs.data?.videos.find((v) => v.camera === camera.name);
-            const open = inputs.data?.uploads.find((u) => u.camera === camera.name && u.offset < u.size_bytes);
+            const open = inputs.data?.uploads.find((u) => u.camera === camera.name);
             return (
               <FileUpload key={camera.name} kind="video" label={camera.name} accept="video/*,.mp4,.mov,.avi,.mkv"
                           present={stored ? `${formatBytes(stored.size_bytes)} stored` : null}

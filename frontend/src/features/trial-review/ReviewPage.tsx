@@ -219,6 +219,7 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
       <ProblemAlert error={reportError} action="Loading the report" />
       {report && <ErrorReport trialId={trialId} report={report} selected={state.markers} onSelect={select} />}
       <h2>Export</h2>
+      <p><Link to={`/trials/${trialId}/kinematics`}>Joint kinematics (OpenSim scaling and IK, gait cycles), when the trial was processed with them</Link></p>
       <div className="exports">
         <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=c3d`} download>Markers C3D</a>
         <a className="button" href={`${API_BASE}/trials/${trialId}/markers?format=trc`} download>Markers TRC</a>

@@ -1,13 +1,16 @@
 /**
  * Which marker set a result holds, for an honest label: the report's `marker_set` (issue 12) when it has
- * one; otherwise inferred from the marker names — COCO-WholeBody keypoint names (MediaPipe's) are wild
+ * one; otherwise inferred from the marker names — COCO-WholeBody or BODY_25B keypoint names are wild
  * keypoints, not anatomical landmarks.
  */
 import type { MarkerSetInfo } from "./ErrorReport";
 
 const WILD_NAMES = new Set(["nose", "left_eye", "right_eye", "left_ear", "right_ear", "left_shoulder", "right_shoulder",
   "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee",
-  "left_ankle", "right_ankle", "left_big_toe", "right_big_toe", "left_heel", "right_heel"]);
+  "left_ankle", "right_ankle", "left_big_toe", "right_big_toe", "left_heel", "right_heel",
+  // BODY_25B names (Pose2Sim/OpenPose), which triangulated wild keypoints are given too.
+  "Nose", "Neck", "RShoulder", "LShoulder", "RElbow", "LElbow", "RWrist", "LWrist", "RHip", "LHip", "RKnee", "LKnee",
+  "RAnkle", "LAnkle", "RBigToe", "LBigToe", "RSmallToe", "LSmallToe", "RHeel", "LHeel", "REye", "LEye", "REar", "LEar"]);
 
 export const KIND_LABELS: Record<MarkerSetInfo["kind"], string> = {
   anatomical: "Detected anatomical markers",
@@ -23,7 +26,7 @@ export function markerSetOf(declared: MarkerSetInfo | null | undefined, names: r
   const detector = typeof metadata?.detector === "string" ? metadata.detector : null;
   if (wild > 0 && wild >= names.length / 2) {
     return { kind: "wild", detector: detector ?? "mediapipe", augmenter: null,
-             reason: "These are the video detector's keypoints (COCO-WholeBody names, MediaPipe Pose): joint landmarks of the skin surface, not the anatomical landmarks a marker-based system places; anatomical markers need the anatomical model or an augmenter." };
+             reason: "These are the video detector's keypoints (COCO-WholeBody or BODY_25B names, MediaPipe Pose): joint landmarks of the skin surface, not the anatomical landmarks a marker-based system places; anatomical markers need the anatomical model or an augmenter." };
   }
   return { kind: "anatomical", detector: detector ?? "uploaded", augmenter: null,
            reason: detector ? `Anatomical markers detected by ${detector} and triangulated.`

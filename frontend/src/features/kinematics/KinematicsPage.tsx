@@ -1,0 +1,169 @@
+/**
+ * A trial's joint kinematics (issue 13's `GET /trials/{id}/kinematics`): joint angles over time, the
+ * normalised gait cycle per side (mean ± 1 SD, left and right, the ground truth dashed when there is one),
+ * spatiotemporal figures, per-coordinate ranges and RMSE, IK residuals, and the exports.
+ */
+import { useQuery } from "@tanstack/react-query";
+import { useMemo, useState } from "react";
+import { Link } from "react-router-dom";
+import { API_BASE, request } from "../../api/client";
+import { EChart, type ChartOption } from "../../components/charts/EChart";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { TimePlot } from "../trial-review/TimePlot";
+import { coordinateLabel, cycleBand, statText, type CycleCurve, type KinematicsDocument, type SideCurves } from "./kinematicsData";
+
+const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
+const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+
+export function KinematicsPage({ id: trialId }: { id: number }) {
+  const kinematics = useQuery({
+    queryKey: ["kinematics", trialId],
+    queryFn: async () => (await (await request(`/trials/${trialId}/kinematics`)).json()) as KinematicsDocument,
+    retry: false,
+  });
+  return (
+    <section>
+      <p className="crumbs"><Link to={`/trials/${trialId}`}>Trial</Link> › <Link to={`/trials/${trialId}/review`}>Review</Link> ›</p>
+      <h1>Joint kinematics{kinematics.data?.simulated ? <span className="badge">SIMULATED</span> : null}</h1>
+      <ProblemAlert error={kinematics.error} action="Loading the kinematics" />
+      {kinematics.error ? <p>Process the trial with the kinematics stage (the subject needs a height and a mass) from <Link to={`/trials/${trialId}`}>its page</Link>.</p> : null}
+      {!kinematics.data && !kinematics.error && <p className="loading">Loading the kinematics…</p>}
+      {kinematics.data && <Kinematics trialId={trialId} doc={kinematics.data} />}
+    </section>
+  );
+}
+
+function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument }) {
+  const names = Object.keys(doc.angles_deg);
+  const [chosen, setChosen] = useState<string[]>(() => names.filter((n) => /^(hip_flexion|knee_angle|ankle_angle)_r$/.test(n)).slice(0, 3));
+  const [frame, setFrame] = useState(0);
+  const frameRate = doc.frame_rate ?? (doc.time_s.length > 1 ? 1 / (doc.time_s[1] - doc.time_s[0]) : 1);
+  const lines = useMemo(() => chosen.map((name, i) => ({ name: coordinateLabel(name), values: doc.angles_deg[name], color: PALETTE[i % PALETTE.length] })), [chosen, doc]);
+  const curves = doc.gait?.curves ?? {};
+  return (
+    <>
+      <p className="muted">
+        {doc.frames ?? doc.time_s.length} frames at {frameRate.toFixed(0)} Hz · IK {doc.ik_seconds?.toFixed(1) ?? "—"} s
+        {doc.static ? ` · static pose: ${doc.static.source.replaceAll("-", " ")}${doc.static.start_s !== null && doc.static.start_s !== undefined ? ` ${doc.static.start_s.toFixed(2)}–${doc.static.end_s?.toFixed(2)} s` : ""}` : ""}
+        {doc.mean_rmse_deg !== null && doc.mean_rmse_deg !== undefined ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
+      </p>
+      <h2>Normalised gait cycle</h2>
+      {doc.gait?.walking === false && <p className="muted">{doc.gait.note ?? "Not a walk: no gait cycles."}</p>}
+      <div className="plots">
+        {Object.entries(curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
+      </div>
+      {doc.gait?.spatiotemporal && <Spatiotemporal figures={doc.gait.spatiotemporal} />}
+      <h2>Joint angles over time</h2>
+      <fieldset className="marker-picker">
+        <legend>Coordinates (up to 6)</legend>
+        {names.map((name) => (
+          <label key={name} className={chosen.includes(name) ? "chip chip-on" : "chip"}>
+            <input type="checkbox" checked={chosen.includes(name)} disabled={!chosen.includes(name) && chosen.length >= 6}
+                   onChange={() => setChosen(chosen.includes(name) ? chosen.filter((c) => c !== name) : [...chosen, name])} /> {coordinateLabel(name)}
+          </label>
+        ))}
+      </fieldset>
+      {lines.length > 0 && <TimePlot title="Joint angles" unit="°" lines={lines} time_s={doc.time_s} frameRate={frameRate} frame={frame} onSeek={setFrame} />}
+      <div className="report-row">
+        <CoordinateTable doc={doc} />
+        <Residuals doc={doc} />
+      </div>
+      <h2>Export</h2>
+      <div className="exports">
+        <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/ik.mot`} download>Motion (OpenSim .mot, degrees)</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/scaled.osim`} download>Scaled model (.osim)</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/gait.json`} download={`trial-${trialId}-gait.json`}>Gait report JSON</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics`} download={`trial-${trialId}-kinematics.json`}>Kinematics JSON</a>
+      </div>
+    </>
+  );
+}
+
+function bandSeries(side: "right" | "left", curve: CycleCurve, color: string) {
+  const band = cycleBand(curve);
+  const stack = `sd-${side}`;
+  const label = `${side} (${curve.cycles} cycles)`;
+  return [
+    { name: `${label} −1 SD`, type: "line", data: band.lower, stack, symbol: "none", lineStyle: { opacity: 0 }, tooltip: { show: false }, silent: true },
+    { name: `${label} ±1 SD`, type: "line", data: band.height, stack, symbol: "none", lineStyle: { opacity: 0 }, areaStyle: { color, opacity: 0.18 }, tooltip: { show: false }, silent: true },
+    { name: label, type: "line", data: band.mean, symbol: "none", color, lineStyle: { width: 2 } },
+  ];
+}
+
+function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; truth: SideCurves | null }) {
+  const option = useMemo<ChartOption>(() => {
+    const series: object[] = [];
+    for (const side of ["right", "left"] as const) {
+      const curve = sides[side];
+      if (curve) series.push(...bandSeries(side, curve, SIDE_COLORS[side]));
+      const reference = truth?.[side];
+      if (reference) series.push({ name: `${side}, ground truth`, type: "line", symbol: "none", color: SIDE_COLORS[side],
+                                   lineStyle: { type: "dashed", width: 1.5 }, data: cycleBand(reference).mean });
+    }
+    return {
+      animation: false,
+      title: { text: coordinateLabel(name), left: 8, top: 2, textStyle: { fontSize: 13, fontWeight: 600 } },
+      legend: { bottom: 0, textStyle: { fontSize: 11 }, data: series.map((s) => (s as { name: string }).name).filter((n) => !n.includes("SD")) },
+      grid: { left: 56, right: 16, top: 32, bottom: 72 },
+      tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
+      xAxis: { type: "value", min: 0, max: 100, name: "gait cycle (%)", nameLocation: "middle", nameGap: 24 },
+      yAxis: { type: "value", name: "angle (°)", nameLocation: "middle", nameGap: 38, scale: true },
+      dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
+      series,
+    };
+  }, [name, sides, truth]);
+  return (
+    <figure className="plot">
+      <EChart option={option} label={`${coordinateLabel(name)} over the gait cycle`} className="chart chart-cycle" />
+      <figcaption>Mean ± 1 SD over the cycles of each side (heel strike to heel strike){truth ? "; dashed: ground truth" : ""}</figcaption>
+    </figure>
+  );
+}
+
+function Spatiotemporal({ figures }: { figures: NonNullable<NonNullable<KinematicsDocument["gait"]>["spatiotemporal"]> }) {
+  const keys = Array.from(new Set([...Object.keys(figures.right ?? {}), ...Object.keys(figures.left ?? {})]));
+  return (
+    <table aria-label="Spatiotemporal parameters" className="card-table">
+      <caption>Spatiotemporal parameters (mean ± SD over the cycles)</caption>
+      <thead><tr><th>Parameter</th><th>Right</th><th>Left</th></tr></thead>
+      <tbody>
+        {keys.map((key) => (
+          <tr key={key}><td>{key.replaceAll("_", " ")}</td><td>{statText(figures.right?.[key] as never)}</td><td>{statText(figures.left?.[key] as never)}</td></tr>
+        ))}
+      </tbody>
+    </table>
+  );
+}
+
+function CoordinateTable({ doc }: { doc: KinematicsDocument }) {
+  return (
+    <div className="table-scroll">
+      <table aria-label="Coordinates" className="card-table">
+        <caption>Range of motion and RMSE against the ground truth (degrees)</caption>
+        <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th><th>RMSE</th></tr></thead>
+        <tbody>
+          {Object.entries(doc.coordinates).map(([name, c]) => (
+            <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0]?.toFixed(1)}</td><td>{c.range_deg[1]?.toFixed(1)}</td><td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td></tr>
+          ))}
+        </tbody>
+      </table>
+    </div>
+  );
+}
+
+function Residuals({ doc }: { doc: KinematicsDocument }) {
+  const perMarker = doc.ik_residuals_mm?.per_marker ?? {};
+  return (
+    <div className="table-scroll">
+      <table aria-label="IK residuals" className="card-table">
+        <caption>Inverse-kinematics marker residuals (mm): mean {doc.ik_residuals_mm?.mean?.toFixed(1) ?? "—"}, largest {doc.ik_residuals_mm?.max?.toFixed(1) ?? "—"}</caption>
+        <thead><tr><th>Marker</th><th>Mean</th><th>RMS</th><th>Max</th></tr></thead>
+        <tbody>
+          {Object.entries(perMarker).sort(([, a], [, b]) => b.rms - a.rms).map(([name, r]) => (
+            <tr key={name}><td>{name}</td><td>{r.mean.toFixed(1)}</td><td>{r.rms.toFixed(1)}</td><td>{r.max.toFixed(1)}</td></tr>
+          ))}
+        </tbody>
+      </table>
+    </div>
+  );
+}

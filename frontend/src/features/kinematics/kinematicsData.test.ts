@@ -1,0 +1,44 @@
+import { describe, expect, it } from "vitest";
+import fixture from "./__fixtures__/kinematics.json";
+import { coordinateLabel, cycleBand, cyclePercent, statText, type KinematicsDocument } from "./kinematicsData";
+
+const doc = fixture as unknown as KinematicsDocument;
+
+describe("gait cycle bands", () => {
+  it("spans 0–100 % in 101 samples", () => {
+    const x = cyclePercent(101);
+    expect(x[0]).toBe(0);
+    expect(x[50]).toBe(50);
+    expect(x[100]).toBe(100);
+  });
+
+  it("stacks a ±1 SD band under the mean: lower = mean − sd, lower + height = mean + sd", () => {
+    const curve = doc.gait!.curves!.hip_flexion.right!;
+    const band = cycleBand(curve);
+    expect(band.mean).toHaveLength(101);
+    for (const i of [0, 25, 60, 100]) {
+      const [, mean] = band.mean[i];
+      expect(band.lower[i][1]).toBeCloseTo(mean! - 3, 9);
+      expect(band.lower[i][1]! + band.height[i][1]!).toBeCloseTo(mean! + 3, 9);
+      expect(band.mean[i][0]).toBe(i);
+    }
+  });
+
+  it("leaves gaps where a sample is missing", () => {
+    const band = cycleBand({ mean_deg: [1, Number.NaN, 3], sd_deg: [1, 1, Number.NaN], cycles: 1 });
+    expect(band.mean.map(([, v]) => v)).toEqual([1, null, 3]);
+    expect(band.height.map(([, v]) => v)).toEqual([2, null, null]);
+  });
+});
+
+describe("labels", () => {
+  it("names coordinates and sides", () => {
+    expect(coordinateLabel("knee_angle_r")).toBe("knee angle (right)");
+    expect(coordinateLabel("pelvis_tilt")).toBe("pelvis tilt");
+  });
+  it("writes spatiotemporal figures with their spread", () => {
+    expect(statText(doc.gait!.spatiotemporal!.right!.cadence_steps_per_min, 1)).toBe("110.2 ± 2.1 (n = 3)");
+    expect(statText(null)).toBe("—");
+    expect(statText(1.234)).toBe("1.23");
+  });
+});

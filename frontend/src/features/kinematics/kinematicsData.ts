@@ -1,0 +1,66 @@
+/**
+ * The kinematics summary (`GET /trials/{id}/kinematics`, `anatomocap-kinematics` version 1, issue 13) and
+ * its shaping for charts: joint angles over time, and the normalised gait cycle (0–100 %) per side as a
+ * mean with a ±1 SD band, beside the ground truth when the trial has one.
+ */
+
+export interface Stat { mean: number; sd: number; n: number }
+
+export interface CycleCurve { mean_deg: number[]; sd_deg: number[]; cycles: number }
+
+export interface SideCurves { right?: CycleCurve | null; left?: CycleCurve | null }
+
+export interface KinematicsDocument {
+  coordinates: Record<string, { range_deg: [number, number] | number[]; rmse_deg: number | null }>;
+  mean_rmse_deg?: number | null;
+  time_s: number[];
+  angles_deg: Record<string, (number | null)[]>;
+  ik_residuals_mm?: { per_marker?: Record<string, { mean: number; rms: number; max: number }>; mean?: number | null; max?: number | null } | null;
+  static?: { source: string; start_s?: number | null; end_s?: number | null; mean_speed_m_s?: number | null; trial_id?: number | null } | null;
+  gait?: {
+    walking?: boolean;
+    note?: string | null;
+    events?: Record<string, unknown> | null;
+    spatiotemporal?: { right?: Record<string, Stat | number | null>; left?: Record<string, Stat | number | null> } | null;
+    curves?: Record<string, SideCurves & { ground_truth?: SideCurves | null }> | null;
+  } | null;
+  marker_set?: unknown;
+  model?: unknown;
+  frame_rate?: number;
+  frames?: number;
+  ik_seconds?: number | null;
+  ik_ms_per_frame?: number | null;
+  simulated?: boolean;
+}
+
+/** Percent of the gait cycle at each of the curves' samples (101 samples: 0, 1, …, 100). */
+export function cyclePercent(samples: number): number[] {
+  return Array.from({ length: samples }, (_, i) => (samples > 1 ? (100 * i) / (samples - 1) : 0));
+}
+
+/**
+ * A side's curve as chart series: [percent, mean], and the ±1 SD band as a lower edge and a band height
+ * (stacked: lower + height = upper). Samples that are not finite are null (a gap).
+ */
+export function cycleBand(curve: CycleCurve): { mean: [number, number | null][]; lower: [number, number | null][]; height: [number, number | null][] } {
+  const x = cyclePercent(curve.mean_deg.length);
+  const finite = (v: number | null | undefined): v is number => typeof v === "number" && Number.isFinite(v);
+  return {
+    mean: x.map((p, i) => [p, finite(curve.mean_deg[i]) ? curve.mean_deg[i] : null]),
+    lower: x.map((p, i) => [p, finite(curve.mean_deg[i]) && finite(curve.sd_deg[i]) ? curve.mean_deg[i] - curve.sd_deg[i] : null]),
+    height: x.map((p, i) => [p, finite(curve.sd_deg[i]) && finite(curve.mean_deg[i]) ? 2 * curve.sd_deg[i] : null]),
+  };
+}
+
+/** A coordinate's name for people: `knee_angle_r` → `knee angle (right)`. */
+export function coordinateLabel(name: string): string {
+  const side = name.endsWith("_r") ? " (right)" : name.endsWith("_l") ? " (left)" : "";
+  return `${(side ? name.slice(0, -2) : name).replaceAll("_", " ")}${side}`;
+}
+
+/** A spatiotemporal figure as text: `mean ± sd (n)`, a plain number, or a dash. */
+export function statText(value: Stat | number | null | undefined, digits = 2): string {
+  if (value === null || value === undefined) return "—";
+  if (typeof value === "number") return value.toFixed(digits);
+  return `${value.mean.toFixed(digits)} ± ${value.sd.toFixed(digits)} (n = ${value.n})`;
+}
