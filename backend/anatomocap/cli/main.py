@@ -10,17 +10,19 @@ import typer
 from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
+from anatomocap.cli.augment import augment as augment_command
 from anatomocap.cli.calibrate import calibrate_app, calibration_app
-from anatomocap.cli.errors import fails_cleanly
-from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.triangulation import PRESETS, StrategicConfig
 from anatomocap.cli.dataset import build_dataset as build_dataset_command
 from anatomocap.cli.dataset import dataset_app
 from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
-from anatomocap.serve import serve_app
+from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.cli.service import db_app, jobs_app, users_app
+from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.triangulation import PRESETS, StrategicConfig
+from anatomocap.serve import serve_app
 
 app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)
@@ -37,10 +39,12 @@ app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (
 
 
 app.command("detect")(fails_cleanly(detect_command))
+app.command("augment")(fails_cleanly(augment_command))
 app.command("process")(fails_cleanly(process_command))
 dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")
 app.command("train")(fails_cleanly(train_command))
+app.command("kinematics")(fails_cleanly(kinematics_command))
 
 
 class _Progress:
