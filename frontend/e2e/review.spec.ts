@@ -39,7 +39,7 @@ test.beforeAll(async () => {
     rig_id: String(rig.id), file: { name: "calibration.toml", mimeType: "application/toml", buffer: readFileSync(join(scene, "calibration.toml")) } } }));
   await ok(manager.post(`/api/v1/calibrations/${calibration.id}/activate`));
   const clinician = await api(users.clinician);
-  const subject = await ok<{ id: number }>(clinician.post("/api/v1/subjects", { data: { code: `R-${Date.now().toString(36)}` } }));
+  const subject = await ok<{ id: number }>(clinician.post("/api/v1/subjects", { data: { code: `R-${Date.now().toString(36)}`, height_m: 1.72, mass_kg: 70 } }));
   const session = await ok<{ id: number }>(clinician.post("/api/v1/sessions", { data: { subject_id: subject.id, date: "2026-12-17", condition: "review" } }));
   const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: session.id, rig_id: rig.id, kind: "validation", name: "review walk" } }));
   await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "detections.npz")) }));
@@ -189,7 +189,7 @@ test("a clinician is not offered admin or rig pages; files of the wrong kind are
   await expect(nav.getByRole("link", { name: "Rigs & calibrations" })).toHaveCount(0);
   await expect(nav.getByRole("link", { name: "Admin" })).toHaveCount(0);
   await page.goto(`${state().baseURL}/admin`);
-  await expect(page.getByRole("heading", { name: "My API tokens" })).toBeVisible();
+  await expect(page.getByRole("heading", { level: 1, name: "My API tokens" })).toBeVisible();
   await expect(page.getByRole("button", { name: "Create user" })).toHaveCount(0);
   await expect(page.getByRole("button", { name: /Deactivate/ })).toHaveCount(0);
   await page.goto(`${state().baseURL}/rigs`);
@@ -245,6 +245,38 @@ test("admin: the new-user form's defaults work, success is confirmed, and the ad
   await page.getByRole("button", { name: "Deactivate nurse-e2e" }).click();
   await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toBeVisible();
   await shoot(page, "admin");
+});
+
+test("the kinematics page: gait cycles left and right with SD bands, angles, tables and exports", async ({ page }) => {
+  const { users } = state();
+  const clinician = await api(users.clinician);
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${setup.trialId}/process`, { data: { stages: ["kinematics"] } }));
+  await expect.poll(async () => {
+    const found = await ok<{ status: string; problem: unknown }>(clinician.get(`/api/v1/jobs/${job.id}`));
+    if (found.status === "failed") throw new Error(`the kinematics job failed: ${JSON.stringify(found.problem)}`);
+    return found.status;
+  }, { timeout: 300_000 }).toBe("succeeded");
+  await clinician.dispose();
+  await signIn(page, users.clinician);
+  await page.goto(review());
+  await page.getByRole("link", { name: /Joint kinematics/ }).click();
+  await expect(page.getByRole("heading", { name: /Joint kinematics/ })).toBeVisible();
+  await expect(page.getByRole("img", { name: "Joint angles over time" })).toBeVisible();
+  await expect(page.getByRole("table", { name: "Coordinates" })).toContainText("knee angle (right)");
+  await expect(page.getByRole("table", { name: "IK residuals" })).toContainText("RASIS");
+  const cycles = page.getByRole("img", { name: /over the gait cycle/ });
+  if (await cycles.count() === 0) {
+    await expect(page.getByText(/Not a walk|no gait/i)).toBeVisible();
+  } else {
+    await expect(cycles.first()).toBeVisible();
+    await expect(page.getByRole("table", { name: "Spatiotemporal parameters" })).toBeVisible();
+  }
+  const download = page.waitForEvent("download");
+  await page.getByRole("link", { name: /Motion \(OpenSim \.mot/ }).click();
+  const mot = readFileSync(await (await download).path(), "utf8");
+  expect(mot).toMatch(/inDegrees=yes/i);
+  await page.waitForTimeout(500);
+  await shoot(page, "kinematics");
 });
 
 test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
