@@ -203,6 +203,7 @@ test("a clinician is not offered admin or rig pages; files of the wrong kind are
   await form.getByRole("button", { name: "Create subject" }).click();
   await expect(form.locator(".field", { hasText: "Mass (kg)" }).getByRole("alert")).toContainText("“seventy” is not a number");
 
+  await page.getByRole("button", { name: "Sign out" }).click();
   await signIn(page, users.manager);
   await page.getByRole("link", { name: "Rigs & calibrations" }).click();
   const rig = page.getByRole("article", { name: `Rig ${RIG}` });

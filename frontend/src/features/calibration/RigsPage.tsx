@@ -4,7 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import { asProblem, fieldErrors, fileProblem } from "../../api/problem";
-import { checkFile, LIMITS } from "../subjects-sessions/upload";
+import { checkFile } from "../subjects-sessions/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -38,7 +38,9 @@ function RigCard({ rig }: { rig: Rig }) {
   };
   const refused = (kind: "calibration" | "wand", file: File) => {
     const reason = checkFile(kind, file);
-    if (reason) setError(fileProblem(reason, file.size > LIMITS[kind] ? "content-too-large" : "invalid-file"));
+    // The wrong kind of file is named as such even when it is also too large.
+    const wrongKind = checkFile(kind, { name: file.name, type: file.type, size: 1 }) !== null;
+    if (reason) setError(fileProblem(reason, wrongKind ? "invalid-file" : "content-too-large"));
     return reason !== null;
   };
   const uploadToml = async (file: File | undefined) => {
