@@ -9,7 +9,6 @@ import threading
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from tqdm import tqdm
 
@@ -97,6 +96,8 @@ def detect(
 
 
 def _report_detections(output: Path, detections) -> None:
+    import numpy as np
+
     seen = np.isfinite(detections.keypoints[..., 0])
     typer.echo(f"{output}: {len(detections.camera_names)} cameras × {detections.keypoints.shape[1]} frames × "
                f"{len(detections.keypoint_names)} keypoints ({detections.metadata['detector']}); "
@@ -142,7 +143,7 @@ def process(
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
-    method: Annotated[str, typer.Option("--method", help="strategic or weighted")] = "strategic",
+    method: Annotated[str, typer.Option("--method", help="strategic, weighted or temporal")] = "strategic",
     augment: Annotated[str, typer.Option("--augment", help="auto: anatomical markers from wild keypoints with "
                                          "OpenCap's augmenter when --height-m and --mass-kg are given; yes: "
                                          "require it; no: never")] = "auto",
@@ -155,11 +156,17 @@ def process(
 ) -> None:
     """One shot: detect → triangulate → (augment) → joint centres → (kinematics) → report, on a folder of
     per-camera videos."""
+    import numpy as np
+
     from anatomocap.detect import detect_files, parse_detector
     from anatomocap.pipeline import triangulate_files
 
     if augment not in ("auto", "yes", "no"):
         raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
+    if augment == "yes":
+        from anatomocap.core.augmentation.opencap import check_subject
+
+        check_subject(height_m, mass_kg)
     if kinematics:
         from anatomocap.core.kinematics import Subject
 
@@ -199,6 +206,8 @@ def process(
 
 def _augment_or_joint_centres(keypoints, markers_path: Path, output: Path, augment: str, height_m, mass_kg):
     """The augment stage when it applies (wild keypoints, or asked), then the joint centres."""
+    import numpy as np
+
     from anatomocap.augmentation_files import augment_files, is_wild
     from anatomocap.pipeline import joint_centres_files
 

@@ -3,7 +3,9 @@
 Columns: ``frame`` (0-based frame index k), ``time_s``, then per marker ``<name>_x_mm``, ``<name>_y_mm``,
 ``<name>_z_mm`` and, when given, ``<name>_ray_count`` and ``<name>_max_ray_distance_mm`` (the triangulation's
 quality figures, ALGORITHMS.md §3). A blank cell is a missing value. The file carries no frame rate: the
-reader takes it from the time column (or from its caller, for a single frame).
+reader takes it from the time column (or from its caller, for a single frame). Filled samples (a temporal
+model's bridged gaps: a position with ray count 0) are listed in a comment line ``# FILLED NAME:FIRST-LAST;...``
+(``anatomocap.io.filled_runs``), read back into the metadata.
 """
 
 from __future__ import annotations
@@ -21,12 +23,16 @@ from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
+from anatomocap.io._text import format_rows
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
 _AXES = ("_x_mm", "_y_mm", "_z_mm")
 _RAY_COUNT = "_ray_count"
 #: First line of a CSV made from simulated data (lines starting with ``#`` are comments).
 SIMULATED_COMMENT = "# SIMULATED data"
 _MAX_RAY_DISTANCE = "_max_ray_distance_mm"
+#: Start of the comment line listing filled samples (``anatomocap.io.filled_runs``).
+FILLED_COMMENT = "# FILLED "
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,34 +83,33 @@ def markers_csv_text(trajectories: Trajectories, *, ray_count: np.ndarray | None
     if empty:
         raise InvalidTrajectories("marker names cannot be empty in a CSV header", names=empty)
     columns = ["frame", "time_s"]
+    per_marker = ["%.6f"] * 3
     for name in trajectories.names:
         columns += [name + axis for axis in _AXES]
         if rays is not None:
             columns.append(name + _RAY_COUNT)
         if distance_mm is not None:
             columns.append(name + _MAX_RAY_DISTANCE)
+    if rays is not None:
+        per_marker.append("%d")
+    if distance_mm is not None:
+        per_marker.append("%.6f")
     points_mm = trajectories.points * 1e3
     points_mm[~np.isfinite(points_mm).all(axis=-1)] = np.nan
+    n_frames, n_markers = shape
+    cells = [points_mm] + [extra[..., None] for extra in (rays, distance_mm) if extra is not None]
+    table = np.column_stack([np.arange(n_frames), trajectories.time_s,
+                             np.concatenate(cells, axis=2).reshape(n_frames, n_markers * len(per_marker))])
     buffer = io.StringIO()
     if trajectories.metadata.get("simulated", False):
         buffer.write(SIMULATED_COMMENT + "\n")
     for comment in marker_sources.csv_comments(trajectories.metadata):
         buffer.write(comment + "\n")
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-
-    def mm(value: float) -> str:
-        return "" if math.isnan(value) else f"{value:.6f}"
-
-    for frame in range(shape[0]):
-        row = [str(frame), f"{trajectories.time_s[frame]:.9f}"]
-        for k in range(shape[1]):
-            row += [mm(v) for v in points_mm[frame, k].tolist()]
-            if rays is not None:
-                row.append(str(int(rays[frame, k])))
-            if distance_mm is not None:
-                row.append(mm(float(distance_mm[frame, k])))
-        writer.writerow(row)
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
+    if filled:
+        buffer.write(FILLED_COMMENT + ";".join(filled) + "\n")
+    csv.writer(buffer, lineterminator="\n").writerow(columns)
+    buffer.write(format_rows(table, ["%d", "%.9f", *per_marker * n_markers], ","))
     return buffer.getvalue()
 
 
@@ -193,10 +198,13 @@ def parse_markers_csv(text: str, source: str = "<string>", *, frame_rate: float 
             raise InvalidTrajectories(f"{source}: ray counts must be non-negative integers", source=source)
         ray_count = counts.astype(np.int64)
     distance = groups[..., group - 1] * 1e-3 if with_distance else None
+    metadata = {"source": source, "format": "csv", "units": "mm",
+                **({"simulated": True} if SIMULATED_COMMENT in comments else {})}
+    for comment in comments:
+        if comment.startswith(FILLED_COMMENT):
+            metadata[FILLED_KEY] = parse_run_strings(comment[len(FILLED_COMMENT):].split(";"), source)
     try:
-        trajectories = Trajectories(points, tuple(names), frame_rate, time_s,
-                                    {"source": source, "format": "csv", "units": "mm",
-                                     **({"simulated": True} if SIMULATED_COMMENT in comments else {})})
+        trajectories = Trajectories(points, tuple(names), frame_rate, time_s, metadata)
         sources = marker_sources.from_csv_comments(comments, names)
         if sources is not None:
             trajectories.metadata["marker_sources"] = sources

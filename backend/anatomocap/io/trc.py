@@ -33,6 +33,8 @@ from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
+from anatomocap.io._text import format_rows
+from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
 #: Metres per file unit, for the units the TRC and C3D readers accept.
 METRES_PER_UNIT: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
@@ -61,6 +63,8 @@ def _header_int(header: dict[str, str], key: str, source: str) -> int:
 
 #: The first-line field that marks a file as made from simulated data.
 SIMULATED_TAG = "SIMULATED"
+#: Prefix of the first line's field listing filled samples (``anatomocap.io.filled_runs``).
+FILLED_TAG = "FILLED="
 
 
 def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Trajectories:
@@ -138,11 +142,15 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
         raise _fail(source, "a data row lacks its frame number or time")
     metadata = {"source": source, "format": "trc", "units": units, "y_up": bool(y_up),
                 "frame_numbers": [int(frames[0]), int(frames[-1])] if n_frames else []}
-    if SIMULATED_TAG in (c.strip() for c in lines[0].split("\t")[4:]):
+    tags = [c.strip() for c in lines[0].split("\t")[4:]]
+    if SIMULATED_TAG in tags:
         metadata["simulated"] = True
     sources = marker_sources.from_trc_fields(lines[0].split("\t")[4:], names)
     if sources is not None:
         metadata["marker_sources"] = sources
+    for tag in tags:
+        if tag.startswith(FILLED_TAG):
+            metadata[FILLED_KEY] = parse_run_strings(tag[len(FILLED_TAG):].split(";"), source)
     try:
         return Trajectories(points, tuple(names), rate, data[:, 1], metadata)
     except InvalidTrajectories as exc:
@@ -181,8 +189,9 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
         file_name: the name on the first header line.
 
     Trajectories whose metadata says ``simulated`` get a fifth field ``SIMULATED`` on the first line (which
-    TRC readers such as OpenSim ignore), augmented ones the fields of ``io.marker_sources``; ``parse_trc`` reads
-    both back into the metadata.
+    TRC readers such as OpenSim ignore), augmented ones the fields of ``io.marker_sources``; filled samples
+    (``metadata["filled"]``, a temporal model's bridged gaps) a further field ``FILLED=...``
+    (``anatomocap.io.filled_runs``); ``parse_trc`` reads them all back into the metadata.
 
     Returns:
         The file text: frame numbers 1..F, times from ``trajectories.time_s``, blank cells where a marker
@@ -196,6 +205,7 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
                                   units=units)
     _check_names(trajectories.names, "TRC")
     simulated = bool(trajectories.metadata.get("simulated", False))
+    filled = run_strings(trajectories.metadata.get(FILLED_KEY) or [])
     points = trajectories.points[..., list(Y_UP_AXES)] if y_up else trajectories.points
     values = points / METRES_PER_UNIT[units]
     values[~np.isfinite(values).all(axis=-1)] = np.nan
@@ -203,19 +213,18 @@ def trc_text(trajectories: Trajectories, *, units: str = "mm", y_up: bool = Fals
     rate = format(trajectories.frame_rate, ".10g")
     lines = [
         "\t".join([f"PathFileType\t4\t(X/Y/Z)\t{file_name}", *([SIMULATED_TAG] if simulated else []),
-                   *marker_sources.trc_fields(trajectories.metadata)]),
+                   *marker_sources.trc_fields(trajectories.metadata),
+                   *([f"{FILLED_TAG}{';'.join(filled)}"] if filled else [])]),
         "\t".join(_HEADER_KEYS),
         "\t".join([rate, rate, str(n_frames), str(n_markers), units, rate, "1", str(n_frames)]),
         "\t".join(["Frame#", "Time", *(f"{name}\t\t" for name in trajectories.names)]),
         "\t".join(["", "", *(f"{axis}{k + 1}" for k in range(n_markers) for axis in "XYZ")]),
         "",
     ]
-    cell = f"{{:.{_DECIMALS[units]}f}}".format
-    flat = values.reshape(n_frames, 3 * n_markers)
-    for frame, (time_s, row) in enumerate(zip(trajectories.time_s, flat, strict=True), start=1):
-        lines.append("\t".join([str(frame), f"{time_s:.9f}",
-                                *("" if math.isnan(v) else cell(v) for v in row.tolist())]))
-    return "\n".join(lines) + "\n"
+    table = np.column_stack([np.arange(1, n_frames + 1), trajectories.time_s,
+                             values.reshape(n_frames, 3 * n_markers)])
+    rows = format_rows(table, ["%d", "%.9f", *[f"%.{_DECIMALS[units]}f"] * (3 * n_markers)], "\t")
+    return "\n".join(lines) + "\n" + rows
 
 
 def write_trc(trajectories: Trajectories, path: str | os.PathLike, *, units: str = "mm",

@@ -56,6 +56,19 @@ def _transport_options(broker_url: str, settings: Settings) -> dict[str, Any]:
     return {}
 
 
+def poll_embedded_broker_every(interval_s: float) -> None:
+    """Make this process look into the embedded SQLite broker's empty queues every ``interval_s`` seconds.
+
+    kombu's SQLAlchemy transport looks once a second by default, so each stage hand-off waited up to a
+    second. The interval is its transport class's ``polling_interval``: it cannot go in the transport options,
+    which that transport hands, every one, to SQLAlchemy's ``create_engine``. Called by the workers (they
+    consume; the api only publishes).
+    """
+    from kombu.transport.sqlalchemy import Transport
+
+    Transport.polling_interval = interval_s
+
+
 def celery_config(settings: Settings) -> dict[str, Any]:
     """Celery's settings for this deployment (shared by the api's producer and the workers)."""
     return {

@@ -143,6 +143,107 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/v1/augmenter-models": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * List Augmenter Models
+         * @description The lab's augmenter models and the bundled ones, newest first.
+         */
+        get: operations["list_augmenter_models_api_v1_augmenter_models_get"];
+        put?: never;
+        /**
+         * Register Augmenter Model
+         * @description Register a lab augmenter checkpoint (the body: a file written by ``anatomocap augmenter train``) after
+         *     validating it; a detector checkpoint or any other file is a 422 ``invalid-checkpoint`` problem naming what
+         *     it is, and nothing is stored.
+         */
+        post: operations["register_augmenter_model_api_v1_augmenter_models_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/augmenter-models/{model_id}": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** Get Augmenter Model */
+        get: operations["get_augmenter_model_api_v1_augmenter_models__model_id__get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/augmenter-models/{model_id}/default": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Make Default Augmenter Model
+         * @description The lab's default augmenter: jobs with ``augmenter: default`` (the default) use it instead of OpenCap's.
+         */
+        post: operations["make_default_augmenter_model_api_v1_augmenter_models__model_id__default_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/augmenter-models/{model_id}/disable": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Disable Augmenter Model
+         * @description New jobs cannot choose it and it stops being the lab's default; queued jobs pinned to it fail with
+         *     ``inputs-changed``.
+         */
+        post: operations["disable_augmenter_model_api_v1_augmenter_models__model_id__disable_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/augmenter-models/{model_id}/enable": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /** Enable Augmenter Model */
+        post: operations["enable_augmenter_model_api_v1_augmenter_models__model_id__enable_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/v1/auth/login": {
         parameters: {
             query?: never;
@@ -344,7 +445,10 @@ export interface paths {
         /**
          * Get Calibration Report
          * @description The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
-         *     error (mean, median, p95, mm), the coverage of the capture volume; and the camera map's address.
+         *     error (mean, median, p95, mm), the coverage of the capture volume and of each image (``quality.cameras[]
+         *     .image_coverage``: share of covered cells, the grid, ``low``; warnings in ``quality.notes``); the
+         *     addresses of the camera map (every calibration) and of the coverage picture (null when the calibration
+         *     points are unknown).
          */
         get: operations["get_calibration_report_api_v1_calibrations__calibration_id__report_get"];
         put?: never;
@@ -364,9 +468,32 @@ export interface paths {
         };
         /**
          * Get Calibration Camera Map
-         * @description The cameras and the wand samples seen from above (world x–y), as PNG (404 for an imported file).
+         * @description The cameras and the wand samples seen from above (world x–y), as PNG; for a calibration without a
+         *     stored map (an imported file) the cameras alone, drawn from its extrinsics.
          */
         get: operations["get_calibration_camera_map_api_v1_calibrations__calibration_id__report_camera_map_png_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/calibrations/{calibration_id}/report/coverage.png": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Calibration Coverage
+         * @description Each camera's image, the cells that held calibration points shaded, the covered share in each title
+         *     (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
+         *     calibration's points are unknown (an imported file).
+         */
+        get: operations["get_calibration_coverage_api_v1_calibrations__calibration_id__report_coverage_png_get"];
         put?: never;
         post?: never;
         delete?: never;
@@ -1616,6 +1743,13 @@ export interface components {
             /** User Id */
             user_id: number | null;
         };
+        /** AugmenterOut */
+        AugmenterOut: {
+            /** Name */
+            name: string;
+            /** Sha256 */
+            sha256: string;
+        };
         /** Body_issue_token_api_v1_auth_token_post */
         Body_issue_token_api_v1_auth_token_post: {
             /** Client Id */
@@ -1708,13 +1842,16 @@ export interface components {
         /**
          * CalibrationReportOut
          * @description A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
-         *     an imported file) and the address of its camera map (null when there is none).
+         *     an imported file), the address of its camera map (every calibration has one) and of its image-coverage
+         *     picture (null when the calibration points are unknown).
          */
         CalibrationReportOut: {
             /** Calibration Id */
             calibration_id: number;
             /** Camera Map Url */
             camera_map_url: string | null;
+            /** Coverage Url */
+            coverage_url?: string | null;
             /** Method */
             method: string;
             /** Quality */
@@ -1854,13 +1991,21 @@ export interface components {
             created_by_id: number | null;
             /** Id */
             id: number;
+            /**
+             * Is Default
+             * @description The lab's default augmenter (lab-augmenter models only).
+             */
+            is_default: boolean;
             /** Is Enabled */
             is_enabled: boolean;
-            /** Keypoint Names */
+            /**
+             * Keypoint Names
+             * @description A detector's keypoints; an augmenter's output markers.
+             */
             keypoint_names: string[];
             /**
              * Kind
-             * @description keypoint-rcnn
+             * @description keypoint-rcnn (a detector) or lab-augmenter (a lab's own augmenter)
              */
             kind: string;
             /**
@@ -2021,6 +2166,31 @@ export interface components {
              */
             expires_at: string;
             user: components["schemas"]["UserOut"];
+        };
+        /**
+         * MarkerSetOut
+         * @description What the trial's markers are: anatomical landmarks from the detector, anatomical markers augmented from
+         *     wild keypoints (and by which model), or wild keypoints only, with the reason in one sentence and each
+         *     marker's source.
+         */
+        MarkerSetOut: {
+            augmenter: components["schemas"]["AugmenterOut"] | null;
+            /**
+             * Detector
+             * @description mediapipe, model:ID or uploaded
+             */
+            detector: string;
+            /**
+             * Kind
+             * @enum {string}
+             */
+            kind: "anatomical" | "augmented" | "wild";
+            /** Reason */
+            reason: string;
+            /** Sources */
+            sources: {
+                [key: string]: "detected" | "augmented";
+            };
         };
         /** MeOut */
         MeOut: {
@@ -2228,6 +2398,19 @@ export interface components {
          */
         ProcessIn: {
             /**
+             * Augment
+             * @description Anatomical markers from wild keypoints with OpenCap's LSTM augmenter v0.3: 'auto' when the markers are wild keypoints and the subject has height and mass (else the report says why), 'yes' (refused while the subject lacks height or mass), 'no'.
+             * @default auto
+             * @enum {string}
+             */
+            augment: "auto" | "yes" | "no";
+            /**
+             * Augmenter
+             * @description Which augmenter: 'default' (the lab's default augmenter model, else OpenCap's), 'opencap', or 'model:<id>' (a registered augmenter model of the lab, /augmenter-models).
+             * @default default
+             */
+            augmenter: string;
+            /**
              * Detector
              * @description Detection from video: 'mediapipe' (bundled, wild keypoints only) or 'model:<id>' (a registered anatomical Keypoint R-CNN model of the lab).
              * @default mediapipe
@@ -2250,11 +2433,11 @@ export interface components {
             };
             /**
              * Method
-             * @description strategic (paper §III-D) or weighted (all cameras, eq. 2).
+             * @description strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal (strategic, then gated re-triangulation and a robust smoother; filled samples flagged).
              * @default strategic
              * @enum {string}
              */
-            method: "strategic" | "weighted";
+            method: "strategic" | "weighted" | "temporal";
             /**
              * Preset
              * @description Triangulation preset.
@@ -2262,7 +2445,14 @@ export interface components {
              */
             preset: string;
             /** Stages */
-            stages?: ("detect" | "triangulate" | "joint_centres" | "kinematics" | "report" | "export")[];
+            stages?: ("detect" | "triangulate" | "augment" | "joint_centres" | "kinematics" | "report" | "export")[];
+            /**
+             * Temporal
+             * @description temporal method only: overrides of the robust-smoother preset: gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s.
+             */
+            temporal?: {
+                [key: string]: number;
+            };
             /**
              * Time Offset S
              * @description Ground-truth time of a video frame minus its nominal time (trigger delay + exposure/2), seconds.
@@ -2292,6 +2482,8 @@ export interface components {
             finished_at: string | null;
             /** Job Id */
             job_id: number;
+            /** @description The report's marker_set (null before the report stage ran) */
+            marker_set: components["schemas"]["MarkerSetOut"] | null;
             /** Outputs */
             outputs: components["schemas"]["OutputOut"][];
             /** Plots */
@@ -3566,6 +3758,451 @@ export interface operations {
             };
         };
     };
+    list_augmenter_models_api_v1_augmenter_models_get: {
+        parameters: {
+            query?: {
+                enabled?: boolean | null;
+                /** @description Items per page. */
+                limit?: number;
+                /** @description Items skipped. */
+                offset?: number;
+            };
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Page_DetectorModelOut_"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    register_augmenter_model_api_v1_augmenter_models_post: {
+        parameters: {
+            query: {
+                /** @description Unique within the lab. */
+                name: string;
+                /** @description Admins: the lab; none registers a bundled model. */
+                lab_id?: number | null;
+                /** @description The file's name, for the audit log. */
+                filename?: string | null;
+            };
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/octet-stream": string;
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            201: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DetectorModelOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_augmenter_model_api_v1_augmenter_models__model_id__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                model_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DetectorModelOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    make_default_augmenter_model_api_v1_augmenter_models__model_id__default_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                model_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DetectorModelOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    disable_augmenter_model_api_v1_augmenter_models__model_id__disable_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                model_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DetectorModelOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    enable_augmenter_model_api_v1_augmenter_models__model_id__enable_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                model_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DetectorModelOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
     login_api_v1_auth_login_post: {
         parameters: {
             query?: never;
@@ -4592,6 +5229,78 @@ export interface operations {
         requestBody?: never;
         responses: {
             /** @description The cameras seen from above. */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "image/png": unknown;
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_calibration_coverage_api_v1_calibrations__calibration_id__report_coverage_png_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                calibration_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Each camera's image cells that held calibration points. */
             200: {
                 headers: {
                     [name: string]: unknown;
