@@ -3,6 +3,7 @@ import { useQueryClient } from "@tanstack/react-query";
 import { useEffect, useState } from "react";
 import { API_BASE } from "../../api/client";
 import type { Job } from "../../api/types";
+import { ProblemType } from "../../components/ProblemAlert";
 
 export function stageRows(job: Job): { stage: string; state: "done" | "running" | "waiting" | "failed"; seconds?: number }[] {
   const running = job.stage;
@@ -13,6 +14,17 @@ export function stageRows(job: Job): { stage: string; state: "done" | "running" 
     if (stage === running) return { stage, state: job.status === "failed" ? "failed" : job.status === "running" ? "running" : "waiting" };
     return { stage, state: "waiting" };
   });
+}
+
+/**
+ * Seconds left, estimated from the progress so far at a steady pace (null until there is enough progress
+ * to judge, or once the job ended).
+ */
+export function secondsLeft(job: Pick<Job, "status" | "progress" | "started_at">, nowMs: number): number | null {
+  if (job.status !== "running" || !job.started_at || job.progress < 0.02 || job.progress >= 1) return null;
+  const elapsed = (nowMs - Date.parse(job.started_at)) / 1000;
+  if (!(elapsed > 0)) return null;
+  return (elapsed * (1 - job.progress)) / job.progress;
 }
 
 const NEXT: Record<string, string> = {
@@ -45,6 +57,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
   useEffect(() => {
     if (["succeeded", "failed", "cancelled"].includes(job.status)) onFinished?.(job);
   }, [job, onFinished]);
+  const left = secondsLeft(job, Date.now());
   const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
   return (
     <div className="job" aria-label={`Job ${job.id}`}>
@@ -53,6 +66,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
         {connection === "reconnecting" && <span className="muted"> (connection lost, reconnecting…)</span>}
       </div>
       <progress max={1} value={job.progress} aria-label="Overall progress">{Math.round(job.progress * 100)} %</progress>
+      <span className="muted" data-testid="job-time-left"> {Math.floor(job.progress * 100)} %{left !== null ? ` · about ${left < 90 ? `${Math.ceil(left)} s` : `${Math.ceil(left / 60)} min`} left` : ""}</span>
       <ol className="stages">
         {stageRows(job).map((row) => (
           <li key={row.stage} className={`stage stage-${row.state}`}>
@@ -62,9 +76,10 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
       </ol>
       {problem && (
         <div role="alert" className="problem">
-          <strong>{problem.title ?? "The job failed"}</strong> — {problem.detail}
+          <div><strong>{problem.title ?? "The job failed"}</strong></div>
+          {problem.detail && <div className="problem-detail">{problem.detail}</div>}
           <div className="next-step">{NEXT[problem.type ?? ""] ?? "Correct the input it names, upload it again and process the trial again; earlier inputs are kept."}</div>
-          <code className="problem-type">{problem.type}</code>
+          <ProblemType type={problem.type} />
         </div>
       )}
     </div>

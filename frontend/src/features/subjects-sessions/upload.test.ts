@@ -1,5 +1,6 @@
 import { describe, expect, it } from "vitest";
 import { createHash } from "node:crypto";
+import { secondsLeft } from "./JobProgress";
 import { checkFile, chunkRanges, fileSha256, formatBytes } from "./upload";
 
 describe("checkFile", () => {
@@ -13,8 +14,15 @@ describe("checkFile", () => {
     expect(checkFile("detections", { name: "walk.c3d", size: 10, type: "" })).toMatch(/not 2D detections/);
     expect(checkFile("video", { name: "notes.txt", size: 10, type: "text/plain" })).toMatch(/not a video/);
     expect(checkFile("video", { name: "cam01.mp4", size: 0, type: "video/mp4" })).toMatch(/empty/);
-    expect(checkFile("detections", { name: "d.npz", size: 2048, type: "" }, { detections: 1024, video: 1 }))
-      .toBe("d.npz is 2.0 KiB; detections may be at most 1.0 KiB");
+    expect(checkFile("detections", { name: "d.npz", size: 2048, type: "" }, { detections: 1024, video: 1, calibration: 1, wand: 1 }))
+      .toBe("d.npz is 2.0 KiB; the service takes at most 1.0 KiB");
+  });
+
+  it("refuses a video chosen as a calibration or a wand recording, naming what is wanted", () => {
+    expect(checkFile("calibration", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a calibration: choose a Pose2Sim\/anipose .toml/);
+    expect(checkFile("wand", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a wand recording/);
+    expect(checkFile("calibration", { name: "c.toml", size: 3 << 20, type: "" })).toMatch(/3.0 MiB; the service takes at most 1.0 MiB/);
+    expect(checkFile("calibration", { name: "Calib.TOML", size: 100, type: "" })).toBeNull();
   });
 });
 
@@ -38,5 +46,18 @@ describe("fileSha256", () => {
     const bytes = new Uint8Array(10_000).map((_, i) => (i * 7919) % 251);
     const expected = createHash("sha256").update(bytes).digest("hex");
     expect(await fileSha256(new Blob([bytes]), 4096)).toBe(expected);
+  });
+});
+
+describe("secondsLeft", () => {
+  const started = "2026-12-17T06:00:00Z";
+  const now = Date.parse(started) + 30_000;
+  it("extrapolates the pace so far", () => {
+    expect(secondsLeft({ status: "running", progress: 0.25, started_at: started }, now)).toBeCloseTo(90, 9);
+  });
+  it("says nothing before there is progress to judge, or once the job ended", () => {
+    expect(secondsLeft({ status: "running", progress: 0.01, started_at: started }, now)).toBeNull();
+    expect(secondsLeft({ status: "succeeded", progress: 1, started_at: started }, now)).toBeNull();
+    expect(secondsLeft({ status: "queued", progress: 0, started_at: null }, now)).toBeNull();
   });
 });
