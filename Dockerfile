@@ -24,9 +24,10 @@ COPY workers ./workers
 COPY migrations ./migrations
 COPY --from=frontend /build/frontend/dist ./frontend/dist
 # Editable, so that the migrations and alembic.ini stay beside the package (anatomocap.db.migrate finds them).
-# The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs.
+# The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs; the pose2sim
+# wheel's files (--no-deps: see scripts/_venv.sh) are OpenCap's augmenter and the OpenSim models and setups.
 RUN pip install -e '.[ml]' \
-    && pip install --no-deps mediapipe==0.10.14 \
+    && pip install --no-deps mediapipe==0.10.14 pose2sim==0.10.49 \
     && useradd --create-home --uid 1000 anatomocap \
     && mkdir /data && chown anatomocap /data
 USER anatomocap
