@@ -8,6 +8,7 @@ import { useMemo, useState } from "react";
 import { API_BASE, request } from "../../api/client";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { boxRows, sortErrorRows, type ErrorColumn, type MarkerErrorStats } from "./plotData";
+import type { CalibrationCoverage } from "./calibrationCoverage";
 
 export interface ErrorsSection {
   markers: string[];
@@ -41,6 +42,7 @@ export interface TrialReportDocument {
   triangulation_quality: { overall: Record<string, number | null> } | null;
   notes: string[];
   marker_set?: MarkerSetInfo | null;
+  calibration_coverage?: CalibrationCoverage | null;
 }
 
 const fmt = (v: number | null | undefined, digits = 1) => (v === null || v === undefined ? "—" : v.toFixed(digits));

@@ -10,6 +10,7 @@ import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
+import { coverageNote } from "./calibrationCoverage";
 import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { frameQuality, markerSeries, type MarkersDocument } from "./plotData";
 import type { CameraModel } from "./projection";
@@ -149,6 +150,7 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
   const select = (label: string) => setState(toggleMarker(state, label));
   const time = markers.time_s[state.frame] ?? state.frame / markers.frame_rate;
   const markerSet = markerSetOf(report?.marker_set, markers.names, markers.metadata);
+  const coverage = coverageNote(report?.calibration_coverage);
   return (
     <section className="review" onKeyDown={onKey}>
       <p className="crumbs"><Link to={`/sessions/${sessionId}`}>Session</Link> › <Link to={`/trials/${trialId}`}>{title}</Link> ›</p>
@@ -158,6 +160,16 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
         <strong>{KIND_LABELS[markerSet.kind]}</strong> · detector {markerSet.detector}
         {markerSet.augmenter ? ` · augmenter ${markerSet.augmenter.name} (SHA-256 ${markerSet.augmenter.sha256.slice(0, 12)}…)` : ""} — {markerSet.reason}
       </p>
+      {coverage && (
+        <div className="notice" data-testid="calibration-coverage" title={report?.calibration_coverage?.definition}>
+          {coverage.text}
+          {coverage.markers.length > 0 && (
+            <ul>{coverage.markers.map((m) => (
+              <li key={m.name}>{m.name}: {(100 * m.share).toFixed(1)} % of its points{m.frames ? ` (${m.frames})` : ""}</li>
+            ))}</ul>
+          )}
+        </div>
+      )}
       {notes.length > 0 && (
         <div role="alert" className="notice" data-testid="url-notes">
           <strong>Parts of this link were left out:</strong>
