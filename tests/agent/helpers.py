@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import tomllib
 from pathlib import Path
 
 import cv2
+import tomli_w
 
 from anatomocap.agent import avi
 from anatomocap.agent.recorder import encode_jpeg
@@ -66,3 +68,16 @@ def decoded_frame_count(path: Path) -> int:
         count += 1
     capture.release()
     return count
+
+
+def calibration_for_videos(calibration: Path, shared_data: Path, cameras: dict[str, str]) -> bytes:
+    """The calibration TOML with each camera's image size set to that of the demo video it replays
+    (``cameras``: calibration camera name → file under VIDEOS), so that the server's probe at upload
+    completion accepts the delivered videos (the intrinsics are left as they are: nothing is triangulated)."""
+    document = tomllib.loads(calibration.read_text())
+    for table in document.values():
+        if isinstance(table, dict) and table.get("name") in cameras:
+            capture = cv2.VideoCapture(str(shared_data / VIDEOS / cameras[table["name"]]), cv2.CAP_FFMPEG)
+            table["size"] = [int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT))]
+            capture.release()
+    return tomli_w.dumps(document).encode()

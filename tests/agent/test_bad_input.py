@@ -13,16 +13,18 @@ from typer.testing import CliRunner
 from anatomocap.agent.runner import CaptureAgent
 from anatomocap.agent.settings import load_settings
 from anatomocap.cli.agent import agent_app
-from tests.agent.helpers import CAMERAS, write_settings
+from tests.agent.helpers import CAMERAS, calibration_for_videos, write_settings
 from tests.api.live_server import live_server, wait_for
 from tests.api.trial_files import make_trial
 
 
 def _setup(world, scene, tmp_path, base_url, user="clinician_a", **kwargs):
-    trial = make_trial(world, scene)
-    rig_id = world.call("manager_a", "GET", f"/calibrations/{trial['calibration_id']}").json()["rig_id"]
+    shared_data = kwargs.pop("shared_data")
     cameras = dict(zip(scene.camera_names, CAMERAS.values(), strict=False))
-    config = write_settings(tmp_path / "agent.toml", kwargs.pop("shared_data"), server_url=base_url,
+    trial = make_trial(world, scene, calibration_toml=calibration_for_videos(scene.files.calibration, shared_data,
+                                                                             cameras))
+    rig_id = world.call("manager_a", "GET", f"/calibrations/{trial['calibration_id']}").json()["rig_id"]
+    config = write_settings(tmp_path / "agent.toml", shared_data, server_url=base_url,
                             token=kwargs.pop("token", None) or world.token(user), rig_id=rig_id,
                             spool=tmp_path / "spool", cameras=cameras, **kwargs)
     return trial, rig_id, config
@@ -75,26 +77,28 @@ def test_a_start_command_with_a_broken_camera_fails_with_the_problem(world, app,
 
 def test_frames_dropped_by_one_camera_are_named_in_the_trials_sync_report(world, app, scene, tmp_path,
                                                                          shared_data):
+    """The sync report names the camera and frames; the server then refuses that camera's video (its frame
+    count differs from the others', so the trial could not be processed), naming the camera, and the
+    recording stays in the spool."""
     faulty = scene.camera_names[1]
     with live_server(app) as base_url:
         trial, _, config = _setup(world, scene, tmp_path, base_url, shared_data=shared_data,
                                   camera_extra={faulty: ["drop_frames = [[40, 45]]"]})
         result = _record(config, trial["id"])
-        assert result.exit_code == 0, result.output
-        printed = json.loads(result.stdout[result.stdout.index("{"):])
         report = world.call("manager_a", "GET", f"/trials/{trial['id']}/capture").json()["report"]
         inputs = world.call("manager_a", "GET", f"/trials/{trial['id']}/inputs").json()
-    assert printed["sync"] == report
+    assert result.exit_code == 2, result.output
+    assert "NOT in sync: camera" in result.output
+    assert (f"error [invalid-video]: POST /trials/{trial['id']}/videos/{faulty}/uploads/" in result.output
+            and f"the video of camera {faulty} has 95 frames" in result.output)
     assert report["ok"] is False
     assert report["cameras"][faulty]["missing"] == [[40, 44]]
     assert f"camera {faulty} dropped 5 frame(s): 40–44" in report["problems"]
     assert report["frame_counts"][faulty] == 95 and report["frame_counts"][scene.camera_names[0]] == 100
-    assert len(inputs["videos"]) == len(scene.camera_names)
-    assert "NOT in sync: camera" in result.output
+    assert faulty not in {video["camera"] for video in inputs["videos"]}
     status = CliRunner().invoke(agent_app, ["status", "--config", str(config)])
     assert status.exit_code == 0, status.output
-    state = json.loads(status.stdout)
-    assert state["spool_trials"] == [] and f"trial {trial['id']} delivered" in state["message"]
+    assert json.loads(status.stdout)["spool_trials"] == [trial["id"]]
 
 
 def test_a_wrong_token_is_refused_clearly(world, app, scene, tmp_path, shared_data):
