@@ -145,9 +145,10 @@ def marker_set(markers: Trajectories, detector: str, summary: dict[str, Any] | N
                 "sources": dict(sources["sources"])}
     detected = {name: "detected" for name in markers.names}
     if not is_wild(markers):
+        origin = ("triangulated from the uploaded 2D detections" if detector == "uploaded"
+                  else f"detected directly by {detector}")
         return {"kind": "anatomical", "detector": detector, "augmenter": None,
-                "reason": "The detector gives the anatomical landmarks directly; no augmentation.",
-                "sources": detected}
+                "reason": f"Anatomical landmarks {origin}; no augmentation.", "sources": detected}
     reason = (summary or {}).get("reason") or ("The markers are the detector's wild keypoints; anatomical markers "
                                                "need augmentation, which this job did not run.")
     return {"kind": "wild", "detector": detector, "augmenter": None, "reason": reason, "sources": detected}
