@@ -15,7 +15,7 @@ from anatomocap.db.models import Upload
 from anatomocap.services import uploads
 from tests.api.conftest import API, assert_problem
 from tests.api.live_server import live_server
-from tests.api.trial_files import make_trial
+from tests.api.trial_files import make_trial, video_bytes
 
 
 def test_finding_2_concurrent_chunks_of_one_range_keep_offset_and_part_together(world, app, scene, storage,
@@ -23,7 +23,7 @@ def test_finding_2_concurrent_chunks_of_one_range_keep_offset_and_part_together(
     """Four PATCHes of the same range with unequal lengths: the committed offset is always the part's length,
     a refused chunk leaves the part alone, and the upload completes with the right bytes."""
     trial = make_trial(world, scene)
-    video = os.urandom(1_500_000)
+    video = video_bytes()  # a real video (probed at completion), 2.7 MB
     opened = world.call("clinician_a", "POST", f"/trials/{trial['id']}/videos/cam01/uploads",
                         json={"size_bytes": len(video), "content_type": "video/mp4",
                               "sha256": hashlib.sha256(video).hexdigest()})
