@@ -8,53 +8,39 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request, Response, status
-from starlette.concurrency import run_in_threadpool
 
-from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
+from anatomocap.api.bodies import binary_body
 from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
-from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
-from anatomocap.api.routes.calibrations import display_name
+from anatomocap.api.problems import PROBLEM_RESPONSES
+from anatomocap.api.routes.detector_models import receive_checkpoint
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import Page, page_of
+from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.detector_models import DetectorModelOut
 from anatomocap.services import detector_models
 from anatomocap.services.detector_models import AUGMENTER_KIND
-from anatomocap.services.storage import new_key
 
 router = APIRouter(prefix="/augmenter-models", tags=["augmenter-models"], route_class=ApiRoute,
                    responses=PROBLEM_RESPONSES)
 
 #: Largest augmenter checkpoint accepted (the default network is under 1 MB).
 MAX_AUGMENTER_BYTES = 64 << 20
-CHECKPOINT_MEDIA_TYPES = frozenset({"application/octet-stream"})
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
 async def register_augmenter_model(
     request: Request, response: Response, actor: ManagerActor, db: Db,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
-    lab_id: Annotated[int | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
+    lab_id: Annotated[DbInt | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
     filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
         = None,
 ) -> DetectorModelOut:
     """Register a lab augmenter checkpoint (the body: a file written by ``anatomocap augmenter train``) after
     validating it; a detector checkpoint or any other file is a 422 ``invalid-checkpoint`` problem naming what
     it is, and nothing is stored."""
-    media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
-    declared_length(request, MAX_AUGMENTER_BYTES, "the checkpoint")
-    await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
-    db.close()  # hold no transaction while the body streams
-    storage = request.app.state.storage
-    with storage.create(new_key(detector_models.KEY_PREFIX, ".pt")) as pending:
-        try:
-            size = await stream_body(request, pending.write, MAX_AUGMENTER_BYTES, "the checkpoint")
-        except ClientGone:
-            return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
-        if size == 0:
-            raise ApiProblem(422, "empty-body", "the checkpoint is empty")
-        model = await run_in_threadpool(detector_models.register_pending, db, storage, actor, pending, name=name,
-                                        lab_id=lab_id, display_name=display_name(filename or "augmenter.pt"),
-                                        kind=AUGMENTER_KIND)
+    model = await receive_checkpoint(request, db, actor, name=name, lab_id=lab_id, limit=MAX_AUGMENTER_BYTES,
+                                     display=filename or "augmenter.pt", kind=AUGMENTER_KIND)
+    if model is None:
+        return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
     response.headers["Location"] = str(request.url_for("get_augmenter_model", model_id=model.id))
     return DetectorModelOut.model_validate(model)
 
@@ -69,23 +55,23 @@ def list_augmenter_models(actor: CurrentActor, db: Db, window: PageWindow,
 
 
 @router.get("/{model_id}")
-def get_augmenter_model(model_id: int, actor: CurrentActor, db: Db) -> DetectorModelOut:
+def get_augmenter_model(model_id: DbInt, actor: CurrentActor, db: Db) -> DetectorModelOut:
     return DetectorModelOut.model_validate(detector_models.get_model(db, actor, model_id, AUGMENTER_KIND))
 
 
 @router.post("/{model_id}/enable")
-def enable_augmenter_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+def enable_augmenter_model(model_id: DbInt, actor: ManagerActor, db: Db) -> DetectorModelOut:
     return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, True, AUGMENTER_KIND))
 
 
 @router.post("/{model_id}/disable")
-def disable_augmenter_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+def disable_augmenter_model(model_id: DbInt, actor: ManagerActor, db: Db) -> DetectorModelOut:
     """New jobs cannot choose it and it stops being the lab's default; queued jobs pinned to it fail with
     ``inputs-changed``."""
     return DetectorModelOut.model_validate(detector_models.set_enabled(db, actor, model_id, False, AUGMENTER_KIND))
 
 
 @router.post("/{model_id}/default")
-def make_default_augmenter_model(model_id: int, actor: ManagerActor, db: Db) -> DetectorModelOut:
+def make_default_augmenter_model(model_id: DbInt, actor: ManagerActor, db: Db) -> DetectorModelOut:
     """The lab's default augmenter: jobs with ``augmenter: default`` (the default) use it instead of OpenCap's."""
     return DetectorModelOut.model_validate(detector_models.set_default_augmenter(db, actor, model_id))

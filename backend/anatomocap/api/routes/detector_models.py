@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request, Response, status
+from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
@@ -16,13 +17,37 @@ from anatomocap.api.routes.calibrations import display_name
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.detector_models import DetectorModelOut
+from anatomocap.db.models import DetectorModel
 from anatomocap.services import detector_models
+from anatomocap.services.common import Actor
 from anatomocap.services.storage import new_key
 
 router = APIRouter(prefix="/detector-models", tags=["detector-models"], route_class=ApiRoute,
                    responses=PROBLEM_RESPONSES)
 
 CHECKPOINT_MEDIA_TYPES = frozenset({"application/octet-stream"})
+
+
+async def receive_checkpoint(request: Request, db: Session, actor: Actor, *, name: str, lab_id: int | None,
+                             limit: int, display: str, kind: str = detector_models.KIND) -> DetectorModel | None:
+    """Stream a checkpoint body (at most ``limit`` bytes) into storage and register it as a model of ``kind``
+    (``services.detector_models.register_pending``: validated first, nothing stored otherwise); None when the
+    client went away mid-body (nothing stored)."""
+    media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
+    declared_length(request, limit, "the checkpoint")
+    await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
+    db.close()  # hold no transaction while the body streams
+    storage = request.app.state.storage
+    with storage.create(new_key(detector_models.KEY_PREFIX, ".pt")) as pending:
+        try:
+            size = await stream_body(request, pending.write, limit, "the checkpoint")
+        except ClientGone:
+            return None
+        if size == 0:
+            raise ApiProblem(422, "empty-body", "the checkpoint is empty")
+        return await run_in_threadpool(detector_models.register_pending, db, storage, actor, pending, name=name,
+                                       lab_id=lab_id, display_name=display_name(display), kind=kind,
+                                       max_unpacked_bytes=limit)
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
@@ -36,22 +61,10 @@ async def register_detector_model(
     """Register a Keypoint R-CNN checkpoint (the body, ``application/octet-stream``: a file written by
     ``anatomocap train``) after validating it: the project's format, the 67 keypoints, weights that fit the
     model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored."""
-    media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
-    limit = settings.max_checkpoint_bytes
-    declared_length(request, limit, "the checkpoint")
-    await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
-    db.close()  # hold no transaction while the body streams
-    storage = request.app.state.storage
-    with storage.create(new_key(detector_models.KEY_PREFIX, ".pt")) as pending:
-        try:
-            size = await stream_body(request, pending.write, limit, "the checkpoint")
-        except ClientGone:
-            return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
-        if size == 0:
-            raise ApiProblem(422, "empty-body", "the checkpoint is empty")
-        model = await run_in_threadpool(detector_models.register_pending, db, storage, actor, pending, name=name,
-                                        lab_id=lab_id, display_name=display_name(filename or "checkpoint.pt"),
-                                        max_unpacked_bytes=limit)
+    model = await receive_checkpoint(request, db, actor, name=name, lab_id=lab_id,
+                                     limit=settings.max_checkpoint_bytes, display=filename or "checkpoint.pt")
+    if model is None:
+        return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
     response.headers["Location"] = str(request.url_for("get_detector_model", model_id=model.id))
     return DetectorModelOut.model_validate(model)
 
