@@ -4,7 +4,7 @@
  * camera-subset study, and the service's own plots (PNG).
  */
 import { useQuery } from "@tanstack/react-query";
-import { useMemo, useState } from "react";
+import { memo, useMemo, useState } from "react";
 import { API_BASE, request } from "../../api/client";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { boxRows, sortErrorRows, type ErrorColumn, type MarkerErrorStats } from "./plotData";
@@ -54,7 +54,8 @@ interface ReportProps {
   onSelect: (label: string) => void;
 }
 
-export function ErrorReport({ trialId, report, selected, onSelect }: ReportProps) {
+/** The report; a memo, so that a frame step of the review (which leaves its props alone) does not redraw it. */
+export const ErrorReport = memo(function ErrorReport({ trialId, report, selected, onSelect }: ReportProps) {
   const errors = report.markers;
   if (!errors) {
     return <p className="muted">No ground truth for this trial: upload the marker-based recording (validation trials) for an error report.</p>;
@@ -90,7 +91,7 @@ export function ErrorReport({ trialId, report, selected, onSelect }: ReportProps
       <ServerPlots trialId={trialId} />
     </div>
   );
-}
+});
 
 const COLUMNS: { key: ErrorColumn; label: string }[] = [
   { key: "label", label: "Name" }, { key: "mean_mm", label: "Mean (mm)" }, { key: "median_mm", label: "Median (mm)" },

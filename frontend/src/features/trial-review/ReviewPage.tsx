@@ -147,7 +147,8 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
     return q && { rayLines: [{ name: "rays", values: q.rayCount, color: "#6a3d9a" }],
                   distanceLines: [{ name: "maxRayDistance", values: q.maxRayDistanceMm, color: "#b15928" }] };
   }, [markers, state.markers]);
-  const select = (label: string) => setState(toggleMarker(state, label));
+  // Stable across frame steps, so that the error report (a memo) is not redrawn on every frame.
+  const select = useCallback((label: string) => setState(toggleMarker(stateRef.current, label)), [setState]);
   const time = markers.time_s[state.frame] ?? state.frame / markers.frame_rate;
   const markerSet = markerSetOf(report?.marker_set, markers.names, markers.metadata);
   const coverage = coverageNote(report?.calibration_coverage);
