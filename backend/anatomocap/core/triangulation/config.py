@@ -17,6 +17,19 @@ from anatomocap.core.errors import InvalidConfig
 MAX_STRATEGIC_CAMERAS = 16
 
 
+def check_known_fields(cls: type, values: dict[str, Any], what: str, field: str) -> None:
+    """Refuse ``values`` with keys that are not fields of the config dataclass ``cls``.
+
+    Raises:
+        InvalidConfig: ``unknown {what} parameters: [...]; known: [...]`` (``field`` and the unknown keys).
+    """
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise InvalidConfig(f"unknown {what} parameters: {unknown}; known: {sorted(known)}", field=field,
+                            unknown=unknown)
+
+
 @dataclass(frozen=True)
 class StrategicConfig:
     """Strategic triangulation parameters.
@@ -73,12 +86,7 @@ class StrategicConfig:
         Raises:
             InvalidConfig: an unknown field, or a value outside its range.
         """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise InvalidConfig(
-                f"unknown strategic triangulation parameters: {unknown}; known: {sorted(known)}",
-                field="strategic", unknown=unknown)
+        check_known_fields(cls, values, "strategic triangulation", "strategic")
         return cls(**values)
 
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.triangulation import _temporal_kernels
-from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
+from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig, check_known_fields
 from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
 
 #: Order of the differences the smoother penalises (3: the jerk of a minimum-jerk movement).
@@ -76,11 +76,10 @@ class TemporalConfig:
                 kind = "an integer" if integer else "a number"
                 raise InvalidConfig(f"temporal model: {item.name} must be {kind}, got {value!r}",
                                     field=item.name, value=repr(value))
-            low_ok = value >= 1 if integer else (value >= 0 if item.name == "max_gap_s" else value > 0)
-            if not (math.isfinite(value) and low_ok):
-                bound = ">= 1" if integer else ">= 0" if item.name == "max_gap_s" else "> 0"
-                raise InvalidConfig(f"temporal model: {item.name} must be finite and {bound}, got {value}",
-                                    field=item.name, value=value)
+            low, inclusive = (1, True) if integer else (0, item.name == "max_gap_s")
+            if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
+                raise InvalidConfig(f"temporal model: {item.name} must be finite and {'>=' if inclusive else '>'} "
+                                    f"{low}, got {value}", field=item.name, value=value)
             if not integer:
                 object.__setattr__(self, item.name, float(value))
 
@@ -95,11 +94,7 @@ class TemporalConfig:
         Raises:
             InvalidConfig: an unknown field, or a value outside its range.
         """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise InvalidConfig(f"unknown temporal model parameters: {unknown}; known: {sorted(known)}",
-                                field="temporal", unknown=unknown)
+        check_known_fields(cls, values, "temporal model", "temporal")
         return cls(**values)
 
 
