@@ -7,69 +7,56 @@
 - ``bundle``: extrinsics from a board moved through the volume (bundle adjustment).
 - ``quality``: reprojection RMS, held-out 3D wand error, coverage of the capture volume, reports.
 - ``frames``: fit / held-out splits; ``synthetic``: SIMULATED inputs with a known answer.
+
+The names below load their submodule on first use (PEP 562), so importing one submodule — the triangulation
+path imports ``coverage`` — does not import SciPy's optimisers with ``bundle`` and ``quality``.
 """
 
-from anatomocap.core.calibration.blobs import BlobConfig, BlobDetections, detect_blobs, static_mask
-from anatomocap.core.calibration.board import (
-    BoardSpec,
-    BoardView,
-    FloorExtrinsics,
-    IntrinsicsConfig,
-    IntrinsicsFit,
-    calibrate_intrinsics,
-    detect_board,
-    floor_extrinsics,
-)
-from anatomocap.core.calibration.bundle import BoardBundle, BundleConfig, bundle_adjust_board
-from anatomocap.core.calibration.mocap import (
-    PRESETS,
-    CameraFit,
-    MocapCalibration,
-    MocapCalibrationConfig,
-    WandRecording,
-    calibrate_mocap,
-    fit_camera,
-    recording_from_blobs,
-)
-from anatomocap.core.calibration.quality import (
-    CalibrationReport,
-    Coverage,
-    WandError,
-    board_report,
-    volume_coverage,
-    wand_error,
-    wand_report,
-)
+from __future__ import annotations
 
-__all__ = [
-    "PRESETS",
-    "BlobConfig",
-    "BlobDetections",
-    "BoardBundle",
-    "BoardSpec",
-    "BoardView",
-    "BundleConfig",
-    "CalibrationReport",
-    "CameraFit",
-    "Coverage",
-    "FloorExtrinsics",
-    "IntrinsicsConfig",
-    "IntrinsicsFit",
-    "MocapCalibration",
-    "MocapCalibrationConfig",
-    "WandError",
-    "WandRecording",
-    "board_report",
-    "bundle_adjust_board",
-    "calibrate_intrinsics",
-    "calibrate_mocap",
-    "detect_blobs",
-    "detect_board",
-    "fit_camera",
-    "floor_extrinsics",
-    "recording_from_blobs",
-    "static_mask",
-    "volume_coverage",
-    "wand_error",
-    "wand_report",
-]
+import importlib
+
+#: Each public name and the submodule that defines it.
+_SUBMODULE = {
+    "BlobConfig": "blobs",
+    "BlobDetections": "blobs",
+    "detect_blobs": "blobs",
+    "static_mask": "blobs",
+    "BoardSpec": "board",
+    "BoardView": "board",
+    "FloorExtrinsics": "board",
+    "IntrinsicsConfig": "board",
+    "IntrinsicsFit": "board",
+    "calibrate_intrinsics": "board",
+    "detect_board": "board",
+    "floor_extrinsics": "board",
+    "BoardBundle": "bundle",
+    "BundleConfig": "bundle",
+    "bundle_adjust_board": "bundle",
+    "CameraFit": "mocap",
+    "MocapCalibration": "mocap",
+    "MocapCalibrationConfig": "mocap",
+    "PRESETS": "mocap",
+    "WandRecording": "mocap",
+    "calibrate_mocap": "mocap",
+    "fit_camera": "mocap",
+    "recording_from_blobs": "mocap",
+    "CalibrationReport": "quality",
+    "Coverage": "quality",
+    "WandError": "quality",
+    "board_report": "quality",
+    "volume_coverage": "quality",
+    "wand_error": "quality",
+    "wand_report": "quality",
+}
+
+__all__ = sorted(_SUBMODULE)
+
+
+def __getattr__(name: str):
+    """The public name ``name``, imported from its submodule on first use."""
+    if name not in _SUBMODULE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_SUBMODULE[name]}"), name)
+    globals()[name] = value
+    return value

@@ -32,14 +32,15 @@ from numba import njit
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN
 
 
-def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Subset bookkeeping for up to ``n_cameras`` used rays.
 
     Returns:
-        ``(order, order_start, lowest, popcount)``: for n used rays, ``order[order_start[n]:
+        ``(order, order_start, lowest, popcount, binomial)``: for n used rays, ``order[order_start[n]:
         order_start[n + 1]]`` lists the bitmasks over those n rays with at least two rays, sorted by ray count
         (descending) then bitmask; ``lowest`` (2^C,) is the index of each mask's lowest set bit; ``popcount``
-        (2^C,) its number of set bits.
+        (2^C,) its number of set bits; ``binomial`` (C + 1, C + 1) the number of masks of n rays with r set
+        (``binomial[n, r]``), the length of each ray count's block.
     """
     size = 1 << n_cameras
     masks = np.arange(size, dtype=np.int64)
@@ -55,7 +56,9 @@ def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
         parts.append(sub[np.lexsort((sub, -popcount[sub]))])
     order_start = np.zeros(n_cameras + 2, dtype=np.int64)
     order_start[1:] = np.cumsum([len(p) for p in parts])
-    return np.concatenate(parts).astype(np.int64), order_start, lowest, popcount
+    binomial = np.array([[math.comb(n, r) for r in range(n_cameras + 1)] for n in range(n_cameras + 1)],
+                        dtype=np.int64)
+    return np.concatenate(parts).astype(np.int64), order_start, lowest, popcount, binomial
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -96,29 +99,31 @@ def _ray_terms(centers, directions, weights, c, f, k, terms, rays, row):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _solve(s):
-    """Closed-form solve of the symmetric system held in ``s`` (9,); ok False when singular."""
-    a = s[0]
-    b = s[1]
-    c = s[2]
-    d = s[3]
-    e = s[4]
-    f = s[5]
+def _solve_parts(a, b, c, d, e, f, r0, r1, r2):
+    """Closed-form solve of the symmetric system ``[[a b c] [b d e] [c e f]] x = r``, without branches.
+
+    Returns ``(ok, x0, x1, x2)``; ok False when singular (then x is meaningless).
+    """
     c00 = d * f - e * e
     c01 = c * e - b * f
     c02 = b * e - c * d
     det = a * c00 + b * c01 + c * c02
     scale = (a + d + f) / 3.0
-    if not (det > RELATIVE_DETERMINANT_MIN * scale * scale * scale) or not math.isfinite(det):
-        return False, 0.0, 0.0, 0.0
+    ok = (det > RELATIVE_DETERMINANT_MIN * scale * scale * scale) & math.isfinite(det)
     c11 = a * f - c * c
     c12 = b * c - a * e
     c22 = a * d - b * b
-    r0 = s[6]
-    r1 = s[7]
-    r2 = s[8]
-    return (True, (c00 * r0 + c01 * r1 + c02 * r2) / det, (c01 * r0 + c11 * r1 + c12 * r2) / det,
+    return (ok, (c00 * r0 + c01 * r1 + c02 * r2) / det, (c01 * r0 + c11 * r1 + c12 * r2) / det,
             (c02 * r0 + c12 * r1 + c22 * r2) / det)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _solve(s):
+    """Closed-form solve of the symmetric system held in ``s`` (9,); ok False when singular."""
+    ok, x0, x1, x2 = _solve_parts(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8])
+    if not ok:
+        return False, 0.0, 0.0, 0.0
+    return True, x0, x1, x2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -152,6 +157,47 @@ def _pair_bound2(rays, i, j):
               + (rays[j, 2] - rays[i, 2]) * nz) / math.sqrt(norm2)
     half = (0.5 * gap - 1e-9) * (1.0 - 1e-9)
     return half * half if half > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _first_min(values, n):
+    """``(min, first index of it)`` of ``values[:n]`` (n ≥ 1), in four independent chains (lane l takes the
+    indices ≡ l mod 4, so the comparisons do not wait on one another); ties go to the lowest index."""
+    b0 = values[0]
+    a0 = 0
+    b1 = b2 = b3 = np.inf
+    a1 = a2 = a3 = n
+    i = 1
+    while i + 3 < n:
+        if values[i] < b1:
+            b1 = values[i]
+            a1 = i
+        if values[i + 1] < b2:
+            b2 = values[i + 1]
+            a2 = i + 1
+        if values[i + 2] < b3:
+            b3 = values[i + 2]
+            a3 = i + 2
+        if values[i + 3] < b0:
+            b0 = values[i + 3]
+            a0 = i + 3
+        i += 4
+    while i < n:
+        if values[i] < b1:
+            b1 = values[i]
+            a1 = i
+        i += 1
+    # merge: the smaller value, the lower index on equal values
+    if b1 < b0 or (b1 == b0 and a1 < a0):
+        b0 = b1
+        a0 = a1
+    if b2 < b0 or (b2 == b0 and a2 < a0):
+        b0 = b2
+        a0 = a2
+    if b3 < b0 or (b3 == b0 and a3 < a0):
+        b0 = b3
+        a0 = a3
+    return b0, a0
 
 
 @njit(cache=True, error_model="numpy")
@@ -305,9 +351,9 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
         it and call again from there). Settled frames of an open run are written at ``f_stop``; a run open at
         the trial's last frame is closed and written.
     """
-    order, order_start, lowest, popcount = tables
+    order, order_start, lowest, popcount, binomial = tables
     (scratch_terms, scratch_rays, scratch_sums, scratch_bound, _, cam_index, cur_points, cur_cost, cur_factor,
-     cur_mask, step_cost, _, _, _) = scratch
+     cur_mask, step_cost, _, _, _, listed, level_points, level_worst) = scratch
     prev_points, prev_cost, prev_factor, state, run_pointer, run_mask, run_offset = store
     n_frames = directions.shape[1]
     n_cameras = centers.shape[0]
@@ -346,47 +392,58 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                 if other > bound:
                     bound = other
                 scratch_bound[m] = bound
-        # 3. candidates, acceptance and elimination
+        # 3. candidates, acceptance and elimination, a level (ray count) at a time: first the level's subsets
+        # whose pair bound is within the threshold are listed without branches, then those are solved
         n_cur = 0
         threshold2 = limit2
-        level = n + 1
-        level_best2 = np.inf
-        for index in range(order_start[n], order_start[n + 1]):
-            m = order[index]
-            rays_in = popcount[m]
-            if rays_in < min_rays:
-                break
-            if rays_in != level:
-                if level_best2 < threshold2:
-                    threshold2 = level_best2
-                level = rays_in
-                level_best2 = np.inf
-            if scratch_bound[m] > threshold2:
-                continue
-            ok, px, py, pz = _solve(scratch_sums[m])
-            if not ok:
-                continue
-            # the largest distance of the subset's rays, without branches (no early exit)
-            worst2 = 0.0
-            bits = m
-            while bits:
-                worst2 = max(worst2, _ray_distance2(scratch_rays, lowest[bits], px, py, pz))
-                bits &= bits - 1
-            if worst2 > threshold2:
-                continue
-            if worst2 < level_best2:
-                level_best2 = worst2
-            mask = 0
-            bits = m
-            while bits:
-                mask |= 1 << cam_index[lowest[bits]]
-                bits &= bits - 1
-            cur_points[0, n_cur] = px
-            cur_points[1, n_cur] = py
-            cur_points[2, n_cur] = pz
-            cur_factor[n_cur] = multiplier2 if rays_in == 2 else 1.0
-            cur_mask[n_cur] = mask
-            n_cur += 1
+        stop = order_start[n]
+        for rays_in in range(n, max(min_rays, 2) - 1, -1):
+            start = stop
+            stop = start + binomial[n, rays_in]
+            n_listed = 0
+            for index in range(start, stop):
+                m = order[index]
+                listed[n_listed] = m
+                n_listed += scratch_bound[m] <= threshold2
+            # the level's listed subsets solved side by side (a loop the compiler vectorises), then the
+            # largest distance of each subset's rays: every used ray's distance, kept where the ray is in
+            for t in range(n_listed):
+                m = listed[t]
+                ok, px, py, pz = _solve_parts(scratch_sums[m, 0], scratch_sums[m, 1], scratch_sums[m, 2],
+                                              scratch_sums[m, 3], scratch_sums[m, 4], scratch_sums[m, 5],
+                                              scratch_sums[m, 6], scratch_sums[m, 7], scratch_sums[m, 8])
+                level_points[0, t] = px
+                level_points[1, t] = py
+                level_points[2, t] = pz
+                level_worst[t] = 0.0 if ok else np.inf
+            for i in range(n):
+                for t in range(n_listed):
+                    d2 = _ray_distance2(scratch_rays, i, level_points[0, t], level_points[1, t],
+                                        level_points[2, t])
+                    if (listed[t] >> i) & 1 and d2 > level_worst[t]:
+                        level_worst[t] = d2
+            level_best2 = np.inf
+            factor = multiplier2 if rays_in == 2 else 1.0
+            for t in range(n_listed):
+                worst2 = level_worst[t]
+                if worst2 > threshold2:
+                    continue
+                if worst2 < level_best2:
+                    level_best2 = worst2
+                m = listed[t]
+                mask = 0
+                bits = m
+                while bits:
+                    mask |= 1 << cam_index[lowest[bits]]
+                    bits &= bits - 1
+                cur_points[0, n_cur] = level_points[0, t]
+                cur_points[1, n_cur] = level_points[1, t]
+                cur_points[2, n_cur] = level_points[2, t]
+                cur_factor[n_cur] = factor
+                cur_mask[n_cur] = mask
+                n_cur += 1
+            if level_best2 < threshold2:
+                threshold2 = level_best2
         # 4. Viterbi
         if n_cur == 0:
             if base >= 0:
@@ -427,12 +484,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                         dy = y - prev_points[1, i]
                         dz = z - prev_points[2, i]
                         step_cost[i] = prev_cost[i] + prev_factor[i] * (dx * dx + dy * dy + dz * dz)
-                best = step_cost[0]
-                arg = 0
-                for i in range(1, n_prev):
-                    if step_cost[i] < best:
-                        best = step_cost[i]
-                        arg = i
+                best, arg = _first_min(step_cost, n_prev)
                 cur_cost[j] = best
                 run_pointer[fill + j] = arg
         for j in range(n_cur):
