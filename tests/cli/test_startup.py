@@ -13,9 +13,10 @@ from typer.testing import CliRunner
 
 from anatomocap.cli.main import app
 
-#: Modules only the commands that need them may load (torch alone costs ~2 s to import).
+#: Modules only the commands that need them may load (torch alone costs ~2 s to import; SciPy's optimisers,
+#: which calibration fits use, 0.6 s).
 HEAVY_MODULES = ("torch", "torchvision", "fastapi", "sqlalchemy", "celery", "matplotlib", "viser",
-                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu")
+                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu", "scipy.optimize")
 
 _RUN_AND_LIST = """
 import importlib, json, sys
@@ -27,13 +28,13 @@ try:
     code = 0
 except SystemExit as exit:
     code = exit.code
-heavy = sorted({name.split(".")[0] for name in sys.modules} & set(json.loads(HEAVY)))
+heavy = sorted(name for name in json.loads(HEAVY) if name in sys.modules)
 print("\\n" + json.dumps({"exit": code, "heavy": heavy}))
 """
 
 
 def _heavy_loaded_by(*args, preload: str = "") -> list[str]:
-    """The heavy modules (top-level names) in a fresh interpreter's ``sys.modules`` after ``anatomocap ARGS``
+    """The heavy modules (as listed) in a fresh interpreter's ``sys.modules`` after ``anatomocap ARGS``
     (after importing ``preload`` first, for the check of the check)."""
     script = (_RUN_AND_LIST.replace("json.loads(HEAVY)", repr(list(HEAVY_MODULES)))
               .replace("PRELOAD", repr(preload)))

@@ -10,6 +10,7 @@ from anatomocap.core.triangulation import (
     triangulate_rays,
     triangulate_strategic,
 )
+from anatomocap.core.triangulation import _kernels
 from anatomocap.core.triangulation.reference import triangulate_strategic_reference
 
 
@@ -108,6 +109,29 @@ def test_runs_separated_by_a_gap_are_independent():
         alone = triangulate_strategic(centers, directions[:, part], weights[:, part])
         np.testing.assert_array_equal(alone.points_world, whole.points_world[part])
         np.testing.assert_array_equal(alone.camera_mask, whole.camera_mask[part])
+
+
+def test_the_viterbi_minimum_is_the_first_of_equal_costs():
+    """The kernel takes each Viterbi minimum in four interleaved chains; on equal costs it must still return
+    the first (the reference's ``argmin``), whatever the chain of each tie, and read nothing past n."""
+    rng = np.random.default_rng(11)
+    for n in range(1, 41):
+        for _ in range(25):
+            values = np.concatenate([rng.integers(0, 3, n).astype(float), np.full(4, -1.0)])
+            best, arg = _kernels._first_min(values, n)
+            assert (best, arg) == (values[:n].min(), int(np.argmin(values[:n])))
+
+
+def test_subsets_listed_by_their_pair_bound_are_the_ones_the_reference_accepts():
+    """Subsets whose pair bound exceeds the threshold are not solved: on eight cameras with many outliers
+    (most subsets skipped, thresholds falling level by level) the choices stay the reference's."""
+    rng = np.random.default_rng(12)
+    centers, directions, weights = messy_scene(rng, 8, 15, 3)
+    outlier = rng.random(weights.shape) < 0.2
+    directions[outlier] = unit(directions[outlier] + rng.normal(0, 0.05, (outlier.sum(), 3)))
+    for config in (StrategicConfig(), StrategicConfig(acceptance_limit_m=0.01)):
+        fast = triangulate_strategic(centers, directions, weights, config)
+        assert_same_result(fast, triangulate_strategic_reference(centers, directions, weights, config))
 
 
 def line_rays(points, directions):

@@ -85,7 +85,7 @@ class Detections:
         return self.keypoints.shape[1]
 
     def for_rig(self, rig: Rig) -> Detections:
-        """These detections with cameras in the rig's order.
+        """These detections with cameras in the rig's order (themselves when they are in it already).
 
         Raises:
             InvalidDetections: a detection camera the calibration lacks, or fewer than two shared cameras.
@@ -99,6 +99,8 @@ class Detections:
         if len(order) < 2:
             raise InvalidDetections("fewer than two cameras of the calibration have detections",
                                     field="camera_names", cameras=list(self.camera_names))
+        if order == list(range(len(self.camera_names))):
+            return self  # already in the rig's order (validated once, immutable)
         return Detections(self.keypoints[order], tuple(self.camera_names[i] for i in order),
                           self.keypoint_names, self.frame_rate, dict(self.metadata))
 

@@ -24,12 +24,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from anatomocap.core.calibration.quality import CalibrationReport
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.io._files import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from anatomocap.core.calibration.quality import CalibrationReport
 
 REPORT_JSON = "calibration_report.json"
 CAMERA_MAP_PNG = "camera_map.png"

@@ -420,8 +420,8 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                 for t in range(n_listed):
                     d2 = _ray_distance2(scratch_rays, i, level_points[0, t], level_points[1, t],
                                         level_points[2, t])
-                    if (listed[t] >> i) & 1 and d2 > level_worst[t]:
-                        level_worst[t] = d2
+                    keep = ((listed[t] >> i) & 1 != 0) & (d2 > level_worst[t])
+                    level_worst[t] = d2 if keep else level_worst[t]
             level_best2 = np.inf
             factor = multiplier2 if rays_in == 2 else 1.0
             for t in range(n_listed):
