@@ -111,15 +111,30 @@ def test_runs_separated_by_a_gap_are_independent():
         np.testing.assert_array_equal(alone.camera_mask, whole.camera_mask[part])
 
 
-def test_the_viterbi_minimum_is_the_first_of_equal_costs():
-    """The kernel takes each Viterbi minimum in four interleaved chains; on equal costs it must still return
-    the first (the reference's ``argmin``), whatever the chain of each tie, and read nothing past n."""
+def test_the_viterbi_step_takes_the_first_of_equal_costs():
+    """The kernel's Viterbi step updates every current survivor's minimum while walking the previous ones;
+    on equal costs (integer points and costs: exact arithmetic, many ties) it must keep the first previous
+    survivor, as the reference's ``argmin``, and use the two-ray factor of either point."""
     rng = np.random.default_rng(11)
-    for n in range(1, 41):
-        for _ in range(25):
-            values = np.concatenate([rng.integers(0, 3, n).astype(float), np.full(4, -1.0)])
-            best, arg = _kernels._first_min(values, n)
-            assert (best, arg) == (values[:n].min(), int(np.argmin(values[:n])))
+    multiplier2 = 2.25
+    ties = 0
+    for n_prev, n_cur in [(1, 1), (3, 5), (17, 9), (33, 33), (40, 7)]:
+        for _ in range(10):
+            prev_points = rng.integers(-2, 3, (3, n_prev)).astype(float)
+            cur_points = rng.integers(-2, 3, (3, n_cur)).astype(float)
+            prev_cost = rng.integers(0, 4, n_prev).astype(float)
+            prev_factor = np.where(rng.random(n_prev) < 0.3, multiplier2, 1.0)
+            cur_factor = np.where(rng.random(n_cur) < 0.3, multiplier2, 1.0)
+            best, arg = np.empty(n_cur), np.empty(n_cur, dtype=np.int64)
+            _kernels._viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_factor, n_cur,
+                                   best, arg)
+            squared = ((cur_points[:, None, :] - prev_points[:, :, None]) ** 2).sum(axis=0)   # (prev, cur)
+            factor = np.where(cur_factor[None] != 1.0, cur_factor[None], prev_factor[:, None])
+            table = prev_cost[:, None] + factor * squared
+            ties += int((table == table.min(axis=0)).sum()) - n_cur
+            np.testing.assert_array_equal(arg, np.argmin(table, axis=0))
+            np.testing.assert_array_equal(best, table.min(axis=0))
+    assert ties > 100                                                     # the check met ties to break
 
 
 def test_subsets_listed_by_their_pair_bound_are_the_ones_the_reference_accepts():

@@ -160,44 +160,33 @@ def _pair_bound2(rays, i, j):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _first_min(values, n):
-    """``(min, first index of it)`` of ``values[:n]`` (n ≥ 1), in four independent chains (lane l takes the
-    indices ≡ l mod 4, so the comparisons do not wait on one another); ties go to the lowest index."""
-    b0 = values[0]
-    a0 = 0
-    b1 = b2 = b3 = np.inf
-    a1 = a2 = a3 = n
-    i = 1
-    while i + 3 < n:
-        if values[i] < b1:
-            b1 = values[i]
-            a1 = i
-        if values[i + 1] < b2:
-            b2 = values[i + 1]
-            a2 = i + 1
-        if values[i + 2] < b3:
-            b3 = values[i + 2]
-            a3 = i + 2
-        if values[i + 3] < b0:
-            b0 = values[i + 3]
-            a0 = i + 3
-        i += 4
-    while i < n:
-        if values[i] < b1:
-            b1 = values[i]
-            a1 = i
-        i += 1
-    # merge: the smaller value, the lower index on equal values
-    if b1 < b0 or (b1 == b0 and a1 < a0):
-        b0 = b1
-        a0 = a1
-    if b2 < b0 or (b2 == b0 and a2 < a0):
-        b0 = b2
-        a0 = a2
-    if b3 < b0 or (b3 == b0 and a3 < a0):
-        b0 = b3
-        a0 = a3
-    return b0, a0
+def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_factor, n_cur, best, arg):
+    """One Viterbi step: for each current survivor j, ``best[j] = min_i prev_cost[i] + m² |x_j - p_i|²`` and
+    ``arg[j]`` the first i reaching it (ties: the lowest i, as ``argmin``).
+
+    m² (the two-ray multiplier² when either point has two rays, else 1) is ``cur_factor[j]`` when it is not
+    1, else ``prev_factor[i]``. The loop runs over i outside and j inside, so each j's minimum is updated in place
+    (a loop the compiler vectorises) rather than reduced over i; ascending i with a strict ``<`` keeps the
+    first minimum. Points are (3, S).
+    """
+    for j in range(n_cur):
+        best[j] = np.inf
+        arg[j] = 0
+    for i in range(n_prev):
+        px = prev_points[0, i]
+        py = prev_points[1, i]
+        pz = prev_points[2, i]
+        cost = prev_cost[i]
+        factor_i = prev_factor[i]
+        for j in range(n_cur):
+            dx = cur_points[0, j] - px
+            dy = cur_points[1, j] - py
+            dz = cur_points[2, j] - pz
+            factor = cur_factor[j] if cur_factor[j] != 1.0 else factor_i
+            value = cost + factor * (dx * dx + dy * dy + dz * dz)
+            better = value < best[j]
+            best[j] = value if better else best[j]
+            arg[j] = i if better else arg[j]
 
 
 @njit(cache=True, error_model="numpy")
@@ -353,7 +342,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
     """
     order, order_start, lowest, popcount, binomial = tables
     (scratch_terms, scratch_rays, scratch_sums, scratch_bound, _, cam_index, cur_points, cur_cost, cur_factor,
-     cur_mask, step_cost, _, _, _, listed, level_points, level_worst) = scratch
+     cur_mask, step_arg, _, _, _, listed, level_points, level_worst) = scratch
     prev_points, prev_cost, prev_factor, state, run_pointer, run_mask, run_offset = store
     n_frames = directions.shape[1]
     n_cameras = centers.shape[0]
@@ -466,27 +455,10 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                 cur_cost[j] = 0.0
                 run_pointer[fill + j] = 0
         else:
+            _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_factor, n_cur, cur_cost,
+                          step_arg)
             for j in range(n_cur):
-                # (m_f d_f)² with m_f² = multiplier2 when either point has two rays: the factor of j if it
-                # has, else the factor of i
-                x = cur_points[0, j]
-                y = cur_points[1, j]
-                z = cur_points[2, j]
-                if cur_factor[j] != 1.0:
-                    for i in range(n_prev):
-                        dx = x - prev_points[0, i]
-                        dy = y - prev_points[1, i]
-                        dz = z - prev_points[2, i]
-                        step_cost[i] = prev_cost[i] + multiplier2 * (dx * dx + dy * dy + dz * dz)
-                else:
-                    for i in range(n_prev):
-                        dx = x - prev_points[0, i]
-                        dy = y - prev_points[1, i]
-                        dz = z - prev_points[2, i]
-                        step_cost[i] = prev_cost[i] + prev_factor[i] * (dx * dx + dy * dy + dz * dz)
-                best, arg = _first_min(step_cost, n_prev)
-                cur_cost[j] = best
-                run_pointer[fill + j] = arg
+                run_pointer[fill + j] = step_arg[j]
         for j in range(n_cur):
             run_mask[fill + j] = cur_mask[j]
             prev_points[0, j] = cur_points[0, j]
