@@ -6,18 +6,22 @@ A ray is used when its direction is finite and non-zero and its weight is > 0.
 Per marker and frame, the strategic kernel
 1. gathers the n used rays and their eq. 2 terms ``w Q`` (6 entries of a symmetric 3×3) and ``w Q C`` (3),
 2. builds the sums of every subset incrementally: ``S[m] = S[m without its lowest ray] + term[lowest ray]``,
-3. walks the subsets in the canonical order (more rays first, then ascending bitmask), solving each in closed
-   form, and drops a subset whose maxRayDistance (the largest of its rays' distances, taken without
-   branches) exceeds ``min(acceptance limit, best maxRayDistance of every larger subset)``. This applies the
-   acceptance limit and the elimination rule of ALGORITHMS.md §3 at once (a subset beaten by a larger one is
-   beaten by the best of them). A subset is skipped without solving when half the distance between two of
-   its rays (taken as lines) already exceeds that threshold: no point can be nearer than that to both, so
-   its maxRayDistance would too,
-4. runs one Viterbi step against the previous frame's survivors and appends the survivors' bitmasks and
-   back-pointers to the marker's run store. At the end of a chunk of frames, the frames that no later frame
-   can change (where the best paths to all current survivors have merged) are written and dropped from the
-   store; at the end of a run the rest is backtracked from its cheapest survivor. Written points are
-   re-triangulated from their bitmask, summing in the order of the incremental sums, hence the same bits.
+3. walks the subsets in the canonical order (more rays first, then ascending bitmask), one ray count (level)
+   at a time, and drops a subset whose maxRayDistance (the largest of its rays' distances) exceeds
+   ``min(acceptance limit, best maxRayDistance of every larger subset)``. This applies the acceptance limit
+   and the elimination rule of ALGORITHMS.md §3 at once (a subset beaten by a larger one is beaten by the
+   best of them). A subset is skipped without solving when half the distance between two of its rays (taken
+   as lines) already exceeds that threshold: no point can be nearer than that to both, so its maxRayDistance
+   would too. The threshold changes only between levels, so each level first lists its subsets within the
+   bound (without branches), then solves the listed ones side by side and takes their distances in loops
+   over the listed subsets, which the compiler vectorises,
+4. runs one Viterbi step against the previous frame's survivors (previous survivors outside, current ones
+   inside: every current minimum is updated in place, again a vectorised loop) and appends the survivors'
+   bitmasks and back-pointers to the marker's run store. At the end of a chunk of frames, the frames that no
+   later frame can change (where the best paths to all current survivors have merged) are written and
+   dropped from the store; at the end of a run the rest is backtracked from its cheapest survivor. Written
+   points are re-triangulated from their bitmask, summing in the order of the incremental sums, hence the
+   same bits.
 Ties go to the first candidate in canonical order, as in ``reference.py``. The small helpers are inlined
 (numba ``inline="always"``) into the kernels.
 """
@@ -342,7 +346,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
     """
     order, order_start, lowest, popcount, binomial = tables
     (scratch_terms, scratch_rays, scratch_sums, scratch_bound, _, cam_index, cur_points, cur_cost, cur_factor,
-     cur_mask, step_arg, _, _, _, listed, level_points, level_worst) = scratch
+     cur_mask, step_arg, _, _, _, listed, level_points, level_worst, level_sums) = scratch
     prev_points, prev_cost, prev_factor, state, run_pointer, run_mask, run_offset = store
     n_frames = directions.shape[1]
     n_cameras = centers.shape[0]
@@ -394,13 +398,17 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                 m = order[index]
                 listed[n_listed] = m
                 n_listed += scratch_bound[m] <= threshold2
-            # the level's listed subsets solved side by side (a loop the compiler vectorises), then the
-            # largest distance of each subset's rays: every used ray's distance, kept where the ray is in
+            # the level's listed subsets solved side by side from a copy of their sums laid out (9, S) (a
+            # loop the compiler vectorises), then the largest distance of each subset's rays: every used
+            # ray's distance, kept where the ray is in
             for t in range(n_listed):
                 m = listed[t]
-                ok, px, py, pz = _solve_parts(scratch_sums[m, 0], scratch_sums[m, 1], scratch_sums[m, 2],
-                                              scratch_sums[m, 3], scratch_sums[m, 4], scratch_sums[m, 5],
-                                              scratch_sums[m, 6], scratch_sums[m, 7], scratch_sums[m, 8])
+                for q in range(9):
+                    level_sums[q, t] = scratch_sums[m, q]
+            for t in range(n_listed):
+                ok, px, py, pz = _solve_parts(level_sums[0, t], level_sums[1, t], level_sums[2, t],
+                                              level_sums[3, t], level_sums[4, t], level_sums[5, t],
+                                              level_sums[6, t], level_sums[7, t], level_sums[8, t])
                 level_points[0, t] = px
                 level_points[1, t] = py
                 level_points[2, t] = pz
