@@ -6,11 +6,11 @@ import pytest
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.core.triangulation import (
     StrategicConfig,
+    _kernels,
     triangulate_all_cameras,
     triangulate_rays,
     triangulate_strategic,
 )
-from anatomocap.core.triangulation import _kernels
 from anatomocap.core.triangulation.reference import triangulate_strategic_reference
 
 
