@@ -169,9 +169,9 @@ def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_f
     ``arg[j]`` the first i reaching it (ties: the lowest i, as ``argmin``).
 
     m² (the two-ray multiplier² when either point has two rays, else 1) is ``cur_factor[j]`` when it is not
-    1, else ``prev_factor[i]``. The loop runs over i outside and j inside, so each j's minimum is updated in place
-    (a loop the compiler vectorises) rather than reduced over i; ascending i with a strict ``<`` keeps the
-    first minimum. Points are (3, S).
+    1, else ``prev_factor[i]``. The loop runs over i outside and j inside, so each j's minimum is updated in
+    place (a loop the compiler vectorises) rather than reduced over i; ascending i with a strict ``<`` keeps
+    the first minimum. Points are (3, S).
     """
     for j in range(n_cur):
         best[j] = np.inf
