@@ -73,6 +73,18 @@ def test_camera_bits_follow_the_rig_when_a_camera_has_no_detections():
     assert again.camera_mask[0, 0] == 0b1001 and again.ray_count[0, 0] == 2
 
 
+def test_detections_in_the_rigs_order_are_not_copied_others_are_reordered():
+    rng = np.random.default_rng(3)
+    rig = synthetic_rig()
+    points = rng.uniform(-0.5, 0.5, (3, 2, 3)) + [0, 0, 1]
+    ordered = detections_of(rig, points, rng)
+    assert ordered.for_rig(rig) is ordered                                  # validated once, immutable
+    shuffled = detections_of(rig, points, rng, camera_order=["cam2", "cam0", "cam3", "cam1"])
+    again = shuffled.for_rig(rig)
+    assert again.camera_names == rig.names
+    np.testing.assert_array_equal(again.keypoints[0], shuffled.keypoints[1])   # cam0
+
+
 def test_unknown_method_and_foreign_cameras_are_typed_errors():
     rng = np.random.default_rng(2)
     rig = synthetic_rig()
