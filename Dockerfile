@@ -1,4 +1,4 @@
-# One image for the api, the workers and the migrations of the lab deployment (docker-compose.yml).
+# One image for the api, the 3D viewer, the workers and the migrations of the lab deployment (docker-compose.yml).
 #   docker build -t anatomocap .
 # Two stages: the review front end is built with Node (npm ci from the committed lockfile, then vite build),
 # and only its frontend/dist goes into the Python image, where the api serves it at / (no Node at run time).
@@ -32,5 +32,5 @@ RUN pip install -e '.[ml]' \
     && mkdir /data && chown anatomocap /data
 USER anatomocap
 VOLUME /data
-EXPOSE 8000
+EXPOSE 8000 8001
 CMD ["uvicorn", "--factory", "anatomocap.serve:asgi_app", "--host", "0.0.0.0", "--port", "8000"]

@@ -1,15 +1,19 @@
-# Lab deployment: PostgreSQL, Redis, the api, a CPU worker; a GPU worker with the "gpu" profile.
-#   POSTGRES_PASSWORD=... docker compose up -d --build
+# Lab deployment: PostgreSQL, Redis, the api, the 3D review viewer, a CPU worker; a GPU worker with the "gpu"
+# profile.
+#   POSTGRES_PASSWORD=... docker compose up -d --build          (or docker-compose, 1.29 or later)
 #   ANATOMOCAP_DETECT_QUEUE=gpu POSTGRES_PASSWORD=... docker compose --profile gpu up -d
 #       (adds the detection worker on queue gpu; without it, detection from video runs on the cpu worker)
-# The database is migrated at start ("migrate" runs first; the api and workers wait for it). Uploads and
-# results live in the "data" volume that the api and the workers share; the secret key that signs
-# session cookies is generated there on first start unless ANATOMOCAP_SECRET_KEY is set.
+# The project is named after this folder (add -p NAME to choose another); the file has no top-level `name`
+# so that Debian's docker-compose 1.29 reads it as well as the Compose plugin does.
+# The database is migrated at start ("migrate" runs first; the api, the viewer and the workers wait for it).
+# Uploads and results live in the "data" volume that the api, the viewer and the workers share; the secret key
+# that signs session cookies is generated there on first start unless ANATOMOCAP_SECRET_KEY is set (the
+# viewer checks the same cookies with it).
 # The image is built in two stages (Dockerfile): the review front end (frontend/dist) is built with Node
-# and served by the api at http://HOST:8000/. The 3D viewer is not a service yet: it runs inside
-# `anatomocap serve` only, and the review page shows plots and videos without it here.
-name: anatomocap
-
+# and served by the api at http://HOST:8000/. The 3D viewer (`anatomocap viewer`) is a service of its own on
+# port 8001 of the same host: the review page embeds it, the browser opens its websocket with the api's
+# session cookie, and the api drives it through the database (ANATOMOCAP_VIEWER_PORT tells the api where it
+# is), so more api processes (behind a proxy on port 8000) can serve the review pages with one viewer.
 x-app: &app
   build: .
   image: anatomocap:latest
@@ -18,6 +22,7 @@ x-app: &app
     ANATOMOCAP_BROKER_URL: redis://redis:6379/0
     ANATOMOCAP_DATA_DIR: /data
     ANATOMOCAP_DETECT_QUEUE: ${ANATOMOCAP_DETECT_QUEUE:-cpu}
+    ANATOMOCAP_VIEWER_PORT: "8001"
   volumes:
     - data:/data
   restart: unless-stopped
@@ -46,6 +51,20 @@ services:
     depends_on: *ready
     healthcheck:
       test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/api/v1/health')"]
+      interval: 10s
+      timeout: 5s
+      retries: 5
+
+  viewer:
+    <<: *app
+    command: ["anatomocap", "viewer", "--host", "0.0.0.0", "--port", "8001"]
+    ports:
+      - "8001:8001"
+    depends_on:
+      migrate:
+        condition: service_completed_successfully
+    healthcheck:
+      test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8001/')"]
       interval: 10s
       timeout: 5s
       retries: 5

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import redis
 
-from anatomocap.serve import worker_command, worker_environment
+from anatomocap.serve import viewer_command, worker_command, worker_environment
 from anatomocap.settings import Settings
 from tests.api.live_server import free_port
 
@@ -184,6 +184,8 @@ def serve_process(
         str(port),
         "--data-dir",
         str(data_dir),
+        "--viewer-port",
+        "0",
         *example,
     ]
     with open(log, "ab") as output:
@@ -194,6 +196,22 @@ def serve_process(
             stderr=subprocess.STDOUT,
             start_new_session=True,
         )
+
+
+def api_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
+    """The API as the lab deployment runs it (uvicorn on ``anatomocap.serve:asgi_app``, docker-compose.yml's
+    api command) with the ``ANATOMOCAP_*`` variables ``env``, on a loopback port, output to ``log``."""
+    with open(log, "ab") as output:
+        return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+                                 "--host", "127.0.0.1", "--port", str(port)], env={**os.environ, **env},
+                                stdout=output, stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def viewer_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
+    """``anatomocap viewer`` as ``anatomocap serve`` and docker-compose.yml start it, on a loopback port."""
+    with open(log, "ab") as output:
+        return subprocess.Popen(viewer_command("127.0.0.1", port), env={**os.environ, **env}, stdout=output,
+                                stderr=subprocess.STDOUT, start_new_session=True)
 
 
 def processes_with(variable: str, value: str) -> list[int]:

@@ -10,8 +10,9 @@ With ``--example`` (the default) on a fresh data folder — no users yet — it 
 random password, printed once (there is no default password), and a trial SIMULATED from the built-in
 procedural subject (``anatomocap.services.example``), processed by the worker as soon as it is up.
 
-The 3D review viewer (``anatomocap.viewer``: one viser server) runs in this process beside the API, on
-``--viewer-port``; the API serves the built front end at ``/``.
+The 3D review viewer (``anatomocap viewer``: one viser server) runs in a process of its own beside the API,
+on ``--viewer-port`` (0: a free port), started again like the worker if it exits; the API drives it through
+the database and serves the built front end at ``/``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -39,8 +41,7 @@ from anatomocap.services.auth import Passwords
 from anatomocap.services.example import create_example, is_fresh
 from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_app
 from anatomocap.services.storage import LocalStorage
-from anatomocap.settings import Settings, get_settings, resolve_secret_key
-from anatomocap.viewer.server import ReviewViewer
+from anatomocap.settings import Settings, get_settings
 
 WORKER_QUEUES = ("cpu", "gpu")
 #: Seconds the worker is given to stop before it is killed.
@@ -64,8 +65,14 @@ def worker_command(queues: tuple[str, ...] = WORKER_QUEUES, concurrency: int = 1
             "--hostname", "anatomocap@%h"]
 
 
+def viewer_command(host: str, port: int) -> list[str]:
+    """The command that starts the 3D review viewer of this installation (``anatomocap viewer``)."""
+    return [sys.executable, "-m", "anatomocap.cli", "viewer", "--host", host, "--port", str(port)]
+
+
 def worker_environment(settings: Settings) -> dict[str, str]:
-    """This process's environment, with the settings the worker must share with the api spelled out.
+    """This process's environment, with the settings the worker (and the viewer) must share with the api
+    spelled out.
 
     The workers' package lives in the repository's ``workers/`` folder; when it is not installed, that
     folder is put on the worker's ``PYTHONPATH``.
@@ -79,15 +86,16 @@ def worker_environment(settings: Settings) -> dict[str, str]:
     return env
 
 
-class WorkerProcess:
-    """One Celery worker in its own process group, started again if it exits while it should run."""
+class ChildProcess:
+    """A worker or the viewer in its own process group, started again if it exits while it should run."""
 
-    def __init__(self, settings: Settings, queues: tuple[str, ...] = WORKER_QUEUES) -> None:
-        self._command = worker_command(queues)
-        self._env = worker_environment(settings)
+    def __init__(self, name: str, command: list[str], env: dict[str, str]) -> None:
+        self.name = name
+        self._command = command
+        self._env = env
         self._process: subprocess.Popen | None = None
         self._stopping = threading.Event()
-        self._monitor = threading.Thread(target=self._watch, name="worker-monitor", daemon=True)
+        self._monitor = threading.Thread(target=self._watch, name=f"{name}-monitor", daemon=True)
 
     def start(self) -> None:
         self._process = subprocess.Popen(self._command, env=self._env, start_new_session=True)
@@ -96,7 +104,7 @@ class WorkerProcess:
     def _watch(self) -> None:
         while not self._stopping.wait(1.0):
             if self._process is not None and self._process.poll() is not None and not self._stopping.is_set():
-                typer.echo(f"worker exited with status {self._process.returncode}; starting it again",
+                typer.echo(f"{self.name} exited with status {self._process.returncode}; starting it again",
                            err=True)
                 time.sleep(2.0)
                 if not self._stopping.is_set():
@@ -166,40 +174,45 @@ def _terminated(_signum, _frame) -> None:
     raise _Terminated
 
 
+def _free_port(host: str) -> int:
+    with socket.socket() as probe:
+        probe.bind((host, 0))
+        return probe.getsockname()[1]
+
+
 def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = None, *,
           example: bool = True, viewer_port: int = 8001) -> None:
     """Run the embedded service until Ctrl-C or SIGTERM (see the module docstring); returns once the API and
     the worker have stopped."""
     previous = signal.signal(signal.SIGTERM, _terminated)
-    worker = viewer = None
+    children: list[ChildProcess] = []
     try:
         settings = Settings(data_dir=data_dir) if data_dir is not None else get_settings()
         upgrade_database(settings.database_url)
         lines, job_id = _prepare_example(settings) if example else ([], None)
-        worker = WorkerProcess(settings)
-        worker.start()
-        viewer = ReviewViewer(Database.from_settings(settings), LocalStorage(settings.storage_dir),
-                              resolve_secret_key(settings), settings.cookie_name, host=host, port=viewer_port)
+        environment = worker_environment(settings)
+        viewer_port = viewer_port or _free_port(host)
+        settings = settings.model_copy(update={"viewer_port": viewer_port})
+        children = [ChildProcess("worker", worker_command(), environment),
+                    ChildProcess("viewer", viewer_command(host, viewer_port), environment)]
+        for child in children:
+            child.start()
         base_url = f"http://{host}:{port}"
         typer.echo(f"anatomocap: data in {settings.data_dir}; API {base_url}/api/v1 "
-                   f"(docs {base_url}/api/v1/docs); review pages {base_url}/; 3D viewer on port {viewer.port}")
+                   f"(docs {base_url}/api/v1/docs); review pages {base_url}/; 3D viewer on port {viewer_port}")
         for line in lines:
             typer.echo(line)
         if job_id is not None:
             threading.Thread(target=_announce_when_processed, args=(settings, base_url, job_id),
                              daemon=True).start()
-        uvicorn.Server(uvicorn.Config(create_app(settings, viewer), host=host, port=port,
-                                      log_level="info")).run()
+        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info")).run()
     except (KeyboardInterrupt, _Terminated):
         pass
     finally:
-        if viewer is not None:
-            viewer.stop()
-        if worker is not None:
-            typer.echo("stopping the worker")
-            worker.stop()
+        for child in reversed(children):
+            typer.echo(f"stopping the {child.name}")
+            child.stop()
         signal.signal(signal.SIGTERM, previous)
-
 
 if __name__ == "__main__":
     from anatomocap.cli.service import serve_app

@@ -79,6 +79,13 @@ class Settings(BaseSettings):
     broker_visibility_timeout_s: int = Field(6 * 3600, gt=0, description=(
         "Redis broker: an unacknowledged message (its worker died) is delivered again after this long."))
 
+    viewer_port: int | None = Field(None, ge=1, le=65535, description=(
+        "Port of the 3D review viewer (`anatomocap viewer`), which browsers reach at the API's host name; "
+        "unset: GET /trials/{id}/viewer answers 503 viewer-unavailable (`anatomocap serve` sets it)."))
+    viewer_poll_s: float = Field(0.02, gt=0, le=5, description=(
+        "How often the viewer reads the state the review page wrote through the API (one small query "
+        "while a 3D view is open): the longest wait from a PUT to the scene's update."))
+
     token_lifetime_s: int = Field(24 * 3600, gt=0, description="Lifetime of tokens from POST /auth/token.")
     personal_token_max_days: int = Field(365, gt=0, description="Longest lifetime of a personal API token.")
     session_lifetime_s: int = Field(12 * 3600, gt=0, description="Lifetime of a browser session.")

@@ -5,22 +5,17 @@ lab deployment runs it)."""
 
 from __future__ import annotations
 
-import os
-import statistics
 import subprocess
-import sys
-import threading
-import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
 
+from anatomocap.benchmarks.login_attack import attack
 from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
 from anatomocap.settings import Settings
 from tests.api.conftest import API, PASSWORD, assert_problem
 from tests.api.live_server import free_port, wait_for
-from tests.processes import settings_environment
+from tests.processes import api_process, settings_environment
 
 
 class FakeClock:
@@ -70,69 +65,39 @@ def test_many_accounts_from_one_address_are_throttled(world, app):
 
 
 def _serve_api(settings: Settings, port: int, log: Path) -> subprocess.Popen:
-    """The API as the lab deployment runs it (uvicorn on ``anatomocap.serve:asgi_app``) on these settings,
-    but at the deployment's default argon2 cost and login limits."""
+    """The API as the lab deployment runs it on these settings, but at the deployment's default argon2 cost
+    and login limits."""
     env = {name: value for name, value in settings_environment(settings).items()
            if not name.startswith(("ANATOMOCAP_ARGON2_", "ANATOMOCAP_LOGIN_"))}
-    with open(log, "ab") as output:
-        return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
-                                 "--host", "127.0.0.1", "--port", str(port)], env={**os.environ, **env},
-                                stdout=output, stderr=subprocess.STDOUT, start_new_session=True)
+    return api_process(env, port, log)
 
 
 def test_health_stays_fast_while_64_wrong_logins_arrive_32_at_a_time(world, settings, tmp_path):
     defaults = Settings(data_dir=tmp_path)
     assert defaults.argon2_memory_kib == 64 * 1024  # the probe's cost: each verification takes 64 MiB
     port = free_port()
-    server = _serve_api(settings, port, tmp_path / "api.log")
-    limits = httpx.Limits(max_connections=64)
+    log = tmp_path / "api.log"
+    server = _serve_api(settings, port, log)
     base = f"http://127.0.0.1:{port}{API}"
     try:
-        with (httpx.Client(base_url=base, timeout=60) as http,
-              httpx.Client(base_url=base, timeout=60, limits=limits) as attacker):
-
-            def healthy() -> bool:
-                assert server.poll() is None, (tmp_path / "api.log").read_text()
-                try:
-                    return http.get("/health").status_code == 200
-                except httpx.TransportError:
-                    return False
-
-            wait_for(healthy, 90, "the API server")
-            health_s: list[float] = []
-            done = threading.Event()
-
-            def probe_health() -> None:
-                while not done.is_set():
-                    start = time.perf_counter()
-                    assert http.get("/health").status_code == 200
-                    health_s.append(time.perf_counter() - start)
-                    time.sleep(0.02)
-
-            def wrong_login(index: int) -> httpx.Response:
-                # An account that does not exist costs the same full verification as a wrong password.
-                return attacker.post("/auth/token", data={"username": "target", "password": f"wrong {index}"})
-
-            prober = threading.Thread(target=probe_health)
-            prober.start()
-            answers: list[httpx.Response] = []
+        def healthy() -> bool:
+            assert server.poll() is None, log.read_text()
             try:
-                with ThreadPoolExecutor(32) as pool:
-                    for burst in range(2):
-                        answers += pool.map(wrong_login, range(burst * 32, burst * 32 + 32))
-                time.sleep(0.5)
-            finally:
-                done.set()
-                prober.join()
+                return httpx.get(f"{base}/health", timeout=5).status_code == 200
+            except httpx.TransportError:
+                return False
+
+        wait_for(healthy, 90, "the API server")
+        result = attack(base, logins=64, at_once=32)
     finally:
         server.terminate()
         server.wait(timeout=30)
-    statuses = [answer.status_code for answer in answers]
+    statuses = result.statuses
     assert len(statuses) == 64 and set(statuses) <= {401, 429}, statuses
     assert 1 <= statuses.count(401) <= defaults.login_account_attempts  # verified at most this often
-    assert all(answer.headers["retry-after"].isdigit() for answer in answers if answer.status_code == 429)
-    assert len(health_s) >= 10
-    p95_s = statistics.quantiles(health_s, n=20)[-1]
-    print(f"/health p95 {p95_s * 1000:.1f} ms over {len(health_s)} requests; logins {sorted(set(statuses))}: "
-          f"{statuses.count(401)} verified, {statuses.count(429)} refused with 429")
-    assert p95_s < 0.100, f"/health p95 {p95_s * 1000:.0f} ms over {len(health_s)} requests"
+    assert result.retry_after_ok
+    assert len(result.health_s) >= 10
+    p95_s = result.health_p95_s
+    print(f"/health p95 {p95_s * 1000:.1f} ms over {len(result.health_s)} requests; logins "
+          f"{sorted(set(statuses))}: {statuses.count(401)} verified, {statuses.count(429)} refused with 429")
+    assert p95_s < 0.100, f"/health p95 {p95_s * 1000:.0f} ms over {len(result.health_s)} requests"

@@ -1,5 +1,6 @@
 """docker-compose.yml and the Dockerfile (Docker cannot run here): the file parses, has the lab deployment's
-services, and every command names an entry point that exists and works in this repository."""
+services, every command names an entry point that exists and works in this repository, and the Compose
+client (the plugin, or Debian's docker-compose, which .ci/run installs; neither needs a daemon) validates it."""
 
 from __future__ import annotations
 
@@ -12,17 +13,18 @@ from pathlib import Path
 import pytest
 from sqlalchemy import create_engine, inspect
 
-from anatomocap.serve import worker_command
+from anatomocap.serve import viewer_command, worker_command
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
 from anatomocap.services.datasets import STAGE as TRAINING_STAGE
 from anatomocap.services.processing import STAGES
+from tests.processes import services_required
 
 yaml = pytest.importorskip("yaml", reason="PyYAML parses docker-compose.yml")
 
 REPO = Path(__file__).resolve().parents[2]
 COMPOSE = yaml.safe_load((REPO / "docker-compose.yml").read_text())
 SERVICES = COMPOSE["services"]
-APP_SERVICES = ("migrate", "api", "worker", "worker-gpu")
+APP_SERVICES = ("migrate", "api", "viewer", "worker", "worker-gpu")
 
 
 def _image_environment(tmp_path: Path) -> dict[str, str]:
@@ -38,7 +40,7 @@ def _image_environment(tmp_path: Path) -> dict[str, str]:
 
 
 def test_the_lab_deployment_services():
-    assert set(SERVICES) == {"migrate", "api", "worker", "worker-gpu", "postgres", "redis"}
+    assert set(SERVICES) == {"migrate", "api", "viewer", "worker", "worker-gpu", "postgres", "redis"}
     assert SERVICES["worker-gpu"]["profiles"] == ["gpu"]
     assert all("profiles" not in SERVICES[name] for name in SERVICES if name != "worker-gpu")
     environments = [SERVICES[name]["environment"] for name in APP_SERVICES]
@@ -51,10 +53,25 @@ def test_the_lab_deployment_services():
     assert "--appendonly" in SERVICES["redis"]["command"]
     for name in APP_SERVICES:
         assert "data:/data" in SERVICES[name]["volumes"]
-    for name in ("api", "worker", "worker-gpu"):
+    for name in ("api", "viewer", "worker", "worker-gpu"):
         assert SERVICES[name]["depends_on"]["migrate"]["condition"] == "service_completed_successfully"
     assert SERVICES["migrate"]["depends_on"]["postgres"]["condition"] == "service_healthy"
     assert set(COMPOSE["volumes"]) == {"data", "postgres", "redis"}
+
+
+def test_the_viewer_is_a_service_the_api_points_at(tmp_path):
+    """The viewer service runs ``anatomocap viewer`` (as ``anatomocap serve`` does) on the port the api's
+    ANATOMOCAP_VIEWER_PORT names and the service publishes; the command exists in this installation."""
+    command = SERVICES["viewer"]["command"]
+    port = command[command.index("--port") + 1]
+    assert command[0] == "anatomocap" and command[1:] == viewer_command("0.0.0.0", int(port))[3:]
+    assert SERVICES["api"]["environment"]["ANATOMOCAP_VIEWER_PORT"] == port
+    assert SERVICES["viewer"]["ports"] == [f"{port}:{port}"]
+    assert port in SERVICES["viewer"]["healthcheck"]["test"][-1]
+    assert re.search(rf"^EXPOSE .*\b{port}\b", (REPO / "Dockerfile").read_text(), re.M)
+    result = subprocess.run([sys.executable, "-m", "anatomocap.cli", "viewer", "--help"], capture_output=True,
+                            text=True, check=True)
+    assert "--port" in result.stdout and "database" in result.stdout
 
 
 def test_migrations_run_at_start_with_the_migrate_command(tmp_path):
@@ -146,7 +163,10 @@ def test_docker_compose_config_validates():
     """``docker compose config`` (no daemon needed) accepts the file, with and without the gpu profile."""
     command = _compose_client()
     if command is None:
-        pytest.skip("no Docker Compose client (docker compose or docker-compose) on this machine")
+        message = "no Docker Compose client (docker compose or docker-compose) on this machine"
+        if services_required():
+            pytest.fail(f"{message}: .ci/run installs docker-compose")
+        pytest.skip(message)
     env = {**os.environ, "POSTGRES_PASSWORD": "compose-config-check"}
     for profile in ([], ["--profile", "gpu"]):
         result = subprocess.run([*command, "-f", str(REPO / "docker-compose.yml"), *profile, "config", "--quiet"],

@@ -1,5 +1,6 @@
 """Viewer fixtures: the processed SIMULATED example trial (as ``anatomocap serve`` makes it) on each
-database backend, served by a real API and a real viser review viewer on loopback ports."""
+database backend, served by a real API and a real viser review viewer (in this process, on its own database
+engine, as the viewer process has) on loopback ports."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ import pytest
 from anatomocap.api.app import create_app
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus
-from anatomocap.services.example import create_example
+from anatomocap.db.session import Database
+from anatomocap.services.example import Example, create_example
 from anatomocap.services.runner import run_inline
-from anatomocap.settings import resolve_secret_key
+from anatomocap.services.storage import LocalStorage
+from anatomocap.settings import Settings, resolve_secret_key
 from anatomocap.viewer.server import ReviewViewer
 from tests.api.conftest import make_settings
 from tests.api.live_server import live_server
@@ -49,21 +52,32 @@ class Reviewed:
         return client
 
 
+def processed_example(settings: Settings, scratch: Path) -> Example:
+    """The SIMULATED example trial created in the database of ``settings`` and processed (inline)."""
+    app = create_app(settings)
+    try:
+        with app.state.database.sessions() as db:
+            example = create_example(db, app.state.storage, app.state.passwords, scratch, utcnow())
+        job = run_inline(app.state.database, app.state.storage, example.job.id)
+        assert job.status is JobStatus.succeeded, job.problem
+    finally:
+        app.state.database.dispose()
+    return example
+
+
 @pytest.fixture
 def reviewed(tmp_path: Path, database_url: str) -> Iterator[Reviewed]:
     settings = make_settings(tmp_path / "data", database_url)
-    app = create_app(settings)
-    viewer = ReviewViewer(app.state.database, app.state.storage, resolve_secret_key(settings),
-                          settings.cookie_name, port=0)
-    app.state.viewer = viewer
-    with app.state.database.sessions() as db:
-        example = create_example(db, app.state.storage, app.state.passwords, tmp_path / "scratch", utcnow())
-    job = run_inline(app.state.database, app.state.storage, example.job.id)
-    assert job.status is JobStatus.succeeded, job.problem
+    example = processed_example(settings, tmp_path / "scratch")
+    viewer_database = Database.from_settings(settings)
+    viewer = ReviewViewer(viewer_database, LocalStorage(settings.storage_dir),
+                          resolve_secret_key(settings), settings.cookie_name, port=0)
+    app = create_app(settings.model_copy(update={"viewer_port": viewer.port}))
     try:
         with live_server(app) as base_url:
             yield Reviewed(base_url, app, viewer, example.trial_id, example.admin_username,
                            example.admin_password, example.lab_id)
     finally:
         viewer.stop()
+        viewer_database.dispose()
         app.state.database.dispose()

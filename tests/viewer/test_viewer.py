@@ -3,7 +3,7 @@ scoping, the trial's scene read through the services, and the review page drivin
 
 from __future__ import annotations
 
-import logging
+from datetime import timedelta
 
 import msgspec
 import numpy as np
@@ -11,16 +11,18 @@ import pytest
 import viser
 from sqlalchemy import select
 from viser import _messages
-from websockets.sync.client import connect
 
 from anatomocap.core.camera import Camera
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import RRIS40_LABELS
+from anatomocap.db.base import utcnow
 from anatomocap.db.enums import Role
-from anatomocap.db.models import BrowserSession
+from anatomocap.db.models import BrowserSession, User
 from anatomocap.services import labs, users
+from anatomocap.viewer.probe import cookie_header, open_viewer, receive, selected_position
 from anatomocap.viewer.scene import MARKER_EDGES, edge_indices
 from anatomocap.viewer.server import (
+    REFUSED_CLOSE_CODE,
     ViewerDenied,
     check_origin,
     frustum_pose,
@@ -32,31 +34,14 @@ from anatomocap.viewer.server import (
 )
 from tests.api.live_server import wait_for
 
-PROTOCOL = f"viser-v{viser.__version__}"
 
-
-def _ws_url(reviewed, path: str) -> str:
-    return f"ws://127.0.0.1:{reviewed.viewer.port}{path}"
-
-
-def _open_viewer(reviewed, path: str, cookie: str | None, origin: str | None = None):
-    """A websocket client as the viser page is one: viser counts a client as connected once it has sent its
-    first camera pose."""
-    websocket = connect(_ws_url(reviewed, path), subprotocols=[PROTOCOL], origin=origin,
-                        additional_headers={"Cookie": cookie} if cookie else {})
-    pose = _messages.ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(3.0, -3.0, 2.0), fov=1.0, near=0.01,
-                                         far=100.0, image_height=600, image_width=800, look_at=(0.0, 0.0, 1.0),
-                                         up_direction=(0.0, 0.0, 1.0))
-    websocket.send(msgspec.msgpack.encode(pose.as_serializable_dict()))
-    return websocket
-
-
-def _browser_session_id(reviewed, user_name: str) -> int:
+def _user_id(reviewed, user_name: str) -> int:
     with reviewed.app.state.database.sessions() as db:
-        sessions = db.scalars(select(BrowserSession).join(BrowserSession.user)
-                              .where(BrowserSession.user.has(username=user_name))).all()
-        assert len(sessions) == 1
-        return sessions[0].id
+        return db.scalar(select(User.id).where(User.username == user_name))
+
+
+def _near(position, expected_m) -> bool:
+    return position is not None and np.allclose(position, expected_m, atol=1e-6)
 
 
 def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(reviewed):
@@ -64,11 +49,12 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     viewer_page = browser.get(f"/trials/{reviewed.trial_id}/viewer")
     assert viewer_page.status_code == 200, viewer_page.text
     assert f"ws://127.0.0.1:{reviewed.viewer.port}/trials/{reviewed.trial_id}" in viewer_page.json()["url"]
-    session_id = _browser_session_id(reviewed, reviewed.admin)
-    cookie = "; ".join(f"{k}={v}" for k, v in browser.cookies.items())
-    with _open_viewer(reviewed, f"/trials/{reviewed.trial_id}", cookie,
-                      origin=f"http://127.0.0.1:{reviewed.viewer.port}") as websocket:
-        views = wait_for(lambda: reviewed.viewer.clients(session_id, reviewed.trial_id), 20, "the client's scene")
+    key = (_user_id(reviewed, reviewed.admin), reviewed.trial_id)
+    state_url = f"/trials/{reviewed.trial_id}/viewer/state"
+    assert browser.get(state_url).json() == {"open": False, "picks": 0, "selected": []}
+    with open_viewer(reviewed.viewer.port, f"/trials/{reviewed.trial_id}", cookie_header(browser),
+                     origin=f"http://127.0.0.1:{reviewed.viewer.port}") as websocket:
+        views = wait_for(lambda: reviewed.viewer.views(key), 20, "the client's scene")
         scene = views[0].scene
         assert scene.markers.names == RRIS40_LABELS
         assert scene.joint_centres is not None and scene.joint_centres.names == JOINT_CENTRE_NAMES
@@ -78,71 +64,92 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         frame = 17
         expected_m = np.array([p if p is not None else [np.nan] * 3 for p in markers["positions_mm"][frame]]) / 1e3
         np.testing.assert_allclose(scene.markers.points_m[frame], expected_m, atol=1e-9)
+        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": []}
 
-        moved = browser.put(f"/trials/{reviewed.trial_id}/viewer/state",
-                            json={"frame": frame, "selected": ["RASIS", "NOT-A-MARKER"], "show_ground_truth": False})
+        moved = browser.put(state_url, json={"frame": frame, "selected": ["RASIS", "NOT-A-MARKER"],
+                                             "show_ground_truth": False})
         assert moved.status_code == 200, moved.text
         assert moved.json() == {"clients": 1}
+        rasis_m = expected_m[RRIS40_LABELS.index("RASIS")]
+        received = receive(websocket, lambda r: any(_near(selected_position(m, "RASIS"), rasis_m)
+                                                    for _, m in r.messages), 10)
+        assert any(_near(selected_position(m, "RASIS"), rasis_m) for _, m in received.messages), \
+            "the viewer drew RASIS of frame 17 for the client"
         assert views[0].frame == frame and views[0].selected == ("RASIS",) and not views[0].show_ground_truth
-        far = browser.put(f"/trials/{reviewed.trial_id}/viewer/state", json={"frame": 10_000})
-        assert far.json() == {"clients": 1} and views[0].frame == scene.n_frames - 1
+        far = browser.put(state_url, json={"frame": 10_000})
+        assert far.json() == {"clients": 1}
+        wait_for(lambda: views[0].frame == scene.n_frames - 1, 10, "the last frame")
 
-        assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
-            "open": True, "picks": 0, "selected": []}
         lasis = scene.markers.points_m[views[0].frame, scene.markers.names.index("LASIS")]
         eye = lasis + np.array([2.0, -2.0, 1.0])
         click = _messages.SceneNodeClickMessage(
             name="/markers/pickable", instance_index=0, ray_origin=tuple(eye), ray_direction=tuple(lasis - eye),
             screen_pos=(0.5, 0.5), modifier=None, owner=str(views[0].client.client_id))
         websocket.send(msgspec.msgpack.encode(click.as_serializable_dict()))
-        wait_for(lambda: views[0].picks == 1, 10, "the click")
-        assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
-            "open": True, "picks": 1, "selected": ["LASIS"]}
-    wait_for(lambda: not reviewed.viewer.clients(session_id, reviewed.trial_id), 10, "the client to go")
+        picked = wait_for(lambda: (s := browser.get(state_url).json())["picks"] == 1 and s, 10, "the click")
+        assert picked == {"open": True, "picks": 1, "selected": ["LASIS"]}
+        assert views[0].selected == ("LASIS",)
+    wait_for(lambda: not reviewed.viewer.views(key), 10, "the client to go")
+    assert browser.get(state_url).json() == {"open": False, "picks": 1, "selected": ["LASIS"]}
 
 
-def _refused(reviewed, caplog, path: str, cookie: str | None, origin: str | None = None) -> str:
-    caplog.clear()
-    with _open_viewer(reviewed, path, cookie, origin):
-        wait_for(lambda: "refused" in caplog.text, 20, "the refusal")
-    return caplog.text
+def _refusal(reviewed, path: str, cookie: str | None, origin: str | None = None):
+    """What a client other than viser's page receives from the viewer before it closes the websocket."""
+    with open_viewer(reviewed.viewer.port, path, cookie, origin) as websocket:
+        return receive(websocket, lambda r: False, 20)
 
 
-def test_the_viewer_refuses_clients_the_api_would_refuse(reviewed, caplog):
-    caplog.set_level(logging.INFO, logger="anatomocap.viewer.server")
-    assert "not logged in" in _refused(reviewed, caplog, f"/trials/{reviewed.trial_id}", None)
-    assert "not valid" in _refused(reviewed, caplog, f"/trials/{reviewed.trial_id}",
-                                   "anatomocap_session=forged.signature")
-    admin = reviewed.login(reviewed.admin, reviewed.password)
-    admin_cookie = "; ".join(f"{k}={v}" for k, v in admin.cookies.items())
-    assert "must end in /trials/ID" in _refused(reviewed, caplog, "/etc/passwd", admin_cookie)
-    assert "not found" in _refused(reviewed, caplog, "/trials/999999", admin_cookie)
-    assert "may not open this viewer" in _refused(reviewed, caplog, f"/trials/{reviewed.trial_id}", admin_cookie,
-                                                  origin="http://evil.example")
-
+def test_the_viewer_refuses_clients_the_api_would_refuse(reviewed):
+    """Finding 11 of issue 16, with the ``websockets`` library: each refused client has its websocket closed
+    with 1008 and the reason, and gets nothing of the trial (no marker, joint centre or camera node)."""
     database, passwords = reviewed.app.state.database, reviewed.app.state.passwords
+    admin = reviewed.login(reviewed.admin, reviewed.password)
+    expiring = reviewed.login(reviewed.admin, reviewed.password)
     with database.sessions() as db:
+        newest = db.scalars(select(BrowserSession).order_by(BrowserSession.id.desc())).first()
+        newest.expires_at = utcnow() - timedelta(seconds=1)
+        db.commit()
         other_lab = labs.create_lab(db, None, "another lab")
         users.create_user(db, passwords, None, username="outsider", password="correct horse battery",
                           role=Role.clinician, lab_id=other_lab.id)
     outsider = reviewed.login("outsider", "correct horse battery")
-    outsider_cookie = "; ".join(f"{k}={v}" for k, v in outsider.cookies.items())
-    assert "not found" in _refused(reviewed, caplog, f"/trials/{reviewed.trial_id}", outsider_cookie)
+    trial = f"/trials/{reviewed.trial_id}"
+    own_origin = f"http://127.0.0.1:{reviewed.viewer.port}"
+    cases = {
+        "no cookie": (trial, None, own_origin, "not logged in"),
+        "forged cookie": (trial, "anatomocap_session=forged.signature", own_origin, "not valid"),
+        "expired cookie": (trial, cookie_header(expiring), own_origin, "expired"),
+        "another lab's user": (trial, cookie_header(outsider), own_origin, "not found"),
+        "foreign origin": (trial, cookie_header(admin), "http://evil.example", "may not open this viewer"),
+        "malformed path": ("/etc/passwd", cookie_header(admin), own_origin, "must end in /trials/ID"),
+        "traversing path": (f"{trial}/../1", cookie_header(admin), own_origin, "must end in /trials/ID"),
+        "unknown trial": ("/trials/999999", cookie_header(admin), own_origin, "not found"),
+    }
+    for case, (path, cookie, origin, reason) in cases.items():
+        received = _refusal(reviewed, path, cookie, origin)
+        assert received.close_code == REFUSED_CLOSE_CODE, f"{case}: not closed as refused ({received.close_code})"
+        assert reason in received.close_reason, f"{case}: {received.close_reason!r}"
+        shown = {n for n in received.names() if n.startswith(("/markers", "/joint_centres", "/cameras",
+                                                              "/ground_truth", "/selected"))}
+        assert not shown, f"{case}: the refused client was sent {sorted(shown)}"
     assert outsider.get(f"/trials/{reviewed.trial_id}/viewer").status_code == 404
-    assert not reviewed.viewer.clients(_browser_session_id(reviewed, "outsider"), reviewed.trial_id)
+    assert not reviewed.viewer.views((_user_id(reviewed, "outsider"), reviewed.trial_id))
+    assert not reviewed.viewer.views((_user_id(reviewed, reviewed.admin), reviewed.trial_id))
 
 
 def test_viewer_routes_need_a_viewer_and_a_credential(reviewed):
     anonymous = reviewed.login(reviewed.admin, reviewed.password)
     anonymous.cookies.clear()
     assert anonymous.get(f"/trials/{reviewed.trial_id}/viewer").status_code == 401
-    reviewed.app.state.viewer = None
+    assert anonymous.put(f"/trials/{reviewed.trial_id}/viewer/state", json={"frame": 1}).status_code == 401
+    settings = reviewed.app.state.settings
+    reviewed.app.state.settings = settings.model_copy(update={"viewer_port": None})
     try:
         browser = reviewed.login(reviewed.admin, reviewed.password)
         response = browser.get(f"/trials/{reviewed.trial_id}/viewer")
         assert response.status_code == 503 and response.json()["type"] == "viewer-unavailable"
     finally:
-        reviewed.app.state.viewer = reviewed.viewer
+        reviewed.app.state.settings = settings
 
 
 def test_addresses_and_cookies_are_parsed_strictly():

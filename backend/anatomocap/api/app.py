@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import TYPE_CHECKING
 
 from fastapi import FastAPI
 
@@ -39,9 +38,6 @@ from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_
 from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, resolve_secret_key
 
-if TYPE_CHECKING:
-    from anatomocap.viewer.server import ReviewViewer
-
 API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
@@ -49,7 +45,7 @@ ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.r
            detector_models.router, augmenter_models.router, datasets.router, kinematics.router)
 
 
-def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAPI:
+def create_app(settings: Settings) -> FastAPI:
     """The API for one deployment. The database must be migrated (``anatomocap db upgrade``).
 
     ``app.state`` holds the settings, the ``Database`` (engine and sessions), the password hasher, the key
@@ -85,7 +81,6 @@ def create_app(settings: Settings, viewer: ReviewViewer | None = None) -> FastAP
     app.state.secret_key = resolve_secret_key(settings)
     app.state.storage = LocalStorage(settings.storage_dir)
     app.state.dispatcher = dispatcher
-    app.state.viewer = viewer
     install_problem_handlers(app)
     install_access_log_filter()
     for router in ROUTERS:

@@ -21,7 +21,7 @@ from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
 from anatomocap.cli.errors import fails_cleanly
 from anatomocap.cli.kinematics import kinematics as kinematics_command
-from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app
+from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app, viewer_app
 from anatomocap.core.errors import InvalidConfig
 
 if TYPE_CHECKING:
@@ -35,6 +35,7 @@ app.add_typer(db_app, name="db", help="The service's database.")
 app.add_typer(calibrate_app, name="calibrate", help="Calibrate a rig: mocap-assisted (wand) or with a board.")
 app.add_typer(calibration_app, name="calibration", help="Calibration quality reports.")
 app.add_typer(serve_app, name="serve")
+app.add_typer(viewer_app, name="viewer")
 app.add_typer(jobs_app, name="jobs", help="Processing jobs of the service.")
 app.add_typer(agent_app, name="agent", help="The capture agent on the rig's PC (its own settings file).")
 app.add_typer(augmenter_app, name="augmenter")

@@ -1,5 +1,6 @@
-"""Commands that administer the service: ``users`` (``users_app``), ``db`` (``db_app``) and ``jobs``
-(``jobs_app``), mounted into the ``anatomocap`` command.
+"""Commands that run and administer the service: ``serve`` (``serve_app``), ``viewer`` (``viewer_app``),
+``users`` (``users_app``), ``db`` (``db_app``) and ``jobs`` (``jobs_app``), mounted into the ``anatomocap``
+command.
 
 There are no default users or passwords: the first admin is created with
 ``anatomocap users create NAME --role admin``, the password read from standard input (asked twice on a
@@ -22,6 +23,7 @@ users_app = typer.Typer(no_args_is_help=True)
 db_app = typer.Typer(no_args_is_help=True)
 jobs_app = typer.Typer(no_args_is_help=True)
 serve_app = typer.Typer(add_completion=False)
+viewer_app = typer.Typer(add_completion=False)
 
 
 @users_app.callback()
@@ -155,3 +157,44 @@ def serve_command(
     from anatomocap.serve import serve
 
     serve(host, port, data_dir, example=example, viewer_port=viewer_port)
+
+
+@viewer_app.callback(invoke_without_command=True)
+def viewer_command(
+    host: Annotated[str, typer.Option("--host", help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option("--port", help="Port to listen on (it must be free); the API's "
+                                      "ANATOMOCAP_VIEWER_PORT names it.")] = 8001,
+    data_dir: Annotated[Path | None, typer.Option("--data-dir", help="The service's files (default "
+                                                  "ANATOMOCAP_DATA_DIR, else ./anatomocap-data).")] = None,
+) -> None:
+    """Run the 3D review viewer for the database the settings name, until SIGTERM or Ctrl-C: the review
+    pages of every API process of the deployment drive it through the database."""
+    import signal
+    import threading
+
+    from anatomocap.db.session import Database
+    from anatomocap.services.storage import LocalStorage
+    from anatomocap.settings import Settings, get_settings, resolve_secret_key
+    from anatomocap.viewer.server import ReviewViewer
+
+    settings = Settings(data_dir=data_dir) if data_dir is not None else get_settings()
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.set())
+    database = Database.from_settings(settings)
+    try:
+        try:
+            viewer = ReviewViewer(database, LocalStorage(settings.storage_dir), resolve_secret_key(settings),
+                                  settings.cookie_name, host=host, port=port, poll_s=settings.viewer_poll_s)
+        except OSError as exc:
+            typer.echo(f"anatomocap viewer: {exc}", err=True)
+            raise typer.Exit(1) from exc
+        typer.echo(f"anatomocap viewer: listening on {host}:{viewer.port}")
+        try:
+            stop.wait()
+        except KeyboardInterrupt:
+            pass
+        finally:
+            viewer.stop()
+    finally:
+        database.dispose()
+        signal.signal(signal.SIGTERM, previous)

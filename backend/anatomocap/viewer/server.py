@@ -1,4 +1,4 @@
-"""The review viewer: one viser server shared by every browser client.
+"""The review viewer: one viser server process (``anatomocap viewer``) shared by every browser client.
 
 A client is the viser page opened at ``/?websocket=ws://HOST:PORT/trials/ID`` (the review page embeds it in
 an iframe; ``GET /api/v1/trials/{id}/viewer`` gives the address). When its websocket connects, the viewer
@@ -6,18 +6,24 @@ reads the trial id from the websocket's path and the session cookie from its han
 the API's cookie, since the viewer is on the same host; a page of another host is refused — and checks it
 exactly as the API does
 (``services.auth.resolve_browser_session``, then the trial through the service layer with that user's lab).
-A client without a valid session, or asking for a trial it may not see, gets a message and no scene.
+A client without a valid session, or asking for a trial it may not see, has its websocket closed with code
+1008 (policy violation) and the reason, before any of the trial is sent.
 
 Each client has its own scene (``client.scene``): the 40 virtual markers and the joint centres as points
 with a stick figure, the calibration's cameras as frustums, the ground truth (when the trial has one) in
-red. The review page drives the frame and the selected markers (``show``: ``PUT /trials/{id}/viewer/state``)
-so that the 3D view, the plots and the video overlay show the same frame; the selected markers are drawn
-larger, in orange, with their labels. Clicking a marker in the 3D view selects it (or deselects it); the page
-reads that back (``selection``: ``GET /trials/{id}/viewer/state``) and highlights it in the plots.
+red. What it shows is the user's ``ViewerState`` of the trial in the database (``services.viewer_state``):
+the review page stores the frame and the selected markers through any API process (``PUT
+/trials/{id}/viewer/state``) and the viewer reads the states of its open views every ``poll_s`` seconds,
+redrawing those whose ``version`` changed, so that the 3D view, the plots and the video overlay show the
+same frame; the selected markers are drawn larger, in orange, with their labels. Clicking a marker in the 3D
+view selects it (or deselects it) and stores the selection; the page reads it back (``GET
+/trials/{id}/viewer/state``) and highlights it in the plots. Nothing is kept only in this process: a
+restarted viewer shows every view as it was.
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import re
 import threading
@@ -28,14 +34,17 @@ from urllib.parse import urlsplit
 import numpy as np
 import viser
 import viser.transforms as vtf
+from sqlalchemy.exc import SQLAlchemyError
 
 from anatomocap.core.camera import Camera
 from anatomocap.db.base import utcnow
+from anatomocap.db.models import ViewerState
 from anatomocap.db.session import Database
-from anatomocap.services import auth
+from anatomocap.services import auth, viewer_state
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import ServiceError
 from anatomocap.services.storage import Storage
+from anatomocap.services.viewer_state import ViewKey
 from anatomocap.viewer.scene import PointSet, TrialScene, load_trial_scene
 
 log = logging.getLogger(__name__)
@@ -52,19 +61,30 @@ class ViewerDenied(Exception):
     """The client may not see a scene: no or bad session cookie, or a malformed address."""
 
 
+#: Websocket close code of a refused client (RFC 6455: policy violation).
+REFUSED_CLOSE_CODE = 1008
+
+
 @dataclass
 class ClientView:
-    """What one connected client is shown: the trial's scene, at ``frame``, with ``selected`` markers."""
+    """What one connected client is shown: the trial's scene, at ``frame``, with ``selected`` markers, as of
+    ``version`` of the stored state of ``key`` (its user, the trial)."""
 
     client: viser.ClientHandle
-    browser_session_id: int
+    key: ViewKey
     scene: TrialScene
     frame: int = 0
     selected: tuple[str, ...] = ()
     show_ground_truth: bool = True
-    #: Counts the selections made by clicking in the 3D view (the page adopts a newer one).
-    picks: int = 0
+    version: int = -1
     lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def adopt(self, state: ViewerState) -> None:
+        """Take the stored state's frame (clamped to the trial), markers (those of the trial) and version."""
+        self.frame = int(np.clip(state.frame, 0, self.scene.n_frames - 1))
+        self.selected = tuple(s for s in state.selected if s in self.scene.markers.names)
+        self.show_ground_truth = state.show_ground_truth
+        self.version = state.version
 
 
 def trial_id_from_path(path: str) -> int:
@@ -173,57 +193,67 @@ def nearest_to_ray(points_m: np.ndarray, origin: np.ndarray, direction: np.ndarr
 
 
 class ReviewViewer:
-    """The viser server of the review page, for one deployment's database and storage."""
+    """The viser server of the review page, for one deployment's database and storage.
+
+    ``port`` 0 takes a free port; another port must be free (viser would quietly take the next one, where
+    the API's links do not point), else ``OSError``.
+    """
 
     def __init__(self, database: Database, storage: Storage, secret_key: bytes, cookie_name: str, *,
-                 host: str = "127.0.0.1", port: int = 8001) -> None:
+                 host: str = "127.0.0.1", port: int = 8001, poll_s: float = 0.02) -> None:
         self._database = database
         self._storage = storage
         self._secret_key = secret_key
         self._cookie_name = cookie_name
+        self._poll_s = poll_s
         self._views: dict[int, ClientView] = {}
         self._lock = threading.Lock()
+        self._stopping = threading.Event()
+        with database.sessions() as db:
+            viewer_state.reset_viewers(db)
         self._server = viser.ViserServer(host=host, port=port, label="anatomocap review", verbose=False)
+        if port != 0 and self._server.get_port() != port:
+            self._server.stop()
+            raise OSError(f"port {port} is in use: the viewer cannot listen there")
         self._server.scene.set_up_direction("+z")
         self._server.on_client_connect(self._connected)
         self._server.on_client_disconnect(self._disconnected)
+        self._follower = threading.Thread(target=self._follow, name="viewer-follow", daemon=True)
+        self._follower.start()
 
     @property
     def port(self) -> int:
         return self._server.get_port()
 
-    def page_url(self, host: str, trial_id: int) -> str:
-        """The viser page showing ``trial_id``, for a browser that reached the API at ``host``."""
-        return f"http://{host}:{self.port}/?websocket=ws://{host}:{self.port}/trials/{trial_id}&hideViserLogo"
-
     def stop(self) -> None:
+        self._stopping.set()
+        self._follower.join(timeout=5)
         self._server.stop()
 
-    def clients(self, browser_session_id: int, trial_id: int) -> list[ClientView]:
+    def views(self, key: ViewKey) -> list[ClientView]:
+        """The open views of ``key`` (user id, trial id)."""
         with self._lock:
-            return [v for v in self._views.values()
-                    if v.browser_session_id == browser_session_id and v.scene.trial_id == trial_id]
+            return [v for v in self._views.values() if v.key == key]
 
-    def show(self, browser_session_id: int, trial_id: int, frame: int, selected: tuple[str, ...],
-             show_ground_truth: bool = True) -> int:
-        """Move the clients of this browser session showing ``trial_id`` to ``frame`` (clamped to the trial)
-        with ``selected`` highlighted; returns how many clients were updated."""
-        views = self.clients(browser_session_id, trial_id)
-        for view in views:
-            with view.lock:
-                view.frame = int(np.clip(frame, 0, view.scene.n_frames - 1))
-                view.selected = tuple(s for s in selected if s in view.scene.markers.names)
-                view.show_ground_truth = show_ground_truth
-                self._draw_frame(view)
-        return len(views)
-
-    def selection(self, browser_session_id: int, trial_id: int) -> tuple[int, tuple[str, ...]] | None:
-        """``(picks, selected)`` of this browser's viewer of the trial with the latest pick, or None."""
-        views = self.clients(browser_session_id, trial_id)
-        if not views:
-            return None
-        latest = max(views, key=lambda v: v.picks)
-        return latest.picks, latest.selected
+    def _follow(self) -> None:
+        """Every ``poll_s``: the stored states of the open views, one query; redraw those that changed."""
+        while not self._stopping.wait(self._poll_s):
+            with self._lock:
+                views = list(self._views.values())
+            if not views:
+                continue
+            try:
+                with self._database.sessions() as db:
+                    states = viewer_state.views(db, {view.key for view in views})
+            except SQLAlchemyError as exc:
+                log.warning("viewer: the stored states cannot be read (%s); trying again", exc)
+                continue
+            for view in views:
+                state = states.get(view.key)
+                with view.lock:
+                    if state is not None and state.version != view.version:
+                        view.adopt(state)
+                        self._draw_frame(view)
 
     def _picked(self, view: ClientView, origin, direction) -> None:
         with view.lock:
@@ -233,42 +263,59 @@ class ReviewViewer:
             label = view.scene.markers.names[k]
             view.selected = (tuple(s for s in view.selected if s != label) if label in view.selected
                              else (*view.selected, label))
-            view.picks += 1
             self._draw_frame(view)
+            with self._database.sessions() as db:
+                view.version = viewer_state.record_pick(db, view.key, view.selected, utcnow()).version
 
-    def _handshake(self, client: viser.ClientHandle):
+    def _connection(self, client: viser.ClientHandle):
         # viser keeps each client's websocket connection (and so its handshake request) by client id; it
-        # has no public accessor for it.
-        return self._server._websock_server._live_connections[client.client_id].request
+        # has no public accessor for it, nor a way to close one client.
+        return self._server._websock_server._live_connections.get(client.client_id)
 
-    def _authorise(self, client: viser.ClientHandle) -> tuple[int, TrialScene]:
-        request = self._handshake(client)
+    def _authorise(self, client: viser.ClientHandle) -> tuple[ViewKey, TrialScene]:
+        connection = self._connection(client)
+        if connection is None:
+            raise ViewerDenied("the client went away")
+        request = connection.request
         trial_id = trial_id_from_path(request.path)
         check_origin(request.headers.get("Origin"), request.headers.get("Host"))
         cookie = session_cookie(request.headers.get("Cookie"), self._cookie_name)
         with self._database.sessions() as db:
-            session = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow())
-            user = session.user
+            user = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow()).user
             actor = Actor(user_id=user.id, role=user.role, lab_id=user.lab_id)
-            return session.id, load_trial_scene(db, self._storage, actor, trial_id)
+            return (user.id, trial_id), load_trial_scene(db, self._storage, actor, trial_id)
+
+    def _refuse(self, client: viser.ClientHandle, reason: str) -> None:
+        """Close the client's websocket with ``REFUSED_CLOSE_CODE`` and ``reason`` (at most 123 bytes)."""
+        connection = self._connection(client)
+        if connection is not None:
+            text = reason.encode()[:120].decode(errors="ignore")
+            asyncio.run_coroutine_threadsafe(connection.close(REFUSED_CLOSE_CODE, text),
+                                             self._server._websock_server._background_event_loop)
 
     def _connected(self, client: viser.ClientHandle) -> None:
         try:
-            browser_session_id, scene = self._authorise(client)
+            key, scene = self._authorise(client)
         except (ViewerDenied, ServiceError) as exc:
             log.info("viewer client %s refused: %s", client.client_id, exc)
-            client.gui.add_markdown(f"**This trial cannot be shown here.** {exc}")
+            self._refuse(client, str(exc))
             return
-        view = ClientView(client=client, browser_session_id=browser_session_id, scene=scene)
+        view = ClientView(client=client, key=key, scene=scene)
+        with self._database.sessions() as db:
+            state = viewer_state.open_view(db, key, utcnow())
         with self._lock:
             self._views[client.client_id] = view
         self._draw_static(view)
         with view.lock:
+            view.adopt(state)
             self._draw_frame(view)
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
         with self._lock:
-            self._views.pop(client.client_id, None)
+            view = self._views.pop(client.client_id, None)
+        if view is not None:
+            with self._database.sessions() as db:
+                viewer_state.close_view(db, view.key, utcnow())
 
     def _draw_static(self, view: ClientView) -> None:
         scene, client = view.scene, view.client
@@ -332,3 +379,4 @@ class ReviewViewer:
                     view.client.scene.add_icosphere(f"/selected/{label}", radius=0.02, color=SELECTED_RGB,
                                                     position=tuple(point))
                     view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, 0.03))
+        view.client.flush()  # now, not at the end of viser's 1/60 s message window

@@ -1462,13 +1462,13 @@ export interface paths {
         };
         /**
          * Get Viewer State
-         * @description The markers selected by clicking in this browser's 3D view of the trial.
+         * @description The markers selected in this user's 3D view of the trial (``picks`` grows with each click in 3D).
          */
         get: operations["get_viewer_state_api_v1_trials__trial_id__viewer_state_get"];
         /**
          * Put Viewer State
-         * @description Show ``frame`` with ``selected`` highlighted in this browser's viewers of the trial (cookie sessions
-         *     only: a bearer token has no viewer, so 0 clients).
+         * @description Show ``frame`` with ``selected`` highlighted in this user's 3D views of the trial: stored, so that a
+         *     view opened later (or a restarted viewer) shows it too.
          */
         put: operations["put_viewer_state_api_v1_trials__trial_id__viewer_state_put"];
         post?: never;
@@ -3015,12 +3015,12 @@ export interface components {
         };
         /**
          * ViewerSelectionOut
-         * @description What was selected by clicking in this browser's 3D view of the trial.
+         * @description The selection of this user's 3D view of the trial, as the page or a click in 3D set it last.
          */
         ViewerSelectionOut: {
             /**
              * Open
-             * @description Whether this browser has the trial's 3D view open.
+             * @description Whether this user has the trial's 3D view open.
              */
             open: boolean;
             /**
@@ -3040,7 +3040,7 @@ export interface components {
             frame: number;
             /**
              * Selected
-             * @description Marker labels shown highlighted.
+             * @description Marker labels shown highlighted (labels that are not markers of the trial are ignored).
              */
             selected?: string[];
             /**
@@ -3053,7 +3053,7 @@ export interface components {
         ViewerStateOut: {
             /**
              * Clients
-             * @description How many open viewers of this browser session were moved.
+             * @description How many 3D views of the trial this user has open (they follow the stored state).
              */
             clients: number;
         };

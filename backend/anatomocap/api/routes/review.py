@@ -1,12 +1,15 @@
 """The review page's routes: where the 3D viewer of a trial is, and which frame and markers it shows.
 
-The viewer (``anatomocap.viewer.server``) runs beside the API when the service starts it; without one,
-``/viewer`` answers 503 ``viewer-unavailable`` and the page shows the plots and videos alone.
+The viewer (``anatomocap viewer``, a process of its own; ``anatomocap serve`` starts one) is driven through
+the database: ``PUT /viewer/state`` stores what the page shows (``services.viewer_state``), the viewer
+follows it and stores the selections made by clicking in 3D, which ``GET /viewer/state`` reads, so any API
+process can serve the page. Without a viewer port in the settings ``/viewer`` answers 503
+``viewer-unavailable`` and the page shows the plots and videos alone.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Annotated
 
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse
@@ -15,14 +18,14 @@ from pydantic import BaseModel, Field
 from anatomocap.api.deps import CurrentPrincipal, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
-from anatomocap.api.schemas.common import DbInt, In
-from anatomocap.services import trials, uploads
+from anatomocap.api.schemas.common import DbInt, In, Label
+from anatomocap.db.base import utcnow
+from anatomocap.services import trials, uploads, viewer_state
 from anatomocap.services.errors import NotFound
 
-if TYPE_CHECKING:
-    from anatomocap.viewer.server import ReviewViewer
-
 router = APIRouter(prefix="/trials", tags=["review"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
+
+MarkerLabel = Annotated[Label, Field(min_length=1, max_length=64)]
 
 
 class ViewerOut(BaseModel):
@@ -33,64 +36,57 @@ class ViewerOut(BaseModel):
 
 
 class ViewerStateIn(In):
-    frame: int = Field(ge=0, description="Frame index (0-based), clamped to the trial's frames.")
-    selected: list[str] = Field(default_factory=list, max_length=67, description="Marker labels shown "
-                                "highlighted.")
+    frame: int = Field(ge=0, le=2**31 - 1, description="Frame index (0-based), clamped to the trial's frames.")
+    selected: list[MarkerLabel] = Field(default_factory=list, max_length=67, description="Marker labels shown "
+                                        "highlighted (labels that are not markers of the trial are ignored).")
     show_ground_truth: bool = True
 
 
 class ViewerStateOut(BaseModel):
-    clients: int = Field(description="How many open viewers of this browser session were moved.")
+    clients: int = Field(description="How many 3D views of the trial this user has open (they follow the "
+                         "stored state).")
 
 
 class ViewerSelectionOut(BaseModel):
-    """What was selected by clicking in this browser's 3D view of the trial."""
+    """The selection of this user's 3D view of the trial, as the page or a click in 3D set it last."""
 
-    open: bool = Field(description="Whether this browser has the trial's 3D view open.")
+    open: bool = Field(description="Whether this user has the trial's 3D view open.")
     picks: int = Field(description="Clicks that changed the selection so far (a larger number is newer).")
     selected: list[str]
 
 
-def _viewer(request: Request) -> ReviewViewer:
-    viewer = getattr(request.app.state, "viewer", None)
-    if viewer is None:
-        raise ApiProblem(503, "viewer-unavailable", "the 3D viewer is not running with this service; start "
-                         "it with `anatomocap serve` (plots and videos still work)")
-    return viewer
+def viewer_url(host: str, port: int, trial_id: int) -> str:
+    """The viser page showing ``trial_id``, for a browser that reached the API at ``host``."""
+    return f"http://{host}:{port}/?websocket=ws://{host}:{port}/trials/{trial_id}&hideViserLogo"
 
 
 @router.get("/{trial_id}/viewer")
 def get_viewer(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerOut:
     """The address of the 3D viewer for the trial (for an iframe of the review page)."""
     trials.get_trial(db, principal.actor, trial_id)
-    viewer = _viewer(request)
-    return ViewerOut(trial_id=trial_id, url=viewer.page_url(request.url.hostname or "127.0.0.1", trial_id))
+    port = request.app.state.settings.viewer_port
+    if port is None:
+        raise ApiProblem(503, "viewer-unavailable", "no 3D viewer is configured for this service (set "
+                         "ANATOMOCAP_VIEWER_PORT to the port of `anatomocap viewer`; plots and videos still work)")
+    return ViewerOut(trial_id=trial_id, url=viewer_url(request.url.hostname or "127.0.0.1", port, trial_id))
 
 
 @router.put("/{trial_id}/viewer/state")
-def put_viewer_state(trial_id: DbInt, body: ViewerStateIn, request: Request, principal: CurrentPrincipal,
-                     db: Db) -> ViewerStateOut:
-    """Show ``frame`` with ``selected`` highlighted in this browser's viewers of the trial (cookie sessions
-    only: a bearer token has no viewer, so 0 clients)."""
-    trials.get_trial(db, principal.actor, trial_id)
-    viewer = _viewer(request)
-    if principal.browser_session is None:
-        return ViewerStateOut(clients=0)
-    moved = viewer.show(principal.browser_session.id, trial_id, body.frame, tuple(body.selected),
-                        body.show_ground_truth)
-    return ViewerStateOut(clients=moved)
+def put_viewer_state(trial_id: DbInt, body: ViewerStateIn, principal: CurrentPrincipal, db: Db) -> ViewerStateOut:
+    """Show ``frame`` with ``selected`` highlighted in this user's 3D views of the trial: stored, so that a
+    view opened later (or a restarted viewer) shows it too."""
+    state = viewer_state.write_view(db, principal.actor, trial_id, frame=body.frame, selected=body.selected,
+                                    show_ground_truth=body.show_ground_truth, now=utcnow())
+    return ViewerStateOut(clients=state.viewers)
 
 
 @router.get("/{trial_id}/viewer/state")
-def get_viewer_state(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
-    """The markers selected by clicking in this browser's 3D view of the trial."""
-    trials.get_trial(db, principal.actor, trial_id)
-    viewer = _viewer(request)
-    found = (viewer.selection(principal.browser_session.id, trial_id)
-             if principal.browser_session is not None else None)
-    if found is None:
+def get_viewer_state(trial_id: DbInt, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
+    """The markers selected in this user's 3D view of the trial (``picks`` grows with each click in 3D)."""
+    state = viewer_state.read_view(db, principal.actor, trial_id)
+    if state is None:
         return ViewerSelectionOut(open=False, picks=0, selected=[])
-    return ViewerSelectionOut(open=True, picks=found[0], selected=list(found[1]))
+    return ViewerSelectionOut(open=state.viewers > 0, picks=state.picks, selected=state.selected)
 
 
 @router.get("/{trial_id}/videos/{camera}", response_class=FileResponse,
