@@ -60,7 +60,7 @@ def _stop(process: subprocess.Popen, how: signal.Signals = signal.SIGTERM) -> No
         try:
             process.wait(timeout=30)
         except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGABRT)
+            os.killpg(process.pid, signal.SIGKILL)
             process.wait(timeout=30)
             raise
 
@@ -114,6 +114,8 @@ def test_two_apis_drive_one_viewer_through_the_database(tmp_path, database_url):
                 assert answer.status_code == 200 and answer.json() == {"clients": 1}, answer.text
                 update = receive(websocket, lambda r, f=frame, k=label: _shows(r, k, point(f, k)), 10)
                 assert _shows(update, label, point(frame, label)), f"frame {frame} set through {api.base_url}"
+                other = b if api is a else a
+                assert other.get(f"{trial}/viewer/state").json() == {"open": True, "picks": 0, "selected": [label]}
                 arrived = next(t for t, m in update.messages if selected_position(m, label) is not None)
                 print(f"PUT through {api.base_url} to the scene update: {(arrived - sent) * 1e3:.0f} ms")
 

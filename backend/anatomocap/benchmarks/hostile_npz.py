@@ -267,10 +267,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--megabytes", type=float, default=20.0)
     parser.add_argument("--record", action="store_true", help="rewrite this section of docs/benchmarks.md")
     args = parser.parse_args(argv)
+    load = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="hostile-npz-") as tmp:
         figures = measure(args.megabytes, Path(tmp))
     lines = [
-        f"Machine: {machine_description()}; {today()}; load average {os.getloadavg()[0]:.2f}.",
+        "## Hostile detections .npz: API memory while it is refused",
+        "",
+        f"Produced by `python -m anatomocap.benchmarks.hostile_npz --megabytes {args.megabytes:g}` on {today()}. "
+        f"Machine: {machine_description()}; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the start "
+        "(the machine is shared).",
         "",
         f"- hostile detections .npz: {figures['file_mb']:.1f} MB on the wire, declaring "
         f"{figures['declared_gib']:.1f} GiB of float32 zeros (8 × F × 40 × 3)",

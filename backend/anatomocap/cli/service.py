@@ -190,7 +190,10 @@ def viewer_command(
             raise typer.Exit(1) from exc
         typer.echo(f"anatomocap viewer: listening on {host}:{viewer.port}")
         try:
-            stop.wait()
+            # Timed waits: a signal delivered to one of viser's threads runs its handler only when this (main)
+            # thread wakes up; an endless wait would never see SIGTERM then.
+            while not stop.wait(0.5):
+                pass
         except KeyboardInterrupt:
             pass
         finally:

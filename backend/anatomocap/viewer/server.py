@@ -305,6 +305,9 @@ class ReviewViewer:
             state = viewer_state.open_view(db, key, utcnow())
         with self._lock:
             self._views[client.client_id] = view
+        if self._connection(client) is None:  # it went away meanwhile, perhaps before it was registered
+            self._disconnected(client)
+            return
         self._draw_static(view)
         with view.lock:
             view.adopt(state)

@@ -11023,6 +11023,16 @@ export interface operations {
                     "application/problem+json": unknown;
                 };
             };
+            /** @description No 3D viewer is configured. */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
         };
     };
     get_viewer_state_api_v1_trials__trial_id__viewer_state_get: {

@@ -16,7 +16,7 @@ from fastapi.responses import FileResponse
 from pydantic import BaseModel, Field
 
 from anatomocap.api.deps import CurrentPrincipal, Db
-from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
+from anatomocap.api.problems import PROBLEM_JSON, PROBLEM_RESPONSES, ApiProblem, Problem
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, In, Label
 from anatomocap.db.base import utcnow
@@ -60,7 +60,8 @@ def viewer_url(host: str, port: int, trial_id: int) -> str:
     return f"http://{host}:{port}/?websocket=ws://{host}:{port}/trials/{trial_id}&hideViserLogo"
 
 
-@router.get("/{trial_id}/viewer")
+@router.get("/{trial_id}/viewer", responses={503: {"model": Problem, "content": {PROBLEM_JSON: {}},
+                                                  "description": "No 3D viewer is configured."}})
 def get_viewer(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerOut:
     """The address of the 3D viewer for the trial (for an iframe of the review page)."""
     trials.get_trial(db, principal.actor, trial_id)
