@@ -90,7 +90,8 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         assert picked == {"open": True, "picks": 1, "selected": ["LASIS"]}
         assert views[0].selected == ("LASIS",)
     wait_for(lambda: not reviewed.viewer.views(key), 10, "the client to go")
-    assert browser.get(state_url).json() == {"open": False, "picks": 1, "selected": ["LASIS"]}
+    closed = wait_for(lambda: not (s := browser.get(state_url).json())["open"] and s, 10, "the view closed")
+    assert closed == {"open": False, "picks": 1, "selected": ["LASIS"]}
 
 
 def _refusal(reviewed, path: str, cookie: str | None, origin: str | None = None):

@@ -14,7 +14,7 @@ with a stick figure, the calibration's cameras as frustums, the ground truth (wh
 red. What it shows is the user's ``ViewerState`` of the trial in the database (``services.viewer_state``):
 the review page stores the frame and the selected markers through any API process (``PUT
 /trials/{id}/viewer/state``) and the viewer reads the states of its open views every ``poll_s`` seconds,
-redrawing those whose ``version`` changed, so that the 3D view, the plots and the video overlay show the
+redrawing those whose ``version`` grew, so that the 3D view, the plots and the video overlay show the
 same frame; the selected markers are drawn larger, in orange, with their labels. Clicking a marker in the 3D
 view selects it (or deselects it) and stores the selection; the page reads it back (``GET
 /trials/{id}/viewer/state``) and highlights it in the plots. Nothing is kept only in this process: a
@@ -236,7 +236,7 @@ class ReviewViewer:
             return [v for v in self._views.values() if v.key == key]
 
     def _follow(self) -> None:
-        """Every ``poll_s``: the stored states of the open views, one query; redraw those that changed."""
+        """Every ``poll_s``: the stored states of the open views, one query; redraw those that are newer."""
         while not self._stopping.wait(self._poll_s):
             with self._lock:
                 views = list(self._views.values())
@@ -251,7 +251,8 @@ class ReviewViewer:
             for view in views:
                 state = states.get(view.key)
                 with view.lock:
-                    if state is not None and state.version != view.version:
+                    # Newer only: a state read before this view's own click stored a newer one is stale.
+                    if state is not None and state.version > view.version:
                         view.adopt(state)
                         self._draw_frame(view)
 
