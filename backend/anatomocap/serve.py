@@ -44,7 +44,7 @@ from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, get_settings
 
 WORKER_QUEUES = ("cpu", "gpu")
-#: Seconds the worker is given to stop before it is killed.
+#: Seconds the worker (or the viewer) is given to stop before it is killed.
 WORKER_STOP_GRACE_S = 20.0
 
 
@@ -182,8 +182,8 @@ def _free_port(host: str) -> int:
 
 def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = None, *,
           example: bool = True, viewer_port: int = 8001) -> None:
-    """Run the embedded service until Ctrl-C or SIGTERM (see the module docstring); returns once the API and
-    the worker have stopped."""
+    """Run the embedded service until Ctrl-C or SIGTERM (see the module docstring); returns once the API, the
+    viewer and the worker have stopped."""
     previous = signal.signal(signal.SIGTERM, _terminated)
     children: list[ChildProcess] = []
     try:

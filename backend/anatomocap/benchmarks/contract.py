@@ -28,9 +28,12 @@ def run() -> dict:
     with tempfile.TemporaryDirectory(prefix="contract-") as tmp:
         report = Path(tmp) / "junit.xml"
         started = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "pytest", TEST, "-q", "-n", "0", "-p", "no:cacheprovider",
-                        f"--junitxml={report}"], cwd=REPO, capture_output=True, text=True)
+        done = subprocess.run([sys.executable, "-m", "pytest", TEST, "-q", "-p", "no:cacheprovider",
+                               f"--junitxml={report}"], cwd=REPO, capture_output=True, text=True)
         wall_s = time.perf_counter() - started
+        if not report.exists():
+            raise SystemExit(f"pytest wrote no report (status {done.returncode}):\n{done.stdout[-2000:]}"
+                             f"{done.stderr[-2000:]}")
         cases = ElementTree.parse(report).getroot().iter("testcase")
         failures: dict[str, str] = {}
         total = 0

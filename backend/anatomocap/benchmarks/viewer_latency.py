@@ -110,7 +110,7 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
         points_m = np.array([[p if p is not None else [np.nan] * 3 for p in frame]
                              for frame in markers["positions_mm"]]) / 1e3
         rng = np.random.default_rng(0)
-        update_ms, put_ms = [], []
+        update_ms, put_ms, after_ms = [], [], []
         with open_viewer(viewer_port, trial, cookie_header(apis[0])) as websocket:
             receive(websocket, lambda r: "/markers/pickable" in r.names(), 60)
             for index in range(requests):
@@ -134,6 +134,7 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
                     raise SystemExit(f"frame {frame} never reached the viewer's client")
                 update_ms.append((arrived - sent) * 1e3)
                 put_ms.append((answered - sent) * 1e3)
+                after_ms.append((arrived - answered) * 1e3)
                 time.sleep(0.05)
         for api in apis:
             api.close()
@@ -142,7 +143,8 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
             process.terminate()
             process.wait(timeout=30)
     backend = "PostgreSQL" if settings.database_url.startswith("postgresql") else "SQLite (embedded)"
-    return {"backend": backend, "update_ms": update_ms, "put_ms": put_ms, "poll_s": settings.viewer_poll_s}
+    return {"backend": backend, "update_ms": update_ms, "put_ms": put_ms, "after_ms": after_ms,
+            "poll_s": settings.viewer_poll_s}
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -175,16 +177,18 @@ def main(argv: list[str] | None = None) -> None:
         "through a websocket client. Each PUT moves the view to a random frame with one marker selected, "
         "through the APIs in turn; the time runs from sending the PUT to the websocket delivering that "
         f"marker's sphere at that frame's position (the viewer reads the states every {runs[0]['poll_s'] * 1e3:.0f} "
-        "ms while a view is open). The PUT's own round trip is part of it and shown apart.",
+        "ms while a view is open). The PUT's own round trip is part of it and shown apart, as is the viewer's "
+        "share: from the PUT's answer to the scene update.",
         "",
-        "| database | PUTs | PUT → scene p50 ms | p95 ms | max ms | PUT round trip p50 ms | p95 ms |",
-        "|---|---|---|---|---|---|---|",
+        "| database | PUTs | PUT → scene p50 ms | p95 ms | max ms | PUT round trip p50 ms | p95 ms | "
+        "answer → scene p50 ms | p95 ms |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for run in runs:
-        update, put = run["update_ms"], run["put_ms"]
+        update, put, after = run["update_ms"], run["put_ms"], run["after_ms"]
         lines.append(f"| {run['backend']} | {len(update)} | {statistics.median(update):.0f} | "
                      f"{_percentile(update, 95):.0f} | {max(update):.0f} | {statistics.median(put):.0f} | "
-                     f"{_percentile(put, 95):.0f} |")
+                     f"{_percentile(put, 95):.0f} | {statistics.median(after):.0f} | {_percentile(after, 95):.0f} |")
     lines.append("")
     for run in runs:
         p95 = _percentile(run["update_ms"], 95)

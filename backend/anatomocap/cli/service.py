@@ -150,7 +150,8 @@ def serve_command(
     example: Annotated[bool, typer.Option("--example/--no-example", help="On a fresh data folder, create an "
                                           "admin (random password, printed once) and a SIMULATED example "
                                           "trial, processed at once.")] = True,
-    viewer_port: Annotated[int, typer.Option("--viewer-port", help="Port of the 3D review viewer.")] = 8001,
+    viewer_port: Annotated[int, typer.Option("--viewer-port", help="Port of the 3D review viewer (0: a free "
+                                                "one).")] = 8001,
 ) -> None:
     """Start the API, the 3D viewer and a worker on the embedded database and broker (or those the
     settings name)."""
