@@ -17,12 +17,13 @@ from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import RRIS40_LABELS
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import Role
-from anatomocap.db.models import BrowserSession, User
+from anatomocap.db.models import BrowserSession, User, ViewerState
 from anatomocap.services import labs, users
 from anatomocap.viewer.probe import cookie_header, open_viewer, receive, selected_position
-from anatomocap.viewer.scene import MARKER_EDGES, edge_indices
+from anatomocap.viewer.scene import MARKER_EDGES, PointSet, TrialScene, edge_indices
 from anatomocap.viewer.server import (
     REFUSED_CLOSE_CODE,
+    ClientView,
     ViewerDenied,
     check_origin,
     frustum_pose,
@@ -151,6 +152,24 @@ def test_viewer_routes_need_a_viewer_and_a_credential(reviewed):
         assert response.status_code == 503 and response.json()["type"] == "viewer-unavailable"
     finally:
         reviewed.app.state.settings = settings
+
+
+def test_a_view_adopts_only_a_newer_stored_state():
+    """Regression: the follower read the state, then the view's own click stored a newer one; the stale read
+    must not undo the click's selection."""
+    names = ("RASIS", "LASIS")
+    markers = PointSet(names, np.zeros((10, 2, 3)), np.zeros((0, 2), dtype=int))
+    scene = TrialScene(trial_id=1, frame_rate=50.0, markers=markers, joint_centres=None, ground_truth=None,
+                       cameras=(), simulated=True)
+    view = ClientView(client=None, key=(1, 1), scene=scene)
+    assert view.adopt(ViewerState(frame=99, selected=["LASIS", "NOPE"], show_ground_truth=False, version=3))
+    assert (view.frame, view.selected, view.show_ground_truth, view.version) == (9, ("LASIS",), False, 3)
+    view.selected, view.version = ("LASIS", "RASIS"), 4  # a click, stored as version 4
+    assert not view.adopt(ViewerState(frame=2, selected=[], show_ground_truth=True, version=3))
+    assert not view.adopt(ViewerState(frame=2, selected=[], show_ground_truth=True, version=4))
+    assert (view.frame, view.selected) == (9, ("LASIS", "RASIS"))
+    assert view.adopt(ViewerState(frame=2, selected=["RASIS"], show_ground_truth=True, version=5))
+    assert (view.frame, view.selected, view.version) == (2, ("RASIS",), 5)
 
 
 def test_addresses_and_cookies_are_parsed_strictly():

@@ -79,12 +79,17 @@ class ClientView:
     version: int = -1
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def adopt(self, state: ViewerState) -> None:
-        """Take the stored state's frame (clamped to the trial), markers (those of the trial) and version."""
+    def adopt(self, state: ViewerState) -> bool:
+        """Take the stored state's frame (clamped to the trial), markers (those of the trial) and version, if
+        it is newer than what is shown (a state read before this view's own click stored a newer one is
+        stale); whether it was taken."""
+        if state.version <= self.version:
+            return False
         self.frame = int(np.clip(state.frame, 0, self.scene.n_frames - 1))
         self.selected = tuple(s for s in state.selected if s in self.scene.markers.names)
         self.show_ground_truth = state.show_ground_truth
         self.version = state.version
+        return True
 
 
 def trial_id_from_path(path: str) -> int:
@@ -251,9 +256,7 @@ class ReviewViewer:
             for view in views:
                 state = states.get(view.key)
                 with view.lock:
-                    # Newer only: a state read before this view's own click stored a newer one is stale.
-                    if state is not None and state.version > view.version:
-                        view.adopt(state)
+                    if state is not None and view.adopt(state):
                         self._draw_frame(view)
 
     def _picked(self, view: ClientView, origin, direction) -> None:
@@ -297,22 +300,25 @@ class ReviewViewer:
     def _connected(self, client: viser.ClientHandle) -> None:
         try:
             key, scene = self._authorise(client)
+            with self._database.sessions() as db:
+                state = viewer_state.open_view(db, key, utcnow())
         except (ViewerDenied, ServiceError) as exc:
             log.info("viewer client %s refused: %s", client.client_id, exc)
             self._refuse(client, str(exc))
             return
-        view = ClientView(client=client, key=key, scene=scene)
-        with self._database.sessions() as db:
-            state = viewer_state.open_view(db, key, utcnow())
-        with self._lock:
-            self._views[client.client_id] = view
-        if self._connection(client) is None:  # it went away meanwhile, perhaps before it was registered
-            self._disconnected(client)
+        except SQLAlchemyError as exc:
+            log.warning("viewer client %s refused, the database cannot be read: %s", client.client_id, exc)
+            self._refuse(client, "the database cannot be reached; reload the page to try again")
             return
+        view = ClientView(client=client, key=key, scene=scene)
         self._draw_static(view)
         with view.lock:
             view.adopt(state)
             self._draw_frame(view)
+        with self._lock:
+            self._views[client.client_id] = view
+        if self._connection(client) is None:  # it went away meanwhile, perhaps before it was registered
+            self._disconnected(client)
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
         with self._lock:
