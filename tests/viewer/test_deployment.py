@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import httpx
@@ -143,7 +144,6 @@ def test_two_apis_drive_one_viewer_through_the_database(tmp_path, database_url):
         a.close()
         b.close()
     finally:
-        if viewer is not None:
-            _stop(viewer)
-        for process in apis:
-            _stop(process)
+        with ExitStack() as stopping:  # each is stopped even if stopping another fails
+            for process in [*apis, *([viewer] if viewer is not None else [])]:
+                stopping.callback(_stop, process)
