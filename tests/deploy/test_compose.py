@@ -59,7 +59,7 @@ def test_the_lab_deployment_services():
     assert set(COMPOSE["volumes"]) == {"data", "postgres", "redis"}
 
 
-def test_the_viewer_is_a_service_the_api_points_at(tmp_path):
+def test_the_viewer_is_a_service_the_api_points_at():
     """The viewer service runs ``anatomocap viewer`` (as ``anatomocap serve`` does) on the port the api's
     ANATOMOCAP_VIEWER_PORT names and the service publishes; the command exists in this installation."""
     command = SERVICES["viewer"]["command"]
