@@ -16,10 +16,11 @@ from anatomocap.io.c3d import read_c3d
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.csv_markers import parse_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
+from anatomocap.io.markers_f32 import read_markers_f32
 from anatomocap.io.trc import parse_trc
 from anatomocap.pipeline import triangulate_files
 from anatomocap.services.runner import run_inline
-from tests.api.conftest import assert_problem
+from tests.api.conftest import API, assert_problem
 from tests.api.test_uploads import stored_files
 from tests.api.trial_files import make_trial, put_file, upload_inputs
 
@@ -46,10 +47,11 @@ def test_markers_in_every_format_agree_with_the_pipeline(world, app, scene, tmp_
     base = f"/trials/{trial['id']}/markers"
     got = {
         fmt: world.call("clinician_a", "GET", base, params={"format": fmt})
-        for fmt in ("json", "trc", "c3d", "csv")
+        for fmt in ("json", "f32", "trc", "c3d", "csv")
     }
     for fmt, content_type in (
         ("json", "application/json"),
+        ("f32", "application/octet-stream"),
         ("trc", "text/plain"),
         ("c3d", "application/octet-stream"),
         ("csv", "text/csv"),
@@ -64,6 +66,13 @@ def test_markers_in_every_format_agree_with_the_pipeline(world, app, scene, tmp_
     assert document["format"] == "anatomocap-markers" and document["names"] == list(reference.markers.names)
     np.testing.assert_allclose(_points_mm(document), expected_mm, atol=1e-6)
     np.testing.assert_array_equal(np.array(document["ray_count"]), reference.result.ray_count)
+    binary = read_markers_f32(got["f32"].content)
+    assert binary.trajectories.names == reference.markers.names
+    np.testing.assert_allclose(binary.trajectories.points * 1e3, expected_mm, rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(binary.trajectories.time_s, document["time_s"], atol=1e-9)
+    np.testing.assert_array_equal(binary.ray_count, reference.result.ray_count)
+    np.testing.assert_allclose(binary.max_ray_distance_m * 1e3,
+                               np.array(document["max_ray_distance_mm"], dtype=float), rtol=1e-6, atol=1e-4)
     trc = parse_trc(got["trc"].text)
     np.testing.assert_allclose(trc.points * 1e3, expected_mm, atol=1e-4)
     (tmp_path / "got.c3d").write_bytes(got["c3d"].content)
@@ -109,8 +118,10 @@ def test_report_plots_and_summary(world, app, scene):
     assert summary["job_id"] == job["id"] and summary["simulated"] is True and summary["plots"] == plots
     assert {"markers_trc", "joint_centres_c3d", "report"} <= {o["kind"] for o in summary["outputs"]}
     for user in ("clinician_b", "manager_b"):
-        for path in ("markers", "joint-centres", "report", "report/plots", "results"):
+        for path in ("markers", "markers?format=f32", "joint-centres", "report", "report/plots", "results"):
             assert_problem(world.call(user, "GET", f"/trials/{trial['id']}/{path}"), 404, "not-found")
+    assert_problem(world.client.get(f"{API}/trials/{trial['id']}/markers", params={"format": "f32"}), 401,
+                   "not-authenticated")
     assert world.call("clinician_a", "GET", f"/trials/{trial['id']}").json()["status"] == "processed"
 
 

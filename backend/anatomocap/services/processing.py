@@ -53,6 +53,7 @@ from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, J
 from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
+from anatomocap.io.markers_f32 import markers_f32_bytes
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
@@ -80,12 +81,14 @@ REQUIRES: dict[str, tuple[str, ...]] = {
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
 STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "kinematics": 3.0,
                  "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
-EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
+#: Export formats; ``f32`` is the compact columnar binary the review page reads (``anatomocap.io.markers_f32``).
+EXPORT_FORMATS = ("json", "f32", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
     "trc": "text/plain; charset=utf-8",
     "csv": "text/csv; charset=utf-8",
     "c3d": "application/octet-stream",
+    "f32": "application/octet-stream",
     "png": "image/png",
 }
 #: Artifact stage of uploaded inputs; kinds of the inputs.
@@ -633,6 +636,11 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                                          max_ray_distance_m=csv.max_ray_distance_m)
                 with atomic_path(path) as tmp:
                     tmp.write_text(text, encoding="utf-8")
+            elif fmt == "f32":
+                data = markers_f32_bytes(trajectories, ray_count=csv.ray_count,
+                                         max_ray_distance_m=csv.max_ray_distance_m)
+                with atomic_path(path) as tmp:
+                    tmp.write_bytes(data)
             else:
                 diagnostics = {"ray_count": csv.ray_count, "max_ray_distance_m": csv.max_ray_distance_m}
                 write_markers(trajectories, path, y_up=y_up and fmt == "trc",

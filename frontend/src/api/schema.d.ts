@@ -1221,7 +1221,12 @@ export interface paths {
         /**
          * Get Markers
          * @description The 3D virtual markers, mm in the calibration's world frame (TRC in OpenSim's axes if processed with
-         *     ``y_up``); CSV and JSON add the rays used and maxRayDistance per point.
+         *     ``y_up``); CSV, JSON and f32 add the rays used and maxRayDistance per point.
+         *
+         *     ``f32`` (``application/octet-stream``): bytes 0–3 ``AMF1``, 4–7 uint32 LE header length H, then a JSON
+         *     header (names, frame_rate, n_frames, metadata, and ``arrays``: name → dtype, shape, offset from byte 8 + H),
+         *     then little-endian arrays: ``time_s`` float64 (F,), ``positions_mm`` float32 (K, 3, F) NaN where missing,
+         *     ``ray_count`` uint8 (K, F), ``max_ray_distance_mm`` float32 (K, F). See ``anatomocap.io.markers_f32``.
          */
         get: operations["get_markers_api_v1_trials__trial_id__markers_get"];
         put?: never;
@@ -2421,7 +2426,7 @@ export interface components {
              */
             detector: string;
             /** Export Formats */
-            export_formats?: ("json" | "trc" | "c3d" | "csv")[];
+            export_formats?: ("json" | "f32" | "trc" | "c3d" | "csv")[];
             /**
              * Joint Centre Preset
              * @default c-motion
@@ -9237,8 +9242,8 @@ export interface operations {
     get_joint_centres_api_v1_trials__trial_id__joint_centres_get: {
         parameters: {
             query?: {
-                /** @description File format (mm). */
-                format?: "json" | "trc" | "c3d" | "csv";
+                /** @description File format (mm): json (``anatomocap-markers``), f32 (``anatomocap-markers-f32``: compact columnar binary, the review page's), trc, c3d or csv. */
+                format?: "json" | "f32" | "trc" | "c3d" | "csv";
             };
             header?: never;
             path: {
@@ -9248,7 +9253,7 @@ export interface operations {
         };
         requestBody?: never;
         responses: {
-            /** @description The file (JSON, TRC, C3D or CSV). */
+            /** @description The file (JSON, f32 binary, TRC, C3D or CSV). */
             200: {
                 headers: {
                     [name: string]: unknown;
@@ -9748,8 +9753,8 @@ export interface operations {
     get_markers_api_v1_trials__trial_id__markers_get: {
         parameters: {
             query?: {
-                /** @description File format (mm). */
-                format?: "json" | "trc" | "c3d" | "csv";
+                /** @description File format (mm): json (``anatomocap-markers``), f32 (``anatomocap-markers-f32``: compact columnar binary, the review page's), trc, c3d or csv. */
+                format?: "json" | "f32" | "trc" | "c3d" | "csv";
             };
             header?: never;
             path: {
@@ -9759,7 +9764,7 @@ export interface operations {
         };
         requestBody?: never;
         responses: {
-            /** @description The file (JSON, TRC, C3D or CSV). */
+            /** @description The file (JSON, f32 binary, TRC, C3D or CSV). */
             200: {
                 headers: {
                     [name: string]: unknown;

@@ -20,9 +20,11 @@ from anatomocap.services.processing import JOINT_CENTRES, MARKERS, MEDIA_TYPES, 
 
 router = APIRouter(prefix="/trials", tags=["results"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 
-Format = Annotated[Literal["json", "trc", "c3d", "csv"], Query(description="File format (mm).")]
-_FILE_RESPONSES = {200: {"content": {MEDIA_TYPES[f]: {} for f in ("json", "trc", "c3d", "csv")},
-                         "description": "The file (JSON, TRC, C3D or CSV)."}}
+Format = Annotated[Literal["json", "f32", "trc", "c3d", "csv"], Query(
+    description="File format (mm): json (``anatomocap-markers``), f32 (``anatomocap-markers-f32``: compact "
+                "columnar binary, the review page's), trc, c3d or csv.")]
+_FILE_RESPONSES = {200: {"content": {MEDIA_TYPES[f]: {} for f in ("json", "f32", "trc", "c3d", "csv")},
+                         "description": "The file (JSON, f32 binary, TRC, C3D or CSV)."}}
 
 
 class OutputOut(BaseModel):
@@ -84,7 +86,12 @@ def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
 def get_markers(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                 format: Format = "json") -> FileResponse:
     """The 3D virtual markers, mm in the calibration's world frame (TRC in OpenSim's axes if processed with
-    ``y_up``); CSV and JSON add the rays used and maxRayDistance per point."""
+    ``y_up``); CSV, JSON and f32 add the rays used and maxRayDistance per point.
+
+    ``f32`` (``application/octet-stream``): bytes 0–3 ``AMF1``, 4–7 uint32 LE header length H, then a JSON
+    header (names, frame_rate, n_frames, metadata, and ``arrays``: name → dtype, shape, offset from byte 8 + H),
+    then little-endian arrays: ``time_s`` float64 (F,), ``positions_mm`` float32 (K, 3, F) NaN where missing,
+    ``ray_count`` uint8 (K, F), ``max_ray_distance_mm`` float32 (K, F). See ``anatomocap.io.markers_f32``."""
     found = results.result_artifact(db, actor, trial_id, f"{MARKERS}_{format}", f"markers as {format}")
     return _file(request, found.artifacts[f"{MARKERS}_{format}"], f"trial-{trial_id}-markers.{format}")
 

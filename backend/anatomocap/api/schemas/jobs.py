@@ -12,7 +12,7 @@ from anatomocap.db.enums import JobStatus
 from anatomocap.services.processing import DEFAULT_STAGES, EXPORT_FORMATS, ProcessOptions
 
 Stage = Literal["detect", "triangulate", "augment", "joint_centres", "kinematics", "report", "export"]
-ExportFormat = Literal["json", "trc", "c3d", "csv"]
+ExportFormat = Literal["json", "f32", "trc", "c3d", "csv"]
 
 
 class ProcessIn(In):
