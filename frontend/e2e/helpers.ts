@@ -13,11 +13,15 @@ export interface E2eState {
   /** A real video that fits the scene's cameras (1920×1200). */
   fitVideo: string;
   log: string;
+  /** The run's scratch folder (outside the repository). */
+  work: string;
 }
 
 const HERE = dirname(fileURLToPath(import.meta.url));
 export const state = (): E2eState => JSON.parse(readFileSync(process.env.E2E_STATE ?? join(HERE, ".state.json"), "utf8"));
 export const ARTIFACTS = join(HERE, "..", "test-artifacts");
+/** The project's Python, for flows that make files with the service's own writers. */
+export const PYTHON = join(HERE, "..", "..", ".venv", "bin", "python");
 
 export async function signIn(page: Page, username: string): Promise<void> {
   const { baseURL, password } = state();

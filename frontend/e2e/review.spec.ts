@@ -5,9 +5,10 @@
  * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
  */
 import { expect, request as apiRequest, test, type APIRequestContext, type Page } from "@playwright/test";
+import { execFileSync } from "node:child_process";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { ARTIFACTS, signIn, state } from "./helpers";
+import { ARTIFACTS, PYTHON, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -267,34 +268,42 @@ test("the kinematics page of a walk without a static pose says why and what to d
 });
 
 test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
-  // Known shortfall, kept visible: on the shared machine the page loads in ≈5 s and steps in ≈180 ms (median;
-  // docs/benchmarks.md). The goals stay as asserted; this mark turns into a failure once they are met.
-  test.fail(true, "misses the goals: load ≈5 s, frame step ≈180 ms median (docs/benchmarks.md)");
-  const { users } = state();
+  test.setTimeout(600_000);
+  const { users, scene, work } = state();
+  // A real 10-minute trial: the scene's 2D detections (179 frames, 36 keypoints) tiled to 30,000 frames at
+  // 50 Hz and widened to 40 keypoints, then triangulated and exported (f32 only) by the service.
+  const detections = join(work, "long-detections.npz");
+  execFileSync(PYTHON, ["-c", [
+    "import sys, numpy as np",
+    "from anatomocap.core.detections import Detections",
+    "from anatomocap.io.detections_npz import read_detections, write_detections",
+    "d = read_detections(sys.argv[1]); frames, extra = 30_000, 40 - len(d.keypoint_names)",
+    "tiled = d.keypoints[:, np.arange(frames) % d.keypoints.shape[1]]",
+    "keypoints = np.concatenate([tiled, tiled[:, :, :extra]], axis=2)",
+    "names = d.keypoint_names + ('XA', 'XB', 'XC', 'XD')[:extra]",
+    "write_detections(Detections(keypoints, d.camera_names, names, d.frame_rate, d.metadata), sys.argv[2])"].join("\n"),
+    join(scene, "detections.npz"), detections]);
+  const clinician = await api(users.clinician);
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind: "dynamic", name: "10-minute walk" } }));
+  await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(detections) }));
+  const queued = Date.now();
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trial.id}/process`, { data: { stages: ["export"], export_formats: ["f32"] } }));
+  await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 420_000, intervals: [2000] }).toBe("succeeded");
+  const processS = (Date.now() - queued) / 1000;
+  const size = (await clinician.get(`/api/v1/trials/${trial.id}/markers?format=f32`)).headers()["content-length"];
+  await clinician.dispose();
   await signIn(page, users.clinician);
-  // The trial's real markers (179 frames, 36 markers) tiled to 10 minutes at 50 Hz and widened to 40
-  // markers: the page gets the document the API would send for such a trial.
-  const real = await page.evaluate(async (id) => (await fetch(`/api/v1/trials/${id}/markers?format=json`)).json(), setup.trialId);
-  const FRAMES = 30_000;
-  const extra = ["XA", "XB", "XC", "XD"].slice(0, 40 - real.names.length);
-  const source = (f: number) => f % real.positions_mm.length;
-  const widen = <T,>(row: T[]) => [...row, ...extra.map((_, k) => row[k])];
-  const long = {
-    ...real, names: [...real.names, ...extra],
-    time_s: Array.from({ length: FRAMES }, (_, f) => f / real.frame_rate),
-    positions_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.positions_mm[source(f)])),
-    ray_count: Array.from({ length: FRAMES }, (_, f) => widen(real.ray_count[source(f)])),
-    max_ray_distance_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.max_ray_distance_mm[source(f)])),
-  };
-  expect(long.names).toHaveLength(40);
-  const body = JSON.stringify(long);
-  await page.route(`**/api/v1/trials/${setup.trialId}/markers?format=json`, (route) => route.fulfill({ body, contentType: "application/json" }));
-  const started = Date.now();
-  await page.goto(review("?frame=15000&markers=RASIS,LASIS,RPSIS,LPSIS"));
-  await expect(page.getByTestId("frame-readout")).toContainText("15000 / 29999");
+  await page.goto(`${state().baseURL}/trials/${trial.id}/review?frame=15000&markers=RASIS,LASIS,RPSIS,LPSIS`);
+  // Load, on the page's clock from the start of navigation: the read-out and the last chart (the sixth)
+  // there, checked on every animation frame, and drawn (the next frame after).
+  await page.waitForFunction(() => document.querySelector('[data-testid="frame-readout"]')?.textContent?.startsWith("15000 / 29999")
+                             && document.querySelectorAll(".chart-time canvas").length >= 6, undefined, { polling: "raf", timeout: 60_000 });
+  const loadMs = await page.evaluate(() => new Promise<number>((done) => requestAnimationFrame(() => setTimeout(() => done(performance.now()), 0))));
   await expect(page.getByRole("img", { name: "LPSIS position over time" })).toBeVisible();
-  await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0))));
-  const loadMs = Date.now() - started;
+  // Steps are timed on the whole page: once the 3D view has opened on the link's frame and drawn it.
+  await expect.poll(async () => page.evaluate(async (id) => (await (await fetch(`/api/v1/trials/${id}/viewer/state`)).json()), trial.id),
+                    { timeout: 120_000 }).toMatchObject({ open: true });
+  await page.waitForTimeout(3000);
   const steps = await page.evaluate(async () => {
     const next = document.querySelector<HTMLButtonElement>('button[aria-label="Next frame"]')!;
     const readout = document.querySelector('[data-testid="frame-readout"]')!;
@@ -311,7 +320,7 @@ test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps
   });
   const median = steps[Math.floor(steps.length / 2)];
   const p95 = steps[Math.floor(steps.length * 0.95)];
-  const figures = { frames: FRAMES, markers: 40, json_mb: +(body.length / 2 ** 20).toFixed(1), load_ms: loadMs,
+  const figures = { frames: 30_000, markers: 40, f32_mb: +(Number(size) / 2 ** 20).toFixed(1), processing_s: +processS.toFixed(1), load_ms: Math.round(loadMs),
                     step_median_ms: +median.toFixed(1), step_p95_ms: +p95.toFixed(1), step_max_ms: +steps[steps.length - 1].toFixed(1) };
   console.log(`10-minute trial in the review: ${JSON.stringify(figures)}`);
   writeFileSync(join(ARTIFACTS, "long-trial-timing.json"), JSON.stringify(figures, null, 1));

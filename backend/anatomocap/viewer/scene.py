@@ -8,7 +8,6 @@ of another lab is a ``NotFound`` here exactly as in the API.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +18,7 @@ from anatomocap.core.camera import Camera
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.db.models import Artifact
 from anatomocap.io.ground_truth import read_ground_truth
+from anatomocap.io.markers_f32 import read_markers_f32
 from anatomocap.pipeline import align_ground_truth
 from anatomocap.services import results
 from anatomocap.services.calibrations import core_rig
@@ -82,21 +82,12 @@ def edge_indices(names: tuple[str, ...], edges: tuple[tuple[str, str], ...]) -> 
     return np.asarray(pairs, dtype=int).reshape(-1, 2)
 
 
-def markers_from_json(document: dict) -> Trajectories:
-    """Trajectories (metres) from the API's ``anatomocap-markers`` JSON (positions in mm, ``null`` gaps)."""
-    names = tuple(document["names"])
-    points = np.array([[p if p is not None else [np.nan] * 3 for p in frame]
-                       for frame in document["positions_mm"]], dtype=float).reshape(-1, len(names), 3)
-    return Trajectories(points / 1e3, names, float(document["frame_rate"]), np.asarray(document["time_s"]),
-                        dict(document.get("metadata") or {}))
-
-
 def _point_set(trajectories: Trajectories, edges: tuple[tuple[str, str], ...]) -> PointSet:
     return PointSet(trajectories.names, trajectories.points, edge_indices(trajectories.names, edges))
 
 
-def _read_json(storage: Storage, artifact: Artifact) -> dict:
-    return json.loads(storage.local_path(artifact.path).read_text(encoding="utf-8"))
+def _read_f32(storage: Storage, artifact: Artifact) -> Trajectories:
+    return read_markers_f32(storage.local_path(artifact.path).read_bytes()).trajectories
 
 
 def load_trial_scene(db: Session, storage: Storage, actor: Actor, trial_id: int) -> TrialScene:
@@ -104,14 +95,14 @@ def load_trial_scene(db: Session, storage: Storage, actor: Actor, trial_id: int)
 
     Raises:
         NotFound: unknown trial or another lab's.
-        ResultNotAvailable: the trial has no succeeded job, or it made no JSON markers.
+        ResultNotAvailable: the trial has no succeeded job, or it made no f32 markers (the review's format).
     """
-    found = results.result_artifact(db, actor, trial_id, f"{MARKERS}_json", "markers as json")
-    markers = markers_from_json(_read_json(storage, found.artifacts[f"{MARKERS}_json"]))
-    centres_artifact = found.artifacts.get(f"{JOINT_CENTRES}_json")
+    found = results.result_artifact(db, actor, trial_id, f"{MARKERS}_f32", "markers as f32")
+    markers = _read_f32(storage, found.artifacts[f"{MARKERS}_f32"])
+    centres_artifact = found.artifacts.get(f"{JOINT_CENTRES}_f32")
     centres = None
     if centres_artifact is not None:
-        centres = _point_set(markers_from_json(_read_json(storage, centres_artifact)), JOINT_CENTRE_EDGES)
+        centres = _point_set(_read_f32(storage, centres_artifact), JOINT_CENTRE_EDGES)
     truth = None
     truth_artifact = db.scalar(select(Artifact).where(Artifact.trial_id == found.trial.id,
                                                       Artifact.stage == UPLOAD_STAGE,

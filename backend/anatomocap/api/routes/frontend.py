@@ -17,6 +17,10 @@ from anatomocap.api.problems import ApiProblem
 from anatomocap.db.migrate import REPO_ROOT
 
 FRONTEND_DIST = REPO_ROOT / "frontend" / "dist"
+#: The page asks for an origin-keyed agent cluster, so that the browser may give it a process of its own, apart
+#: from the 3D viewer's origin (same host, another port): the viewer's WebGL drawing then does not hold up the
+#: review page's frame steps.
+PAGE_HEADERS = {"Origin-Agent-Cluster": "?1"}
 
 
 def install_frontend(app: FastAPI, dist: Path = FRONTEND_DIST) -> None:
@@ -35,4 +39,4 @@ def install_frontend(app: FastAPI, dist: Path = FRONTEND_DIST) -> None:
         candidate = (dist / path).resolve()
         if path and candidate.is_file() and candidate.is_relative_to(dist.resolve()):
             return FileResponse(candidate)
-        return FileResponse(index, headers={"Cache-Control": "no-cache"})
+        return FileResponse(index, headers={"Cache-Control": "no-cache", **PAGE_HEADERS})

@@ -9,6 +9,7 @@ import { Link } from "react-router-dom";
 import { API_BASE, request } from "../../api/client";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { createFrameStore } from "../trial-review/frameStore";
 import { TimePlot } from "../trial-review/TimePlot";
 import { coordinateLabel, cycleBand, statText, type CycleCurve, type KinematicsDocument, type SideCurves } from "./kinematicsData";
 
@@ -36,7 +37,7 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
 function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument }) {
   const names = Object.keys(doc.angles_deg);
   const [chosen, setChosen] = useState<string[]>(() => names.filter((n) => /^(hip_flexion|knee_angle|ankle_angle)_r$/.test(n)).slice(0, 3));
-  const [frame, setFrame] = useState(0);
+  const [frames] = useState(() => createFrameStore(0));
   const frameRate = doc.frame_rate ?? (doc.time_s.length > 1 ? 1 / (doc.time_s[1] - doc.time_s[0]) : 1);
   const lines = useMemo(() => chosen.map((name, i) => ({ name: coordinateLabel(name), values: doc.angles_deg[name], color: PALETTE[i % PALETTE.length] })), [chosen, doc]);
   const curves = doc.gait?.curves ?? {};
@@ -63,7 +64,7 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
           </label>
         ))}
       </fieldset>
-      {lines.length > 0 && <TimePlot title="Joint angles" unit="°" lines={lines} time_s={doc.time_s} frameRate={frameRate} frame={frame} onSeek={setFrame} />}
+      {lines.length > 0 && <TimePlot title="Joint angles" unit="°" lines={lines} time_s={doc.time_s} frameRate={frameRate} frames={frames} onSeek={frames.set} />}
       <div className="report-row">
         <CoordinateTable doc={doc} />
         <Residuals doc={doc} />

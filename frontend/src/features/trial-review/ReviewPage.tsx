@@ -12,7 +12,9 @@ import { ProblemAlert } from "../../components/ProblemAlert";
 import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
 import { coverageNote } from "./calibrationCoverage";
 import { KIND_LABELS, markerSetOf } from "./markerSet";
-import { frameQuality, markerSeries, type MarkersDocument } from "./plotData";
+import { createFrameStore, useFrame, type FrameStore } from "./frameStore";
+import { decodeMarkers, type MarkerColumns } from "./markerColumns";
+import { frameQuality, markerSeries } from "./plotData";
 import type { CameraModel } from "./projection";
 import { TimePlot } from "./TimePlot";
 import { formatReviewState, SPEEDS, toggleMarker, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
@@ -30,7 +32,10 @@ export function ReviewPage({ id: trialId }: { id: number }) {
     queryKey: ["trial", trialId],
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
   });
-  const markers = useQuery({ queryKey: ["markers", trialId], queryFn: () => json<MarkersDocument>(`/trials/${trialId}/markers?format=json`) });
+  const markers = useQuery({
+    queryKey: ["markers", trialId],
+    queryFn: async () => decodeMarkers(await (await request(`/trials/${trialId}/markers?format=f32`)).arrayBuffer()),
+  });
   const report = useQuery({ queryKey: ["report", trialId], queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
   const calibrationId = trial.data?.calibration_id;
   const calibration = useQuery({
@@ -64,47 +69,70 @@ interface ReviewProps {
   trialId: number;
   title: string;
   sessionId: number;
-  markers: MarkersDocument;
+  markers: MarkerColumns;
   report: TrialReportDocument | null;
   reportError: unknown;
   cameras: CameraModel[];
   videoCameras: string[];
 }
 
+/** How long the address waits for the frame to settle before it is rewritten (a step or playback). */
+const URL_DELAY_MS = 300;
+
+type ViewState = Omit<ReviewState, "frame">;
+
 function Review({ trialId, title, sessionId, markers, report, reportError, cameras, videoCameras }: ReviewProps) {
-  const frameCount = markers.positions_mm.length;
+  const frameCount = markers.frameCount;
   const [params, setParams] = useSearchParams();
   const limits = useMemo<ReviewLimits>(() => ({ frameCount, markerNames: markers.names, cameraNames: cameras.map((c) => c.name) }),
                                        [frameCount, markers.names, cameras]);
-  const [notes, setNotes] = useState<string[]>(() => validateReviewState(params, limits).notes);
-  // The state changes at once here (the router applies URL changes in a transition, which would drop fast
-  // key presses); the URL follows, and a URL changed from outside (back, a pasted link) is read back.
-  const [state, setLocal] = useState(() => validateReviewState(params, limits).state);
-  const stateRef = useRef(state);
-  stateRef.current = state;
+  const [initial] = useState(() => validateReviewState(params, limits));
+  const [notes, setNotes] = useState<string[]>(initial.notes);
+  // The frame lives in a store (a step re-renders only what shows it); the camera, selection and speed in
+  // state. Both change at once here and the URL follows (the frame's part debounced); a URL changed from
+  // outside (back, a pasted link) is read back.
+  const [frames] = useState(() => createFrameStore(initial.state.frame));
+  const [view, setLocalView] = useState<ViewState>(() => withoutFrame(initial.state));
+  const viewRef = useRef(view);
   const written = useRef(new Set<string>());
-  const setState = useCallback((next: ReviewState) => {
-    const search = formatReviewState(next);
-    if (written.current.size > 500) written.current.clear();
-    written.current.add(search);
-    stateRef.current = next;
-    setLocal(next);
-    setParams(search, { replace: true });
-  }, [setParams]);
+  const urlTimer = useRef<number | undefined>(undefined);
+  const writeUrl = useCallback((delayMs: number) => {
+    window.clearTimeout(urlTimer.current);
+    urlTimer.current = window.setTimeout(() => {
+      const search = formatReviewState({ ...viewRef.current, frame: frames.get() });
+      if (written.current.size > 500) written.current.clear();
+      written.current.add(search);
+      setParams(search, { replace: true });
+    }, delayMs);
+  }, [frames, setParams]);
+  const setView = useCallback((next: ViewState) => {
+    viewRef.current = next;
+    setLocalView(next);
+    writeUrl(0);
+  }, [writeUrl]);
+  useEffect(() => {
+    const unsubscribe = frames.subscribe(() => writeUrl(URL_DELAY_MS));
+    return () => {
+      unsubscribe();
+      window.clearTimeout(urlTimer.current);
+    };
+  }, [frames, writeUrl]);
   const search = params.toString();
   useEffect(() => {
     if (written.current.has(search)) return;
     const checked = validateReviewState(search, limits);
-    setLocal(checked.state);
+    viewRef.current = withoutFrame(checked.state);
+    setLocalView(viewRef.current);
+    frames.set(checked.state.frame);
     if (checked.notes.length > 0) {
       setNotes(checked.notes);
       // The link's bad parts are dropped from the address too, so that it shows what the page shows.
-      setState(checked.state);
+      writeUrl(0);
     }
-  }, [search, limits, setState]);
+  }, [search, limits, frames, writeUrl]);
   const [enlarged, setEnlarged] = useState(false);
   const [playing, setPlaying] = useState(false);
-  const camera = cameras.find((c) => c.name === state.camera) ?? cameras[0];
+  const camera = cameras.find((c) => c.name === view.camera) ?? cameras[0];
 
   useEffect(() => {
     if (!playing) return;
@@ -112,27 +140,22 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
     let carry = 0;
     const timer = window.setInterval(() => {
       const now = performance.now();
-      carry += ((now - last) / 1000) * markers.frame_rate * stateRef.current.speed;
+      carry += ((now - last) / 1000) * markers.frameRate * viewRef.current.speed;
       last = now;
       const step = Math.floor(carry);
       if (step < 1) return;
       carry -= step;
-      const current = stateRef.current;
-      const next = current.frame + step;
-      if (next >= frameCount) {
-        setPlaying(false);
-        setState({ ...current, frame: frameCount - 1 });
-      } else {
-        setState({ ...current, frame: next });
-      }
+      const next = frames.get() + step;
+      if (next >= frameCount) setPlaying(false);
+      frames.set(Math.min(next, frameCount - 1));
     }, 66);
     return () => window.clearInterval(timer);
-  }, [playing, markers.frame_rate, frameCount, setState]);
+  }, [playing, markers.frameRate, frameCount, frames]);
 
-  useViewerSync(trialId, state.frame, state.markers);
-  useViewerPicks(trialId, useCallback((selected: string[]) => setState({ ...stateRef.current, markers: selected }), [setState]));
+  useViewerSync(trialId, frames, view.markers);
+  useViewerPicks(trialId, useCallback((selected: string[]) => setView({ ...viewRef.current, markers: selected }), [setView]));
 
-  const seek = (frame: number) => setState({ ...state, frame: Math.min(Math.max(frame, 0), frameCount - 1) });
+  const seek = useCallback((frame: number) => frames.set(Math.min(Math.max(frame, 0), frameCount - 1)), [frames, frameCount]);
   const onKey = (event: React.KeyboardEvent) => {
     const target = event.target as HTMLElement;
     if (["INPUT", "SELECT", "TEXTAREA", "BUTTON"].includes(target.tagName) && target.getAttribute("type") !== "range") return;
@@ -141,17 +164,18 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
       setPlaying((p) => !p);
     }
   };
-  const plotted = state.markers.slice(0, MAX_PLOTTED);
+  const plotted = view.markers.slice(0, MAX_PLOTTED);
+  const qualityKey = view.markers.join(",");
   const quality = useMemo(() => {
-    const q = frameQuality(markers, state.markers);
+    const q = frameQuality(markers, qualityKey ? qualityKey.split(",") : []);
     return q && { rayLines: [{ name: "rays", values: q.rayCount, color: "#6a3d9a" }],
                   distanceLines: [{ name: "maxRayDistance", values: q.maxRayDistanceMm, color: "#b15928" }] };
-  }, [markers, state.markers]);
-  // Stable across frame steps, so that the error report (a memo) is not redrawn on every frame.
-  const select = useCallback((label: string) => setState(toggleMarker(stateRef.current, label)), [setState]);
-  const time = markers.time_s[state.frame] ?? state.frame / markers.frame_rate;
+  }, [markers, qualityKey]);
+  // Stable, so that the error report (a memo) is not redrawn when the frame changes.
+  const select = useCallback((label: string) => setView(withoutFrame(toggleMarker({ ...viewRef.current, frame: 0 }, label))), [setView]);
   const markerSet = markerSetOf(report?.marker_set, markers.names, markers.metadata);
   const coverage = coverageNote(report?.calibration_coverage);
+  const scope = view.markers.length ? "selected markers" : "all markers";
   return (
     <section className="review" onKeyDown={onKey}>
       <p className="crumbs"><Link to={`/sessions/${sessionId}`}>Session</Link> › <Link to={`/trials/${trialId}`}>{title}</Link> ›</p>
@@ -180,18 +204,15 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
       )}
       <div className="controls" role="group" aria-label="Playback">
         <button type="button" onClick={() => setPlaying(!playing)} aria-pressed={playing}>{playing ? "Pause" : "Play"}</button>
-        <button type="button" onClick={() => seek(state.frame - 1)} aria-label="Previous frame">◀</button>
-        <button type="button" onClick={() => seek(state.frame + 1)} aria-label="Next frame">▶</button>
-        <label htmlFor="frame">Frame</label>
-        <input id="frame" type="range" min={0} max={frameCount - 1} value={state.frame} aria-valuetext={`frame ${state.frame}`}
-               onChange={(e) => seek(Number(e.target.value))} />
-        <output data-testid="frame-readout">{state.frame} / {frameCount - 1} · {time.toFixed(3)} s</output>
+        <button type="button" onClick={() => seek(frames.get() - 1)} aria-label="Previous frame">◀</button>
+        <button type="button" onClick={() => seek(frames.get() + 1)} aria-label="Next frame">▶</button>
+        <FrameSlider frames={frames} frameCount={frameCount} time_s={markers.time_s} frameRate={markers.frameRate} onSeek={seek} />
         <label htmlFor="speed">Speed</label>
-        <select id="speed" value={state.speed} onChange={(e) => setState({ ...state, speed: Number(e.target.value) })}>
+        <select id="speed" value={view.speed} onChange={(e) => setView({ ...view, speed: Number(e.target.value) })}>
           {SPEEDS.map((s) => <option key={s} value={s}>{s}×</option>)}
         </select>
         <label htmlFor="camera">Camera</label>
-        <select id="camera" value={camera.name} onChange={(e) => setState({ ...state, camera: e.target.value })}>
+        <select id="camera" value={camera.name} onChange={(e) => setView({ ...view, camera: e.target.value })}>
           {cameras.map((c) => <option key={c.name} value={c.name}>{c.name}{videoCameras.includes(c.name) ? "" : " (no video)"}</option>)}
         </select>
       </div>
@@ -202,35 +223,32 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
             {enlarged ? "Shrink the 3D view" : "Enlarge the 3D view"}
           </button>
         </div>
-        <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} names={markers.names}
-                      framePositionsMm={markers.positions_mm[state.frame]} frame={state.frame} frameRate={markers.frame_rate}
-                      selected={state.markers} />
+        <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} markers={markers}
+                      frames={frames} selected={view.markers} />
       </div>
       <fieldset className="marker-picker">
         <legend>Markers (selected ones are highlighted in the 3D view, the video and the plots)</legend>
         {markers.names.map((label) => (
-          <label key={label} className={state.markers.includes(label) ? "chip chip-on" : "chip"}>
-            <input type="checkbox" checked={state.markers.includes(label)} onChange={() => select(label)} /> {label}
+          <label key={label} className={view.markers.includes(label) ? "chip chip-on" : "chip"}>
+            <input type="checkbox" checked={view.markers.includes(label)} onChange={() => select(label)} /> {label}
           </label>
         ))}
       </fieldset>
       <div className="plots">
         {plotted.length === 0 && <p className="muted">Select markers to plot their x, y, z over time.</p>}
-        {plotted.map((label) => <MarkerPlot key={label} markers={markers} label={label} frame={state.frame} onSeek={seek} />)}
+        {plotted.map((label) => <MarkerPlot key={label} markers={markers} label={label} frames={frames} onSeek={seek} />)}
         {quality && (
           <>
-            <TimePlot title={`Ray count (${state.markers.length ? "selected markers" : "all markers"}, mean)`} unit="rays"
-                      time_s={markers.time_s} frameRate={markers.frame_rate} frame={state.frame} onSeek={seek}
-                      lines={quality.rayLines} />
-            <TimePlot title={`maxRayDistance (${state.markers.length ? "selected markers" : "all markers"}, largest)`} unit="mm"
-                      time_s={markers.time_s} frameRate={markers.frame_rate} frame={state.frame} onSeek={seek}
-                      lines={quality.distanceLines} />
+            <TimePlot title={`Ray count (${scope}, mean)`} unit="rays" time_s={markers.time_s} frameRate={markers.frameRate}
+                      frames={frames} onSeek={seek} lines={quality.rayLines} />
+            <TimePlot title={`maxRayDistance (${scope}, largest)`} unit="mm" time_s={markers.time_s} frameRate={markers.frameRate}
+                      frames={frames} onSeek={seek} lines={quality.distanceLines} />
           </>
         )}
       </div>
       <h2>Error report</h2>
       <ProblemAlert error={reportError} action="Loading the report" />
-      {report && <ErrorReport trialId={trialId} report={report} selected={state.markers} onSelect={select} />}
+      {report && <ErrorReport trialId={trialId} report={report} selected={view.markers} onSelect={select} />}
       <h2>Export</h2>
       <p><Link to={`/trials/${trialId}/kinematics`}>Joint kinematics (OpenSim scaling and IK, gait cycles), when the trial was processed with them</Link></p>
       <div className="exports">
@@ -244,14 +262,34 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
   );
 }
 
+function withoutFrame({ camera, markers, speed }: ReviewState): ViewState {
+  return { camera, markers, speed };
+}
+
+/** The frame slider and read-out: re-rendered on a frame step, unlike the rest of the page. */
+function FrameSlider({ frames, frameCount, time_s, frameRate, onSeek }: {
+  frames: FrameStore; frameCount: number; time_s: Float64Array; frameRate: number; onSeek: (frame: number) => void;
+}) {
+  const frame = useFrame(frames);
+  const time = time_s[frame] ?? frame / frameRate;
+  return (
+    <>
+      <label htmlFor="frame">Frame</label>
+      <input id="frame" type="range" min={0} max={frameCount - 1} value={frame} aria-valuetext={`frame ${frame}`}
+             onChange={(e) => onSeek(Number(e.target.value))} />
+      <output data-testid="frame-readout">{frame} / {frameCount - 1} · {time.toFixed(3)} s</output>
+    </>
+  );
+}
+
 /** x, y, z of one marker over time, the series built once per marker (not per frame step). */
-function MarkerPlot({ markers, label, frame, onSeek }: { markers: MarkersDocument; label: string; frame: number; onSeek: (frame: number) => void }) {
+function MarkerPlot({ markers, label, frames, onSeek }: { markers: MarkerColumns; label: string; frames: FrameStore; onSeek: (frame: number) => void }) {
   const { lines, gaps } = useMemo(() => {
     const series = markerSeries(markers, label);
     return { gaps: series.gaps, lines: [{ name: "x", values: series.x, color: AXIS_COLORS.x }, { name: "y", values: series.y, color: AXIS_COLORS.y },
                                         { name: "z", values: series.z, color: AXIS_COLORS.z }] };
   }, [markers, label]);
-  return <TimePlot title={`${label} position`} unit="mm" time_s={markers.time_s} frameRate={markers.frame_rate} frame={frame}
+  return <TimePlot title={`${label} position`} unit="mm" time_s={markers.time_s} frameRate={markers.frameRate} frames={frames}
                    gaps={gaps} highlighted onSeek={onSeek} lines={lines} />;
 }
 
@@ -266,15 +304,24 @@ function Viewer3D({ trialId }: { trialId: number }) {
   return <iframe className="viewer" title="3D view of the virtual markers, joint centres and cameras" src={viewer.data.url} />;
 }
 
+/**
+ * The 3D view follows a frame once it has been still this long (ms), and at least this often while it keeps
+ * changing (playback): each update makes the view redraw, which in software WebGL costs far more than a step.
+ */
+const VIEWER_SETTLE_MS = 150;
+const VIEWER_MAX_WAIT_MS = 500;
+
 /** Keep this browser's 3D views of the trial on the page's frame and selection (latest wins). */
-function useViewerSync(trialId: number, frame: number, selected: string[]) {
+function useViewerSync(trialId: number, frames: FrameStore, selected: string[]) {
   const pending = useRef<{ frame: number; selected: string[] } | null>(null);
   const busy = useRef(false);
   const tries = useRef(0);
   const key = selected.join(",");
   useEffect(() => {
-    pending.current = { frame, selected: key ? key.split(",") : [] };
+    let timer: number | undefined;
+    let waitingSince: number | null = null;
     const flush = async () => {
+      waitingSince = null;
       if (busy.current || !pending.current) return;
       const body = pending.current;
       pending.current = null;
@@ -295,8 +342,21 @@ function useViewerSync(trialId: number, frame: number, selected: string[]) {
         if (pending.current) void flush();
       }
     };
+    const later = () => {
+      pending.current = { frame: frames.get(), selected: key ? key.split(",") : [] };
+      const now = performance.now();
+      waitingSince ??= now;
+      window.clearTimeout(timer);
+      timer = window.setTimeout(() => void flush(), Math.min(VIEWER_SETTLE_MS, Math.max(0, waitingSince + VIEWER_MAX_WAIT_MS - now)));
+    };
+    pending.current = { frame: frames.get(), selected: key ? key.split(",") : [] };
     void flush();
-  }, [trialId, frame, key]);
+    const unsubscribe = frames.subscribe(later);
+    return () => {
+      unsubscribe();
+      window.clearTimeout(timer);
+    };
+  }, [trialId, frames, key]);
 }
 
 /** Markers selected by clicking in the 3D view: adopted by the page when the viewer reports a newer pick. */

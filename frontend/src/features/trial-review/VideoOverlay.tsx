@@ -4,21 +4,23 @@
  */
 import { useEffect, useRef } from "react";
 import { API_BASE } from "../../api/client";
+import { useFrame, type FrameStore } from "./frameStore";
 import { placeLabels } from "./labelLayout";
+import { framePositions, type MarkerColumns } from "./markerColumns";
 import { projectFrame, type CameraModel } from "./projection";
 
 interface VideoOverlayProps {
   trialId: number;
   camera: CameraModel;
   hasVideo: boolean;
-  names: string[];
-  framePositionsMm: ((number | null)[] | null)[];
-  frame: number;
-  frameRate: number;
+  markers: MarkerColumns;
+  frames: FrameStore;
   selected: string[];
 }
 
-export function VideoOverlay({ trialId, camera, hasVideo, names, framePositionsMm, frame, frameRate, selected }: VideoOverlayProps) {
+export function VideoOverlay({ trialId, camera, hasVideo, markers, frames, selected }: VideoOverlayProps) {
+  const frame = useFrame(frames);
+  const { names, frameRate } = markers;
   const video = useRef<HTMLVideoElement>(null);
   const canvas = useRef<HTMLCanvasElement>(null);
   const [width, height] = camera.size_px;
@@ -27,7 +29,7 @@ export function VideoOverlay({ trialId, camera, hasVideo, names, framePositionsM
     // The middle of frame k's exposure (frame 0 starts at t = 0).
     if (element && element.readyState >= 1) element.currentTime = (frame + 0.5) / frameRate;
   }, [frame, frameRate, hasVideo]);
-  const points = projectFrame(camera, names, framePositionsMm);
+  const points = projectFrame(camera, names, framePositions(markers, frame));
   useEffect(() => {
     const context = canvas.current?.getContext("2d");
     if (!context) return;

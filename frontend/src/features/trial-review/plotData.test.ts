@@ -1,26 +1,19 @@
+import { readFileSync } from "node:fs";
 import { describe, expect, it } from "vitest";
-import { boxRows, frameAt, frameQuality, gapRanges, gapSpans, markerSeries, sortErrorRows, timePoints, type MarkersDocument } from "./plotData";
+import { decodeMarkers } from "./markerColumns";
+import { boxRows, frameAt, frameQuality, gapRanges, gapSpans, markerSeries, sortErrorRows, timePoints } from "./plotData";
 
-const doc: MarkersDocument = {
-  names: ["RASIS", "LASIS"],
-  frame_rate: 50,
-  time_s: [0, 0.02, 0.04, 0.06],
-  positions_mm: [
-    [[1, 2, 3], [10, 20, 30]],
-    [null, [11, 21, 31]],
-    [null, [12, 22, 32]],
-    [[4, 5, 6], null],
-  ],
-  ray_count: [[3, 5], [0, 4], [0, 6], [2, 0]],
-  max_ray_distance_mm: [[1.5, 2.5], [null, 4], [null, 3], [9, null]],
-};
+// Written by the service's writer (__fixtures__/make_markers_f32.py): RASIS missing at frames 1–2, LASIS at 3.
+const bytes = readFileSync(new URL("./__fixtures__/markers.f32", import.meta.url));
+const doc = decodeMarkers(bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength));
 
 describe("markerSeries", () => {
   it("splits one marker into x, y, z with its gaps", () => {
     const s = markerSeries(doc, "RASIS");
-    expect(s.x).toEqual([1, null, null, 4]);
-    expect(s.z).toEqual([3, null, null, 6]);
+    expect([...s.x]).toEqual([1, NaN, NaN, 4]);
+    expect([...s.z]).toEqual([3, NaN, NaN, 6]);
     expect(s.gaps).toEqual([{ start: 1, end: 2 }]);
+    expect([...markerSeries(doc, "LASIS").y]).toEqual([20, 21, 22, NaN]);
   });
 
   it("names the markers it has when asked for another", () => {
@@ -39,25 +32,25 @@ describe("gapRanges", () => {
 describe("frameQuality", () => {
   it("averages reconstructed ray counts and takes the largest maxRayDistance", () => {
     const q = frameQuality(doc, [])!;
-    expect(q.rayCount).toEqual([4, 4, 6, 2]);
-    expect(q.maxRayDistanceMm).toEqual([2.5, 4, 3, 9]);
+    expect([...q.rayCount]).toEqual([4, 4, 6, 2]);
+    expect([...q.maxRayDistanceMm]).toEqual([2.5, 4, 3, 9]);
   });
 
   it("uses only the selected markers", () => {
     const q = frameQuality(doc, ["RASIS"])!;
-    expect(q.rayCount).toEqual([3, null, null, 2]);
-    expect(q.maxRayDistanceMm).toEqual([1.5, null, null, 9]);
+    expect([...q.rayCount]).toEqual([3, NaN, NaN, 2]);
+    expect([...q.maxRayDistanceMm]).toEqual([1.5, NaN, NaN, 9]);
   });
 
   it("is null without diagnostics", () => {
-    expect(frameQuality({ ...doc, ray_count: undefined }, [])).toBeNull();
+    expect(frameQuality({ ...doc, rayCount: null }, [])).toBeNull();
   });
 });
 
 describe("chart data", () => {
-  it("pairs times with values and keeps gaps as null", () => {
-    expect(timePoints(doc.time_s, markerSeries(doc, "RASIS").x)).toEqual([[0, 1], [0.02, null], [0.04, null], [0.06, 4]]);
-    expect(timePoints([0, 1], [NaN, 2])).toEqual([[0, null], [1, 2]]);
+  it("interleaves times with values and keeps gaps as NaN", () => {
+    expect([...timePoints(doc.time_s, markerSeries(doc, "RASIS").x)]).toEqual([0, 1, 0.02, NaN, 0.04, NaN, 0.06, 4]);
+    expect([...timePoints([0, 1], [null, 2])]).toEqual([0, NaN, 1, 2]);
   });
 
   it("shades a gap over its whole frames", () => {

@@ -3,25 +3,17 @@
  * ray count and maxRayDistance, chart points and gap spans, box-plot rows and the sortable table of the error
  * report.
  */
+import { markerAxis, markerIndex, type MarkerColumns } from "./markerColumns";
 
-/** The API's markers JSON (`anatomocap-markers` version 1); positions mm, null where missing. */
-export interface MarkersDocument {
-  names: string[];
-  frame_rate: number;
-  time_s: number[];
-  positions_mm: ((number | null)[] | null)[][];
-  ray_count?: number[][];
-  max_ray_distance_mm?: (number | null)[][];
-  metadata?: Record<string, unknown>;
-}
-
-export type Series = (number | null)[];
+/** Values over the frames; null or NaN where missing. */
+export type Series = ArrayLike<number | null>;
 
 export interface MarkerSeries {
   label: string;
-  x: Series;
-  y: Series;
-  z: Series;
+  /** (F,) mm, views on the markers document. */
+  x: Float32Array;
+  y: Float32Array;
+  z: Float32Array;
   gaps: FrameRange[];
 }
 
@@ -32,63 +24,75 @@ export interface FrameRange {
 }
 
 /** x, y, z (mm) of one marker over the frames, and the frames where it is missing. */
-export function markerSeries(doc: MarkersDocument, label: string): MarkerSeries {
-  const k = doc.names.indexOf(label);
-  if (k < 0) throw new Error(`no marker ${label} in this trial (it has ${doc.names.join(", ")})`);
-  const axis = (i: number): Series => doc.positions_mm.map((frame) => frame[k]?.[i] ?? null);
-  const x = axis(0);
-  return { label, x, y: axis(1), z: axis(2), gaps: gapRanges(x) };
+export function markerSeries(doc: MarkerColumns, label: string): MarkerSeries {
+  const k = markerIndex(doc, label);
+  const x = markerAxis(doc, k, 0);
+  return { label, x, y: markerAxis(doc, k, 1), z: markerAxis(doc, k, 2), gaps: gapRanges(x) };
 }
 
 /** Maximal runs of missing values (null or non-finite), as inclusive frame ranges in time order. */
 export function gapRanges(values: Series): FrameRange[] {
   const out: FrameRange[] = [];
   let start = -1;
-  values.forEach((v, i) => {
+  for (let i = 0; i < values.length; i++) {
+    const v = values[i];
     const missing = v === null || !Number.isFinite(v);
     if (missing && start < 0) start = i;
     if (!missing && start >= 0) {
       out.push({ start, end: i - 1 });
       start = -1;
     }
-  });
+  }
   if (start >= 0) out.push({ start, end: values.length - 1 });
   return out;
 }
 
 /**
  * Per frame, over the markers `labels` (all markers when empty): the mean ray count of those reconstructed
- * (null when none is) and the largest maxRayDistance (mm, null when none has one). Null series when the
+ * (NaN when none is) and the largest maxRayDistance (mm, NaN when none has one); (F,) each. Null when the
  * document has no diagnostics.
  */
-export function frameQuality(doc: MarkersDocument, labels: string[]): { rayCount: Series; maxRayDistanceMm: Series } | null {
-  if (!doc.ray_count || !doc.max_ray_distance_mm) return null;
-  const chosen = labels.length > 0 ? labels.map((l) => doc.names.indexOf(l)).filter((k) => k >= 0)
-    : doc.names.map((_, k) => k);
-  const rayCount = doc.ray_count.map((row) => {
-    const used = chosen.map((k) => row[k]).filter((n) => n > 0);
-    return used.length > 0 ? used.reduce((a, b) => a + b, 0) / used.length : null;
-  });
-  const maxRayDistanceMm = doc.max_ray_distance_mm.map((row) => {
-    const present = chosen.map((k) => row[k]).filter((d): d is number => d !== null && Number.isFinite(d));
-    return present.length > 0 ? Math.max(...present) : null;
-  });
+export function frameQuality(doc: MarkerColumns, labels: string[]): { rayCount: Float32Array; maxRayDistanceMm: Float32Array } | null {
+  const { rayCount: rays, maxRayDistanceMm: distances, frameCount: F } = doc;
+  if (!rays || !distances) return null;
+  const chosen = labels.length > 0 ? labels.map((l) => doc.names.indexOf(l)).filter((k) => k >= 0) : doc.names.map((_, k) => k);
+  const rayCount = new Float32Array(F);
+  const maxRayDistanceMm = new Float32Array(F).fill(NaN);
+  const used = new Uint16Array(F);
+  for (const k of chosen) {
+    for (let f = 0, i = k * F; f < F; f++, i++) {
+      const n = rays[i];
+      if (n > 0) {
+        rayCount[f] += n;
+        used[f] += 1;
+      }
+      const d = distances[i];
+      if (Number.isFinite(d) && !(d <= maxRayDistanceMm[f])) maxRayDistanceMm[f] = d;
+    }
+  }
+  for (let f = 0; f < F; f++) rayCount[f] = used[f] > 0 ? rayCount[f] / used[f] : NaN;
   return { rayCount, maxRayDistanceMm };
 }
 
-/** [time_s, value] pairs of a series for a chart (null values stay null: the line is broken there). */
-export function timePoints(time_s: readonly number[], values: Series): [number, number | null][] {
-  return values.map((v, i) => [time_s[i], v === null || !Number.isFinite(v) ? null : v]);
+/** Chart points of a series: [t0, v0, t1, v1, …] (s, value), NaN where missing (the line is broken there). */
+export function timePoints(time_s: ArrayLike<number>, values: Series): Float64Array {
+  const out = new Float64Array(2 * values.length);
+  for (let i = 0; i < values.length; i++) {
+    const v = values[i];
+    out[2 * i] = time_s[i];
+    out[2 * i + 1] = v === null || !Number.isFinite(v) ? NaN : v;
+  }
+  return out;
 }
 
 /** Gap ranges as time spans (s) from the start of the first missing frame to the end of the last, for shading. */
-export function gapSpans(gaps: FrameRange[], time_s: readonly number[], frameRate: number): [number, number][] {
+export function gapSpans(gaps: FrameRange[], time_s: ArrayLike<number>, frameRate: number): [number, number][] {
   const half = 0.5 / frameRate;
   return gaps.map((g) => [(time_s[g.start] ?? g.start / frameRate) - half, (time_s[g.end] ?? g.end / frameRate) + half]);
 }
 
 /** The frame whose time is nearest `t` (s), within the trial. */
-export function frameAt(time_s: readonly number[], t: number): number {
+export function frameAt(time_s: ArrayLike<number>, t: number): number {
   let lo = 0;
   let hi = time_s.length - 1;
   if (hi < 0) return 0;
