@@ -76,17 +76,48 @@ test("bad review links show what was dropped, never a blank page", async ({ page
   await expect(page).toHaveURL(/\?frame=120&markers=RASIS$/);
   // The 3D view gets the link's frame and selection as soon as it connects, without a frame step.
   await expect.poll(async () => page.evaluate(async (id) => (await (await fetch(`/api/v1/trials/${id}/viewer/state`)).json()), setup.trialId),
-                    { timeout: 60_000 }).toMatchObject({ open: true, selected: ["RASIS"] });
+                    { timeout: 60_000 }).toMatchObject({ open: true, selected: ["RASIS"], frame: 120 });
   await page.goto(review("?frame=99999"));
   await expect(page.getByTestId("url-notes")).toContainText("past the trial's last frame (178)");
   await expect(page.getByTestId("frame-readout")).toContainText("178 / 178");
 });
 
-async function shoot(page: Page, name: string) {
+test("every page's bad link says what is wrong, never a blank page", async ({ page }) => {
+  await signIn(page, state().users.clinician);
+  const base = state().baseURL;
+  for (const [path, what] of [["/subjects/abc", "subject"], ["/sessions/0", "session"], ["/trials/1.5", "trial"],
+                              ["/trials/abc/kinematics", "trial"], ["/calibrations/-3", "calibration"]]) {
+    await page.goto(`${base}${path}`);
+    await expect(page.getByRole("heading", { level: 1 }), path).toHaveText(`No such ${what}`);
+    await expect(page.getByRole("alert"), path).toContainText("in this link is not a");
+  }
+  for (const path of ["/subjects/999999", "/sessions/999999", "/trials/999999", "/trials/999999/kinematics", "/calibrations/999999"]) {
+    await page.goto(`${base}${path}`);
+    const problem = page.getByRole("alert").first();
+    await expect(problem, path).toContainText("failed");
+    await expect(problem.locator(".problem-type"), path).toHaveText(/Problem type: not-found|Problem type: not-processed/);
+    await expect(page.getByText("NaN"), path).toHaveCount(0);
+  }
+  await page.goto(`${base}/no/such/page`);
+  await expect(page.getByText("There is no page here.")).toBeVisible();
+  // A clinician sees a calibration but is not offered to activate or retire it.
+  await page.goto(`${base}/calibrations/1`);
+  await expect(page.getByRole("heading", { level: 1 })).toContainText("Calibration");
+  await expect(page.getByRole("button", { name: /Activate|Retire/ })).toHaveCount(0);
+});
+
+/** Full-page screenshots at 1280×800 and 1920×1080 (or of one part of the page), into test-artifacts/. */
+async function shoot(page: Page, name: string, part?: string) {
   for (const [width, height] of [[1280, 800], [1920, 1080]]) {
     await page.setViewportSize({ width, height });
     await page.waitForTimeout(800);
-    await page.screenshot({ path: join(ARTIFACTS, `${name}-${width}x${height}.png`), fullPage: true });
+    const path = join(ARTIFACTS, `${name}-${width}x${height}.png`);
+    // From the top, the pointer away from the charts' tooltips; a part drawn without the sticky playback bar
+    // over it (it sticks to the top of the window when the page is scrolled).
+    await page.mouse.move(0, 0);
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await (part ? page.locator(part).screenshot({ path, style: ".controls { position: static; }" })
+      : page.screenshot({ path, fullPage: true }));
   }
   await page.setViewportSize({ width: 1280, height: 800 });
 }
@@ -124,6 +155,7 @@ test("the review: charts with axes, a sortable error table with std, joint centr
   }
   await page.waitForTimeout(3000); // the 3D view draws in software WebGL
   await shoot(page, "review");
+  await shoot(page, "error-report", ".error-report");
   await page.setViewportSize({ width: 1920, height: 1080 });
   const viewer = page.locator("iframe.viewer");
   const before = (await viewer.boundingBox())!;
@@ -265,6 +297,54 @@ test("the kinematics page of a walk without a static pose says why and what to d
   await expect(page.getByRole("alert")).toContainText("Loading the kinematics failed");
   await expect(page.getByText(/Process the trial with the kinematics stage/)).toBeVisible();
   await shoot(page, "kinematics-not-processed");
+});
+
+test("the kinematics page of a processed walk: gait cycles, joint angles, tables, exports", async ({ page }) => {
+  const { users, scene } = state();
+  const clinician = await api(users.clinician);
+  const detections = readFileSync(join(scene, "detections.npz"));
+  const trialOf = async (kind: string, name: string) => {
+    const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind, name } }));
+    await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: detections }));
+    return trial.id;
+  };
+  const run = async (trialId: number, stages: string[]) => {
+    const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trialId}/process`, { data: { stages } }));
+    await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 300_000 }).toBe("succeeded");
+  };
+  // The session's static trial gives the stage its static pose (the same SIMULATED scene, triangulated); the
+  // subject has a height and a mass, so the walk's kinematics job succeeds: scaling, IK and the gait report.
+  await run(await trialOf("static", "static pose"), ["triangulate"]);
+  const walk = await trialOf("dynamic", "kinematics walk");
+  await run(walk, ["kinematics"]);
+  await clinician.dispose();
+
+  await signIn(page, users.clinician);
+  await page.goto(`${state().baseURL}/trials/${walk}/kinematics`);
+  await expect(page.getByRole("heading", { level: 1 })).toHaveText("Joint kinematicsSIMULATED");
+  await expect(page.getByRole("alert")).toHaveCount(0);
+  await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · static pose: static trial/)).toBeVisible();
+  for (const name of ["knee angle", "hip flexion", "ankle angle"]) {
+    await expect(page.getByRole("img", { name: `${name} over the gait cycle` })).toBeVisible();
+  }
+  await expect(page.getByRole("img", { name: "Joint angles over time" })).toBeVisible();
+  await expect(page.getByRole("checkbox", { name: "knee angle (right)" })).toBeChecked();
+  await page.getByRole("checkbox", { name: "knee angle (left)" }).check();
+  await expect(page.locator("figcaption", { hasText: "At frame 0" })).toContainText(/knee angle \(left\) -?[\d.]+ °/);
+  const cadence = page.getByRole("table", { name: "Spatiotemporal parameters" }).getByRole("row", { name: /cadence/ });
+  await expect(cadence).toContainText(/\d+\.\d+/);
+  const coordinates = page.getByRole("table", { name: "Coordinates" });
+  await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ })).toContainText(/-?\d+\.\d/);
+  await expect(page.getByRole("table", { name: "IK residuals" }).locator("tbody tr")).not.toHaveCount(0);
+  const motion = page.getByRole("link", { name: "Motion (OpenSim .mot, degrees)" });
+  const answer = await page.request.get(`${state().baseURL}${await motion.getAttribute("href")}`);
+  expect(answer.ok()).toBe(true);
+  expect(await answer.text()).toContain("knee_angle_r");
+  await page.waitForTimeout(500);
+  await shoot(page, "kinematics");
+  await page.goto(`${state().baseURL}/trials/${walk}`);
+  await expect(page.getByTestId("trial-status")).toHaveText("processed");
+  await shoot(page, "trial-processed");
 });
 
 test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {

@@ -36,6 +36,8 @@ def test_routes_of_the_page_answer_its_index_and_assets_are_served(tmp_path):
     for path in ("/", "/trials/12/review?frame=40&camera=cam03", "/subjects"):
         response = client.get(path)
         assert response.status_code == 200 and response.text == "<div id=root></div>", path
+        # Its own agent cluster: the 3D viewer (another port) then draws in another process of the browser.
+        assert response.headers["origin-agent-cluster"] == "?1", path
     assert client.get("/assets/app.js").text == "console.log(1)"
     assert client.get("/favicon.svg").text == "<svg/>"
     assert "not for the web" not in client.get("/%2e%2e/secret.txt").text

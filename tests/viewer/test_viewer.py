@@ -77,7 +77,8 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         markers = browser.get(f"/trials/{reviewed.trial_id}/markers", params={"format": "json"}).json()
         frame = 17
         expected_m = np.array([p if p is not None else [np.nan] * 3 for p in markers["positions_mm"][frame]]) / 1e3
-        np.testing.assert_allclose(scene.markers.points_m[frame], expected_m, atol=1e-9)
+        # The view reads the f32 document: float32 mm, within 1 µm of the JSON's.
+        np.testing.assert_allclose(scene.markers.points_m[frame], expected_m, atol=1e-6)
 
         moved = browser.put(f"/trials/{reviewed.trial_id}/viewer/state",
                             json={"frame": frame, "selected": ["RASIS", "NOT-A-MARKER"], "show_ground_truth": False})
@@ -88,7 +89,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         assert far.json() == {"clients": 1} and views[0].frame == scene.n_frames - 1
 
         assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
-            "open": True, "picks": 0, "selected": []}
+            "open": True, "picks": 0, "selected": [], "frame": scene.n_frames - 1}
         lasis = scene.markers.points_m[views[0].frame, scene.markers.names.index("LASIS")]
         eye = lasis + np.array([2.0, -2.0, 1.0])
         click = _messages.SceneNodeClickMessage(
@@ -97,7 +98,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         websocket.send(msgspec.msgpack.encode(click.as_serializable_dict()))
         wait_for(lambda: views[0].picks == 1, 10, "the click")
         assert browser.get(f"/trials/{reviewed.trial_id}/viewer/state").json() == {
-            "open": True, "picks": 1, "selected": ["LASIS"]}
+            "open": True, "picks": 1, "selected": ["LASIS"], "frame": scene.n_frames - 1}
     wait_for(lambda: not reviewed.viewer.clients(session_id, reviewed.trial_id), 10, "the client to go")
 
 

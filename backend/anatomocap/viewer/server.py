@@ -217,13 +217,10 @@ class ReviewViewer:
                 self._draw_frame(view)
         return len(views)
 
-    def selection(self, browser_session_id: int, trial_id: int) -> tuple[int, tuple[str, ...]] | None:
-        """``(picks, selected)`` of this browser's viewer of the trial with the latest pick, or None."""
+    def selection(self, browser_session_id: int, trial_id: int) -> ClientView | None:
+        """This browser's viewer of the trial with the latest pick (its picks, selection and frame), or None."""
         views = self.clients(browser_session_id, trial_id)
-        if not views:
-            return None
-        latest = max(views, key=lambda v: v.picks)
-        return latest.picks, latest.selected
+        return max(views, key=lambda v: v.picks) if views else None
 
     def _picked(self, view: ClientView, origin, direction) -> None:
         with view.lock:

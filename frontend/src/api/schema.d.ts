@@ -1467,7 +1467,7 @@ export interface paths {
         };
         /**
          * Get Viewer State
-         * @description The markers selected by clicking in this browser's 3D view of the trial.
+         * @description The markers selected by clicking in this browser's 3D view of the trial, and the frame it shows.
          */
         get: operations["get_viewer_state_api_v1_trials__trial_id__viewer_state_get"];
         /**
@@ -3020,9 +3020,14 @@ export interface components {
         };
         /**
          * ViewerSelectionOut
-         * @description What was selected by clicking in this browser's 3D view of the trial.
+         * @description What was selected by clicking in this browser's 3D view of the trial, and the frame it shows.
          */
         ViewerSelectionOut: {
+            /**
+             * Frame
+             * @description The frame the view shows (null when none is open).
+             */
+            frame: number | null;
             /**
              * Open
              * @description Whether this browser has the trial's 3D view open.

@@ -44,11 +44,12 @@ class ViewerStateOut(BaseModel):
 
 
 class ViewerSelectionOut(BaseModel):
-    """What was selected by clicking in this browser's 3D view of the trial."""
+    """What was selected by clicking in this browser's 3D view of the trial, and the frame it shows."""
 
     open: bool = Field(description="Whether this browser has the trial's 3D view open.")
     picks: int = Field(description="Clicks that changed the selection so far (a larger number is newer).")
     selected: list[str]
+    frame: int | None = Field(description="The frame the view shows (null when none is open).")
 
 
 def _viewer(request: Request) -> ReviewViewer:
@@ -83,14 +84,14 @@ def put_viewer_state(trial_id: DbInt, body: ViewerStateIn, request: Request, pri
 
 @router.get("/{trial_id}/viewer/state")
 def get_viewer_state(trial_id: DbInt, request: Request, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
-    """The markers selected by clicking in this browser's 3D view of the trial."""
+    """The markers selected by clicking in this browser's 3D view of the trial, and the frame it shows."""
     trials.get_trial(db, principal.actor, trial_id)
     viewer = _viewer(request)
     found = (viewer.selection(principal.browser_session.id, trial_id)
              if principal.browser_session is not None else None)
     if found is None:
-        return ViewerSelectionOut(open=False, picks=0, selected=[])
-    return ViewerSelectionOut(open=True, picks=found[0], selected=list(found[1]))
+        return ViewerSelectionOut(open=False, picks=0, selected=[], frame=None)
+    return ViewerSelectionOut(open=True, picks=found.picks, selected=list(found.selected), frame=found.frame)
 
 
 @router.get("/{trial_id}/videos/{camera}", response_class=FileResponse,

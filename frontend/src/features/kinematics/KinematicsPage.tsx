@@ -11,7 +11,7 @@ import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { createFrameStore } from "../trial-review/frameStore";
 import { TimePlot } from "../trial-review/TimePlot";
-import { coordinateLabel, cycleBand, statText, type CycleCurve, type KinematicsDocument, type SideCurves } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, statText, type KinematicsDocument, type SideCurves } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -49,6 +49,7 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
         {doc.mean_rmse_deg !== null && doc.mean_rmse_deg !== undefined ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
       <h2>Normalised gait cycle</h2>
+      <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>
       {doc.gait?.walking === false && <p className="muted">{doc.gait.note ?? "Not a walk: no gait cycles."}</p>}
       <div className="plots">
         {Object.entries(curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
@@ -80,17 +81,6 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
   );
 }
 
-function bandSeries(side: "right" | "left", curve: CycleCurve, color: string) {
-  const band = cycleBand(curve);
-  const stack = `sd-${side}`;
-  const label = `${side} (${curve.cycles} cycles)`;
-  return [
-    { name: `${label} −1 SD`, type: "line", data: band.lower, stack, symbol: "none", lineStyle: { opacity: 0 }, tooltip: { show: false }, silent: true },
-    { name: `${label} ±1 SD`, type: "line", data: band.height, stack, symbol: "none", lineStyle: { opacity: 0 }, areaStyle: { color, opacity: 0.18 }, tooltip: { show: false }, silent: true },
-    { name: label, type: "line", data: band.mean, symbol: "none", color, lineStyle: { width: 2 } },
-  ];
-}
-
 function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; truth: SideCurves | null }) {
   const option = useMemo<ChartOption>(() => {
     const series: object[] = [];
@@ -116,7 +106,7 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
   return (
     <figure className="plot">
       <EChart option={option} label={`${coordinateLabel(name)} over the gait cycle`} className="chart chart-cycle" />
-      <figcaption>Mean ± 1 SD over the cycles of each side (heel strike to heel strike){truth ? "; dashed: ground truth" : ""}</figcaption>
+      {truth && <figcaption>Dashed: the ground truth’s mean cycle.</figcaption>}
     </figure>
   );
 }

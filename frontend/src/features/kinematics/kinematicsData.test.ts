@@ -1,6 +1,7 @@
+import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
-import { coordinateLabel, cycleBand, cyclePercent, statText, type KinematicsDocument } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cyclePercent, statText, type KinematicsDocument } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 
@@ -40,5 +41,22 @@ describe("labels", () => {
     expect(statText(doc.gait!.spatiotemporal!.right!.cadence_steps_per_min, 1)).toBe("110.2 ± 2.1 (n = 3)");
     expect(statText(null)).toBe("—");
     expect(statText(1.234)).toBe("1.23");
+  });
+});
+
+describe("band series in ECharts", () => {
+  // Regression: with ECharts' default stack strategy a band below zero was drawn from zero.
+  it("draws a band wholly below zero around its mean", () => {
+    const curve = { mean_deg: Array.from({ length: 101 }, (_, i) => -30 + i / 10), sd_deg: Array(101).fill(2), cycles: 3 };
+    const chart = init(null, null, { renderer: "svg", ssr: true, width: 400, height: 300 });
+    chart.setOption({ animation: false, grid: { top: 10, bottom: 10, left: 10, right: 10 }, xAxis: { type: "value" },
+                      yAxis: { type: "value", scale: true }, series: bandSeries("left", curve, "#d62728") });
+    // The value axis' ends: the values at the grid's top and bottom pixels.
+    const high = chart.convertFromPixel({ yAxisIndex: 0 }, 10) as number;
+    const low = chart.convertFromPixel({ yAxisIndex: 0 }, 290) as number;
+    chart.dispose();
+    expect(low).toBeLessThanOrEqual(-32);
+    expect(high).toBeGreaterThanOrEqual(-18);
+    expect(high).toBeLessThan(-10);
   });
 });

@@ -52,6 +52,22 @@ export function cycleBand(curve: CycleCurve): { mean: [number, number | null][];
   };
 }
 
+/**
+ * ECharts series of one side's cycle: its −1 SD edge (invisible), the 2 SD band stacked on it (shaded) and the
+ * mean. The stack adds whatever the signs (`stackStrategy: "all"`): ECharts' default ("samesign") draws a band
+ * whose lower edge is negative from zero instead.
+ */
+export function bandSeries(side: "right" | "left", curve: CycleCurve, color: string): object[] {
+  const band = cycleBand(curve);
+  const stacked = { stack: `sd-${side}`, stackStrategy: "all", symbol: "none", lineStyle: { opacity: 0 }, tooltip: { show: false }, silent: true };
+  const label = `${side} (${curve.cycles} cycles)`;
+  return [
+    { name: `${label} −1 SD`, type: "line", data: band.lower, ...stacked },
+    { name: `${label} ±1 SD`, type: "line", data: band.height, ...stacked, areaStyle: { color, opacity: 0.18 } },
+    { name: label, type: "line", data: band.mean, symbol: "none", color, lineStyle: { width: 2 } },
+  ];
+}
+
 /** A coordinate's name for people: `knee_angle_r` → `knee angle (right)`. */
 export function coordinateLabel(name: string): string {
   const side = name.endsWith("_r") ? " (right)" : name.endsWith("_l") ? " (left)" : "";

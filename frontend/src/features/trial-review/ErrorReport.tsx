@@ -63,10 +63,13 @@ export const ErrorReport = memo(function ErrorReport({ trialId, report, selected
   return (
     <div className="error-report">
       <div className="report-row">
-        <AccuracyProfile profile={errors.accuracy_profile} />
+        {/* The profile and the box plot beside the table: together about the table's height, no empty column. */}
+        <div className="report-column">
+          <AccuracyProfile profile={errors.accuracy_profile} />
+          <BoxPlot title="Errors per marker" perMarker={errors.per_marker} selected={selected} onSelect={onSelect} />
+        </div>
         <ErrorTable title="Per-marker errors" section={errors} selected={selected} onSelect={onSelect} />
       </div>
-      <BoxPlot title="Errors per marker" perMarker={errors.per_marker} selected={selected} onSelect={onSelect} />
       {report.joint_centres && (
         <div className="report-row">
           <BoxPlot title="Errors per joint centre" perMarker={report.joint_centres.per_marker} selected={[]} />
@@ -183,7 +186,7 @@ function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perM
       { name: "mean", type: "scatter", symbolSize: 6, color: "#0d2a4d", data: rows.map((r) => [r.mean, r.label]) },
     ],
   }), [rows, selected]);
-  const height = Math.max(rows.length * 22 + 72, 180);
+  const height = Math.max(rows.length * 18 + 72, 180);
   return (
     <figure className="plot">
       <figcaption className="plot-heading">{title} (box: quartiles, line: median, whiskers: min–max, dot: mean), largest median at the top{onSelect ? "; click a box to select the marker" : ""}</figcaption>
