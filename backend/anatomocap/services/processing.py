@@ -53,11 +53,11 @@ from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, J
 from anatomocap.detect import DetectorSpec, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
-from anatomocap.io.markers_f32 import markers_f32_bytes
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
+from anatomocap.io.markers_f32 import markers_f32_bytes
 from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth, exposure_timed
 from anatomocap.services import augmentation

@@ -2,7 +2,7 @@
  * The chosen camera's video at the review's frame with the virtual markers projected on it (as the paper's
  * Fig. 16); without an uploaded video the markers are drawn on the camera's blank image frame.
  */
-import { useEffect, useRef } from "react";
+import { useEffect, useRef, useState } from "react";
 import { API_BASE } from "../../api/client";
 import { useFrame, type FrameStore } from "./frameStore";
 import { placeLabels } from "./labelLayout";
@@ -30,9 +30,22 @@ export function VideoOverlay({ trialId, camera, hasVideo, markers, frames, selec
     if (element && element.readyState >= 1) element.currentTime = (frame + 0.5) / frameRate;
   }, [frame, frameRate, hasVideo]);
   const points = projectFrame(camera, names, framePositions(markers, frame));
+  // The canvas holds the pixels it is shown with (its box × the device pixel ratio), not the camera's
+  // 1920×1200: a frame step then redraws and composites a tenth of the pixels. Drawing stays in image pixels.
+  const [backing, setBacking] = useState<[number, number]>([width, height]);
+  useEffect(() => {
+    const node = canvas.current!;
+    const observer = new ResizeObserver(() => {
+      const ratio = window.devicePixelRatio || 1;
+      if (node.clientWidth > 0) setBacking([Math.round(node.clientWidth * ratio), Math.round(node.clientHeight * ratio)]);
+    });
+    observer.observe(node);
+    return () => observer.disconnect();
+  }, []);
   useEffect(() => {
     const context = canvas.current?.getContext("2d");
     if (!context) return;
+    context.setTransform(backing[0] / width, 0, 0, backing[1] / height, 0, 0);
     context.clearRect(0, 0, width, height);
     const radius = Math.max(width, height) / 250;
     for (const p of points) {
@@ -70,7 +83,7 @@ export function VideoOverlay({ trialId, camera, hasVideo, markers, frames, selec
         <video ref={video} src={`${API_BASE}/trials/${trialId}/videos/${encodeURIComponent(camera.name)}`} muted preload="auto"
                onLoadedMetadata={(e) => { e.currentTarget.currentTime = (frame + 0.5) / frameRate; }} />
       ) : <div className="no-video">no video uploaded for {camera.name}: markers on the blank image</div>}
-      <canvas ref={canvas} width={width} height={height} data-testid="overlay-canvas" data-points={points.length} />
+      <canvas ref={canvas} width={backing[0]} height={backing[1]} data-testid="overlay-canvas" data-points={points.length} />
       <figcaption>{camera.name}: {points.length} of {names.length} markers projected at frame {frame}</figcaption>
     </figure>
   );
