@@ -83,7 +83,8 @@ function Users() {
               <td>{u.username}</td><td>{u.role.replace("_", " ")}</td><td>{labName(u.lab_id)}</td><td>{u.is_active ? "yes" : "no"}</td>
               <td>{u.id === me?.id
                 ? <span className="muted">you</span>
-                : <button type="button" onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? `Deactivate ${u.username}` : `Activate ${u.username}`}</button>}</td>
+                : <button type="button" aria-label={`${u.is_active ? "Deactivate" : "Activate"} ${u.username}`}
+                           onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? "Deactivate" : "Activate"}</button>}</td>
             </tr>
           ))}
         </tbody>
