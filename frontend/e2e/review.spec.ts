@@ -349,10 +349,8 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
 
 test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
   test.setTimeout(600_000);
-  // Known shortfall, kept visible: on the shared 2-core machine at load 7–10 the page loads in 1.8–2.6 s and
-  // steps in 63–123 ms (median; docs/benchmarks.md). The goals stay as asserted; this mark turns into a
-  // failure once they are met.
-  test.fail(true, "misses the goals at load 7–10: load 1.8–2.6 s, frame step 63–123 ms median (docs/benchmarks.md)");
+  // Met at load ≈ 3 on the shared 2-core machine; at load 7–10 it measured 1.8–2.6 s and a 63–123 ms median
+  // step (docs/benchmarks.md): a failure here on a busy machine says so with the figures.
   const { users, scene, work } = state();
   // A real 10-minute trial: the scene's 2D detections (179 frames, 36 keypoints) tiled to 30,000 frames at
   // 50 Hz and widened to 40 keypoints, then triangulated and exported (f32 only) by the service.
