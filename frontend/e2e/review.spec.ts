@@ -5,9 +5,10 @@
  * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
  */
 import { expect, request as apiRequest, test, type APIRequestContext, type Page } from "@playwright/test";
+import { execFileSync } from "node:child_process";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { ARTIFACTS, signIn, state } from "./helpers";
+import { ARTIFACTS, PYTHON, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -75,17 +76,48 @@ test("bad review links show what was dropped, never a blank page", async ({ page
   await expect(page).toHaveURL(/\?frame=120&markers=RASIS$/);
   // The 3D view gets the link's frame and selection as soon as it connects, without a frame step.
   await expect.poll(async () => page.evaluate(async (id) => (await (await fetch(`/api/v1/trials/${id}/viewer/state`)).json()), setup.trialId),
-                    { timeout: 60_000 }).toMatchObject({ open: true, selected: ["RASIS"] });
+                    { timeout: 60_000 }).toMatchObject({ open: true, selected: ["RASIS"], frame: 120 });
   await page.goto(review("?frame=99999"));
   await expect(page.getByTestId("url-notes")).toContainText("past the trial's last frame (178)");
   await expect(page.getByTestId("frame-readout")).toContainText("178 / 178");
 });
 
-async function shoot(page: Page, name: string) {
+test("every page's bad link says what is wrong, never a blank page", async ({ page }) => {
+  await signIn(page, state().users.clinician);
+  const base = state().baseURL;
+  for (const [path, what] of [["/subjects/abc", "subject"], ["/sessions/0", "session"], ["/trials/1.5", "trial"],
+                              ["/trials/abc/kinematics", "trial"], ["/calibrations/-3", "calibration"]]) {
+    await page.goto(`${base}${path}`);
+    await expect(page.getByRole("heading", { level: 1 }), path).toHaveText(`No such ${what}`);
+    await expect(page.getByRole("alert"), path).toContainText("in this link is not a");
+  }
+  for (const path of ["/subjects/999999", "/sessions/999999", "/trials/999999", "/trials/999999/kinematics", "/calibrations/999999"]) {
+    await page.goto(`${base}${path}`);
+    const problem = page.getByRole("alert").first();
+    await expect(problem, path).toContainText("failed");
+    await expect(problem.locator(".problem-type"), path).toHaveText(/Problem type: not-found|Problem type: not-processed/);
+    await expect(page.getByText("NaN"), path).toHaveCount(0);
+  }
+  await page.goto(`${base}/no/such/page`);
+  await expect(page.getByText("There is no page here.")).toBeVisible();
+  // A clinician sees a calibration but is not offered to activate or retire it.
+  await page.goto(`${base}/calibrations/1`);
+  await expect(page.getByRole("heading", { level: 1 })).toContainText("Calibration");
+  await expect(page.getByRole("button", { name: /Activate|Retire/ })).toHaveCount(0);
+});
+
+/** Full-page screenshots at 1280×800 and 1920×1080 (or of one part of the page), into test-artifacts/. */
+async function shoot(page: Page, name: string, part?: string) {
   for (const [width, height] of [[1280, 800], [1920, 1080]]) {
     await page.setViewportSize({ width, height });
     await page.waitForTimeout(800);
-    await page.screenshot({ path: join(ARTIFACTS, `${name}-${width}x${height}.png`), fullPage: true });
+    const path = join(ARTIFACTS, `${name}-${width}x${height}.png`);
+    // From the top, the pointer away from the charts' tooltips; a part drawn without the sticky playback bar
+    // over it (it sticks to the top of the window when the page is scrolled).
+    await page.mouse.move(0, 0);
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await (part ? page.locator(part).screenshot({ path, style: ".controls { position: static; }" })
+      : page.screenshot({ path, fullPage: true }));
   }
   await page.setViewportSize({ width: 1280, height: 800 });
 }
@@ -123,6 +155,7 @@ test("the review: charts with axes, a sortable error table with std, joint centr
   }
   await page.waitForTimeout(3000); // the 3D view draws in software WebGL
   await shoot(page, "review");
+  await shoot(page, "error-report", ".error-report");
   await page.setViewportSize({ width: 1920, height: 1080 });
   const viewer = page.locator("iframe.viewer");
   const before = (await viewer.boundingBox())!;
@@ -266,35 +299,93 @@ test("the kinematics page of a walk without a static pose says why and what to d
   await shoot(page, "kinematics-not-processed");
 });
 
-test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
-  // Known shortfall, kept visible: on the shared machine the page loads in ≈5 s and steps in ≈180 ms (median;
-  // docs/benchmarks.md). The goals stay as asserted; this mark turns into a failure once they are met.
-  test.fail(true, "misses the goals: load ≈5 s, frame step ≈180 ms median (docs/benchmarks.md)");
-  const { users } = state();
-  await signIn(page, users.clinician);
-  // The trial's real markers (179 frames, 36 markers) tiled to 10 minutes at 50 Hz and widened to 40
-  // markers: the page gets the document the API would send for such a trial.
-  const real = await page.evaluate(async (id) => (await fetch(`/api/v1/trials/${id}/markers?format=json`)).json(), setup.trialId);
-  const FRAMES = 30_000;
-  const extra = ["XA", "XB", "XC", "XD"].slice(0, 40 - real.names.length);
-  const source = (f: number) => f % real.positions_mm.length;
-  const widen = <T,>(row: T[]) => [...row, ...extra.map((_, k) => row[k])];
-  const long = {
-    ...real, names: [...real.names, ...extra],
-    time_s: Array.from({ length: FRAMES }, (_, f) => f / real.frame_rate),
-    positions_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.positions_mm[source(f)])),
-    ray_count: Array.from({ length: FRAMES }, (_, f) => widen(real.ray_count[source(f)])),
-    max_ray_distance_mm: Array.from({ length: FRAMES }, (_, f) => widen(real.max_ray_distance_mm[source(f)])),
+test("the kinematics page of a processed walk: gait cycles, joint angles, tables, exports", async ({ page }) => {
+  const { users, scene } = state();
+  const clinician = await api(users.clinician);
+  const detections = readFileSync(join(scene, "detections.npz"));
+  const trialOf = async (kind: string, name: string) => {
+    const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind, name } }));
+    await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: detections }));
+    return trial.id;
   };
-  expect(long.names).toHaveLength(40);
-  const body = JSON.stringify(long);
-  await page.route(`**/api/v1/trials/${setup.trialId}/markers?format=json`, (route) => route.fulfill({ body, contentType: "application/json" }));
-  const started = Date.now();
-  await page.goto(review("?frame=15000&markers=RASIS,LASIS,RPSIS,LPSIS"));
-  await expect(page.getByTestId("frame-readout")).toContainText("15000 / 29999");
+  const run = async (trialId: number, stages: string[]) => {
+    const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trialId}/process`, { data: { stages } }));
+    await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 300_000 }).toBe("succeeded");
+  };
+  // The session's static trial gives the stage its static pose (the same SIMULATED scene, triangulated); the
+  // subject has a height and a mass, so the walk's kinematics job succeeds: scaling, IK and the gait report.
+  await run(await trialOf("static", "static pose"), ["triangulate"]);
+  const walk = await trialOf("dynamic", "kinematics walk");
+  await run(walk, ["kinematics"]);
+  await clinician.dispose();
+
+  await signIn(page, users.clinician);
+  await page.goto(`${state().baseURL}/trials/${walk}/kinematics`);
+  await expect(page.getByRole("heading", { level: 1 })).toHaveText("Joint kinematicsSIMULATED");
+  await expect(page.getByRole("alert")).toHaveCount(0);
+  await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · static pose: static trial/)).toBeVisible();
+  for (const name of ["knee angle", "hip flexion", "ankle angle"]) {
+    await expect(page.getByRole("img", { name: `${name} over the gait cycle` })).toBeVisible();
+  }
+  await expect(page.getByRole("img", { name: "Joint angles over time" })).toBeVisible();
+  await expect(page.getByRole("checkbox", { name: "knee angle (right)" })).toBeChecked();
+  await page.getByRole("checkbox", { name: "knee angle (left)" }).check();
+  await expect(page.locator("figcaption", { hasText: "At frame 0" })).toContainText(/knee angle \(left\) -?[\d.]+ °/);
+  const cadence = page.getByRole("table", { name: "Spatiotemporal parameters" }).getByRole("row", { name: /cadence/ });
+  await expect(cadence).toContainText(/\d+\.\d+/);
+  const coordinates = page.getByRole("table", { name: "Coordinates" });
+  await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ })).toContainText(/-?\d+\.\d/);
+  await expect(page.getByRole("table", { name: "IK residuals" }).locator("tbody tr")).not.toHaveCount(0);
+  const motion = page.getByRole("link", { name: "Motion (OpenSim .mot, degrees)" });
+  const answer = await page.request.get(`${state().baseURL}${await motion.getAttribute("href")}`);
+  expect(answer.ok()).toBe(true);
+  expect(await answer.text()).toContain("knee_angle_r");
+  await page.waitForTimeout(500);
+  await shoot(page, "kinematics");
+  await page.goto(`${state().baseURL}/trials/${walk}`);
+  await expect(page.getByTestId("trial-status")).toHaveText("processed");
+  await shoot(page, "trial-processed");
+});
+
+test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps a frame in ≤ 50 ms", async ({ page }) => {
+  test.setTimeout(600_000);
+  // Met at load ≈ 3 on the shared 2-core machine; at load 7–10 it measured 1.8–2.6 s and a 63–123 ms median
+  // step (docs/benchmarks.md): a failure here on a busy machine says so with the figures.
+  const { users, scene, work } = state();
+  // A real 10-minute trial: the scene's 2D detections (179 frames, 36 keypoints) tiled to 30,000 frames at
+  // 50 Hz and widened to 40 keypoints, then triangulated and exported (f32 only) by the service.
+  const detections = join(work, "long-detections.npz");
+  execFileSync(PYTHON, ["-c", [
+    "import sys, numpy as np",
+    "from anatomocap.core.detections import Detections",
+    "from anatomocap.io.detections_npz import read_detections, write_detections",
+    "d = read_detections(sys.argv[1]); frames, extra = 30_000, 40 - len(d.keypoint_names)",
+    "tiled = d.keypoints[:, np.arange(frames) % d.keypoints.shape[1]]",
+    "keypoints = np.concatenate([tiled, tiled[:, :, :extra]], axis=2)",
+    "names = d.keypoint_names + ('XA', 'XB', 'XC', 'XD')[:extra]",
+    "write_detections(Detections(keypoints, d.camera_names, names, d.frame_rate, d.metadata), sys.argv[2])"].join("\n"),
+    join(scene, "detections.npz"), detections]);
+  const clinician = await api(users.clinician);
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind: "dynamic", name: "10-minute walk" } }));
+  await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(detections) }));
+  const queued = Date.now();
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trial.id}/process`, { data: { stages: ["export"], export_formats: ["f32"] } }));
+  await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 420_000, intervals: [2000] }).toBe("succeeded");
+  const processS = (Date.now() - queued) / 1000;
+  const size = (await clinician.get(`/api/v1/trials/${trial.id}/markers?format=f32`)).headers()["content-length"];
+  await clinician.dispose();
+  await signIn(page, users.clinician);
+  await page.goto(`${state().baseURL}/trials/${trial.id}/review?frame=15000&markers=RASIS,LASIS,RPSIS,LPSIS`);
+  // Load, on the page's clock from the start of navigation: the read-out and the last chart (the sixth)
+  // there, checked on every animation frame, and drawn (the next frame after).
+  await page.waitForFunction(() => document.querySelector('[data-testid="frame-readout"]')?.textContent?.startsWith("15000 / 29999")
+                             && document.querySelectorAll(".chart-time canvas").length >= 6, undefined, { polling: "raf", timeout: 60_000 });
+  const loadMs = await page.evaluate(() => new Promise<number>((done) => requestAnimationFrame(() => setTimeout(() => done(performance.now()), 0))));
   await expect(page.getByRole("img", { name: "LPSIS position over time" })).toBeVisible();
-  await page.evaluate(() => new Promise((done) => requestAnimationFrame(() => setTimeout(done, 0))));
-  const loadMs = Date.now() - started;
+  // Steps are timed on the whole page: once the 3D view has opened on the link's frame and drawn it.
+  await expect.poll(async () => page.evaluate(async (id) => (await (await fetch(`/api/v1/trials/${id}/viewer/state`)).json()), trial.id),
+                    { timeout: 120_000 }).toMatchObject({ open: true });
+  await page.waitForTimeout(3000);
   const steps = await page.evaluate(async () => {
     const next = document.querySelector<HTMLButtonElement>('button[aria-label="Next frame"]')!;
     const readout = document.querySelector('[data-testid="frame-readout"]')!;
@@ -311,7 +402,7 @@ test("a 10-minute trial (30,000 frames × 40 markers) loads in ≤ 2 s and steps
   });
   const median = steps[Math.floor(steps.length / 2)];
   const p95 = steps[Math.floor(steps.length * 0.95)];
-  const figures = { frames: FRAMES, markers: 40, json_mb: +(body.length / 2 ** 20).toFixed(1), load_ms: loadMs,
+  const figures = { frames: 30_000, markers: 40, f32_mb: +(Number(size) / 2 ** 20).toFixed(1), processing_s: +processS.toFixed(1), load_ms: Math.round(loadMs),
                     step_median_ms: +median.toFixed(1), step_p95_ms: +p95.toFixed(1), step_max_ms: +steps[steps.length - 1].toFixed(1) };
   console.log(`10-minute trial in the review: ${JSON.stringify(figures)}`);
   writeFileSync(join(ARTIFACTS, "long-trial-timing.json"), JSON.stringify(figures, null, 1));

@@ -52,7 +52,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     assert f"ws://127.0.0.1:{reviewed.viewer.port}/trials/{reviewed.trial_id}" in viewer_page.json()["url"]
     key = (_user_id(reviewed, reviewed.admin), reviewed.trial_id)
     state_url = f"/trials/{reviewed.trial_id}/viewer/state"
-    assert browser.get(state_url).json() == {"open": False, "picks": 0, "selected": []}
+    assert browser.get(state_url).json() == {"open": False, "picks": 0, "selected": [], "frame": None}
     with open_viewer(reviewed.viewer.port, f"/trials/{reviewed.trial_id}", cookie_header(browser),
                      origin=f"http://127.0.0.1:{reviewed.viewer.port}") as websocket:
         views = wait_for(lambda: reviewed.viewer.views(key), 20, "the client's scene")
@@ -64,8 +64,9 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         markers = browser.get(f"/trials/{reviewed.trial_id}/markers", params={"format": "json"}).json()
         frame = 17
         expected_m = np.array([p if p is not None else [np.nan] * 3 for p in markers["positions_mm"][frame]]) / 1e3
-        np.testing.assert_allclose(scene.markers.points_m[frame], expected_m, atol=1e-9)
-        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": []}
+        # The view reads the f32 document: float32 mm, within 1 µm of the JSON's.
+        np.testing.assert_allclose(scene.markers.points_m[frame], expected_m, atol=1e-6)
+        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": [], "frame": 0}
 
         moved = browser.put(state_url, json={"frame": frame, "selected": ["RASIS", "NOT-A-MARKER"],
                                              "show_ground_truth": False})
@@ -81,6 +82,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         assert far.json() == {"clients": 1}
         wait_for(lambda: views[0].frame == scene.n_frames - 1, 10, "the last frame")
 
+        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": ["RASIS"], "frame": 10_000}
         lasis = scene.markers.points_m[views[0].frame, scene.markers.names.index("LASIS")]
         eye = lasis + np.array([2.0, -2.0, 1.0])
         click = _messages.SceneNodeClickMessage(
@@ -88,11 +90,11 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
             screen_pos=(0.5, 0.5), modifier=None, owner=str(views[0].client.client_id))
         websocket.send(msgspec.msgpack.encode(click.as_serializable_dict()))
         picked = wait_for(lambda: (s := browser.get(state_url).json())["picks"] == 1 and s, 10, "the click")
-        assert picked == {"open": True, "picks": 1, "selected": ["LASIS"]}
+        assert picked == {"open": True, "picks": 1, "selected": ["LASIS"], "frame": 10_000}
         assert views[0].selected == ("LASIS",)
     wait_for(lambda: not reviewed.viewer.views(key), 10, "the client to go")
     closed = wait_for(lambda: not (s := browser.get(state_url).json())["open"] and s, 10, "the view closed")
-    assert closed == {"open": False, "picks": 1, "selected": ["LASIS"]}
+    assert closed == {"open": False, "picks": 1, "selected": ["LASIS"], "frame": 10_000}
 
 
 def _refusal(reviewed, path: str, cookie: str | None, origin: str | None = None):

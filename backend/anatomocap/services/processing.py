@@ -57,6 +57,7 @@ from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers import write_markers
+from anatomocap.io.markers_f32 import markers_f32_bytes
 from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth, exposure_timed
 from anatomocap.services import augmentation
@@ -80,12 +81,14 @@ REQUIRES: dict[str, tuple[str, ...]] = {
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
 STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "kinematics": 3.0,
                  "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
-EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
+#: Export formats; ``f32`` is the compact columnar binary the review page reads (``anatomocap.io.markers_f32``).
+EXPORT_FORMATS = ("json", "f32", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
     "trc": "text/plain; charset=utf-8",
     "csv": "text/csv; charset=utf-8",
     "c3d": "application/octet-stream",
+    "f32": "application/octet-stream",
     "png": "image/png",
 }
 #: Artifact stage of uploaded inputs; kinds of the inputs.
@@ -541,6 +544,14 @@ def _read_markers(storage: Storage, file: InputFile):
     return Trajectories(t.points, t.names, t.frame_rate, t.time_s, metadata), csv
 
 
+def stage_markers_f32(storage: Storage, artifact: Artifact) -> bytes:
+    """The f32 document (``anatomocap.io.markers_f32``) of a stage's stored markers or joint centres (CSV),
+    for a job whose export wrote no f32 file (a job from before the format existed, or one asked for other
+    formats)."""
+    trajectories, csv = _read_markers(storage, InputFile(artifact.path, artifact.checksum, artifact.meta))
+    return markers_f32_bytes(trajectories, ray_count=csv.ray_count, max_ray_distance_m=csv.max_ray_distance_m)
+
+
 def _triangulate(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     config = StrategicConfig.from_dict(plan.config["triangulation"])
@@ -633,6 +644,11 @@ def _export(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
                                          max_ray_distance_m=csv.max_ray_distance_m)
                 with atomic_path(path) as tmp:
                     tmp.write_text(text, encoding="utf-8")
+            elif fmt == "f32":
+                data = markers_f32_bytes(trajectories, ray_count=csv.ray_count,
+                                         max_ray_distance_m=csv.max_ray_distance_m)
+                with atomic_path(path) as tmp:
+                    tmp.write_bytes(data)
             else:
                 diagnostics = {"ray_count": csv.ray_count, "max_ray_distance_m": csv.max_ray_distance_m}
                 write_markers(trajectories, path, y_up=y_up and fmt == "trc",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -11,7 +12,8 @@ from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import NotFound, ServiceError
-from anatomocap.services.processing import REPORT
+from anatomocap.services.processing import REPORT, stage_markers_f32
+from anatomocap.services.storage import Storage
 from anatomocap.services.trials import get_trial
 
 
@@ -78,3 +80,20 @@ def plot_names(results: TrialResults) -> list[str]:
     """The report's plots, by name."""
     return sorted(kind for kind, artifact in results.artifacts.items()
                   if artifact.stage == REPORT and artifact.meta.get("plot"))
+
+
+def f32_document(db: Session, storage: Storage, actor: Actor, trial_id: int, kind: str,
+                 description: str) -> tuple[TrialResults, Path | bytes]:
+    """The f32 document of ``kind`` (``markers`` or ``joint_centres``) the review reads: the export's file, or,
+    where the job's export wrote none (jobs from before the format, or asked for other formats), the
+    document made from the stage's stored CSV.
+
+    Raises:
+        ResultNotAvailable: as :func:`result_artifact` for the stage's output ``kind``.
+    """
+    results = latest_results(db, actor, trial_id)
+    exported = results.artifacts.get(f"{kind}_f32")
+    if exported is not None:
+        return results, storage.local_path(exported.path)
+    results = result_artifact(db, actor, trial_id, kind, description)
+    return results, stage_markers_f32(storage, results.artifacts[kind])

@@ -8,7 +8,7 @@ from datetime import datetime
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request
-from fastapi.responses import FileResponse
+from fastapi.responses import FileResponse, Response
 from pydantic import BaseModel, Field
 
 from anatomocap.api.deps import CurrentActor, Db
@@ -20,9 +20,11 @@ from anatomocap.services.processing import JOINT_CENTRES, MARKERS, MEDIA_TYPES, 
 
 router = APIRouter(prefix="/trials", tags=["results"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 
-Format = Annotated[Literal["json", "trc", "c3d", "csv"], Query(description="File format (mm).")]
-_FILE_RESPONSES = {200: {"content": {MEDIA_TYPES[f]: {} for f in ("json", "trc", "c3d", "csv")},
-                         "description": "The file (JSON, TRC, C3D or CSV)."}}
+Format = Annotated[Literal["json", "f32", "trc", "c3d", "csv"], Query(
+    description="File format (mm): json (``anatomocap-markers``), f32 (``anatomocap-markers-f32``: compact "
+                "columnar binary, the review page's), trc, c3d or csv.")]
+_FILE_RESPONSES = {200: {"content": {MEDIA_TYPES[f]: {} for f in ("json", "f32", "trc", "c3d", "csv")},
+                         "description": "The file (JSON, f32 binary, TRC, C3D or CSV)."}}
 
 
 class OutputOut(BaseModel):
@@ -68,6 +70,20 @@ def _file(request: Request, artifact, filename: str, attachment: bool = True) ->
                         filename=filename, content_disposition_type="attachment" if attachment else "inline")
 
 
+def _trajectory_file(request: Request, db, actor, trial_id: int, kind: str, format: str,
+                     description: str) -> Response:
+    """The ``kind`` file in ``format``; f32 is made from the stage's CSV where the export wrote none."""
+    filename = f"trial-{trial_id}-{description.replace(' ', '-')}.{format}"
+    if format == "f32":
+        _, document = results.f32_document(db, request.app.state.storage, actor, trial_id, kind, description)
+        if isinstance(document, bytes):
+            return Response(document, media_type=MEDIA_TYPES["f32"],
+                            headers={"Content-Disposition": f'attachment; filename="{filename}"'})
+        return FileResponse(document, media_type=MEDIA_TYPES["f32"], filename=filename)
+    found = results.result_artifact(db, actor, trial_id, f"{kind}_{format}", f"{description} as {format}")
+    return _file(request, found.artifacts[f"{kind}_{format}"], filename)
+
+
 @router.get("/{trial_id}/results")
 def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
     """The outputs of the trial's latest succeeded job."""
@@ -84,18 +100,20 @@ def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
 def get_markers(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                 format: Format = "json") -> FileResponse:
     """The 3D virtual markers, mm in the calibration's world frame (TRC in OpenSim's axes if processed with
-    ``y_up``); CSV and JSON add the rays used and maxRayDistance per point."""
-    found = results.result_artifact(db, actor, trial_id, f"{MARKERS}_{format}", f"markers as {format}")
-    return _file(request, found.artifacts[f"{MARKERS}_{format}"], f"trial-{trial_id}-markers.{format}")
+    ``y_up``); CSV, JSON and f32 add the rays used and maxRayDistance per point.
+
+    ``f32`` (``application/octet-stream``): bytes 0–3 ``AMF1``, 4–7 uint32 LE header length H, then a JSON
+    header (names, frame_rate, n_frames, metadata, and ``arrays``: name → dtype, shape, offset from byte 8 + H),
+    then little-endian arrays: ``time_s`` float64 (F,), ``positions_mm`` float32 (K, 3, F) NaN where missing,
+    ``ray_count`` uint8 (K, F), ``max_ray_distance_mm`` float32 (K, F). See ``anatomocap.io.markers_f32``."""
+    return _trajectory_file(request, db, actor, trial_id, MARKERS, format, "markers")
 
 
 @router.get("/{trial_id}/joint-centres", response_class=FileResponse, responses=_FILE_RESPONSES)
 def get_joint_centres(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db,
                       format: Format = "json") -> FileResponse:
     """The 12 joint centres (Bell & Brand hips, Rab shoulders, midpoints), mm."""
-    kind = f"{JOINT_CENTRES}_{format}"
-    found = results.result_artifact(db, actor, trial_id, kind, f"joint centres as {format}")
-    return _file(request, found.artifacts[kind], f"trial-{trial_id}-joint-centres.{format}")
+    return _trajectory_file(request, db, actor, trial_id, JOINT_CENTRES, format, "joint centres")
 
 
 @router.get("/{trial_id}/report", response_class=FileResponse,

@@ -48,11 +48,13 @@ class ViewerStateOut(BaseModel):
 
 
 class ViewerSelectionOut(BaseModel):
-    """The selection of this user's 3D view of the trial, as the page or a click in 3D set it last."""
+    """The selection and frame of this user's 3D view of the trial, as the page or a click in 3D set them last."""
 
     open: bool = Field(description="Whether this user has the trial's 3D view open.")
     picks: int = Field(description="Clicks that changed the selection so far (a larger number is newer).")
     selected: list[str]
+    frame: int | None = Field(description="The frame last asked for (the view shows it clamped to the trial's "
+                                          "frames); null when the trial's 3D view was never opened.")
 
 
 def viewer_url(host: str, port: int, trial_id: int) -> str:
@@ -83,11 +85,12 @@ def put_viewer_state(trial_id: DbInt, body: ViewerStateIn, principal: CurrentPri
 
 @router.get("/{trial_id}/viewer/state")
 def get_viewer_state(trial_id: DbInt, principal: CurrentPrincipal, db: Db) -> ViewerSelectionOut:
-    """The markers selected in this user's 3D view of the trial (``picks`` grows with each click in 3D)."""
+    """The markers selected in this user's 3D view of the trial (``picks`` grows with each click in 3D) and
+    the frame last asked for."""
     state = viewer_state.read_view(db, principal.actor, trial_id)
     if state is None:
-        return ViewerSelectionOut(open=False, picks=0, selected=[])
-    return ViewerSelectionOut(open=state.viewers > 0, picks=state.picks, selected=state.selected)
+        return ViewerSelectionOut(open=False, picks=0, selected=[], frame=None)
+    return ViewerSelectionOut(open=state.viewers > 0, picks=state.picks, selected=state.selected, frame=state.frame)
 
 
 @router.get("/{trial_id}/videos/{camera}", response_class=FileResponse,

@@ -9,8 +9,9 @@ import { Link } from "react-router-dom";
 import { API_BASE, request } from "../../api/client";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { createFrameStore } from "../trial-review/frameStore";
 import { TimePlot } from "../trial-review/TimePlot";
-import { coordinateLabel, cycleBand, statText, type CycleCurve, type KinematicsDocument, type SideCurves } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, statText, type KinematicsDocument, type SideCurves } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -36,7 +37,7 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
 function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument }) {
   const names = Object.keys(doc.angles_deg);
   const [chosen, setChosen] = useState<string[]>(() => names.filter((n) => /^(hip_flexion|knee_angle|ankle_angle)_r$/.test(n)).slice(0, 3));
-  const [frame, setFrame] = useState(0);
+  const [frames] = useState(() => createFrameStore(0));
   const frameRate = doc.frame_rate ?? (doc.time_s.length > 1 ? 1 / (doc.time_s[1] - doc.time_s[0]) : 1);
   const lines = useMemo(() => chosen.map((name, i) => ({ name: coordinateLabel(name), values: doc.angles_deg[name], color: PALETTE[i % PALETTE.length] })), [chosen, doc]);
   const curves = doc.gait?.curves ?? {};
@@ -48,6 +49,7 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
         {doc.mean_rmse_deg !== null && doc.mean_rmse_deg !== undefined ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
       <h2>Normalised gait cycle</h2>
+      <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>
       {doc.gait?.walking === false && <p className="muted">{doc.gait.note ?? "Not a walk: no gait cycles."}</p>}
       <div className="plots">
         {Object.entries(curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
@@ -63,7 +65,7 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
           </label>
         ))}
       </fieldset>
-      {lines.length > 0 && <TimePlot title="Joint angles" unit="°" lines={lines} time_s={doc.time_s} frameRate={frameRate} frame={frame} onSeek={setFrame} />}
+      {lines.length > 0 && <TimePlot title="Joint angles" unit="°" lines={lines} time_s={doc.time_s} frameRate={frameRate} frames={frames} onSeek={frames.set} />}
       <div className="report-row">
         <CoordinateTable doc={doc} />
         <Residuals doc={doc} />
@@ -77,17 +79,6 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
       </div>
     </>
   );
-}
-
-function bandSeries(side: "right" | "left", curve: CycleCurve, color: string) {
-  const band = cycleBand(curve);
-  const stack = `sd-${side}`;
-  const label = `${side} (${curve.cycles} cycles)`;
-  return [
-    { name: `${label} −1 SD`, type: "line", data: band.lower, stack, symbol: "none", lineStyle: { opacity: 0 }, tooltip: { show: false }, silent: true },
-    { name: `${label} ±1 SD`, type: "line", data: band.height, stack, symbol: "none", lineStyle: { opacity: 0 }, areaStyle: { color, opacity: 0.18 }, tooltip: { show: false }, silent: true },
-    { name: label, type: "line", data: band.mean, symbol: "none", color, lineStyle: { width: 2 } },
-  ];
 }
 
 function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; truth: SideCurves | null }) {
@@ -115,7 +106,7 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
   return (
     <figure className="plot">
       <EChart option={option} label={`${coordinateLabel(name)} over the gait cycle`} className="chart chart-cycle" />
-      <figcaption>Mean ± 1 SD over the cycles of each side (heel strike to heel strike){truth ? "; dashed: ground truth" : ""}</figcaption>
+      {truth && <figcaption>Dashed: the ground truth’s mean cycle.</figcaption>}
     </figure>
   );
 }
