@@ -116,7 +116,8 @@ def test_two_apis_drive_one_viewer_through_the_database(tmp_path, database_url):
                 update = receive(websocket, lambda r, f=frame, k=label: _shows(r, k, point(f, k)), 10)
                 assert _shows(update, label, point(frame, label)), f"frame {frame} set through {api.base_url}"
                 other = b if api is a else a
-                assert other.get(f"{trial}/viewer/state").json() == {"open": True, "picks": 0, "selected": [label]}
+                assert other.get(f"{trial}/viewer/state").json() == {"open": True, "picks": 0, "selected": [label],
+                                                                 "frame": frame}
                 arrived = next(t for t, m in update.messages if selected_position(m, label) is not None)
                 print(f"PUT through {api.base_url} to the scene update: {(arrived - sent) * 1e3:.0f} ms")
 
@@ -127,7 +128,7 @@ def test_two_apis_drive_one_viewer_through_the_database(tmp_path, database_url):
             websocket.send(msgspec.msgpack.encode(click.as_serializable_dict()))
             picked = wait_for(lambda: (s := a.get(f"{trial}/viewer/state").json())["picks"] == 1 and s, 10,
                               "the click stored")
-            assert picked == {"open": True, "picks": 1, "selected": ["LASIS", "RTEMP"]}
+            assert picked == {"open": True, "picks": 1, "selected": ["LASIS", "RTEMP"], "frame": 42}
             assert b.get(f"{trial}/viewer/state").json() == picked
             _stop(viewer, signal.SIGKILL)  # with the view open: it cannot count itself closed
 
@@ -135,7 +136,7 @@ def test_two_apis_drive_one_viewer_through_the_database(tmp_path, database_url):
             assert api.get(f"{trial}/viewer/state").json()["selected"] == ["LASIS", "RTEMP"]
         viewer = _start_viewer(env, viewer_port, tmp_path / "viewer.log")
         assert b.get(f"{trial}/viewer/state").json() == {"open": False, "picks": 1,
-                                                         "selected": ["LASIS", "RTEMP"]}
+                                                         "selected": ["LASIS", "RTEMP"], "frame": 42}
         with open_viewer(viewer_port, trial, cookie_header(b)) as websocket:
             again = receive(websocket, lambda r: _shows(r, "RTEMP", point(42, "RTEMP")), 30)
             assert _shows(again, "LASIS", point(42, "LASIS")) and _shows(again, "RTEMP", point(42, "RTEMP")), \

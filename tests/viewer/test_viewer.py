@@ -82,7 +82,7 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
         assert far.json() == {"clients": 1}
         wait_for(lambda: views[0].frame == scene.n_frames - 1, 10, "the last frame")
 
-        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": ["RASIS"], "frame": 10_000}
+        assert browser.get(state_url).json() == {"open": True, "picks": 0, "selected": [], "frame": 10_000}
         lasis = scene.markers.points_m[views[0].frame, scene.markers.names.index("LASIS")]
         eye = lasis + np.array([2.0, -2.0, 1.0])
         click = _messages.SceneNodeClickMessage(
