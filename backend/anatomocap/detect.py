@@ -4,9 +4,11 @@
    case and punctuation, so ``cam01.mp4`` is camera ``cam_01``);
 2. :func:`check_videos` reads every container before any work: same frame count and frame rate on all cameras,
    image sizes that fit the calibration;
-3. :func:`detect_videos` runs the detector on each camera (cameras in parallel threads where cores allow; the
-   decoders, MediaPipe and torch release the GIL), writes each finished camera's people to a part file in a
-   work folder, and chooses the subject across cameras
+3. :func:`detect_videos` runs the detector on each camera, one camera per core at once (MediaPipe in a pool of
+   processes, as its per-frame Python work holds the GIL; the anatomical model in threads, as torch releases
+   it), each video's frames decoded once, as they are detected (the check before decodes only the first);
+   each finished camera's people go to a part file in a
+   work folder, and the subject is chosen across cameras
    (:func:`~anatomocap.core.detection.association.associate_subject`: consistent with its 3D pose in the
    previous frame). A rerun with the same work folder takes the finished cameras from their
    parts (checked against the video's SHA-256 and the detector) and redoes only the others; a camera that
@@ -18,15 +20,18 @@ lab's checkpoint, optionally ``rcnn:PATH@SHA256`` to insist on the registered ch
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import multiprocessing
 import os
 import re
 import threading
-from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -239,8 +244,155 @@ def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress:
     return keypoints, boxes
 
 
+def default_workers() -> int:
+    """Cameras to detect at once: one per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # no CPU affinity on this platform
+        return max(1, os.cpu_count() or 1)
+
+
+#: How often the cameras' frame counters are read and handed to the progress callback, seconds.
+PROGRESS_INTERVAL_S = 0.25
+
+
+class DetectionStopped(Exception):
+    """A camera's detection stopped early: the caller gave up (its progress callback raised) or, in a
+    detection process, the process that started it is gone."""
+
+
+@dataclass(frozen=True)
+class _Counters:
+    """What the cameras running at once share with the caller: ``frames_done`` (C,) per camera (a shared
+    array between processes), and ``stop``, set when the caller gives up."""
+
+    frames_done: Any
+    stop: Any
+
+
+#: In a detection process: the counters it was started with, and the process that started it.
+_process_counters: _Counters | None = None
+_starter_pid: int | None = None
+
+
+def _start_detection_process(frames_done: Any, stop: Any) -> None:
+    global _process_counters, _starter_pid
+    _process_counters, _starter_pid = _Counters(frames_done, stop), os.getppid()
+
+
+@dataclass(frozen=True)
+class _CameraJob:
+    """One camera to detect: its position in the counters, its video, and the part file to write."""
+
+    index: int
+    camera: str
+    info: VideoInfo
+    video_sha256: str
+    part: Path
+
+
+def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters | None = None) -> dict | None:
+    """Detect one camera and write its part file (run in a detection process, or a thread with ``counters``).
+
+    Returns:
+        None when the part is written, else the camera's problem document (truncated video, nobody seen).
+
+    Raises:
+        DetectionStopped: the caller gave up, or (in a process) the process that started it is gone.
+    """
+    shared = counters if counters is not None else _process_counters
+
+    def counted(_camera: str, done: int, _total: int) -> None:
+        shared.frames_done[job.index] = done
+        if shared.stop.is_set() or (counters is None and os.getppid() != _starter_pid):
+            raise DetectionStopped(f"camera {job.camera!r}: detection stopped at frame {done}")
+
+    try:
+        detector = spec.build()
+        try:
+            keypoints, boxes = detect_camera(job.camera, job.info, detector, progress=counted)
+        finally:
+            detector.close()
+    except (InvalidVideo, NoPersonDetected) as exc:
+        return exc.to_problem()
+    meta = {"video_sha256": job.video_sha256, "detector": spec.label(), "camera": job.camera,
+            "keypoint_names": list(detector.keypoint_names)}
+    with atomic_path(job.part) as tmp, open(tmp, "wb") as handle:
+        np.savez(handle, keypoints=keypoints, boxes_px=boxes, meta_json=np.array(json.dumps(meta)))
+    return None
+
+
+@contextlib.contextmanager
+def _children_allowed() -> Iterator[None]:
+    """Let this process start detection processes even if it is daemonic (Celery's pool processes are, and
+    multiprocessing refuses children to a daemonic process lest they outlive it): the detection processes
+    stop by themselves at their next frame once the process that started them is gone."""
+    process = multiprocessing.current_process()
+    daemonic = process._config.get("daemon", False)
+    process._config["daemon"] = False
+    try:
+        yield
+    finally:
+        process._config["daemon"] = daemonic
+
+
+def _camera_pool(spec: DetectorSpec, workers: int, n_cameras: int) -> tuple[Executor, _Counters, bool]:
+    """The executor the cameras run in, the counters they share, and whether it is a pool of processes.
+
+    MediaPipe runs in processes (its Python per-frame work holds the GIL), forked where the platform allows
+    it (the parent's modules are already loaded); the anatomical model in threads (torch releases the GIL,
+    and one process keeps one CUDA context).
+    """
+    workers = max(1, min(workers, n_cameras))
+    if spec.kind == "mediapipe" and workers > 1:
+        context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
+                                              else "spawn")
+        frames_done, stop = context.Array("q", n_cameras, lock=False), context.Event()
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_detection_process,
+                                   initargs=(frames_done, stop))
+        return pool, _Counters(frames_done, stop), True
+    return ThreadPoolExecutor(workers), _Counters([0] * n_cameras, threading.Event()), False
+
+
+def _run_cameras(jobs: list[_CameraJob], spec: DetectorSpec, workers: int, frame_counts: list[int],
+                 progress: Progress | None) -> dict[str, dict]:
+    """Detect the cameras of ``jobs``, ``workers`` at once, reporting every camera's frames done (jobs'
+    positions index ``frame_counts``) every :data:`PROGRESS_INTERVAL_S`; each writes its part file.
+
+    Returns:
+        {camera: problem document} of the cameras that failed.
+
+    Raises:
+        whatever ``progress`` raises (the cameras still running are stopped first), DetectionStopped.
+    """
+    failures: dict[str, dict] = {}
+    pool, counters, in_processes = _camera_pool(spec, workers, len(frame_counts))
+    with pool:
+        with _children_allowed():
+            futures = {(pool.submit(_detect_into_part, job, spec) if in_processes
+                        else pool.submit(_detect_into_part, job, spec, counters)): job for job in jobs}
+        pending = set(futures)
+        try:
+            while pending:
+                finished, pending = wait(pending, timeout=PROGRESS_INTERVAL_S, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    problem = future.result()
+                    if problem is not None:
+                        failures[futures[future].camera] = problem
+                if progress is not None:
+                    for job in jobs:
+                        progress(job.camera, counters.frames_done[job.index], frame_counts[job.index])
+        except BaseException:
+            counters.stop.set()
+            for future in pending:
+                future.cancel()
+            raise
+    return failures
+
+
 def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_dir: str | os.PathLike, *,
-                  workers: int = 1, progress: Progress | None = None) -> Detections:
+                  workers: int = 1, progress: Progress | None = None,
+                  checksums: Mapping[str, str] | None = None) -> Detections:
     """Detect keypoints in every camera's video.
 
     Args:
@@ -248,8 +400,10 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
         videos: {camera: video path}.
         spec: the detector.
         work_dir: where finished cameras are kept (reused by a rerun).
-        workers: cameras processed at once (threads).
-        progress: called after each batch of frames.
+        workers: cameras processed at once (processes for MediaPipe, threads for the anatomical model).
+        progress: called with every camera's frames done every :data:`PROGRESS_INTERVAL_S` (from this
+            thread; what it raises stops the cameras still running and is raised here).
+        checksums: {camera: SHA-256 of its video} where already known (else each video is hashed).
 
     Returns:
         Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, video checksums and codecs,
@@ -266,40 +420,21 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)
     label = spec.label()
-    lock = threading.Lock()
-    done: dict[str, tuple[np.ndarray, np.ndarray, tuple[str, ...]]] = {}
-    checksums: dict[str, str] = {}
-    failures: dict[str, dict] = {}
-
-    def run(camera: str) -> None:
-        info = infos[camera]
-        checksums[camera] = file_sha256(info.path)
-        part = _part_path(work, camera)
-        cached = _read_part(part, checksums[camera], label)
-        if cached is not None:
-            done[camera] = cached
-            if progress is not None:
-                progress(camera, info.frame_count, info.frame_count)
-            return
-        try:
-            detector = spec.build()
-            try:
-                found = detect_camera(camera, info, detector, progress=progress)
-            finally:
-                detector.close()
-        except (InvalidVideo, NoPersonDetected) as exc:
-            with lock:
-                failures[camera] = exc.to_problem()
-            return
-        meta = {"video_sha256": checksums[camera], "detector": label, "camera": camera,
-                "keypoint_names": list(detector.keypoint_names)}
-        with atomic_path(part) as tmp, open(tmp, "wb") as handle:
-            np.savez(handle, keypoints=found[0], boxes_px=found[1], meta_json=np.array(json.dumps(meta)))
-        done[camera] = (*found, detector.keypoint_names)
-
     cameras = list(infos)
-    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(cameras)))) as pool:
-        list(pool.map(run, cameras))
+    known = dict(checksums or {})
+    hashes = {camera: known.get(camera) or file_sha256(infos[camera].path) for camera in cameras}
+    done = {camera: part for camera in cameras
+            if (part := _read_part(_part_path(work, camera), hashes[camera], label)) is not None}
+    frame_counts = [infos[camera].frame_count for camera in cameras]
+    jobs = [_CameraJob(index, camera, infos[camera], hashes[camera], _part_path(work, camera))
+            for index, camera in enumerate(cameras) if camera not in done]
+    if progress is not None:
+        for camera in done:
+            progress(camera, infos[camera].frame_count, infos[camera].frame_count)
+    failures = _run_cameras(jobs, spec, workers, frame_counts, progress) if jobs else {}
+    for job in jobs:
+        if job.camera not in failures:
+            done[job.camera] = _read_part(job.part, job.video_sha256, label)
     if failures:
         problems = dict(sorted(failures.items()))
         raise DetectionFailed(
@@ -317,7 +452,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     metadata = {"detector": label, "simulated": False, "warnings": warnings,
                 "frames_with_people": dict(zip(cameras, found.round(4).tolist(), strict=True)),
                 "frames_with_subject": dict(zip(cameras, chosen.round(4).tolist(), strict=True)),
-                "videos": {camera: {"file": infos[camera].path.name, "sha256": checksums[camera],
+                "videos": {camera: {"file": infos[camera].path.name, "sha256": hashes[camera],
                                     "codec": infos[camera].codec,
                                     "size_px": [infos[camera].width_px, infos[camera].height_px]}
                            for camera in cameras}}

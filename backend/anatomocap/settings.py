@@ -59,6 +59,9 @@ class Settings(BaseSettings):
         "Queue of detection from video: gpu when a worker consumes the gpu queue (the embedded worker consumes "
         "both), cpu in a deployment without a GPU worker."))
     job_heartbeat_s: float = Field(5.0, gt=0, description="How often a worker writes its job's heartbeat.")
+    job_progress_interval_s: float = Field(1.0, gt=0, description=(
+        "While a stage's progress changes, a worker writes it (overall and, for detection, per camera) at most "
+        "this often; else only with the heartbeat."))
     job_heartbeat_timeout_s: float = Field(60.0, gt=0, description=(
         "A running job whose heartbeat is older than this has lost its worker; the sweeper starts its stage "
         "again (up to job_max_attempts starts per stage) or fails it."))
@@ -68,8 +71,10 @@ class Settings(BaseSettings):
     job_max_attempts: int = Field(3, ge=1, description="Starts of one stage before a job whose worker keeps "
                                   "dying is failed.")
     sweep_interval_s: float = Field(30.0, gt=0, description="How often each worker runs the sweeper.")
-    task_soft_time_limit_s: int = Field(3600, gt=0, description="A stage running longer fails its job.")
-    task_time_limit_s: int = Field(3900, gt=0, description="A stage running longer is killed.")
+    task_soft_time_limit_s: int = Field(3600, gt=0, description=(
+        "A message's stages running longer fail their job (a worker runs a job's next stage in the same message "
+        "only while at most half of this has passed)."))
+    task_time_limit_s: int = Field(3900, gt=0, description="A message (its stages) running longer is killed.")
     task_retry_max: int = Field(8, ge=0, description="Retries of a stage after a database or broker error.")
     task_retry_backoff_s: float = Field(1.0, gt=0, description="First retry delay; doubles on each retry.")
     task_retry_backoff_max_s: float = Field(60.0, gt=0, description="Longest retry delay.")

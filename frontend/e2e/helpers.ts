@@ -1,5 +1,5 @@
 /** What the flows share: the service started by global-setup, and signing in through the page. */
-import { expect, type Page } from "@playwright/test";
+import { expect, request as apiRequest, type APIRequestContext, type APIResponse, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -26,4 +26,20 @@ export async function signIn(page: Page, username: string): Promise<void> {
   await page.getByLabel("Password").fill(password);
   await page.getByRole("button", { name: "Sign in" }).click();
   await expect(page.getByRole("button", { name: "Sign out" })).toBeVisible();
+}
+
+/** An API client signed in as ``user`` with a bearer token (for setting up what a flow starts from). */
+export async function api(user: string): Promise<APIRequestContext> {
+  const { baseURL, password } = state();
+  const anonymous = await apiRequest.newContext({ baseURL });
+  const token = (await (await anonymous.post("/api/v1/auth/token", { form: { username: user, password } })).json()).access_token;
+  await anonymous.dispose();
+  return apiRequest.newContext({ baseURL, extraHTTPHeaders: { Authorization: `Bearer ${token}` } });
+}
+
+/** The JSON of a successful response; throws with the status and body otherwise. */
+export async function ok<T>(response: Promise<APIResponse>): Promise<T> {
+  const answer = await response;
+  if (!answer.ok()) throw new Error(`${answer.url()}: ${answer.status()} ${await answer.text()}`);
+  return (await answer.json()) as T;
 }

@@ -4,28 +4,14 @@
  * labels and 3D view at 1280×800 and 1920×1080 (screenshots in test-artifacts/), and the review of a
  * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
  */
-import { expect, request as apiRequest, test, type APIRequestContext, type Page } from "@playwright/test";
+import { expect, test, type Page } from "@playwright/test";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { ARTIFACTS, signIn, state } from "./helpers";
+import { api, ARTIFACTS, ok, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
 const RIG = "review ring of 4";
-
-async function api(user: string): Promise<APIRequestContext> {
-  const { baseURL, password } = state();
-  const anonymous = await apiRequest.newContext({ baseURL });
-  const token = (await (await anonymous.post("/api/v1/auth/token", { form: { username: user, password } })).json()).access_token;
-  await anonymous.dispose();
-  return apiRequest.newContext({ baseURL, extraHTTPHeaders: { Authorization: `Bearer ${token}` } });
-}
-
-async function ok<T>(response: Promise<import("@playwright/test").APIResponse>): Promise<T> {
-  const answer = await response;
-  if (!answer.ok()) throw new Error(`${answer.url()}: ${answer.status()} ${await answer.text()}`);
-  return (await answer.json()) as T;
-}
 
 interface Setup { rigId: number; sessionId: number; trialId: number }
 let setup: Setup;

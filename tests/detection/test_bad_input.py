@@ -48,30 +48,36 @@ def test_a_video_for_a_camera_the_calibration_lacks(demo_calibration, short_vide
 
 def test_a_truncated_video_fails_its_camera_and_keeps_the_others(demo_calibration, short_videos, tmp_path):
     """The container announces 12 frames, the stream stops early: that camera fails, the three others are
-    kept in the work folder, and the rerun with the whole video detects only the repaired camera."""
+    kept in the work folder, and the rerun with the whole video detects only the repaired camera (two
+    detection processes at once)."""
     truncated = tmp_path / "cam02.avi"
     data = short_videos[1].read_bytes()
     truncated.write_bytes(data[: len(data) * 2 // 3])
     work = tmp_path / "work"
     with pytest.raises(DetectionFailed) as caught:
         detect_files(demo_calibration, [short_videos[0], truncated, *short_videos[2:]], parse_detector("mediapipe"),
-                     tmp_path / "d.npz", work_dir=work)
+                     tmp_path / "d.npz", work_dir=work, workers=2)
     failure = caught.value.fields["failures"]["cam_02"]
     assert failure["type"] == "invalid-video" and "truncated" in failure["detail"]
     assert caught.value.fields["finished"] == ["cam_01", "cam_03", "cam_04"]
     assert len(list(work.glob("*.npz"))) == 3
     assert not (tmp_path / "d.npz").exists()
 
-    frames_run: dict[str, int] = {}
+    kept = {part.name: part.stat().st_mtime_ns for part in work.glob("*.npz")}
+    reports: dict[str, list[int]] = {}
 
     def progress(camera, done, total):
-        frames_run[camera] = frames_run.get(camera, 0) + 1
+        assert total == N_FRAMES
+        reports.setdefault(camera, []).append(done)
 
     detections = detect_files(demo_calibration, short_videos, parse_detector("mediapipe"), tmp_path / "d.npz",
-                              work_dir=work, progress=progress)
+                              work_dir=work, progress=progress, workers=2)
     assert detections.keypoints.shape[:2] == (4, N_FRAMES)
-    # Finished cameras report once (taken from their part), the repaired one once per frame.
-    assert frames_run == {"cam_01": 1, "cam_02": N_FRAMES, "cam_03": 1, "cam_04": 1}
+    # Finished cameras are taken from their parts (not rewritten) and report all their frames from the start;
+    # the repaired one counts up to its frame count.
+    assert all(work.joinpath(name).stat().st_mtime_ns == mtime for name, mtime in kept.items())
+    assert all(set(reports[camera]) == {N_FRAMES} for camera in ("cam_01", "cam_03", "cam_04"))
+    assert reports["cam_02"] == sorted(reports["cam_02"]) and reports["cam_02"][-1] == N_FRAMES
 
 
 def test_no_person_in_view(demo_calibration, short_videos, tmp_path):

@@ -10,6 +10,11 @@ and advance the job, or fail it with a problem document; and what counts as a tr
 - Transient infrastructure errors (the database or the broker unreachable) retry the task with exponential
   backoff, at most ``task_retry_max`` times; the retried task takes its own claim back. When the retries
   run out the claim stays as it is, and the sweeper starts the stage again once its heartbeat is stale.
+- Stages run on: once a stage is done, the worker runs the job's next stage itself, without a message,
+  when it consumes that stage's queue, no other job waits for a worker, and the message has used less than
+  half its soft time limit (Celery's time limits count per message, with every stage it runs). It claims
+  that stage under the stage's own message id, as if the message had come: a worker lost meanwhile is
+  recovered by the sweeper, and a transient error sends that message (after the backoff).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import logging
 import os
 import socket
 import threading
+import time
 from dataclasses import dataclass
 
 from celery import Task
@@ -78,15 +84,18 @@ def worker_context(task: Task) -> WorkerContext:
 
 
 class Heartbeat:
-    """Writes the job's heartbeat and progress every ``job_heartbeat_s`` from a thread while a stage runs.
+    """Writes the job's heartbeat and progress from a thread while a stage runs: every ``job_heartbeat_s``,
+    and while the progress changes at most every ``job_progress_interval_s``.
 
-    ``progress(fraction)`` (the core's progress callback) records how far the stage is, and raises
-    ``LeaseLost`` once a beat found the claim gone, so the computation stops early.
+    ``progress(fraction, detail)`` (the stage's progress callback) records how far the stage is (and, for
+    detection, each camera: ``Job.progress_detail``), and raises ``LeaseLost`` once a beat found the claim
+    gone, so the computation stops early.
     """
 
     def __init__(self, context: WorkerContext, job: Job, stage: str, token: str) -> None:
         self._context, self._job, self._stage, self._token = context, job, stage, token
         self._fraction = 0.0
+        self._detail: dict | None = None
         self._lost = threading.Event()
         self._stopped = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"heartbeat-job-{job.id}", daemon=True)
@@ -103,20 +112,26 @@ class Heartbeat:
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join()
 
-    def progress(self, fraction: float) -> None:
-        self._fraction = fraction
+    def progress(self, fraction: float, detail: dict | None = None) -> None:
+        self._fraction, self._detail = fraction, detail if detail is not None else self._detail
         if self._lost.is_set():
             raise jobs.LeaseLost(f"job {self._job.id} was cancelled or taken over")
 
     def _run(self) -> None:
-        while not self._stopped.wait(self._context.settings.job_heartbeat_s):
-            overall = jobs.progress_after(self._job, self._stage, self._fraction)
+        settings = self._context.settings
+        written, last_beat = None, time.monotonic()
+        while not self._stopped.wait(min(settings.job_heartbeat_s, settings.job_progress_interval_s)):
+            state = (self._fraction, self._detail)
+            if state == written and time.monotonic() - last_beat < settings.job_heartbeat_s:
+                continue
+            overall = jobs.progress_after(self._job, self._stage, state[0])
             try:
                 with self._context.database.sessions() as db:
-                    alive = jobs.beat(db, self._job.id, self._token, overall, utcnow())
+                    alive = jobs.beat(db, self._job.id, self._token, overall, utcnow(), state[1])
             except TRANSIENT_ERRORS as exc:
                 logger.warning("job %d: heartbeat not written (%s)", self._job.id, exc)
                 continue
+            written, last_beat = state, time.monotonic()
             if not alive:
                 self._lost.set()
                 return
@@ -140,7 +155,7 @@ def _run_claimed(context: WorkerContext, job: Job, stage: str, token: str) -> Di
     except SoftTimeLimitExceeded:
         limit = context.settings.task_soft_time_limit_s
         _fail(context, job, token, {"type": "time-limit-exceeded", "title": "Time limit exceeded",
-                                    "detail": f"stage {stage} ran longer than {limit} s", "stage": stage,
+                                    "detail": f"stage {stage} ran past the time limit of {limit} s", "stage": stage,
                                     "limit_s": limit})
     except TRANSIENT_ERRORS:
         raise
@@ -152,27 +167,62 @@ def _run_claimed(context: WorkerContext, job: Job, stage: str, token: str) -> Di
     return None
 
 
+def _runs_on(context: WorkerContext, task: Task, dispatch: Dispatch, started: float) -> bool:
+    """Whether this worker runs the job's next stage itself instead of sending it: a queue it consumes, no
+    other job waiting for a worker, and at least half the message's soft time limit left for it."""
+    if dispatch.queue not in task.app.amqp.queues.consume_from:
+        return False
+    if time.monotonic() - started > context.settings.task_soft_time_limit_s / 2:
+        return False
+    with context.database.sessions() as db:
+        return not jobs.others_waiting(db, dispatch.job_id)
+
+
+def _token(task_id: str) -> str:
+    return f"{socket.gethostname()}:{os.getpid()}:{task_id}"
+
+
 def run_stage(task: Task, job_id: int, stage: str) -> None:
     """Run ``stage`` of job ``job_id`` for the Celery ``task`` whose message this is (see the module
-    docstring); the next stage is sent once this one's outputs are committed."""
+    docstring), then the job's next stages in turn while :func:`_runs_on` allows (their messages are never
+    sent); the next stage is sent once the last stage run here has its outputs committed.
+
+    A stage run on here holds its claim under its own message id, exactly as if that message had come: a
+    worker lost meanwhile is recovered by the sweeper, and a transient error sends that stage's message
+    (after the backoff) instead of retrying this one.
+    """
     context = worker_context(task)
     settings = context.settings
-    token = f"{socket.gethostname()}:{os.getpid()}:{task.request.id}"
+    started = time.monotonic()
+    delay = min(settings.task_retry_backoff_max_s, settings.task_retry_backoff_s * 2 ** task.request.retries)
+    current = Dispatch(job_id, stage, task.request.id, "")
     try:
         with context.database.sessions() as db:
-            job = jobs.claim(db, job_id, stage, task.request.id, token, utcnow(),
+            job = jobs.claim(db, job_id, stage, task.request.id, _token(task.request.id), utcnow(),
                              heartbeat_timeout_s=settings.job_heartbeat_timeout_s,
                              max_attempts=settings.job_max_attempts)
         if job is None:
             logger.info("job %d, stage %s: message %s is not the job's current one; dropped", job_id, stage,
                         task.request.id)
             return
-        dispatch = _run_claimed(context, job, stage, token)
+        dispatch = _run_claimed(context, job, stage, _token(task.request.id))
+        while dispatch is not None:
+            current = dispatch
+            if not _runs_on(context, task, dispatch, started):
+                break
+            with context.database.sessions() as db:
+                job = jobs.claim(db, job_id, dispatch.stage, dispatch.task_id, _token(dispatch.task_id),
+                                 utcnow(), heartbeat_timeout_s=settings.job_heartbeat_timeout_s,
+                                 max_attempts=settings.job_max_attempts)
+            if job is None:  # cancelled meanwhile
+                return
+            dispatch = _run_claimed(context, job, dispatch.stage, _token(dispatch.task_id))
     except TRANSIENT_ERRORS as exc:
-        delay = min(settings.task_retry_backoff_max_s,
-                    settings.task_retry_backoff_s * 2 ** task.request.retries)
-        logger.warning("job %d, stage %s: %s; retry %d of %d in %.1f s", job_id, stage, exc,
+        logger.warning("job %d, stage %s: %s; retry %d of %d in %.1f s", job_id, current.stage, exc,
                        task.request.retries + 1, settings.task_retry_max, delay)
-        raise task.retry(exc=exc, countdown=delay, max_retries=settings.task_retry_max) from exc
+        if current.task_id == task.request.id:
+            raise task.retry(exc=exc, countdown=delay, max_retries=settings.task_retry_max) from exc
+        context.dispatcher.send(current, countdown_s=delay)
+        return
     if dispatch is not None:
         context.dispatcher.send(dispatch)

@@ -3,7 +3,6 @@ markers, joint centres and a quality report), on files, without the server."""
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 from pathlib import Path
@@ -39,16 +38,11 @@ class CameraProgress:
             bar.close()
 
 
-def default_workers() -> int:
-    """Cameras to detect at once: one per core, at most 4."""
-    return max(1, min(4, os.cpu_count() or 1))
-
-
 Detector = Annotated[str, typer.Option("--detector", help="mediapipe (bundled), rcnn:PATH (a Keypoint R-CNN "
                                                           "checkpoint, optionally rcnn:PATH@SHA256) or, for "
                                                           "detect, simulated:RECORDING")]
 Device = Annotated[str, typer.Option("--device", help="cpu or cuda[:N] (the anatomical model)")]
-Workers = Annotated[int | None, typer.Option("--workers", help="cameras at once (default: cores, at most 4)")]
+Workers = Annotated[int | None, typer.Option("--workers", help="cameras at once (default: one per core)")]
 
 
 def detect(
@@ -69,7 +63,13 @@ def detect(
     """2D keypoints with confidences for each camera, written as the detections .npz contract: detected in
     videos (mediapipe, rcnn:PATH), read from OpenPose JSON folders, or simulated from a recording
     (simulated:RECORDING — projected ground truth with detector-like errors, labelled SIMULATED)."""
-    from anatomocap.detect import detect_files, openpose_detections, parse_detector, simulate_detections
+    from anatomocap.detect import (
+        default_workers,
+        detect_files,
+        openpose_detections,
+        parse_detector,
+        simulate_detections,
+    )
 
     sources = sources or []
     if detector.startswith("simulated:"):
@@ -158,7 +158,7 @@ def process(
     per-camera videos."""
     import numpy as np
 
-    from anatomocap.detect import detect_files, parse_detector
+    from anatomocap.detect import default_workers, detect_files, parse_detector
     from anatomocap.pipeline import triangulate_files
 
     if augment not in ("auto", "yes", "no"):

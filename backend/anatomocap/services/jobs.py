@@ -330,13 +330,22 @@ def claim(db: Session, job_id: int, stage: str, task_id: str, token: str, now: d
     return job
 
 
-def beat(db: Session, job_id: int, token: str, progress: float, now: datetime) -> bool:
-    """Record that the claim holder is alive and how far it is; False if the claim is gone. Commits."""
+def beat(db: Session, job_id: int, token: str, progress: float, now: datetime,
+         detail: dict[str, Any] | None = None) -> bool:
+    """Record that the claim holder is alive and how far it is (with the stage's ``detail``, when it has one:
+    ``Job.progress_detail``); False if the claim is gone. Commits."""
+    values: dict[str, Any] = {"heartbeat_at": now, "progress": min(max(progress, 0.0), 1.0)}
+    if detail is not None:
+        values["progress_detail"] = detail
     result = db.execute(update(Job).where(Job.id == job_id, Job.worker == token,
-                                          Job.status == JobStatus.running)
-                        .values(heartbeat_at=now, progress=min(max(progress, 0.0), 1.0)))
+                                          Job.status == JobStatus.running).values(**values))
     db.commit()
     return result.rowcount == 1
+
+
+def others_waiting(db: Session, job_id: int) -> bool:
+    """Whether a job other than ``job_id`` waits for a worker (queued, or between stages, and unclaimed)."""
+    return bool(db.scalar(select(exists().where(Job.id != job_id, Job.status.in_(ACTIVE), Job.worker.is_(None)))))
 
 
 def progress_after(job: Job, stage: str, fraction: float) -> float:
@@ -362,6 +371,7 @@ def advance(db: Session, job: Job, token: str, stage: str, outputs: dict[str, in
         "timings": {**job.timings, stage: round(elapsed_s, 3)},
         "worker": None,
         "heartbeat_at": now,
+        "progress_detail": None,
     }
     following = job.stages[position + 1] if position + 1 < len(job.stages) else None
     if following is None:

@@ -26,11 +26,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from sqlalchemy import select
@@ -50,7 +49,7 @@ from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import METHODS, PRESETS, TEMPORAL_PRESETS, StrategicConfig, TemporalConfig
 from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, Job, Trial, Video
-from anatomocap.detect import DetectorSpec, detect_videos
+from anatomocap.detect import DetectorSpec, default_workers, detect_videos
 from anatomocap.io._files import atomic_path
 from anatomocap.io.csv_markers import read_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
@@ -61,6 +60,7 @@ from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline import align_ground_truth, exposure_timed
 from anatomocap.services import augmentation
 from anatomocap.services.calibrations import core_rig, recorded_timing_and_coverage
+from anatomocap.services.detection_progress import DetectionPace
 from anatomocap.services.errors import Conflict, ServiceError, renamed_error
 from anatomocap.services.storage import Storage
 
@@ -100,7 +100,11 @@ MARKERS_JSON_FORMAT = "anatomocap-markers"
 MEDIAPIPE = "mediapipe"
 MODEL_PREFIX = "model:"
 
-Progress = Callable[[float], None]
+class Progress(Protocol):
+    """A stage's progress callback: ``fraction`` of the stage done in [0, 1], and for detection from video
+    the per-camera ``detail`` (``services.detection_progress``); it may raise to stop the stage."""
+
+    def __call__(self, fraction: float, detail: dict[str, Any] | None = None) -> None: ...
 
 
 def problem_document(exc: AnatomocapError | ServiceError, **context: Any) -> dict[str, Any]:
@@ -473,16 +477,18 @@ def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
     if not videos:
         raise Conflict(f"trial {plan.trial_id} has no detections and no videos",
                        problem_type="missing-inputs", trial_id=plan.trial_id)
-    frames_done: dict[str, int] = {}
+    pace = DetectionPace([camera for camera in plan.rig.names if camera in videos])
 
     def camera_progress(camera: str, done: int, total: int) -> None:
-        frames_done[camera] = done
-        progress(sum(frames_done.values()) / (total * len(videos)))
+        pace.update(camera, done, total)
+        progress(pace.fraction(), pace.document())
 
+    checksums = {file.meta["camera"]: file.checksum for name, file in plan.files.items()
+                 if name.startswith(VIDEO_PREFIX)}
     work = storage.work_folder(plan.folder)
     try:
-        detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=DETECT_WORKERS,
-                                   progress=camera_progress)
+        detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=default_workers(),
+                                   progress=camera_progress, checksums=checksums)
     except AnatomocapError as exc:
         # The job's problem names the cameras, never the storage files their videos are kept in.
         raise renamed_error(exc, {path: camera_video_name(camera) for camera, path in videos.items()}) from None
@@ -492,10 +498,6 @@ def _detect(plan: StagePlan, storage: Storage, progress: Progress, folder: Path)
     return [OutputFile(DETECTIONS, path, "application/octet-stream",
                        {"detector": detections.metadata["detector"], "simulated": False,
                         "warnings": detections.metadata["warnings"]})]
-
-
-#: Cameras a worker detects at once: one per core, at most 4.
-DETECT_WORKERS = max(1, min(4, os.cpu_count() or 1))
 
 
 def markers_json_text(markers: Trajectories, *, ray_count: np.ndarray | None = None,

@@ -122,11 +122,13 @@ class Dispatcher:
         self.app = app
         self.retry_policy = retry_policy
 
-    def send(self, dispatch: Dispatch) -> bool:
-        """Publish the message; False if the broker could not be reached within the retry policy."""
+    def send(self, dispatch: Dispatch, *, countdown_s: float | None = None) -> bool:
+        """Publish the message (to be run ``countdown_s`` from now, if given); False if the broker could not
+        be reached within the retry policy."""
         try:
             self.app.send_task(task_name(dispatch.stage), args=[dispatch.job_id], task_id=dispatch.task_id,
-                               queue=dispatch.queue, retry=True, retry_policy=self.retry_policy)
+                               queue=dispatch.queue, countdown=countdown_s, retry=True,
+                               retry_policy=self.retry_policy)
         except Exception as exc:  # kombu and the transports raise many kinds; the sweeper covers every one
             logger.warning("could not send stage %s of job %d to the broker (%s); the sweeper will send it",
                            dispatch.stage, dispatch.job_id, exc)

@@ -59,6 +59,10 @@ def execute_stage(database: Database, storage: Storage, job: Job, stage: str, to
             return jobs.advance(db, job, token, stage, outputs, time.monotonic() - started, utcnow())
 
 
+def _ignore_progress(fraction: float, detail: dict | None = None) -> None:
+    """Progress goes nowhere when a job runs inline."""
+
+
 def run_inline(database: Database, storage: Storage, job_id: int, *, heartbeat_timeout_s: float = 60.0,
                max_attempts: int = 3) -> Job:
     """Run every stage of a queued job in this process, without the queue (tools and tests); an expected
@@ -80,7 +84,7 @@ def run_inline(database: Database, storage: Storage, job_id: int, *, heartbeat_t
             raise Conflict(f"job {job_id} is being run by a worker", problem_type="job-claimed",
                            job_id=job_id)
         try:
-            execute_stage(database, storage, job, stage, token, lambda _fraction: None)
+            execute_stage(database, storage, job, stage, token, _ignore_progress)
         except (AnatomocapError, ServiceError) as exc:
             with database.sessions() as db:
                 jobs.fail(db, job_id, token, processing.problem_document(exc, stage=stage), utcnow())

@@ -1879,6 +1879,18 @@ export interface components {
             /** Name */
             name: string;
         };
+        /**
+         * CameraProgressOut
+         * @description One camera's detection: ``frames_done`` of its video's ``frame_count`` frames.
+         */
+        CameraProgressOut: {
+            /** Camera */
+            camera: string;
+            /** Frame Count */
+            frame_count: number;
+            /** Frames Done */
+            frames_done: number;
+        };
         /** CameraState */
         CameraState: {
             /** Error */
@@ -1979,6 +1991,25 @@ export interface components {
          * @enum {string}
          */
         CommandStatus: "queued" | "delivered" | "done" | "failed";
+        /**
+         * DetectionProgressOut
+         * @description How far detection from video is, per camera, written by the worker while the detect stage runs (at
+         *     most every ``job_progress_interval_s``; the job's ``heartbeat_at`` says when).
+         */
+        DetectionProgressOut: {
+            /** Cameras */
+            cameras: components["schemas"]["CameraProgressOut"][];
+            /**
+             * Frames Per S
+             * @description Frames detected per second so far, all cameras together (null until about a second of detection has passed).
+             */
+            frames_per_s: number | null;
+            /**
+             * Seconds Left
+             * @description Estimated seconds of detection left at that pace, when the job's heartbeat_at was written (null with frames_per_s).
+             */
+            seconds_left: number | null;
+        };
         /** DetectorModelOut */
         DetectorModelOut: {
             /**
@@ -2087,6 +2118,8 @@ export interface components {
             created_at: string;
             /** Created By Id */
             created_by_id: number | null;
+            /** @description Per-camera progress and time left of the running detect stage (detection from video); null in other stages, and once detection is done (a job that failed in detection keeps the last one). */
+            detection_progress: components["schemas"]["DetectionProgressOut"] | null;
             /** Finished At */
             finished_at: string | null;
             /** Heartbeat At */

@@ -58,6 +58,25 @@ class ProcessIn(In):
                               augment=self.augment, augmenter=self.augmenter)
 
 
+class CameraProgressOut(Out):
+    """One camera's detection: ``frames_done`` of its video's ``frame_count`` frames."""
+
+    camera: str
+    frames_done: int = Field(ge=0)
+    frame_count: int = Field(ge=0)
+
+
+class DetectionProgressOut(Out):
+    """How far detection from video is, per camera, written by the worker while the detect stage runs (at
+    most every ``job_progress_interval_s``; the job's ``heartbeat_at`` says when)."""
+
+    cameras: list[CameraProgressOut]
+    frames_per_s: float | None = Field(description="Frames detected per second so far, all cameras together "
+                                       "(null until about a second of detection has passed).")
+    seconds_left: float | None = Field(description="Estimated seconds of detection left at that pace, when "
+                                       "the job's heartbeat_at was written (null with frames_per_s).")
+
+
 class JobOut(Out):
     """A processing job. ``progress`` runs from 0 to 1 over its stages; ``problem`` is the RFC 9457 document
     of a failure; ``config`` the full snapshot (parameters and input checksums) that reproduces the result.
@@ -83,9 +102,14 @@ class JobOut(Out):
     started_at: datetime | None
     finished_at: datetime | None
     heartbeat_at: datetime | None
+    detection_progress: DetectionProgressOut | None = Field(description=(
+        "Per-camera progress and time left of the running detect stage (detection from video); null in "
+        "other stages, and once detection is done (a job that failed in detection keeps the last one)."))
 
     @classmethod
     def of(cls, job: Any) -> JobOut:
-        fields = {name: getattr(job, name) for name in cls.model_fields if name != "outputs"}
-        return cls.model_validate({**fields, "outputs": sorted(job.outputs or {})})
+        fields = {name: getattr(job, name) for name in cls.model_fields
+                  if name not in ("outputs", "detection_progress")}
+        return cls.model_validate({**fields, "outputs": sorted(job.outputs or {}),
+                                   "detection_progress": job.progress_detail})
 

@@ -133,7 +133,8 @@ class Job(CreatedAt, Base):
     Celery message ``celery_task_id``; ``worker`` is the claim of the worker running it (NULL while queued
     or between stages), ``attempts`` the starts of the current stage, ``heartbeat_at`` the last sign of
     life (sent, claimed, beat), which lets the sweeper find jobs whose worker or message was lost.
-    ``idempotency_key`` makes a repeated process request return the same job.
+    ``idempotency_key`` makes a repeated process request return the same job. ``progress_detail`` is the
+    running detect stage's per-camera progress (``services.detection_progress``), cleared when a stage ends.
     """
 
     __tablename__ = "jobs"
@@ -159,6 +160,7 @@ class Job(CreatedAt, Base):
     status: Mapped[JobStatus] = mapped_column(str_enum(JobStatus, "job_status"), default=JobStatus.queued,
                                               index=True)
     progress: Mapped[float] = mapped_column(default=0.0)
+    progress_detail: Mapped[dict[str, Any] | None] = mapped_column(JSON)
     stage: Mapped[str | None] = mapped_column(String(32))
     problem: Mapped[dict[str, Any] | None] = mapped_column(JSON)
     config: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)

@@ -1,9 +1,13 @@
-/** A job followed live (server-sent events from /jobs/{id}/events): overall bar, each stage, the problem. */
+/**
+ * A job followed live (server-sent events from /jobs/{id}/events): overall bar, each stage, per-camera bars
+ * while it detects from video, the problem.
+ */
 import { useQueryClient } from "@tanstack/react-query";
 import { useEffect, useState } from "react";
 import { API_BASE } from "../../api/client";
 import type { Job } from "../../api/types";
 import { ProblemType } from "../../components/ProblemAlert";
+import { cameraRows, detectionSecondsLeft, formatTimeLeft, runningDetection, secondsLeft, type DetectionProgress } from "./progressRows";
 
 export function stageRows(job: Job): { stage: string; state: "done" | "running" | "waiting" | "failed"; seconds?: number }[] {
   const running = job.stage;
@@ -14,17 +18,6 @@ export function stageRows(job: Job): { stage: string; state: "done" | "running" 
     if (stage === running) return { stage, state: job.status === "failed" ? "failed" : job.status === "running" ? "running" : "waiting" };
     return { stage, state: "waiting" };
   });
-}
-
-/**
- * Seconds left, estimated from the progress so far at a steady pace (null until there is enough progress
- * to judge, or once the job ended).
- */
-export function secondsLeft(job: Pick<Job, "status" | "progress" | "started_at">, nowMs: number): number | null {
-  if (job.status !== "running" || !job.started_at || job.progress < 0.02 || job.progress >= 1) return null;
-  const elapsed = (nowMs - Date.parse(job.started_at)) / 1000;
-  if (!(elapsed > 0)) return null;
-  return (elapsed * (1 - job.progress)) / job.progress;
 }
 
 const NEXT: Record<string, string> = {
@@ -58,6 +51,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
     if (["succeeded", "failed", "cancelled"].includes(job.status)) onFinished?.(job);
   }, [job, onFinished]);
   const left = secondsLeft(job, Date.now());
+  const detection = runningDetection(job);
   const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
   return (
     <div className="job" aria-label={`Job ${job.id}`}>
@@ -66,7 +60,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
         {connection === "reconnecting" && <span className="muted"> (connection lost, reconnecting…)</span>}
       </div>
       <progress max={1} value={job.progress} aria-label="Overall progress">{Math.round(job.progress * 100)} %</progress>
-      <span className="muted" data-testid="job-time-left"> {Math.floor(job.progress * 100)} %{left !== null ? ` · about ${left < 90 ? `${Math.ceil(left)} s` : `${Math.ceil(left / 60)} min`} left` : ""}</span>
+      <span className="muted" data-testid="job-time-left"> {Math.floor(job.progress * 100)} %{left !== null ? ` · ${formatTimeLeft(left)}` : ""}</span>
       <ol className="stages">
         {stageRows(job).map((row) => (
           <li key={row.stage} className={`stage stage-${row.state}`}>
@@ -74,6 +68,7 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
           </li>
         ))}
       </ol>
+      {detection && <CameraProgress detection={detection} heartbeatAt={job.heartbeat_at} />}
       {problem && (
         <div role="alert" className="problem">
           <div><strong>{problem.title ?? "The job failed"}</strong></div>
@@ -82,6 +77,28 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
           <ProblemType type={problem.type} />
         </div>
       )}
+    </div>
+  );
+}
+
+/** Detection from video: a bar per camera (frames done of its frame count) and the worker's time left. */
+function CameraProgress({ detection, heartbeatAt }: { detection: DetectionProgress; heartbeatAt: string | null }) {
+  const left = detectionSecondsLeft(detection, heartbeatAt, Date.now());
+  return (
+    <div className="camera-progress" data-testid="camera-progress">
+      <div>
+        Detection{left !== null && <span className="muted" data-testid="detection-time-left"> · {formatTimeLeft(left)}</span>}
+        {detection.frames_per_s !== null && <span className="muted"> · {detection.frames_per_s.toFixed(0)} frames/s</span>}
+      </div>
+      <ul>
+        {cameraRows(detection).map((row) => (
+          <li key={row.camera} data-testid={`camera-progress-${row.camera}`}>
+            <span className="camera-name">{row.camera}</span>{" "}
+            <progress max={1} value={row.fraction} aria-label={`Detection in ${row.camera}`}>{Math.round(row.fraction * 100)} %</progress>{" "}
+            <span className="muted">{row.label}</span>
+          </li>
+        ))}
+      </ul>
     </div>
   );
 }

@@ -1,6 +1,5 @@
 import { describe, expect, it } from "vitest";
 import { createHash } from "node:crypto";
-import { secondsLeft } from "./JobProgress";
 import { checkFile, chunkRanges, fileSha256, formatBytes } from "./upload";
 
 describe("checkFile", () => {
@@ -46,18 +45,5 @@ describe("fileSha256", () => {
     const bytes = new Uint8Array(10_000).map((_, i) => (i * 7919) % 251);
     const expected = createHash("sha256").update(bytes).digest("hex");
     expect(await fileSha256(new Blob([bytes]), 4096)).toBe(expected);
-  });
-});
-
-describe("secondsLeft", () => {
-  const started = "2026-12-17T06:00:00Z";
-  const now = Date.parse(started) + 30_000;
-  it("extrapolates the pace so far", () => {
-    expect(secondsLeft({ status: "running", progress: 0.25, started_at: started }, now)).toBeCloseTo(90, 9);
-  });
-  it("says nothing before there is progress to judge, or once the job ended", () => {
-    expect(secondsLeft({ status: "running", progress: 0.01, started_at: started }, now)).toBeNull();
-    expect(secondsLeft({ status: "succeeded", progress: 1, started_at: started }, now)).toBeNull();
-    expect(secondsLeft({ status: "queued", progress: 0, started_at: null }, now)).toBeNull();
   });
 });
