@@ -63,7 +63,8 @@ def test_detection_reports_each_camera_and_the_stages_run_on_in_one_message(
     assert all([c["camera"] for c in detail["cameras"]] == CAMERAS for detail in seen)
     counts = [[c["frames_done"] for c in detail["cameras"]] for detail in seen]
     assert all(0 <= n <= N_FRAMES for row in counts for n in row)
-    assert all(a <= b for earlier, later in zip(counts, counts[1:]) for a, b in zip(earlier, later)), counts
+    assert all(a <= b for earlier, later in zip(counts[:-1], counts[1:], strict=True)
+               for a, b in zip(earlier, later, strict=True)), counts
     # Seen part-way (a camera with some frames done, not all), with a pace and time left.
     assert any(0 < n < N_FRAMES for row in counts for n in row), counts
     estimates = [detail for detail in seen if detail["seconds_left"] is not None]

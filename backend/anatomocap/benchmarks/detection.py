@@ -8,8 +8,9 @@ Figures, each against a baseline measured in the same run:
 - the anatomical Keypoint R-CNN (67 keypoints) on the CPU per camera, decoding included. No trained
   weights are shipped, so the model has random weights; to cost what a trained model costs on a frame
   with one person, its keypoint head is limited to one box per frame (``detections_per_img = 1``);
-- the whole trial (4 cameras → detections → strategic triangulation → joint centres) with 1 and with 2
-  cameras at a time, and what it gives: joint centres against the peer's triangulation of another detector,
+- the whole trial (4 cameras → detections → strategic triangulation → joint centres) with one camera at a
+  time, and with one camera per core: as before, in threads of one process (the same-run baseline), and now
+  in a process each; and what it gives: joint centres against the peer's triangulation of another detector,
   bone-length steadiness.
 """
 
@@ -20,6 +21,7 @@ import os
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -27,12 +29,17 @@ import torch
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn
+from anatomocap.core.detection.mediapipe_pose import MEDIAPIPE_KEYPOINTS
 from anatomocap.core.detection.rcnn_detector import KeypointRcnnDetector
+from anatomocap.core.detections import Detections
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.detect import DetectorSpec, detect_camera, detect_files
+from anatomocap.detect import DetectorSpec, check_videos, default_workers, detect_camera, detect_files, match_videos
+from anatomocap.io.calibration import read_calibration
+from anatomocap.io.detections_npz import write_detections
 from anatomocap.io.trc import read_trc
 from anatomocap.io.video import probe_video, read_frames
 from anatomocap.pipeline import joint_centres_files, triangulate_files
@@ -100,12 +107,39 @@ def bone_lengths(centres: Trajectories) -> dict[str, tuple[float, float]]:
     return out
 
 
-def whole_trial(calibration: Path, videos: list[Path], workers: int) -> tuple[float, float, Trajectories]:
-    """(detection seconds, total seconds, joint centres) of detect → triangulate → joint centres."""
+def detect_in_threads(calibration: Path, videos: list[Path], output: Path, workers: int) -> None:
+    """The baseline: MediaPipe on ``workers`` cameras at once in threads of this process (as before), each
+    camera's people kept as :func:`detect_videos` keeps them, then the same choice of the subject."""
+    rig = read_calibration(calibration)
+    infos, _ = check_videos(match_videos(videos, rig), rig)
+
+    def one(camera: str) -> tuple[np.ndarray, np.ndarray]:
+        detector = DetectorSpec("mediapipe").build()
+        try:
+            return detect_camera(camera, infos[camera], detector)
+        finally:
+            detector.close()
+
+    with ThreadPoolExecutor(workers) as pool:
+        found = list(pool.map(one, infos))
+    keypoints = associate_subject(rig.subset(list(infos)), Candidates(np.stack([k for k, _ in found]),
+                                                                      np.stack([b for _, b in found])))
+    first = next(iter(infos.values()))
+    write_detections(Detections(keypoints, tuple(infos), MEDIAPIPE_KEYPOINTS, first.frame_rate,
+                                {"detector": "mediapipe-pose-full", "simulated": False}), output)
+
+
+def whole_trial(calibration: Path, videos: list[Path], workers: int, *, threads: bool = False,
+                ) -> tuple[float, float, Trajectories]:
+    """(detection seconds, total seconds, joint centres) of detect → triangulate → joint centres; detection
+    by :func:`detect_files` (processes), or with ``threads`` by the baseline :func:`detect_in_threads`."""
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
         started = time.perf_counter()
-        detect_files(calibration, videos, DetectorSpec("mediapipe"), out / "d.npz", workers=workers)
+        if threads:
+            detect_in_threads(calibration, videos, out / "d.npz", workers)
+        else:
+            detect_files(calibration, videos, DetectorSpec("mediapipe"), out / "d.npz", workers=workers)
         detected = time.perf_counter() - started
         triangulate_files(calibration, out / "d.npz", out / "m.trc")
         centres = joint_centres_files(out / "m.trc", out / "jc.trc")
@@ -126,9 +160,13 @@ def run(record: bool, rcnn_frames: int) -> str:
         rows.append(f"| {video.name} ({info.codec}, {info.width_px}×{info.height_px}) | {decode:.0f} | "
                     f"{mediapipe:.1f} | {rcnn:.2f} |")
         print(rows[-1], flush=True)
-    trial = {workers: whole_trial(calibration, videos, workers) for workers in (1, 2)}
+    cores = default_workers()
+    load_before = os.getloadavg()[0]
+    trial = {"1 (this process)": whole_trial(calibration, videos, 1),
+             f"{cores}, threads of one process (before)": whole_trial(calibration, videos, cores, threads=True),
+             f"{cores}, a process each (now)": whole_trial(calibration, videos, cores)}
     load = os.getloadavg()[0]
-    centres = trial[2][2]
+    centres = trial[f"{cores}, a process each (now)"][2]
     complete = float(np.isfinite(centres.points).all(axis=(1, 2)).mean())
     agreement = joint_agreement_mm(centres, demo / "reference" / "pose2sim-body25b-triangulated.trc")
     bones = bone_lengths(centres)
@@ -136,8 +174,8 @@ def run(record: bool, rcnn_frames: int) -> str:
         "## Detection (pose2sim demo: 4 real cameras × 100 frames, 60 fps)",
         "",
         f"`anatomocap bench detection --record` on {machine_description()}, {today()}; torch threads 2; load "
-        f"average {load:.1f} at the end of the run (other work shares these cores); no GPU was available to "
-        "this session, so there is no GPU figure yet.",
+        f"average {load_before:.1f} before the whole-trial rows, {load:.1f} at the end of the run (other work "
+        "shares these cores); no GPU was available to this session, so there is no GPU figure yet.",
         "",
         "Frames per second per camera, decoding included (decoding alone is the same-run baseline). Keypoint "
         f"R-CNN: 67 keypoints, random weights (none are shipped), one box per frame, {rcnn_frames} frames, "
@@ -147,7 +185,8 @@ def run(record: bool, rcnn_frames: int) -> str:
         "|---|---|---|---|",
         *rows,
         "",
-        "Whole trial (MediaPipe → strategic triangulation → joint centres), wall time:",
+        "Whole trial (MediaPipe → strategic triangulation → joint centres), wall time, the rows one after "
+        "another in this run:",
         "",
         "| cameras at a time | detection | whole trial | trial frames/s (4 cameras) |",
         "|---|---|---|---|",

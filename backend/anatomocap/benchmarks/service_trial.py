@@ -6,10 +6,13 @@ Each run creates a lab manager (``anatomocap users create``) in a fresh data fol
 worker is ready, creates the subject, session, rig and active calibration, uploads the four videos, then
 times ``POST /trials/{id}/process`` (MediaPipe detection, strategic triangulation, joint centres, report,
 export) to the job's end as a client sees it, polling ``GET /jobs/{id}`` every 50 ms, with the job's own
-per-stage timings. The baseline, measured in the same run, is the same service with the embedded broker
-polled once a second (kombu's default, as before ``broker_polling_interval_s``).
+per-stage timings. The baseline, measured in the same run, is another checkout's code (``--baseline-source
+DIR``: its ``backend/`` and ``workers/`` first on the service's ``PYTHONPATH``, e.g. the main branch before a
+change), or else this code with the embedded broker polled once a second (kombu's default, as before
+``broker_polling_interval_s``).
 
-    python -m anatomocap.benchmarks.service_trial [--repeats 1] [--record]   (also run by `anatomocap bench detection`)
+    python -m anatomocap.benchmarks.service_trial [--repeats 1] [--baseline-source DIR] [--record]
+    (also run by `anatomocap bench detection`)
 """
 
 from __future__ import annotations
@@ -86,12 +89,16 @@ def _prepare_trial(http: httpx.Client, demo: Path) -> int:
     return trial["id"]
 
 
-def process_trial(demo: Path, polling_s: float) -> dict:
-    """One fresh service, one trial processed; wall seconds from the request to the job's end, its stages."""
+def process_trial(demo: Path, polling_s: float, source: Path | None = None) -> dict:
+    """One fresh service (of the code in checkout ``source``, else this one), one trial processed; wall
+    seconds from the request to the job's end, its stages."""
     with tempfile.TemporaryDirectory(prefix="anatomocap-bench-service-") as scratch:
         folder = Path(scratch)
         env = dict(os.environ, ANATOMOCAP_DATA_DIR=str(folder / "data"),
                    ANATOMOCAP_BROKER_POLLING_INTERVAL_S=str(polling_s))
+        if source is not None:
+            env["PYTHONPATH"] = os.pathsep.join([str(source / "backend"), str(source / "workers"),
+                                                 env.get("PYTHONPATH", "")])
         cli = [sys.executable, "-m", "anatomocap.cli"]
         subprocess.run([*cli, "users", "create", "bench", "--role", "lab_manager", "--lab", "bench lab"],
                        input=PASSWORD + "\n", text=True, env=env, check=True, capture_output=True)
@@ -130,22 +137,33 @@ def _best(runs: list[dict]) -> dict:
     return min(runs, key=lambda run: run["wall_s"])
 
 
-def section(current: dict, baseline: dict, repeats: int, load: tuple[float, float, float]) -> str:
+def _describe(source: Path | None) -> str:
+    if source is None:
+        return f"this code with the embedded broker polled once a second ({BASELINE_POLLING_S:g} s, kombu's default)"
+    commit = subprocess.run(["git", "-C", str(source), "log", "-1", "--format=%h %s"], capture_output=True,
+                            text=True).stdout.strip()
+    return f"the code of {source} (commit {commit[:60] or 'unknown'}), same settings"
+
+
+def section(current: dict, baseline: dict, repeats: int, load: tuple[float, float, float],
+            load_after: tuple[float, float, float], baseline_source: Path | None) -> str:
     stages = current["stages"]
     rows = "\n".join(f"| {stage} | {baseline['timings'].get(stage, float('nan')):.2f} | "
                      f"{current['timings'].get(stage, float('nan')):.2f} |" for stage in stages)
     return f"""## The demo trial through the embedded service
 
 Produced by `python -m anatomocap.benchmarks.service_trial --record` on {today()}.
-Machine: {machine_description()}; load average {' '.join(f'{v:.2f}' for v in load)} at the start (the
-machine is shared; the best of {repeats} run(s) of each; the lead may re-record on a quiet machine).
+Machine: {machine_description()}; load average {' '.join(f'{v:.2f}' for v in load)} at the start,
+{' '.join(f'{v:.2f}' for v in load_after)} at the end (the machine is shared; the best of {repeats} run(s) of
+each, baseline and current alternating; the lead may re-record on a quiet machine).
 
 The real pose2sim demo trial (4 cameras × 100 frames, MediaPipe Pose) uploaded as videos to
 `anatomocap serve --no-example` (SQLite database and broker, one worker), processed with the defaults;
 wall time from `POST /trials/{{id}}/process` to the job's `succeeded`, as the client sees it:
 
-- embedded broker polled every {POLLING_S:g} s (`broker_polling_interval_s`, the default): **{current['wall_s']:.1f} s**
-- baseline in the same run, polled once a second (kombu's default, as before): {baseline['wall_s']:.1f} s
+- now (detection in a process per core, stages run on in the worker, broker polled every {POLLING_S:g} s):
+  **{current['wall_s']:.1f} s**
+- baseline in the same run, {_describe(baseline_source)}: {baseline['wall_s']:.1f} s
 - goal: ≤ 10 s on 2 cores.
 
 | stage (job timings, s) | baseline | now |
@@ -153,19 +171,27 @@ wall time from `POST /trials/{{id}}/process` to the job's `succeeded`, as the cl
 {rows}
 
 The stage timings are the workers' compute and store times; the rest of the wall time is the hand-offs
-(the broker's polling) and the client's 50 ms polling of the job.
+between stages and the client's 50 ms polling of the job.
 """
 
 
-def run(record: bool, repeats: int = 1) -> None:
-    """Time the demo trial with the baseline and the current polling, print (and record) the section."""
+def run(record: bool, repeats: int = 1, baseline_source: Path | None = None) -> None:
+    """Time the demo trial with the baseline and the current code, alternating, print (and record) the
+    section."""
     demo = shared_data_dir() / "video" / "pose2sim-demo"
     if not (demo / "videos").is_dir():
         raise SystemExit(f"the pose2sim demo trial is not at {demo} (set ANATOMOCAP_SHARED_DATA)")
+    if baseline_source is not None and not (baseline_source / "backend" / "anatomocap").is_dir():
+        raise SystemExit(f"{baseline_source} is not a checkout of anatomocap (no backend/anatomocap)")
     load = os.getloadavg()
-    baseline = _best([process_trial(demo, BASELINE_POLLING_S) for _ in range(repeats)])
-    current = _best([process_trial(demo, POLLING_S) for _ in range(repeats)])
-    text = section(current, baseline, repeats, load)
+    baselines, currents = [], []
+    for _ in range(repeats):
+        baselines.append(process_trial(demo, BASELINE_POLLING_S if baseline_source is None else POLLING_S,
+                                       baseline_source))
+        currents.append(process_trial(demo, POLLING_S))
+        print(f"baseline {baselines[-1]['wall_s']:.2f} s, now {currents[-1]['wall_s']:.2f} s "
+              f"(load {os.getloadavg()[0]:.2f})", flush=True)
+    text = section(_best(currents), _best(baselines), repeats, load, os.getloadavg(), baseline_source)
     print(text)
     if record:
         record_section("service-trial", text)
@@ -174,9 +200,11 @@ def run(record: bool, repeats: int = 1) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration; the best counts")
+    parser.add_argument("--baseline-source", type=Path, help="a checkout whose code is the baseline (e.g. the "
+                        "main branch); default: this code with the broker polled once a second")
     parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
     args = parser.parse_args()
-    run(args.record, args.repeats)
+    run(args.record, args.repeats, args.baseline_source)
 
 
 if __name__ == "__main__":

@@ -7,10 +7,11 @@ camera every quarter of a second) and stores :meth:`DetectionPace.document` with
     {"cameras": [{"camera": "cam_01", "frames_done": 40, "frame_count": 100}, …],
      "frames_per_s": 58.2, "seconds_left": 4.1}
 
-The pace counts only the frames detected by this run: a camera whose first report is already complete was
-taken from an earlier attempt's part file and costs no time. ``frames_per_s`` is all cameras together (they
-run at once), ``seconds_left`` the frames still to detect at that pace; both are null until the run has
-detected frames for :data:`MIN_ELAPSED_S`.
+The pace is the frames detected since the first report of a detected frame, over the time since (so the
+start — probing the videos, starting the detectors — does not count as slow detection), all cameras
+together as they run at once; a camera whose first report is already complete was taken from an earlier
+attempt's part file and is not counted. ``seconds_left`` is the frames still to detect at that pace; both
+are null until frames have been detected for :data:`MIN_ELAPSED_S`.
 """
 
 from __future__ import annotations
@@ -19,12 +20,12 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-#: Seconds of detection before a pace is judged (the first frames include building the detectors).
+#: Seconds of detection before a pace is judged.
 MIN_ELAPSED_S = 1.0
 
 
 class DetectionPace:
-    """Frames done per camera since the detect stage began (``clock()`` seconds, monotonic).
+    """Frames done per camera, and the pace of detection (``clock()``: seconds, monotonic).
 
     Args:
         cameras: the cameras in the order the document lists them; cameras not reported yet show 0 of 0.
@@ -32,10 +33,10 @@ class DetectionPace:
 
     def __init__(self, cameras: Sequence[str], clock: Callable[[], float] = time.monotonic) -> None:
         self._clock = clock
-        self._started = clock()
         self._done = dict.fromkeys(cameras, 0)
         self._counts = dict.fromkeys(cameras, 0)
         self._earlier = 0
+        self._first: tuple[float, int] | None = None  # (time, frames detected) at the first detected frame
 
     def update(self, camera: str, done: int, frame_count: int) -> None:
         """``camera`` has ``done`` of its ``frame_count`` frames (a first report of all of them: an earlier run's)."""
@@ -43,6 +44,11 @@ class DetectionPace:
             self._earlier += frame_count
         self._done[camera] = done
         self._counts[camera] = frame_count
+        if self._first is None and self._detected() > 0:
+            self._first = (self._clock(), self._detected())
+
+    def _detected(self) -> int:
+        return sum(self._done.values()) - self._earlier
 
     def fraction(self) -> float:
         """Frames done over frames to do, all cameras (0 before any report)."""
@@ -51,9 +57,10 @@ class DetectionPace:
 
     def document(self) -> dict[str, Any]:
         """The progress document (see the module docstring)."""
-        elapsed = self._clock() - self._started
-        detected = sum(self._done.values()) - self._earlier
-        rate = detected / elapsed if detected > 0 and elapsed >= MIN_ELAPSED_S else None
+        rate = None
+        if self._first is not None:
+            elapsed, detected = self._clock() - self._first[0], self._detected() - self._first[1]
+            rate = detected / elapsed if detected > 0 and elapsed >= MIN_ELAPSED_S else None
         left = sum(self._counts.values()) - sum(self._done.values())
         return {
             "cameras": [{"camera": camera, "frames_done": done, "frame_count": self._counts[camera]}

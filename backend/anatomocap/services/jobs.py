@@ -127,11 +127,16 @@ def pinned_augmenter_model(db: Session, trial: Trial, augmenter: str) -> dict[st
     return {"id": model.id, "checksum": model.checksum}
 
 
+def detects_from_video(job: Job) -> bool:
+    """Whether the job's detect stage detects from video (the trial had no uploaded 2D detections)."""
+    return "detect" in job.stages and job.config["inputs"].get(DETECTIONS) is None
+
+
 def stage_queue(job: Job, stage: str) -> str:
     """The job's detection queue (``gpu`` unless the deployment says ``cpu``) for detection from video, ``gpu``
     for a training job (``services.datasets``), else ``cpu`` (uploaded detections are only checked;
     calibration)."""
-    if stage == "detect" and job.config["inputs"][DETECTIONS] is None:
+    if stage == "detect" and detects_from_video(job):
         return job.config.get("detect", {}).get("queue", GPU_QUEUE)
     if stage == "train":
         return GPU_QUEUE
@@ -350,7 +355,7 @@ def others_waiting(db: Session, job_id: int) -> bool:
 
 def progress_after(job: Job, stage: str, fraction: float) -> float:
     """The job's overall progress at ``fraction`` of ``stage``."""
-    weights = stage_weights(job.stages)
+    weights = stage_weights(job.stages, video_detection=detects_from_video(job))
     done = sum(weights[s] for s in job.stages[: job.stages.index(stage)])
     return min(1.0, done + weights[stage] * min(max(fraction, 0.0), 1.0))
 

@@ -80,6 +80,10 @@ REQUIRES: dict[str, tuple[str, ...]] = {
 #: Share of a job's progress bar per stage (relative; normalised over the job's stages).
 STAGE_WEIGHTS = {"detect": 1.0, "triangulate": 6.0, "augment": 1.0, "joint_centres": 1.0, "kinematics": 3.0,
                  "report": 3.0, "export": 1.0, "calibrate": 1.0, "train": 1.0}
+#: The detect stage's weight when it detects from video (not uploaded detections): about 90 % of a default
+#: job, as measured (the pose2sim demo trial: detection 7.7 s of 7.9 s of stages, docs/benchmarks.md; with
+#: kinematics, IK at 7 ms per frame against detection's ≈ 65 ms per frame of 4 cameras on 2 cores).
+VIDEO_DETECT_WEIGHT = 100.0
 EXPORT_FORMATS = ("json", "trc", "c3d", "csv")
 MEDIA_TYPES = {
     "json": "application/json",
@@ -710,8 +714,9 @@ def record_outputs(db: Session, storage: Storage, plan: StagePlan, files: list[O
     return {a.kind: a.id for a in artifacts}
 
 
-def stage_weights(stages: Iterable[str]) -> dict[str, float]:
-    """Each stage's share of the job's progress, summing to 1."""
-    stages = list(stages)
-    total = sum(STAGE_WEIGHTS[s] for s in stages)
-    return {s: STAGE_WEIGHTS[s] / total for s in stages}
+def stage_weights(stages: Iterable[str], *, video_detection: bool = False) -> dict[str, float]:
+    """Each stage's share of the job's progress, summing to 1 (detection from video weighs
+    :data:`VIDEO_DETECT_WEIGHT`)."""
+    weights = {s: VIDEO_DETECT_WEIGHT if s == "detect" and video_detection else STAGE_WEIGHTS[s] for s in stages}
+    total = sum(weights.values())
+    return {s: weight / total for s, weight in weights.items()}
