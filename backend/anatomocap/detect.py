@@ -67,6 +67,12 @@ class DetectorSpec:
         """Identity of the detector for part files and provenance (the checkpoint's checksum for rcnn)."""
         return "mediapipe-pose-full" if self.kind == "mediapipe" else f"keypoint-rcnn:{self.sha256}"
 
+    def preload(self) -> None:
+        """Import MediaPipe now (about a second), so that detection processes forked later start with it
+        loaded; nothing for the anatomical model (it runs in this process)."""
+        if self.kind == "mediapipe":
+            import mediapipe.python.solutions.pose  # noqa: F401
+
     def build(self) -> Detector:
         """A fresh detector for one camera."""
         if self.kind == "mediapipe":
@@ -345,6 +351,7 @@ def _camera_pool(spec: DetectorSpec, workers: int, n_cameras: int) -> tuple[Exec
     """
     workers = max(1, min(workers, n_cameras))
     if spec.kind == "mediapipe" and workers > 1:
+        spec.preload()
         context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
                                               else "spawn")
         frames_done, stop = context.Array("q", n_cameras, lock=False), context.Event()

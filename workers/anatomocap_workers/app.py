@@ -3,12 +3,13 @@
 
     celery -A anatomocap_workers.app worker -Q cpu,gpu --pool prefork --concurrency 1
 
-Each worker also runs the sweeper (``anatomocap_workers.sweeper``) in its main process.
+Each worker also runs the sweeper (``anatomocap_workers.sweeper``) in its main process, and loads MediaPipe
+there before its pool starts.
 """
 
 from __future__ import annotations
 
-from celery.signals import worker_ready, worker_shutdown
+from celery.signals import worker_init, worker_ready, worker_shutdown
 
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
 from anatomocap.services.datasets import STAGE as TRAINING_STAGE
@@ -23,6 +24,15 @@ app = celery_app(get_settings(), include=TASK_MODULES)
 poll_embedded_broker_every(get_settings().broker_polling_interval_s)
 
 _sweepers = []
+
+
+@worker_init.connect
+def _preload_detector(**_kwargs) -> None:
+    # In the main process, before the pool's processes are forked: they, and the detection processes they
+    # fork, start with MediaPipe loaded instead of importing it for every job.
+    from anatomocap.detect import DetectorSpec
+
+    DetectorSpec("mediapipe").preload()
 
 
 @worker_ready.connect
