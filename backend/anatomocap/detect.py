@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import re
 import threading
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from dataclasses import dataclass
@@ -262,9 +263,12 @@ def default_workers() -> int:
 PROGRESS_INTERVAL_S = 0.25
 
 
+#: How often a detection process checks that the process that started it is still there, seconds.
+STARTER_CHECK_S = 1.0
+
+
 class DetectionStopped(Exception):
-    """A camera's detection stopped early: the caller gave up (its progress callback raised) or, in a
-    detection process, the process that started it is gone."""
+    """A camera's detection stopped early: the caller gave up (its progress callback raised)."""
 
 
 @dataclass(frozen=True)
@@ -276,14 +280,22 @@ class _Counters:
     stop: Any
 
 
-#: In a detection process: the counters it was started with, and the process that started it.
+#: In a detection process: the counters it was started with.
 _process_counters: _Counters | None = None
-_starter_pid: int | None = None
+
+
+def _exit_without_starter(starter_pid: int) -> None:
+    while os.getppid() == starter_pid:
+        time.sleep(STARTER_CHECK_S)
+    os._exit(1)
 
 
 def _start_detection_process(frames_done: Any, stop: Any) -> None:
-    global _process_counters, _starter_pid
-    _process_counters, _starter_pid = _Counters(frames_done, stop), os.getppid()
+    """A detection process's start: keep the counters, and exit (within :data:`STARTER_CHECK_S`) once the
+    process that started it is gone — killed at its time limit, say — whether detecting or idle."""
+    global _process_counters
+    _process_counters = _Counters(frames_done, stop)
+    threading.Thread(target=_exit_without_starter, args=(os.getppid(),), name="starter-watch", daemon=True).start()
 
 
 @dataclass(frozen=True)
@@ -304,13 +316,13 @@ def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters |
         None when the part is written, else the camera's problem document (truncated video, nobody seen).
 
     Raises:
-        DetectionStopped: the caller gave up, or (in a process) the process that started it is gone.
+        DetectionStopped: the caller gave up.
     """
     shared = counters if counters is not None else _process_counters
 
     def counted(_camera: str, done: int, _total: int) -> None:
         shared.frames_done[job.index] = done
-        if shared.stop.is_set() or (counters is None and os.getppid() != _starter_pid):
+        if shared.stop.is_set():
             raise DetectionStopped(f"camera {job.camera!r}: detection stopped at frame {done}")
 
     try:
@@ -332,7 +344,7 @@ def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters |
 def _children_allowed() -> Iterator[None]:
     """Let this process start detection processes even if it is daemonic (Celery's pool processes are, and
     multiprocessing refuses children to a daemonic process lest they outlive it): the detection processes
-    stop by themselves at their next frame once the process that started them is gone."""
+    exit by themselves once the process that started them is gone (:func:`_start_detection_process`)."""
     process = multiprocessing.current_process()
     daemonic = process._config.get("daemon", False)
     process._config["daemon"] = False
