@@ -216,6 +216,8 @@ def run_stage(task: Task, job_id: int, stage: str) -> None:
                                  max_attempts=settings.job_max_attempts)
             if job is None:  # cancelled meanwhile
                 return
+            logger.info("job %d: stage %s runs on in this worker (message %s not sent)", job_id, dispatch.stage,
+                        dispatch.task_id)
             dispatch = _run_claimed(context, job, dispatch.stage, _token(dispatch.task_id))
     except TRANSIENT_ERRORS as exc:
         logger.warning("job %d, stage %s: %s; retry %d of %d in %.1f s", job_id, current.stage, exc,

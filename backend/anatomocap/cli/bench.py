@@ -4,6 +4,7 @@ section of ``docs/benchmarks.md``. Each loads its benchmark module (and what tha
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -67,6 +68,9 @@ def bench_detection(
     rcnn_frames: Annotated[int, typer.Option(help="frames per camera for the Keypoint R-CNN")] = 5,
     service: Annotated[bool, typer.Option(help="also the demo trial through the embedded service, process → "
                                                "succeeded")] = True,
+    baseline_source: Annotated[Path | None, typer.Option(help="a checkout whose code is the service's baseline "
+                                                              "(e.g. the main branch); default: this code with "
+                                                              "the broker polled once a second")] = None,
 ) -> None:
     """Detection throughput per camera (MediaPipe, Keypoint R-CNN on the CPU), the demo trial's wall time on
     files and through the embedded service."""
@@ -74,4 +78,4 @@ def bench_detection(
 
     detection.run(record, rcnn_frames)
     if service:
-        service_trial.run(record)
+        service_trial.run(record, baseline_source=baseline_source)
