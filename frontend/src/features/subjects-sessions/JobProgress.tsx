@@ -50,8 +50,9 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
   useEffect(() => {
     if (["succeeded", "failed", "cancelled"].includes(job.status)) onFinished?.(job);
   }, [job, onFinished]);
-  const left = secondsLeft(job, Date.now());
   const detection = runningDetection(job);
+  // While it detects from video, the worker's estimate below replaces the one from the overall progress.
+  const left = detection ? null : secondsLeft(job, Date.now());
   const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
   return (
     <div className="job" aria-label={`Job ${job.id}`}>
