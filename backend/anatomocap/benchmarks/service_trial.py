@@ -145,8 +145,10 @@ def _describe(source: Path | None) -> str:
     return f"the code of {source} (commit {commit[:60] or 'unknown'}), same settings"
 
 
-def section(current: dict, baseline: dict, repeats: int, load: tuple[float, float, float],
+def section(currents: list[dict], baselines: list[dict], load: tuple[float, float, float],
             load_after: tuple[float, float, float], baseline_source: Path | None) -> str:
+    current, baseline, repeats = _best(currents), _best(baselines), len(currents)
+    pairs = ", ".join(f"{b['wall_s']:.1f} / {c['wall_s']:.1f} s" for b, c in zip(baselines, currents, strict=True))
     stages = current["stages"]
     rows = "\n".join(f"| {stage} | {baseline['timings'].get(stage, float('nan')):.2f} | "
                      f"{current['timings'].get(stage, float('nan')):.2f} |" for stage in stages)
@@ -164,6 +166,7 @@ wall time from `POST /trials/{{id}}/process` to the job's `succeeded`, as the cl
 - now (detection in a process per core, stages run on in the worker, broker polled every {POLLING_S:g} s):
   **{current['wall_s']:.1f} s**
 - baseline in the same run, {_describe(baseline_source)}: {baseline['wall_s']:.1f} s
+- every run, baseline / now, in the order run: {pairs}
 - goal: ≤ 10 s on 2 cores.
 
 | stage (job timings, s) | baseline | now |
@@ -191,7 +194,7 @@ def run(record: bool, repeats: int = 1, baseline_source: Path | None = None) -> 
         currents.append(process_trial(demo, POLLING_S))
         print(f"baseline {baselines[-1]['wall_s']:.2f} s, now {currents[-1]['wall_s']:.2f} s "
               f"(load {os.getloadavg()[0]:.2f})", flush=True)
-    text = section(_best(currents), _best(baselines), repeats, load, os.getloadavg(), baseline_source)
+    text = section(currents, baselines, load, os.getloadavg(), baseline_source)
     print(text)
     if record:
         record_section("service-trial", text)
