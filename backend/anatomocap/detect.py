@@ -68,12 +68,6 @@ class DetectorSpec:
         """Identity of the detector for part files and provenance (the checkpoint's checksum for rcnn)."""
         return "mediapipe-pose-full" if self.kind == "mediapipe" else f"keypoint-rcnn:{self.sha256}"
 
-    def preload(self) -> None:
-        """Import MediaPipe now (about a second), so that detection processes forked later start with it
-        loaded; nothing for the anatomical model (it runs in this process)."""
-        if self.kind == "mediapipe":
-            import mediapipe.python.solutions.pose  # noqa: F401
-
     def build(self) -> Detector:
         """A fresh detector for one camera."""
         if self.kind == "mediapipe":
@@ -285,17 +279,21 @@ _process_counters: _Counters | None = None
 
 
 def _exit_without_starter(starter_pid: int) -> None:
-    while os.getppid() == starter_pid:
+    while True:
+        try:
+            os.kill(starter_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
         time.sleep(STARTER_CHECK_S)
-    os._exit(1)
 
 
-def _start_detection_process(frames_done: Any, stop: Any) -> None:
+def _start_detection_process(frames_done: Any, stop: Any, starter_pid: int) -> None:
     """A detection process's start: keep the counters, and exit (within :data:`STARTER_CHECK_S`) once the
-    process that started it is gone — killed at its time limit, say — whether detecting or idle."""
+    process that asked for it (``starter_pid``; its parent is the fork server) is gone — killed at its time
+    limit, say — whether detecting or idle; the fork server then exits with its last process."""
     global _process_counters
     _process_counters = _Counters(frames_done, stop)
-    threading.Thread(target=_exit_without_starter, args=(os.getppid(),), name="starter-watch", daemon=True).start()
+    threading.Thread(target=_exit_without_starter, args=(starter_pid,), name="starter-watch", daemon=True).start()
 
 
 @dataclass(frozen=True)
@@ -354,21 +352,42 @@ def _children_allowed() -> Iterator[None]:
         process._config["daemon"] = daemonic
 
 
+#: What a detection process needs, imported once by the fork server that starts the detection processes.
+DETECTION_PROCESS_MODULES = ("anatomocap.detect", "mediapipe.python.solutions.pose")
+
+
+def _process_context() -> multiprocessing.context.BaseContext:
+    """Detection processes come from a fork server (a clean process that has imported
+    :data:`DETECTION_PROCESS_MODULES`: forking the caller itself is unsafe once native threads, MediaPipe's
+    among them, have run in it), else are spawned."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(DETECTION_PROCESS_MODULES))
+    return context
+
+
+def start_detection_server() -> None:
+    """Start the fork server of the detection processes now, so that its imports (about 2 s) are done before
+    the first detection needs it (the workers call this as their pool's processes start)."""
+    if _process_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def _camera_pool(spec: DetectorSpec, workers: int, n_cameras: int) -> tuple[Executor, _Counters, bool]:
     """The executor the cameras run in, the counters they share, and whether it is a pool of processes.
 
-    MediaPipe runs in processes (its Python per-frame work holds the GIL), forked where the platform allows
-    it (the parent's modules are already loaded); the anatomical model in threads (torch releases the GIL,
-    and one process keeps one CUDA context).
+    MediaPipe runs in processes (its Python per-frame work holds the GIL; see :func:`_process_context`); the
+    anatomical model in threads (torch releases the GIL, and one process keeps one CUDA context).
     """
     workers = max(1, min(workers, n_cameras))
     if spec.kind == "mediapipe" and workers > 1:
-        spec.preload()
-        context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
-                                              else "spawn")
+        context = _process_context()
         frames_done, stop = context.Array("q", n_cameras, lock=False), context.Event()
         pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_detection_process,
-                                   initargs=(frames_done, stop))
+                                   initargs=(frames_done, stop, os.getpid()))
         return pool, _Counters(frames_done, stop), True
     return ThreadPoolExecutor(workers), _Counters([0] * n_cameras, threading.Event()), False
 

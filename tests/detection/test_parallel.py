@@ -41,9 +41,10 @@ def test_a_progress_callback_that_raises_stops_the_detection_processes(demo_cali
     assert list(work.glob("*.npz")) == []
 
 
-def _children(pid: int) -> list[int]:
+def _descendants(pid: int) -> list[int]:
     path = Path(f"/proc/{pid}/task/{pid}/children")
-    return [int(p) for p in path.read_text().split()] if path.exists() else []
+    children = [int(p) for p in path.read_text().split()] if path.exists() else []
+    return children + [d for child in children for d in _descendants(child)]
 
 
 def _running(pid: int) -> bool:
@@ -66,7 +67,8 @@ def test_detection_processes_exit_when_the_process_that_started_them_is_killed(d
                                 *map(str, demo_videos)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while len(children := [c for c in _children(starter.pid) if _running(c)]) < 2:
+        # The fork server and the two detection processes it forked.
+        while len(children := [c for c in _descendants(starter.pid) if _running(c)]) < 3:
             assert starter.poll() is None and time.monotonic() < deadline, "no detection processes started"
             time.sleep(0.05)
     finally:

@@ -3,13 +3,13 @@
 
     celery -A anatomocap_workers.app worker -Q cpu,gpu --pool prefork --concurrency 1
 
-Each worker also runs the sweeper (``anatomocap_workers.sweeper``) in its main process, and loads MediaPipe
-there before its pool starts.
+Each worker also runs the sweeper (``anatomocap_workers.sweeper``) in its main process; each of its pool's
+processes starts the fork server of its detection processes (``anatomocap.detect``) as it starts.
 """
 
 from __future__ import annotations
 
-from celery.signals import worker_init, worker_ready, worker_shutdown
+from celery.signals import worker_process_init, worker_ready, worker_shutdown
 
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
 from anatomocap.services.datasets import STAGE as TRAINING_STAGE
@@ -26,13 +26,13 @@ poll_embedded_broker_every(get_settings().broker_polling_interval_s)
 _sweepers = []
 
 
-@worker_init.connect
-def _preload_detector(**_kwargs) -> None:
-    # In the main process, before the pool's processes are forked: they, and the detection processes they
-    # fork, start with MediaPipe loaded instead of importing it for every job.
-    from anatomocap.detect import DetectorSpec
+@worker_process_init.connect
+def _start_detection_server(**_kwargs) -> None:
+    # In each of the pool's processes as it starts: the fork server of its detection processes imports
+    # MediaPipe while the worker waits for its first job, not during it.
+    from anatomocap.detect import start_detection_server
 
-    DetectorSpec("mediapipe").preload()
+    start_detection_server()
 
 
 @worker_ready.connect
