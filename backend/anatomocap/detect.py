@@ -340,16 +340,19 @@ def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters |
 
 @contextlib.contextmanager
 def _children_allowed() -> Iterator[None]:
-    """Let this process start detection processes even if it is daemonic (Celery's pool processes are, and
-    multiprocessing refuses children to a daemonic process lest they outlive it): the detection processes
-    exit by themselves once the process that started them is gone (:func:`_start_detection_process`)."""
+    """Let this process start detection processes even if it is one of Celery's pool processes: those are
+    daemonic, and multiprocessing refuses children to a daemonic process lest they outlive it (the detection
+    processes exit by themselves once the process that started them is gone: :func:`_start_detection_process`);
+    and their authentication key is billiard's, which the fork server's start-up cannot pickle (it is taken as
+    multiprocessing's own, the same bytes)."""
     process = multiprocessing.current_process()
-    daemonic = process._config.get("daemon", False)
+    saved = dict(process._config)
     process._config["daemon"] = False
+    process._config["authkey"] = multiprocessing.process.AuthenticationString(bytes(process.authkey))
     try:
         yield
     finally:
-        process._config["daemon"] = daemonic
+        process._config.update(saved)
 
 
 #: What a detection process needs, imported once by the fork server that starts the detection processes.
