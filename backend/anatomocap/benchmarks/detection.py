@@ -37,7 +37,15 @@ from anatomocap.core.detections import Detections
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.detect import DetectorSpec, check_videos, default_workers, detect_camera, detect_files, match_videos
+from anatomocap.detect import (
+    DetectorSpec,
+    check_videos,
+    default_workers,
+    detect_camera,
+    detect_files,
+    match_videos,
+    start_detection_server,
+)
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.detections_npz import write_detections
 from anatomocap.io.trc import read_trc
@@ -161,6 +169,7 @@ def run(record: bool, rcnn_frames: int) -> str:
                     f"{mediapipe:.1f} | {rcnn:.2f} |")
         print(rows[-1], flush=True)
     cores = default_workers()
+    start_detection_server()  # as a worker does when it starts: the rows time detection, not its imports
     load_before = os.getloadavg()[0]
     trial = {"1 (this process)": whole_trial(calibration, videos, 1),
              f"{cores}, threads of one process (before)": whole_trial(calibration, videos, cores, threads=True),
@@ -186,7 +195,8 @@ def run(record: bool, rcnn_frames: int) -> str:
         *rows,
         "",
         "Whole trial (MediaPipe → strategic triangulation → joint centres), wall time, the rows one after "
-        "another in this run:",
+        "another in this run (the detection processes' fork server started before them, as a worker starts "
+        "it; a command on files pays its ≈ 2 s of imports once):",
         "",
         "| cameras at a time | detection | whole trial | trial frames/s (4 cameras) |",
         "|---|---|---|---|",
