@@ -2,7 +2,7 @@
 any API process can drive it through the database.
 
 Revision ID: 0007_viewer_state
-Revises: 0005_lab_augmenter
+Revises: 0006_job_progress_detail
 """
 
 from collections.abc import Sequence
@@ -11,7 +11,7 @@ import sqlalchemy as sa
 from alembic import op
 
 revision: str = "0007_viewer_state"
-down_revision: str | None = "0005_lab_augmenter"
+down_revision: str | None = "0006_job_progress_detail"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
