@@ -50,7 +50,8 @@ class MarkersCsv:
     max_ray_distance_m: np.ndarray | None = None
 
 
-def _per_marker(values, shape: tuple[int, int], what: str, dtype) -> np.ndarray | None:
+def per_marker_array(values, shape: tuple[int, int], what: str, dtype) -> np.ndarray | None:
+    """``values`` as a (frames, markers) array of ``dtype`` (None stays None); InvalidTrajectories otherwise."""
     if values is None:
         return None
     array = np.asarray(values, dtype=dtype)
@@ -73,8 +74,8 @@ def markers_csv_text(trajectories: Trajectories, *, ray_count: np.ndarray | None
         InvalidTrajectories: an extra array of the wrong shape, negative ray counts, or empty names.
     """
     shape = trajectories.points.shape[:2]
-    rays = _per_marker(ray_count, shape, "ray_count", np.int64)
-    distance_mm = _per_marker(max_ray_distance_m, shape, "max_ray_distance_m", np.float64)
+    rays = per_marker_array(ray_count, shape, "ray_count", np.int64)
+    distance_mm = per_marker_array(max_ray_distance_m, shape, "max_ray_distance_m", np.float64)
     if rays is not None and (rays < 0).any():
         raise InvalidTrajectories("ray_count holds negative values", field="ray_count")
     if distance_mm is not None:

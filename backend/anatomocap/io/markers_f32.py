@@ -28,6 +28,7 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.csv_markers import per_marker_array
 
 FORMAT = "anatomocap-markers-f32"
 MAGIC = b"AMF1"
@@ -54,14 +55,6 @@ def _padded(data: bytes, fill: bytes) -> bytes:
     return data + fill * (-len(data) % _ALIGN)
 
 
-def _per_marker(values, shape: tuple[int, int], what: str) -> np.ndarray:
-    array = np.asarray(values, dtype=float)
-    if array.shape != shape:
-        raise InvalidTrajectories(f"{what} has shape {array.shape}, expected (frames, markers) = {shape}",
-                                  field=what, shape=list(array.shape))
-    return array
-
-
 def markers_f32_bytes(markers: Trajectories, *, ray_count: np.ndarray | None = None,
                       max_ray_distance_m: np.ndarray | None = None) -> bytes:
     """The document of ``markers`` (F, K, 3 metres) and, when given, their (F, K) diagnostics (ray counts;
@@ -76,13 +69,13 @@ def markers_f32_bytes(markers: Trajectories, *, ray_count: np.ndarray | None = N
         "positions_mm": np.ascontiguousarray((markers.points * 1e3).transpose(1, 2, 0), dtype="<f4"),
     }
     if ray_count is not None:
-        rays = _per_marker(ray_count, (frames, count), "ray_count")
+        rays = per_marker_array(ray_count, (frames, count), "ray_count", float)
         if rays.size and (rays.min() < 0 or rays.max() > 255):
             raise InvalidTrajectories(f"ray counts {rays.min()}…{rays.max()} do not fit the format's 0…255",
                                       field="ray_count")
         arrays["ray_count"] = np.ascontiguousarray(rays.T, dtype="u1")
     if max_ray_distance_m is not None:
-        distance = _per_marker(max_ray_distance_m, (frames, count), "max_ray_distance_m")
+        distance = per_marker_array(max_ray_distance_m, (frames, count), "max_ray_distance_m", float)
         arrays["max_ray_distance_mm"] = np.ascontiguousarray(distance.T * 1e3, dtype="<f4")
     header: dict[str, Any] = {
         "format": FORMAT, "version": 1, "units": {"position": "mm", "time": "s", "max_ray_distance": "mm"},
