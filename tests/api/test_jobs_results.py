@@ -4,6 +4,8 @@ input is replaced, and repeated jobs that reuse the stored outputs."""
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 from sqlalchemy import select
 
@@ -185,6 +187,41 @@ def test_no_results_before_processing_or_for_stages_not_run(world, app, scene):
             "result-not-produced",
         )
         assert problem["job_id"] == job["id"]
+
+
+def test_a_later_job_of_other_stages_does_not_hide_what_an_earlier_job_made(world, app, scene):
+    """Each result comes from the latest succeeded job that produced it: after a full job, a job that only
+    exports TRC (as a kinematics-only job skips the report) serves its own markers, and the report, its plots
+    and the joint centres of the earlier job still answer; what no job made is still result-not-produced."""
+    trial, first = _processed(world, app, scene)
+    plots = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report/plots").json()
+    assert plots
+    later = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process",
+                       json={"stages": ["export"], "export_formats": ["trc"]}).json()
+    assert run_inline(app.state.database, app.state.storage, later["id"]).status is JobStatus.succeeded
+    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}/results").json()["job_id"] == later["id"]
+
+    with app.state.database.sessions() as db:
+        outputs = {job_id: db.get(Job, job_id).outputs for job_id in (first["id"], later["id"])}
+    assert "report" not in outputs[later["id"]] and "markers_trc" in outputs[later["id"]]
+    report = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report")
+    assert report.status_code == 200, report.text
+    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}/report/plots").json() == plots
+    plot = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report/plots/{plots[0]}")
+    assert plot.status_code == 200 and plot.headers["content-type"] == "image/png"
+    centres = world.call("clinician_a", "GET", f"/trials/{trial['id']}/joint-centres")
+    assert centres.status_code == 200, centres.text
+    with app.state.database.sessions() as db:
+        later_trc = db.get(Artifact, outputs[later["id"]]["markers_trc"])
+        first_trc = db.get(Artifact, outputs[first["id"]]["markers_trc"])
+    markers = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers", params={"format": "trc"})
+    assert markers.status_code == 200 and later_trc.checksum == first_trc.checksum
+    assert hashlib.sha256(markers.content).hexdigest() == later_trc.checksum
+    f32 = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers", params={"format": "f32"})
+    assert f32.status_code == 200, f32.text
+    problem = assert_problem(world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics"), 404,
+                             "result-not-produced")
+    assert problem["job_id"] == later["id"]
 
 
 def test_replacing_an_input_invalidates_what_was_derived_from_it(world, app, scene, storage, tmp_path):

@@ -1,4 +1,6 @@
-"""A trial's results: the outputs of its latest succeeded job (markers, joint centres, report, plots)."""
+"""A trial's results (markers, joint centres, report, plots, kinematics): each from the latest succeeded job
+that produced it, so a later job that ran other stages (a kinematics-only job, an export in one format)
+does not hide what an earlier job made; ``/results`` lists the outputs of the latest succeeded job."""
 
 from __future__ import annotations
 
@@ -36,20 +38,20 @@ class TrialResults:
     artifacts: dict[str, Artifact]
 
 
-def latest_results(db: Session, actor: Actor, trial_id: int) -> TrialResults:
-    """The results of the trial's latest succeeded job.
+def _succeeded_jobs(db: Session, trial: Trial):
+    """The trial's succeeded jobs, newest first."""
+    return db.scalars(select(Job).where(Job.trial_id == trial.id, Job.status == JobStatus.succeeded)
+                      .order_by(Job.finished_at.desc(), Job.id.desc()))
 
-    Raises:
-        NotFound: unknown or another lab's trial.
-        ResultNotAvailable: no job of the trial has succeeded (``not-processed``), or its results were
-            invalidated since (an input was replaced: ``results-invalidated``).
-    """
-    trial = get_trial(db, actor, trial_id)
-    job = db.scalar(select(Job).where(Job.trial_id == trial.id, Job.status == JobStatus.succeeded)
-                    .order_by(Job.finished_at.desc(), Job.id.desc()).limit(1))
-    if job is None:
-        raise ResultNotAvailable(f"trial {trial.id} has not been processed yet: POST "
-                                 f"/api/v1/trials/{trial.id}/process and wait for the job", trial_id=trial.id)
+
+def _not_processed(trial: Trial) -> ResultNotAvailable:
+    return ResultNotAvailable(f"trial {trial.id} has not been processed yet: POST "
+                              f"/api/v1/trials/{trial.id}/process and wait for the job", trial_id=trial.id)
+
+
+def _results_of(db: Session, trial: Trial, job: Job) -> TrialResults:
+    """The job's outputs; ResultNotAvailable (``results-invalidated``) where an input replaced since removed
+    them."""
     ids = list((job.outputs or {}).values())
     artifacts = {a.kind: a for a in db.scalars(select(Artifact).where(Artifact.id.in_(ids)))}
     if len(artifacts) < len(set(ids)):
@@ -59,21 +61,43 @@ def latest_results(db: Session, actor: Actor, trial_id: int) -> TrialResults:
     return TrialResults(trial, job, artifacts)
 
 
-def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, description: str) -> TrialResults:
-    """The results, checked to include the output ``kind`` (``description`` names it in the message).
+def latest_results(db: Session, actor: Actor, trial_id: int) -> TrialResults:
+    """The results of the trial's latest succeeded job.
 
     Raises:
-        ResultNotAvailable: as :func:`latest_results`, or the job did not produce ``kind``
-            (``result-not-produced``: a stage or format it was not asked for).
+        NotFound: unknown or another lab's trial.
+        ResultNotAvailable: no job of the trial has succeeded (``not-processed``), or its results were
+            invalidated since (an input was replaced: ``results-invalidated``).
     """
-    results = latest_results(db, actor, trial_id)
-    if kind not in results.artifacts:
-        stages = ", ".join(results.job.stages)
-        raise ResultNotAvailable(f"job {results.job.id} of trial {trial_id} (stages {stages}; export formats "
-                                 f"{results.job.config['export']['formats']}) did not produce {description}",
-                                 problem_type="result-not-produced", trial_id=trial_id, job_id=results.job.id,
-                                 kind=kind)
-    return results
+    trial = get_trial(db, actor, trial_id)
+    job = _succeeded_jobs(db, trial).first()
+    if job is None:
+        raise _not_processed(trial)
+    return _results_of(db, trial, job)
+
+
+def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, description: str) -> TrialResults:
+    """The results of the latest succeeded job that produced the output ``kind`` (``description`` names it
+    in the message).
+
+    Raises:
+        NotFound: unknown or another lab's trial.
+        ResultNotAvailable: no job of the trial has succeeded (``not-processed``); that job's results were
+            invalidated (``results-invalidated``); no succeeded job produced ``kind`` (``result-not-produced``:
+            a stage or format never asked for; the message names the latest job's stages and formats).
+    """
+    trial = get_trial(db, actor, trial_id)
+    latest = None
+    for job in _succeeded_jobs(db, trial):
+        latest = latest or job
+        if kind in (job.outputs or {}):
+            return _results_of(db, trial, job)
+    if latest is None:
+        raise _not_processed(trial)
+    stages = ", ".join(latest.stages)
+    raise ResultNotAvailable(f"no job of trial {trial_id} produced {description}: the latest, job {latest.id} "
+                             f"(stages {stages}; export formats {latest.config['export']['formats']}), did not",
+                             problem_type="result-not-produced", trial_id=trial_id, job_id=latest.id, kind=kind)
 
 
 def plot_names(results: TrialResults) -> list[str]:
@@ -84,16 +108,15 @@ def plot_names(results: TrialResults) -> list[str]:
 
 def f32_document(db: Session, storage: Storage, actor: Actor, trial_id: int, kind: str,
                  description: str) -> tuple[TrialResults, Path | bytes]:
-    """The f32 document of ``kind`` (``markers`` or ``joint_centres``) the review reads: the export's file, or,
-    where the job's export wrote none (jobs from before the format, or asked for other formats), the
+    """The f32 document of ``kind`` (``markers`` or ``joint_centres``) the review reads, from the latest job that
+    produced ``kind``: its export's file, or, where its export wrote none (jobs from before the format, or asked for other formats), the
     document made from the stage's stored CSV.
 
     Raises:
         ResultNotAvailable: as :func:`result_artifact` for the stage's output ``kind``.
     """
-    results = latest_results(db, actor, trial_id)
+    results = result_artifact(db, actor, trial_id, kind, description)
     exported = results.artifacts.get(f"{kind}_f32")
     if exported is not None:
         return results, storage.local_path(exported.path)
-    results = result_artifact(db, actor, trial_id, kind, description)
     return results, stage_markers_f32(storage, results.artifacts[kind])

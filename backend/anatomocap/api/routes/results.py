@@ -1,6 +1,7 @@
-"""A trial's results, from its latest succeeded job: markers and joint centres (JSON, TRC, C3D, CSV), the
-report (JSON, with the error report when the trial has ground truth) and its plots (PNG). 404 problem
-``not-processed`` before any job succeeded, ``results-invalidated`` after an input was replaced."""
+"""A trial's results, each from the latest succeeded job that produced it: markers and joint centres (JSON,
+TRC, C3D, CSV, f32), the report (JSON, with the error report when the trial has ground truth) and its plots
+(PNG); ``/results`` lists the latest succeeded job's outputs. 404 problem ``not-processed`` before any job
+succeeded, ``results-invalidated`` after an input was replaced, ``result-not-produced`` for what no job made."""
 
 from __future__ import annotations
 
@@ -135,7 +136,7 @@ def list_plots(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -
 @router.get("/{trial_id}/report/plots/{name}", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}, "description": "The plot."}})
 def get_plot(trial_id: DbInt, name: str, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
-    found = results.latest_results(db, actor, trial_id)
+    found = results.result_artifact(db, actor, trial_id, REPORT, "a report")
     if name not in results.plot_names(found):
         raise results.ResultNotAvailable(f"trial {trial_id}'s report has no plot {name!r}; it has "
                                          f"{results.plot_names(found)}", problem_type="not-found", plot=name)
