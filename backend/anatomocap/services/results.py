@@ -109,8 +109,8 @@ def plot_names(results: TrialResults) -> list[str]:
 def f32_document(db: Session, storage: Storage, actor: Actor, trial_id: int, kind: str,
                  description: str) -> tuple[TrialResults, Path | bytes]:
     """The f32 document of ``kind`` (``markers`` or ``joint_centres``) the review reads, from the latest job that
-    produced ``kind``: its export's file, or, where its export wrote none (jobs from before the format, or asked for other formats), the
-    document made from the stage's stored CSV.
+    produced ``kind``: its export's file, or, where its export wrote none (jobs from before the format, or
+    asked for other formats), the document made from the stage's stored CSV.
 
     Raises:
         ResultNotAvailable: as :func:`result_artifact` for the stage's output ``kind``.
