@@ -54,11 +54,12 @@ class Detections:
             duplicates = sorted({n for n in values if values.count(n) > 1})
             if duplicates:
                 raise InvalidDetections(f"duplicate {what}: {duplicates}", field=what, duplicates=duplicates)
-        xy, confidence = keypoints[..., :2], keypoints[..., 2]
-        if np.isinf(xy).any():
+        confidence = keypoints[..., 2]
+        finite = np.isfinite(keypoints)  # one pass over the contiguous array; x and y read from it
+        seen = finite[..., 0] & finite[..., 1]
+        if not seen.all() and np.isinf(keypoints[..., :2][~seen]).any():
             raise InvalidDetections("keypoint coordinates contain infinity", field="keypoints")
-        seen = np.isfinite(xy).all(axis=-1)
-        half_seen = np.isfinite(xy).any(axis=-1) & ~seen
+        half_seen = finite[..., 0] ^ finite[..., 1]
         if half_seen.any():
             c, f, k = np.argwhere(half_seen)[0]
             raise InvalidDetections(
