@@ -134,13 +134,6 @@ def hostile_detections(path: Path, megabytes: float) -> tuple[int, int]:
     return write_detections_bomb(path, shape), math.prod(shape) * 4
 
 
-def _rss_bytes(pid: int) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) * 1024
-    raise RuntimeError(f"no VmRSS for process {pid}")
-
-
 def _prepare(data_dir: Path) -> tuple[Path, list[str], str]:
     """A migrated SQLite database with a lab, its manager and clinician; the SIMULATED procedural scene's
     calibration (4 cameras) to make a trial on. Returns the calibration file, its cameras and the users'
@@ -200,10 +193,11 @@ def measure(megabytes: float, workdir: Path) -> dict:
     import socket
     import subprocess
     import sys
-    import threading
     import time
 
     import httpx
+
+    from anatomocap.benchmarks.memory import PeakRss
 
     bomb = workdir / "bomb.npz"
     file_bytes, declared = hostile_detections(bomb, megabytes)
@@ -231,30 +225,17 @@ def measure(megabytes: float, workdir: Path) -> dict:
                 time.sleep(0.2)
             trial_id, clinician = _make_trial(http, base, calibration, cameras, password)
             time.sleep(0.5)
-            baseline = _rss_bytes(server.pid)
-            peak = [baseline]
-            done = threading.Event()
-
-            def sample() -> None:
-                while not done.is_set():
-                    peak[0] = max(peak[0], _rss_bytes(server.pid))
-                    time.sleep(0.01)
-
-            sampler = threading.Thread(target=sample, daemon=True)
-            sampler.start()
-            with open(bomb, "rb") as body:
+            with PeakRss(server.pid) as memory, open(bomb, "rb") as body:
                 answer = http.put(f"{base}/trials/{trial_id}/detections", content=body,
                                   headers=clinician | {"Content-Type": "application/octet-stream"})
-            time.sleep(0.2)
-            done.set()
-            sampler.join()
+                time.sleep(0.2)
             stored = http.get(f"{base}/trials/{trial_id}/inputs", headers=clinician).json()
     finally:
         server.terminate()
         server.wait(timeout=30)
     return {"file_mb": file_bytes / 1e6, "declared_gib": declared / (1 << 30), "status": answer.status_code,
-            "type": answer.json().get("type"), "baseline_mib": baseline / (1 << 20),
-            "peak_above_baseline_mib": (peak[0] - baseline) / (1 << 20),
+            "type": answer.json().get("type"), "baseline_mib": memory.baseline_mib,
+            "peak_above_baseline_mib": memory.above_baseline_mib,
             "detections_stored": stored.get("detections") is not None}
 
 

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import httpx
 
+from anatomocap.benchmarks.memory import PeakRss
+
 GOAL_P95_MS = 100.0
 
 
@@ -74,13 +76,6 @@ def attack(base_url: str, logins: int = 64, at_once: int = 32, probe_every_s: fl
     return Attack(health_s, [a.status_code for a in answers], retry_after_ok)
 
 
-def _rss_bytes(pid: int) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) * 1024
-    raise RuntimeError(f"no VmRSS for process {pid}")
-
-
 def measure(workdir: Path) -> dict:
     """The API in a child process at the default costs, attacked; figures for the record."""
     import socket
@@ -112,24 +107,12 @@ def measure(workdir: Path) -> dict:
                 raise SystemExit("the API did not start")
             time.sleep(0.2)
         time.sleep(0.5)
-        baseline = _rss_bytes(server.pid)
-        peak = [baseline]
-        sampling = threading.Event()
-
-        def sample() -> None:
-            while not sampling.is_set():
-                peak[0] = max(peak[0], _rss_bytes(server.pid))
-                time.sleep(0.01)
-
-        sampler = threading.Thread(target=sample, daemon=True)
-        sampler.start()
-        result = attack(base)
-        sampling.set()
-        sampler.join()
+        with PeakRss(server.pid) as memory:
+            result = attack(base)
     finally:
         server.terminate()
         server.wait(timeout=30)
-    return {"attack": result, "baseline_mib": baseline / (1 << 20), "peak_above_mib": (peak[0] - baseline) / (1 << 20),
+    return {"attack": result, "baseline_mib": memory.baseline_mib, "peak_above_mib": memory.above_baseline_mib,
             "settings": settings}
 
 
