@@ -5,7 +5,10 @@ A ray is used when its direction is finite and non-zero and its weight is > 0.
 
 Per marker and frame, the strategic kernel
 1. gathers the n used rays and their eq. 2 terms ``w Q`` (6 entries of a symmetric 3×3) and ``w Q C`` (3),
-2. builds the sums of every subset incrementally: ``S[m] = S[m without its lowest ray] + term[lowest ray]``,
+2. builds the sums of every subset by doubling, one ray at a time: ray b extends every subset of the rays
+   before it, ``S[m + 2^b] = S[m] + term[b]`` for m < 2^b (from ``S[0] = 0``), in a (9, 2^n) layout so that
+   each step is a loop over a contiguous slice that the compiler vectorises; the pair bounds (below) of every
+   subset are built the same way,
 3. walks the subsets in the canonical order (more rays first, then ascending bitmask), one ray count (level)
    at a time, and drops a subset whose maxRayDistance (the largest of its rays' distances) exceeds
    ``min(acceptance limit, best maxRayDistance of every larger subset)``. This applies the acceptance limit
@@ -20,8 +23,8 @@ Per marker and frame, the strategic kernel
    bitmasks and back-pointers to the marker's run store. At the end of a chunk of frames, the frames that no
    later frame can change (where the best paths to all current survivors have merged) are written and
    dropped from the store; at the end of a run the rest is backtracked from its cheapest survivor. Written
-   points are re-triangulated from their bitmask, summing in the order of the incremental sums, hence the
-   same bits.
+   points are re-triangulated from their bitmask, summing in the order of the subset sums (ascending
+   camera), hence the same bits.
 Ties go to the first candidate in canonical order, as in ``reference.py``. The small helpers are inlined
 (numba ``inline="always"``) into the kernels.
 """
@@ -195,13 +198,13 @@ def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_f
 
 @njit(cache=True, error_model="numpy")
 def _triangulate_mask(centers, directions, weights, f, k, camera_mask, terms, rays, acc):
-    """Triangulate the cameras of ``camera_mask`` (all used), summing from the highest camera down.
+    """Triangulate the cameras of ``camera_mask`` (all used), summing in ascending camera order.
 
-    This is the summation order of the incremental subset sums, so a subset gives the same bits either way.
-    Returns ``(ok, px, py, pz, max_distance)``.
+    This is the summation order of the strategic kernel's subset sums (0 + first + second + …), so a subset
+    gives the same bits either way. Returns ``(ok, px, py, pz, max_distance)``.
     """
     n = 0
-    for c in range(centers.shape[0] - 1, -1, -1):
+    for c in range(centers.shape[0]):
         if (camera_mask >> c) & 1:
             _ray_terms(centers, directions, weights, c, f, k, terms, rays, n)
             if n == 0:
@@ -346,7 +349,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
     """
     order, order_start, lowest, popcount, binomial = tables
     (scratch_terms, scratch_rays, scratch_sums, scratch_bound, _, cam_index, cur_points, cur_cost, cur_factor,
-     cur_mask, step_arg, _, _, _, listed, level_points, level_worst, level_sums) = scratch
+     cur_mask, step_arg, _, _, _, listed, level_points, level_worst, level_sums, scratch_row) = scratch
     prev_points, prev_cost, prev_factor, state, run_pointer, run_mask, run_offset = store
     n_frames = directions.shape[1]
     n_cameras = centers.shape[0]
@@ -361,30 +364,36 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
             if _ray_terms(centers, directions, weights, c, f, k, scratch_terms, scratch_rays, n):
                 cam_index[n] = c
                 n += 1
-        # 2. subset sums, and lower bounds of maxRayDistance from the pairs of each subset
-        for i in range(n):
-            for j in range(i + 1, n):
-                scratch_bound[(1 << i) | (1 << j)] = _pair_bound2(scratch_rays, i, j)
-        for m in range(1, 1 << n):
-            low = lowest[m]
-            rest = m & (m - 1)
-            if rest == 0:
-                for q in range(9):
-                    scratch_sums[m, q] = scratch_terms[low, q]
-                continue
+        # 2. subset sums (9, 2^n) and lower bounds of maxRayDistance from the pairs of each subset, by doubling:
+        # ray b extends each subset m of the rays before it; m + 2^b's bound is the larger of m's and the
+        # largest pair bound of ray b with a ray of m (``scratch_row[m]``, itself built by doubling). Slices
+        # keep the loops contiguous and free of negative-index handling, so they are vectorised.
+        for q in range(9):
+            scratch_sums[q, 0] = 0.0
+        scratch_bound[0] = 0.0
+        for b in range(n):
+            half = 1 << b
             for q in range(9):
-                scratch_sums[m, q] = scratch_sums[rest, q] + scratch_terms[low, q]
-            rest2 = rest & (rest - 1)
-            if rest2 != 0:
-                # every pair of m lies in m minus one of its three lowest rays
-                bound = scratch_bound[rest]
-                other = scratch_bound[m ^ (rest & -rest)]
-                if other > bound:
-                    bound = other
-                other = scratch_bound[m ^ (rest2 & -rest2)]
-                if other > bound:
-                    bound = other
-                scratch_bound[m] = bound
+                term = scratch_terms[b, q]
+                src = scratch_sums[q, :half]
+                dst = scratch_sums[q, half:2 * half]
+                for m in range(half):
+                    dst[m] = src[m] + term
+            scratch_row[0] = 0.0
+            for i in range(b):
+                width = 1 << i
+                pair = _pair_bound2(scratch_rays, i, b)
+                rsrc = scratch_row[:width]
+                rdst = scratch_row[width:2 * width]
+                for m in range(width):
+                    row = rsrc[m]
+                    rdst[m] = row if row > pair else pair
+            bsrc = scratch_bound[:half]
+            bdst = scratch_bound[half:2 * half]
+            for m in range(half):
+                below = bsrc[m]
+                row = scratch_row[m]
+                bdst[m] = below if below > row else row
         # 3. candidates, acceptance and elimination, a level (ray count) at a time: first the level's subsets
         # whose pair bound is within the threshold are listed without branches, then those are solved
         n_cur = 0
@@ -404,7 +413,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
             for t in range(n_listed):
                 m = listed[t]
                 for q in range(9):
-                    level_sums[q, t] = scratch_sums[m, q]
+                    level_sums[q, t] = scratch_sums[q, m]
             for t in range(n_listed):
                 ok, px, py, pz = _solve_parts(level_sums[0, t], level_sums[1, t], level_sums[2, t],
                                               level_sums[3, t], level_sums[4, t], level_sums[5, t],

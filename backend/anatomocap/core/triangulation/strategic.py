@@ -155,17 +155,19 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     stores = [_RunStore(n_frames, n_candidates, 4 * min(n_frames, chunk) + n_candidates)
               for _ in range(n_markers)]
     # work arrays shared by all markers, in the kernel's order: per used ray its eq. 2 terms (C, 9) and
-    # (C, U) (C, 6); per subset its sums (2^C, 9) and pair bound (2^C,); a 9-sum accumulator; the used rays'
+    # (C, U) (C, 6); per subset its sums (9, 2^C) and pair bound (2^C,); a 9-sum accumulator; the used rays'
     # camera indices; the frame's survivors: points (3, S), costs, m² factors, camera masks, back-pointers;
     # path tracing: two node lists and marks; one ray count's subsets listed for solving, their points (3, S),
-    # largest squared ray distances and sums (9, S). S = number of subsets with at least two cameras.
-    scratch = (np.empty((n_cameras, 9)), np.empty((n_cameras, 6)), np.empty((1 << n_cameras, 9)),
+    # largest squared ray distances and sums (9, S); per subset the largest pair bound of one ray with its
+    # rays (2^C,). S = number of subsets with at least two cameras.
+    scratch = (np.empty((n_cameras, 9)), np.empty((n_cameras, 6)), np.empty((9, 1 << n_cameras)),
                np.empty(1 << n_cameras), np.empty(9), np.empty(n_cameras, dtype=np.int64),
                np.empty((3, n_candidates)), np.empty(n_candidates), np.empty(n_candidates),
                np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
                np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
                np.zeros(n_candidates, dtype=np.bool_), np.empty(n_candidates, dtype=np.int64),
-               np.empty((3, n_candidates)), np.empty(n_candidates), np.empty((9, n_candidates)))
+               np.empty((3, n_candidates)), np.empty(n_candidates), np.empty((9, n_candidates)),
+               np.empty(1 << n_cameras))
     limit2 = config.acceptance_limit_m ** 2
     multiplier2 = config.two_ray_multiplier ** 2
     for f_start in range(0, n_frames, chunk):
