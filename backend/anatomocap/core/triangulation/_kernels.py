@@ -203,16 +203,14 @@ def _triangulate_mask(centers, directions, weights, f, k, camera_mask, terms, ra
     This is the summation order of the strategic kernel's subset sums (0 + first + second + …), so a subset
     gives the same bits either way. Returns ``(ok, px, py, pz, max_distance)``.
     """
+    for q in range(9):
+        acc[q] = 0.0
     n = 0
     for c in range(centers.shape[0]):
         if (camera_mask >> c) & 1:
             _ray_terms(centers, directions, weights, c, f, k, terms, rays, n)
-            if n == 0:
-                for q in range(9):
-                    acc[q] = terms[0, q]
-            else:
-                for q in range(9):
-                    acc[q] += terms[n, q]
+            for q in range(9):
+                acc[q] += terms[n, q]
             n += 1
     ok, px, py, pz = _solve(acc)
     if not ok:
