@@ -167,30 +167,69 @@ def _pair_bound2(rays, i, j):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _candidate(cost, factor_i, px, py, pz, cx, cy, cz, factor_j):
+    """``cost + m² |c - p|²``, m² = ``factor_j`` unless it is 1, else ``factor_i``."""
+    dx = cx - px
+    dy = cy - py
+    dz = cz - pz
+    factor = factor_j if factor_j != 1.0 else factor_i
+    return cost + factor * (dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_factor, n_cur, best, arg):
     """One Viterbi step: for each current survivor j, ``best[j] = min_i prev_cost[i] + m² |x_j - p_i|²`` and
     ``arg[j]`` the first i reaching it (ties: the lowest i, as ``argmin``).
 
     m² (the two-ray multiplier² when either point has two rays, else 1) is ``cur_factor[j]`` when it is not
-    1, else ``prev_factor[i]``. The loop runs over i outside and j inside, so each j's minimum is updated in
-    place (a loop the compiler vectorises) rather than reduced over i; ascending i with a strict ``<`` keeps
-    the first minimum. Points are (3, S).
+    1, else ``prev_factor[i]``. The previous survivors are taken four at a time outside and every current
+    one inside, so each j's minimum is updated in registers by four candidates in ascending i (a loop the
+    compiler vectorises over j) rather than reduced over i; a strict ``<`` keeps the first minimum. Points
+    are (3, S).
     """
     for j in range(n_cur):
         best[j] = np.inf
         arg[j] = 0
-    for i in range(n_prev):
+    blocked = n_prev - n_prev % 4
+    for i in range(0, blocked, 4):
+        p0x, p0y, p0z = prev_points[0, i], prev_points[1, i], prev_points[2, i]
+        p1x, p1y, p1z = prev_points[0, i + 1], prev_points[1, i + 1], prev_points[2, i + 1]
+        p2x, p2y, p2z = prev_points[0, i + 2], prev_points[1, i + 2], prev_points[2, i + 2]
+        p3x, p3y, p3z = prev_points[0, i + 3], prev_points[1, i + 3], prev_points[2, i + 3]
+        c0, c1, c2, c3 = prev_cost[i], prev_cost[i + 1], prev_cost[i + 2], prev_cost[i + 3]
+        f0, f1, f2, f3 = prev_factor[i], prev_factor[i + 1], prev_factor[i + 2], prev_factor[i + 3]
+        for j in range(n_cur):
+            cx = cur_points[0, j]
+            cy = cur_points[1, j]
+            cz = cur_points[2, j]
+            fj = cur_factor[j]
+            low = best[j]
+            at = arg[j]
+            value = _candidate(c0, f0, p0x, p0y, p0z, cx, cy, cz, fj)
+            better = value < low
+            low = value if better else low
+            at = i if better else at
+            value = _candidate(c1, f1, p1x, p1y, p1z, cx, cy, cz, fj)
+            better = value < low
+            low = value if better else low
+            at = i + 1 if better else at
+            value = _candidate(c2, f2, p2x, p2y, p2z, cx, cy, cz, fj)
+            better = value < low
+            low = value if better else low
+            at = i + 2 if better else at
+            value = _candidate(c3, f3, p3x, p3y, p3z, cx, cy, cz, fj)
+            better = value < low
+            best[j] = value if better else low
+            arg[j] = i + 3 if better else at
+    for i in range(blocked, n_prev):
         px = prev_points[0, i]
         py = prev_points[1, i]
         pz = prev_points[2, i]
         cost = prev_cost[i]
         factor_i = prev_factor[i]
         for j in range(n_cur):
-            dx = cur_points[0, j] - px
-            dy = cur_points[1, j] - py
-            dz = cur_points[2, j] - pz
-            factor = cur_factor[j] if cur_factor[j] != 1.0 else factor_i
-            value = cost + factor * (dx * dx + dy * dy + dz * dz)
+            value = _candidate(cost, factor_i, px, py, pz, cur_points[0, j], cur_points[1, j], cur_points[2, j],
+                               cur_factor[j])
             better = value < best[j]
             best[j] = value if better else best[j]
             arg[j] = i if better else arg[j]
