@@ -14,9 +14,9 @@ from typer.testing import CliRunner
 from anatomocap.cli.main import app
 
 #: Modules only the commands that need them may load (torch alone costs ~2 s to import; SciPy's optimisers,
-#: which calibration fits use, 0.6 s).
+#: which calibration fits use, 0.6 s; Rich, which typer formats help with unless told not to, ≈ 0.2 s).
 HEAVY_MODULES = ("torch", "torchvision", "fastapi", "sqlalchemy", "celery", "matplotlib", "viser",
-                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu", "scipy.optimize")
+                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu", "scipy.optimize", "rich")
 
 _RUN_AND_LIST = """
 import importlib, json, sys
@@ -57,6 +57,7 @@ def scene(tmp_path_factory):
 
 def test_help_loads_no_heavy_module():
     assert _heavy_loaded_by("--help") == []
+    assert _heavy_loaded_by("bench", "--help") == []
 
 
 @pytest.mark.parametrize("suffix", [".trc", ".csv"])

@@ -23,11 +23,12 @@ import typer
 
 from anatomocap.agent.errors import AgentError
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.groups import command_group
 
 if TYPE_CHECKING:
     from anatomocap.agent.runner import CaptureAgent
 
-agent_app = typer.Typer(no_args_is_help=True, help="The capture agent: record the rig and deliver to the service.")
+agent_app = command_group(no_args_is_help=True, help="The capture agent: record the rig and deliver to the service.")
 ConfigOption = Annotated[Path, typer.Option("--config", "-c", help="The agent's settings file (TOML).")]
 
 

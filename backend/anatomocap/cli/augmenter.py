@@ -9,8 +9,9 @@ from typing import Annotated
 import typer
 
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.groups import command_group
 
-augmenter_app = typer.Typer(help="A lab's own marker augmenter, learnt from its marker-based sessions.",
+augmenter_app = command_group(help="A lab's own marker augmenter, learnt from its marker-based sessions.",
                             no_args_is_help=True)
 
 

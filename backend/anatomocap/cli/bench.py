@@ -10,8 +10,9 @@ from typing import Annotated
 import typer
 
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.groups import command_group
 
-bench_app = typer.Typer(help="Benchmarks that print figures (and can record them in docs/benchmarks.md).",
+bench_app = command_group(help="Benchmarks that print figures (and can record them in docs/benchmarks.md).",
                         no_args_is_help=True)
 
 

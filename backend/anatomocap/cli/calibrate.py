@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.groups import command_group
 from anatomocap.core.errors import CalibrationFailed, InvalidConfig
 
 if TYPE_CHECKING:
@@ -23,9 +24,9 @@ if TYPE_CHECKING:
     from anatomocap.core.calibration.mocap import MocapCalibration, WandRecording
     from anatomocap.core.calibration.quality import CalibrationReport
 
-calibrate_app = typer.Typer(help="Calibrate a camera rig: mocap-assisted (wand) or from a board.",
+calibrate_app = command_group(help="Calibrate a camera rig: mocap-assisted (wand) or from a board.",
                             no_args_is_help=True)
-calibration_app = typer.Typer(help="Review calibrations.", no_args_is_help=True)
+calibration_app = command_group(help="Review calibrations.", no_args_is_help=True)
 
 
 def parse_frame_ranges(text: str, n_frames: int) -> np.ndarray:

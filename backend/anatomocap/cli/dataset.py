@@ -8,9 +8,10 @@ from typing import Annotated
 
 import typer
 
+from anatomocap.cli.groups import command_group
 from anatomocap.core.errors import InvalidConfig
 
-dataset_app = typer.Typer(help="Training sets from marker-based sessions (paper §III-B).", no_args_is_help=True)
+dataset_app = command_group(help="Training sets from marker-based sessions (paper §III-B).", no_args_is_help=True)
 
 
 def _required(text: str | None) -> tuple[str, ...] | None:

@@ -6,12 +6,14 @@ from __future__ import annotations
 import sys
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from tqdm import tqdm
 
 from anatomocap.core.errors import InvalidConfig, InvalidVideo
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
 
@@ -28,6 +30,8 @@ class CameraProgress:
         with self._lock:
             bar = self._bars.get(camera)
             if bar is None:
+                from tqdm import tqdm  # loaded by the commands that show progress, not at start-up
+
                 bar = self._bars[camera] = tqdm(total=total, desc=camera, unit="frame", leave=False,
                                                 position=self._positions.get(camera, 0),
                                                 disable=not sys.stderr.isatty())

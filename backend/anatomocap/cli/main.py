@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from tqdm import tqdm
 
 from anatomocap.cli.agent import agent_app
 from anatomocap.cli.augment import augment as augment_command
@@ -20,14 +19,17 @@ from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
 from anatomocap.cli.detect import process as process_command
 from anatomocap.cli.errors import fails_cleanly
+from anatomocap.cli.groups import command_group
 from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app, viewer_app
 from anatomocap.core.errors import InvalidConfig
 
 if TYPE_CHECKING:
+    from tqdm import tqdm
+
     from anatomocap.core.triangulation import StrategicConfig
 
-app = typer.Typer(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
+app = command_group(help="Markerless motion capture of anatomical landmarks.", no_args_is_help=True,
                   pretty_exceptions_enable=False, add_completion=False)
 app.add_typer(bench_app, name="bench")
 app.add_typer(users_app, name="users", help="Service users (the password is read from standard input).")
@@ -59,6 +61,8 @@ class _Progress:
 
     def __call__(self, done: int, total: int) -> None:
         if self.bar is None:
+            from tqdm import tqdm  # loaded by the commands that show progress, not at start-up
+
             self.bar = tqdm(total=total, desc=self.description, unit="frame", disable=not sys.stderr.isatty(),
                             leave=False)
         self.bar.update(done - self.bar.n)

@@ -17,13 +17,14 @@ from typing import Annotated
 
 import typer
 
+from anatomocap.cli.groups import command_group
 from anatomocap.db.enums import Role
 
-users_app = typer.Typer(no_args_is_help=True)
-db_app = typer.Typer(no_args_is_help=True)
-jobs_app = typer.Typer(no_args_is_help=True)
-serve_app = typer.Typer(add_completion=False)
-viewer_app = typer.Typer(add_completion=False)
+users_app = command_group(no_args_is_help=True)
+db_app = command_group(no_args_is_help=True)
+jobs_app = command_group(no_args_is_help=True)
+serve_app = command_group(add_completion=False)
+viewer_app = command_group(add_completion=False)
 
 
 @users_app.callback()
