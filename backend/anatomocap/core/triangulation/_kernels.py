@@ -177,6 +177,14 @@ def _candidate(cost, factor_i, px, py, pz, cx, cy, cz, factor_j):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _lower(value, index, low, at):
+    """``(value, index)`` where ``value < low`` (strictly: an equal later candidate keeps the first), else
+    ``(low, at)``; without a branch."""
+    better = value < low
+    return (value if better else low), (index if better else at)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_factor, n_cur, best, arg):
     """One Viterbi step: for each current survivor j, ``best[j] = min_i prev_cost[i] + m² |x_j - p_i|²`` and
     ``arg[j]`` the first i reaching it (ties: the lowest i, as ``argmin``).
@@ -203,24 +211,10 @@ def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_f
             cy = cur_points[1, j]
             cz = cur_points[2, j]
             fj = cur_factor[j]
-            low = best[j]
-            at = arg[j]
-            value = _candidate(c0, f0, p0x, p0y, p0z, cx, cy, cz, fj)
-            better = value < low
-            low = value if better else low
-            at = i if better else at
-            value = _candidate(c1, f1, p1x, p1y, p1z, cx, cy, cz, fj)
-            better = value < low
-            low = value if better else low
-            at = i + 1 if better else at
-            value = _candidate(c2, f2, p2x, p2y, p2z, cx, cy, cz, fj)
-            better = value < low
-            low = value if better else low
-            at = i + 2 if better else at
-            value = _candidate(c3, f3, p3x, p3y, p3z, cx, cy, cz, fj)
-            better = value < low
-            best[j] = value if better else low
-            arg[j] = i + 3 if better else at
+            low, at = _lower(_candidate(c0, f0, p0x, p0y, p0z, cx, cy, cz, fj), i, best[j], arg[j])
+            low, at = _lower(_candidate(c1, f1, p1x, p1y, p1z, cx, cy, cz, fj), i + 1, low, at)
+            low, at = _lower(_candidate(c2, f2, p2x, p2y, p2z, cx, cy, cz, fj), i + 2, low, at)
+            best[j], arg[j] = _lower(_candidate(c3, f3, p3x, p3y, p3z, cx, cy, cz, fj), i + 3, low, at)
     for i in range(blocked, n_prev):
         px = prev_points[0, i]
         py = prev_points[1, i]
@@ -228,11 +222,8 @@ def _viterbi_step(prev_points, prev_cost, prev_factor, n_prev, cur_points, cur_f
         cost = prev_cost[i]
         factor_i = prev_factor[i]
         for j in range(n_cur):
-            value = _candidate(cost, factor_i, px, py, pz, cur_points[0, j], cur_points[1, j], cur_points[2, j],
-                               cur_factor[j])
-            better = value < best[j]
-            best[j] = value if better else best[j]
-            arg[j] = i if better else arg[j]
+            best[j], arg[j] = _lower(_candidate(cost, factor_i, px, py, pz, cur_points[0, j], cur_points[1, j],
+                                                cur_points[2, j], cur_factor[j]), i, best[j], arg[j])
 
 
 @njit(cache=True, error_model="numpy")
