@@ -189,11 +189,16 @@ def whole_process(n_frames: int, frame_rate: float, repeats: int, seed: int) -> 
             "process_rss_mib": rss_mib, "process_fps": n_frames / wall_s}
 
 
-def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, seed: int) -> dict:
+def pin_to_one_core() -> None:
+    """Run this process on one core (the first it may use), where the platform allows it."""
     try:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     except (AttributeError, OSError):
         pass
+
+
+def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, seed: int) -> dict:
+    pin_to_one_core()
     cv2.setNumThreads(1)
     config = StrategicConfig()
     figures: dict = {"frames": int(round(minutes * 60 * frame_rate)), "frame_rate": frame_rate,

@@ -3,7 +3,8 @@
 On a machine whose speed swings from minute to minute, timings taken minutes apart compare nothing; this
 loads both versions' ``core/triangulation/strategic.py`` and ``_kernels.py`` side by side in one process
 (the rest of the package is this checkout's) and times them alternately on the same rays: the SIMULATED,
-seeded trial of ``benchmarks.speed`` (8 cameras × 40 markers), one pinned core, one thread. It prints both
+seeded trial of ``benchmarks.speed`` (8 cameras × 40 markers), one pinned core, one thread, a fresh numba
+cache (both as ``benchmarks.speed`` sets them). It prints both
 versions' best and median frames/s, the ratio of the bests and the median of the paired ratios, and whether
 both chose the same cameras.
 
@@ -15,21 +16,17 @@ the same ``triangulate_strategic(centers, directions, weights)`` call.
 
 from __future__ import annotations
 
-import os
+import argparse
+import importlib.util
+import sys
+import time
+from pathlib import Path
 
-for _name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_name] = "1"
+import numpy as np
 
-import argparse  # noqa: E402
-import importlib.util  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-import anatomocap.core.triangulation as triangulation_package  # noqa: E402
-from anatomocap.benchmarks.speed import make_trial  # noqa: E402
+# first: benchmarks.speed sets one thread and a fresh numba cache directory before numba is imported
+from anatomocap.benchmarks.speed import make_trial, pin_to_one_core  # isort: skip
+import anatomocap.core.triangulation as triangulation_package  # isort: skip
 
 _HERE = Path(triangulation_package.__file__).parent
 
@@ -56,10 +53,7 @@ def run(baseline_source: Path, frames: int, rounds: int, seed: int = 0) -> dict:
     folder = baseline_source / "backend" / "anatomocap" / "core" / "triangulation"
     if not (folder / "strategic.py").is_file():
         raise SystemExit(f"{baseline_source} is not a checkout of anatomocap (no {folder / 'strategic.py'})")
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[-1]})
-    except (AttributeError, OSError):
-        pass
+    pin_to_one_core()
     rig, _, directions, weights, _ = make_trial(frames, 50.0, seed)
     versions = [load_version(folder, "baseline"), load_version(_HERE, "current")]
     results = [version(rig.centers_world, directions, weights) for version in versions]  # compiles
