@@ -46,7 +46,7 @@ def dataset(shared_data: Path, tmp_path_factory) -> tuple[Path, object]:
 def test_tiny_training_overfits_and_the_checkpoint_runs_in_detect(dataset, tmp_path):
     dataset_dir, trial = dataset
     checkpoint = tmp_path / "model.pt"
-    result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--threads", "1")
+    result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--threads", "2")
     assert result.exit_code == 0, result.output
     records = read_loss_log(f"{checkpoint}.losses.jsonl")
     assert [r["iteration"] for r in records] == list(range(1, SMALL.iterations + 1))
@@ -125,7 +125,7 @@ def test_batches_mix_wild_images_and_the_paper_schedule_needs_initial_weights(da
     annotations.write_text(json.dumps(wild))
     checkpoint = tmp_path / "mixed.pt"
     result = _run("train", dataset_dir, "-o", checkpoint, "--preset", "small", "--iterations", "2", "--lab-share",
-                  "0.5", "--wild", annotations, "--wild-images", dataset_dir / "images", "--threads", "1")
+                  "0.5", "--wild", annotations, "--wild-images", dataset_dir / "images", "--threads", "2")
     assert result.exit_code == 0, result.output
     assert load_checkpoint(checkpoint, keypoint_names=KEYPOINTS67).meta["wild_images"] == 1
     result = _run("train", dataset_dir, "-o", tmp_path / "paper.pt", "--preset", "paper")
