@@ -71,3 +71,35 @@ def test_triangulate_loads_no_heavy_module(scene, tmp_path, suffix):
 def test_the_check_sees_a_heavy_module():
     """The check itself: a heavy module loaded before the command is reported."""
     assert _heavy_loaded_by("--help", preload="matplotlib.figure") == ["matplotlib"]
+
+
+#: What the API process may not load: the deep-learning, video and plotting libraries belong to the workers
+#: (torch and torchvision alone ≈ 4 s of the API's start).
+WORKER_ONLY_MODULES = ("torch", "torchvision", "mediapipe", "onnxruntime", "opensim", "matplotlib", "viser")
+
+_SERVE_AND_LIST = """
+import json, sys
+from pathlib import Path
+import anatomocap.serve
+from anatomocap.api.app import create_app
+from anatomocap.db.migrate import upgrade_database
+from anatomocap.settings import Settings
+from fastapi.testclient import TestClient
+folder = Path(sys.argv[1])
+settings = Settings(data_dir=folder, database_url=f"sqlite:///{folder / 'db.sqlite'}")
+upgrade_database(settings.database_url)
+with TestClient(create_app(settings)) as client:
+    status = client.get("/api/v1/health").status_code
+print("\\n" + json.dumps({"status": status, "loaded": sorted(n for n in MODULES if n in sys.modules)}))
+"""
+
+
+def test_the_api_starts_without_the_workers_libraries(tmp_path):
+    """``anatomocap serve``'s API process (the module, the app, a request) loads none of the workers'
+    libraries: a checkpoint's readers load with the first checkpoint registered."""
+    script = _SERVE_AND_LIST.replace("MODULES", repr(WORKER_ONLY_MODULES))
+    done = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result == {"status": 200, "loaded": []}

@@ -23,8 +23,6 @@ from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.db.enums import Role
 from anatomocap.db.models import DetectorModel
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
-from anatomocap.io.augmenter_checkpoint import load_augmenter
-from anatomocap.io.keypoint_checkpoint import load_checkpoint
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
@@ -40,7 +38,14 @@ _COPY_BYTES = 1 << 20
 
 
 def _validated(path: Path, kind: str, max_unpacked_bytes: int) -> tuple[list[str], str, dict]:
-    """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise."""
+    """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise.
+
+    The checkpoint readers (torch, torchvision: ≈ 4 s to import) load with the first validation, not with
+    the API.
+    """
+    from anatomocap.io.augmenter_checkpoint import load_augmenter
+    from anatomocap.io.keypoint_checkpoint import load_checkpoint
+
     if kind == AUGMENTER_KIND:
         loaded = load_augmenter(path, max_unpacked_bytes=max_unpacked_bytes)
         return list(loaded.marker_names), loaded.sha256, loaded.meta
