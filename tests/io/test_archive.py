@@ -14,9 +14,15 @@ import numpy.lib.format as npy_format
 import pytest
 import torch
 
-from anatomocap.benchmarks.hostile_npz import write_detections_bomb, write_zeros_npz
+from anatomocap.benchmarks.hostile_npz import write_detections_bomb, write_directory_bomb, write_zeros_npz
 from anatomocap.core.errors import CalibrationFailed, InvalidCheckpoint, InvalidDetections
-from anatomocap.io._archive import ArchiveRefused, check_npz, check_zip
+from anatomocap.io._archive import (
+    MAX_DIRECTORY_BYTES,
+    ArchiveRefused,
+    check_npz,
+    check_zip,
+    declared_directory_bytes,
+)
 from anatomocap.io.calibration_inputs import read_wand_npz
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.keypoint_checkpoint import read_checkpoint_payload
@@ -114,3 +120,54 @@ def test_checkpoints_must_be_torch_zips_within_the_budget(tmp_path):
     with pytest.raises(InvalidCheckpoint, match="more than the limit"):
         read_checkpoint_payload(big, max_unpacked_bytes=4096)
     assert check_zip(big, max_unpacked_bytes=1 << 20)
+
+
+def test_a_central_directory_of_many_entries_is_refused_before_zipfile_parses_it(tmp_path):
+    """A 5 MB upload listing 100,000 entries: refused from the end record alone (``zipfile`` would have made
+    100,000 objects first; 2 million took 13.6 s and 830 MB), for detections and checkpoints alike."""
+    path = tmp_path / "many.npz"
+    write_directory_bomb(path, 100_000)
+    assert declared_directory_bytes(path) == 5_100_000 > MAX_DIRECTORY_BYTES
+    tracemalloc.start()
+    try:
+        with pytest.raises(InvalidDetections) as refused:
+            read_detections(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert refused.value.fields == {"source": str(path), "directory_bytes": 5_100_000,
+                                    "limit_bytes": MAX_DIRECTORY_BYTES}
+    assert "central directory is 5100000 bytes" in refused.value.detail
+    assert peak < 1 << 20, peak
+    with pytest.raises(InvalidCheckpoint, match="central directory"):
+        read_checkpoint_payload(path)
+
+
+def test_the_directory_size_is_the_one_zipfile_reads(tmp_path):
+    """The end record's directory size (zip64's where there is one) is the sum of the directory's entries as
+    ``zipfile`` lists them, for numpy's, the bomb builder's zip64 and torch's archives."""
+    np.savez(tmp_path / "plain.npz", a=np.zeros(3), b=np.ones((2, 2)))
+    write_zeros_npz(tmp_path / "zip64.npz", "keypoints", (2, 300, 40, 3))
+    torch.save({"weights": [torch.ones(2) for _ in range(300)]}, tmp_path / "checkpoint.pt")
+    for name in ("plain.npz", "zip64.npz", "checkpoint.pt"):
+        with zipfile.ZipFile(tmp_path / name) as archive:
+            listed = sum(46 + len(m.orig_filename.encode()) + len(m.extra) + len(m.comment)
+                         for m in archive.infolist())
+        assert declared_directory_bytes(tmp_path / name) == listed, name
+    (tmp_path / "short").write_bytes(b"PK\x05\x06")
+    with pytest.raises(ArchiveRefused, match="no end of central directory"):
+        declared_directory_bytes(tmp_path / "short")
+
+
+def test_a_member_whose_local_header_is_broken_is_refused_with_the_typed_error(tmp_path):
+    """The directory is sound but the member's own header is not (``zipfile`` raised BadZipFile, which
+    escaped as an untyped error)."""
+    path = tmp_path / "broken.npz"
+    np.savez(path, keypoints=np.zeros((2, 3, 4, 3)))
+    data = bytearray(path.read_bytes())
+    data[:4] = b"XXXX"
+    path.write_bytes(bytes(data))
+    with pytest.raises(InvalidDetections, match="keypoints.npy' has no readable .npy header"):
+        read_detections(path)
+    with pytest.raises(CalibrationFailed):
+        read_wand_npz(path)

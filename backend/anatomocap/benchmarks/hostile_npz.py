@@ -126,6 +126,24 @@ def write_detections_bomb(path: Path, shape: tuple[int, int, int, int]) -> int:
     return path.stat().st_size
 
 
+def write_directory_bomb(path: Path, n_entries: int) -> int:
+    """A zip whose central directory lists ``n_entries`` entries, all the same stored one-byte member
+    ``a.npy`` (51 bytes each in the directory): cheap to send, costly to open with
+    ``zipfile``, which makes an object of every entry. Returns the file's size."""
+    name, data = b"a.npy", b"x"
+    crc = zlib.crc32(data)
+    local = struct.pack("<IHHHHHIIIHH", 0x04034B50, 20, 0, 0, 0, 0, crc, 1, 1, len(name), 0) + name + data
+    entry = struct.pack("<IHHHHHHIIIHHHHHII", 0x02014B50, 20, 20, 0, 0, 0, 0, crc, 1, 1, len(name), 0, 0, 0, 0,
+                        0, 0) + name
+    count = min(n_entries, 0xFFFF)
+    with open(path, "wb") as out:
+        out.write(local)
+        out.write(entry * n_entries)
+        out.write(struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, count, count, len(entry) * n_entries, len(local),
+                              0))
+        return out.tell()
+
+
 def hostile_detections(path: Path, megabytes: float) -> tuple[int, int]:
     """A detections bomb of about ``megabytes`` MB: keypoints (8, F, 40, 3) of zeros; returns
     (file bytes, declared unpacked bytes)."""
