@@ -7,7 +7,7 @@
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { ARTIFACTS, signIn, state } from "./helpers";
+import { ARTIFACTS, api, ok, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -138,6 +138,21 @@ test("a clinician uploads a trial, watches it process, reviews it and downloads 
   expect(trc.split("\n")[0]).toMatch(/PathFileType/);
   expect(trc).toContain("RASIS");
   expect(trc.split("\n").length).toBeGreaterThan(179);
+  await expect(page.getByTestId("result-jobs")).toHaveCount(0);
+
+  // A later job that triangulates with all cameras and only exports: the review shows its markers and says
+  // that the report and its plots describe the earlier job's.
+  const trialId = Number(/\/trials\/(\d+)\/review/.exec(page.url())![1]);
+  const client = await api(users.clinician);
+  const later = await ok<{ id: number }>(client.post(`/api/v1/trials/${trialId}/process`,
+    { data: { stages: ["export"], method: "weighted", export_formats: ["trc"] } }));
+  await expect.poll(async () => (await ok<{ status: string }>(client.get(`/api/v1/jobs/${later.id}`))).status,
+    { timeout: 120_000 }).toBe("succeeded");
+  await client.dispose();
+  await page.reload();
+  const sources = page.getByTestId("result-jobs");
+  await expect(sources).toContainText(`the markers from job ${later.id}`);
+  await expect(sources).toContainText(/the joint centres, report and its plots from job \d+/);
 });
 
 test("a dropped connection during a video upload resumes; bad files and a job that cannot run are explained", async ({ page }) => {

@@ -146,6 +146,7 @@ def test_report_plots_and_summary(world, app, scene):
     summary = world.call("clinician_a", "GET", f"/trials/{trial['id']}/results").json()
     assert summary["job_id"] == job["id"] and summary["simulated"] is True and summary["plots"] == plots
     assert {"markers_trc", "joint_centres_c3d", "report"} <= {o["kind"] for o in summary["outputs"]}
+    assert summary["result_jobs"] == {"markers": job["id"], "joint_centres": job["id"], "report": job["id"]}
     for user in ("clinician_b", "manager_b"):
         for path in ("markers", "markers?format=f32", "joint-centres", "report", "report/plots", "results"):
             assert_problem(world.call(user, "GET", f"/trials/{trial['id']}/{path}"), 404, "not-found")
@@ -199,7 +200,10 @@ def test_a_later_job_of_other_stages_does_not_hide_what_an_earlier_job_made(worl
     later = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process",
                        json={"stages": ["export"], "export_formats": ["trc"]}).json()
     assert run_inline(app.state.database, app.state.storage, later["id"]).status is JobStatus.succeeded
-    assert world.call("clinician_a", "GET", f"/trials/{trial['id']}/results").json()["job_id"] == later["id"]
+    listed = world.call("clinician_a", "GET", f"/trials/{trial['id']}/results").json()
+    assert listed["job_id"] == later["id"]
+    # which job each result is served from, for the review to say
+    assert listed["result_jobs"] == {"markers": later["id"], "joint_centres": first["id"], "report": first["id"]}
 
     with app.state.database.sessions() as db:
         outputs = {job_id: db.get(Job, job_id).outputs for job_id in (first["id"], later["id"])}

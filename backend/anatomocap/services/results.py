@@ -14,7 +14,8 @@ from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import NotFound, ServiceError
-from anatomocap.services.processing import REPORT, stage_markers_f32
+from anatomocap.services.kinematics import SUMMARY
+from anatomocap.services.processing import JOINT_CENTRES, MARKERS, REPORT, stage_markers_f32
 from anatomocap.services.storage import Storage
 from anatomocap.services.trials import get_trial
 
@@ -98,6 +99,24 @@ def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, descrip
     raise ResultNotAvailable(f"no job of trial {trial_id} produced {description}: the latest, job {latest.id} "
                              f"(stages {stages}; export formats {latest.config['export']['formats']}), did not",
                              problem_type="result-not-produced", trial_id=trial_id, job_id=latest.id, kind=kind)
+
+
+#: The results the review reads, by name, and the output each is found by.
+RESULT_OUTPUTS = {"markers": MARKERS, "joint_centres": JOINT_CENTRES, "report": REPORT, "kinematics": SUMMARY}
+
+
+def result_jobs(db: Session, trial: Trial) -> dict[str, int]:
+    """Which job each result of ``RESULT_OUTPUTS`` is served from ({name: job id}; a result no succeeded job
+    produced is left out): the latest succeeded job that produced it, as :func:`result_artifact` finds it.
+    Where they differ (a later job ran other stages or another method), the review says so."""
+    found: dict[str, int] = {}
+    for job in _succeeded_jobs(db, trial):
+        for name, kind in RESULT_OUTPUTS.items():
+            if name not in found and kind in (job.outputs or {}):
+                found[name] = job.id
+        if len(found) == len(RESULT_OUTPUTS):
+            break
+    return found
 
 
 def plot_names(results: TrialResults) -> list[str]:

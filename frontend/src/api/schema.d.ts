@@ -2531,6 +2531,13 @@ export interface components {
             outputs: components["schemas"]["OutputOut"][];
             /** Plots */
             plots: string[];
+            /**
+             * Result Jobs
+             * @description The job each result is served from: the latest succeeded job that produced it (a later job that ran other stages, or another method, leaves earlier results in place); a result no job produced is absent
+             */
+            result_jobs: {
+                [key: string]: number;
+            };
             /** Simulated */
             simulated: boolean;
             /** Trial Id */

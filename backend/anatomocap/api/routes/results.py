@@ -64,6 +64,10 @@ class ResultsOut(BaseModel):
     plots: list[str]
     marker_set: MarkerSetOut | None = Field(description="The report's marker_set (null before the report "
                                                         "stage ran)")
+    result_jobs: dict[Literal["markers", "joint_centres", "report", "kinematics"], DbInt] = Field(
+        description="The job each result is served from: the latest succeeded job that produced it (a later job "
+                    "that ran other stages, or another method, leaves earlier results in place); a result no "
+                    "job produced is absent")
 
 
 def _file(request: Request, artifact, filename: str, attachment: bool = True) -> FileResponse:
@@ -94,7 +98,8 @@ def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
     simulated = any(bool(a.meta.get("simulated")) for a in found.artifacts.values())
     return ResultsOut(trial_id=trial_id, job_id=found.job.id, finished_at=found.job.finished_at,
                       simulated=simulated, outputs=outputs, plots=results.plot_names(found),
-                      marker_set=found.artifacts[REPORT].meta.get("marker_set") if REPORT in found.artifacts else None)
+                      marker_set=found.artifacts[REPORT].meta.get("marker_set") if REPORT in found.artifacts else None,
+                      result_jobs=results.result_jobs(db, found.trial))
 
 
 @router.get("/{trial_id}/markers", response_class=FileResponse, responses=_FILE_RESPONSES)

@@ -2,7 +2,8 @@
  * Trial review, side by side: the viser 3D view, the chosen camera's video with the projected markers,
  * plots of the selected markers and of the triangulation quality, the error report and the exports. The
  * frame, camera, selected markers and speed live in the URL; the page drives the 3D view to the same frame,
- * and a marker clicked in the 3D view becomes selected here too.
+ * and a marker clicked in the 3D view becomes selected here too. Where the results come from different jobs
+ * (a later job ran other stages or another method), a notice names each one's job.
  */
 import { useQuery } from "@tanstack/react-query";
 import { useCallback, useEffect, useMemo, useRef, useState } from "react";
@@ -15,6 +16,7 @@ import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { createFrameStore, useFrame, type FrameStore } from "./frameStore";
 import { decodeMarkers, type MarkerColumns } from "./markerColumns";
 import { frameQuality, markerSeries } from "./plotData";
+import { resultJobsNote } from "./resultJobs";
 import type { CameraModel } from "./projection";
 import { TimePlot } from "./TimePlot";
 import { formatReviewState, SPEEDS, toggleMarker, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
@@ -37,6 +39,10 @@ export function ReviewPage({ id: trialId }: { id: number }) {
     queryFn: async () => decodeMarkers(await (await request(`/trials/${trialId}/markers?format=f32`)).arrayBuffer()),
   });
   const report = useQuery({ queryKey: ["report", trialId], queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
+  const results = useQuery({
+    queryKey: ["results", trialId],
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/results", { params: { path: { trial_id: trialId } } })),
+  });
   const calibrationId = trial.data?.calibration_id;
   const calibration = useQuery({
     queryKey: ["calibration", calibrationId],
@@ -61,6 +67,7 @@ export function ReviewPage({ id: trialId }: { id: number }) {
   return (
     <Review trialId={trialId} title={trial.data.name || `Trial ${trialId}`} sessionId={trial.data.session_id}
             markers={markers.data} report={report.data ?? null} reportError={report.error}
+            resultJobs={resultJobsNote(results.data?.result_jobs)}
             cameras={calibration.data.cameras as CameraModel[]} videoCameras={inputs.data?.videos.map((v) => v.camera) ?? []} />
   );
 }
@@ -72,6 +79,8 @@ interface ReviewProps {
   markers: MarkerColumns;
   report: TrialReportDocument | null;
   reportError: unknown;
+  /** Which job each result comes from, where they differ (``resultJobsNote``). */
+  resultJobs: string | null;
   cameras: CameraModel[];
   videoCameras: string[];
 }
@@ -81,7 +90,7 @@ const URL_DELAY_MS = 300;
 
 type ViewState = Omit<ReviewState, "frame">;
 
-function Review({ trialId, title, sessionId, markers, report, reportError, cameras, videoCameras }: ReviewProps) {
+function Review({ trialId, title, sessionId, markers, report, reportError, resultJobs, cameras, videoCameras }: ReviewProps) {
   const frameCount = markers.frameCount;
   const [params, setParams] = useSearchParams();
   const limits = useMemo<ReviewLimits>(() => ({ frameCount, markerNames: markers.names, cameraNames: cameras.map((c) => c.name) }),
@@ -185,6 +194,7 @@ function Review({ trialId, title, sessionId, markers, report, reportError, camer
         <strong>{KIND_LABELS[markerSet.kind]}</strong> · detector {markerSet.detector}
         {markerSet.augmenter ? ` · augmenter ${markerSet.augmenter.name} (SHA-256 ${markerSet.augmenter.sha256.slice(0, 12)}…)` : ""} — {markerSet.reason}
       </p>
+      {resultJobs && <div className="notice" data-testid="result-jobs">{resultJobs}</div>}
       {coverage && (
         <div className="notice" data-testid="calibration-coverage" title={report?.calibration_coverage?.definition}>
           {coverage.text}
