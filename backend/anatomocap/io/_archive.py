@@ -36,8 +36,8 @@ DEFAULT_MAX_UNPACKED_BYTES = 512 << 20
 DEFAULT_MAX_CHECKPOINT_BYTES = 2 << 30
 
 #: Most central-directory bytes an archive may declare. An entry takes at least 46 bytes there; an .npz lists
-#: a few, a torch checkpoint one per tensor (a Keypoint R-CNN with its optimizer state: about a thousand,
-#: ≈ 150 kB).
+#: a few (≈ 100 bytes), a torch checkpoint one per tensor (1,007 tensors: 56 kB; a Keypoint R-CNN with its
+#: optimizer state has about a thousand).
 MAX_DIRECTORY_BYTES = 4 << 20
 
 #: End of central directory record (22 bytes and a comment of at most 65,535) and the zip64 locator (20 bytes)

@@ -2533,7 +2533,7 @@ export interface components {
             plots: string[];
             /**
              * Result Jobs
-             * @description The job each result is served from: the latest succeeded job that produced it (a later job that ran other stages, or another method, leaves earlier results in place); a result no job produced is absent
+             * @description The job whose markers, joint centres, report and kinematics the review shows: the latest succeeded job that produced each (a later job that ran other stages, or another method, leaves earlier results in place; a file in one export format comes from the latest job that wrote that format); a result no job produced is absent
              */
             result_jobs: {
                 [key: string]: number;

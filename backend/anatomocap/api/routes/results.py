@@ -65,9 +65,10 @@ class ResultsOut(BaseModel):
     marker_set: MarkerSetOut | None = Field(description="The report's marker_set (null before the report "
                                                         "stage ran)")
     result_jobs: dict[Literal["markers", "joint_centres", "report", "kinematics"], DbInt] = Field(
-        description="The job each result is served from: the latest succeeded job that produced it (a later job "
-                    "that ran other stages, or another method, leaves earlier results in place); a result no "
-                    "job produced is absent")
+        description="The job whose markers, joint centres, report and kinematics the review shows: the latest "
+                    "succeeded job that produced each (a later job that ran other stages, or another method, "
+                    "leaves earlier results in place; a file in one export format comes from the latest job "
+                    "that wrote that format); a result no job produced is absent")
 
 
 def _file(request: Request, artifact, filename: str, attachment: bool = True) -> FileResponse:
