@@ -6,6 +6,8 @@ report counts, and decodes to that many frames; the agent's status says what hap
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from tests.agent.helpers import CAMERAS, N_FRAMES, decoded_frame_count, reference_video, write_settings
@@ -124,7 +126,11 @@ def test_the_spool_full_stops_the_recording_with_whole_frame_sets(service, proxy
             n_frames = report["frame_counts"]["cam_01"]
             assert report["stopped_reason"] == "spool-full" and 0 < n_frames < N_FRAMES, report
             _assert_delivered_whole(service, http, agent, trial_id, n_frames)
-            assert f"[spool-full] trial {trial_id} stopped (the spool reached its limit of {24 << 20} bytes)" \
-                in agent.output()
+            # the line's status is the agent's at that moment: spool-full, or delivering where the delivery
+            # loop's heartbeat picked the stopped trial up before the recorder logged its stop (a race seen
+            # in CI)
+            stopped = rf"\[(spool-full|delivering)\] trial {trial_id} stopped \(the spool reached its limit of " \
+                      rf"{24 << 20} bytes\)"
+            assert re.search(stopped, agent.output()), agent.output()[-3000:]
         finally:
             assert agent.stop() == 0, agent.output()[-3000:]
