@@ -53,14 +53,20 @@ def test_the_bomb_builder_writes_an_honest_npz(tmp_path):
     assert read_detections(path).keypoints.shape == (2, 300, 40, 3)  # a true detections file
 
 
-def test_a_deflated_bomb_is_refused_before_anything_is_decompressed(bomb):
+def _refused_detections(path: Path) -> tuple[pytest.ExceptionInfo, int]:
+    """``read_detections(path)``'s InvalidDetections and the peak of Python's allocations while refusing."""
     tracemalloc.start()
     try:
         with pytest.raises(InvalidDetections) as refused:
-            read_detections(bomb)
+            read_detections(path)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
+    return refused, peak
+
+
+def test_a_deflated_bomb_is_refused_before_anything_is_decompressed(bomb):
+    refused, peak = _refused_detections(bomb)
     assert refused.value.fields["unpacked_bytes"] >= BOMB_BYTES
     assert refused.value.fields["limit_bytes"] == 512 << 20
     assert "more than the limit" in refused.value.detail
@@ -128,13 +134,7 @@ def test_a_central_directory_of_many_entries_is_refused_before_zipfile_parses_it
     path = tmp_path / "many.npz"
     write_directory_bomb(path, 100_000)
     assert declared_directory_bytes(path) == 5_100_000 > MAX_DIRECTORY_BYTES
-    tracemalloc.start()
-    try:
-        with pytest.raises(InvalidDetections) as refused:
-            read_detections(path)
-        _, peak = tracemalloc.get_traced_memory()
-    finally:
-        tracemalloc.stop()
+    refused, peak = _refused_detections(path)
     assert refused.value.fields == {"source": str(path), "directory_bytes": 5_100_000,
                                     "limit_bytes": MAX_DIRECTORY_BYTES}
     assert "central directory is 5100000 bytes" in refused.value.detail
