@@ -14,9 +14,12 @@ from typer.testing import CliRunner
 from anatomocap.cli.main import app
 
 #: Modules only the commands that need them may load (torch alone costs ~2 s to import; SciPy's optimisers,
-#: which calibration fits use, 0.6 s; Rich, which typer formats help with unless told not to, ≈ 0.2 s).
+#: which calibration fits use, 0.6 s; Rich, which typer formats help with unless told not to, ≈ 0.2 s; numba
+#: and its llvmlite ≈ 1 s before the first kernel runs, which the kernels' ahead-of-time build spares
+#: triangulate: core/triangulation/aot.py, built by scripts/_venv.sh).
 HEAVY_MODULES = ("torch", "torchvision", "fastapi", "sqlalchemy", "celery", "matplotlib", "viser",
-                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu", "scipy.optimize", "rich")
+                 "onnxruntime", "opensim", "mediapipe", "uvicorn", "starlette", "kombu", "scipy.optimize", "rich",
+                 "numba", "llvmlite")
 
 _RUN_AND_LIST = """
 import importlib, json, sys

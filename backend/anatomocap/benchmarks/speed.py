@@ -12,8 +12,9 @@ then times, on the same data in the same run:
 - the peak resident memory while triangulating the whole trial;
 - the whole process as a user runs it: ``anatomocap --help``, and ``anatomocap triangulate`` of a written
   trial of ``--process-frames`` frames (calibration TOML + detections .npz → TRC and quality report), start-up,
-  reading, pixel → ray, the kernel and writing included, in a child process (numba's cache warm, as on every
-  run after the first); wall and CPU time and the child's peak resident memory.
+  reading, pixel → ray, the kernel and writing included, in a child process (the kernels' ahead-of-time build
+  where it is current, else numba's cache warm, as on every run after the first); wall and CPU time and the
+  child's peak resident memory.
 Times are the best of ``--repeats`` runs (the machine may be shared; the load average is recorded).
 
 Writes its section of docs/benchmarks.md (other sections are kept). Runs in a process of its own, because
@@ -59,6 +60,7 @@ from anatomocap.core.synthetic.procedural import procedural_walk  # noqa: E402
 from anatomocap.core.synthetic.scene import simulate_scene  # noqa: E402
 from anatomocap.core.triangulation import (  # noqa: E402
     StrategicConfig,
+    aot,
     triangulate_all_cameras,
     triangulate_strategic,
 )
@@ -212,6 +214,8 @@ def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, 
     triangulate_strategic(rig.centers_world, small_dirs, small_weights, config)
     triangulate_all_cameras(rig.centers_world, small_dirs, small_weights, config)
     figures["compile_s"] = time.perf_counter() - start
+    figures["kernels"] = ("the ahead-of-time build (`core/triangulation/aot.py`)" if aot.is_built()
+                          else "numba's JIT (no current ahead-of-time build)")
 
     rig, truth, directions, weights, rays_s = make_trial(figures["frames"], frame_rate, seed)
     figures["cameras"] = len(rig)
@@ -312,7 +316,8 @@ Config: `paper` preset `{f['config']}`.
   web stack, the database, torch and matplotlib only where they need them).
 - Whole process, {n:,} frames: peak resident memory {f['process_rss_mib']:.0f} MiB.
 - Speed-up of the compiled strategic path over the reference: **×{f['speedup']:,.0f}**.
-- Numba compile time (fresh cache, both kernels, excluded above): {f['compile_s']:.1f} s.
+- Kernels: {f['kernels']}; loading or compiling them (a fresh numba cache; both kernels; excluded above):
+  {f['compile_s']:.1f} s.
 - Memory, {f['minutes']:g}-minute trial: {memory}.
 - Pixel → ray (OpenCV iterative undistortion, all cameras; not in the figures above): {f['rays_s']:.1f} s.
 - Agreement on the reference frames: same cameras chosen in {100 * f['agreement_same_cameras']:.2f} % of

@@ -39,35 +39,6 @@ from numba import njit
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN
 
 
-def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Subset bookkeeping for up to ``n_cameras`` used rays.
-
-    Returns:
-        ``(order, order_start, lowest, popcount, binomial)``: for n used rays, ``order[order_start[n]:
-        order_start[n + 1]]`` lists the bitmasks over those n rays with at least two rays, sorted by ray count
-        (descending) then bitmask; ``lowest`` (2^C,) is the index of each mask's lowest set bit; ``popcount``
-        (2^C,) its number of set bits; ``binomial`` (C + 1, C + 1) the number of masks of n rays with r set
-        (``binomial[n, r]``), the length of each ray count's block.
-    """
-    size = 1 << n_cameras
-    masks = np.arange(size, dtype=np.int64)
-    popcount = np.zeros(size, dtype=np.int64)
-    for bit in range(n_cameras):
-        popcount += (masks >> bit) & 1
-    lowest = np.zeros(size, dtype=np.int64)
-    lowest[1:] = np.log2(masks[1:] & -masks[1:]).astype(np.int64)
-    parts = []
-    for n in range(n_cameras + 1):
-        sub = masks[: 1 << n]
-        sub = sub[popcount[: 1 << n] >= 2]
-        parts.append(sub[np.lexsort((sub, -popcount[sub]))])
-    order_start = np.zeros(n_cameras + 2, dtype=np.int64)
-    order_start[1:] = np.cumsum([len(p) for p in parts])
-    binomial = np.array([[math.comb(n, r) for r in range(n_cameras + 1)] for n in range(n_cameras + 1)],
-                        dtype=np.int64)
-    return np.concatenate(parts).astype(np.int64), order_start, lowest, popcount, binomial
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def _ray_terms(centers, directions, weights, c, f, k, terms, rays, row):
     """Write ray (c, f, k)'s eq. 2 terms in ``terms[row]`` and (C, U) in ``rays[row]``; False if unused."""
@@ -362,7 +333,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
     """Strategic triangulation of marker k over frames [f_start, f_stop), resumable.
 
     Args (besides the rays and parameters):
-        tables: ``subset_tables(C)``.
+        tables: ``strategic.subset_tables(C)``.
         scratch: work arrays (see ``strategic.py``), shared by all markers.
         store: this marker's state: ``(prev_points (3, S), prev_cost (S,), prev_factor (S,), state (3,),
             run_pointer (cap,), run_mask (cap,), run_offset (F,))``. ``state`` holds the previous frame's

@@ -22,19 +22,62 @@ depend on the chunk size.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
 from anatomocap.core.errors import InvalidCalibration
-from anatomocap.core.triangulation import _kernels
+from anatomocap.core.triangulation import aot
 from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
 
 #: The camera bitmask of a result is a uint32.
 MAX_CAMERAS = 32
 
 Progress = Callable[[int, int], None]
+
+#: The compiled kernels (``aot.load()``: the ahead-of-time build when current, else numba's JIT), loaded by
+#: the first triangulation so that importing this module loads no compiler.
+_kernels: ModuleType | None = None
+
+
+def _compiled() -> ModuleType:
+    """The kernels' module, loaded once."""
+    global _kernels
+    if _kernels is None:
+        _kernels = aot.load()
+    return _kernels
+
+
+def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Subset bookkeeping for up to ``n_cameras`` used rays.
+
+    Returns:
+        ``(order, order_start, lowest, popcount, binomial)``: for n used rays, ``order[order_start[n]:
+        order_start[n + 1]]`` lists the bitmasks over those n rays with at least two rays, sorted by ray count
+        (descending) then bitmask; ``lowest`` (2^C,) is the index of each mask's lowest set bit; ``popcount``
+        (2^C,) its number of set bits; ``binomial`` (C + 1, C + 1) the number of masks of n rays with r set
+        (``binomial[n, r]``), the length of each ray count's block.
+    """
+    size = 1 << n_cameras
+    masks = np.arange(size, dtype=np.int64)
+    popcount = np.zeros(size, dtype=np.int64)
+    for bit in range(n_cameras):
+        popcount += (masks >> bit) & 1
+    lowest = np.zeros(size, dtype=np.int64)
+    lowest[1:] = np.log2(masks[1:] & -masks[1:]).astype(np.int64)
+    parts = []
+    for n in range(n_cameras + 1):
+        sub = masks[: 1 << n]
+        sub = sub[popcount[: 1 << n] >= 2]
+        parts.append(sub[np.lexsort((sub, -popcount[sub]))])
+    order_start = np.zeros(n_cameras + 2, dtype=np.int64)
+    order_start[1:] = np.cumsum([len(p) for p in parts])
+    binomial = np.array([[math.comb(n, r) for r in range(n_cameras + 1)] for n in range(n_cameras + 1)],
+                        dtype=np.int64)
+    return np.concatenate(parts).astype(np.int64), order_start, lowest, popcount, binomial
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,7 +192,8 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     n_cameras, n_frames, n_markers, _ = directions.shape
     result = TriangulationResult.empty(n_frames, n_markers, "strategic")
     out = (result.points_world, result.camera_mask, result.ray_count, result.max_ray_distance_m)
-    tables = _kernels.subset_tables(n_cameras)
+    kernels = _compiled()
+    tables = subset_tables(n_cameras)
     n_candidates = max(1, (1 << n_cameras) - n_cameras - 1)
     chunk = config.chunk_frames
     stores = [_RunStore(n_frames, n_candidates, 4 * min(n_frames, chunk) + n_candidates)
@@ -175,8 +219,8 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
         for k, store in enumerate(stores):
             f = f_start
             while f < f_stop:
-                f = _kernels.strategic_kernel(centers, directions, weights, k, f, f_stop, limit2, multiplier2,
-                                              config.min_rays, tables, scratch, store.arrays, out)
+                f = kernels.strategic_kernel(centers, directions, weights, k, f, f_stop, limit2, multiplier2,
+                                             config.min_rays, tables, scratch, store.arrays, out)
                 if f < f_stop:
                     store.grow(store.fill + n_candidates)
         if progress is not None:
@@ -206,11 +250,12 @@ def triangulate_all_cameras(centers_world: np.ndarray, directions_world: np.ndar
     centers, directions, weights = check_rays(centers_world, directions_world, weights, MAX_CAMERAS)
     n_frames, n_markers = directions.shape[1:3]
     result = TriangulationResult.empty(n_frames, n_markers, "weighted")
+    kernels = _compiled()
     for f_start in range(0, n_frames, config.chunk_frames):
         f_stop = min(n_frames, f_start + config.chunk_frames)
-        _kernels.all_cameras_kernel(centers, directions, weights, f_start, f_stop, config.min_rays,
-                                    result.points_world, result.camera_mask, result.ray_count,
-                                    result.max_ray_distance_m)
+        kernels.all_cameras_kernel(centers, directions, weights, f_start, f_stop, config.min_rays,
+                                   result.points_world, result.camera_mask, result.ray_count,
+                                   result.max_ray_distance_m)
         if progress is not None:
             progress(f_stop, n_frames)
     return result

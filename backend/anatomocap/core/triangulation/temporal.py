@@ -33,7 +33,6 @@ from typing import Any
 import numpy as np
 
 from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.triangulation import _temporal_kernels
 from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig, check_known_fields
 from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
 
@@ -139,6 +138,8 @@ def robust_smooth(points: np.ndarray, lam: float, huber_m: float, iterations: in
     Raises:
         ValueError: fewer than ``MIN_SEGMENT_SAMPLES`` estimates (the system is singular).
     """
+    from anatomocap.core.triangulation import _temporal_kernels  # numba, loaded only where the model runs
+
     points = np.ascontiguousarray(points, dtype=np.float64)
     known = np.isfinite(points).all(axis=1)
     smoothed = np.empty_like(points)
@@ -242,6 +243,8 @@ def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray
         ValueError: rays that ``check_rays`` rejects, or a strategic result of another shape.
         InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
     """
+    from anatomocap.core.triangulation import _temporal_kernels  # numba, loaded only where the model runs
+
     temporal = TemporalConfig() if temporal is None else temporal
     gate_lambda, output_lambda = _lambdas(temporal, frame_rate)
     max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
