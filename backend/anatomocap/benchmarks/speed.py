@@ -316,8 +316,8 @@ Config: `paper` preset `{f['config']}`.
   web stack, the database, torch and matplotlib only where they need them).
 - Whole process, {n:,} frames: peak resident memory {f['process_rss_mib']:.0f} MiB.
 - Speed-up of the compiled strategic path over the reference: **×{f['speedup']:,.0f}**.
-- Kernels: {f['kernels']}; loading or compiling them (a fresh numba cache; both kernels; excluded above):
-  {f['compile_s']:.1f} s.
+- Kernels: {f['kernels']}; loading them, or compiling them with a fresh
+  numba cache (both kernels; excluded above): {f['compile_s']:.1f} s.
 - Memory, {f['minutes']:g}-minute trial: {memory}.
 - Pixel → ray (OpenCV iterative undistortion, all cameras; not in the figures above): {f['rays_s']:.1f} s.
 - Agreement on the reference frames: same cameras chosen in {100 * f['agreement_same_cameras']:.2f} % of
