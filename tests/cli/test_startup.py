@@ -63,11 +63,11 @@ def test_help_loads_no_heavy_module():
     assert _heavy_loaded_by("bench", "--help") == []
 
 
-@pytest.mark.parametrize("suffix", [".trc", ".csv"])
-def test_triangulate_loads_no_heavy_module(scene, tmp_path, suffix):
+@pytest.mark.parametrize(("suffix", "method"), [(".trc", "strategic"), (".csv", "strategic"), (".trc", "temporal")])
+def test_triangulate_loads_no_heavy_module(scene, tmp_path, suffix, method):
     output = tmp_path / f"markers{suffix}"
     assert _heavy_loaded_by("triangulate", scene / "calibration.toml", scene / "detections.npz", "-o", output,
-                            "--report", tmp_path / "quality.json") == []
+                            "--report", tmp_path / "quality.json", "--method", method) == []
     assert output.stat().st_size > 0
 
 

@@ -3,11 +3,12 @@ when stale."""
 
 import ast
 import shutil
+from types import ModuleType, SimpleNamespace
 
 import numpy as np
 import pytest
 
-from anatomocap.core.triangulation import _kernels, aot, strategic
+from anatomocap.core.triangulation import aot, strategic, temporal
 from anatomocap.core.triangulation.config import StrategicConfig
 from tests.core.test_triangulation_strategic import messy_scene
 
@@ -15,9 +16,15 @@ from tests.core.test_triangulation_strategic import messy_scene
 def test_the_build_is_current_and_serves_triangulation():
     """scripts/_venv.sh builds it; a missing or stale build would silently cost every process numba's start."""
     assert aot.is_built(), "no current ahead-of-time build: run scripts/_venv.sh (it needs a C compiler)"
-    loaded = strategic._compiled()
-    assert loaded.__name__.endswith(aot.PREFIX + aot.build_key())
-    assert loaded is not _kernels
+    loaded = strategic.compiled_kernels()
+    assert isinstance(loaded, ModuleType) and loaded.__name__.endswith(aot.PREFIX + aot.build_key())
+    assert all(callable(getattr(loaded, kernel)) for kernels in aot.EXPORTS.values() for kernel in kernels)
+
+
+def _every_method(centers, directions, weights, config):
+    return (strategic.triangulate_strategic(centers, directions, weights, config),
+            strategic.triangulate_all_cameras(centers, directions, weights, config),
+            temporal.triangulate_temporal(centers, directions, weights, config, frame_rate=50.0))
 
 
 @pytest.mark.parametrize(("seed", "n_cameras", "config"),
@@ -28,12 +35,14 @@ def test_the_build_gives_the_same_bits_as_the_jit(monkeypatch, seed, n_cameras, 
     rng = np.random.default_rng(seed)
     centers, directions, weights = messy_scene(rng, n_cameras, 60, 3)
     results = []
-    for kernels in (aot.load(), _kernels):
+    for kernels in (aot.load(), aot.jit_kernels()):
         monkeypatch.setattr(strategic, "_kernels", kernels)
-        results.append((strategic.triangulate_strategic(centers, directions, weights, config),
-                        strategic.triangulate_all_cameras(centers, directions, weights, config)))
+        results.append(_every_method(centers, directions, weights, config))
+    assert isinstance(aot.load(), ModuleType)
     assert results[0][0].ray_count.any() and (results[0][0].ray_count == 0).any()
+    assert results[0][2].filled.any()                                  # the temporal model bridged a gap
     for built, jit in zip(*results, strict=True):
+        assert built.method == jit.method
         np.testing.assert_array_equal(built.camera_mask, jit.camera_mask)
         np.testing.assert_array_equal(built.points_world, jit.points_world)
         np.testing.assert_array_equal(built.max_ray_distance_m, jit.max_ray_distance_m)
@@ -46,19 +55,20 @@ def test_an_edited_kernel_is_not_served_by_the_old_build(monkeypatch, tmp_path):
     monkeypatch.setattr(aot, "_HERE", tmp_path)
     key = aot.build_key()
     assert aot.load().__name__.endswith(aot.PREFIX + key)     # same sources elsewhere: same key, same build
-    with (tmp_path / "_kernels.py").open("a") as source:
+    with (tmp_path / "_temporal_kernels.py").open("a") as source:
         source.write("\n")
     assert aot.build_key() != key
-    assert aot.load() is _kernels
+    assert isinstance(aot.load(), SimpleNamespace)
     assert not aot.is_built()
 
 
 def test_the_key_covers_every_module_the_kernels_take_code_from():
     """A constant from a module outside KERNEL_SOURCES would be compiled into the build unseen by the key."""
-    tree = ast.parse((aot._HERE / "_kernels.py").read_text())
-    own = {node.module for node in ast.walk(tree)
-           if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("anatomocap")}
-    imported = {module.rsplit(".", 1)[-1] + ".py" for module in own}
-    assert imported <= set(aot.KERNEL_SOURCES) - {"_kernels.py"}
-    assert not [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names
-                if alias.name.startswith("anatomocap")]
+    assert {f"{name}.py" for name in aot.EXPORTS} <= set(aot.KERNEL_SOURCES)
+    for name in aot.EXPORTS:
+        tree = ast.parse((aot._HERE / f"{name}.py").read_text())
+        own = {node.module for node in ast.walk(tree)
+               if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("anatomocap")}
+        assert {module.rsplit(".", 1)[-1] + ".py" for module in own} <= set(aot.KERNEL_SOURCES)
+        assert not [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+                    for alias in node.names if alias.name.startswith("anatomocap")]

@@ -1,17 +1,18 @@
-"""The strategic and all-camera kernels built ahead of time, so that a process that triangulates loads no
-compiler.
+"""The triangulation kernels (strategic, all-camera, temporal) built ahead of time, so that a process that
+triangulates loads no compiler.
 
 numba's JIT costs every process ≈ 1 s before its first triangulation even with its on-disk cache (importing
 numba 0.37 s, loading the cached kernels 0.70 s, most of it numba's target set-up; measured in
-``anatomocap triangulate`` on a 2-core AMD EPYC). ``numba.pycc`` compiles the same ``_kernels.py`` functions
-into a CPython extension that needs neither numba nor llvmlite at run time:
+``anatomocap triangulate`` on a 2-core AMD EPYC). ``numba.pycc`` compiles the same ``_kernels.py`` and
+``_temporal_kernels.py`` functions (:data:`EXPORTS`) into one CPython extension that needs neither numba nor
+llvmlite at run time:
 
     python -c "from anatomocap.core.triangulation import aot; raise SystemExit(aot.main())"
 
 (scripts/_venv.sh runs it; it needs a C compiler, and takes 10 to 20 s once).
 
-The extension's name carries a key of what it was built from: the sources of the kernels (``_kernels.py``
-and the modules it takes constants from, :data:`KERNEL_SOURCES`), numba's version, and this CPU's
+The extension's name carries a key of what it was built from: the sources of the kernels (their modules and
+the modules they take constants from, :data:`KERNEL_SOURCES`), numba's version, and this CPU's
 instruction-set flags (it is compiled for this CPU, ``target_cpu = "host"``, as numba's JIT does).
 :func:`load` takes the extension only when its key is the current one, else the JIT kernels, so an edited
 kernel, another numba or another CPU never runs a stale build. Both compile the same code without fast-math,
@@ -24,18 +25,24 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.metadata
+import importlib.util
+import inspect
 import os
 import shutil
 import sys
 import tempfile
 import warnings
 from pathlib import Path
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 
 _HERE = Path(__file__).parent
 
-#: The files whose code the compiled kernels contain: ``_kernels.py`` and the modules it imports from.
-KERNEL_SOURCES = ("_kernels.py", "weighted.py")
+#: The kernels the build exports, by the module (of this package) that defines them.
+EXPORTS = {"_kernels": ("strategic_kernel", "all_cameras_kernel"),
+           "_temporal_kernels": ("gated_triangulation", "max_ray_distance", "robust_smooth_kernel")}
+
+#: The files whose code the compiled kernels contain: the kernels' modules and the modules they import from.
+KERNEL_SOURCES = ("_kernels.py", "_temporal_kernels.py", "weighted.py")
 
 #: The built extensions are named ``_kernels_aot_<key>`` (plus Python's extension suffix).
 PREFIX = "_kernels_aot_"
@@ -64,44 +71,68 @@ def build_key() -> str:
     return digest.hexdigest()[:16]
 
 
-def load() -> ModuleType:
-    """The kernels: the ahead-of-time build when it is current, else ``_kernels`` (numba's JIT).
+def jit_kernels() -> SimpleNamespace:
+    """The kernels of :data:`EXPORTS` from numba's JIT (compiled, or loaded from its cache, at first call)."""
+    modules = {name: importlib.import_module(f"{__package__}.{name}") for name in EXPORTS}
+    return SimpleNamespace(**{kernel: getattr(modules[name], kernel)
+                              for name, kernels in EXPORTS.items() for kernel in kernels})
 
-    Either has ``strategic_kernel`` and ``all_cameras_kernel`` with the same arguments.
-    """
+
+def load() -> ModuleType | SimpleNamespace:
+    """The kernels of :data:`EXPORTS`: the ahead-of-time build when it is current, else :func:`jit_kernels`
+    (the same arguments either way)."""
     try:
         return importlib.import_module(f"{__package__}.{PREFIX}{build_key()}")
     except ImportError:
-        from anatomocap.core.triangulation import _kernels
-
-        return _kernels
+        return jit_kernels()
 
 
 def is_built() -> bool:
-    """True when the current build is present (:func:`load` would take it)."""
-    return load().__name__.rsplit(".", 1)[-1].startswith(PREFIX)
+    """True when the current build is present (:func:`load` would take it); loads neither it nor numba."""
+    return importlib.util.find_spec(f"{__package__}.{PREFIX}{build_key()}") is not None
 
 
-def _signatures():
-    """The argument types ``strategic.py`` passes the JIT kernels, read off a call on a tiny trial."""
+def _signatures(jit: SimpleNamespace) -> dict[str, tuple]:
+    """Each kernel's argument types as the triangulation functions pass them, read off the JIT kernels after
+    they ran on a tiny trial with every method."""
     import numpy as np
 
-    from anatomocap.core.triangulation import _kernels, strategic
+    from anatomocap.core.triangulation import strategic, temporal
 
     rng = np.random.default_rng(0)
-    centers = rng.normal(0, 3, (4, 3))
-    directions = rng.normal(0, 1, (4, 3, 2, 3))
-    weights = rng.uniform(0.5, 1, (4, 3, 2))
+    n_frames = 40
+    centers = np.array([[4.0, 0, 1.5], [0, 4, 1.5], [-4, 0, 1.5], [0, -4, 1.5]])
+    truth = np.array([0.0, 0, 1]) + np.cumsum(rng.normal(0, 0.005, (n_frames, 2, 3)), axis=0)
+    directions = truth[None] - centers[:, None, None] + rng.normal(0, 0.002, (4, n_frames, 2, 3))
+    weights = rng.uniform(0.5, 1, (4, n_frames, 2))
     loaded = strategic._kernels
-    strategic._kernels = _kernels
+    strategic._kernels = jit
     try:
         strategic.triangulate_strategic(centers, directions, weights)
         strategic.triangulate_all_cameras(centers, directions, weights)
+        temporal.triangulate_temporal(centers, directions, weights, frame_rate=50.0)
     finally:
         strategic._kernels = loaded
-    (strategic_args,) = _kernels.strategic_kernel.signatures
-    (all_cameras_args,) = _kernels.all_cameras_kernel.signatures
-    return _kernels, strategic_args, all_cameras_args
+    signatures = {}
+    for kernel in vars(jit):
+        (signatures[kernel],) = getattr(jit, kernel).signatures
+    return signatures
+
+
+def _return_type(dispatcher, arguments):
+    """The signature ``return(arguments)`` of a JIT kernel, from its compiled overload."""
+    return dispatcher.overloads[arguments].signature.return_type(*arguments)
+
+
+def _wrapper(dispatcher):
+    """A function of the kernel's parameters that calls it, for the build to export: the kernel itself is
+    then compiled with its own options (``error_model="numpy"``: a singular system divides by zero into
+    inf/NaN, which the kernels test for), where pycc would compile an exported function with its defaults.
+    pycc needs the exported function's arity, hence the generated ``def``."""
+    parameters = ", ".join(inspect.signature(dispatcher.py_func).parameters)
+    namespace = {"kernel": dispatcher}
+    exec(f"def call({parameters}):\n    return kernel({parameters})\n", namespace)  # noqa: S102 (our own names)
+    return namespace["call"]
 
 
 def build(output_dir: Path = _HERE) -> Path:
@@ -113,31 +144,18 @@ def build(output_dir: Path = _HERE) -> Path:
     Raises:
         RuntimeError: the compile failed (the message names the cause, e.g. no C compiler).
     """
-    from numba import types
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pycc's pending deprecation
         from numba.pycc import CC
 
-    kernels, strategic_args, all_cameras_args = _signatures()
+    jit = jit_kernels()
+    signatures = _signatures(jit)
     name = f"{PREFIX}{build_key()}"
     compiler = CC(name)
     compiler.target_cpu = "host"
     compiler.verbose = False
-    strategic_kernel, all_cameras_kernel = kernels.strategic_kernel, kernels.all_cameras_kernel
-
-    # thin exported wrappers: the kernels themselves are compiled with their own options (error_model="numpy")
-    @compiler.export("strategic_kernel", types.int64(*strategic_args))
-    def _strategic(centers, directions, weights, k, f_start, f_stop, limit2, multiplier2, min_rays, tables,
-                   scratch, store, out):
-        return strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, multiplier2,
-                                min_rays, tables, scratch, store, out)
-
-    @compiler.export("all_cameras_kernel", types.none(*all_cameras_args))
-    def _all_cameras(centers, directions, weights, f_start, f_stop, min_rays, out_points, out_mask, out_count,
-                     out_distance):
-        all_cameras_kernel(centers, directions, weights, f_start, f_stop, min_rays, out_points, out_mask,
-                           out_count, out_distance)
+    for kernel, arguments in signatures.items():
+        compiler.export(kernel, _return_type(getattr(jit, kernel), arguments))(_wrapper(getattr(jit, kernel)))
 
     with tempfile.TemporaryDirectory(prefix="anatomocap-aot-") as scratch:
         compiler.output_dir = scratch

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 
 import numpy as np
 
@@ -40,11 +40,11 @@ Progress = Callable[[int, int], None]
 
 #: The compiled kernels (``aot.load()``: the ahead-of-time build when current, else numba's JIT), loaded by
 #: the first triangulation so that importing this module loads no compiler.
-_kernels: ModuleType | None = None
+_kernels: ModuleType | SimpleNamespace | None = None
 
 
-def _compiled() -> ModuleType:
-    """The kernels' module, loaded once."""
+def compiled_kernels() -> ModuleType | SimpleNamespace:
+    """The kernels of ``aot.EXPORTS``, loaded once per process."""
     global _kernels
     if _kernels is None:
         _kernels = aot.load()
@@ -192,7 +192,7 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     n_cameras, n_frames, n_markers, _ = directions.shape
     result = TriangulationResult.empty(n_frames, n_markers, "strategic")
     out = (result.points_world, result.camera_mask, result.ray_count, result.max_ray_distance_m)
-    kernels = _compiled()
+    kernels = compiled_kernels()
     tables = subset_tables(n_cameras)
     n_candidates = max(1, (1 << n_cameras) - n_cameras - 1)
     chunk = config.chunk_frames
@@ -250,7 +250,7 @@ def triangulate_all_cameras(centers_world: np.ndarray, directions_world: np.ndar
     centers, directions, weights = check_rays(centers_world, directions_world, weights, MAX_CAMERAS)
     n_frames, n_markers = directions.shape[1:3]
     result = TriangulationResult.empty(n_frames, n_markers, "weighted")
-    kernels = _compiled()
+    kernels = compiled_kernels()
     for f_start in range(0, n_frames, config.chunk_frames):
         f_stop = min(n_frames, f_start + config.chunk_frames)
         kernels.all_cameras_kernel(centers, directions, weights, f_start, f_stop, config.min_rays,

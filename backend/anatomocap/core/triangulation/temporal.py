@@ -34,7 +34,13 @@ import numpy as np
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig, check_known_fields
-from anatomocap.core.triangulation.strategic import Progress, TriangulationResult, check_rays, triangulate_strategic
+from anatomocap.core.triangulation.strategic import (
+    Progress,
+    TriangulationResult,
+    check_rays,
+    compiled_kernels,
+    triangulate_strategic,
+)
 
 #: Order of the differences the smoother penalises (3: the jerk of a minimum-jerk movement).
 PENALTY_ORDER = 3
@@ -138,12 +144,10 @@ def robust_smooth(points: np.ndarray, lam: float, huber_m: float, iterations: in
     Raises:
         ValueError: fewer than ``MIN_SEGMENT_SAMPLES`` estimates (the system is singular).
     """
-    from anatomocap.core.triangulation import _temporal_kernels  # numba, loaded only where the model runs
-
     points = np.ascontiguousarray(points, dtype=np.float64)
     known = np.isfinite(points).all(axis=1)
     smoothed = np.empty_like(points)
-    if known.sum() < MIN_SEGMENT_SAMPLES or not _temporal_kernels.robust_smooth_kernel(
+    if known.sum() < MIN_SEGMENT_SAMPLES or not compiled_kernels().robust_smooth_kernel(
             points, known, _penalty_band(points.shape[0], lam), huber_m, iterations, smoothed):
         raise ValueError(f"a segment needs at least {MIN_SEGMENT_SAMPLES} estimates to be smoothed")
     return smoothed
@@ -243,8 +247,7 @@ def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray
         ValueError: rays that ``check_rays`` rejects, or a strategic result of another shape.
         InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
     """
-    from anatomocap.core.triangulation import _temporal_kernels  # numba, loaded only where the model runs
-
+    kernels = compiled_kernels()
     temporal = TemporalConfig() if temporal is None else temporal
     gate_lambda, output_lambda = _lambdas(temporal, frame_rate)
     max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
@@ -257,13 +260,13 @@ def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray
     measured = strategic.points_world.copy()
     camera_mask = strategic.camera_mask.copy()
     ray_count = strategic.ray_count.copy()
-    _temporal_kernels.gated_triangulation(centers, directions, weights, predicted, temporal.gate_rad, measured,
-                                          camera_mask, ray_count)
+    kernels.gated_triangulation(centers, directions, weights, predicted, temporal.gate_rad, measured, camera_mask,
+                                ray_count)
     smoothed = smooth_tracks(measured, output_lambda, temporal, max_gap_frames)
     has_rays = np.isfinite(measured).all(axis=-1)
     filled = np.isfinite(smoothed).all(axis=-1) & ~has_rays
     camera_mask[~has_rays] = 0
     ray_count[~has_rays] = 0
     max_distance = np.full((n_frames, n_markers), np.nan)
-    _temporal_kernels.max_ray_distance(centers, directions, smoothed, camera_mask, max_distance)
+    kernels.max_ray_distance(centers, directions, smoothed, camera_mask, max_distance)
     return TriangulationResult(smoothed, camera_mask, ray_count, max_distance, "temporal", filled)
