@@ -27,7 +27,7 @@ COPY --from=frontend /build/frontend/dist ./frontend/dist
 # The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs; the pose2sim
 # wheel's files (--no-deps: see scripts/_venv.sh) are OpenCap's augmenter and the OpenSim models and setups.
 RUN pip install -e '.[ml]' \
-    && pip install --no-deps mediapipe==0.10.14 pose2sim==0.10.49 \
+    && pip install --no-deps mediapipe==0.10.21 pose2sim==0.10.49 \
     && useradd --create-home --uid 1000 anatomocap \
     && mkdir /data && chown anatomocap /data
 USER anatomocap

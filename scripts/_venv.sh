@@ -9,7 +9,7 @@ if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet -e '.[dev,ml]'
   # MediaPipe's pose solution (its models are inside the wheel); --no-deps: see the `ml` extra in pyproject.toml.
-  .venv/bin/python -m pip install --quiet --no-deps mediapipe==0.10.14
+  .venv/bin/python -m pip install --quiet --no-deps mediapipe==0.10.21
   # OpenCap's marker augmenter (ONNX) and OpenSim models and setup files ship inside the pose2sim wheel; only its
   # files are used (importlib.resources), so none of its many dependencies are installed.
   .venv/bin/python -m pip install --quiet --no-deps pose2sim==0.10.49

@@ -8,10 +8,12 @@ times ``POST /trials/{id}/process`` (MediaPipe detection, strategic triangulatio
 export) to the job's end as a client sees it, polling ``GET /jobs/{id}`` every 50 ms, with the job's own
 per-stage timings. The baseline, measured in the same run, is another checkout's code (``--baseline-source
 DIR``: its ``backend/`` and ``workers/`` first on the service's ``PYTHONPATH``, e.g. the main branch before a
-change), or else this code with the embedded broker polled once a second (kombu's default, as before
-``broker_polling_interval_s``).
+change), or run by another interpreter (``--baseline-python PATH``: a virtual environment with the libraries
+before a change, e.g. another MediaPipe), or both; else this code with the embedded broker polled once a second
+(kombu's default, as before ``broker_polling_interval_s``).
 
-    python -m anatomocap.benchmarks.service_trial [--repeats 1] [--baseline-source DIR] [--record]
+    python -m anatomocap.benchmarks.service_trial [--repeats 1] [--baseline-source DIR] [--baseline-python PATH]
+                                                  [--record]
     (also run by `anatomocap bench detection`)
 """
 
@@ -89,9 +91,9 @@ def _prepare_trial(http: httpx.Client, demo: Path) -> int:
     return trial["id"]
 
 
-def process_trial(demo: Path, polling_s: float, source: Path | None = None) -> dict:
-    """One fresh service (of the code in checkout ``source``, else this one), one trial processed; wall
-    seconds from the request to the job's end, its stages."""
+def process_trial(demo: Path, polling_s: float, source: Path | None = None, python: Path | None = None) -> dict:
+    """One fresh service (of the code in checkout ``source``, else this one; run by the interpreter ``python``,
+    else this one), one trial processed; wall seconds from the request to the job's end, its stages."""
     with tempfile.TemporaryDirectory(prefix="anatomocap-bench-service-") as scratch:
         folder = Path(scratch)
         env = dict(os.environ, ANATOMOCAP_DATA_DIR=str(folder / "data"),
@@ -99,7 +101,7 @@ def process_trial(demo: Path, polling_s: float, source: Path | None = None) -> d
         if source is not None:
             env["PYTHONPATH"] = os.pathsep.join([str(source / "backend"), str(source / "workers"),
                                                  env.get("PYTHONPATH", "")])
-        cli = [sys.executable, "-m", "anatomocap.cli"]
+        cli = [str(python or sys.executable), "-m", "anatomocap.cli"]
         subprocess.run([*cli, "users", "create", "bench", "--role", "lab_manager", "--lab", "bench lab"],
                        input=PASSWORD + "\n", text=True, env=env, check=True, capture_output=True)
         port = _free_port()
@@ -137,16 +139,27 @@ def _best(runs: list[dict]) -> dict:
     return min(runs, key=lambda run: run["wall_s"])
 
 
-def _describe(source: Path | None) -> str:
-    if source is None:
+def _mediapipe_version(python: Path | None) -> str:
+    """The MediaPipe that interpreter (else this one) imports."""
+    return subprocess.run([str(python or sys.executable), "-c", "import importlib.metadata as m; "
+                           "print(m.version('mediapipe'))"], capture_output=True, text=True).stdout.strip() or "none"
+
+
+def _describe(source: Path | None, python: Path | None) -> str:
+    if source is None and python is None:
         return f"this code with the embedded broker polled once a second ({BASELINE_POLLING_S:g} s, kombu's default)"
-    commit = subprocess.run(["git", "-C", str(source), "log", "-1", "--format=%h %s"], capture_output=True,
-                            text=True).stdout.strip()
-    return f"the code of {source} (commit {commit[:60] or 'unknown'}), same settings"
+    code = "this code"
+    if source is not None:
+        commit = subprocess.run(["git", "-C", str(source), "log", "-1", "--format=%h %s"], capture_output=True,
+                                text=True).stdout.strip()
+        code = f"the code of {source} (commit {commit[:60] or 'unknown'})"
+    interpreter = f", run by {python}" if python is not None else ""
+    return f"{code}{interpreter} (MediaPipe {_mediapipe_version(python)}), same settings"
 
 
 def section(currents: list[dict], baselines: list[dict], load: tuple[float, float, float],
-            load_after: tuple[float, float, float], baseline_source: Path | None) -> str:
+            load_after: tuple[float, float, float], baseline_source: Path | None,
+            baseline_python: Path | None = None) -> str:
     current, baseline, repeats = _best(currents), _best(baselines), len(currents)
     pairs = ", ".join(f"{b['wall_s']:.1f} / {c['wall_s']:.1f} s" for b, c in zip(baselines, currents, strict=True))
     stages = current["stages"]
@@ -163,9 +176,9 @@ The real pose2sim demo trial (4 cameras × 100 frames, MediaPipe Pose) uploaded 
 `anatomocap serve --no-example` (SQLite database and broker, one worker), processed with the defaults;
 wall time from `POST /trials/{{id}}/process` to the job's `succeeded`, as the client sees it:
 
-- now (detection in a process per core, stages run on in the worker, broker polled every {POLLING_S:g} s):
-  **{current['wall_s']:.1f} s**
-- baseline in the same run, {_describe(baseline_source)}: {baseline['wall_s']:.1f} s
+- now (MediaPipe {_mediapipe_version(None)}, detection in a process per core, stages run on in the worker, broker
+  polled every {POLLING_S:g} s): **{current['wall_s']:.1f} s**
+- baseline in the same run, {_describe(baseline_source, baseline_python)}: {baseline['wall_s']:.1f} s
 - every run, baseline / now, in the order run: {pairs}
 - goal: ≤ 10 s on 2 cores.
 
@@ -178,7 +191,8 @@ between stages and the client's 50 ms polling of the job.
 """
 
 
-def run(record: bool, repeats: int = 1, baseline_source: Path | None = None) -> None:
+def run(record: bool, repeats: int = 1, baseline_source: Path | None = None,
+        baseline_python: Path | None = None) -> None:
     """Time the demo trial with the baseline and the current code, alternating, print (and record) the
     section."""
     demo = shared_data_dir() / "video" / "pose2sim-demo"
@@ -186,15 +200,18 @@ def run(record: bool, repeats: int = 1, baseline_source: Path | None = None) -> 
         raise SystemExit(f"the pose2sim demo trial is not at {demo} (set ANATOMOCAP_SHARED_DATA)")
     if baseline_source is not None and not (baseline_source / "backend" / "anatomocap").is_dir():
         raise SystemExit(f"{baseline_source} is not a checkout of anatomocap (no backend/anatomocap)")
+    if baseline_python is not None and not os.access(baseline_python, os.X_OK):
+        raise SystemExit(f"{baseline_python} is not an interpreter this user can run")
     load = os.getloadavg()
     baselines, currents = [], []
+    same_code = baseline_source is None and baseline_python is None
     for _ in range(repeats):
-        baselines.append(process_trial(demo, BASELINE_POLLING_S if baseline_source is None else POLLING_S,
-                                       baseline_source))
+        baselines.append(process_trial(demo, BASELINE_POLLING_S if same_code else POLLING_S, baseline_source,
+                                       baseline_python))
         currents.append(process_trial(demo, POLLING_S))
         print(f"baseline {baselines[-1]['wall_s']:.2f} s, now {currents[-1]['wall_s']:.2f} s "
               f"(load {os.getloadavg()[0]:.2f})", flush=True)
-    text = section(currents, baselines, load, os.getloadavg(), baseline_source)
+    text = section(currents, baselines, load, os.getloadavg(), baseline_source, baseline_python)
     print(text)
     if record:
         record_section("service-trial", text)
@@ -205,9 +222,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration; the best counts")
     parser.add_argument("--baseline-source", type=Path, help="a checkout whose code is the baseline (e.g. the "
                         "main branch); default: this code with the broker polled once a second")
+    parser.add_argument("--baseline-python", type=Path, help="the interpreter the baseline runs with (e.g. a "
+                        "virtual environment with the libraries before a change)")
     parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
     args = parser.parse_args()
-    run(args.record, args.repeats, args.baseline_source)
+    run(args.record, args.repeats, args.baseline_source, args.baseline_python)
 
 
 if __name__ == "__main__":

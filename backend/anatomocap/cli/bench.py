@@ -72,6 +72,9 @@ def bench_detection(
     baseline_source: Annotated[Path | None, typer.Option(help="a checkout whose code is the service's baseline "
                                                               "(e.g. the main branch); default: this code with "
                                                               "the broker polled once a second")] = None,
+    baseline_python: Annotated[Path | None, typer.Option(help="the interpreter the service's baseline runs with "
+                                                              "(e.g. a virtual environment with the libraries "
+                                                              "before a change)")] = None,
 ) -> None:
     """Detection throughput per camera (MediaPipe, Keypoint R-CNN on the CPU), the demo trial's wall time on
     files and through the embedded service."""
@@ -79,4 +82,4 @@ def bench_detection(
 
     detection.run(record, rcnn_frames)
     if service:
-        service_trial.run(record, baseline_source=baseline_source)
+        service_trial.run(record, baseline_source=baseline_source, baseline_python=baseline_python)

@@ -1,6 +1,8 @@
 """MediaPipe Pose (BlazePose GHUM, the "full" landmark model) as the bundled detector: its models ship inside
-the ``mediapipe==0.10.14`` wheel (``modules/pose_landmark/pose_landmark_full.tflite``), so it works on a fresh
-machine with no download.
+the ``mediapipe==0.10.21`` wheel (``modules/pose_landmark/pose_landmark_full.tflite``), so it works on a fresh
+machine with no download. 0.10.21 is the last release with this legacy solution and its models inside (later
+wheels hold only the Tasks API, whose models are downloaded); it gives the same landmarks as 0.10.14 on the
+pose2sim demo's 400 frames, at 22 instead of 37 ms a frame on one core (its newer XNNPACK; docs/benchmarks.md).
 
 BlazePose returns 33 landmarks of one person per frame (Bazarevsky et al. 2020; the landmark list of
 MediaPipe's ``PoseLandmark``); 23 of them are mapped to the wild keypoints (COCO-WholeBody names):
