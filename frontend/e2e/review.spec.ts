@@ -1,13 +1,14 @@
 /**
- * Issue 14's flows, each against the real service: bad links, a fake video, a reload mid-upload with byte
- * progress, role-aware pages, admin confirmations, files refused before sending, the review's charts,
- * labels and 3D view at 1280×800 and 1920×1080 (screenshots in test-artifacts/), and the review of a
- * 10-minute trial (30,000 frames × 40 markers) timed in the browser.
+ * Issue 14's flows, each against the real service: bad links, the address after every frame step, a fake
+ * video, a reload mid-upload with byte progress, role-aware pages, admin confirmations, files refused before
+ * sending, the review's charts, labels and 3D view at 1280×800 and 1920×1080 (screenshots in
+ * test-artifacts/), and the review of a 10-minute trial (30,000 frames × 40 markers) timed in the browser.
  */
 import { expect, test, type Page } from "@playwright/test";
 import { execFileSync } from "node:child_process";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
+import { URL_DELAY_MS } from "../src/features/trial-review/urlState";
 import { api, ARTIFACTS, ok, PYTHON, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
@@ -66,6 +67,28 @@ test("bad review links show what was dropped, never a blank page", async ({ page
   await page.goto(review("?frame=99999"));
   await expect(page.getByTestId("url-notes")).toContainText("past the trial's last frame (178)");
   await expect(page.getByTestId("frame-readout")).toContainText("178 / 178");
+});
+
+test("a frame step that comes just after the address was rewritten still reaches the address", async ({ page }) => {
+  // The page's clock is driven by the test, so that the step lands between the debounced write of the
+  // previous frame and the re-render it causes (where a slow machine put a key press in CI).
+  await page.clock.install();
+  await signIn(page, state().users.clinician);
+  await page.goto(review("?frame=10"));
+  const readout = page.getByTestId("frame-readout");
+  await expect(readout).toContainText("10 / 178");
+  await page.clock.pauseAt((await page.evaluate(() => Date.now())) + 1000);
+  await page.getByRole("button", { name: "Next frame" }).click();
+  await expect(readout).toContainText("11 / 178");
+  // Due with the page's write of frame 11 (after it: timers of one due time run in order).
+  await page.evaluate((delay) => {
+    window.setTimeout(() => document.querySelector<HTMLButtonElement>('button[aria-label="Next frame"]')!.click(), delay);
+  }, URL_DELAY_MS);
+  await page.clock.runFor(URL_DELAY_MS);
+  await expect(page).toHaveURL(/frame=11/);
+  await expect(readout).toContainText("12 / 178");
+  await page.clock.runFor(2 * URL_DELAY_MS);
+  await expect(page).toHaveURL(/frame=12/);
 });
 
 test("every page's bad link says what is wrong, never a blank page", async ({ page }) => {

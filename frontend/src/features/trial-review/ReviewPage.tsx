@@ -19,7 +19,7 @@ import { frameQuality, markerSeries } from "./plotData";
 import { resultJobsNote } from "./resultJobs";
 import type { CameraModel } from "./projection";
 import { TimePlot } from "./TimePlot";
-import { formatReviewState, SPEEDS, toggleMarker, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
+import { formatReviewState, SPEEDS, toggleMarker, URL_DELAY_MS, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
 import { VideoOverlay } from "./VideoOverlay";
 
 const AXIS_COLORS = { x: "#d62728", y: "#2ca02c", z: "#1f77b4" };
@@ -85,9 +85,6 @@ interface ReviewProps {
   videoCameras: string[];
 }
 
-/** How long the address waits for the frame to settle before it is rewritten (a step or playback). */
-const URL_DELAY_MS = 300;
-
 type ViewState = Omit<ReviewState, "frame">;
 
 function Review({ trialId, title, sessionId, markers, report, reportError, resultJobs, cameras, videoCameras }: ReviewProps) {
@@ -105,15 +102,23 @@ function Review({ trialId, title, sessionId, markers, report, reportError, resul
   const viewRef = useRef(view);
   const written = useRef(new Set<string>());
   const urlTimer = useRef<number | undefined>(undefined);
+  // react-router gives a new setParams with every address, so the write goes through a ref: a writeUrl that
+  // changed with it would re-run the frame subscription below, whose clean-up cancelled a step's pending
+  // write when the step came between the previous write and its re-render (the address then kept the frame
+  // before the last).
+  const setParamsRef = useRef(setParams);
+  useEffect(() => {
+    setParamsRef.current = setParams;
+  }, [setParams]);
   const writeUrl = useCallback((delayMs: number) => {
     window.clearTimeout(urlTimer.current);
     urlTimer.current = window.setTimeout(() => {
       const search = formatReviewState({ ...viewRef.current, frame: frames.get() });
       if (written.current.size > 500) written.current.clear();
       written.current.add(search);
-      setParams(search, { replace: true });
+      setParamsRef.current(search, { replace: true });
     }, delayMs);
-  }, [frames, setParams]);
+  }, [frames]);
   const setView = useCallback((next: ViewState) => {
     viewRef.current = next;
     setLocalView(next);

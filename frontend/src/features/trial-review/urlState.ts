@@ -22,6 +22,9 @@ export interface ReviewLimits {
   cameraNames: readonly string[];
 }
 
+/** How long the address waits for the frame to settle before it is rewritten (a step or playback). */
+export const URL_DELAY_MS = 300;
+
 export const SPEEDS = [0.1, 0.25, 0.5, 1, 2] as const;
 const LABEL = /^[A-Za-z0-9_.-]{1,64}$/;
 
