@@ -247,7 +247,6 @@ def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray
         ValueError: rays that ``check_rays`` rejects, or a strategic result of another shape.
         InvalidConfig: a cut-off not below the Nyquist frequency, or a non-positive frame rate.
     """
-    kernels = compiled_kernels()
     temporal = TemporalConfig() if temporal is None else temporal
     gate_lambda, output_lambda = _lambdas(temporal, frame_rate)
     max_gap_frames = int(math.floor(temporal.max_gap_s * frame_rate + 1e-9))
@@ -256,6 +255,7 @@ def apply_temporal_model(centers_world: np.ndarray, directions_world: np.ndarray
     if strategic.points_world.shape != (n_frames, n_markers, 3):
         raise ValueError(f"the strategic result is {strategic.points_world.shape[:2]} (F, K), the rays "
                          f"{(n_frames, n_markers)}")
+    kernels = compiled_kernels()
     predicted = smooth_tracks(strategic.points_world, gate_lambda, temporal, max_gap_frames)
     measured = strategic.points_world.copy()
     camera_mask = strategic.camera_mask.copy()
