@@ -29,8 +29,11 @@ world = api.world
 scene = api.scene
 storage = api.storage
 
-#: Frames of the long scene (the procedural walk's 180 video frames repeated).
-LONG_REPEATS = 20
+#: Frames of the long scene: the procedural walk's 180 video frames repeated, 10,800 in all, so that its
+#: triangulation outlasts the tests' stops (a 1 s soft time limit among them) with margin: 2.4-2.8 s of
+#: strategic kernel on a 2-core AMD EPYC with the ahead-of-time build, where 3,600 frames took 0.8-0.9 s
+#: and let a job finish within that limit.
+LONG_REPEATS = 60
 
 
 @pytest.fixture
@@ -69,8 +72,8 @@ def start_worker(settings: Settings, tmp_path: Path) -> Iterator[Callable[[], Wo
 
 @pytest.fixture(scope="session")
 def long_scene(tmp_path_factory: pytest.TempPathFactory) -> Scene:
-    """8 cameras and 3600 frames (the walk repeated): triangulation takes seconds, long enough to kill the
-    worker doing it. No ground truth (none is needed)."""
+    """8 cameras and ``180 × LONG_REPEATS`` frames (the walk repeated): triangulation takes seconds, long
+    enough to kill, cancel or time out the worker doing it. No ground truth (none is needed)."""
     folder = tmp_path_factory.mktemp("long-scene")
     simulated = simulate_scene_from(PROCEDURAL, n_cameras=8, seed=5)
     short = simulated.detections
