@@ -363,6 +363,7 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
             if _ray_terms(centers, directions, weights, c, f, k, scratch_terms, scratch_rays, n):
                 cam_index[n] = c
                 n += 1
+        every_camera = n == n_cameras  # then ray b is camera b and a subset's bitmask is its camera mask
         # 2. subset sums (9, 2^n) and lower bounds of maxRayDistance from the pairs of each subset, by doubling:
         # ray b extends each subset m of the rays before it; m + 2^b's bound is the larger of m's and the
         # largest pair bound of ray b with a ray of m (``scratch_row[m]``, itself built by doubling). Slices
@@ -436,11 +437,13 @@ def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, m
                 if worst2 < level_best2:
                     level_best2 = worst2
                 m = listed[t]
-                mask = 0
-                bits = m
-                while bits:
-                    mask |= 1 << cam_index[lowest[bits]]
-                    bits &= bits - 1
+                mask = m
+                if not every_camera:
+                    mask = 0
+                    bits = m
+                    while bits:
+                        mask |= 1 << cam_index[lowest[bits]]
+                        bits &= bits - 1
                 cur_points[0, n_cur] = level_points[0, t]
                 cur_points[1, n_cur] = level_points[1, t]
                 cur_points[2, n_cur] = level_points[2, t]
