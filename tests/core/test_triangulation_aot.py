@@ -3,6 +3,8 @@ when stale."""
 
 import ast
 import shutil
+import threading
+import time
 from types import ModuleType, SimpleNamespace
 
 import numpy as np
@@ -46,6 +48,35 @@ def test_the_build_gives_the_same_bits_as_the_jit(monkeypatch, seed, n_cameras, 
         np.testing.assert_array_equal(built.camera_mask, jit.camera_mask)
         np.testing.assert_array_equal(built.points_world, jit.points_world)
         np.testing.assert_array_equal(built.max_ray_distance_m, jit.max_ray_distance_m)
+
+
+@pytest.mark.parametrize("source", ["build", "jit"])
+def test_the_kernels_let_other_threads_run(monkeypatch, source):
+    """Threads triangulate side by side only if a kernel releases the GIL (the build compiles its exports with
+    release_gil, the JIT kernels are nogil). One marker in one chunk is one long kernel call; a thread that
+    notes the time as often as it can meanwhile would find no gap as long as that call if the GIL were held."""
+    kernels = aot.load() if source == "build" else aot.jit_kernels()
+    assert isinstance(kernels, ModuleType if source == "build" else SimpleNamespace)
+    monkeypatch.setattr(strategic, "_kernels", kernels)
+    centers, directions, weights = messy_scene(np.random.default_rng(3), 8, 120_000, 1)
+    config = StrategicConfig(chunk_frames=120_000)
+    strategic.triangulate_strategic(centers, directions[:, :50], weights[:, :50], config, threads=1)  # compiles
+    call = {}
+
+    def triangulate():
+        start = time.perf_counter()
+        strategic.triangulate_strategic(centers, directions, weights, config, threads=1)
+        call["s"] = time.perf_counter() - start
+
+    worker = threading.Thread(target=triangulate)
+    stamps = [time.perf_counter()]
+    worker.start()
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    gap = float(np.diff(stamps).max())
+    assert call["s"] > 0.1                              # long enough that a held GIL would show
+    assert gap < 0.5 * call["s"], f"another thread stood still {gap:.3f} s of a {call['s']:.3f} s call"
 
 
 def test_an_edited_kernel_is_not_served_by_the_old_build(monkeypatch, tmp_path):

@@ -1,12 +1,15 @@
 """Strategic triangulation: the compiled kernel against the literal reference, and hand-made cases."""
 
+import os
+
 import numpy as np
 import pytest
 
-from anatomocap.core.errors import InvalidCalibration
+from anatomocap.core.errors import InvalidCalibration, InvalidConfig
 from anatomocap.core.triangulation import (
     StrategicConfig,
     _kernels,
+    strategic,
     triangulate_all_cameras,
     triangulate_rays,
     triangulate_strategic,
@@ -97,6 +100,32 @@ def test_result_does_not_depend_on_the_chunk_size():
         np.testing.assert_array_equal(part.camera_mask, whole.camera_mask)
         np.testing.assert_array_equal(part.max_ray_distance_m, whole.max_ray_distance_m)
     assert calls[-1] == (150, 150) and calls[:3] == [(1, 150), (2, 150), (3, 150)]
+
+
+@pytest.mark.parametrize("threads", [2, 3, 9])
+def test_threads_give_the_same_bits_and_progress_as_one(threads):
+    """Blocks of markers on threads (3 for 7 markers: uneven blocks; 9: more threads than markers)."""
+    rng = np.random.default_rng(12)
+    centers, directions, weights = messy_scene(rng, 6, 90, 7)
+    config = StrategicConfig(chunk_frames=13)
+    results, calls = [], ([], [])
+    for count, log in zip((1, threads), calls, strict=True):
+        results.append(triangulate_strategic(centers, directions, weights, config, threads=count,
+                                             progress=lambda done, total, log=log: log.append((done, total))))
+    one, many = results
+    assert one.ray_count.any() and (one.ray_count == 0).any()
+    for name in ("points_world", "camera_mask", "ray_count", "max_ray_distance_m"):
+        np.testing.assert_array_equal(getattr(many, name), getattr(one, name))
+    assert calls[0] == calls[1] and calls[0][-1] == (90, 90)
+
+
+def test_threads_default_to_the_cores_this_process_may_use_and_bad_counts_are_refused():
+    assert strategic.triangulation_threads() == len(os.sched_getaffinity(0))
+    centers, directions, weights = messy_scene(np.random.default_rng(1), 4, 5, 2)
+    for value in (0, -1, 1.5, True, "2"):
+        with pytest.raises(InvalidConfig, match="threads must be an integer >= 1") as caught:
+            triangulate_strategic(centers, directions, weights, threads=value)
+        assert caught.value.fields["field"] == "threads"
 
 
 def test_runs_separated_by_a_gap_are_independent():

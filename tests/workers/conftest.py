@@ -29,11 +29,12 @@ world = api.world
 scene = api.scene
 storage = api.storage
 
-#: Frames of the long scene: the procedural walk's 180 video frames repeated, 10,800 in all, so that its
-#: triangulation outlasts the tests' stops (a 1 s soft time limit among them) with margin: 2.4-2.8 s of
-#: strategic kernel on a 2-core AMD EPYC with the ahead-of-time build, where 3,600 frames took 0.8-0.9 s
-#: and let a job finish within that limit.
-LONG_REPEATS = 60
+#: Frames of the long scene: the procedural walk's 180 video frames repeated, 18,000 in all, so that its
+#: triangulation outlasts the tests' stops (a 1 s soft time limit among them) with margin: on a 2-core AMD
+#: EPYC with the ahead-of-time build, 18,000 frames take 4.6 s with the worker's two threads in chunks of 5
+#: frames (6.0 s on one thread, same minute), where 10,800 took 1.8-1.9 s on two threads (3,600 frames once
+#: let a job finish within the limit).
+LONG_REPEATS = 100
 
 
 @pytest.fixture

@@ -9,6 +9,8 @@ then times, on the same data in the same run:
 - ``triangulate_strategic_reference`` on the first ``--reference-frames`` frames, extrapolated to frames/s,
   and the agreement of both on those frames;
 - ``triangulate_all_cameras`` (the "weighted" method) on the whole trial;
+- ``triangulate_strategic`` on the whole trial again with a thread per core the process was given, where it
+  was given more than one (every other figure is of one core);
 - the peak resident memory while triangulating the whole trial;
 - the whole process as a user runs it: ``anatomocap --help``, and ``anatomocap triangulate`` of a written
   trial of ``--process-frames`` frames (calibration TOML + detections .npz → TRC and quality report), start-up,
@@ -200,6 +202,10 @@ def pin_to_one_core() -> None:
 
 
 def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, seed: int) -> dict:
+    try:
+        cores = os.sched_getaffinity(0)
+    except (AttributeError, OSError):
+        cores = {0}
     pin_to_one_core()
     cv2.setNumThreads(1)
     config = StrategicConfig()
@@ -237,6 +243,18 @@ def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, 
     figures["weighted_s"], weighted = _best_of(
         repeats, lambda: triangulate_all_cameras(rig.centers_world, directions, weights, config))
 
+    # the same, a thread per core of those this process was given (markers in blocks side by side)
+    figures["cores"] = len(cores)
+    if len(cores) > 1:
+        os.sched_setaffinity(0, cores)
+        figures["threaded_s"], threaded = _best_of(repeats, lambda: triangulate_strategic(
+            rig.centers_world, directions, weights, config, threads=len(cores)))
+        pin_to_one_core()
+        figures["threaded_same_bits"] = all(
+            np.array_equal(getattr(threaded, name), getattr(strategic, name), equal_nan=True)
+            for name in ("points_world", "camera_mask", "ray_count", "max_ray_distance_m"))
+        del threaded
+
     # reference and fast on the same first frames
     d_sub, w_sub = directions[:, :reference_frames], weights[:, :reference_frames]
     figures["reference_s"], reference = _best_of(
@@ -250,6 +268,8 @@ def run(minutes: float, frame_rate: float, reference_frames: int, repeats: int, 
     n = figures["frames"]
     figures["strategic_fps"] = n / figures["strategic_s"]
     figures["weighted_fps"] = n / figures["weighted_s"]
+    if "threaded_s" in figures:
+        figures["threaded_fps"] = n / figures["threaded_s"]
     figures["reference_fps"] = reference_frames / figures["reference_s"]
     figures["speedup"] = figures["strategic_fps"] / figures["reference_fps"]
     figures["strategic_error_mm"], figures["strategic_coverage"] = _errors_mm(strategic.points_world, truth)
@@ -285,6 +305,13 @@ def section(figures: dict) -> str:
          f"included; the kernel alone on the same {n:,} frames: {f['kernel_process_frames_fps']:,.0f} frames/s"),
         ("strategic, compiled (`triangulate_strategic`)", f"{f['strategic_fps']:,.0f}",
          f"{f['strategic_fps'] / rate:,.1f}", f"whole trial, {f['strategic_s']:.2f} s"),
+    ]
+    if "threaded_fps" in f:
+        rows.append((f"strategic, compiled, {f['cores']} threads on {f['cores']} cores (`threads={f['cores']}`)",
+                     f"{f['threaded_fps']:,.0f}", f"{f['threaded_fps'] / rate:,.1f}",
+                     f"whole trial, {f['threaded_s']:.2f} s: ×{f['threaded_fps'] / f['strategic_fps']:.2f} of one "
+                     f"core; {'the same bits' if f['threaded_same_bits'] else '**results differ**'}"))
+    rows += [
         ("strategic, reference (`triangulate_strategic_reference`)", f"{f['reference_fps']:,.2f}",
          f"{f['reference_fps'] / rate:,.3f}",
          f"**extrapolated** from the first {f['reference_frames']} frames ({f['reference_s']:.1f} s)"),

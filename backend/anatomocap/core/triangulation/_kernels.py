@@ -1,4 +1,5 @@
-"""Compiled kernels of the fast triangulation paths (numba, single-threaded).
+"""Compiled kernels of the fast triangulation paths (numba; a call runs on one thread, without the GIL, so
+that threads can triangulate markers side by side).
 
 Layout of the inputs: ``centers`` (C, 3), ``directions`` (C, F, K, 3), ``weights`` (C, F, K), all float64.
 A ray is used when its direction is finite and non-zero and its weight is > 0.
@@ -224,7 +225,7 @@ def _triangulate_mask(centers, directions, weights, f, k, camera_mask, terms, ra
     return True, px, py, pz, math.sqrt(worst)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def all_cameras_kernel(centers, directions, weights, f_start, f_stop, min_rays, out_points, out_mask,
                        out_count, out_distance):
     """Weighted triangulation of every camera that saw each marker, frames [f_start, f_stop)."""
@@ -327,7 +328,7 @@ def _close_run(centers, directions, weights, k, base, f_last, n_last, store, scr
         _write_path(centers, directions, weights, k, base, f_last, j, store, scratch, popcount, out)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def strategic_kernel(centers, directions, weights, k, f_start, f_stop, limit2, multiplier2, min_rays, tables,
                      scratch, store, out):
     """Strategic triangulation of marker k over frames [f_start, f_stop), resumable.

@@ -1,4 +1,5 @@
-"""Compiled kernels of the temporal model (numba, single-threaded); see ``temporal.py``.
+"""Compiled kernels of the temporal model (numba; a call runs on one thread, without the GIL); see
+``temporal.py``.
 
 Layout as in ``_kernels.py``: ``centers`` (C, 3), ``directions`` (C, F, K, 3), ``weights`` (C, F, K), float64;
 a ray is used when its direction is finite and non-zero and its weight is > 0.
@@ -14,7 +15,7 @@ from numba import njit
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def gated_triangulation(centers, directions, weights, predicted, gate_rad, out_points, out_mask, out_count):
     """Eq. 2 with the rays of each frame and marker whose angle from the predicted point is below the gate.
 
@@ -94,7 +95,7 @@ def gated_triangulation(centers, directions, weights, predicted, gate_rad, out_p
             out_count[f, k] = count
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def max_ray_distance(centers, directions, points, camera_mask, out):
     """(F, K) largest perpendicular distance from each point to the rays of its camera mask, metres.
 
@@ -194,7 +195,7 @@ def solve_banded_spd(band, rhs, lower, out):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def robust_smooth_kernel(y, known, penalty, huber_m, iterations, out):
     """Huber-reweighted Whittaker smoothing: ``(W + λ DᵀD) x = W y``, W from the residuals of the last pass.
 

@@ -13,7 +13,10 @@ llvmlite at run time:
 
 The extension's name carries a key of what it was built from: the sources of the kernels (their modules and
 the modules they take constants from, :data:`KERNEL_SOURCES`), numba's version, and this CPU's
-instruction-set flags (it is compiled for this CPU, ``target_cpu = "host"``, as numba's JIT does).
+instruction-set flags (it is compiled for this CPU, ``target_cpu = "host"``, as numba's JIT does) and the
+build's options (:data:`BUILD_OPTIONS`). Its functions release the GIL while they run, as the JIT kernels do
+(``nogil=True``), so that threads triangulate markers side by side (``strategic.triangulation_threads``):
+pycc has no option for it, so the build compiles with numba's ``release_gil`` flag set.
 :func:`load` takes the extension only when its key is the current one, else the JIT kernels, so an edited
 kernel, another numba or another CPU never runs a stale build. Both compile the same code without fast-math,
 so they give the same bits (tests/core/test_triangulation_aot.py). ``numba.pycc`` is pending deprecation
@@ -44,6 +47,9 @@ EXPORTS = {"_kernels": ("strategic_kernel", "all_cameras_kernel"),
 #: The files whose code the compiled kernels contain: the kernels' modules and the modules they import from.
 KERNEL_SOURCES = ("_kernels.py", "_temporal_kernels.py", "weighted.py")
 
+#: What the build sets beyond numba's defaults; part of the key, so a build made without them is rebuilt.
+BUILD_OPTIONS = "release_gil"
+
 #: The built extensions are named ``_kernels_aot_<key>`` (plus Python's extension suffix).
 PREFIX = "_kernels_aot_"
 
@@ -62,12 +68,14 @@ def _cpu_flags() -> str:
 
 
 def build_key() -> str:
-    """16 hex digits of SHA-256 over the kernels' sources, numba's version and the CPU's flags."""
+    """16 hex digits of SHA-256 over the kernels' sources, numba's version, the CPU's flags and the build's
+    options."""
     digest = hashlib.sha256()
     for name in KERNEL_SOURCES:
         digest.update((_HERE / name).read_bytes())
     digest.update(importlib.metadata.version("numba").encode())
     digest.update(_cpu_flags().encode())
+    digest.update(BUILD_OPTIONS.encode())
     return digest.hexdigest()[:16]
 
 
@@ -147,6 +155,14 @@ def build(output_dir: Path = _HERE) -> Path:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pycc's pending deprecation
         from numba.pycc import CC
+        from numba.pycc import compiler as pycc_compiler
+
+    class GilFreeFlags(pycc_compiler.Flags):
+        """numba's compile flags with ``release_gil``: the exported wrappers run without the GIL."""
+
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.release_gil = True
 
     jit = jit_kernels()
     signatures = _signatures(jit)
@@ -159,12 +175,16 @@ def build(output_dir: Path = _HERE) -> Path:
 
     with tempfile.TemporaryDirectory(prefix="anatomocap-aot-") as scratch:
         compiler.output_dir = scratch
+        original_flags = pycc_compiler.Flags
+        pycc_compiler.Flags = GilFreeFlags  # pycc makes its own Flags() for the exports: for this compile, these
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 compiler.compile()
         except Exception as error:  # distutils' CompileError, LinkError, …: all end the build alike
             raise RuntimeError(f"the kernels could not be compiled ahead of time: {error}") from error
+        finally:
+            pycc_compiler.Flags = original_flags
         (built,) = Path(scratch).glob(f"{name}.*")
         output_dir.mkdir(parents=True, exist_ok=True)
         for old in output_dir.glob(f"{PREFIX}*"):

@@ -11,6 +11,10 @@ of consecutive frames with survivors a Viterbi pass picks one survivor per frame
 m_f = ``two_ray_multiplier`` when either chosen point has exactly two rays, else 1. Ties go to the candidate
 with more rays, then the lower camera bitmask (a one-frame run therefore keeps its largest combination).
 
+Threads: the markers are independent, so ``triangulate_strategic`` splits them into blocks run side by side
+by threads (the kernels release the GIL), by default one per core this process may use
+(``triangulation_threads``); the result does not depend on their number.
+
 Memory: frames are processed in chunks of ``config.chunk_frames``. For each marker only the survivors of the
 open run that are not yet settled are kept, as a 16-bit camera bitmask and a 16-bit back-pointer each; at
 each chunk's end the frames where the best paths to every current survivor have merged are final, are
@@ -23,13 +27,15 @@ depend on the chunk size.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from types import ModuleType, SimpleNamespace
 
 import numpy as np
 
-from anatomocap.core.errors import InvalidCalibration
+from anatomocap.core.errors import InvalidCalibration, InvalidConfig
 from anatomocap.core.triangulation import aot
 from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
 
@@ -49,6 +55,27 @@ def compiled_kernels() -> ModuleType | SimpleNamespace:
     if _kernels is None:
         _kernels = aot.load()
     return _kernels
+
+
+def triangulation_threads() -> int:
+    """The threads ``triangulate_strategic`` uses by default: one per core this process may run on (its CPU
+    affinity, which ``taskset`` sets; where the platform has none, the machine's cores)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_threads(threads: object) -> int:
+    """``threads`` when it is an int ≥ 1.
+
+    Raises:
+        InvalidConfig: anything else.
+    """
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise InvalidConfig(f"threads must be an integer >= 1, got {threads!r}", field="threads",
+                            value=repr(threads))
+    return threads
 
 
 def subset_tables(n_cameras: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -166,10 +193,27 @@ class _RunStore:
         self.arrays = self.arrays[:4] + tuple(grown) + self.arrays[6:]
 
 
+def _scratch(n_cameras: int, n_candidates: int) -> tuple[np.ndarray, ...]:
+    """Work arrays of ``strategic_kernel``, shared by the markers one thread triangulates, in the kernel's order:
+    per used ray its eq. 2 terms (C, 9) and (C, U) (C, 6); per subset its sums (9, 2^C) and pair bound (2^C,);
+    a 9-sum accumulator; the used rays' camera indices; the frame's survivors: points (3, S), costs, m²
+    factors, camera masks, back-pointers; path tracing: two node lists and marks; one ray count's subsets
+    listed for solving, their points (3, S), largest squared ray distances and sums (9, S); per subset the
+    largest pair bound of one ray with its rays (2^C,). S = number of subsets with at least two cameras."""
+    return (np.empty((n_cameras, 9)), np.empty((n_cameras, 6)), np.empty((9, 1 << n_cameras)),
+            np.empty(1 << n_cameras), np.empty(9), np.empty(n_cameras, dtype=np.int64),
+            np.empty((3, n_candidates)), np.empty(n_candidates), np.empty(n_candidates),
+            np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
+            np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
+            np.zeros(n_candidates, dtype=np.bool_), np.empty(n_candidates, dtype=np.int64),
+            np.empty((3, n_candidates)), np.empty(n_candidates), np.empty((9, n_candidates)),
+            np.empty(1 << n_cameras))
+
+
 def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarray, weights: np.ndarray,
                           config: StrategicConfig | None = None,
-                          progress: Progress | None = None) -> TriangulationResult:
-    """Strategic triangulation of every marker of a trial (paper §III-D), compiled and single-threaded.
+                          progress: Progress | None = None, threads: int | None = None) -> TriangulationResult:
+    """Strategic triangulation of every marker of a trial (paper §III-D), compiled.
 
     Args:
         centers_world: (C, 3) camera centres, metres; C ≤ 16.
@@ -177,6 +221,9 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
         weights: (C, F, K) confidences ≥ 0; 0 or NaN ignores the ray.
         config: parameters (default: the ``paper`` preset).
         progress: called as ``progress(done_frames, total_frames)`` after each chunk of frames.
+        threads: markers triangulated side by side, in blocks of consecutive markers (default:
+            ``triangulation_threads()``, one per core this process may use); at most one per marker. The
+            result is the same bit for bit whatever the number.
 
     Returns:
         ``TriangulationResult`` with ``method="strategic"``. No estimate (NaN) where a frame has no surviving
@@ -186,8 +233,10 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     Raises:
         ValueError: inconsistent shapes, non-finite centres, negative or infinite weights.
         InvalidCalibration: more than 16 cameras (2^C combinations per frame).
+        InvalidConfig: ``threads`` not an integer ≥ 1.
     """
     config = StrategicConfig() if config is None else config
+    threads = triangulation_threads() if threads is None else check_threads(threads)
     centers, directions, weights = check_rays(centers_world, directions_world, weights, MAX_STRATEGIC_CAMERAS)
     n_cameras, n_frames, n_markers, _ = directions.shape
     result = TriangulationResult.empty(n_frames, n_markers, "strategic")
@@ -198,33 +247,40 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     chunk = config.chunk_frames
     stores = [_RunStore(n_frames, n_candidates, 4 * min(n_frames, chunk) + n_candidates)
               for _ in range(n_markers)]
-    # work arrays shared by all markers, in the kernel's order: per used ray its eq. 2 terms (C, 9) and
-    # (C, U) (C, 6); per subset its sums (9, 2^C) and pair bound (2^C,); a 9-sum accumulator; the used rays'
-    # camera indices; the frame's survivors: points (3, S), costs, m² factors, camera masks, back-pointers;
-    # path tracing: two node lists and marks; one ray count's subsets listed for solving, their points (3, S),
-    # largest squared ray distances and sums (9, S); per subset the largest pair bound of one ray with its
-    # rays (2^C,). S = number of subsets with at least two cameras.
-    scratch = (np.empty((n_cameras, 9)), np.empty((n_cameras, 6)), np.empty((9, 1 << n_cameras)),
-               np.empty(1 << n_cameras), np.empty(9), np.empty(n_cameras, dtype=np.int64),
-               np.empty((3, n_candidates)), np.empty(n_candidates), np.empty(n_candidates),
-               np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
-               np.empty(n_candidates, dtype=np.int64), np.empty(n_candidates, dtype=np.int64),
-               np.zeros(n_candidates, dtype=np.bool_), np.empty(n_candidates, dtype=np.int64),
-               np.empty((3, n_candidates)), np.empty(n_candidates), np.empty((9, n_candidates)),
-               np.empty(1 << n_cameras))
+    blocks = [block for block in np.array_split(np.arange(n_markers), max(1, min(threads, n_markers)))
+              if block.size]
+    scratches = [_scratch(n_cameras, n_candidates) for _ in blocks]
     limit2 = config.acceptance_limit_m ** 2
     multiplier2 = config.two_ray_multiplier ** 2
-    for f_start in range(0, n_frames, chunk):
-        f_stop = min(n_frames, f_start + chunk)
-        for k, store in enumerate(stores):
+
+    def run_block(markers: np.ndarray, scratch: tuple[np.ndarray, ...], f_start: int, f_stop: int) -> None:
+        for k in markers:
+            store = stores[k]
             f = f_start
             while f < f_stop:
-                f = kernels.strategic_kernel(centers, directions, weights, k, f, f_stop, limit2, multiplier2,
-                                             config.min_rays, tables, scratch, store.arrays, out)
+                f = kernels.strategic_kernel(centers, directions, weights, int(k), f, f_stop, limit2,
+                                             multiplier2, config.min_rays, tables, scratch, store.arrays, out)
                 if f < f_stop:
                     store.grow(store.fill + n_candidates)
-        if progress is not None:
-            progress(f_stop, n_frames)
+
+    pool = None
+    if len(blocks) > 1:
+        pool = ThreadPoolExecutor(len(blocks), thread_name_prefix="anatomocap-triangulation")
+    try:
+        for f_start in range(0, n_frames, chunk):
+            f_stop = min(n_frames, f_start + chunk)
+            if pool is None:
+                for block, scratch in zip(blocks, scratches, strict=True):
+                    run_block(block, scratch, f_start, f_stop)
+            else:
+                for done in [pool.submit(run_block, block, scratch, f_start, f_stop)
+                             for block, scratch in zip(blocks, scratches, strict=True)]:
+                    done.result()
+            if progress is not None:
+                progress(f_stop, n_frames)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return result
 
 
