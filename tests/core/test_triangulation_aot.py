@@ -54,7 +54,7 @@ def test_the_build_gives_the_same_bits_as_the_jit(monkeypatch, seed, n_cameras, 
 def test_the_kernels_let_other_threads_run(monkeypatch, source):
     """Threads triangulate side by side only if a kernel releases the GIL (the build compiles its exports with
     release_gil, the JIT kernels are nogil). One marker in one chunk is one long kernel call; a thread that
-    notes the time as often as it can meanwhile would find no gap as long as that call if the GIL were held."""
+    notes the time every millisecond meanwhile would find a gap as long as that call if the GIL were held."""
     kernels = aot.load() if source == "build" else aot.jit_kernels()
     assert isinstance(kernels, ModuleType if source == "build" else SimpleNamespace)
     monkeypatch.setattr(strategic, "_kernels", kernels)
@@ -72,6 +72,7 @@ def test_the_kernels_let_other_threads_run(monkeypatch, source):
     stamps = [time.perf_counter()]
     worker.start()
     while worker.is_alive():
+        time.sleep(0.001)                               # to wake up, this thread needs the GIL
         stamps.append(time.perf_counter())
     worker.join()
     gap = float(np.diff(stamps).max())
