@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from anatomocap.core.camera import Rig
+from anatomocap.core.cores import usable_cores
 from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.base import Detector
 from anatomocap.core.detections import Detections
@@ -247,10 +248,7 @@ def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress:
 
 def default_workers() -> int:
     """Cameras to detect at once: one per core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # no CPU affinity on this platform
-        return max(1, os.cpu_count() or 1)
+    return usable_cores()
 
 
 #: How often the cameras' frame counters are read and handed to the progress callback, seconds.

@@ -5,11 +5,11 @@ import os
 import numpy as np
 import pytest
 
+from anatomocap.core.cores import usable_cores
 from anatomocap.core.errors import InvalidCalibration, InvalidConfig
 from anatomocap.core.triangulation import (
     StrategicConfig,
     _kernels,
-    strategic,
     triangulate_all_cameras,
     triangulate_rays,
     triangulate_strategic,
@@ -120,7 +120,7 @@ def test_threads_give_the_same_bits_and_progress_as_one(threads):
 
 
 def test_threads_default_to_the_cores_this_process_may_use_and_bad_counts_are_refused():
-    assert strategic.triangulation_threads() == len(os.sched_getaffinity(0))
+    assert usable_cores() == len(os.sched_getaffinity(0))
     centers, directions, weights = messy_scene(np.random.default_rng(1), 4, 5, 2)
     for value in (0, -1, 1.5, True, "2"):
         with pytest.raises(InvalidConfig, match="threads must be an integer >= 1") as caught:

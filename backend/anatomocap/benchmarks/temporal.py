@@ -17,7 +17,6 @@ triangulation on a long trial. Everything here is SIMULATED data.
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ import numpy as np
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.core.cores import usable_cores
 from anatomocap.core.evaluation import error_stats
 from anatomocap.core.triangulation import (
     TemporalConfig,
@@ -176,7 +176,7 @@ def temporal_cost(n_frames: int = 12_000, repeats: int = 3) -> dict:
         start = time.perf_counter()
         apply_temporal_model(centers, directions, weights, strategic, frame_rate=50.0)
         best["temporal_model"] = min(best["temporal_model"], time.perf_counter() - start)
-    return {"frames": n_frames, "cores": len(os.sched_getaffinity(0)), **{f"{m}_s": s for m, s in best.items()}}
+    return {"frames": n_frames, "cores": usable_cores(), **{f"{m}_s": s for m, s in best.items()}}
 
 
 def run(sources: Sequence[str], *, seeds: int = 3, corruptions: Sequence[str] = ("default", "harsh"),

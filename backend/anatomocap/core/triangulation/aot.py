@@ -15,7 +15,7 @@ The extension's name carries a key of what it was built from: the sources of the
 the modules they take constants from, :data:`KERNEL_SOURCES`), numba's version, and this CPU's
 instruction-set flags (it is compiled for this CPU, ``target_cpu = "host"``, as numba's JIT does) and the
 build's options (:data:`BUILD_OPTIONS`). Its functions release the GIL while they run, as the JIT kernels do
-(``nogil=True``), so that threads triangulate markers side by side (``strategic.triangulation_threads``):
+(``nogil=True``), so that threads triangulate markers side by side (``strategic.triangulate_strategic``):
 pycc has no option for it, so the build compiles with numba's ``release_gil`` flag set.
 :func:`load` takes the extension only when its key is the current one, else the JIT kernels, so an edited
 kernel, another numba or another CPU never runs a stale build. Both compile the same code without fast-math,

@@ -13,7 +13,7 @@ with more rays, then the lower camera bitmask (a one-frame run therefore keeps i
 
 Threads: the markers are independent, so ``triangulate_strategic`` splits them into blocks run side by side
 by threads (the kernels release the GIL), by default one per core this process may use
-(``triangulation_threads``); the result does not depend on their number.
+(``core.cores.usable_cores``); the result does not depend on their number.
 
 Memory: frames are processed in chunks of ``config.chunk_frames``. For each marker only the survivors of the
 open run that are not yet settled are kept, as a 16-bit camera bitmask and a 16-bit back-pointer each; at
@@ -27,7 +27,6 @@ depend on the chunk size.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -35,6 +34,7 @@ from types import ModuleType, SimpleNamespace
 
 import numpy as np
 
+from anatomocap.core.cores import usable_cores
 from anatomocap.core.errors import InvalidCalibration, InvalidConfig
 from anatomocap.core.triangulation import aot
 from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
@@ -55,15 +55,6 @@ def compiled_kernels() -> ModuleType | SimpleNamespace:
     if _kernels is None:
         _kernels = aot.load()
     return _kernels
-
-
-def triangulation_threads() -> int:
-    """The threads ``triangulate_strategic`` uses by default: one per core this process may run on (its CPU
-    affinity, which ``taskset`` sets; where the platform has none, the machine's cores)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
 
 
 def check_threads(threads: object) -> int:
@@ -222,7 +213,7 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
         config: parameters (default: the ``paper`` preset).
         progress: called as ``progress(done_frames, total_frames)`` after each chunk of frames.
         threads: markers triangulated side by side, in blocks of consecutive markers (default:
-            ``triangulation_threads()``, one per core this process may use); at most one per marker. The
+            ``usable_cores()``, one per core this process may use); at most one per marker. The
             result is the same bit for bit whatever the number.
 
     Returns:
@@ -236,7 +227,7 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
         InvalidConfig: ``threads`` not an integer ≥ 1.
     """
     config = StrategicConfig() if config is None else config
-    threads = triangulation_threads() if threads is None else check_threads(threads)
+    threads = usable_cores() if threads is None else check_threads(threads)
     centers, directions, weights = check_rays(centers_world, directions_world, weights, MAX_STRATEGIC_CAMERAS)
     n_cameras, n_frames, n_markers, _ = directions.shape
     result = TriangulationResult.empty(n_frames, n_markers, "strategic")
@@ -247,8 +238,7 @@ def triangulate_strategic(centers_world: np.ndarray, directions_world: np.ndarra
     chunk = config.chunk_frames
     stores = [_RunStore(n_frames, n_candidates, 4 * min(n_frames, chunk) + n_candidates)
               for _ in range(n_markers)]
-    blocks = [block for block in np.array_split(np.arange(n_markers), max(1, min(threads, n_markers)))
-              if block.size]
+    blocks = np.array_split(np.arange(n_markers), min(threads, n_markers)) if n_markers else []
     scratches = [_scratch(n_cameras, n_candidates) for _ in blocks]
     limit2 = config.acceptance_limit_m ** 2
     multiplier2 = config.two_ray_multiplier ** 2
