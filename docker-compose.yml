@@ -44,7 +44,7 @@ services:
 
   api:
     <<: *app
-    command: ["uvicorn", "--factory", "anatomocap.serve:asgi_app", "--host", "0.0.0.0", "--port", "8000",
+    command: ["uvicorn", "--factory", "anatomocap.api.app:asgi_app", "--host", "0.0.0.0", "--port", "8000",
               "--proxy-headers"]
     ports:
       - "8000:8000"

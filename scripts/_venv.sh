@@ -20,5 +20,5 @@ fi
 source .venv/bin/activate
 # The triangulation kernels compiled ahead of time for this checkout and CPU (backend/anatomocap/core/triangulation/
 # aot.py): rebuilt when the kernels, numba or the CPU change; where that fails, triangulation uses numba's JIT.
-python -c "from anatomocap.core.triangulation import aot; raise SystemExit(aot.main())" >/dev/null \
+python -m anatomocap.core.triangulation.aot_build >/dev/null \
   || echo "scripts/_venv.sh: continuing with numba's JIT kernels" >&2

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import redis
 
-from anatomocap.serve import viewer_command, worker_command, worker_environment
+from anatomocap.cli.serve import viewer_command, worker_command, worker_environment
 from anatomocap.settings import Settings
 from tests.api.live_server import free_port
 
@@ -177,7 +177,7 @@ def serve_process(
     command = [
         sys.executable,
         "-m",
-        "anatomocap.serve",
+        "anatomocap.cli.serve",
         "--host",
         "127.0.0.1",
         "--port",
@@ -199,10 +199,10 @@ def serve_process(
 
 
 def api_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
-    """The API as the lab deployment runs it (uvicorn on ``anatomocap.serve:asgi_app``, docker-compose.yml's
+    """The API as the lab deployment runs it (uvicorn on ``anatomocap.api.app:asgi_app``, docker-compose.yml's
     api command) with the ``ANATOMOCAP_*`` variables ``env``, on a loopback port, output to ``log``."""
     with open(log, "ab") as output:
-        return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+        return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                  "--host", "127.0.0.1", "--port", str(port)], env={**os.environ, **env},
                                 stdout=output, stderr=subprocess.STDOUT, start_new_session=True)
 

@@ -15,7 +15,7 @@ from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
 from anatomocap.db.enums import JobStatus
 from anatomocap.io.augmenter_model import MODEL_SHA256
 from anatomocap.io.trc import parse_trc
-from anatomocap.pipeline import write_scene
+from anatomocap.pipeline.simulate import write_scene
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.trial_files import Scene, make_trial, upload_inputs

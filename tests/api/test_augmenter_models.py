@@ -9,13 +9,13 @@ from pathlib import Path
 import pytest
 import torch
 
-from anatomocap.augmenter_files import train_files
 from anatomocap.core.augmenter_training.config import preset
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.db.enums import JobStatus
 from anatomocap.io._files import file_sha256
 from anatomocap.io.augmenter_model import MODEL_SHA256
 from anatomocap.io.markers import write_markers
+from anatomocap.pipeline.augmenter_training import train_files
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.test_augmentation_stage import _trial, wild_scene  # noqa: F401  (the module's scene fixture)

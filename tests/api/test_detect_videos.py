@@ -14,7 +14,7 @@ from anatomocap.db.enums import JobStatus, Role
 from anatomocap.db.models import Artifact, DetectorModel, Job
 from anatomocap.services import jobs
 from anatomocap.services.common import Actor
-from anatomocap.services.processing import ProcessOptions
+from anatomocap.services.options import ProcessOptions
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.trial_files import make_trial, put_file

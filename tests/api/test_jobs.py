@@ -19,7 +19,7 @@ from anatomocap.db.models import Camera, Job, Video
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.services import jobs
 from anatomocap.services.common import Actor
-from anatomocap.services.processing import ProcessOptions
+from anatomocap.services.options import ProcessOptions
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.live_server import live_server
@@ -62,7 +62,7 @@ def test_process_queues_a_job_with_its_full_config(world, app, scene, settings):
     with app.state.database.sessions() as db:
         task_id = db.get_one(Job, job["id"]).celery_task_id
     [message] = _broker_messages(settings)
-    assert message["headers"]["task"] == "anatomocap.detect" and message["headers"]["id"] == task_id
+    assert message["headers"]["task"] == "anatomocap.pipeline.detect" and message["headers"]["id"] == task_id
     assert message["properties"]["delivery_info"]["routing_key"] == "cpu"
 
 

@@ -20,7 +20,7 @@ from anatomocap.io.csv_markers import parse_markers_csv
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.io.markers_f32 import read_markers_f32
 from anatomocap.io.trc import parse_trc
-from anatomocap.pipeline import triangulate_files
+from anatomocap.pipeline.triangulate import triangulate_files
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import API, assert_problem
 from tests.api.test_uploads import stored_files

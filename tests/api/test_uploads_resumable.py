@@ -10,7 +10,7 @@ from sqlalchemy import select, update
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import UploadStatus
 from anatomocap.db.models import Upload, Video
-from anatomocap.services import jobs
+from anatomocap.services import sweeps
 from tests.api.conftest import assert_problem
 from tests.api.test_uploads import stored_files
 from tests.api.trial_files import make_trial, video_bytes
@@ -170,7 +170,7 @@ def test_expired_uploads_are_swept(world, app, scene, storage):
         db.commit()
     assert_problem(_chunk(world, path, VIDEO[1000:2000], 1000), 409, "upload-closed")
     with app.state.database.sessions() as db:
-        report = jobs.sweep(
+        report = sweeps.sweep(
             db, storage, utcnow(), heartbeat_timeout_s=60, dispatch_timeout_s=60, max_attempts=3
         )
     assert list(report.expired_uploads) == [upload["id"]]

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from anatomocap.core.camera import Rig
-from anatomocap.pipeline import PROCEDURAL, SceneFiles, simulate_scene_from, write_scene
+from anatomocap.pipeline.simulate import PROCEDURAL, SceneFiles, simulate_scene_from, write_scene
 
 N_CAMERAS = 4
 

@@ -83,7 +83,7 @@ WORKER_ONLY_MODULES = ("torch", "torchvision", "mediapipe", "onnxruntime", "open
 _SERVE_AND_LIST = """
 import json, sys
 from pathlib import Path
-import anatomocap.serve
+import anatomocap.cli.serve
 from anatomocap.api.app import create_app
 from anatomocap.db.migrate import upgrade_database
 from anatomocap.settings import Settings

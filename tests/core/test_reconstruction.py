@@ -2,7 +2,7 @@ import pytest
 
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.reconstruction import subset_triangulator
-from anatomocap.pipeline import PROCEDURAL, simulate_scene_from
+from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from
 
 
 def test_subset_triangulator_rejects_an_unknown_method_at_once():

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from anatomocap.benchmarks.accuracy import pooled_errors
-from anatomocap.pipeline import PROCEDURAL
+from anatomocap.pipeline.simulate import PROCEDURAL
 
 SEEDS = (0, 1, 2)
 

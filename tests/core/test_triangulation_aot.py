@@ -83,8 +83,8 @@ def test_the_kernels_let_other_threads_run(monkeypatch, source):
 def test_an_edited_kernel_is_not_served_by_the_old_build(monkeypatch, tmp_path):
     """The key covers the kernels' sources: one byte more and the build is not taken (numba's JIT serves)."""
     for name in aot.KERNEL_SOURCES:
-        shutil.copy(aot._HERE / name, tmp_path / name)
-    monkeypatch.setattr(aot, "_HERE", tmp_path)
+        shutil.copy(aot.PACKAGE_DIR / name, tmp_path / name)
+    monkeypatch.setattr(aot, "PACKAGE_DIR", tmp_path)
     key = aot.build_key()
     assert aot.load().__name__.endswith(aot.PREFIX + key)     # same sources elsewhere: same key, same build
     with (tmp_path / "_temporal_kernels.py").open("a") as source:
@@ -98,7 +98,7 @@ def test_the_key_covers_every_module_the_kernels_take_code_from():
     """A constant from a module outside KERNEL_SOURCES would be compiled into the build unseen by the key."""
     assert {f"{name}.py" for name in aot.EXPORTS} <= set(aot.KERNEL_SOURCES)
     for name in aot.EXPORTS:
-        tree = ast.parse((aot._HERE / f"{name}.py").read_text())
+        tree = ast.parse((aot.PACKAGE_DIR / f"{name}.py").read_text())
         own = {node.module for node in ast.walk(tree)
                if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("anatomocap")}
         assert {module.rsplit(".", 1)[-1] + ".py" for module in own} <= set(aot.KERNEL_SOURCES)

@@ -22,7 +22,7 @@ from anatomocap.core.triangulation import (
     triangulation_function,
 )
 from anatomocap.core.triangulation.temporal import robust_smooth, segments, smooth_tracks, smoothing_lambda
-from anatomocap.pipeline import PROCEDURAL, simulate_scene_from
+from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from
 
 
 @pytest.fixture(scope="module")

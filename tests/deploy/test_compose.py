@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 from sqlalchemy import create_engine, inspect
 
-from anatomocap.serve import viewer_command, worker_command
+from anatomocap.cli.serve import viewer_command, worker_command
 from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
 from anatomocap.services.datasets import STAGE as TRAINING_STAGE
-from anatomocap.services.processing import STAGES
+from anatomocap.services.stages.registry import STAGES
 from tests.processes import services_required
 
 yaml = pytest.importorskip("yaml", reason="PyYAML parses docker-compose.yml")
@@ -88,12 +88,12 @@ def test_migrations_run_at_start_with_the_migrate_command(tmp_path):
 
 def test_the_api_command_names_the_app_factory(tmp_path):
     command = SERVICES["api"]["command"]
-    assert command[:3] == ["uvicorn", "--factory", "anatomocap.serve:asgi_app"]
+    assert command[:3] == ["uvicorn", "--factory", "anatomocap.api.app:asgi_app"]
     assert re.search(
-        r'CMD \["uvicorn", "--factory", "anatomocap.serve:asgi_app"', (REPO / "Dockerfile").read_text()
+        r'CMD \["uvicorn", "--factory", "anatomocap.api.app:asgi_app"', (REPO / "Dockerfile").read_text()
     )
     probe = (
-        "import anatomocap.serve as s; app = s.asgi_app(); "
+        "import anatomocap.api.app as s; app = s.asgi_app(); "
         "print(sorted(p for p in app.openapi()['paths'] if p.endswith('/process')))"
     )
     result = subprocess.run(

@@ -7,8 +7,8 @@ import pytest
 
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn
 from anatomocap.core.errors import DetectionFailed, InvalidCheckpoint, InvalidConfig, InvalidVideo
-from anatomocap.detect import detect_files, parse_detector
 from anatomocap.io.keypoint_checkpoint import save_checkpoint
+from anatomocap.pipeline.detect import detect_files, parse_detector
 from tests.detection.conftest import real_frames, write_video
 
 pytestmark = pytest.mark.realdata

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from anatomocap.detect import STARTER_CHECK_S, detect_files, parse_detector
+from anatomocap.pipeline.detect import STARTER_CHECK_S, detect_files, parse_detector
 
 pytestmark = pytest.mark.realdata
 
@@ -61,7 +61,7 @@ def _running(pid: int) -> bool:
 def test_detection_processes_exit_when_the_process_that_started_them_is_killed(demo_calibration, demo_videos,
                                                                                tmp_path):
     """A worker killed at its hard time limit (SIGKILL, its children spared) leaves no detection running."""
-    script = ("import sys; from anatomocap.detect import detect_files, parse_detector; "
+    script = ("import sys; from anatomocap.pipeline.detect import detect_files, parse_detector; "
               "detect_files(sys.argv[1], sys.argv[3:], parse_detector('mediapipe'), sys.argv[2], workers=2)")
     starter = subprocess.Popen([sys.executable, "-c", script, str(demo_calibration), str(tmp_path / "d.npz"),
                                 *map(str, demo_videos)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -13,9 +13,9 @@ from anatomocap.benchmarks.detection import bone_lengths, joint_agreement_mm, re
 from anatomocap.core.joint_centres import joint_centres_from
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.triangulation import PRESETS
-from anatomocap.detect import detect_files, match_videos, parse_detector
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.openpose_json import read_openpose_folders
+from anatomocap.pipeline.detect import detect_files, match_videos, parse_detector
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 
@@ -82,7 +82,7 @@ def test_openpose_json_of_the_peer_triangulates_to_the_peers_result(demo, demo_c
 
 def test_the_real_video_gives_steady_symmetric_anatomical_markers(processed):
     """The pose2sim demo through OpenCap's augmenter (height 1.72 m, mass 70 kg: Pose2Sim's demo values)."""
-    from anatomocap.augmentation_files import augment_trajectories
+    from anatomocap.pipeline.augment import augment_trajectories
 
     _, markers, _ = processed
     result = augment_trajectories(markers, 1.72, 70.0)
@@ -112,7 +112,7 @@ def test_the_real_video_gives_steady_symmetric_anatomical_markers(processed):
 
 def test_the_peers_openpose_keypoints_augment_too(demo, demo_calibration, tmp_path):
     """BODY_25B from OpenPose JSON (real small toes) feeds the augmenter with no derived input but the neck."""
-    from anatomocap.augmentation_files import augment_trajectories
+    from anatomocap.pipeline.augment import augment_trajectories
 
     with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
         archive.extractall(tmp_path)

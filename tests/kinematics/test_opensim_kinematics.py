@@ -18,7 +18,7 @@ from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.opensim_storage import read_mot
 from anatomocap.io.trc import write_trc
-from anatomocap.kinematics.run import run_kinematics
+from anatomocap.pipeline.kinematics.run import run_kinematics
 
 runner = CliRunner()
 #: MARKERSET.md's segment of each RRIS40 landmark → the model bodies it may sit on.
@@ -26,7 +26,7 @@ SEGMENT_BODIES = {"head": {"head"}, "trunk": {"torso"}, "pelvis": {"pelvis"}, "r
 
 
 def test_the_rris40_marker_file_places_every_landmark_on_its_segment():
-    text = (files("anatomocap.kinematics") / "data" / "Markers_RRIS40.xml").read_text()
+    text = (files("anatomocap.pipeline.kinematics") / "data" / "Markers_RRIS40.xml").read_text()
     placed = dict(re.findall(r'<Marker name="(\w+)">.*?/bodyset/(\w+)<', text, re.S))
     assert sorted(placed) == sorted(m.label for m in RRIS40)
     for landmark in RRIS40:

@@ -20,7 +20,7 @@ from anatomocap.core.training.config import SMALL
 from anatomocap.io.coco_dataset import read_dataset, read_loss_log
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.keypoint_checkpoint import load_checkpoint
-from anatomocap.training_files import train_files
+from anatomocap.pipeline.training import train_files
 from tests.dataset.trial_folder import make_trial
 
 runner = CliRunner()

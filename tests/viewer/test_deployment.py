@@ -1,5 +1,5 @@
 """Several API processes behind one viewer process (issue 16): the lab deployment's processes as
-docker-compose.yml runs them — two ``uvicorn anatomocap.serve:asgi_app`` and one ``anatomocap viewer`` on the
+docker-compose.yml runs them — two ``uvicorn anatomocap.api.app:asgi_app`` and one ``anatomocap viewer`` on the
 same database — and a browser's session used on both APIs (as behind a load balancer). What the page sets
 through either API reaches the viewer's client; what is clicked in the viewer is read back through either;
 a viewer killed and started again shows the stored state."""

@@ -12,7 +12,7 @@ import pytest
 from anatomocap.core.detections import Detections
 from anatomocap.io.calibration_toml import write_calibration_toml
 from anatomocap.io.detections_npz import write_detections
-from anatomocap.pipeline import PROCEDURAL, SceneFiles, simulate_scene_from
+from anatomocap.pipeline.simulate import PROCEDURAL, SceneFiles, simulate_scene_from
 from anatomocap.settings import Settings
 from tests.api import conftest as api
 from tests.api.trial_files import Scene

@@ -15,8 +15,9 @@ from anatomocap.cli.service import jobs_app
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
-from anatomocap.services import jobs, processing
+from anatomocap.services import jobs, sweeps
 from anatomocap.services.runner import execute_stage
+from anatomocap.services.stages import plans
 from anatomocap.settings import get_settings
 from tests.api.trial_files import make_trial, upload_inputs
 from tests.processes import settings_environment
@@ -54,7 +55,7 @@ def _job(app, job_id) -> Job:
 
 def _sweep(app, at, max_attempts=3):
     with app.state.database.sessions() as db:
-        return jobs.sweep(
+        return sweeps.sweep(
             db,
             app.state.storage,
             at,
@@ -124,10 +125,10 @@ def test_succeeded_only_with_every_output_committed_even_after_a_crash(app, queu
 
     job = _claim(app, _job(app, queued.id), "w1", utcnow(), stage="triangulate")
     with database.sessions() as db:
-        plan = processing.plan_stage(db, job, "triangulate")
+        plan = plans.plan_stage(db, job, "triangulate")
     # The worker writes the files and dies before committing them: the files are in storage, no row.
     with storage.scratch() as folder:
-        files = processing.compute_stage(plan, storage, lambda _f: None, folder)
+        files = plans.compute_stage(plan, storage, lambda _f: None, folder)
         for file in files:
             storage.put_file(f"{plan.folder}/{file.path.name}", file.path)
     with database.sessions() as db:
@@ -169,18 +170,18 @@ def test_two_workers_storing_the_same_stage_share_one_set_of_outputs(app, queued
     execute_stage(database, storage, job, "detect", "w1", lambda _f: None)
     job = _claim(app, _job(app, queued.id), "w1", utcnow(), stage="triangulate")
     with database.sessions() as db:
-        plans = [processing.plan_stage(db, job, "triangulate") for _ in range(2)]
+        plans = [plans.plan_stage(db, job, "triangulate") for _ in range(2)]
     assert [plan.done for plan in plans] == [None, None]
     recorded = []
     for plan in plans:
         with storage.scratch() as folder:
-            files = processing.compute_stage(plan, storage, lambda _f: None, folder)
+            files = plans.compute_stage(plan, storage, lambda _f: None, folder)
             with database.sessions() as db:
-                recorded.append(processing.record_outputs(db, storage, plan, files))
+                recorded.append(plans.record_outputs(db, storage, plan, files))
                 db.commit()
     assert recorded[0] == recorded[1] and set(recorded[0]) == {"markers"}
     with database.sessions() as db:
-        assert processing.plan_stage(db, job, "triangulate").done == recorded[0]
+        assert plans.plan_stage(db, job, "triangulate").done == recorded[0]
         assert len(db.scalars(select(Artifact).where(Artifact.stage == "triangulate")).all()) == 1
 
 

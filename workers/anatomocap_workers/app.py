@@ -4,23 +4,17 @@
     celery -A anatomocap_workers.app worker -Q cpu,gpu --pool prefork --concurrency 1
 
 Each worker also runs the sweeper (``anatomocap_workers.sweeper``) in its main process; each of its pool's
-processes starts the fork server of its detection processes (``anatomocap.detect``) as it starts.
+processes starts the fork server of its detection processes (``anatomocap.pipeline.detect``) as it starts.
 """
 
 from __future__ import annotations
 
 from celery.signals import worker_process_init, worker_ready, worker_shutdown
 
-from anatomocap.services.calibration_jobs import STAGE as CALIBRATION_STAGE
-from anatomocap.services.datasets import STAGE as TRAINING_STAGE
-from anatomocap.services.processing import STAGES
 from anatomocap.services.queue import celery_app, poll_embedded_broker_every
 from anatomocap.settings import get_settings
 
-TASK_MODULES = tuple(f"anatomocap_workers.tasks.{stage}"
-                     for stage in (*STAGES, CALIBRATION_STAGE, TRAINING_STAGE))
-
-app = celery_app(get_settings(), include=TASK_MODULES)
+app = celery_app(get_settings(), include=("anatomocap_workers.tasks",))
 poll_embedded_broker_every(get_settings().broker_polling_interval_s)
 
 _sweepers = []
@@ -30,7 +24,7 @@ _sweepers = []
 def _start_detection_server(**_kwargs) -> None:
     # In each of the pool's processes as it starts: the fork server of its detection processes imports
     # MediaPipe while the worker waits for its first job, not during it.
-    from anatomocap.detect import start_detection_server
+    from anatomocap.pipeline.detect import start_detection_server
 
     start_detection_server()
 

@@ -35,10 +35,11 @@ from anatomocap.core.errors import AnatomocapError
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import Job
 from anatomocap.db.session import Database
-from anatomocap.services import jobs, processing
+from anatomocap.services import jobs
 from anatomocap.services.errors import ServiceError
 from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatch, Dispatcher
 from anatomocap.services.runner import execute_stage
+from anatomocap.services.stages.base import problem_document
 from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, get_settings
 
@@ -151,7 +152,7 @@ def _run_claimed(context: WorkerContext, job: Job, stage: str, token: str) -> Di
     except jobs.LeaseLost as exc:
         logger.info("job %d, stage %s stopped: %s", job.id, stage, exc)
     except (AnatomocapError, ServiceError) as exc:
-        _fail(context, job, token, processing.problem_document(exc, stage=stage))
+        _fail(context, job, token, problem_document(exc, stage=stage))
     except SoftTimeLimitExceeded:
         limit = context.settings.task_soft_time_limit_s
         _fail(context, job, token, {"type": "time-limit-exceeded", "title": "Time limit exceeded",

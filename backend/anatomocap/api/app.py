@@ -36,7 +36,7 @@ from anatomocap.services.auth import Passwords
 from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
 from anatomocap.services.queue import REQUEST_PUBLISH_RETRY, Dispatcher, celery_app
 from anatomocap.services.storage import LocalStorage
-from anatomocap.settings import Settings, resolve_secret_key
+from anatomocap.settings import Settings, get_settings, resolve_secret_key
 
 API_PREFIX = "/api/v1"
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
@@ -87,3 +87,8 @@ def create_app(settings: Settings) -> FastAPI:
         app.include_router(router, prefix=API_PREFIX)
     install_frontend(app)
     return app
+
+
+def asgi_app() -> FastAPI:
+    """The API for the settings in the environment (``uvicorn --factory anatomocap.api.app:asgi_app``)."""
+    return create_app(get_settings())

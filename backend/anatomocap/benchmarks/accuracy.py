@@ -18,7 +18,7 @@ import numpy as np
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.evaluation import ErrorStats, error_stats, marker_errors
 from anatomocap.core.reconstruction import reconstruct
-from anatomocap.pipeline import PROCEDURAL, simulate_scene_from
+from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from
 
 METHODS = ("strategic", "weighted")
 

@@ -11,7 +11,7 @@ timestamps as ``FileSource`` makes them. Measured in one run, in order:
   unpaced, with 1, 2, 4 and 8 cameras: where it saturates;
 - 8 cameras paced at 50 fps (the real load): frame sets per second reached, against the 50 needed;
 - uploading the spooled trial (``CaptureAgent.deliver_backlog``: resumable chunks, checksum confirmation)
-  to the embedded service (``python -m anatomocap.serve``, SQLite) on loopback.
+  to the embedded service (``anatomocap serve``, SQLite) on loopback.
 
 Prints the figures; ``--record`` writes them into docs/benchmarks.md (section ``agent``).
 

@@ -1,6 +1,6 @@
 """Load benchmark of the API (not a test): concurrent clients on loopback reading trial lists and results.
 
-It starts the embedded service itself (``python -m anatomocap.serve``: one uvicorn process, one worker, the
+It starts the embedded service itself (``python -m anatomocap.cli serve``: one uvicorn process, one worker, the
 SQLite database and broker) on a fresh data folder with the SIMULATED example trial processed and extra
 trials to list, then runs a bounded number of clients (httpx, asyncio) for a bounded time, each cycling
 through: the health check (the same-run baseline: a request that does one trivial query, so that the others
@@ -80,7 +80,8 @@ def _start_server(data_dir: Path, port: int, log: Path) -> subprocess.Popen:
     command = [
         sys.executable,
         "-m",
-        "anatomocap.serve",
+        "anatomocap.cli",
+        "serve",
         "--no-example",
         "--host",
         "127.0.0.1",

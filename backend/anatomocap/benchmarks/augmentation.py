@@ -120,9 +120,9 @@ def speed_ms_per_1000(augmenter, frame_rate: float, repeats: int = 5) -> float:
 
 def demo_trial() -> dict:
     """The pose2sim demo end to end (module docstring, 4)."""
-    from anatomocap.augmentation_files import augment_files
-    from anatomocap.detect import DetectorSpec, detect_files
-    from anatomocap.pipeline import triangulate_files
+    from anatomocap.pipeline.augment import augment_files
+    from anatomocap.pipeline.detect import DetectorSpec, detect_files
+    from anatomocap.pipeline.triangulate import triangulate_files
 
     demo = shared_data_dir() / "video" / "pose2sim-demo"
     videos = sorted((demo / "videos").glob("cam0*.mp4"))

@@ -79,7 +79,8 @@ def timing_effect(recording: WandRecording, calibration: MocapCalibration, held:
     """Held-out 3D error against the mocap through the pipeline's timing: the triangulated wand as a trial's
     markers (time stamps k·T + delay + exposure/2), moved by ``pipeline.exposure_timed`` with and without the
     calibration's offsets, then ``align_ground_truth`` to the mocap."""
-    from anatomocap.pipeline import align_ground_truth, exposure_timed
+    from anatomocap.pipeline.evaluate import align_ground_truth
+    from anatomocap.pipeline.triangulate import exposure_timed
 
     frames = np.flatnonzero(held)
     points, _ = triangulate_wand(calibration.rig, recording.centroids_px[frames])

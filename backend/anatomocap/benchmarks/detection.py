@@ -37,7 +37,11 @@ from anatomocap.core.detections import Detections
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.detect import (
+from anatomocap.io.calibration import read_calibration
+from anatomocap.io.detections_npz import write_detections
+from anatomocap.io.trc import read_trc
+from anatomocap.io.video import probe_video, read_frames
+from anatomocap.pipeline.detect import (
     DetectorSpec,
     check_videos,
     default_workers,
@@ -46,11 +50,8 @@ from anatomocap.detect import (
     match_videos,
     start_detection_server,
 )
-from anatomocap.io.calibration import read_calibration
-from anatomocap.io.detections_npz import write_detections
-from anatomocap.io.trc import read_trc
-from anatomocap.io.video import probe_video, read_frames
-from anatomocap.pipeline import joint_centres_files, triangulate_files
+from anatomocap.pipeline.joint_centres import joint_centres_files
+from anatomocap.pipeline.triangulate import triangulate_files
 
 
 def _fps(frames: int, seconds: float) -> float:

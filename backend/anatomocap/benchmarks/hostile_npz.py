@@ -161,7 +161,7 @@ def _prepare(data_dir: Path) -> tuple[Path, list[str], str]:
     from anatomocap.db.enums import Role
     from anatomocap.db.migrate import upgrade_database
     from anatomocap.db.session import Database
-    from anatomocap.pipeline import PROCEDURAL, simulate_scene_from, write_scene
+    from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from, write_scene
     from anatomocap.services import labs, users
     from anatomocap.services.auth import Passwords
     from anatomocap.settings import Settings
@@ -206,7 +206,7 @@ def _make_trial(http, base: str, calibration: Path, cameras: list[str], password
 
 
 def measure(megabytes: float, workdir: Path) -> dict:
-    """Serve the API (uvicorn, ``anatomocap.serve:asgi_app``) in a child process, refuse a ``megabytes`` MB
+    """Serve the API (uvicorn, ``anatomocap.api.app:asgi_app``) in a child process, refuse a ``megabytes`` MB
     hostile npz from a clinician, and sample the child's resident memory every 10 ms meanwhile."""
     import socket
     import subprocess
@@ -226,7 +226,7 @@ def measure(megabytes: float, workdir: Path) -> dict:
         port = probe.getsockname()[1]
     env = os.environ | {"ANATOMOCAP_DATA_DIR": str(data_dir), "ANATOMOCAP_ARGON2_MEMORY_KIB": "8",
                         "ANATOMOCAP_ARGON2_TIME_COST": "1", "ANATOMOCAP_ARGON2_PARALLELISM": "1"}
-    server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+    server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"], env=env)
     base = f"http://127.0.0.1:{port}/api/v1"
     try:

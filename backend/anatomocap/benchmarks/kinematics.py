@@ -31,8 +31,8 @@ from anatomocap.core.errors import AnatomocapError
 from anatomocap.core.kinematics import Subject
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.kinematics.run import reference_from_markers, run_kinematics
-from anatomocap.pipeline import simulate_scene_from
+from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
+from anatomocap.pipeline.simulate import simulate_scene_from
 
 #: RRIS subject: not in the recording's header; a nominal adult (ScaleTool uses the mass only for inertia).
 SUBJECT = Subject(1.70, 65.0)
@@ -54,10 +54,10 @@ def _markerless(source: Path, seed: int) -> tuple[Trajectories, Trajectories]:
 def _augmented(source: Path, seed: int) -> Trajectories:
     """OpenCap's augmenter on the strategic triangulation of simulated wild-keypoint detections of ``source``
     (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
-    from anatomocap.augmentation_files import augment_trajectories
     from anatomocap.core.synthetic.corruption import CorruptionModel
     from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
-    from anatomocap.pipeline import source_trajectories
+    from anatomocap.pipeline.augment import augment_trajectories
+    from anatomocap.pipeline.simulate import source_trajectories
 
     wild = simulate_wild_scene(source_trajectories(source), None, CorruptionModel.preset("default"), seed)
     keypoints = reconstruct(wild.scene.rig, wild.scene.detections, "strategic").markers
@@ -77,10 +77,10 @@ def _video_agreement(data: Path, work: Path) -> dict:
     import zipfile
 
     from anatomocap.core.kinematics import coordinate_summary
-    from anatomocap.detect import openpose_detections
     from anatomocap.io.calibration import read_calibration
     from anatomocap.io.trc import read_trc
-    from anatomocap.kinematics.marker_sets import body25b_named
+    from anatomocap.pipeline.detect import openpose_detections
+    from anatomocap.pipeline.kinematics.marker_sets import body25b_named
 
     demo = data / "video" / "pose2sim-demo"
     with zipfile.ZipFile(demo / "reference" / "pose2sim-body25b-2d-associated-openpose-json.zip") as archive:
@@ -112,7 +112,7 @@ def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path)
     write_trc(markers, work / "walk.trc")
     write_trc(static, work / "static.trc")
     code = ("import sys; from pathlib import Path; from anatomocap.core.kinematics import Subject; "
-            "from anatomocap.kinematics.run import kinematics_files; "
+            "from anatomocap.pipeline.kinematics.run import kinematics_files; "
             "kinematics_files(Path(sys.argv[1]), Path(sys.argv[2]), Subject(float(sys.argv[4]), "
             "float(sys.argv[5])), static_path=Path(sys.argv[3]))")
     started = time.perf_counter()

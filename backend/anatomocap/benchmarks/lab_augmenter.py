@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 
-from anatomocap.augmenter_files import prepare, read_recordings
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints
@@ -35,6 +34,7 @@ from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.augmenter_checkpoint import load_lab_augmenter, save_augmenter
 from anatomocap.io.augmenter_model import load_opencap_lstm
+from anatomocap.pipeline.augmenter_training import prepare, read_recordings
 
 #: lab → (training recording, held-out test recording of the same lab).
 LABS = {"RRIS": ("rris-walking.tsv", "rris-static.tsv"),

@@ -1,6 +1,6 @@
 """Logins under attack (issue 16, finding 3): ``/health`` latency while 64 wrong logins arrive 32 at a time.
 
-The API runs as the lab deployment runs it (uvicorn on ``anatomocap.serve:asgi_app``, a child process on a
+The API runs as the lab deployment runs it (uvicorn on ``anatomocap.api.app:asgi_app``, a child process on a
 fresh SQLite data folder) at the deployment's default argon2 cost (m = 64 MiB, t = 3, p = 4) and login limits.
 One client asks for ``/health`` every 20 ms; meanwhile an attacker sends 64 wrong logins (to an account that
 does not exist, which costs a full verification all the same) in two bursts of 32 concurrent requests. It
@@ -91,7 +91,7 @@ def measure(workdir: Path) -> dict:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     env = {k: v for k, v in os.environ.items() if not k.startswith(("ANATOMOCAP_ARGON2_", "ANATOMOCAP_LOGIN_"))}
-    server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+    server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"],
                               env=env | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir)})
     base = f"http://127.0.0.1:{port}/api/v1"

@@ -36,7 +36,7 @@ from anatomocap.core.triangulation import (
     triangulate_strategic,
     triangulate_temporal,
 )
-from anatomocap.pipeline import PROCEDURAL, simulate_scene_from
+from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from
 
 METHODS = ("strategic", "temporal", "weighted")
 RECORDINGS = ("rris-walking.tsv", "biobuddy-right-hip.c3d", "pig-stairs-movement.c3d", "bmc-walk1.trc")

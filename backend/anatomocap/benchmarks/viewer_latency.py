@@ -1,7 +1,7 @@
 """Latency from the review page's ``PUT /trials/{id}/viewer/state`` to the 3D scene's update (issue 16).
 
 The lab deployment's processes, as docker-compose.yml runs them: two API processes (uvicorn on
-``anatomocap.serve:asgi_app``) and one viewer process (``anatomocap viewer``) on one database — the embedded
+``anatomocap.api.app:asgi_app``) and one viewer process (``anatomocap viewer``) on one database — the embedded
 SQLite file, or the PostgreSQL database ``--database-url`` names (empty; migrated here) — with the SIMULATED
 example trial processed. One browser session (its cookie on both APIs, as behind a load balancer) has the
 trial's 3D view open through a websocket client (``anatomocap.viewer.probe``); each request moves it to
@@ -69,8 +69,8 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
     """Start the processes, open the 3D view, send ``requests`` PUTs; the latencies in milliseconds."""
     import httpx
 
+    from anatomocap.cli.serve import viewer_command
     from anatomocap.core.markerset import RRIS40_LABELS
-    from anatomocap.serve import viewer_command
     from anatomocap.settings import Settings
     from anatomocap.viewer.probe import cookie_header, open_viewer, receive, selected_position
 
@@ -80,7 +80,7 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
     env = os.environ | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir), "ANATOMOCAP_DATABASE_URL":
                         settings.database_url, "ANATOMOCAP_VIEWER_PORT": str(viewer_port)}
     ports = [_free_port(), _free_port()]
-    processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.serve:asgi_app",
+    processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                    "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"], env=env)
                  for port in ports]
     processes.append(subprocess.Popen(viewer_command("127.0.0.1", viewer_port), env=env,
@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{' --database-url …' if args.database_url else ''}` on {today()}. Machine: {machine_description()}; "
         f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the start (the machine is shared).",
         "",
-        "Two `uvicorn anatomocap.serve:asgi_app` processes and one `anatomocap viewer` process on one database, "
+        "Two `uvicorn anatomocap.api.app:asgi_app` processes and one `anatomocap viewer` process on one database, "
         "the SIMULATED example trial; one browser session's cookie on both APIs and the trial's 3D view open "
         "through a websocket client. Each PUT moves the view to a random frame with one marker selected, "
         "through the APIs in turn; the time runs from sending the PUT to the websocket delivering that "

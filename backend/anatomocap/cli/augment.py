@@ -25,7 +25,7 @@ def augment(
     augmented, by which model."""
     import numpy as np
 
-    from anatomocap.augmentation_files import augment_files
+    from anatomocap.pipeline.augment import augment_files
 
     augmenter = None
     if model is not None:

@@ -40,8 +40,8 @@ def train(
 ) -> None:
     """Synthesise the wild keypoints from the markers, train with augmentations and early stopping on held-out
     recordings, write a checksummed checkpoint and its loss log (OUTPUT.losses.jsonl)."""
-    from anatomocap.augmenter_files import train_files
     from anatomocap.core.augmenter_training.config import preset as training_preset
+    from anatomocap.pipeline.augmenter_training import train_files
 
     overrides = {"seed": seed, **({"max_iterations": iterations} if iterations is not None else {})}
     config = training_preset(preset, **overrides)

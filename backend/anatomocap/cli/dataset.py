@@ -54,7 +54,7 @@ def build_dataset(
     from anatomocap.core.dataset.labels import LabelConfig, VideoTiming
     from anatomocap.core.dataset.removal import MarkerMaskConfig
     from anatomocap.io.video import probe_video
-    from anatomocap.training_files import TrialFiles, build_dataset_files, people_boxes_from
+    from anatomocap.pipeline.training import TrialFiles, build_dataset_files, people_boxes_from
 
     if not videos:
         raise InvalidConfig("give one video per camera", field="videos")
@@ -100,7 +100,7 @@ def train(
     import torch
 
     from anatomocap.core.training.config import preset as named_preset
-    from anatomocap.training_files import train_files
+    from anatomocap.pipeline.training import train_files
 
     if (wild is None) != (wild_images is None):
         raise InvalidConfig("--wild and --wild-images go together", field="wild")

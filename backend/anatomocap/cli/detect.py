@@ -1,5 +1,4 @@
-"""``anatomocap detect`` (videos → 2D detections) and ``anatomocap process`` (a trial folder → detections,
-markers, joint centres and a quality report), on files, without the server."""
+"""``anatomocap detect``: videos (or OpenPose JSON folders, or a simulation) → 2D detections, on files."""
 
 from __future__ import annotations
 
@@ -15,7 +14,6 @@ from anatomocap.core.errors import InvalidConfig, InvalidVideo
 if TYPE_CHECKING:
     from tqdm import tqdm
 
-VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
 
 
 class CameraProgress:
@@ -67,7 +65,7 @@ def detect(
     """2D keypoints with confidences for each camera, written as the detections .npz contract: detected in
     videos (mediapipe, rcnn:PATH), read from OpenPose JSON folders, or simulated from a recording
     (simulated:RECORDING — projected ground truth with detector-like errors, labelled SIMULATED)."""
-    from anatomocap.detect import (
+    from anatomocap.pipeline.detect import (
         default_workers,
         detect_files,
         openpose_detections,
@@ -96,10 +94,10 @@ def detect(
                                       work_dir=work_dir, workers=workers or default_workers(), progress=progress)
         finally:
             progress.close()
-    _report_detections(output, detections)
+    report_detections(output, detections)
 
 
-def _report_detections(output: Path, detections) -> None:
+def report_detections(output: Path, detections) -> None:
     import numpy as np
 
     seen = np.isfinite(detections.keypoints[..., 0])
@@ -108,122 +106,3 @@ def _report_detections(output: Path, detections) -> None:
                f"{seen.mean():.1%} of keypoints detected")
     for warning in detections.metadata.get("warnings", []):
         typer.echo(f"warning: {warning}", err=True)
-
-
-def _find(folder: Path, what: str, suffixes: tuple[str, ...]) -> list[Path]:
-    found = []
-    for place in (folder, folder / what):
-        if place.is_dir():
-            found += sorted(p for p in place.iterdir() if p.is_file() and p.name.lower().endswith(suffixes))
-    return found
-
-
-def find_trial_files(folder: Path, calibration: Path | None) -> tuple[Path, list[Path]]:
-    """The calibration and the videos of a trial folder (in it or in its ``calibration/`` and ``videos/``).
-
-    Raises:
-        InvalidVideo: no videos. InvalidConfig: no calibration file, or several and none chosen.
-    """
-    videos = _find(folder, "videos", VIDEO_SUFFIXES)
-    if not videos:
-        raise InvalidVideo(f"{folder}: no videos ({', '.join(VIDEO_SUFFIXES)}) in it or in {folder / 'videos'}",
-                           source=str(folder))
-    if calibration is None:
-        candidates = _find(folder, "calibration", (".toml", ".qca.txt"))
-        if len(candidates) != 1:
-            listed = ": " + ", ".join(p.name for p in candidates) if candidates else ""
-            raise InvalidConfig(f"{folder}: {len(candidates) or 'no'} calibration files (.toml, .qca.txt) found"
-                                f"{listed}; choose one with --calibration", field="calibration")
-        calibration = candidates[0]
-    return calibration, videos
-
-
-def process(
-    folder: Annotated[Path, typer.Argument(help="trial folder: videos (and a calibration) in it or in videos/, "
-                                                 "calibration/")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="folder for the results")],
-    calibration: Annotated[Path | None, typer.Option("--calibration", help="calibration file (default: the one "
-                                                     "in the folder)")] = None,
-    detector: Detector = "mediapipe",
-    device: Device = "cpu",
-    workers: Workers = None,
-    method: Annotated[str, typer.Option("--method", help="strategic, weighted or temporal")] = "strategic",
-    augment: Annotated[str, typer.Option("--augment", help="auto: anatomical markers from wild keypoints with "
-                                         "OpenCap's augmenter when --height-m and --mass-kg are given; yes: "
-                                         "require it; no: never")] = "auto",
-    height_m: Annotated[float | None, typer.Option("--height-m", help="the subject's height (augment)")] = None,
-    mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (augment)")] = None,
-    kinematics: Annotated[bool, typer.Option("--kinematics", help="then OpenSim scaling and IK into "
-                                             "OUT/kinematics/ (needs --height-m and --mass-kg)")] = False,
-    static: Annotated[Path | None, typer.Option("--static", help="static trial's markers for --kinematics "
-                                                "(default: the trial's stillest standing window)")] = None,
-) -> None:
-    """One shot: detect → triangulate → (augment) → joint centres → (kinematics) → report, on a folder of
-    per-camera videos."""
-    import numpy as np
-
-    from anatomocap.detect import default_workers, detect_files, parse_detector
-    from anatomocap.pipeline import triangulate_files
-
-    if augment not in ("auto", "yes", "no"):
-        raise InvalidConfig(f"--augment must be auto, yes or no, not {augment!r}", field="augment")
-    if augment == "yes":
-        from anatomocap.core.augmentation.opencap import check_subject
-
-        check_subject(height_m, mass_kg)
-    if kinematics:
-        from anatomocap.core.kinematics import Subject
-
-        subject = Subject(height_m, mass_kg)
-    calibration, videos = find_trial_files(folder, calibration)
-    spec = parse_detector(detector, device=device)
-    output.mkdir(parents=True, exist_ok=True)
-    progress = CameraProgress([v.stem for v in videos])
-    try:
-        detections = detect_files(calibration, videos, spec, output / "detections.npz",
-                                  workers=workers or default_workers(), progress=progress)
-    finally:
-        progress.close()
-    _report_detections(output / "detections.npz", detections)
-    markers = output / "markers.trc"
-    reconstruction, quality = triangulate_files(calibration, output / "detections.npz", markers, method=method,
-                                                report_path=output / "quality.json")
-    overall = quality.quality.overall
-    centres = _augment_or_joint_centres(reconstruction.markers, markers, output, augment, height_m, mass_kg)
-    typer.echo(f"{markers}: {reconstruction.markers.n_frames} frames × {len(reconstruction.markers.names)} "
-               f"keypoints ({method}); {overall.reconstructed / max(overall.n_samples, 1):.1%} reconstructed")
-    complete = np.isfinite(centres.points).all(axis=(1, 2)).mean()
-    typer.echo(f"{output / 'joint-centres.trc'}: {len(centres.names)} joint centres, all present in "
-               f"{complete:.1%} of frames")
-    note = centres.metadata.get("joint_centres", {}).get("note")
-    if note:
-        typer.echo(f"note: {note}")
-    if kinematics:
-        from anatomocap.kinematics.run import kinematics_files
-
-        augmented = output / "markers-augmented.trc"
-        paths = kinematics_files(augmented if augmented.is_file() else markers, output / "kinematics",
-                                 subject, static_path=static,
-                                 marker_set="lstm" if augmented.is_file() else "auto")
-        typer.echo(f"{paths['ik_mot']}: joint angles; {paths['summary']}: summary and gait report")
-
-
-def _augment_or_joint_centres(keypoints, markers_path: Path, output: Path, augment: str, height_m, mass_kg):
-    """The augment stage when it applies (wild keypoints, or asked), then the joint centres."""
-    import numpy as np
-
-    from anatomocap.augmentation_files import augment_files, is_wild
-    from anatomocap.pipeline import joint_centres_files
-
-    wanted = augment == "yes" or (augment == "auto" and is_wild(keypoints) and None not in (height_m, mass_kg))
-    if not wanted:
-        if augment == "auto" and is_wild(keypoints):
-            typer.echo("note: give --height-m and --mass-kg to add anatomical markers (OpenCap's augmenter)")
-        return joint_centres_files(markers_path, output / "joint-centres.trc")
-    result = augment_files(markers_path, output / "markers-augmented.trc", height_m=height_m, mass_kg=mass_kg,
-                           joint_centres_path=output / "joint-centres.trc")
-    augmented = result.augmented
-    coverage = np.isfinite(augmented.markers.select(augmented.augmented_names).points).all(axis=(1, 2)).mean()
-    typer.echo(f"{output / 'markers-augmented.trc'}: {len(augmented.augmented_names)} markers augmented by "
-               f"{augmented.model} in {coverage:.1%} of frames")
-    return result.joint_centres

@@ -28,7 +28,7 @@ def kinematics(
     """Scaled model (ScaleTool + MarkerPlacer on the static pose), joint angles (InverseKinematicsTool, .mot in
     degrees), per-coordinate range and RMSE, per-marker IK residuals, gait events and cycle curves."""
     from anatomocap.core.kinematics import Subject
-    from anatomocap.kinematics.run import kinematics_files
+    from anatomocap.pipeline.kinematics.run import kinematics_files
 
     subject = Subject(height_m, mass_kg)
     paths = kinematics_files(markers, output, subject, static_path=static, ground_truth=ground_truth,

@@ -17,10 +17,10 @@ from anatomocap.cli.dataset import build_dataset as build_dataset_command
 from anatomocap.cli.dataset import dataset_app
 from anatomocap.cli.dataset import train as train_command
 from anatomocap.cli.detect import detect as detect_command
-from anatomocap.cli.detect import process as process_command
 from anatomocap.cli.errors import fails_cleanly
 from anatomocap.cli.groups import command_group
 from anatomocap.cli.kinematics import kinematics as kinematics_command
+from anatomocap.cli.process import process as process_command
 from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app, viewer_app
 from anatomocap.core.errors import InvalidConfig
 
@@ -108,7 +108,7 @@ def triangulate(
     two_ray_multiplier: Multiplier = None,
 ) -> None:
     """Triangulate 2D detections into 3D virtual markers (one column triple per keypoint; blank = no estimate)."""
-    from anatomocap.pipeline import triangulate_files
+    from anatomocap.pipeline.triangulate import triangulate_files
 
     progress = _Progress("triangulating")
     try:
@@ -137,7 +137,7 @@ def joint_centres_command(
     from dataclasses import replace
 
     from anatomocap.core.joint_centres import PRESETS as JC_PRESETS
-    from anatomocap.pipeline import joint_centres_files
+    from anatomocap.pipeline.joint_centres import joint_centres_files
 
     if hip not in JC_PRESETS:
         raise InvalidConfig(f"unknown hip preset {hip!r}; known: {sorted(JC_PRESETS)}", field="hip")
@@ -158,7 +158,7 @@ def evaluate(
     time_offset_s: Annotated[float, typer.Option(help="video trigger delay + exposure/2, seconds")] = 0.0,
 ) -> None:
     """Errors of estimated markers against ground truth: per marker, overall, accuracy profile and AUC."""
-    from anatomocap.pipeline import evaluate_files
+    from anatomocap.pipeline.evaluate import evaluate_files
 
     result = evaluate_files(estimate, ground_truth, report_path=report, plots_dir=plots, marker_set=marker_set,
                             time_offset_s=time_offset_s)
@@ -187,7 +187,7 @@ def subsets(
 
     from anatomocap.io._files import atomic_path
     from anatomocap.io.report_files import plot_subset_study
-    from anatomocap.pipeline import subset_study_files
+    from anatomocap.pipeline.evaluate import subset_study_files
 
     progress = _Progress("combinations")
     try:
@@ -218,7 +218,7 @@ def simulate(
     frame_rate: Annotated[float, typer.Option(help="video frame rate")] = 50.0,
 ) -> None:
     """A SIMULATED benchmark scene: mocap projected into a virtual ring rig and corrupted like a detector."""
-    from anatomocap.pipeline import simulate_scene_from, write_scene
+    from anatomocap.pipeline.simulate import simulate_scene_from, write_scene
 
     scene = simulate_scene_from(source, n_cameras=cameras, seed=seed, corruption=corruption,
                                 frame_rate=frame_rate)
@@ -239,14 +239,10 @@ def demo(
     seed: Annotated[int, typer.Option()] = 0,
 ) -> None:
     """The whole pipeline on the built-in SIMULATED subject: simulate → triangulate → joint centres → evaluate."""
-    from anatomocap.pipeline import (
-        PROCEDURAL,
-        evaluate_files,
-        joint_centres_files,
-        simulate_scene_from,
-        triangulate_files,
-        write_scene,
-    )
+    from anatomocap.pipeline.evaluate import evaluate_files
+    from anatomocap.pipeline.joint_centres import joint_centres_files
+    from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from, write_scene
+    from anatomocap.pipeline.triangulate import triangulate_files
 
     scene = simulate_scene_from(PROCEDURAL, seed=seed)
     files = write_scene(scene, output / "scene", {"source": PROCEDURAL, "cameras": 8, "seed": seed,

@@ -156,7 +156,7 @@ def serve_command(
 ) -> None:
     """Start the API, the 3D viewer and a worker on the embedded database and broker (or those the
     settings name)."""
-    from anatomocap.serve import serve
+    from anatomocap.cli.serve import serve
 
     serve(host, port, data_dir, example=example, viewer_port=viewer_port)
 

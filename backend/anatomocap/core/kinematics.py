@@ -1,6 +1,6 @@
 """Joint kinematics, the pure part: subject data, the choice of a standing pose, joint-angle tables and their
 comparison. OpenSim's scaling and inverse kinematics, which work through files, live in
-``anatomocap.kinematics``.
+``anatomocap.pipeline.kinematics``.
 
 Angles are degrees (OpenSim's ``.mot`` with ``inDegrees=yes``); translations of the pelvis are metres.
 """

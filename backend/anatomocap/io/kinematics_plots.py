@@ -1,4 +1,4 @@
-"""PNG plots of a kinematics summary (``anatomocap.kinematics.run``): the joint angles over time, and the
+"""PNG plots of a kinematics summary (``anatomocap.pipeline.kinematics.run``): the joint angles over time, and the
 gait curves (mean ± SD over cycles, right against left, the ground truth dashed). Matplotlib, Agg backend, no
 pyplot state; every file written atomically."""
 

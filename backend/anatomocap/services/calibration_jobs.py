@@ -42,12 +42,13 @@ from anatomocap.services import audit, jobs
 from anatomocap.services.calibrations import camera_parameters, check_camera_names, match_rig
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import Conflict, renamed_error
-from anatomocap.services.processing import Progress, canonical_hash
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.rigs import get_rig
+from anatomocap.services.stages.base import Progress, canonical_hash
+from anatomocap.services.stages.registry import CALIBRATE
 from anatomocap.services.storage import PendingObject, Storage, new_key
 
-STAGE = "calibrate"
+STAGE = CALIBRATE
 METHOD = "mocap"
 WAND_DISPLAY_NAME = "wand.npz"
 CAMERA_MAP_MEDIA_TYPE = "image/png"

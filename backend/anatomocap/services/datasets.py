@@ -1,6 +1,6 @@
 """Training jobs: a lab manager picks marker-based sessions recorded on one of the lab's rigs; a job on the
-``gpu`` queue builds the 67-keypoint training set from them (:func:`anatomocap.training_files.build_dataset_files`),
-trains the Keypoint R-CNN (:func:`anatomocap.training_files.train_files`) and registers the checkpoint as a
+``gpu`` queue builds the 67-keypoint training set from them (:func:`anatomocap.pipeline.training.build_dataset_files`),
+trains the Keypoint R-CNN (:func:`anatomocap.pipeline.training.train_files`) and registers the checkpoint as a
 detector model of the lab (:mod:`anatomocap.services.detector_models`).
 
 A *marker-based trial* has at least two videos, its calibration (every trial has one: the rig's active
@@ -41,14 +41,13 @@ from anatomocap.services.capture_sessions import get_session
 from anatomocap.services.common import Actor
 from anatomocap.services.detector_models import check_registration, register_file
 from anatomocap.services.errors import Conflict, InvalidInput
-from anatomocap.services.processing import canonical_hash
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.rigs import get_rig
+from anatomocap.services.stages.base import GROUND_TRUTH, UPLOAD_STAGE, canonical_hash
+from anatomocap.services.stages.registry import TRAIN
 from anatomocap.services.storage import Storage
 
-STAGE = "train"
-UPLOAD_STAGE = "upload"
-GROUND_TRUTH = "ground_truth"
+STAGE = TRAIN
 
 
 @dataclass(frozen=True)
@@ -154,7 +153,7 @@ def create_training_job(db: Session, actor: Actor, rig_id: int, request: Trainin
 def _stage_trials(db: Session, storage: Storage, job: Job, folder: Path) -> list:
     """The job's trials as files in ``folder`` (calibration TOML, links named after the cameras)."""
     from anatomocap.io.calibration_toml import write_calibration_toml
-    from anatomocap.training_files import TrialFiles
+    from anatomocap.pipeline.training import TrialFiles
 
     trials = []
     timing = job.config["timing"]
@@ -202,7 +201,7 @@ def run_training(database: Database, storage: Storage, job: Job, token: str, pro
     import torch
 
     from anatomocap.core.training.config import TrainingConfig
-    from anatomocap.training_files import build_dataset_files, train_files
+    from anatomocap.pipeline.training import build_dataset_files, train_files
 
     started = time.monotonic()
     with storage.scratch() as folder:

@@ -1,6 +1,6 @@
 """Per-camera progress of a job's detection from video, and its time left at the pace so far.
 
-The worker feeds :class:`DetectionPace` with each camera's frames done (``anatomocap.detect`` reports every
+The worker feeds :class:`DetectionPace` with each camera's frames done (``anatomocap.pipeline.detect`` reports every
 camera every quarter of a second) and stores :meth:`DetectionPace.document` with the job's progress
 (``Job.progress_detail``; the API's ``JobOut.detection_progress``)::
 

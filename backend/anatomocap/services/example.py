@@ -19,7 +19,7 @@ from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import Role, TrialKind
 from anatomocap.db.models import Job, User
-from anatomocap.pipeline import PROCEDURAL, simulate_scene_from, write_scene
+from anatomocap.pipeline.simulate import PROCEDURAL, simulate_scene_from, write_scene
 from anatomocap.services import (
     calibrations,
     capture_sessions,
@@ -33,7 +33,7 @@ from anatomocap.services import (
 )
 from anatomocap.services.auth import Passwords
 from anatomocap.services.common import Actor
-from anatomocap.services.processing import ProcessOptions
+from anatomocap.services.options import ProcessOptions
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.storage import Storage, new_key
 

@@ -16,7 +16,7 @@ cannot overwrite each other):
   gets a new message id and the job is unclaimed until a worker takes it; after the last stage the job is
   ``succeeded`` with its outputs — never before every artifact is committed.
 - **failed** (:func:`fail`) with a problem document for an expected error (never retried); **cancelled**.
-- **swept** (:func:`sweep`): a claim without a heartbeat for ``heartbeat_timeout_s`` is released and its
+- **swept** (``services.sweeps.sweep``): a claim without a heartbeat for ``heartbeat_timeout_s`` is released and its
   stage sent again (up to ``max_attempts`` starts, then the job fails with ``worker-lost``); an unclaimed
   stage not picked up for ``dispatch_timeout_s`` is sent again under the same message id (a lost message
   is replaced; a duplicate is dropped by :func:`claim`).
@@ -25,8 +25,6 @@ cannot overwrite each other):
 from __future__ import annotations
 
 import uuid
-from collections.abc import Sequence
-from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any
 
@@ -34,36 +32,28 @@ from sqlalchemy import case, exists, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from anatomocap.db.enums import JobStatus, TrialStatus, UploadStatus
+from anatomocap.db.enums import JobStatus, TrialStatus
 from anatomocap.db.models import (
     Artifact,
     Camera,
     CaptureSession,
-    DetectorModel,
     Job,
     Rig,
     Subject,
     Trial,
-    Upload,
     Video,
 )
-from anatomocap.services import audit, augmentation, detector_models
+from anatomocap.services import audit
+from anatomocap.services.choices import model_id
 from anatomocap.services.common import Actor, Page, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound
-from anatomocap.services.processing import (
-    DETECTIONS,
-    MODEL_PREFIX,
-    UPLOAD_STAGE,
-    ProcessOptions,
-    canonical_hash,
-    current_inputs,
-    job_config,
-    stage_weights,
-)
-from anatomocap.services.queue import CPU_QUEUE, GPU_QUEUE, Dispatch, Dispatcher
-from anatomocap.services.storage import Storage
+from anatomocap.services.options import ProcessOptions, job_config
+from anatomocap.services.queue import CPU_QUEUE, GPU_QUEUE, Dispatch
+from anatomocap.services.stages.augment import require_measurements
+from anatomocap.services.stages.base import AUGMENTER_MODEL, DETECTIONS, DETECTOR_MODEL, UPLOAD_STAGE, canonical_hash
+from anatomocap.services.stages.plans import current_inputs, pinned_augmenter_model, pinned_detector_model
+from anatomocap.services.stages.registry import TRAIN, stage_weights
 from anatomocap.services.trials import get_trial
-from anatomocap.settings import Settings
 
 ACTIVE = (JobStatus.queued, JobStatus.running)
 FINISHED = (JobStatus.succeeded, JobStatus.failed, JobStatus.cancelled)
@@ -86,45 +76,9 @@ def job_lab_id(job: Job) -> int:
     return job.trial.session.subject.lab_id if job.trial is not None else job.rig.lab_id
 
 
-def _refresh_trial_of(db: Session, trial_id: int | None) -> None:
+def refresh_trial_of(db: Session, trial_id: int | None) -> None:
     if trial_id is not None:
         refresh_trial_status(db, trial_id)
-
-
-def pinned_detector_model(db: Session, trial: Trial, detector: str) -> dict[str, Any]:
-    """{id, checksum} of the registered detector model ``model:<id>`` a job of ``trial`` may use.
-
-    Raises:
-        InvalidInput: no such enabled model for the trial's lab (``unknown-detector-model``).
-    """
-    model = db.get(DetectorModel, int(detector[len(MODEL_PREFIX):]))
-    lab_id = trial.session.subject.lab_id
-    if (model is None or model.kind != detector_models.KIND or not model.is_enabled
-            or model.lab_id not in (None, lab_id) or not model.path):
-        raise InvalidInput(f"detector {detector!r}: no enabled detector model of this lab has that id",
-                           problem_type="unknown-detector-model", field="detector")
-    return {"id": model.id, "checksum": model.checksum}
-
-
-def pinned_augmenter_model(db: Session, trial: Trial, augmenter: str) -> dict[str, Any] | None:
-    """{id, checksum} of the lab augmenter model a job of ``trial`` uses: ``model:<id>``, or for ``default`` the
-    lab's default augmenter model; None for OpenCap's (``opencap``, or ``default`` in a lab without one).
-
-    Raises:
-        InvalidInput: ``model:<id>`` is no enabled augmenter model of the trial's lab (``unknown-augmenter-model``).
-    """
-    lab_id = trial.session.subject.lab_id
-    if augmenter == "opencap":
-        return None
-    if augmenter == "default":
-        model = detector_models.default_augmenter(db, lab_id)
-        return None if model is None else {"id": model.id, "checksum": model.checksum}
-    model = db.get(DetectorModel, int(augmenter[len(MODEL_PREFIX):]))
-    if (model is None or model.kind != detector_models.AUGMENTER_KIND or not model.is_enabled
-            or model.lab_id not in (None, lab_id) or not model.path):
-        raise InvalidInput(f"augmenter {augmenter!r}: no enabled augmenter model of this lab has that id",
-                           problem_type="unknown-augmenter-model", field="augmenter")
-    return {"id": model.id, "checksum": model.checksum}
 
 
 def detects_from_video(job: Job) -> bool:
@@ -138,7 +92,7 @@ def stage_queue(job: Job, stage: str) -> str:
     calibration)."""
     if stage == "detect" and detects_from_video(job):
         return job.config.get("detect", {}).get("queue", GPU_QUEUE)
-    if stage == "train":
+    if stage == TRAIN:
         return GPU_QUEUE
     return CPU_QUEUE
 
@@ -210,19 +164,19 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     """
     trial = get_trial(db, actor, trial_id)
     config = job_config(options)
-    augmentation.require_measurements(db, trial.id, options.augment)
+    require_measurements(db, trial.id, options.augment)
     lock_trial(db, trial.id)
     config["inputs"] = current_inputs(db, trial)
     if config["inputs"][DETECTIONS] is None and not config["inputs"]["videos"]:
         raise Conflict(f"trial {trial.id} has nothing to process: upload detections (or videos) first",
                        problem_type="missing-inputs", trial_id=trial.id)
-    if options.detector.startswith(MODEL_PREFIX):
+    if model_id(options.detector) is not None:
         # Checked even when uploaded detections make the detect stage skip it: another lab's model or an
         # unknown one is refused, never queued.
         model = pinned_detector_model(db, trial, options.detector)
         if config["inputs"][DETECTIONS] is None:
-            config["inputs"]["detector_model"] = model
-    config["inputs"]["augmenter_model"] = pinned_augmenter_model(db, trial, options.augmenter)
+            config["inputs"][DETECTOR_MODEL] = model
+    config["inputs"][AUGMENTER_MODEL] = pinned_augmenter_model(db, trial, options.augmenter)
     fingerprint = canonical_hash(config)
 
     def existing() -> Job | None:
@@ -294,7 +248,7 @@ def cancel_job(db: Session, actor: Actor, job_id: int, now: datetime) -> Job:
         db.refresh(job)
         raise Conflict(f"job {job.id} is {job.status.value}; only queued or running jobs can be cancelled",
                        problem_type="job-finished", job_status=job.status.value)
-    _refresh_trial_of(db, job.trial_id)
+    refresh_trial_of(db, job.trial_id)
     audit.record(db, actor, "cancel", "job", job.id, job_lab_id(job), trial_id=job.trial_id, rig_id=job.rig_id)
     db.commit()
     db.refresh(job)
@@ -390,7 +344,7 @@ def advance(db: Session, job: Job, token: str, stage: str, outputs: dict[str, in
         db.commit()
         raise LeaseLost(f"job {job.id}: the claim on stage {stage} is gone")
     if following is None:
-        _refresh_trial_of(db, job.trial_id)
+        refresh_trial_of(db, job.trial_id)
     db.commit()
     job = db.get_one(Job, job.id, populate_existing=True)
     return None if following is None else dispatch_of(job)
@@ -402,73 +356,6 @@ def fail(db: Session, job_id: int, token: str, problem: dict[str, Any], now: dat
                                           Job.status == JobStatus.running)
                         .values(status=JobStatus.failed, problem=problem, finished_at=now, worker=None))
     if result.rowcount == 1:
-        _refresh_trial_of(db, db.get_one(Job, job_id).trial_id)
+        refresh_trial_of(db, db.get_one(Job, job_id).trial_id)
     db.commit()
     return result.rowcount == 1
-
-
-@dataclass(frozen=True)
-class SweepReport:
-    """What a sweep did: stages to send again, jobs failed, uploads discarded."""
-
-    dispatches: Sequence[Dispatch]
-    released: Sequence[int]
-    failed: Sequence[int]
-    expired_uploads: Sequence[str]
-
-
-def sweep(db: Session, storage: Storage, now: datetime, *, heartbeat_timeout_s: float,
-          dispatch_timeout_s: float, max_attempts: int) -> SweepReport:
-    """Recover jobs whose worker or message was lost, and discard expired resumable uploads. Commits.
-
-    Returns the stages to send again (the caller sends them); see the module docstring for the rules.
-    """
-    dispatches: list[Dispatch] = []
-    released: list[int] = []
-    failed: list[int] = []
-    silent_since = now - timedelta(seconds=heartbeat_timeout_s)
-    dead = db.scalars(select(Job).where(Job.status == JobStatus.running, Job.worker.is_not(None),
-                                        Job.heartbeat_at < silent_since)).all()
-    for job in dead:
-        unchanged = (Job.id == job.id, Job.worker == job.worker, Job.heartbeat_at == job.heartbeat_at,
-                     Job.status == JobStatus.running)
-        if job.attempts >= max_attempts:
-            detail = (f"the worker running stage {job.stage} of job {job.id} stopped responding "
-                      f"{job.attempts} times (no heartbeat for {heartbeat_timeout_s:g} s); the job was "
-                      "given up")
-            problem = {"type": "worker-lost", "title": "Worker lost", "detail": detail, "stage": job.stage,
-                       "attempts": job.attempts}
-            if db.execute(update(Job).where(*unchanged).values(status=JobStatus.failed, problem=problem,
-                                                               finished_at=now, worker=None)).rowcount:
-                _refresh_trial_of(db, job.trial_id)
-                failed.append(job.id)
-        elif db.execute(update(Job).where(*unchanged).values(worker=None, heartbeat_at=now)).rowcount:
-            released.append(job.id)
-            dispatches.append(dispatch_of(job))
-    lost = db.scalars(select(Job).where(Job.status.in_(ACTIVE), Job.worker.is_(None),
-                                        Job.heartbeat_at < now - timedelta(seconds=dispatch_timeout_s))).all()
-    for job in lost:
-        if db.execute(update(Job).where(Job.id == job.id, Job.worker.is_(None), Job.status.in_(ACTIVE),
-                                        Job.heartbeat_at == job.heartbeat_at)
-                      .values(heartbeat_at=now)).rowcount:
-            dispatches.append(dispatch_of(job))
-    expired = db.scalars(select(Upload).where(Upload.status == UploadStatus.open,
-                                              Upload.expires_at < now)).all()
-    parts = []
-    for upload in expired:
-        upload.status = UploadStatus.aborted
-        parts.append(upload.temp_path)
-    db.commit()
-    for key in parts:
-        storage.delete(key)
-    return SweepReport(dispatches, released, failed, [u.id for u in expired])
-
-
-def sweep_and_send(db: Session, storage: Storage, dispatcher: Dispatcher, settings: Settings,
-                   now: datetime) -> SweepReport:
-    """:func:`sweep` with the deployment's limits, then send the stages it found to the broker."""
-    report = sweep(db, storage, now, heartbeat_timeout_s=settings.job_heartbeat_timeout_s,
-                   dispatch_timeout_s=settings.job_dispatch_timeout_s, max_attempts=settings.job_max_attempts)
-    for dispatch in report.dispatches:
-        dispatcher.send(dispatch)
-    return report

@@ -14,8 +14,9 @@ from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import NotFound, ServiceError
-from anatomocap.services.kinematics import SUMMARY
-from anatomocap.services.processing import JOINT_CENTRES, MARKERS, REPORT, stage_markers_f32
+from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, REPORT
+from anatomocap.services.stages.export import stage_markers_f32
+from anatomocap.services.stages.kinematics import SUMMARY
 from anatomocap.services.storage import Storage
 from anatomocap.services.trials import get_trial
 

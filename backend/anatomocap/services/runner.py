@@ -1,4 +1,4 @@
-"""Running a claimed stage of a job: plan, compute, store and advance (``services.processing`` and
+"""Running a claimed stage of a job: plan, compute, store and advance (``services.stages.plans`` and
 ``services.jobs`` together), for the Celery workers and for running a whole job in this process.
 
 No database transaction is open while the core computes; the outputs and the job's advance are committed
@@ -15,14 +15,16 @@ from anatomocap.core.errors import AnatomocapError
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import Job
 from anatomocap.db.session import Database
-from anatomocap.services import calibration_jobs, datasets, jobs, processing
+from anatomocap.services import calibration_jobs, datasets, jobs
 from anatomocap.services.errors import Conflict, ServiceError
 from anatomocap.services.queue import Dispatch
+from anatomocap.services.stages.base import Progress, problem_document
+from anatomocap.services.stages.plans import compute_stage, plan_stage, record_outputs
 from anatomocap.services.storage import Storage
 
 
 def execute_stage(database: Database, storage: Storage, job: Job, stage: str, token: str,
-                  progress: processing.Progress,
+                  progress: Progress,
                   computed: Callable[[], None] = lambda: None) -> Dispatch | None:
     """Run ``stage`` of the job claimed by ``token`` and advance the job (see ``jobs.advance``); the
     ``calibrate`` stage of a rig's calibration job is run by ``services.calibration_jobs``, the ``train`` stage
@@ -50,12 +52,12 @@ def execute_stage(database: Database, storage: Storage, job: Job, stage: str, to
         datasets.run_training(database, storage, job, token, progress, computed)
         return None
     with database.sessions() as db:
-        plan = processing.plan_stage(db, job, stage)
+        plan = plan_stage(db, job, stage)
     with storage.scratch() as folder:
-        files = processing.compute_stage(plan, storage, progress, folder) if plan.done is None else []
+        files = compute_stage(plan, storage, progress, folder) if plan.done is None else []
         computed()
         with database.sessions() as db:
-            outputs = processing.record_outputs(db, storage, plan, files)
+            outputs = record_outputs(db, storage, plan, files)
             return jobs.advance(db, job, token, stage, outputs, time.monotonic() - started, utcnow())
 
 
@@ -87,4 +89,4 @@ def run_inline(database: Database, storage: Storage, job_id: int, *, heartbeat_t
             execute_stage(database, storage, job, stage, token, _ignore_progress)
         except (AnatomocapError, ServiceError) as exc:
             with database.sessions() as db:
-                jobs.fail(db, job_id, token, processing.problem_document(exc, stage=stage), utcnow())
+                jobs.fail(db, job_id, token, problem_document(exc, stage=stage), utcnow())

@@ -23,17 +23,19 @@ from sqlalchemy.orm import Session
 from anatomocap.core.errors import AnatomocapError, InvalidVideo
 from anatomocap.db.enums import UploadStatus, UploadTarget
 from anatomocap.db.models import Artifact, Camera, Trial, Upload, Video
-from anatomocap.detect import check_video_size
 from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.video import VideoInfo, probe_video
+from anatomocap.pipeline.detect import check_video_size
 from anatomocap.services import audit
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import Conflict, InvalidInput, NotFound, renamed_error
 from anatomocap.services.jobs import has_active_job, lock_trial, refresh_trial_status
-from anatomocap.services.processing import DETECTIONS, GROUND_TRUTH, STAGES, UPLOAD_STAGE, camera_video_name
+from anatomocap.services.stages.base import DETECTIONS, GROUND_TRUTH, UPLOAD_STAGE
+from anatomocap.services.stages.detect import camera_video_name
+from anatomocap.services.stages.registry import STAGES
 from anatomocap.services.storage import ChecksumMismatch, PendingObject, Storage, new_key
 from anatomocap.services.trials import get_trial
 

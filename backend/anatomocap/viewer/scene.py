@@ -20,11 +20,11 @@ from anatomocap.core.trajectories import Trajectories
 from anatomocap.db.models import Artifact
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.markers_f32 import read_markers_f32
-from anatomocap.pipeline import align_ground_truth
+from anatomocap.pipeline.evaluate import align_ground_truth
 from anatomocap.services import results
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.common import Actor
-from anatomocap.services.processing import GROUND_TRUTH, JOINT_CENTRES, MARKERS, UPLOAD_STAGE
+from anatomocap.services.stages.base import GROUND_TRUTH, JOINT_CENTRES, MARKERS, UPLOAD_STAGE
 from anatomocap.services.storage import Storage
 
 _RIGHT_EDGES = (

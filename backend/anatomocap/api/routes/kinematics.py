@@ -32,7 +32,7 @@ from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.services import results
-from anatomocap.services.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
+from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
 
 router = APIRouter(prefix="/trials", tags=["kinematics"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 

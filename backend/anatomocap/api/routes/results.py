@@ -17,7 +17,7 @@ from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
 from anatomocap.services import results
-from anatomocap.services.processing import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
+from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
 
 router = APIRouter(prefix="/trials", tags=["results"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 

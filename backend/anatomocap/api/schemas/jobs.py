@@ -8,18 +8,28 @@ from typing import Annotated, Any, Literal
 from pydantic import Field
 
 from anatomocap.api.schemas.common import DbInt, In, Out
+from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
+from anatomocap.core.triangulation import METHODS
 from anatomocap.db.enums import JobStatus
-from anatomocap.services.processing import DEFAULT_STAGES, EXPORT_FORMATS, ProcessOptions
+from anatomocap.services.choices import (
+    AUGMENT_MODES,
+    AUGMENTERS,
+    DETECTORS,
+    EXPORT_FORMATS,
+    model_choice_pattern,
+)
+from anatomocap.services.options import ProcessOptions
+from anatomocap.services.stages.registry import DEFAULT_STAGES, STAGES
 
-Stage = Literal["detect", "triangulate", "augment", "joint_centres", "kinematics", "report", "export"]
-ExportFormat = Literal["json", "f32", "trc", "c3d", "csv"]
+Stage = Literal[STAGES]
+ExportFormat = Literal[EXPORT_FORMATS]
 
 
 class ProcessIn(In):
     """What to run; every field has the default of the paper's method. The stages a stage needs are added."""
 
     stages: list[Stage] = Field(default_factory=lambda: list(DEFAULT_STAGES), min_length=1)
-    method: Literal["strategic", "weighted", "temporal"] = Field(
+    method: Literal[METHODS] = Field(
         "strategic", description="strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal "
         "(strategic, then gated re-triangulation and a robust smoother; filled samples flagged).")
     preset: str = Field("paper", max_length=64, description="Triangulation preset.")
@@ -29,7 +39,7 @@ class ProcessIn(In):
     temporal: dict[str, float | int] = Field(
         default_factory=dict, description="temporal method only: overrides of the robust-smoother preset: "
         "gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s.")
-    joint_centre_preset: Literal["c-motion", "bell-1990-abstract"] = "c-motion"
+    joint_centre_preset: Literal[tuple(JOINT_CENTRE_PRESETS)] = "c-motion"
     joint_centres: dict[str, float] = Field(
         default_factory=dict,
         description="Overrides: hip_lateral, hip_posterior, hip_inferior, shoulder_fraction.")
@@ -38,14 +48,14 @@ class ProcessIn(In):
         "exposure/2), seconds.")
     export_formats: list[ExportFormat] = Field(default_factory=lambda: list(EXPORT_FORMATS), min_length=1)
     y_up: bool = Field(False, description="TRC in OpenSim's Y-up axes, not the calibration's world frame.")
-    detector: str = Field("mediapipe", pattern=r"^(mediapipe|model:[0-9]+)$", description="Detection from "
+    detector: str = Field("mediapipe", pattern=model_choice_pattern(DETECTORS), description="Detection from "
                           "video: 'mediapipe' (bundled, wild keypoints only) or 'model:<id>' (a registered "
                           "anatomical Keypoint R-CNN model of the lab).")
-    augment: Literal["auto", "yes", "no"] = Field(
+    augment: Literal[AUGMENT_MODES] = Field(
         "auto", description="Anatomical markers from wild keypoints with OpenCap's LSTM augmenter v0.3: 'auto' "
         "when the markers are wild keypoints and the subject has height and mass (else the report says why), "
         "'yes' (refused while the subject lacks height or mass), 'no'.")
-    augmenter: str = Field("default", pattern=r"^(default|opencap|model:[0-9]+)$", description="Which "
+    augmenter: str = Field("default", pattern=model_choice_pattern(AUGMENTERS), description="Which "
                            "augmenter: 'default' (the lab's default augmenter model, else OpenCap's), 'opencap', "
                            "or 'model:<id>' (a registered augmenter model of the lab, /augmenter-models).")
 

@@ -6,5 +6,5 @@
 - :mod:`.loop`: the resumable training loop over mixed lab/wild batches, with loss records.
 
 File handling (datasets on disk, checkpoint files, loss logs) is the caller's: see
-:mod:`anatomocap.training_files`.
+:mod:`anatomocap.pipeline.training`.
 """

@@ -57,9 +57,9 @@ _BODY25B_LOWER = ("RHip", "LHip", "RKnee", "LKnee", "RAnkle", "LAnkle", "RHeel",
 
 PROFILES: dict[str, MarkerSetProfile] = {
     "rris40": MarkerSetProfile(
-        "rris40", ("anatomocap.kinematics", "data/Markers_RRIS40.xml"),
-        ("anatomocap.kinematics", "data/Scaling_Setup_RRIS40.xml"),
-        ("anatomocap.kinematics", "data/IK_Setup_RRIS40.xml"), _RRIS_LOWER,
+        "rris40", ("anatomocap.pipeline.kinematics", "data/Markers_RRIS40.xml"),
+        ("anatomocap.pipeline.kinematics", "data/Scaling_Setup_RRIS40.xml"),
+        ("anatomocap.pipeline.kinematics", "data/IK_Setup_RRIS40.xml"), _RRIS_LOWER,
         GaitMarkers(_lr("{}FCC"), _lr("{}FMT1"), ("RASIS", "LASIS", "RPSIS", "LPSIS"))),
     "lstm": MarkerSetProfile(
         "lstm", ("Pose2Sim", "OpenSim_Setup/Markers_LSTM.xml"),

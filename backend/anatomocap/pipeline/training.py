@@ -58,13 +58,13 @@ class TrialFiles:
 
 def people_boxes_from(detector: str, *, min_score: float = 0.5, device: str = "cpu") -> PeopleBoxes:
     """A person detector for blurring other people: ``rcnn:PATH`` (a Keypoint R-CNN checkpoint, see
-    :func:`anatomocap.detect.parse_detector`); every box scoring at least ``min_score``.
+    :func:`anatomocap.pipeline.detect.parse_detector`); every box scoring at least ``min_score``.
 
     Raises:
         InvalidConfig: another detector (MediaPipe's pose model finds one person only).
-        InvalidCheckpoint: see :func:`anatomocap.detect.parse_detector`.
+        InvalidCheckpoint: see :func:`anatomocap.pipeline.detect.parse_detector`.
     """
-    from anatomocap.detect import parse_detector
+    from anatomocap.pipeline.detect import parse_detector
 
     if not detector.startswith("rcnn:"):
         raise InvalidConfig(f"people detector {detector!r}: use rcnn:PATH (a Keypoint R-CNN checkpoint); MediaPipe "
@@ -83,11 +83,11 @@ def _safe(name: str) -> str:
 
 def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxes: PeopleBoxes | None,
                    progress: Progress | None) -> dict[str, Any]:
-    from anatomocap.detect import check_videos, match_videos
     from anatomocap.io.calibration import read_calibration
     from anatomocap.io.calibration_report import calibration_metadata
     from anatomocap.io.ground_truth import READERS, read_ground_truth
     from anatomocap.io.video import read_frames
+    from anatomocap.pipeline.detect import check_videos, match_videos
 
     if trial.calibration is None or not Path(trial.calibration).is_file():
         raise InvalidDataset(f"trial {trial.name!r} has no calibration"

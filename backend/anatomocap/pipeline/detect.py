@@ -354,7 +354,7 @@ def _children_allowed() -> Iterator[None]:
 
 
 #: What a detection process needs, imported once by the fork server that starts the detection processes.
-DETECTION_PROCESS_MODULES = ("anatomocap.detect", "mediapipe.python.solutions.pose")
+DETECTION_PROCESS_MODULES = ("anatomocap.pipeline.detect", "mediapipe.python.solutions.pose")
 
 
 def _process_context() -> multiprocessing.context.BaseContext:
@@ -533,7 +533,7 @@ def simulate_detections(calibration_path: str | os.PathLike, recording: str | os
     from anatomocap.core.synthetic.corruption import CorruptionModel
     from anatomocap.core.synthetic.scene import simulate_scene
     from anatomocap.io.calibration import read_calibration
-    from anatomocap.pipeline import source_trajectories
+    from anatomocap.pipeline.simulate import source_trajectories
 
     rig = read_calibration(calibration_path)
     truth = source_trajectories(recording, seed=seed)

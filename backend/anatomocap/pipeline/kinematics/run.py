@@ -39,7 +39,7 @@ from anatomocap.core.kinematics import (
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
-from anatomocap.kinematics.marker_sets import (
+from anatomocap.pipeline.kinematics.marker_sets import (
     MODEL,
     WILD_TO_BODY25B,
     MarkerSetProfile,
@@ -47,7 +47,7 @@ from anatomocap.kinematics.marker_sets import (
     choose_profile,
     opencap_named,
 )
-from anatomocap.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
+from anatomocap.pipeline.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
 #: Coordinates of the gait curves: name → (right, left) model coordinates (the simple model's knee and

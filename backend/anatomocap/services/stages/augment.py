@@ -1,4 +1,5 @@
-"""The augment stage of a job and the ``marker_set`` of a trial's report and results.
+"""The ``augment`` stage: anatomical markers from wild keypoints (``pipeline.augment``), and the ``marker_set``
+of a trial's report and results.
 
 The stage runs after ``triangulate``. With ``augment`` ``"auto"`` (the default) it augments when the
 triangulated markers are wild keypoints (MediaPipe's, OpenPose's) and the subject record has both height and
@@ -18,27 +19,28 @@ from typing import Any
 import numpy as np
 from sqlalchemy.orm import Session
 
-from anatomocap.augmentation_files import augment_trajectories, is_wild
 from anatomocap.core.augmentation import Augmenter
-from anatomocap.core.errors import InvalidConfig, InvalidSubject
+from anatomocap.core.errors import InvalidSubject
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.db.models import Trial
 from anatomocap.io._files import atomic_path
 from anatomocap.io.markers import write_markers
-
-AUGMENT_MODES = ("auto", "yes", "no")
-AUGMENTATION = "augmentation"
-
-
-def check_mode(mode: str) -> str:
-    """The augment mode, validated.
-
-    Raises:
-        InvalidConfig: not one of ``AUGMENT_MODES``.
-    """
-    if mode not in AUGMENT_MODES:
-        raise InvalidConfig(f"augment must be one of {list(AUGMENT_MODES)}, got {mode!r}", field="augment")
-    return mode
+from anatomocap.pipeline.augment import augment_trajectories, is_wild
+from anatomocap.services.choices import augmenter_label
+from anatomocap.services.stages.base import (
+    AUGMENTATION,
+    AUGMENTER_MODEL,
+    MARKERS,
+    MEDIA_TYPES,
+    InputFile,
+    OutputFile,
+    Progress,
+    Stage,
+    StageInputs,
+    StagePlan,
+    read_markers,
+)
+from anatomocap.services.storage import Storage
 
 
 def subject_measurements(db: Session, trial_id: int) -> dict[str, Any]:
@@ -111,7 +113,7 @@ def augment_stage(markers: Trajectories, ray_count: np.ndarray | None, max_ray_d
         sources = augmented.markers.metadata["marker_sources"]
         summary.update(augmenter=sources["augmenter"], approximate=list(augmented.approximate),
                        hip_centres=result.hip_comparison, details=augmented.details)
-        outputs.append(("markers", path, {**meta, "source": "augmentation", "markers": list(augmented.markers.names),
+        outputs.append((MARKERS, path, {**meta, "source": "augmentation", "markers": list(augmented.markers.names),
                                           "marker_sources": sources}))
     path = folder / "augmentation.json"
     with atomic_path(path) as tmp:
@@ -152,3 +154,31 @@ def marker_set(markers: Trajectories, detector: str, summary: dict[str, Any] | N
     reason = (summary or {}).get("reason") or ("The markers are the detector's wild keypoints; anatomical markers "
                                                "need augmentation, which this job did not run.")
     return {"kind": "wild", "detector": detector, "augmenter": None, "reason": reason, "sources": detected}
+
+
+def _config(job_config: dict[str, Any], inputs: StageInputs) -> dict[str, Any]:
+    return {"augment": job_config.get("augment", "auto"), "augmenter": augmenter_label(job_config),
+            "subject": subject_measurements(inputs.db, inputs.job.trial_id)}
+
+
+def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+    """The triangulated markers and the pinned lab augmenter model, if any."""
+    return {MARKERS: inputs.earlier(MARKERS), **inputs.model(AUGMENTER_MODEL)}
+
+
+def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+    markers, csv = read_markers(storage, plan.files[MARKERS])
+    augmenter = None
+    if AUGMENTER_MODEL in plan.files:
+        from anatomocap.io.augmenter_checkpoint import load_lab_augmenter
+
+        model = plan.files[AUGMENTER_MODEL]
+        augmenter = load_lab_augmenter(storage.local_path(model.key), sha256=model.checksum)
+    files = augment_stage(markers, csv.ray_count, csv.max_ray_distance_m, plan.files[MARKERS].meta, plan.config,
+                          folder, augmenter=augmenter)
+    progress(1.0)
+    return [OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
+            for kind, path, meta in files]
+
+
+STAGE = Stage("augment", requires=("triangulate",), weight=1.0, config=_config, inputs=_inputs, compute=_compute)

@@ -27,7 +27,7 @@ from anatomocap.core.kinematics import JointAngles, StaticPose, Subject
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.opensim_storage import read_mot, read_storage
 from anatomocap.io.trc import Y_UP_AXES, write_trc
-from anatomocap.kinematics.marker_sets import MODEL, MarkerSetProfile, resource
+from anatomocap.pipeline.kinematics.marker_sets import MODEL, MarkerSetProfile, resource
 
 GENERIC_MODEL = "generic.osim"
 MARKER_SET = "markers.xml"

@@ -30,7 +30,6 @@ from pathlib import Path
 
 import typer
 import uvicorn
-from fastapi import FastAPI
 
 from anatomocap.api.app import create_app
 from anatomocap.db.base import utcnow
@@ -46,11 +45,6 @@ from anatomocap.settings import Settings, get_settings
 WORKER_QUEUES = ("cpu", "gpu")
 #: Seconds the worker (or the viewer) is given to stop before it is killed.
 WORKER_STOP_GRACE_S = 20.0
-
-
-def asgi_app() -> FastAPI:
-    """The API for the settings in the environment (``uvicorn --factory anatomocap.serve:asgi_app``)."""
-    return create_app(get_settings())
 
 
 def worker_command(queues: tuple[str, ...] = WORKER_QUEUES, concurrency: int = 1) -> list[str]:
@@ -213,8 +207,3 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = Non
             typer.echo(f"stopping the {child.name}")
             child.stop()
         signal.signal(signal.SIGTERM, previous)
-
-if __name__ == "__main__":
-    from anatomocap.cli.service import serve_app
-
-    serve_app()
