@@ -16,7 +16,7 @@ from anatomocap.services.queue import GPU_QUEUE
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.trial_files import put_file
-from tests.dataset.trial_folder import TrialFolder, make_trial
+from tests.core.dataset.trial_folder import TrialFolder, make_trial
 
 
 @pytest.fixture(scope="module")

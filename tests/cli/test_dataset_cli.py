@@ -17,8 +17,8 @@ from anatomocap.cli.main import app
 from anatomocap.core.calibration.blobs import NO_BLOB, SEVERAL_BLOBS, BlobConfig, find_blob
 from anatomocap.core.dataset.labels import keypoints67_world, project_keypoints
 from anatomocap.core.markerset import KEYPOINTS67
-from tests.dataset.scenes import walking, write_video
-from tests.dataset.trial_folder import make_trial
+from tests.core.dataset.scenes import walking, write_video
+from tests.core.dataset.trial_folder import make_trial
 
 runner = CliRunner()
 BLOBS = BlobConfig(threshold=200, min_area_px=2, max_area_px=10_000, mask_dilation_px=0)

@@ -9,7 +9,7 @@ from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn
 from anatomocap.core.errors import DetectionFailed, InvalidCheckpoint, InvalidConfig, InvalidVideo
 from anatomocap.detect import detect_files, parse_detector
 from anatomocap.io.keypoint_checkpoint import save_checkpoint
-from tests.detection.conftest import real_frames, write_video
+from tests.core.detection.conftest import real_frames, write_video
 
 pytestmark = pytest.mark.realdata
 

@@ -21,7 +21,7 @@ from anatomocap.io.coco_dataset import read_dataset, read_loss_log
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.keypoint_checkpoint import load_checkpoint
 from anatomocap.training_files import train_files
-from tests.dataset.trial_folder import make_trial
+from tests.core.dataset.trial_folder import make_trial
 
 runner = CliRunner()
 #: "Within a few pixels" at the images' own resolution (128 × 160 px; the subject's box is ~60 × 150 px).

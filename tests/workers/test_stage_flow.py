@@ -12,7 +12,7 @@ import pytest
 
 from anatomocap.db.enums import JobStatus
 from tests.api.trial_files import make_trial, put_file, upload_inputs
-from tests.detection.conftest import real_frames, write_video
+from tests.core.detection.conftest import real_frames, write_video
 from tests.workers.jobs_polling import finished, wait_job
 
 pytestmark = [pytest.mark.slow, pytest.mark.realdata]

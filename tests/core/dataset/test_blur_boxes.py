@@ -11,7 +11,7 @@ from anatomocap.core.dataset.build import DatasetConfig, prepare_frame
 from anatomocap.core.dataset.labels import VideoTiming, keypoints67_world, label_session, project_keypoints
 from anatomocap.core.dataset.removal import markers_mask
 from anatomocap.core.markerset import KEYPOINTS67
-from tests.dataset.scenes import render_views, rig_for, walking
+from tests.core.dataset.scenes import render_views, rig_for, walking
 
 
 def _noise(height: int = 120, width: int = 200) -> np.ndarray:

@@ -19,7 +19,7 @@ from anatomocap.core.dataset.labels import (
 from anatomocap.core.errors import InvalidConfig, InvalidDataset
 from anatomocap.core.markerset import KEYPOINTS67, RRIS40_LABELS
 from anatomocap.core.synthetic.rig import look_at_rotation
-from tests.dataset.scenes import rig_for, walking
+from tests.core.dataset.scenes import rig_for, walking
 
 # A 50 fps hardware-triggered video starting 0.1 s after the mocap's first sample, 3.888 ms exposure (paper).
 TIMING = dict(frame_period_s=0.02, trigger_delay_s=6.969e-5, exposure_s=0.003888)

@@ -17,7 +17,7 @@ from anatomocap.core.dataset.removal import (
     remove_markers,
 )
 from anatomocap.core.errors import InvalidConfig
-from tests.dataset.scenes import render_views, rig_for, walking
+from tests.core.dataset.scenes import render_views, rig_for, walking
 
 FRAMES = [120, 360, 600]
 BLOBS = BlobConfig(threshold=200, min_area_px=2, max_area_px=10_000, mask_dilation_px=0)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from anatomocap.core.camera import Rig
 from anatomocap.io.calibration_toml import write_calibration_toml
-from tests.dataset.scenes import WALKING, render_views, rig_for, walking, write_video
+from tests.core.dataset.scenes import WALKING, render_views, rig_for, walking, write_video
 
 
 @dataclass(frozen=True)

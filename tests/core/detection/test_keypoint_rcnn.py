@@ -12,7 +12,7 @@ from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, heatmap
 from anatomocap.core.detection.rcnn_detector import KeypointRcnnDetector
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.io.keypoint_checkpoint import load_checkpoint, save_checkpoint
-from tests.detection.conftest import real_frames
+from tests.core.detection.conftest import real_frames
 
 
 def test_confidence_is_the_softmax_peak_of_each_heatmap():

@@ -12,7 +12,7 @@ import pytest
 
 from anatomocap.core.triangulation import aot, strategic, temporal
 from anatomocap.core.triangulation.config import StrategicConfig
-from tests.core.test_triangulation_strategic import messy_scene
+from tests.core.triangulation.test_strategic import messy_scene
 
 
 def test_the_build_is_current_and_serves_triangulation():
