@@ -1,5 +1,4 @@
-"""The API fixtures (an app per test on SQLite and PostgreSQL, two labs with one user of each role) for the
-detector-model registry tests, and checkpoint files made once per session."""
+"""Checkpoint files for the detector-model registry tests, made once per session."""
 
 from __future__ import annotations
 
@@ -11,19 +10,6 @@ import torch
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.io.keypoint_checkpoint import save_checkpoint
-from tests.api.conftest import (  # noqa: F401  (fixtures)
-    app,
-    backend,
-    client,
-    database_url,
-    empty_database_url,
-    postgres_server,
-    postgres_template,
-    settings,
-    sqlite_template,
-    storage,
-    world,
-)
 
 
 @pytest.fixture(scope="session")

@@ -8,6 +8,7 @@ from pathlib import Path
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.io._files import file_sha256
 from tests.api.conftest import assert_problem
+from tests.api.detector_checkpoints import checkpoint17, checkpoint67  # noqa: F401  (fixtures)
 
 
 def _register(world, path: Path, name: str = "lab model", user: str = "manager_a", media="application/octet-stream",
@@ -22,7 +23,7 @@ def _stored_files(storage) -> list[Path]:
     return sorted(folder.iterdir()) if folder.exists() else []
 
 
-def test_register_list_get_enable_disable_and_lab_scoping(world, storage, checkpoint67):
+def test_register_list_get_enable_disable_and_lab_scoping(world, storage, checkpoint67):  # noqa: F811
     response = _register(world, checkpoint67)
     assert response.status_code == 201, response.text
     model = response.json()
@@ -56,7 +57,7 @@ def test_register_list_get_enable_disable_and_lab_scoping(world, storage, checkp
     assert world.client.get("/api/v1/detector-models").status_code == 401
 
 
-def test_bad_files_and_duplicate_names_store_nothing(world, storage, checkpoint67, checkpoint17, tmp_path):
+def test_bad_files_and_duplicate_names_store_nothing(world, storage, checkpoint67, checkpoint17, tmp_path):  # noqa: F811
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"not a checkpoint" * 100)
     problem = assert_problem(_register(world, junk), 422, "invalid-checkpoint")

@@ -7,14 +7,13 @@ import pytest
 
 from anatomocap.settings import Settings
 from tests.api.conftest import make_settings
+from tests.api.test_training_jobs import _marker_based_session, _ok, _request, trial_folder  # noqa: F401
 from tests.processes import FAST_JOBS
-from tests.training.test_training_jobs import _marker_based_session, _ok, _request, trial_folder  # noqa: F401
-from tests.workers.conftest import broker_url, start_worker  # noqa: F401  (fixtures)
 from tests.workers.jobs_polling import finished, wait_job
 
 
 @pytest.fixture
-def settings(tmp_path, database_url: str, broker_url: str | None) -> Settings:  # noqa: F811
+def settings(tmp_path, database_url: str, broker_url: str | None) -> Settings:
     """The workers' fast job timing, with a heartbeat timeout that survives writing a 240 MB checkpoint on a
     busy machine (saving and validating one holds the interpreter for seconds)."""
     overrides = dict(FAST_JOBS, job_heartbeat_timeout_s=120.0, job_dispatch_timeout_s=30.0,
