@@ -114,7 +114,7 @@ def test_default_detector_errors_look_like_a_real_keypoint_detector(default_scen
     assert np.mean(events == Event.OUTLIER) == pytest.approx(model.outlier_probability * (1 - missed), rel=0.2)
     # Single-pair swaps: the stationary share of the per-pair chain, for the 36 of 40 markers that have a
     # mirror, where no other kind masks them (about 60 bursts here, so about ±25 % sampling error; the rates
-    # are checked closely in test_synthetic_corruption.py).
+    # are checked closely in test_corruption.py).
     on = 1 - np.exp(-model.pair_swap_rate_hz / 50)
     off = 1 - np.exp(-1 / (model.swap_duration_s * 50))
     not_masked = np.mean(~np.isin(events, [Event.MISSED, Event.OUTLIER, Event.OCCLUDED, Event.LIMB_SWAPPED]))
