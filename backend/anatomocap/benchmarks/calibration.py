@@ -292,7 +292,7 @@ def _board_markdown(rows: list[dict]) -> list[str]:
         "4×7 inner corners, 60 mm squares, portrait images (1088×1920, as the Qualisys `size`); k1 k2 p1 p2; "
         "corner search at ≤ 1000 px, then `cornerSubPix` at full resolution. Δf in % of the Qualisys focal "
         "length; Δcx, Δcy in % of the image width / height. Test tolerance "
-        "(tests/core/test_calibration_board.py): focal within 2 %, principal point within 5 % of the image "
+        "(tests/core/calibration/test_board.py): focal within 2 %, principal point within 5 % of the image "
         "side.",
         "",
         "| camera | images used | RMS px | fx | Qualisys fx | Δf | cx | Qualisys cx | Δcx | cy | "

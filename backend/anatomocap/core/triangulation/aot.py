@@ -21,7 +21,7 @@ build's options (:data:`BUILD_OPTIONS`). Its functions release the GIL while the
 pycc has no option for it, so the build compiles with numba's ``release_gil`` flag set.
 :func:`load` takes the extension only when its key is the current one, else the JIT kernels, so an edited
 kernel, another numba or another CPU never runs a stale build. Both compile the same code without fast-math,
-so they give the same bits (tests/core/test_triangulation_aot.py). ``numba.pycc`` is pending deprecation
+so they give the same bits (tests/core/triangulation/test_aot.py). ``numba.pycc`` is pending deprecation
 in numba; where it fails (no compiler, a numba without it) the build says so and the JIT kernels serve.
 """
 

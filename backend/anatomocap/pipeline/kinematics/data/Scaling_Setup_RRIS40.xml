@@ -6,7 +6,7 @@
 	     alone, as gait2392's setup does: skin-marker ASIS-PSIS depth overstates the bony pelvis), then the MarkerPlacer
 	     with the knees, ankles, subtalar and toe joints held near 0 (a standing pose, as gait2392's setup does)
 	     so that the placed markers do not absorb a wrongly solved static pose. Paths,
-	     mass, height and time range are set by anatomocap.kinematics. -->
+	     mass, height and time range are set by anatomocap.pipeline.kinematics. -->
 	<ScaleTool name="RRIS40_scaled">
 		<mass>-1</mass>
 		<height>-1</height>
