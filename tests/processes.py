@@ -173,11 +173,12 @@ class RedisServer:
 def serve_process(
     data_dir: Path, port: int, env: dict[str, str], log: Path, *example: str
 ) -> subprocess.Popen:
-    """``anatomocap serve`` (the module's own entry point) in a new process group, output to ``log``."""
+    """``anatomocap serve`` in a new process group, output to ``log``."""
     command = [
         sys.executable,
         "-m",
-        "anatomocap.cli.serve",
+        "anatomocap.cli",
+        "serve",
         "--host",
         "127.0.0.1",
         "--port",

@@ -62,7 +62,7 @@ def test_process_queues_a_job_with_its_full_config(world, app, scene, settings):
     with app.state.database.sessions() as db:
         task_id = db.get_one(Job, job["id"]).celery_task_id
     [message] = _broker_messages(settings)
-    assert message["headers"]["task"] == "anatomocap.pipeline.detect" and message["headers"]["id"] == task_id
+    assert message["headers"]["task"] == "anatomocap.detect" and message["headers"]["id"] == task_id
     assert message["properties"]["delivery_info"]["routing_key"] == "cpu"
 
 

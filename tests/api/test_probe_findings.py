@@ -12,7 +12,7 @@ import httpx
 import numpy as np
 
 from anatomocap.db.models import Upload
-from anatomocap.services import uploads
+from anatomocap.services import resumable_uploads
 from tests.api.conftest import API, assert_problem
 from tests.api.live_server import live_server
 from tests.api.trial_files import make_trial, video_bytes
@@ -29,13 +29,13 @@ def test_finding_2_concurrent_chunks_of_one_range_keep_offset_and_part_together(
                               "sha256": hashlib.sha256(video).hexdigest()})
     assert opened.status_code == 201, opened.text
     path = f"{API}/trials/{trial['id']}/videos/cam01/uploads/{opened.json()['id']}"
-    commit_chunk = uploads.commit_chunk
+    commit_chunk = resumable_uploads.commit_chunk
 
     def slow_commit(*args, **kwargs):  # widens the window between the part's bytes and the offset
         time.sleep(0.3)
         return commit_chunk(*args, **kwargs)
 
-    monkeypatch.setattr(uploads, "commit_chunk", slow_commit)
+    monkeypatch.setattr(resumable_uploads, "commit_chunk", slow_commit)
     headers = world.headers("clinician_a") | {"Content-Type": "application/octet-stream"}
     answers: dict[int, httpx.Response] = {}
     with live_server(app) as base:
@@ -50,7 +50,7 @@ def test_finding_2_concurrent_chunks_of_one_range_keep_offset_and_part_together(
             time.sleep(0.08)
         for thread in threads:
             thread.join()
-        monkeypatch.setattr(uploads, "commit_chunk", commit_chunk)
+        monkeypatch.setattr(resumable_uploads, "commit_chunk", commit_chunk)
         statuses = sorted(answer.status_code for answer in answers.values())
         assert statuses.count(200) == 1 and all(s == 409 for s in statuses if s != 200), statuses
         for answer in answers.values():

@@ -170,10 +170,10 @@ def test_two_workers_storing_the_same_stage_share_one_set_of_outputs(app, queued
     execute_stage(database, storage, job, "detect", "w1", lambda _f: None)
     job = _claim(app, _job(app, queued.id), "w1", utcnow(), stage="triangulate")
     with database.sessions() as db:
-        plans = [plans.plan_stage(db, job, "triangulate") for _ in range(2)]
-    assert [plan.done for plan in plans] == [None, None]
+        both = [plans.plan_stage(db, job, "triangulate") for _ in range(2)]
+    assert [plan.done for plan in both] == [None, None]
     recorded = []
-    for plan in plans:
+    for plan in both:
         with storage.scratch() as folder:
             files = plans.compute_stage(plan, storage, lambda _f: None, folder)
             with database.sessions() as db:

@@ -1,6 +1,6 @@
 """The sweeper, run by every worker in its main process: finds jobs whose worker or message was lost and
 sends their stage again, fails jobs whose worker keeps dying, and discards expired resumable uploads
-(``anatomocap.services.jobs.sweep``). Several workers may sweep at once: every change is conditional."""
+(``anatomocap.services.sweeps.sweep``). Several workers may sweep at once: every change is conditional."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from celery import Celery
 
 from anatomocap.db.base import utcnow
 from anatomocap.db.session import Database
-from anatomocap.services import jobs
+from anatomocap.services import sweeps
 from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatcher
 from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings
@@ -37,7 +37,7 @@ class Sweeper:
 
     def _sweep(self, database: Database, storage: LocalStorage) -> None:
         with database.sessions() as db:
-            report = jobs.sweep_and_send(db, storage, self._dispatcher, self._settings, utcnow())
+            report = sweeps.sweep_and_send(db, storage, self._dispatcher, self._settings, utcnow())
         if report.dispatches or report.failed or report.expired_uploads:
             logger.warning("sweep: sent again %s (released from lost workers: %s), failed %s, discarded %d "
                            "expired uploads", [(d.job_id, d.stage) for d in report.dispatches],

@@ -121,7 +121,7 @@ def sweep_jobs() -> None:
     """
     from anatomocap.db.base import utcnow
     from anatomocap.db.session import Database
-    from anatomocap.services import jobs
+    from anatomocap.services import sweeps
     from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatcher, celery_app
     from anatomocap.services.storage import LocalStorage
     from anatomocap.settings import get_settings
@@ -132,7 +132,7 @@ def sweep_jobs() -> None:
     try:
         with database.sessions() as db:
             storage = LocalStorage(settings.storage_dir)
-            report = jobs.sweep_and_send(db, storage, dispatcher, settings, utcnow())
+            report = sweeps.sweep_and_send(db, storage, dispatcher, settings, utcnow())
     finally:
         dispatcher.close()
         database.dispose()

@@ -1,6 +1,6 @@
 """The example a fresh embedded service starts with: a lab, a subject, a session, a rig with its active
 calibration, and a trial with detections and ground truth, all SIMULATED from the project's own procedural
-walking subject (``anatomocap.pipeline.simulate_scene_from("procedural")``), with its processing job queued.
+walking subject (``anatomocap.pipeline.simulate.simulate_scene_from("procedural")``), with its processing job queued.
 
 Every name says SIMULATED, and the detections and ground truth carry ``simulated: true``, so the report
 says so too. No default password exists: the example's admin gets a random password, shown once.
@@ -39,7 +39,7 @@ from anatomocap.services.storage import Storage, new_key
 
 EXAMPLE_LAB = "Example lab"
 EXAMPLE_ADMIN = "admin"
-SIMULATED_NOTE = ("SIMULATED: the built-in procedural walking subject (anatomocap.pipeline."
+SIMULATED_NOTE = ("SIMULATED: the built-in procedural walking subject (anatomocap.pipeline.simulate."
                   "simulate_scene_from('procedural')) seen by 8 virtual cameras with detector-like errors; "
                   "not a real recording.")
 

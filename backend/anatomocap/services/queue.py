@@ -7,7 +7,7 @@ needs no server.
 
 Messages carry JSON only: ``[job_id]``; everything else is read from the ``jobs`` table. Queues: ``cpu``
 (default) and ``gpu`` (detection from video). Tasks are acknowledged late and rejected back to the queue if
-their worker process is lost; the sweeper (``services.jobs.sweep``) covers what the broker cannot (a whole
+their worker process is lost; the sweeper (``services.sweeps.sweep``) covers what the broker cannot (a whole
 worker killed on the SQLite broker, a message lost with a broker).
 """
 

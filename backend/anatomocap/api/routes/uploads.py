@@ -43,7 +43,7 @@ from anatomocap.api.schemas.uploads import (
 )
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import Upload, Video
-from anatomocap.services import uploads
+from anatomocap.services import resumable_uploads, uploads
 from anatomocap.services.storage import PartBusy, new_key
 
 router = APIRouter(prefix="/trials", tags=["trial inputs"], route_class=ApiRoute,
@@ -191,7 +191,7 @@ def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, request: Reque
     """Start a resumable upload of the camera's video; send chunks with PATCH, then complete it."""
     if body.size_bytes > settings.max_video_bytes:
         raise too_large(settings.max_video_bytes, "the video")
-    upload = uploads.open_upload(db, actor, trial_id, camera, size_bytes=body.size_bytes,
+    upload = resumable_uploads.open_upload(db, actor, trial_id, camera, size_bytes=body.size_bytes,
                                  content_type=body.content_type, sha256=body.sha256, now=utcnow(),
                                  lifetime_s=settings.upload_lifetime_s)
     response.headers["Location"] = str(request.url_for("get_upload", trial_id=trial_id, camera=camera,
@@ -202,7 +202,7 @@ def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, request: Reque
 @router.get("/{trial_id}/videos/{camera}/uploads/{upload_id}")
 def get_upload(trial_id: DbInt, camera: str, upload_id: str, actor: CurrentActor, db: Db,
                response: Response) -> UploadOut:
-    upload = uploads.get_upload(db, actor, trial_id, camera, upload_id)
+    upload = resumable_uploads.get_upload(db, actor, trial_id, camera, upload_id)
     response.headers.update({**_NO_STORE, "Upload-Offset": str(upload.received_bytes)})
     return _upload_out(camera, upload)
 
@@ -210,7 +210,7 @@ def get_upload(trial_id: DbInt, camera: str, upload_id: str, actor: CurrentActor
 @router.head("/{trial_id}/videos/{camera}/uploads/{upload_id}", response_class=Response)
 def head_upload(trial_id: DbInt, camera: str, upload_id: str, actor: CurrentActor, db: Db) -> Response:
     """The committed offset (``Upload-Offset``) and the declared size (``Upload-Length``)."""
-    upload = uploads.get_upload(db, actor, trial_id, camera, upload_id)
+    upload = resumable_uploads.get_upload(db, actor, trial_id, camera, upload_id)
     return Response(headers={**_NO_STORE, "Upload-Offset": str(upload.received_bytes),
                              "Upload-Length": str(upload.size_bytes)})
 
@@ -252,7 +252,7 @@ async def put_chunk(trial_id: DbInt, camera: str, upload_id: str, request: Reque
         raise ApiProblem(411, "length-required", "a chunk needs a Content-Length or a Content-Range")
     if length > settings.upload_chunk_bytes:
         raise too_large(settings.upload_chunk_bytes, "a chunk")
-    upload = await run_in_threadpool(uploads.open_part_for, db, actor, trial_id, camera, upload_id,
+    upload = await run_in_threadpool(resumable_uploads.open_part_for, db, actor, trial_id, camera, upload_id,
                                      start=start, length=length, total=total, now=utcnow())
     db.close()
     storage = request.app.state.storage
@@ -263,14 +263,14 @@ async def put_chunk(trial_id: DbInt, camera: str, upload_id: str, request: Reque
                          "after it", upload_id=upload_id) from None
     try:
         # Under the lock: the offset another chunk may have committed meanwhile.
-        upload = await run_in_threadpool(uploads.open_part_for, db, actor, trial_id, camera, upload_id,
+        upload = await run_in_threadpool(resumable_uploads.open_part_for, db, actor, trial_id, camera, upload_id,
                                          start=start, length=length, total=total, now=utcnow())
         db.close()
         received = await stream_body(request, writer.write, length, "the chunk")
         if received != length:
             raise ApiProblem(400, "bad-range", f"the chunk has {received} bytes, its range says {length}")
         committed = await run_in_threadpool(writer.commit)
-        upload = await run_in_threadpool(uploads.commit_chunk, db, upload, start, committed, utcnow())
+        upload = await run_in_threadpool(resumable_uploads.commit_chunk, db, upload, start, committed, utcnow())
     except ClientGone:
         await run_in_threadpool(writer.abort)
         return _disconnected()
@@ -288,7 +288,7 @@ def complete_upload(trial_id: DbInt, camera: str, upload_id: str, request: Reque
                     body: UploadComplete | None = None) -> VideoOut:
     """Verify the size and SHA-256 of the complete upload and make it the camera's video (a mismatch
     discards the upload: 422 ``checksum-mismatch``)."""
-    video = uploads.complete_upload(db, request.app.state.storage, actor, trial_id, camera, upload_id,
+    video = resumable_uploads.complete_upload(db, request.app.state.storage, actor, trial_id, camera, upload_id,
                                     sha256=body.sha256 if body else None, now=utcnow())
     return _video_out(camera, video)
 
@@ -297,4 +297,4 @@ def complete_upload(trial_id: DbInt, camera: str, upload_id: str, request: Reque
 def abort_upload(trial_id: DbInt, camera: str, upload_id: str, request: Request, actor: CurrentActor,
                  db: Db) -> None:
     """Abandon an upload and its bytes."""
-    uploads.abort_upload(db, request.app.state.storage, actor, trial_id, camera, upload_id)
+    resumable_uploads.abort_upload(db, request.app.state.storage, actor, trial_id, camera, upload_id)

@@ -159,7 +159,7 @@ class TrialReport:
             cover (``core.calibration.coverage.coverage_summary``), or None when the calibration records no
             image coverage.
         marker_set: what the markers are (``{"kind": "anatomical" | "augmented" | "wild", "detector",
-            "augmenter", "reason", "sources"}``, ``services/augmentation.marker_set``), or None.
+            "augmenter", "reason", "sources"}``, ``services/stages/augment.marker_set``), or None.
     """
 
     method: dict

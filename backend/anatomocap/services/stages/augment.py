@@ -27,19 +27,8 @@ from anatomocap.io._files import atomic_path
 from anatomocap.io.markers import write_markers
 from anatomocap.pipeline.augment import augment_trajectories, is_wild
 from anatomocap.services.choices import augmenter_label
-from anatomocap.services.stages.base import (
-    AUGMENTATION,
-    AUGMENTER_MODEL,
-    MARKERS,
-    MEDIA_TYPES,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
-    read_markers,
-)
+from anatomocap.services.stages import base
+from anatomocap.services.stages.base import AUGMENTATION, AUGMENTER_MODEL, MARKERS, MEDIA_TYPES, read_markers
 from anatomocap.services.storage import Storage
 
 
@@ -156,17 +145,17 @@ def marker_set(markers: Trajectories, detector: str, summary: dict[str, Any] | N
     return {"kind": "wild", "detector": detector, "augmenter": None, "reason": reason, "sources": detected}
 
 
-def _config(job_config: dict[str, Any], inputs: StageInputs) -> dict[str, Any]:
+def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, Any]:
     return {"augment": job_config.get("augment", "auto"), "augmenter": augmenter_label(job_config),
             "subject": subject_measurements(inputs.db, inputs.job.trial_id)}
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The triangulated markers and the pinned lab augmenter model, if any."""
     return {MARKERS: inputs.earlier(MARKERS), **inputs.model(AUGMENTER_MODEL)}
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     markers, csv = read_markers(storage, plan.files[MARKERS])
     augmenter = None
     if AUGMENTER_MODEL in plan.files:
@@ -177,8 +166,8 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
     files = augment_stage(markers, csv.ray_count, csv.max_ray_distance_m, plan.files[MARKERS].meta, plan.config,
                           folder, augmenter=augmenter)
     progress(1.0)
-    return [OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
+    return [base.OutputFile(kind, path, MEDIA_TYPES["csv" if kind == MARKERS else "json"], meta)
             for kind, path, meta in files]
 
 
-STAGE = Stage("augment", requires=("triangulate",), weight=1.0, config=_config, inputs=_inputs, compute=_compute)
+STAGE = base.Stage("augment", requires=("triangulate",), weight=1.0, config=_config, inputs=_inputs, compute=_compute)

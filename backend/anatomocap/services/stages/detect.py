@@ -13,17 +13,8 @@ from anatomocap.pipeline.detect import DetectorSpec, default_workers, detect_vid
 from anatomocap.services.choices import MEDIAPIPE, detector_of
 from anatomocap.services.detection_progress import DetectionPace
 from anatomocap.services.errors import Conflict, renamed_error
-from anatomocap.services.stages.base import (
-    DETECTIONS,
-    DETECTOR_MODEL,
-    VIDEO_PREFIX,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
-)
+from anatomocap.services.stages import base
+from anatomocap.services.stages.base import DETECTIONS, DETECTOR_MODEL, VIDEO_PREFIX
 from anatomocap.services.storage import Storage
 
 #: The stage's progress weight when it detects from video (not uploaded detections): about 90 % of a default
@@ -37,11 +28,11 @@ def camera_video_name(camera: str) -> str:
     return f"the video of camera {camera}"
 
 
-def _config(job_config: dict[str, Any], _inputs: StageInputs) -> dict[str, Any]:
+def _config(job_config: dict[str, Any], _inputs: base.StageInputs) -> dict[str, Any]:
     return {"detector": detector_of(job_config)}
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The uploaded detections, else the videos and the pinned detector model; and the calibration."""
     uploaded = inputs.upload(DETECTIONS, "detections")
     files = {DETECTIONS: uploaded} if uploaded is not None else {**inputs.videos(), **inputs.model(DETECTOR_MODEL)}
@@ -49,7 +40,7 @@ def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
     return files
 
 
-def detection_spec(plan: StagePlan, storage: Storage) -> DetectorSpec:
+def detection_spec(plan: base.StagePlan, storage: Storage) -> DetectorSpec:
     """The detector of a detect plan: MediaPipe, or the pinned model on the GPU when there is one."""
     model = plan.files.get(DETECTOR_MODEL)
     if model is None:
@@ -61,7 +52,7 @@ def detection_spec(plan: StagePlan, storage: Storage) -> DetectorSpec:
                         batch_size=8 if device == "cuda" else 1)
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     if DETECTIONS in plan.files:
         read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
         progress(1.0)
@@ -89,9 +80,9 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
     path = folder / "detections.npz"
     write_detections(detections, path)
     storage.remove_work_folder(plan.folder)
-    return [OutputFile(DETECTIONS, path, "application/octet-stream",
+    return [base.OutputFile(DETECTIONS, path, "application/octet-stream",
                        {"detector": detections.metadata["detector"], "simulated": False,
                         "warnings": detections.metadata["warnings"]})]
 
 
-STAGE = Stage("detect", requires=(), weight=1.0, config=_config, inputs=_inputs, compute=_compute)
+STAGE = base.Stage("detect", requires=(), weight=1.0, config=_config, inputs=_inputs, compute=_compute)

@@ -10,23 +10,12 @@ from anatomocap.io._files import atomic_path
 from anatomocap.io.markers import write_markers
 from anatomocap.io.markers_f32 import markers_f32_bytes
 from anatomocap.io.markers_json import markers_json_text
-from anatomocap.services.stages.base import (
-    JOINT_CENTRES,
-    MARKERS,
-    MEDIA_TYPES,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
-    config_keys,
-    read_markers,
-)
+from anatomocap.services.stages import base
+from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, config_keys, read_markers
 from anatomocap.services.storage import Storage
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The markers, and the joint centres when the job computed them."""
     files = {MARKERS: inputs.earlier(MARKERS)}
     if inputs.has_output(JOINT_CENTRES):
@@ -34,7 +23,7 @@ def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
     return files
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     formats, y_up = plan.config["export"]["formats"], plan.config["export"]["y_up"]
     outputs = []
     for kind in (MARKERS, JOINT_CENTRES):
@@ -59,7 +48,7 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
                 diagnostics = {"ray_count": csv.ray_count, "max_ray_distance_m": csv.max_ray_distance_m}
                 write_markers(trajectories, path, y_up=y_up and fmt == "trc",
                               **(diagnostics if fmt == "csv" else {}))
-            outputs.append(OutputFile(f"{kind}_{fmt}", path, MEDIA_TYPES[fmt],
+            outputs.append(base.OutputFile(f"{kind}_{fmt}", path, MEDIA_TYPES[fmt],
                                       {**meta, "format": fmt, "y_up": y_up and fmt == "trc"}))
         progress(1.0 if kind == JOINT_CENTRES else 0.5)
     return outputs
@@ -69,9 +58,9 @@ def stage_markers_f32(storage: Storage, artifact: Artifact) -> bytes:
     """The f32 document (``anatomocap.io.markers_f32``) of a stage's stored markers or joint centres (CSV),
     for a job whose export wrote no f32 file (a job from before the format existed, or one asked for other
     formats)."""
-    trajectories, csv = read_markers(storage, InputFile(artifact.path, artifact.checksum, artifact.meta))
+    trajectories, csv = read_markers(storage, base.InputFile(artifact.path, artifact.checksum, artifact.meta))
     return markers_f32_bytes(trajectories, ray_count=csv.ray_count, max_ray_distance_m=csv.max_ray_distance_m)
 
 
-STAGE = Stage("export", requires=("triangulate",), weight=1.0, config=config_keys("export"), inputs=_inputs,
+STAGE = base.Stage("export", requires=("triangulate",), weight=1.0, config=config_keys("export"), inputs=_inputs,
               compute=_compute)

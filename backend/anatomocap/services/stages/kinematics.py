@@ -15,16 +15,8 @@ from typing import Any
 
 from anatomocap.core.kinematics import KinematicsConfig, Subject
 from anatomocap.db.models import Trial
-from anatomocap.services.stages.base import (
-    MARKERS,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
-    read_markers,
-)
+from anatomocap.services.stages import base
+from anatomocap.services.stages.base import MARKERS, read_markers
 from anatomocap.services.storage import Storage
 
 STATIC_MARKERS = "static_markers"
@@ -34,7 +26,7 @@ MEDIA = {SUMMARY: "application/json", GAIT: "application/json", MOT: "text/plain
          OSIM: "application/xml"}
 
 
-def _config(job_config: dict[str, Any], inputs: StageInputs) -> dict[str, Any]:
+def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, Any]:
     """The job's kinematics parameters and the subject's height, mass and static trial (part of the key, so a
     corrected record gives new outputs)."""
     subject = inputs.db.get_one(Trial, inputs.job.trial_id).session.subject
@@ -44,16 +36,16 @@ def _config(job_config: dict[str, Any], inputs: StageInputs) -> dict[str, Any]:
                         "static_trial_id": None if static is None else static.trial_id}}
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The trial's markers and, when there is one, the static trial's."""
     files = {MARKERS: inputs.earlier(MARKERS)}
     static = inputs.static_markers()
     if static is not None:
-        files[STATIC_MARKERS] = InputFile(static.path, static.checksum, dict(static.meta))
+        files[STATIC_MARKERS] = base.InputFile(static.path, static.checksum, dict(static.meta))
     return files
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     """Run scaling, IK and the report (``pipeline.kinematics.run``) and list the output files."""
     from anatomocap.pipeline.kinematics.run import run_kinematics, write_kinematics
 
@@ -71,10 +63,10 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
     progress(1.0)
     meta = {"simulated": result.summary["simulated"], "marker_set": result.summary["marker_set"]}
     kinds = {"summary": SUMMARY, "ik_mot": MOT, "scaled_osim": OSIM, "gait": GAIT}
-    outputs = [OutputFile(kinds[k], p, MEDIA[kinds[k]], meta) for k, p in paths.items() if k in kinds]
-    outputs += [OutputFile(PLOT_PREFIX + k.removeprefix("plot_"), p, "image/png", {**meta, "plot": True})
+    outputs = [base.OutputFile(kinds[k], p, MEDIA[kinds[k]], meta) for k, p in paths.items() if k in kinds]
+    outputs += [base.OutputFile(PLOT_PREFIX + k.removeprefix("plot_"), p, "image/png", {**meta, "plot": True})
                 for k, p in paths.items() if k.startswith("plot_")]
     return outputs
 
 
-STAGE = Stage("kinematics", requires=("augment",), weight=3.0, config=_config, inputs=_inputs, compute=_compute)
+STAGE = base.Stage("kinematics", requires=("augment",), weight=3.0, config=_config, inputs=_inputs, compute=_compute)

@@ -13,19 +13,13 @@ from anatomocap.io.report_files import write_report_json, write_report_plots
 from anatomocap.pipeline.evaluate import align_ground_truth
 from anatomocap.pipeline.triangulate import method_description
 from anatomocap.services.choices import detector_label
-from anatomocap.services.stages import augment
+from anatomocap.services.stages import augment, base
 from anatomocap.services.stages.base import (
     AUGMENTATION,
     GROUND_TRUTH,
     MARKERS,
     MEDIA_TYPES,
     REPORT,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
     config_keys,
     read_markers,
 )
@@ -35,11 +29,11 @@ from anatomocap.services.storage import Storage
 _KEYS = config_keys("method", "triangulation", "temporal", "joint_centres", "report")
 
 
-def _config(job_config: dict[str, Any], inputs: StageInputs) -> dict[str, Any]:
+def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, Any]:
     return {**_KEYS(job_config, inputs), "detector": detector_label(job_config)}
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The markers, the augment stage's summary when it ran, and the uploaded ground truth, if any."""
     files = {MARKERS: inputs.earlier(MARKERS)}
     if inputs.has_output(AUGMENTATION):
@@ -50,7 +44,7 @@ def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
     return files
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     estimate, csv = read_markers(storage, plan.files[MARKERS])
     ground_truth = None
     if GROUND_TRUTH in plan.files:
@@ -74,11 +68,11 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
     progress(0.5)
     meta = {"simulated": report.simulated, "ground_truth": ground_truth is not None,
             "marker_set": report.marker_set}
-    outputs = [OutputFile(REPORT, path, MEDIA_TYPES["json"], meta)]
+    outputs = [base.OutputFile(REPORT, path, MEDIA_TYPES["json"], meta)]
     plots = write_report_plots(report, folder / "plots")
-    outputs += [OutputFile(kind, plot, MEDIA_TYPES["png"], {"plot": True}) for kind, plot in plots.items()]
+    outputs += [base.OutputFile(kind, plot, MEDIA_TYPES["png"], {"plot": True}) for kind, plot in plots.items()]
     progress(1.0)
     return outputs
 
 
-STAGE = Stage("report", requires=("triangulate",), weight=3.0, config=_config, inputs=_inputs, compute=_compute)
+STAGE = base.Stage("report", requires=("triangulate",), weight=3.0, config=_config, inputs=_inputs, compute=_compute)

@@ -11,29 +11,19 @@ from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.markers import write_markers
 from anatomocap.pipeline import triangulate
 from anatomocap.services.calibrations import recorded_timing_and_coverage
-from anatomocap.services.stages.base import (
-    DETECTIONS,
-    MARKERS,
-    MEDIA_TYPES,
-    InputFile,
-    OutputFile,
-    Progress,
-    Stage,
-    StageInputs,
-    StagePlan,
-    config_keys,
-)
+from anatomocap.services.stages import base
+from anatomocap.services.stages.base import DETECTIONS, MARKERS, MEDIA_TYPES, config_keys
 from anatomocap.services.storage import Storage
 
 
-def _inputs(inputs: StageInputs) -> dict[str, InputFile]:
+def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The uploaded detections, else the detect stage's; and the calibration."""
     uploaded = inputs.upload(DETECTIONS, "detections")
     inputs.calibration()
     return {DETECTIONS: uploaded if uploaded is not None else inputs.earlier(DETECTIONS)}
 
 
-def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path) -> list[OutputFile]:
+def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     offsets, coverages = recorded_timing_and_coverage(plan.rig, plan.calibration_quality or {})
     triangulated = triangulate.run(
@@ -52,8 +42,8 @@ def _compute(plan: StagePlan, storage: Storage, progress: Progress, folder: Path
     if triangulated.uncovered is not None:
         meta["calibration_coverage"] = {**triangulated.coverage_summary(),
                                         "uncovered_frames": triangulated.uncovered_frames()}
-    return [OutputFile(MARKERS, path, MEDIA_TYPES["csv"], meta)]
+    return [base.OutputFile(MARKERS, path, MEDIA_TYPES["csv"], meta)]
 
 
-STAGE = Stage("triangulate", requires=("detect",), weight=6.0,
+STAGE = base.Stage("triangulate", requires=("detect",), weight=6.0,
               config=config_keys("method", "triangulation", "temporal"), inputs=_inputs, compute=_compute)
