@@ -3,10 +3,10 @@
 A document has ``type`` (a stable slug, the same as the error class's ``type``), ``title``, ``status``,
 ``detail``, ``instance`` (the request path) and the error's structured fields. Sources:
 
-- ``ServiceError`` (use-cases): not found 404, conflict 409, forbidden 403, unauthenticated 401, invalid
-  input 422, too many requests 429 (with ``Retry-After``);
-- ``anatomocap.core.errors.AnatomocapError`` (content the pipeline cannot use: corrupt calibration,
-  detections, trajectories): 422 with its type and fields;
+- ``anatomocap.core.errors.AnatomocapError``, the typed errors, with their class's status, type and fields:
+  the use-cases' (``anatomocap.services.errors``) not found 404, conflict 409, forbidden 403,
+  unauthenticated 401 (with ``WWW-Authenticate``), invalid input 422, too many requests 429 (with
+  ``Retry-After``), and content the pipeline cannot use (corrupt calibration, detections, trajectories) 422;
 - ``ApiProblem`` (HTTP-level: unsupported media type 415, too large 413, CSRF 403);
 - request validation: 422 ``validation-error`` with ``errors`` [{loc, field, msg, type}] (input values are
   not echoed: they may be passwords);
@@ -29,23 +29,10 @@ from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from anatomocap.core.errors import AnatomocapError
-from anatomocap.services.errors import (
-    AuthenticationFailed,
-    Conflict,
-    InvalidInput,
-    NotFound,
-    PermissionDenied,
-    ServiceError,
-    TooManyRequests,
-)
 
 PROBLEM_JSON = "application/problem+json"
 logger = logging.getLogger(__name__)
 
-_SERVICE_STATUS: dict[type[ServiceError], int] = {
-    NotFound: 404, Conflict: 409, PermissionDenied: 403, AuthenticationFailed: 401, InvalidInput: 422,
-    TooManyRequests: 429,
-}
 _HTTP_TYPES = {
     400: "bad-request", 401: "unauthorized", 403: "forbidden", 404: "not-found", 405: "method-not-allowed",
     406: "not-acceptable", 409: "conflict", 411: "length-required", 413: "content-too-large",
@@ -101,17 +88,12 @@ def problem_response(request: Request, status: int, problem_type: str, detail: s
     return JSONResponse(jsonable_encoder(body), status_code=status, media_type=PROBLEM_JSON, headers=headers)
 
 
-def _service_error(request: Request, exc: ServiceError) -> JSONResponse:
-    status = next(code for cls, code in _SERVICE_STATUS.items() if isinstance(exc, cls))
-    headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
-    if status == 429:
+def _typed_error(request: Request, exc: AnatomocapError) -> JSONResponse:
+    headers = {"WWW-Authenticate": "Bearer"} if exc.status == 401 else None
+    if exc.status == 429:
         headers = {"Retry-After": str(exc.fields["retry_after_s"])}
-    return problem_response(request, status, exc.type, exc.detail, title=exc.title, headers=headers,
+    return problem_response(request, exc.status, exc.type, exc.detail, title=exc.title, headers=headers,
                             **exc.fields)
-
-
-def _domain_error(request: Request, exc: AnatomocapError) -> JSONResponse:
-    return problem_response(request, 422, exc.type, exc.detail, title=exc.title, **exc.fields)
 
 
 def _api_problem(request: Request, exc: ApiProblem) -> JSONResponse:
@@ -153,8 +135,7 @@ def _unexpected(request: Request, exc: Exception) -> JSONResponse:
 
 def install_problem_handlers(app: FastAPI) -> None:
     """Answer every error of ``app`` with a problem document."""
-    app.add_exception_handler(ServiceError, _service_error)
-    app.add_exception_handler(AnatomocapError, _domain_error)
+    app.add_exception_handler(AnatomocapError, _typed_error)
     app.add_exception_handler(ApiProblem, _api_problem)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)

@@ -1,8 +1,10 @@
-"""Typed, expected failures of the pipeline.
+"""Typed, expected failures: the one hierarchy of the project.
 
 Every error carries a stable ``type`` slug (used as the problem+json ``type`` by the API and stored with a
-failed job), a short ``title`` and structured ``fields`` naming what was wrong, so that a caller can show
-the problem without parsing the message.
+failed job), a short ``title``, the HTTP ``status`` the API answers it with and structured ``fields`` naming
+what was wrong, so that a caller can show the problem without parsing the message. The pipeline's errors are
+here; the use-cases add theirs (not found, conflict, ...) in ``anatomocap.services.errors`` and the capture
+agent its own in ``anatomocap.agent.errors``, all subclasses of :class:`AnatomocapError`.
 """
 
 from __future__ import annotations
@@ -11,140 +13,108 @@ from typing import Any
 
 
 class AnatomocapError(Exception):
-    """Base of all expected pipeline failures.
+    """Base of all expected failures.
+
+    A subclass declares its ``type``, ``title`` and ``status`` as class keywords
+    (``class InvalidVideo(AnatomocapError, type="invalid-video", title="Invalid video")``); what it leaves out
+    it inherits.
 
     Args:
         detail: human-readable explanation naming the offending input.
+        problem_type: a more specific ``type`` slug than the class's.
         **fields: structured facts (camera names, frame indices, shapes, ...), JSON-serialisable.
     """
 
     type: str = "anatomocap-error"
     title: str = "Processing error"
+    #: 422: the request is well-formed but its content cannot be used (a corrupt calibration, ...).
+    status: int = 422
 
-    def __init__(self, detail: str, **fields: Any) -> None:
+    def __init_subclass__(cls, *, type: str | None = None, title: str | None = None, status: int | None = None,
+                          **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        for name, value in (("type", type), ("title", title), ("status", status)):
+            if value is not None:
+                setattr(cls, name, value)
+
+    def __init__(self, detail: str, *, problem_type: str | None = None, **fields: Any) -> None:
         super().__init__(detail)
         self.detail = detail
         self.fields = fields
+        if problem_type is not None:
+            self.type = problem_type
 
     def to_problem(self) -> dict[str, Any]:
         """RFC 9457 problem document (without ``instance``/``status``, which the API adds)."""
         return {"type": self.type, "title": self.title, "detail": self.detail, **self.fields}
 
 
-class InvalidCalibration(AnatomocapError):
+class InvalidCalibration(AnatomocapError, type="invalid-calibration", title="Invalid calibration"):
     """A calibration that cannot be used: singular camera, bad shapes, too few cameras, unreadable file."""
 
-    type = "invalid-calibration"
-    title = "Invalid calibration"
 
-
-class InvalidDetections(AnatomocapError):
+class InvalidDetections(AnatomocapError, type="invalid-detections", title="Invalid detections"):
     """2D detections that break the ``.npz`` contract or do not match the calibration."""
 
-    type = "invalid-detections"
-    title = "Invalid detections"
 
-
-class InvalidTrajectories(AnatomocapError):
+class InvalidTrajectories(AnatomocapError, type="invalid-trajectories", title="Invalid marker trajectories"):
     """3D marker data (ground truth or estimates) that cannot be read or used."""
 
-    type = "invalid-trajectories"
-    title = "Invalid marker trajectories"
 
-
-class UnknownMarkers(InvalidTrajectories):
+class UnknownMarkers(InvalidTrajectories, type="unknown-markers", title="Unknown marker names"):
     """Marker names that neither belong to the expected marker set nor map to it."""
 
-    type = "unknown-markers"
-    title = "Unknown marker names"
 
-
-class InvalidConfig(AnatomocapError):
+class InvalidConfig(AnatomocapError, type="invalid-config", title="Invalid configuration"):
     """Scientific parameters outside their valid range."""
 
-    type = "invalid-config"
-    title = "Invalid configuration"
 
-
-class CalibrationFailed(AnatomocapError):
+class CalibrationFailed(AnatomocapError, type="calibration-failed", title="Calibration failed"):
     """Calibration input that cannot give a trustworthy calibration: no blob or several, a wand or board never
     seen by a camera, too few correspondences, mismatched frame counts, a fit that does not converge."""
 
-    type = "calibration-failed"
-    title = "Calibration failed"
 
-
-class InvalidVideo(AnatomocapError):
+class InvalidVideo(AnatomocapError, type="invalid-video", title="Invalid video"):
     """A video that cannot be used: unreadable, truncated, without frames, or not matching the other cameras
     (frame count, frame rate) or the calibration (no camera of that name, another image size)."""
 
-    type = "invalid-video"
-    title = "Invalid video"
 
-
-class InvalidCheckpoint(AnatomocapError):
+class InvalidCheckpoint(AnatomocapError, type="invalid-checkpoint", title="Invalid detector checkpoint"):
     """A detector checkpoint that cannot be loaded: not a checkpoint of this project, a checksum that does not
     match the registered one, or another keypoint set than the one asked for."""
 
-    type = "invalid-checkpoint"
-    title = "Invalid detector checkpoint"
 
-
-class NoPersonDetected(AnatomocapError):
+class NoPersonDetected(AnatomocapError, type="no-person-detected", title="No person in view"):
     """The detector found nobody in a camera's frames, so that camera has no keypoints to give."""
 
-    type = "no-person-detected"
-    title = "No person in view"
 
-
-class InvalidDataset(AnatomocapError):
+class InvalidDataset(AnatomocapError, type="invalid-dataset", title="Invalid training dataset"):
     """Training-data input that cannot make a labelled dataset or feed a training run: a session without a
     calibration, cameras with different frame counts, markers the dataset needs missing from the mocap, a
     dataset without any labelled keypoint, a wild-image file that is not COCO-WholeBody."""
 
-    type = "invalid-dataset"
-    title = "Invalid training dataset"
 
-
-class DetectionFailed(AnatomocapError):
+class DetectionFailed(AnatomocapError, type="detection-failed", title="Detection failed for some cameras"):
     """Detection failed for one or more cameras (``failures``: each camera's problem document); the other
     cameras' results are kept and are not redone when the trial is detected again."""
 
-    type = "detection-failed"
-    title = "Detection failed for some cameras"
 
-
-class MissingMarkers(InvalidTrajectories):
+class MissingMarkers(InvalidTrajectories, type="missing-markers", title="Markers missing for kinematics"):
     """Markers the kinematic marker set needs are absent from the trajectories (``missing`` names them)."""
 
-    type = "missing-markers"
-    title = "Markers missing for kinematics"
 
-
-class InvalidSubject(AnatomocapError):
+class InvalidSubject(AnatomocapError, type="invalid-subject", title="Missing or invalid subject measurements"):
     """Subject measurements a stage needs that are missing or implausible (the augmenter's and kinematics'
     height and mass)."""
 
-    type = "invalid-subject"
-    title = "Missing or invalid subject measurements"
 
-
-class InvalidAugmenterModel(AnatomocapError):
+class InvalidAugmenterModel(AnatomocapError, type="invalid-augmenter-model", title="Invalid augmenter model"):
     """Augmenter model files that are missing, fail their SHA-256 pin, or do not fit the model's layout."""
 
-    type = "invalid-augmenter-model"
-    title = "Invalid augmenter model"
 
-
-class NoStaticPose(AnatomocapError):
+class NoStaticPose(AnatomocapError, type="no-static-pose", title="No static pose"):
     """No static pose to scale the model from: no static trial, and no standing window in the trial."""
 
-    type = "no-static-pose"
-    title = "No static pose"
 
-
-class KinematicsFailed(AnatomocapError):
+class KinematicsFailed(AnatomocapError, type="kinematics-failed", title="Kinematics failed"):
     """OpenSim's scaling or inverse kinematics failed or did not write its outputs (``step`` names which)."""
-
-    type = "kinematics-failed"
-    title = "Kinematics failed"

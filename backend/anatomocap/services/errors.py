@@ -1,6 +1,5 @@
-"""Expected failures of the use-cases. The API maps each class to an HTTP status and a problem+json document
-(``api/problems.py``); like ``anatomocap.core.errors`` they carry a stable ``type`` slug and structured
-fields."""
+"""Expected failures of the use-cases: typed errors of the one hierarchy (``anatomocap.core.errors``), each
+with the HTTP status the API answers it with (``api/problems.py``)."""
 
 from __future__ import annotations
 
@@ -11,69 +10,36 @@ from typing import Any
 from anatomocap.core.errors import AnatomocapError
 
 
-class ServiceError(Exception):
-    """Base of the use-case failures.
-
-    Args:
-        detail: human-readable explanation naming the record or value at fault.
-        problem_type: a more specific ``type`` slug than the class default.
-        **fields: structured facts (ids, names), JSON-serialisable.
-    """
-
-    type: str = "service-error"
-    title: str = "Request failed"
-
-    def __init__(self, detail: str, *, problem_type: str | None = None, **fields: Any) -> None:
-        super().__init__(detail)
-        self.detail = detail
-        self.fields = fields
-        if problem_type is not None:
-            self.type = problem_type
+class ServiceError(AnatomocapError, type="service-error", title="Request failed"):
+    """Base of the use-case failures: what the stored state, the actor's role or a rule of the use-case
+    refuses. ``detail`` names the record or value at fault, ``fields`` the ids and names."""
 
 
-class NotFound(ServiceError):
+class NotFound(ServiceError, type="not-found", title="Not found", status=404):
     """No such record, or one the actor may not see (another lab's ids are not found, never forbidden)."""
-
-    type = "not-found"
-    title = "Not found"
 
     def __init__(self, resource: str, resource_id: int | str) -> None:
         super().__init__(f"{resource} {resource_id} not found", resource=resource, id=resource_id)
 
 
-class Conflict(ServiceError):
+class Conflict(ServiceError, type="conflict", title="Conflict", status=409):
     """The request contradicts the stored state (duplicate code, record still in use, wrong status)."""
 
-    type = "conflict"
-    title = "Conflict"
 
-
-class PermissionDenied(ServiceError):
+class PermissionDenied(ServiceError, type="forbidden", title="Forbidden", status=403):
     """The actor's role does not allow the action."""
 
-    type = "forbidden"
-    title = "Forbidden"
 
-
-class AuthenticationFailed(ServiceError):
+class AuthenticationFailed(ServiceError, type="unauthorized", title="Authentication required", status=401):
     """Missing, wrong, expired or revoked credentials."""
 
-    type = "unauthorized"
-    title = "Authentication required"
 
-
-class TooManyRequests(ServiceError):
+class TooManyRequests(ServiceError, type="too-many-requests", title="Too many requests", status=429):
     """Too many attempts in a short time (login throttling); ``retry_after_s`` says when to try again."""
 
-    type = "too-many-requests"
-    title = "Too many requests"
 
-
-class InvalidInput(ServiceError):
+class InvalidInput(ServiceError, type="invalid-input", title="Invalid input", status=422):
     """A value that passed the schema but breaks a rule of the use-case (e.g. a too short password)."""
-
-    type = "invalid-input"
-    title = "Invalid input"
 
 
 def renamed_error(exc: AnatomocapError, names: Mapping[Path, str]) -> AnatomocapError:
@@ -92,4 +58,5 @@ def renamed_error(exc: AnatomocapError, names: Mapping[Path, str]) -> Anatomocap
             return [clean(item) for item in value]
         return value
 
-    return type(exc)(clean(exc.detail), **{key: clean(value) for key, value in exc.fields.items()})
+    return type(exc)(clean(exc.detail), problem_type=exc.type,
+                     **{key: clean(value) for key, value in exc.fields.items()})

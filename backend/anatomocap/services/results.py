@@ -20,11 +20,8 @@ from anatomocap.services.storage import Storage
 from anatomocap.services.trials import get_trial
 
 
-class ResultNotAvailable(NotFound):
+class ResultNotAvailable(NotFound, type="not-processed", title="Result not available"):
     """The trial has no such result (not processed, results invalidated, or not produced by its job)."""
-
-    type = "not-processed"
-    title = "Result not available"
 
     def __init__(self, detail: str, *, problem_type: str | None = None, **fields) -> None:
         ServiceError.__init__(self, detail, problem_type=problem_type, **fields)
