@@ -25,7 +25,7 @@ from anatomocap.db.models import Calibration, Camera, Rig, Trial
 from anatomocap.io.calibration_report import plot_camera_map, plot_image_coverage
 from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibration_toml
 from anatomocap.services import audit
-from anatomocap.services.common import Actor, Page, conflict_on_integrity, paginate, scoped
+from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
 from anatomocap.services.errors import Conflict, NotFound
 from anatomocap.services.rigs import get_rig, validate_camera_names
 from anatomocap.services.storage import Storage
@@ -128,20 +128,14 @@ def _visible(actor: Actor):
 
 
 def get_calibration(db: Session, actor: Actor, calibration_id: int) -> Calibration:
-    calibration = db.scalar(_visible(actor).where(Calibration.id == calibration_id))
-    if calibration is None:
-        raise NotFound("calibration", calibration_id)
-    return calibration
+    return one_or_not_found(db, _visible(actor).where(Calibration.id == calibration_id), "calibration",
+                            calibration_id)
 
 
 def list_calibrations(db: Session, actor: Actor, *, rig_id: int | None, status: CalibrationStatus | None,
                       limit: int, offset: int) -> Page[Calibration]:
     """Calibrations newest first, filtered by rig and status."""
-    statement = _visible(actor)
-    if rig_id is not None:
-        statement = statement.where(Calibration.rig_id == rig_id)
-    if status is not None:
-        statement = statement.where(Calibration.status == status)
+    statement = narrowed(_visible(actor), {Calibration.rig_id: rig_id, Calibration.status: status})
     return paginate(db, statement.order_by(Calibration.id.desc()), limit, offset)
 
 

@@ -10,8 +10,8 @@ from sqlalchemy.orm import Session
 
 from anatomocap.db.models import CaptureSession, Subject, Trial
 from anatomocap.services import audit
-from anatomocap.services.common import Actor, Page, contains, paginate, scoped
-from anatomocap.services.errors import Conflict, NotFound
+from anatomocap.services.common import Actor, Page, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import InUse
 from anatomocap.services.subjects import get_subject
 
 EDITABLE = frozenset({"date", "condition", "assistive_device", "notes"})
@@ -35,47 +35,35 @@ def create_session(db: Session, actor: Actor, *, subject_id: int, **values: Any)
 
 
 def get_session(db: Session, actor: Actor, session_id: int) -> CaptureSession:
-    session = db.scalar(_visible(actor).where(CaptureSession.id == session_id))
-    if session is None:
-        raise NotFound("session", session_id)
-    return session
+    return one_or_not_found(db, _visible(actor).where(CaptureSession.id == session_id), "session", session_id)
 
 
 def list_sessions(db: Session, actor: Actor, *, subject_id: int | None, date_from: dt.date | None,
                   date_to: dt.date | None, condition: str | None, limit: int,
                   offset: int) -> Page[CaptureSession]:
     """Sessions newest date first, filtered by subject, date range (inclusive) and condition substring."""
-    statement = _visible(actor)
-    if subject_id is not None:
-        statement = statement.where(CaptureSession.subject_id == subject_id)
+    statement = narrowed(_visible(actor), {CaptureSession.subject_id: subject_id},
+                         containing={CaptureSession.condition: condition})
     if date_from is not None:
         statement = statement.where(CaptureSession.date >= date_from)
     if date_to is not None:
         statement = statement.where(CaptureSession.date <= date_to)
-    if condition:
-        statement = statement.where(contains(CaptureSession.condition, condition))
     statement = statement.order_by(CaptureSession.date.desc(), CaptureSession.id.desc())
     return paginate(db, statement, limit, offset)
 
 
 def update_session(db: Session, actor: Actor, session_id: int, changes: dict[str, Any]) -> CaptureSession:
     session = get_session(db, actor, session_id)
-    applied = {k: v for k, v in changes.items() if k in EDITABLE and getattr(session, k) != v}
-    for key, value in applied.items():
-        setattr(session, key, value)
-    if applied:
-        audit.record(db, actor, "update", "session", session.id, session.subject.lab_id,
-                     fields=sorted(applied))
+    if audit.updated(db, actor, "session", session, session.subject.lab_id, changes, EDITABLE):
         db.commit()
     return session
 
 
 def delete_session(db: Session, actor: Actor, session_id: int) -> None:
-    """Delete a session without trials. Raises ``Conflict`` (``in-use``) if it has any."""
+    """Delete a session without trials. Raises ``InUse`` (``in-use``) if it has any."""
     session = get_session(db, actor, session_id)
     if db.scalar(select(exists().where(Trial.session_id == session.id))):
-        raise Conflict(f"session {session.id} has trials; delete them first", problem_type="in-use",
-                       resource="session", id=session.id)
+        raise InUse("session", session.id, f"session {session.id} has trials; delete them first")
     audit.record(db, actor, "delete", "session", session.id, session.subject.lab_id)
     db.delete(session)
     db.commit()

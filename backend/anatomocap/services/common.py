@@ -1,8 +1,8 @@
-"""What every use-case shares: the actor, lab scoping, pagination, substring filters, commits."""
+"""What every use-case shares: the actor, lab scoping, getting one record, filters, pagination, commits."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -12,7 +12,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import Role
-from anatomocap.services.errors import Conflict, PermissionDenied
+from anatomocap.services.errors import Conflict, NotFound, PermissionDenied
 
 T = TypeVar("T")
 S = TypeVar("S", bound=Select[Any])
@@ -55,6 +55,29 @@ def scoped(statement: S, actor: Actor, lab_column: ColumnElement[Any]) -> S:
     if actor.is_admin:
         return statement
     return statement.where(lab_column == actor.lab_id)
+
+
+def one_or_not_found(db: Session, statement: Select[tuple[T]], resource: str, record_id: int) -> T:
+    """The record ``statement`` selects (one the actor may see: restricted with :func:`scoped`, and to
+    ``record_id``), else ``NotFound(resource, record_id)``: another lab's record is not found, never
+    forbidden."""
+    record = db.scalar(statement)
+    if record is None:
+        raise NotFound(resource, record_id)
+    return record
+
+
+def narrowed(statement: S, equal: Mapping[Any, Any] | None = None, *,
+             containing: Mapping[Any, str | None] | None = None) -> S:
+    """``statement`` with the filters a request gives: ``column == value`` for each item of ``equal`` whose
+    value is not None, :func:`contains` for each item of ``containing`` whose text is not empty."""
+    for column, value in (equal or {}).items():
+        if value is not None:
+            statement = statement.where(column == value)
+    for column, text in (containing or {}).items():
+        if text:
+            statement = statement.where(contains(column, text))
+    return statement
 
 
 def paginate(db: Session, statement: Select[tuple[T]], limit: int, offset: int) -> Page[T]:

@@ -26,6 +26,13 @@ class Conflict(ServiceError, type="conflict", title="Conflict", status=409):
     """The request contradicts the stored state (duplicate code, record still in use, wrong status)."""
 
 
+class InUse(Conflict, type="in-use"):
+    """A record that other records still refer to cannot be deleted (``resource`` and ``id`` name it)."""
+
+    def __init__(self, resource: str, resource_id: int, detail: str) -> None:
+        super().__init__(detail, resource=resource, id=resource_id)
+
+
 class PermissionDenied(ServiceError, type="forbidden", title="Forbidden", status=403):
     """The actor's role does not allow the action."""
 

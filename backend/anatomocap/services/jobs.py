@@ -48,8 +48,8 @@ from anatomocap.db.models import (
     Video,
 )
 from anatomocap.services import audit, augmentation, detector_models
-from anatomocap.services.common import Actor, Page, paginate, scoped
-from anatomocap.services.errors import Conflict, InvalidInput, NotFound
+from anatomocap.services.common import Actor, Page, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import Conflict, InvalidInput
 from anatomocap.services.processing import (
     DETECTIONS,
     MODEL_PREFIX,
@@ -263,20 +263,13 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
 
 
 def get_job(db: Session, actor: Actor, job_id: int) -> Job:
-    job = db.scalar(_visible(actor).where(Job.id == job_id))
-    if job is None:
-        raise NotFound("job", job_id)
-    return job
+    return one_or_not_found(db, _visible(actor).where(Job.id == job_id), "job", job_id)
 
 
 def list_jobs(db: Session, actor: Actor, *, trial_id: int | None, status: JobStatus | None, limit: int,
               offset: int) -> Page[Job]:
     """Jobs newest first, filtered by trial and status."""
-    statement = _visible(actor)
-    if trial_id is not None:
-        statement = statement.where(Job.trial_id == trial_id)
-    if status is not None:
-        statement = statement.where(Job.status == status)
+    statement = narrowed(_visible(actor), {Job.trial_id: trial_id, Job.status: status})
     return paginate(db, statement.order_by(Job.id.desc()), limit, offset)
 
 

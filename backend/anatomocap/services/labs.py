@@ -8,8 +8,8 @@ from sqlalchemy.orm import Session
 from anatomocap.db.enums import Role
 from anatomocap.db.models import Lab
 from anatomocap.services import audit
-from anatomocap.services.common import Actor, Page, conflict_on_integrity, contains, paginate, scoped
-from anatomocap.services.errors import InvalidInput, NotFound
+from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import InvalidInput
 
 
 def create_lab(db: Session, actor: Actor | None, name: str) -> Lab:
@@ -31,17 +31,12 @@ def lab_by_name(db: Session, name: str) -> Lab | None:
 
 
 def list_labs(db: Session, actor: Actor, *, name: str | None, limit: int, offset: int) -> Page[Lab]:
-    statement = scoped(select(Lab), actor, Lab.id)
-    if name:
-        statement = statement.where(contains(Lab.name, name))
+    statement = narrowed(scoped(select(Lab), actor, Lab.id), containing={Lab.name: name})
     return paginate(db, statement.order_by(Lab.id), limit, offset)
 
 
 def get_lab(db: Session, actor: Actor, lab_id: int) -> Lab:
-    lab = db.get(Lab, lab_id)
-    if lab is None or not (actor.is_admin or actor.lab_id == lab_id):
-        raise NotFound("lab", lab_id)
-    return lab
+    return one_or_not_found(db, scoped(select(Lab).where(Lab.id == lab_id), actor, Lab.id), "lab", lab_id)
 
 
 def lab_for_new_record(db: Session, actor: Actor, lab_id: int | None) -> int:

@@ -11,13 +11,15 @@ from sqlalchemy.orm import Session
 from anatomocap.db.enums import Role
 from anatomocap.db.models import Calibration, Camera, Rig
 from anatomocap.services import audit
-from anatomocap.services.common import Actor, Page, conflict_on_integrity, contains, paginate, scoped
-from anatomocap.services.errors import Conflict, InvalidInput, NotFound
+from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import Conflict, InUse, InvalidInput
 from anatomocap.services.labs import lab_for_new_record
 
 #: A camera name: what ``PUT /rigs/{id}/cameras`` accepts, and a calibration file that names a new rig's
 #: cameras must follow (1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit).
 CAMERA_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$"
+
+EDITABLE = frozenset({"name", "description"})
 
 
 def validate_camera_names(names: Sequence[str]) -> None:
@@ -59,32 +61,21 @@ def create_rig(db: Session, actor: Actor, *, lab_id: int | None, name: str, desc
 
 
 def get_rig(db: Session, actor: Actor, rig_id: int) -> Rig:
-    rig = db.scalar(scoped(select(Rig).where(Rig.id == rig_id), actor, Rig.lab_id))
-    if rig is None:
-        raise NotFound("rig", rig_id)
-    return rig
+    return one_or_not_found(db, scoped(select(Rig).where(Rig.id == rig_id), actor, Rig.lab_id), "rig", rig_id)
 
 
 def list_rigs(db: Session, actor: Actor, *, name: str | None, lab_id: int | None, limit: int,
               offset: int) -> Page[Rig]:
-    statement = scoped(select(Rig), actor, Rig.lab_id)
-    if name:
-        statement = statement.where(contains(Rig.name, name))
-    if lab_id is not None:
-        statement = statement.where(Rig.lab_id == lab_id)
+    statement = narrowed(scoped(select(Rig), actor, Rig.lab_id), {Rig.lab_id: lab_id}, containing={Rig.name: name})
     return paginate(db, statement.order_by(Rig.name, Rig.id), limit, offset)
 
 
 def update_rig(db: Session, actor: Actor, rig_id: int, *, name: str | None, description: str | None) -> Rig:
     actor.require(Role.admin, Role.lab_manager)
     rig = get_rig(db, actor, rig_id)
-    applied = {k: v for k, v in (("name", name), ("description", description))
-               if v is not None and getattr(rig, k) != v}
-    for key, value in applied.items():
-        setattr(rig, key, value)
-    if applied:
+    changes = {key: value for key, value in (("name", name), ("description", description)) if value is not None}
+    if audit.updated(db, actor, "rig", rig, rig.lab_id, changes, EDITABLE):
         with _duplicate_name(db, rig.name):
-            audit.record(db, actor, "update", "rig", rig.id, rig.lab_id, fields=sorted(applied))
             db.commit()
     return rig
 
@@ -107,12 +98,11 @@ def set_cameras(db: Session, actor: Actor, rig_id: int, camera_names: Sequence[s
 
 
 def delete_rig(db: Session, actor: Actor, rig_id: int) -> None:
-    """Delete a rig without calibrations. Raises ``Conflict`` (``in-use``) otherwise."""
+    """Delete a rig without calibrations. Raises ``InUse`` (``in-use``) otherwise."""
     actor.require(Role.admin, Role.lab_manager)
     rig = get_rig(db, actor, rig_id)
     if _has_calibrations(db, rig):
-        raise Conflict(f"rig {rig.name!r} has calibrations; only a rig without any can be deleted",
-                       problem_type="in-use", resource="rig", id=rig.id)
+        raise InUse("rig", rig.id, f"rig {rig.name!r} has calibrations; only a rig without any can be deleted")
     audit.record(db, actor, "delete", "rig", rig.id, rig.lab_id, name=rig.name)
     db.delete(rig)
     db.commit()

@@ -9,8 +9,8 @@ from sqlalchemy.orm import Session
 
 from anatomocap.db.models import CaptureSession, Subject
 from anatomocap.services import audit
-from anatomocap.services.common import Actor, Page, conflict_on_integrity, contains, paginate, scoped
-from anatomocap.services.errors import Conflict, NotFound
+from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import InUse
 from anatomocap.services.labs import lab_for_new_record
 
 EDITABLE = frozenset({"code", "sex", "height_m", "mass_kg", "birth_year", "notes"})
@@ -34,42 +34,32 @@ def create_subject(db: Session, actor: Actor, *, lab_id: int | None, **values: A
 
 
 def get_subject(db: Session, actor: Actor, subject_id: int) -> Subject:
-    subject = db.scalar(scoped(select(Subject).where(Subject.id == subject_id), actor, Subject.lab_id))
-    if subject is None:
-        raise NotFound("subject", subject_id)
-    return subject
+    statement = scoped(select(Subject).where(Subject.id == subject_id), actor, Subject.lab_id)
+    return one_or_not_found(db, statement, "subject", subject_id)
 
 
 def list_subjects(db: Session, actor: Actor, *, code: str | None, lab_id: int | None, limit: int,
                   offset: int) -> Page[Subject]:
     """Subjects ordered by code; ``code`` filters by substring, case-insensitively."""
-    statement = scoped(select(Subject), actor, Subject.lab_id)
-    if code:
-        statement = statement.where(contains(Subject.code, code))
-    if lab_id is not None:
-        statement = statement.where(Subject.lab_id == lab_id)
+    statement = narrowed(scoped(select(Subject), actor, Subject.lab_id), {Subject.lab_id: lab_id},
+                         containing={Subject.code: code})
     return paginate(db, statement.order_by(Subject.code, Subject.id), limit, offset)
 
 
 def update_subject(db: Session, actor: Actor, subject_id: int, changes: dict[str, Any]) -> Subject:
     """Apply ``changes`` (only the editable fields given). Raises ``Conflict`` for a duplicate code."""
     subject = get_subject(db, actor, subject_id)
-    applied = {k: v for k, v in changes.items() if k in EDITABLE and getattr(subject, k) != v}
-    for key, value in applied.items():
-        setattr(subject, key, value)
-    if applied:
+    if audit.updated(db, actor, "subject", subject, subject.lab_id, changes, EDITABLE):
         with _duplicate_code(db, subject.code):
-            audit.record(db, actor, "update", "subject", subject.id, subject.lab_id, fields=sorted(applied))
             db.commit()
     return subject
 
 
 def delete_subject(db: Session, actor: Actor, subject_id: int) -> None:
-    """Delete a subject without sessions. Raises ``Conflict`` (``in-use``) if it has any."""
+    """Delete a subject without sessions. Raises ``InUse`` (``in-use``) if it has any."""
     subject = get_subject(db, actor, subject_id)
     if db.scalar(select(exists().where(CaptureSession.subject_id == subject.id))):
-        raise Conflict(f"subject {subject.code!r} has sessions; delete them first", problem_type="in-use",
-                       resource="subject", id=subject.id)
+        raise InUse("subject", subject.id, f"subject {subject.code!r} has sessions; delete them first")
     audit.record(db, actor, "delete", "subject", subject.id, subject.lab_id, code=subject.code)
     db.delete(subject)
     db.commit()

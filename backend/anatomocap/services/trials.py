@@ -11,8 +11,8 @@ from anatomocap.db.enums import CalibrationStatus, TrialKind, TrialStatus
 from anatomocap.db.models import Artifact, Calibration, CaptureSession, Job, Subject, Trial, Upload, Video
 from anatomocap.services import audit
 from anatomocap.services.capture_sessions import get_session
-from anatomocap.services.common import Actor, Page, contains, paginate, scoped
-from anatomocap.services.errors import Conflict, InvalidInput, NotFound
+from anatomocap.services.common import Actor, Page, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import Conflict, InUse, InvalidInput
 from anatomocap.services.rigs import get_rig
 
 EDITABLE = frozenset({"name", "kind", "frame_rate", "notes"})
@@ -53,50 +53,32 @@ def create_trial(db: Session, actor: Actor, *, session_id: int, rig_id: int, kin
 
 
 def get_trial(db: Session, actor: Actor, trial_id: int) -> Trial:
-    trial = db.scalar(_visible(actor).where(Trial.id == trial_id))
-    if trial is None:
-        raise NotFound("trial", trial_id)
-    return trial
+    return one_or_not_found(db, _visible(actor).where(Trial.id == trial_id), "trial", trial_id)
 
 
 def list_trials(db: Session, actor: Actor, *, session_id: int | None, subject_id: int | None,
                 status: TrialStatus | None, kind: TrialKind | None, name: str | None, limit: int,
                 offset: int) -> Page[Trial]:
     """Trials newest first, filtered by session, subject, status, kind and name substring."""
-    statement = _visible(actor)
-    if session_id is not None:
-        statement = statement.where(Trial.session_id == session_id)
-    if subject_id is not None:
-        statement = statement.where(CaptureSession.subject_id == subject_id)
-    if status is not None:
-        statement = statement.where(Trial.status == status)
-    if kind is not None:
-        statement = statement.where(Trial.kind == kind)
-    if name:
-        statement = statement.where(contains(Trial.name, name))
+    statement = narrowed(_visible(actor), {Trial.session_id: session_id, CaptureSession.subject_id: subject_id,
+                                           Trial.status: status, Trial.kind: kind}, containing={Trial.name: name})
     return paginate(db, statement.order_by(Trial.id.desc()), limit, offset)
 
 
 def update_trial(db: Session, actor: Actor, trial_id: int, changes: dict[str, Any]) -> Trial:
     trial = get_trial(db, actor, trial_id)
-    applied = {k: v for k, v in changes.items() if k in EDITABLE and getattr(trial, k) != v}
-    for key, value in applied.items():
-        setattr(trial, key, value)
-    if applied:
-        audit.record(db, actor, "update", "trial", trial.id, trial.session.subject.lab_id,
-                     fields=sorted(applied))
+    if audit.updated(db, actor, "trial", trial, trial.session.subject.lab_id, changes, EDITABLE):
         db.commit()
     return trial
 
 
 def delete_trial(db: Session, actor: Actor, trial_id: int) -> None:
-    """Delete a trial that has no files or jobs yet. Raises ``Conflict`` (``in-use``) otherwise."""
+    """Delete a trial that has no files or jobs yet. Raises ``InUse`` (``in-use``) otherwise."""
     trial = get_trial(db, actor, trial_id)
     has_data = db.scalar(select(or_(*(exists().where(model.trial_id == trial.id)
                                       for model in (Video, Upload, Artifact, Job)))))
     if has_data:
-        raise Conflict(f"trial {trial.id} has videos, uploads, results or jobs; it cannot be deleted",
-                       problem_type="in-use", resource="trial", id=trial.id)
+        raise InUse("trial", trial.id, f"trial {trial.id} has videos, uploads, results or jobs; it cannot be deleted")
     audit.record(db, actor, "delete", "trial", trial.id, trial.session.subject.lab_id)
     db.delete(trial)
     db.commit()

@@ -9,8 +9,8 @@ from anatomocap.db.enums import Role
 from anatomocap.db.models import ApiToken, BrowserSession, User
 from anatomocap.services import audit
 from anatomocap.services.auth import Passwords, validate_username
-from anatomocap.services.common import Actor, Page, conflict_on_integrity, contains, paginate, scoped
-from anatomocap.services.errors import InvalidInput, NotFound, PermissionDenied
+from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
+from anatomocap.services.errors import InvalidInput, PermissionDenied
 from anatomocap.services.labs import lab_for_new_record
 
 
@@ -47,25 +47,16 @@ def create_user(db: Session, passwords: Passwords, actor: Actor | None, *, usern
 def list_users(db: Session, actor: Actor, *, lab_id: int | None, role: Role | None, active: bool | None,
                username: str | None, limit: int, offset: int) -> Page[User]:
     actor.require(Role.admin, Role.lab_manager)
-    statement = scoped(select(User), actor, User.lab_id)
-    if lab_id is not None:
-        statement = statement.where(User.lab_id == lab_id)
-    if role is not None:
-        statement = statement.where(User.role == role)
-    if active is not None:
-        statement = statement.where(User.is_active == active)
-    if username:
-        statement = statement.where(contains(User.username, username))
+    statement = narrowed(scoped(select(User), actor, User.lab_id),
+                         {User.lab_id: lab_id, User.role: role, User.is_active: active},
+                         containing={User.username: username})
     return paginate(db, statement.order_by(User.id), limit, offset)
 
 
 def get_user(db: Session, actor: Actor, user_id: int) -> User:
     """A user the actor manages (admins: anyone; lab managers: their lab's)."""
     actor.require(Role.admin, Role.lab_manager)
-    user = db.get(User, user_id)
-    if user is None or not (actor.is_admin or user.lab_id == actor.lab_id):
-        raise NotFound("user", user_id)
-    return user
+    return one_or_not_found(db, scoped(select(User).where(User.id == user_id), actor, User.lab_id), "user", user_id)
 
 
 def set_active(db: Session, actor: Actor, user_id: int, active: bool) -> User:
