@@ -7,16 +7,17 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
+from anatomocap.core.config import CheckedConfig, choice, integer, number
 from anatomocap.core.errors import InvalidConfig
 
 ARCHITECTURES = ("bigru", "tcn")
 
 
 @dataclass(frozen=True)
-class AugmentationConfig:
+class AugmentationConfig(CheckedConfig, what="augmentation"):
     """Random changes applied to every training window (inputs and targets together where geometric).
 
     Attributes:
@@ -36,30 +37,21 @@ class AugmentationConfig:
 
     yaw: bool = True
     scale_range: tuple[float, float] = (0.9, 1.1)
-    mirror_probability: float = 0.5
-    noise_m: float = 0.006
-    bias_m: float = 0.010
-    bias_time_s: float = 0.3
-    dropout_rate_hz: float = 0.1
-    dropout_duration_s: float = 0.2
-    swap_rate_hz: float = 0.05
-    swap_duration_s: float = 0.1
-    outlier_probability: float = 0.003
-    outlier_m: float = 0.05
+    mirror_probability: float = number(0.5, at_least=0, at_most=1)
+    noise_m: float = number(0.006, at_least=0)
+    bias_m: float = number(0.010, at_least=0)
+    bias_time_s: float = number(0.3, above=0)
+    dropout_rate_hz: float = number(0.1, at_least=0)
+    dropout_duration_s: float = number(0.2, above=0)
+    swap_rate_hz: float = number(0.05, at_least=0)
+    swap_duration_s: float = number(0.1, above=0)
+    outlier_probability: float = number(0.003, at_least=0, at_most=1)
+    outlier_m: float = number(0.05, at_least=0)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         low, high = self.scale_range
         if not 0 < low <= high:
             raise InvalidConfig(f"scale_range must be 0 < low ≤ high, got {self.scale_range}", field="scale_range")
-        for name in ("mirror_probability", "outlier_probability"):
-            if not 0 <= getattr(self, name) <= 1:
-                raise InvalidConfig(f"{name} must be in [0, 1]", field=name)
-        for name in ("noise_m", "bias_m", "dropout_rate_hz", "swap_rate_hz", "outlier_m"):
-            if getattr(self, name) < 0:
-                raise InvalidConfig(f"{name} must be ≥ 0", field=name)
-        for name in ("bias_time_s", "dropout_duration_s", "swap_duration_s"):
-            if getattr(self, name) <= 0:
-                raise InvalidConfig(f"{name} must be > 0", field=name)
 
 
 #: No augmentation at all (evaluation on clean keypoints, tests).
@@ -68,7 +60,7 @@ NO_AUGMENTATION = AugmentationConfig(yaw=False, scale_range=(1.0, 1.0), mirror_p
 
 
 @dataclass(frozen=True)
-class NetworkConfig:
+class NetworkConfig(CheckedConfig, what="augmenter network"):
     """Attributes:
         architecture: ``"bigru"`` (bidirectional GRU) or ``"tcn"`` (non-causal dilated temporal convolution).
         hidden: units per direction (GRU) or channels (TCN).
@@ -77,24 +69,19 @@ class NetworkConfig:
         dropout: between layers, in training.
     """
 
-    architecture: str = "bigru"
-    hidden: int = 64
-    layers: int = 2
-    kernel: int = 5
-    dropout: float = 0.1
+    architecture: str = choice("bigru", ARCHITECTURES)
+    hidden: int = integer(64, at_least=1)
+    layers: int = integer(2, at_least=1)
+    kernel: int = integer(5, at_least=1)
+    dropout: float = number(0.1, at_least=0, below=1)
 
-    def __post_init__(self) -> None:
-        if self.architecture not in ARCHITECTURES:
-            raise InvalidConfig(f"architecture must be one of {ARCHITECTURES}, got {self.architecture!r}",
-                                field="architecture")
-        if self.hidden < 1 or self.layers < 1 or self.kernel < 1 or self.kernel % 2 == 0:
-            raise InvalidConfig("hidden and layers must be ≥ 1 and kernel odd", field="network")
-        if not 0 <= self.dropout < 1:
-            raise InvalidConfig("dropout must be in [0, 1)", field="dropout")
+    def check(self) -> None:
+        if self.kernel % 2 == 0:
+            raise InvalidConfig(f"augmenter network: kernel must be odd, got {self.kernel}", field="kernel")
 
 
 @dataclass(frozen=True)
-class AugmenterTrainingConfig:
+class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="training"):
     """Attributes:
         rate_hz: every recording is resampled to this rate; the model runs at it (inputs are resampled to it
             and its outputs back to the input's times).
@@ -113,40 +100,22 @@ class AugmenterTrainingConfig:
 
     network: NetworkConfig = field(default_factory=NetworkConfig)
     augmentation: AugmentationConfig = field(default_factory=AugmentationConfig)
-    rate_hz: float = 50.0
-    window_frames: int = 64
-    batch_size: int = 16
-    max_iterations: int = 1000
-    eval_every: int = 100
-    patience: int = 6
-    learning_rate: float = 2e-3
-    weight_decay: float = 1e-4
-    min_frames: int = 128
-    holdout_fraction: float = 0.25
+    rate_hz: float = number(50.0, above=0)
+    window_frames: int = integer(64, at_least=8)
+    batch_size: int = integer(16, at_least=1)
+    max_iterations: int = integer(1000, at_least=1)
+    eval_every: int = integer(100, at_least=1)
+    patience: int = integer(6, at_least=1)
+    learning_rate: float = number(2e-3, above=0)
+    weight_decay: float = number(1e-4, at_least=0)
+    min_frames: int = integer(128, at_least=1)
+    holdout_fraction: float = number(0.25, above=0, below=1)
     seed: int = 0
-    threads: int = 1
+    threads: int = integer(1, at_least=1)
 
-    def __post_init__(self) -> None:
-        if self.rate_hz <= 0 or self.window_frames < 8 or self.batch_size < 1:
-            raise InvalidConfig("rate_hz > 0, window_frames ≥ 8 and batch_size ≥ 1 are needed", field="training")
-        if self.max_iterations < 1 or self.eval_every < 1 or self.patience < 1:
-            raise InvalidConfig("max_iterations, eval_every and patience must be ≥ 1", field="training")
-        if not 0 < self.holdout_fraction < 1:
-            raise InvalidConfig("holdout_fraction must be in (0, 1)", field="holdout_fraction")
+    def check(self) -> None:
         if self.min_frames < self.window_frames:
             raise InvalidConfig("min_frames must be at least window_frames", field="min_frames")
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> AugmenterTrainingConfig:
-        data = dict(data)
-        network = NetworkConfig(**data.pop("network", {}))
-        augmentation = dict(data.pop("augmentation", {}))
-        if "scale_range" in augmentation:
-            augmentation["scale_range"] = tuple(augmentation["scale_range"])
-        return cls(network=network, augmentation=AugmentationConfig(**augmentation), **data)
 
 
 PRESETS: dict[str, AugmenterTrainingConfig] = {

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.errors import CalibrationFailed, InvalidConfig
 
 #: Reasons per frame.
@@ -36,7 +37,7 @@ REASONS = (BLOB_FOUND, NO_BLOB, SEVERAL_BLOBS, BLOB_TOO_LARGE)
 
 
 @dataclass(frozen=True)
-class BlobConfig:
+class BlobConfig(CheckedConfig, what="blob detector"):
     """Parameters of the blob detector (see the module docstring).
 
     Attributes:
@@ -47,23 +48,16 @@ class BlobConfig:
         mask_dilation_px: the static mask grows by this many pixels in every direction.
     """
 
-    threshold: float = 100.0
-    min_area_px: int = 3
-    max_area_px: int = 5000
-    static_share: float = 0.5
-    mask_dilation_px: int = 3
+    threshold: float = number(100.0, above=0)
+    min_area_px: int = integer(3, at_least=1)
+    max_area_px: int = integer(5000, at_least=1)
+    static_share: float = number(0.5, above=0, below=1)
+    mask_dilation_px: int = integer(3, at_least=0)
 
-    def __post_init__(self) -> None:
-        if not np.isfinite(self.threshold) or self.threshold <= 0:
-            raise InvalidConfig(f"blob threshold must be positive, got {self.threshold}", field="threshold")
-        if not 1 <= self.min_area_px <= self.max_area_px:
+    def check(self) -> None:
+        if self.min_area_px > self.max_area_px:
             raise InvalidConfig(f"need 1 <= min_area_px ({self.min_area_px}) <= max_area_px "
                                 f"({self.max_area_px})", field="min_area_px")
-        if not 0 < self.static_share < 1:
-            raise InvalidConfig(f"static_share must lie in (0, 1), got {self.static_share}",
-                                field="static_share")
-        if self.mask_dilation_px < 0:
-            raise InvalidConfig("mask_dilation_px must be >= 0", field="mask_dilation_px")
 
 
 @dataclass(frozen=True, eq=False)

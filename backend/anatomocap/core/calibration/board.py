@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 
 from anatomocap.core.camera import Camera, Rig
+from anatomocap.core.config import CheckedConfig, choice, integer, number
 from anatomocap.core.errors import AnatomocapError, CalibrationFailed, InvalidConfig
 
 BOARD_KINDS = ("checkerboard", "charuco")
@@ -209,7 +210,7 @@ def detect_board(image: np.ndarray, spec: BoardSpec, config: BoardDetectionConfi
 
 
 @dataclass(frozen=True)
-class IntrinsicsConfig:
+class IntrinsicsConfig(CheckedConfig, what="board intrinsics"):
     """Parameters of the board intrinsics (module docstring).
 
     Attributes:
@@ -219,17 +220,10 @@ class IntrinsicsConfig:
         max_rms_px: a final RMS above this is an error.
     """
 
-    distortion: str = "k1k2p1p2"
-    min_views: int = 3
-    max_view_rms_px: float = 1.0
-    max_rms_px: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.distortion not in INTRINSIC_MODELS:
-            raise InvalidConfig(f"unknown distortion model {self.distortion!r}; use one of "
-                                f"{sorted(INTRINSIC_MODELS)}", field="distortion")
-        if self.min_views < 2 or not self.max_view_rms_px > 0 or not self.max_rms_px > 0:
-            raise InvalidConfig("need min_views >= 2 and positive RMS limits", field="min_views")
+    distortion: str = choice("k1k2p1p2", sorted(INTRINSIC_MODELS))
+    min_views: int = integer(3, at_least=2)
+    max_view_rms_px: float = number(1.0, above=0)
+    max_rms_px: float = number(1.0, above=0)
 
 
 @dataclass(frozen=True, eq=False)

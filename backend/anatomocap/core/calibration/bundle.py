@@ -30,11 +30,12 @@ from scipy.spatial.transform import Rotation
 from anatomocap.core.calibration.board import BoardSpec, BoardView, board_pose
 from anatomocap.core.calibration.mocap import LOSSES
 from anatomocap.core.camera import Camera, Rig
-from anatomocap.core.errors import AnatomocapError, CalibrationFailed, InvalidConfig
+from anatomocap.core.config import CheckedConfig, choice, number
+from anatomocap.core.errors import AnatomocapError, CalibrationFailed
 
 
 @dataclass(frozen=True)
-class BundleConfig:
+class BundleConfig(CheckedConfig, what="board bundle adjustment"):
     """Parameters of the board bundle adjustment.
 
     Attributes:
@@ -43,16 +44,10 @@ class BundleConfig:
         max_rms_px: a camera whose final RMS exceeds this is an error.
     """
 
-    loss: str = "soft_l1"
-    loss_scale_px: float = 1.0
-    max_view_rms_px: float = 3.0
-    max_rms_px: float = 2.0
-
-    def __post_init__(self) -> None:
-        if self.loss not in LOSSES:
-            raise InvalidConfig(f"unknown loss {self.loss!r}; use one of {list(LOSSES)}", field="loss")
-        if not (self.loss_scale_px > 0 and self.max_view_rms_px > 0 and self.max_rms_px > 0):
-            raise InvalidConfig("loss scale and RMS limits must be positive", field="max_rms_px")
+    loss: str = choice("soft_l1", LOSSES)
+    loss_scale_px: float = number(1.0, above=0)
+    max_view_rms_px: float = number(3.0, above=0)
+    max_rms_px: float = number(2.0, above=0)
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,31 +11,28 @@ edge; the weight is then set to exactly 0 inside the subject's box, and the outp
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.errors import InvalidConfig
 
 
 @dataclass(frozen=True)
-class BlurConfig:
+class BlurConfig(CheckedConfig, what="blur"):
     """Attributes:
         kernel_px: Gaussian blur kernel size (odd), pixels.
         feather_px: width of the smooth edge inside each blurred box, pixels.
     """
 
-    kernel_px: int = 51
-    feather_px: float = 12.0
+    kernel_px: int = integer(51, at_least=3)
+    feather_px: float = number(12.0, at_least=0)
 
-    def __post_init__(self) -> None:
-        if self.kernel_px < 3 or self.kernel_px % 2 == 0 or not self.feather_px >= 0:
-            raise InvalidConfig(f"blur kernel must be odd and >= 3 and feather >= 0, got {self.kernel_px}, "
-                                f"{self.feather_px}", field="blur")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def check(self) -> None:
+        if self.kernel_px % 2 == 0:
+            raise InvalidConfig(f"blur: kernel_px must be odd, got {self.kernel_px}", field="kernel_px")
 
 
 def _edge_ramp(coordinate: np.ndarray, low: float, high: float, feather: float) -> np.ndarray:

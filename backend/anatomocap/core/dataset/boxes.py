@@ -18,33 +18,25 @@ The box is the range of the projected surface points, clipped to the image.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from anatomocap.core.camera import Camera
-from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.markerset import KEYPOINTS67
 
 
 @dataclass(frozen=True)
-class BoxConfig:
+class BoxConfig(CheckedConfig, what="silhouette box"):
     """Volumes of the silhouette box (module docstring), metres, and surface points per sphere."""
 
-    body_m: float = 0.06
-    head_m: float = 0.14
-    hand_m: float = 0.11
-    hand_reach_m: float = 0.09
-    foot_m: float = 0.09
-    points_per_sphere: int = 64
-
-    def __post_init__(self) -> None:
-        values = asdict(self)
-        if any(not np.isfinite(v) or v <= 0 for v in values.values()):
-            raise InvalidConfig(f"box volumes must be positive: {values}", field="box")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+    body_m: float = number(0.06, above=0)
+    head_m: float = number(0.14, above=0)
+    hand_m: float = number(0.11, above=0)
+    hand_reach_m: float = number(0.09, above=0)
+    foot_m: float = number(0.09, above=0)
+    points_per_sphere: int = integer(64, at_least=1)
 
 
 def sphere_points(n: int) -> np.ndarray:

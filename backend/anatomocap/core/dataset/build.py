@@ -13,21 +13,22 @@ For video frame k of camera c (paper §III-B, in this order):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from anatomocap.core.camera import Camera
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.dataset.blur import BlurConfig, blur_others
 from anatomocap.core.dataset.boxes import BoxConfig, silhouette_box
 from anatomocap.core.dataset.coco import Annotation, annotation_keypoints
-from anatomocap.core.dataset.labels import LabelConfig, OcclusionConfig, ViewLabels
+from anatomocap.core.dataset.labels import LabelConfig, ViewLabels
 from anatomocap.core.dataset.removal import Inpainter, MarkerMaskConfig, OpenCVInpainter, markers_mask, remove_markers
 from anatomocap.core.errors import InvalidConfig
 
 
 @dataclass(frozen=True)
-class DatasetConfig:
+class DatasetConfig(CheckedConfig, what="dataset"):
     """Everything that decides a dataset's content (stored with it).
 
     Attributes:
@@ -45,32 +46,15 @@ class DatasetConfig:
     box: BoxConfig = field(default_factory=BoxConfig)
     inpainting: str = "telea"
     inpaint_radius_px: float = 3.0
-    frame_step: int = 1
-    min_keypoints: int = 4
-    subject_iou: float = 0.5
+    frame_step: int = integer(1, at_least=1)
+    min_keypoints: int = integer(4, at_least=1)
+    subject_iou: float = number(0.5, above=0, at_most=1)
 
-    def __post_init__(self) -> None:
-        if self.frame_step < 1 or self.min_keypoints < 1 or not 0 < self.subject_iou <= 1:
-            raise InvalidConfig(f"need frame_step >= 1, min_keypoints >= 1, 0 < subject_iou <= 1; got "
-                                f"{self.frame_step}, {self.min_keypoints}, {self.subject_iou}", field="dataset")
-        OpenCVInpainter(self.inpaint_radius_px, self.inpainting)
+    def check(self) -> None:
+        self.inpainter()  # OpenCVInpainter refuses an unknown method or a radius <= 0
 
     def inpainter(self) -> Inpainter:
         return OpenCVInpainter(self.inpaint_radius_px, self.inpainting)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, values: dict) -> DatasetConfig:
-        values = dict(values)
-        labels = dict(values.pop("labels", {}))
-        if "occlusion_model" in labels:
-            labels["occlusion_model"] = OcclusionConfig(**labels["occlusion_model"])
-        if "required_markers" in labels:
-            labels["required_markers"] = tuple(labels["required_markers"])
-        return cls(labels=LabelConfig(**labels), marker_mask=MarkerMaskConfig(**values.pop("marker_mask", {})),
-                   blur=BlurConfig(**values.pop("blur", {})), box=BoxConfig(**values.pop("box", {})), **values)
 
 
 def box_iou(a: np.ndarray, b: np.ndarray) -> float:

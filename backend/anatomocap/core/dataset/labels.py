@@ -31,6 +31,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from anatomocap.core.camera import Camera, Rig
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.errors import InvalidConfig, InvalidDataset
 from anatomocap.core.joint_centres import WILD_JOINT_CENTRE_KEYPOINTS, joint_centres
 from anatomocap.core.markerset import KEYPOINTS67, RRIS40_HAND_LABELS, RRIS40_LABELS
@@ -82,7 +83,7 @@ class VideoTiming:
 
 
 @dataclass(frozen=True)
-class OcclusionConfig:
+class OcclusionConfig(CheckedConfig, what="occlusion model"):
     """The capsule body model of the optional self-occlusion test (radii in metres, see the module docstring).
 
     Attributes:
@@ -91,27 +92,22 @@ class OcclusionConfig:
         samples: points tested along the last ``reach_m`` of each ray (ending ``margin_m`` before the marker).
     """
 
-    pelvis_m: float = 0.09
-    trunk_m: float = 0.11
-    neck_m: float = 0.05
-    head_m: float = 0.09
-    thigh_m: float = 0.07
-    shank_m: float = 0.05
-    foot_m: float = 0.04
-    upper_arm_m: float = 0.045
-    forearm_m: float = 0.035
-    margin_m: float = 0.01
-    samples: int = 60
-    reach_m: float = 1.2
-
-    def __post_init__(self) -> None:
-        for name, value in asdict(self).items():
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidConfig(f"occlusion {name} must be positive, got {value}", field=name)
+    pelvis_m: float = number(0.09, above=0)
+    trunk_m: float = number(0.11, above=0)
+    neck_m: float = number(0.05, above=0)
+    head_m: float = number(0.09, above=0)
+    thigh_m: float = number(0.07, above=0)
+    shank_m: float = number(0.05, above=0)
+    foot_m: float = number(0.04, above=0)
+    upper_arm_m: float = number(0.045, above=0)
+    forearm_m: float = number(0.035, above=0)
+    margin_m: float = number(0.01, above=0)
+    samples: int = integer(60, at_least=1)
+    reach_m: float = number(1.2, above=0)
 
 
 @dataclass(frozen=True)
-class LabelConfig:
+class LabelConfig(CheckedConfig, what="labels"):
     """How labels are made.
 
     Attributes:
@@ -124,17 +120,12 @@ class LabelConfig:
     required_markers: tuple[str, ...] = DEFAULT_REQUIRED_MARKERS
     occlusion: bool = False
     occlusion_model: OcclusionConfig = OcclusionConfig()
-    image_margin_px: float = 0.0
+    image_margin_px: float = number(0.0, at_least=0)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         unknown = [m for m in self.required_markers if m not in RRIS40_LABELS]
         if unknown:
             raise InvalidConfig(f"required markers are not RRIS40 labels: {unknown}", field="required_markers")
-        if not np.isfinite(self.image_margin_px) or self.image_margin_px < 0:
-            raise InvalidConfig("image_margin_px must be >= 0", field="image_margin_px")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def check_required_markers(markers: Trajectories, required: tuple[str, ...]) -> None:

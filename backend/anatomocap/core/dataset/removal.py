@@ -15,18 +15,19 @@ the mask are copied back from the input, so they are never changed.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Protocol
 
 import cv2
 import numpy as np
 
 from anatomocap.core.camera import Camera
+from anatomocap.core.config import CheckedConfig, number
 from anatomocap.core.errors import InvalidConfig
 
 
 @dataclass(frozen=True)
-class MarkerMaskConfig:
+class MarkerMaskConfig(CheckedConfig, what="marker mask"):
     """Size of the disc masked around each projected marker.
 
     Attributes:
@@ -35,17 +36,9 @@ class MarkerMaskConfig:
         margin_px: added to the radius (the blurred edge, projection error of a pixel or two).
     """
 
-    marker_diameter_m: float = 0.014
-    scale: float = 1.5
-    margin_px: float = 2.0
-
-    def __post_init__(self) -> None:
-        if not self.marker_diameter_m > 0 or not self.scale >= 1 or not self.margin_px >= 0:
-            raise InvalidConfig(f"marker mask needs diameter > 0, scale >= 1, margin >= 0; got "
-                                f"{self.marker_diameter_m}, {self.scale}, {self.margin_px}", field="marker_mask")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+    marker_diameter_m: float = number(0.014, above=0)
+    scale: float = number(1.5, at_least=1)
+    margin_px: float = number(2.0, at_least=0)
 
 
 def marker_radius_px(camera: Camera, depth_m: np.ndarray, marker_diameter_m: float) -> np.ndarray:

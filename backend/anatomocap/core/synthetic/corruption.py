@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anatomocap.core.config import CheckedConfig, number
 from anatomocap.core.errors import InvalidConfig
 
 
@@ -55,7 +56,7 @@ class Event(enum.IntEnum):
 
 
 @dataclass(frozen=True)
-class CorruptionModel:
+class CorruptionModel(CheckedConfig, what="corruption model"):
     """Parameters of the detector error model; the defaults are the ``default`` preset.
 
     The default is set for a Keypoint R-CNN-class detector on 1920×1200 images of a person a few metres
@@ -135,43 +136,31 @@ class CorruptionModel:
             confidence mean or range outside [0, 1], or a Beta spread too large for its mean.
     """
 
-    confidence_mean: float = 0.84
-    confidence_std: float = 0.10
-    occlusion_confidence_loss: float = 0.4
-    noise_px: float = 1.2
-    noise_confidence_gain: float = 4.0
-    bias_px: float = 1.5
-    bias_time_s: float = 0.3
-    occlusion_rate_hz: float = 0.05
-    occlusion_rate_hidden_hz: float = 0.7
-    occlusion_duration_s: float = 0.2
-    occlusion_offset_px: float = 18.0
-    occlusion_drift_px_s: float = 60.0
-    occlusion_confidence_min: float = 0.05
-    occlusion_confidence_max: float = 0.35
-    limb_swap_rate_hz: float = 1.3
-    limb_swap_overlap: float = 0.5
-    limb_swap_coupling: float = 0.5
-    pair_swap_rate_hz: float = 0.02
-    swap_duration_s: float = 0.12
-    outlier_probability: float = 0.005
-    outlier_margin_px: float = 100.0
-    miss_probability: float = 0.01
-    frame_miss_probability: float = 0.002
+    confidence_mean: float = number(0.84, at_least=0, at_most=1)
+    confidence_std: float = number(0.10, at_least=0)
+    occlusion_confidence_loss: float = number(0.4, at_least=0, at_most=1)
+    noise_px: float = number(1.2, at_least=0)
+    noise_confidence_gain: float = number(4.0, at_least=0)
+    bias_px: float = number(1.5, at_least=0)
+    bias_time_s: float = number(0.3, above=0)
+    occlusion_rate_hz: float = number(0.05, at_least=0)
+    occlusion_rate_hidden_hz: float = number(0.7, at_least=0)
+    occlusion_duration_s: float = number(0.2, above=0)
+    occlusion_offset_px: float = number(18.0, at_least=0)
+    occlusion_drift_px_s: float = number(60.0, at_least=0)
+    occlusion_confidence_min: float = number(0.05, at_least=0, at_most=1)
+    occlusion_confidence_max: float = number(0.35, at_least=0, at_most=1)
+    limb_swap_rate_hz: float = number(1.3, at_least=0)
+    limb_swap_overlap: float = number(0.5, above=0)
+    limb_swap_coupling: float = number(0.5, at_least=0, at_most=1)
+    pair_swap_rate_hz: float = number(0.02, at_least=0)
+    swap_duration_s: float = number(0.12, above=0)
+    outlier_probability: float = number(0.005, at_least=0, at_most=1)
+    outlier_margin_px: float = number(100.0, at_least=0)
+    miss_probability: float = number(0.01, at_least=0, at_most=1)
+    frame_miss_probability: float = number(0.002, at_least=0, at_most=1)
 
-    def __post_init__(self) -> None:
-        unit = ("confidence_mean", "occlusion_confidence_loss", "occlusion_confidence_min",
-                "occlusion_confidence_max", "limb_swap_coupling", "outlier_probability", "miss_probability",
-                "frame_miss_probability")
-        positive = ("bias_time_s", "occlusion_duration_s", "swap_duration_s", "limb_swap_overlap")
-        for item in dataclasses.fields(self):
-            value = float(getattr(self, item.name))
-            bad = (not np.isfinite(value) or value < 0 or (item.name in unit and value > 1)
-                   or (item.name in positive and value == 0))
-            if bad:
-                bounds = "in [0, 1]" if item.name in unit else "positive" if item.name in positive else ">= 0"
-                raise InvalidConfig(f"corruption model: {item.name} must be {bounds}, got {value}",
-                                    field=item.name, value=value)
+    def check(self) -> None:
         if self.occlusion_confidence_min > self.occlusion_confidence_max:
             raise InvalidConfig("corruption model: occlusion_confidence_min exceeds occlusion_confidence_max",
                                 field="occlusion_confidence_min")
@@ -291,15 +280,15 @@ def _limb_indices(limbs: Sequence[Limb], n_keypoints: int) -> list[tuple[np.ndar
         InvalidConfig: sides of unequal length or empty, an index out of range, a keypoint used twice.
     """
     out = []
-    for number, (side_a, side_b) in enumerate(limbs):
+    for index, (side_a, side_b) in enumerate(limbs):
         a, b = np.asarray(side_a, dtype=np.int64).ravel(), np.asarray(side_b, dtype=np.int64).ravel()
         if a.size == 0 or a.size != b.size:
-            raise InvalidConfig(f"limb {number}: its two sides need the same number (> 0) of keypoints, got "
-                                f"{a.size} and {b.size}", field="limbs", limb=number)
+            raise InvalidConfig(f"limb {index}: its two sides need the same number (> 0) of keypoints, got "
+                                f"{a.size} and {b.size}", field="limbs", limb=index)
         both = np.concatenate([a, b])
         if both.min() < 0 or both.max() >= n_keypoints or np.unique(both).size != both.size:
-            raise InvalidConfig(f"limb {number}: keypoint indices out of range for {n_keypoints} keypoints "
-                                f"or repeated", field="limbs", limb=number)
+            raise InvalidConfig(f"limb {index}: keypoint indices out of range for {n_keypoints} keypoints "
+                                f"or repeated", field="limbs", limb=index)
         out.append((a, b))
     return out
 

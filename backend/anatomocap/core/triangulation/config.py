@@ -6,32 +6,17 @@ A job stores ``config.to_dict()`` beside its results so that any result can be r
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
-from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.config import CheckedConfig, integer, number
 
 #: Strategic triangulation enumerates every camera subset of a frame (2^C of them); the camera bitmask of a
 #: result is stored in 16 bits inside the kernels.
 MAX_STRATEGIC_CAMERAS = 16
 
 
-def check_known_fields(cls: type, values: dict[str, Any], what: str, field: str) -> None:
-    """Refuse ``values`` with keys that are not fields of the config dataclass ``cls``.
-
-    Raises:
-        InvalidConfig: ``unknown {what} parameters: [...]; known: [...]`` (``field`` and the unknown keys).
-    """
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise InvalidConfig(f"unknown {what} parameters: {unknown}; known: {sorted(known)}", field=field,
-                            unknown=unknown)
-
-
 @dataclass(frozen=True)
-class StrategicConfig:
+class StrategicConfig(CheckedConfig, what="strategic triangulation", key="strategic"):
     """Strategic triangulation parameters.
 
     Attributes:
@@ -49,45 +34,10 @@ class StrategicConfig:
         InvalidConfig: a value outside its range, naming the field.
     """
 
-    acceptance_limit_m: float = 0.10
-    two_ray_multiplier: float = 1.5
-    min_rays: int = 2
-    chunk_frames: int = 250
-
-    def __post_init__(self) -> None:
-        for name in ("acceptance_limit_m", "two_ray_multiplier"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise InvalidConfig(f"{name} must be a number, got {value!r}", field=name, value=repr(value))
-            object.__setattr__(self, name, float(value))
-        if not (math.isfinite(self.acceptance_limit_m) and self.acceptance_limit_m > 0):
-            raise InvalidConfig(f"acceptance_limit_m must be finite and > 0 m, got {self.acceptance_limit_m}",
-                                field="acceptance_limit_m", value=self.acceptance_limit_m)
-        if not (math.isfinite(self.two_ray_multiplier) and self.two_ray_multiplier >= 1):
-            raise InvalidConfig(f"two_ray_multiplier must be finite and >= 1, got {self.two_ray_multiplier}",
-                                field="two_ray_multiplier", value=self.two_ray_multiplier)
-        for name, low, high in (("min_rays", 2, MAX_STRATEGIC_CAMERAS), ("chunk_frames", 1, None)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise InvalidConfig(f"{name} must be an integer, got {value!r}", field=name,
-                                    value=repr(value))
-            if value < low or (high is not None and value > high):
-                bounds = f"between {low} and {high}" if high is not None else f">= {low}"
-                raise InvalidConfig(f"{name} must be {bounds}, got {value}", field=name, value=value)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable parameters, every field named."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> StrategicConfig:
-        """Parameters stored by ``to_dict``; absent fields take their defaults.
-
-        Raises:
-            InvalidConfig: an unknown field, or a value outside its range.
-        """
-        check_known_fields(cls, values, "strategic triangulation", "strategic")
-        return cls(**values)
+    acceptance_limit_m: float = number(0.10, above=0)
+    two_ray_multiplier: float = number(1.5, at_least=1)
+    min_rays: int = integer(2, at_least=2, at_most=MAX_STRATEGIC_CAMERAS)
+    chunk_frames: int = integer(250, at_least=1)
 
 
 PRESETS: dict[str, StrategicConfig] = {"paper": StrategicConfig()}

@@ -27,13 +27,13 @@ trial as the result does, never with the rays (C × F × K).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig, check_known_fields
+from anatomocap.core.triangulation.config import MAX_STRATEGIC_CAMERAS, StrategicConfig
 from anatomocap.core.triangulation.strategic import (
     Progress,
     TriangulationResult,
@@ -49,7 +49,7 @@ MIN_SEGMENT_SAMPLES = PENALTY_ORDER + 1
 
 
 @dataclass(frozen=True)
-class TemporalConfig:
+class TemporalConfig(CheckedConfig, what="temporal model", key="temporal"):
     """Parameters of the temporal model (``docs/temporal-model.md`` says how each was chosen).
 
     Attributes:
@@ -66,41 +66,12 @@ class TemporalConfig:
         InvalidConfig: a value outside its range, naming the field.
     """
 
-    gate_cutoff_hz: float = 5.5
-    cutoff_hz: float = 7.0
-    gate_rad: float = 0.01
-    huber_m: float = 0.01
-    huber_iterations: int = 3
-    max_gap_s: float = 0.1
-
-    def __post_init__(self) -> None:
-        for item in fields(self):
-            value = getattr(self, item.name)
-            integer = item.name == "huber_iterations"
-            if isinstance(value, bool) or not isinstance(value, int if integer else int | float):
-                kind = "an integer" if integer else "a number"
-                raise InvalidConfig(f"temporal model: {item.name} must be {kind}, got {value!r}",
-                                    field=item.name, value=repr(value))
-            low, inclusive = (1, True) if integer else (0, item.name == "max_gap_s")
-            if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
-                raise InvalidConfig(f"temporal model: {item.name} must be finite and {'>=' if inclusive else '>'} "
-                                    f"{low}, got {value}", field=item.name, value=value)
-            if not integer:
-                object.__setattr__(self, item.name, float(value))
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable parameters, every field named."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> TemporalConfig:
-        """Parameters stored by ``to_dict``; absent fields take their defaults.
-
-        Raises:
-            InvalidConfig: an unknown field, or a value outside its range.
-        """
-        check_known_fields(cls, values, "temporal model", "temporal")
-        return cls(**values)
+    gate_cutoff_hz: float = number(5.5, above=0)
+    cutoff_hz: float = number(7.0, above=0)
+    gate_rad: float = number(0.01, above=0)
+    huber_m: float = number(0.01, above=0)
+    huber_iterations: int = integer(3, at_least=1)
+    max_gap_s: float = number(0.1, at_least=0)
 
 
 TEMPORAL_PRESETS: dict[str, TemporalConfig] = {"robust-smoother": TemporalConfig()}
