@@ -21,19 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import torch
-
 from anatomocap.core.augmenter_training.config import AugmenterTrainingConfig
 from anatomocap.core.augmenter_training.lab import LabAugmenter
 from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
 from anatomocap.core.augmenter_training.train import TrainedAugmenter
 from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
-from anatomocap.io._files import atomic_path, file_sha256
-from anatomocap.io.torch_payload import read_payload
-
-FORMAT = "anatomocap.lab-augmenter"
-VERSION = 1
+from anatomocap.io.torch_payload import LAB_AUGMENTER
 
 
 def save_augmenter(path: str | os.PathLike, trained: TrainedAugmenter, *, name: str,
@@ -41,12 +35,9 @@ def save_augmenter(path: str | os.PathLike, trained: TrainedAugmenter, *, name: 
     """Write a trained augmenter atomically and return the file's SHA-256."""
     info = {"name": name, "training": trained.training, "holdout_error_mm": trained.holdout_error_mm,
             "best_iteration": trained.best_iteration, "log": trained.log, **dict(meta or {})}
-    payload = {"format": FORMAT, "version": VERSION, "keypoint_names": list(trained.keypoint_names),
-               "marker_names": list(trained.marker_names), "config": trained.config.to_dict(),
-               "model": trained.net.state_dict(), "meta": info}
-    with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
-    return file_sha256(path)
+    return LAB_AUGMENTER.save(path, {"keypoint_names": list(trained.keypoint_names),
+                                     "marker_names": list(trained.marker_names), "config": trained.config.to_dict(),
+                                     "model": trained.net.state_dict(), "meta": info})
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,10 +61,10 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
     """Build the network a checkpoint describes and load its weights.
 
     Raises:
-        InvalidCheckpoint: see ``torch_payload.read_payload`` (a detector checkpoint or any other file given
-            as an augmenter is named as such); parameters or weights that do not fit the network.
+        InvalidCheckpoint: see ``torch_payload.CheckpointFormat.read`` (a detector checkpoint or any other file
+            given as an augmenter is named as such); parameters or weights that do not fit the network.
     """
-    payload, actual = read_payload(path, FORMAT, VERSION, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
+    payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
     name = Path(path).name
     try:
         config = AugmenterTrainingConfig.from_dict(payload["config"])

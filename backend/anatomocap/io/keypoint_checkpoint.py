@@ -23,17 +23,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import torch
 from torchvision.models.detection.keypoint_rcnn import KeypointRCNN
 
 from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn, model_keypoint_count
 from anatomocap.core.errors import InvalidCheckpoint
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
-from anatomocap.io._files import atomic_path, file_sha256
-from anatomocap.io.torch_payload import read_payload
-
-FORMAT = "anatomocap.keypoint-rcnn"
-VERSION = 1
+from anatomocap.io.torch_payload import KEYPOINT_RCNN
 
 
 def save_checkpoint(path: str | os.PathLike, model: KeypointRCNN, keypoint_names: Sequence[str], *,
@@ -47,13 +42,10 @@ def save_checkpoint(path: str | os.PathLike, model: KeypointRCNN, keypoint_names
     if len(names) != model_keypoint_count(model):
         raise InvalidCheckpoint(f"the model predicts {model_keypoint_count(model)} keypoints but "
                                 f"{len(names)} names were given", keypoints=len(names))
-    payload: dict[str, Any] = {"format": FORMAT, "version": VERSION, "keypoint_names": names,
-                               "model": model.state_dict(), "meta": dict(meta or {})}
+    members: dict[str, Any] = {"keypoint_names": names, "model": model.state_dict(), "meta": dict(meta or {})}
     if training is not None:
-        payload["training"] = training
-    with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
-    return file_sha256(path)
+        members["training"] = training
+    return KEYPOINT_RCNN.save(path, members)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +71,7 @@ def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = Non
         InvalidCheckpoint: missing or unreadable file, not a zip, over the budget, another format, or a
             checksum other than ``sha256``.
     """
-    return read_payload(path, FORMAT, VERSION, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
+    return KEYPOINT_RCNN.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
 
 
 def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | None = None,
