@@ -15,7 +15,6 @@ import io
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
+from anatomocap.io._marker_files import marker_text
 from anatomocap.io._text import format_rows
 from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
@@ -220,9 +220,4 @@ def read_markers_csv(path: str | os.PathLike, *, frame_rate: float | None = None
     Raises:
         InvalidTrajectories: the file cannot be read as text, or ``parse_markers_csv``'s cases.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidTrajectories(f"cannot read marker CSV {path}: {exc}", source=str(path)) from exc
-    return parse_markers_csv(text, source=str(path), frame_rate=frame_rate)
+    return parse_markers_csv(marker_text(path, "marker CSV"), source=str(path), frame_rate=frame_rate)

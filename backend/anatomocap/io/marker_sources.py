@@ -31,13 +31,19 @@ def sources_from_fields(name: str, sha256: str, augmented: Sequence[str], marker
     return marker_sources(name, sha256, {m: "augmented" if m in augmented_set else "detected" for m in markers})
 
 
-def trc_fields(metadata: dict) -> list[str]:
-    """The TRC first-line fields for the metadata (none when not augmented)."""
+def _text_lines(metadata: dict, augmenter: str, augmented: str) -> list[str]:
+    """``augmenter`` (a template of ``name`` and ``sha256``) and ``augmented`` followed by the augmented markers,
+    for the metadata (none when not augmented)."""
     fields = augmented_fields(metadata)
     if fields is None:
         return []
-    name, sha256, augmented = fields
-    return [f"AUGMENTER={name}@{sha256}", "AUGMENTED=" + ",".join(augmented)]
+    name, sha256, markers = fields
+    return [augmenter.format(name=name, sha256=sha256), augmented + ",".join(markers)]
+
+
+def trc_fields(metadata: dict) -> list[str]:
+    """The TRC first-line fields for the metadata (none when not augmented)."""
+    return _text_lines(metadata, "AUGMENTER={name}@{sha256}", "AUGMENTED=")
 
 
 def from_trc_fields(fields: Sequence[str], markers: Sequence[str]) -> dict | None:
@@ -50,11 +56,8 @@ def from_trc_fields(fields: Sequence[str], markers: Sequence[str]) -> dict | Non
 
 
 def csv_comments(metadata: dict) -> list[str]:
-    fields = augmented_fields(metadata)
-    if fields is None:
-        return []
-    name, sha256, augmented = fields
-    return [f"# augmenter: {name} sha256={sha256}", "# augmented: " + ",".join(augmented)]
+    """The CSV comment lines for the metadata (none when not augmented)."""
+    return _text_lines(metadata, "# augmenter: {name} sha256={sha256}", "# augmented: ")
 
 
 def from_csv_comments(comments: Sequence[str], markers: Sequence[str]) -> dict | None:

@@ -14,18 +14,14 @@ values per marker, or only the three values per marker (both occur: ``rris-walki
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
-from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io._marker_files import check_frame_count, file_error, file_trajectories, marker_text
 
 _MISSING = ("", "NULL")
 
-
-def _fail(source: str, problem: str, **fields) -> InvalidTrajectories:
-    return InvalidTrajectories(f"{source}: {problem}", source=source, **fields)
 
 
 def _is_number(cell: str) -> bool:
@@ -40,8 +36,8 @@ def _header_number(header: dict[str, list[str]], key: str, source: str, kind=int
     try:
         return kind(header[key][0])
     except (KeyError, IndexError, ValueError) as exc:
-        raise _fail(source, f"header line {key} is missing or not a number ({header.get(key)})",
-                    field=key) from exc
+        raise file_error(source, f"header line {key} is missing or not a number ({header.get(key)})",
+                         field=key) from exc
 
 
 def parse_qualisys_tsv(text: str, source: str = "<string>", *, include_unnamed: bool = False) -> Trajectories:
@@ -74,16 +70,16 @@ def parse_qualisys_tsv(text: str, source: str = "<string>", *, include_unnamed: 
         header[cells[0].strip()] = [c.strip() for c in cells[1:]]
         index += 1
     if "MARKER_NAMES" not in header:
-        raise _fail(source, "not a Qualisys 3D TSV export: no MARKER_NAMES header line")
+        raise file_error(source, "not a Qualisys 3D TSV export: no MARKER_NAMES header line")
     n_frames = _header_number(header, "NO_OF_FRAMES", source)
     n_markers = _header_number(header, "NO_OF_MARKERS", source)
     rate = _header_number(header, "FREQUENCY", source, float)
     included = header.get("DATA_INCLUDED", ["3D"])
     if included[:1] != ["3D"]:
-        raise _fail(source, f"DATA_INCLUDED is {included}; only 3D marker exports are supported")
+        raise file_error(source, f"DATA_INCLUDED is {included}; only 3D marker exports are supported")
     names = [n for n in header["MARKER_NAMES"] if n]
     if len(names) > n_markers:
-        raise _fail(source, f"MARKER_NAMES names {len(names)} markers but NO_OF_MARKERS is {n_markers}")
+        raise file_error(source, f"MARKER_NAMES names {len(names)} markers but NO_OF_MARKERS is {n_markers}")
     if index < len(lines) and lines[index].split("\t")[0].strip() == "Frame":
         index += 1
     rows = [(number, line) for number, line in enumerate(lines[index:], start=index + 1) if line.strip()]
@@ -91,22 +87,20 @@ def parse_qualisys_tsv(text: str, source: str = "<string>", *, include_unnamed: 
     first_width = len(rows[0][1].split("\t")) if rows else values_width
     with_time = first_width in (values_width + 2, values_width + 3)
     if not with_time and first_width not in (values_width, values_width + 1):
-        raise _fail(source, f"line {rows[0][0]} has {first_width} cells: neither 3 x {n_markers} values nor "
-                            f"frame, time and those values", line=rows[0][0])
+        raise file_error(source, f"line {rows[0][0]} has {first_width} cells: neither 3 x {n_markers} values nor "
+                                 f"frame, time and those values", line=rows[0][0])
     width = values_width + (2 if with_time else 0)
     data = np.empty((len(rows), width))
     for row, (number, line) in enumerate(rows):
         cells = line.split("\t")
         if len(cells) < width or any(c.strip() for c in cells[width:]):
-            raise _fail(source, f"line {number} has {len(cells)} cells, expected {width}", line=number)
+            raise file_error(source, f"line {number} has {len(cells)} cells, expected {width}", line=number)
         try:
             data[row] = [np.nan if c.strip() in _MISSING else float(c) for c in cells[:width]]
         except ValueError as exc:
-            raise _fail(source, f"line {number} holds a cell that is not a number ({exc})",
-                        line=number) from exc
-    if len(rows) != n_frames:
-        raise _fail(source, f"header says NO_OF_FRAMES={n_frames} but the file has {len(rows)} data rows "
-                            f"(truncated?)", frames=n_frames, rows=len(rows))
+            raise file_error(source, f"line {number} holds a cell that is not a number ({exc})",
+                             line=number) from exc
+    check_frame_count(source, "NO_OF_FRAMES", n_frames, len(rows))
     points = data[:, width - values_width:].reshape(n_frames, n_markers, 3) * 1e-3
     all_names = names + [f"unnamed_{k + 1}" for k in range(len(names), n_markers)]
     if not include_unnamed:
@@ -116,14 +110,11 @@ def parse_qualisys_tsv(text: str, source: str = "<string>", *, include_unnamed: 
     time_s = None
     if with_time:
         if not np.isfinite(data[:, :2]).all():
-            raise _fail(source, "a data row lacks its frame number or time")
+            raise file_error(source, "a data row lacks its frame number or time")
         time_s = data[:, 1]
         if n_frames:
             metadata["frame_numbers"] = [int(data[0, 0]), int(data[-1, 0])]
-    try:
-        return Trajectories(points, tuple(all_names), rate, time_s, metadata)
-    except InvalidTrajectories as exc:
-        raise _fail(source, exc.detail, **exc.fields) from exc
+    return file_trajectories(source, points, all_names, rate, time_s, metadata)
 
 
 def read_qualisys_tsv(path: str | os.PathLike, *, include_unnamed: bool = False) -> Trajectories:
@@ -132,9 +123,4 @@ def read_qualisys_tsv(path: str | os.PathLike, *, include_unnamed: bool = False)
     Raises:
         InvalidTrajectories: the file cannot be read as text, or ``parse_qualisys_tsv``'s cases.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidTrajectories(f"cannot read Qualisys TSV file {path}: {exc}", source=str(path)) from exc
-    return parse_qualisys_tsv(text, source=str(path), include_unnamed=include_unnamed)
+    return parse_qualisys_tsv(marker_text(path, "Qualisys TSV file"), source=str(path), include_unnamed=include_unnamed)

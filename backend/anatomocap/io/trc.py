@@ -33,6 +33,7 @@ from anatomocap.core.errors import InvalidTrajectories
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io import marker_sources
 from anatomocap.io._files import atomic_path
+from anatomocap.io._marker_files import check_frame_count, file_error, file_trajectories, marker_text
 from anatomocap.io._text import format_rows
 from anatomocap.io.filled_runs import FILLED_KEY, parse_run_strings, run_strings
 
@@ -49,16 +50,13 @@ _HEADER_KEYS = ("DataRate", "CameraRate", "NumFrames", "NumMarkers", "Units", "O
 _DECIMALS = {"mm": 6, "cm": 7, "m": 9}
 
 
-def _fail(source: str, problem: str, **fields) -> InvalidTrajectories:
-    return InvalidTrajectories(f"{source}: {problem}", source=source, **fields)
-
 
 def _header_int(header: dict[str, str], key: str, source: str) -> int:
     try:
         return int(header[key].strip())
     except (KeyError, ValueError) as exc:
-        raise _fail(source, f"header value {key} is missing or not an integer ({header.get(key)!r})",
-                    field=key) from exc
+        raise file_error(source, f"header value {key} is missing or not an integer ({header.get(key)!r})",
+                         field=key) from exc
 
 
 #: The first-line field that marks a file as made from simulated data.
@@ -88,31 +86,31 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
     """
     lines = text.splitlines()
     if len(lines) < 5 or not lines[0].startswith("PathFileType"):
-        raise _fail(source, "not a TRC file: the first line must start with 'PathFileType' and five header "
-                            "lines must follow")
+        raise file_error(source, "not a TRC file: the first line must start with 'PathFileType' and five header "
+                                 "lines must follow")
     keys = [k.strip() for k in lines[1].split("\t")]
     values = [v.strip() for v in lines[2].split("\t")]
     header = dict(zip(keys, values, strict=False))
     missing = [k for k in ("DataRate", "NumFrames", "NumMarkers", "Units") if k not in header]
     if missing:
-        raise _fail(source, f"header line 2 lacks {missing}", missing=missing)
+        raise file_error(source, f"header line 2 lacks {missing}", missing=missing)
     try:
         rate = float(header["DataRate"])
     except ValueError as exc:
-        raise _fail(source, f"DataRate is not a number ({header['DataRate']!r})", field="DataRate") from exc
+        raise file_error(source, f"DataRate is not a number ({header['DataRate']!r})", field="DataRate") from exc
     n_frames = _header_int(header, "NumFrames", source)
     n_markers = _header_int(header, "NumMarkers", source)
     units = header["Units"].lower()
     if units not in METRES_PER_UNIT:
-        raise _fail(source, f"unknown units {header['Units']!r} (expected one of {sorted(METRES_PER_UNIT)})",
-                    field="Units", units=header["Units"])
+        raise file_error(source, f"unknown units {header['Units']!r} (expected one of {sorted(METRES_PER_UNIT)})",
+                         field="Units", units=header["Units"])
     name_cells = lines[3].split("\t")
     if [c.strip() for c in name_cells[:2]] != ["Frame#", "Time"]:
-        raise _fail(source, f"line 4 must start with 'Frame#' and 'Time', got {name_cells[:2]}")
+        raise file_error(source, f"line 4 must start with 'Frame#' and 'Time', got {name_cells[:2]}")
     names = [c.strip() for c in name_cells[2:] if c.strip()]
     if len(names) != n_markers:
-        raise _fail(source, f"header says NumMarkers={n_markers} but line 4 names {len(names)} markers",
-                    markers=n_markers, names=len(names))
+        raise file_error(source, f"header says NumMarkers={n_markers} but line 4 names {len(names)} markers",
+                         markers=n_markers, names=len(names))
     width = 2 + 3 * n_markers
     rows = []
     for line_number, line in enumerate(lines[5:], start=6):
@@ -121,25 +119,23 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
         cells = [c.strip() for c in line.split("\t")]
         if len(cells) > width:
             if any(cells[width:]):
-                raise _fail(source, f"line {line_number} has {len(cells)} cells, more than the {width} of "
-                                    f"{n_markers} markers", line=line_number)
+                raise file_error(source, f"line {line_number} has {len(cells)} cells, more than the {width} of "
+                                         f"{n_markers} markers", line=line_number)
             cells = cells[:width]
         cells += [""] * (width - len(cells))
         try:
             rows.append([float(c) if c else math.nan for c in cells])
         except ValueError as exc:
-            raise _fail(source, f"line {line_number} holds a cell that is not a number ({exc})",
-                        line=line_number) from exc
-    if len(rows) != n_frames:
-        raise _fail(source, f"header says NumFrames={n_frames} but the file has {len(rows)} data rows "
-                            f"(truncated?)", frames=n_frames, rows=len(rows))
+            raise file_error(source, f"line {line_number} holds a cell that is not a number ({exc})",
+                             line=line_number) from exc
+    check_frame_count(source, "NumFrames", n_frames, len(rows))
     data = np.array(rows, dtype=np.float64).reshape(n_frames, width)
     points = data[:, 2:].reshape(n_frames, n_markers, 3) * METRES_PER_UNIT[units]
     if y_up:
         points = points[..., list(WORLD_FROM_Y_UP_AXES)]
     frames = data[:, 0]
     if n_frames and not np.isfinite(data[:, :2]).all():
-        raise _fail(source, "a data row lacks its frame number or time")
+        raise file_error(source, "a data row lacks its frame number or time")
     metadata = {"source": source, "format": "trc", "units": units, "y_up": bool(y_up),
                 "frame_numbers": [int(frames[0]), int(frames[-1])] if n_frames else []}
     tags = [c.strip() for c in lines[0].split("\t")[4:]]
@@ -151,10 +147,7 @@ def parse_trc(text: str, source: str = "<string>", *, y_up: bool = False) -> Tra
     for tag in tags:
         if tag.startswith(FILLED_TAG):
             metadata[FILLED_KEY] = parse_run_strings(tag[len(FILLED_TAG):].split(";"), source)
-    try:
-        return Trajectories(points, tuple(names), rate, data[:, 1], metadata)
-    except InvalidTrajectories as exc:
-        raise _fail(source, exc.detail, **exc.fields) from exc
+    return file_trajectories(source, points, names, rate, data[:, 1], metadata)
 
 
 def read_trc(path: str | os.PathLike, *, y_up: bool = False) -> Trajectories:
@@ -163,12 +156,7 @@ def read_trc(path: str | os.PathLike, *, y_up: bool = False) -> Trajectories:
     Raises:
         InvalidTrajectories: the file cannot be read as text, or ``parse_trc``'s cases.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidTrajectories(f"cannot read TRC file {path}: {exc}", source=str(path)) from exc
-    return parse_trc(text, source=str(path), y_up=y_up)
+    return parse_trc(marker_text(path, "TRC file"), source=str(path), y_up=y_up)
 
 
 def _check_names(names: tuple[str, ...], what: str) -> None:
