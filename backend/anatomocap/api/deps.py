@@ -1,5 +1,5 @@
 """Dependencies of the routes: settings, the database session, the authenticated principal, roles,
-pagination.
+pagination, the ``Location`` of what a request created.
 
 Authentication: a bearer API token (``Authorization: Bearer amc_…``) or the browser session cookie. With
 the cookie, every unsafe method (POST, PUT, PATCH, DELETE) must also carry the session's CSRF token in the
@@ -12,9 +12,9 @@ from __future__ import annotations
 import hmac
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any
 
-from fastapi import Depends, Query, Request
+from fastapi import Depends, Query, Request, Response
 from fastapi.security import OAuth2PasswordBearer
 from sqlalchemy.orm import Session
 
@@ -128,3 +128,22 @@ def page_window(limit: Annotated[int, Query(ge=1, le=500, description="Items per
 
 
 PageWindow = Annotated[Window, Depends(page_window)]
+
+
+@dataclass(frozen=True)
+class Location:
+    """The ``Location`` header of a response that created something (a record, a job)."""
+
+    request: Request
+    response: Response
+
+    def set(self, route: str, **path_params: Any) -> None:
+        """Point it at the route (by name) that reads what was created."""
+        self.response.headers["Location"] = str(self.request.url_for(route, **path_params))
+
+
+def location(request: Request, response: Response) -> Location:
+    return Location(request, response)
+
+
+NewLocation = Annotated[Location, Depends(location)]

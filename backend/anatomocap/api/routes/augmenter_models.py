@@ -10,7 +10,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request, Response, status
 
 from anatomocap.api.bodies import binary_body
-from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, ManagerActor, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routes.detector_models import receive_checkpoint
 from anatomocap.api.routing import ApiRoute
@@ -28,7 +28,7 @@ MAX_AUGMENTER_BYTES = 64 << 20
 
 @router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
 async def register_augmenter_model(
-    request: Request, response: Response, actor: ManagerActor, db: Db,
+    request: Request, location: NewLocation, actor: ManagerActor, db: Db,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
     lab_id: Annotated[DbInt | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
     filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
@@ -41,7 +41,7 @@ async def register_augmenter_model(
                                      display=filename or "augmenter.pt", kind=AUGMENTER_KIND)
     if model is None:
         return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
-    response.headers["Location"] = str(request.url_for("get_augmenter_model", model_id=model.id))
+    location.set("get_augmenter_model", model_id=model.id)
     return DetectorModelOut.model_validate(model)
 
 

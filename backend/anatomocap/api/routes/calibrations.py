@@ -12,7 +12,7 @@ from fastapi.responses import FileResponse
 from starlette.concurrency import run_in_threadpool
 
 from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
-from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, PageWindow
+from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -45,7 +45,7 @@ def display_name(filename: str | None) -> str:
 @router.post("", status_code=status.HTTP_201_CREATED)
 def upload_calibration(rig_id: Annotated[DbInt, Form()],
                        file: Annotated[UploadFile, File(description="Pose2Sim/anipose calibration TOML.")],
-                       actor: CurrentActor, request: Request, response: Response, db: Db,
+                       actor: CurrentActor, location: NewLocation, db: Db,
                        settings: CurrentSettings) -> CalibrationOut:
     """Store a calibration of a rig as a draft. The file's cameras must be the rig's (a rig without cameras
     takes them from the file). A corrupt file is a 422 problem naming the fault; nothing is stored."""
@@ -60,7 +60,7 @@ def upload_calibration(rig_id: Annotated[DbInt, Form()],
                          limit_bytes=settings.max_calibration_bytes)
     calibration = calibrations.create_from_toml(db, actor, rig_id=rig_id, data=data,
                                                 source=display_name(file.filename))
-    response.headers["Location"] = str(request.url_for("get_calibration", calibration_id=calibration.id))
+    location.set("get_calibration", calibration_id=calibration.id)
     return CalibrationOut.model_validate(calibration)
 
 
@@ -108,7 +108,7 @@ def delete_calibration(calibration_id: DbInt, request: Request, actor: ManagerAc
 @rig_router.post("/{rig_id}/calibrations/mocap", status_code=status.HTTP_202_ACCEPTED,
                  openapi_extra=binary_body("application/octet-stream"))
 async def calibrate_rig_from_wand(
-    rig_id: DbInt, request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
+    rig_id: DbInt, request: Request, location: NewLocation, actor: ManagerActor, db: Db, settings: CurrentSettings,
     fit_fraction: Annotated[float | None, Query(gt=0, le=1, description=(
         "Fit on this leading share of the frames, hold out the rest for the 3D error."))] = None,
     interleave: Annotated[int | None, Query(ge=1, description=(
@@ -139,7 +139,7 @@ async def calibrate_rig_from_wand(
                                                 pending, options, utcnow(),
                                                 max_unpacked_bytes=settings.max_unpacked_bytes)
     request.app.state.dispatcher.send(dispatch)
-    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
+    location.set("get_job", job_id=job.id)
     return JobOut.of(job)
 
 

@@ -4,9 +4,9 @@ follows it; once succeeded, ``outputs.detector_model`` is the model's id)."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request, Response, status
+from fastapi import APIRouter, Request, status
 
-from anatomocap.api.deps import Db, ManagerActor
+from anatomocap.api.deps import Db, ManagerActor, NewLocation
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.datasets import TrainingJobIn
@@ -18,7 +18,7 @@ router = APIRouter(prefix="/training-jobs", tags=["training"], route_class=ApiRo
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
-def start_training_job(body: TrainingJobIn, actor: ManagerActor, request: Request, response: Response,
+def start_training_job(body: TrainingJobIn, actor: ManagerActor, request: Request, location: NewLocation,
                        db: Db) -> JobOut:
     """Queue a training job. Sessions without a marker-based trial on the rig, an unknown preset, a taken model
     name: a problem, and no job."""
@@ -26,5 +26,5 @@ def start_training_job(body: TrainingJobIn, actor: ManagerActor, request: Reques
     rig_id = values.pop("rig_id")
     job, dispatch = datasets.create_training_job(db, actor, rig_id, datasets.TrainingRequest(**values), utcnow())
     request.app.state.dispatcher.send(dispatch)
-    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
+    location.set("get_job", job_id=job.id)
     return JobOut.of(job)

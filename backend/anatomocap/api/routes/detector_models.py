@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
-from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, PageWindow
+from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routes.calibrations import display_name
 from anatomocap.api.routing import ApiRoute
@@ -52,7 +52,7 @@ async def receive_checkpoint(request: Request, db: Session, actor: Actor, *, nam
 
 @router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
 async def register_detector_model(
-    request: Request, response: Response, actor: ManagerActor, db: Db, settings: CurrentSettings,
+    request: Request, location: NewLocation, actor: ManagerActor, db: Db, settings: CurrentSettings,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
     lab_id: Annotated[DbInt | None, Query(description="Admins: the lab; none registers a bundled model.")] = None,
     filename: Annotated[str | None, Query(max_length=200, description="The file's name, for the audit log.")]
@@ -65,7 +65,7 @@ async def register_detector_model(
                                      limit=settings.max_checkpoint_bytes, display=filename or "checkpoint.pt")
     if model is None:
         return Response(status_code=status.HTTP_400_BAD_REQUEST)  # nothing stored; for the access log
-    response.headers["Location"] = str(request.url_for("get_detector_model", model_id=model.id))
+    location.set("get_detector_model", model_id=model.id)
     return DetectorModelOut.model_validate(model)
 
 

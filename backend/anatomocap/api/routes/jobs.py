@@ -9,11 +9,11 @@ from dataclasses import replace
 from typing import Annotated
 
 import anyio
-from fastapi import APIRouter, Header, Request, Response, status
+from fastapi import APIRouter, Header, Request, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
-from anatomocap.api.deps import CurrentActor, Db, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page
@@ -33,7 +33,7 @@ EVENTS_KEEPALIVE_S = 15.0
 
 @router.post("/trials/{trial_id}/process", status_code=status.HTTP_202_ACCEPTED)
 def process_trial(
-    trial_id: DbInt, actor: CurrentActor, request: Request, response: Response, db: Db,
+    trial_id: DbInt, actor: CurrentActor, request: Request, location: NewLocation, db: Db,
     body: ProcessIn | None = None,
     idempotency_key: Annotated[str | None, Header(alias="Idempotency-Key", pattern=IDEMPOTENCY_KEY_PATTERN,
                                                   description="Repeating a request with the same key returns "
@@ -47,7 +47,7 @@ def process_trial(
                                     now=utcnow())
     if dispatch is not None:
         request.app.state.dispatcher.send(dispatch)
-    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
+    location.set("get_job", job_id=job.id)
     return JobOut.of(job)
 
 

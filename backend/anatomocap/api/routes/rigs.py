@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request, Response, status
+from fastapi import APIRouter, Query, status
 
-from anatomocap.api.deps import CurrentActor, Db, ManagerActor, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, ManagerActor, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -26,10 +26,10 @@ def list_rigs(actor: CurrentActor, db: Db, window: PageWindow,
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create_rig(body: RigCreate, actor: ManagerActor, request: Request, response: Response, db: Db) -> RigOut:
+def create_rig(body: RigCreate, actor: ManagerActor, location: NewLocation, db: Db) -> RigOut:
     rig = rigs.create_rig(db, actor, lab_id=body.lab_id, name=body.name, description=body.description,
                           camera_names=body.cameras)
-    response.headers["Location"] = str(request.url_for("get_rig", rig_id=rig.id))
+    location.set("get_rig", rig_id=rig.id)
     return RigOut.model_validate(rig)
 
 

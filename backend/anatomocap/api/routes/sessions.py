@@ -5,9 +5,9 @@ from __future__ import annotations
 import datetime as dt
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request, Response, status
+from fastapi import APIRouter, Query, status
 
-from anatomocap.api.deps import CurrentActor, Db, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -31,10 +31,9 @@ def list_sessions(actor: CurrentActor, db: Db, window: PageWindow, subject_id: D
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create_session(body: SessionCreate, actor: CurrentActor, request: Request, response: Response,
-                   db: Db) -> SessionOut:
+def create_session(body: SessionCreate, actor: CurrentActor, location: NewLocation, db: Db) -> SessionOut:
     session = capture_sessions.create_session(db, actor, **body.model_dump())
-    response.headers["Location"] = str(request.url_for("get_session", session_id=session.id))
+    location.set("get_session", session_id=session.id)
     return SessionOut.model_validate(session)
 
 

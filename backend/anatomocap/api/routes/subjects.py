@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request, Response, status
+from fastapi import APIRouter, Query, status
 
-from anatomocap.api.deps import CurrentActor, Db, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -28,10 +28,9 @@ def list_subjects(actor: CurrentActor, db: Db, window: PageWindow,
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create_subject(body: SubjectCreate, actor: CurrentActor, request: Request, response: Response,
-                   db: Db) -> SubjectOut:
+def create_subject(body: SubjectCreate, actor: CurrentActor, location: NewLocation, db: Db) -> SubjectOut:
     subject = subjects.create_subject(db, actor, **body.model_dump())
-    response.headers["Location"] = str(request.url_for("get_subject", subject_id=subject.id))
+    location.set("get_subject", subject_id=subject.id)
     return SubjectOut.model_validate(subject)
 
 

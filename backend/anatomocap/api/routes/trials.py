@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request, Response, status
+from fastapi import APIRouter, Query, status
 
-from anatomocap.api.deps import CurrentActor, Db, PageWindow
+from anatomocap.api.deps import CurrentActor, Db, NewLocation, PageWindow
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -30,11 +30,10 @@ def list_trials(actor: CurrentActor, db: Db, window: PageWindow, session_id: DbI
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create_trial(body: TrialCreate, actor: CurrentActor, request: Request, response: Response,
-                 db: Db) -> TrialOut:
+def create_trial(body: TrialCreate, actor: CurrentActor, location: NewLocation, db: Db) -> TrialOut:
     """A trial on a rig; it links the rig's active calibration now (409 if the rig has none)."""
     trial = trials.create_trial(db, actor, **body.model_dump())
-    response.headers["Location"] = str(request.url_for("get_trial", trial_id=trial.id))
+    location.set("get_trial", trial_id=trial.id)
     return TrialOut.model_validate(trial)
 
 

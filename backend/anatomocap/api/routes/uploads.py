@@ -29,7 +29,7 @@ from anatomocap.api.bodies import (
     stream_body,
     too_large,
 )
-from anatomocap.api.deps import CurrentActor, CurrentSettings, Db
+from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, NewLocation
 from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
@@ -186,7 +186,7 @@ async def put_video(trial_id: DbInt, camera: str, request: Request, actor: Curre
 
 
 @router.post("/{trial_id}/videos/{camera}/uploads", status_code=status.HTTP_201_CREATED)
-def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, request: Request, response: Response,
+def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, location: NewLocation,
                 actor: CurrentActor, db: Db, settings: CurrentSettings) -> UploadOut:
     """Start a resumable upload of the camera's video; send chunks with PATCH, then complete it."""
     if body.size_bytes > settings.max_video_bytes:
@@ -194,8 +194,7 @@ def open_upload(trial_id: DbInt, camera: str, body: UploadCreate, request: Reque
     upload = uploads.open_upload(db, actor, trial_id, camera, size_bytes=body.size_bytes,
                                  content_type=body.content_type, sha256=body.sha256, now=utcnow(),
                                  lifetime_s=settings.upload_lifetime_s)
-    response.headers["Location"] = str(request.url_for("get_upload", trial_id=trial_id, camera=camera,
-                                                       upload_id=upload.id))
+    location.set("get_upload", trial_id=trial_id, camera=camera, upload_id=upload.id)
     return _upload_out(camera, upload)
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request, Response, status
+from fastapi import APIRouter, Query, status
 
-from anatomocap.api.deps import AdminActor, CurrentActor, Db, ManagerActor, PageWindow, PasswordsDep
+from anatomocap.api.deps import AdminActor, CurrentActor, Db, ManagerActor, NewLocation, PageWindow, PasswordsDep
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -28,12 +28,12 @@ def list_users(actor: ManagerActor, db: Db, window: PageWindow, lab_id: DbInt | 
 
 
 @router.post("/users", status_code=status.HTTP_201_CREATED)
-def create_user(body: UserCreate, actor: ManagerActor, request: Request, response: Response, db: Db,
+def create_user(body: UserCreate, actor: ManagerActor, location: NewLocation, db: Db,
                 passwords: PasswordsDep) -> UserOut:
     """Admins create anyone; lab managers clinicians and lab managers of their own lab."""
     user = users.create_user(db, passwords, actor, username=body.username, password=body.password,
                              role=body.role, lab_id=body.lab_id)
-    response.headers["Location"] = str(request.url_for("get_user", user_id=user.id))
+    location.set("get_user", user_id=user.id)
     return UserOut.model_validate(user)
 
 
@@ -62,9 +62,9 @@ def list_labs(actor: CurrentActor, db: Db, window: PageWindow,
 
 
 @router.post("/labs", status_code=status.HTTP_201_CREATED)
-def create_lab(body: LabCreate, actor: AdminActor, request: Request, response: Response, db: Db) -> LabOut:
+def create_lab(body: LabCreate, actor: AdminActor, location: NewLocation, db: Db) -> LabOut:
     lab = labs.create_lab(db, actor, body.name)
-    response.headers["Location"] = str(request.url_for("get_lab", lab_id=lab.id))
+    location.set("get_lab", lab_id=lab.id)
     return LabOut.model_validate(lab)
 
 
