@@ -36,7 +36,6 @@ from anatomocap.db.base import utcnow
 from anatomocap.db.models import Job
 from anatomocap.db.session import Database
 from anatomocap.services import jobs
-from anatomocap.services.errors import ServiceError
 from anatomocap.services.queue import WORKER_PUBLISH_RETRY, Dispatch, Dispatcher
 from anatomocap.services.runner import execute_stage
 from anatomocap.services.stages.base import problem_document
@@ -151,7 +150,7 @@ def _run_claimed(context: WorkerContext, job: Job, stage: str, token: str) -> Di
                                  computed=heartbeat.stop)
     except jobs.LeaseLost as exc:
         logger.info("job %d, stage %s stopped: %s", job.id, stage, exc)
-    except (AnatomocapError, ServiceError) as exc:
+    except AnatomocapError as exc:
         _fail(context, job, token, problem_document(exc, stage=stage))
     except SoftTimeLimitExceeded:
         limit = context.settings.task_soft_time_limit_s

@@ -16,7 +16,7 @@ from anatomocap.db.base import utcnow
 from anatomocap.db.models import Job
 from anatomocap.db.session import Database
 from anatomocap.services import calibration_jobs, datasets, jobs
-from anatomocap.services.errors import Conflict, ServiceError
+from anatomocap.services.errors import Conflict
 from anatomocap.services.queue import Dispatch
 from anatomocap.services.stages.base import Progress, problem_document
 from anatomocap.services.stages.plans import compute_stage, plan_stage, record_outputs
@@ -34,7 +34,8 @@ def execute_stage(database: Database, storage: Storage, job: Job, stage: str, to
     before they are committed (the worker stops its heartbeat there).
 
     Raises:
-        AnatomocapError, ServiceError: the stage cannot be done with these inputs (the caller fails the job).
+        AnatomocapError: the stage cannot be done with these inputs (the caller fails the job; a ServiceError is
+            one too).
         LeaseLost: the claim went away (nothing of the job was changed).
     """
     started = time.monotonic()
@@ -87,6 +88,6 @@ def run_inline(database: Database, storage: Storage, job_id: int, *, heartbeat_t
                            job_id=job_id)
         try:
             execute_stage(database, storage, job, stage, token, _ignore_progress)
-        except (AnatomocapError, ServiceError) as exc:
+        except AnatomocapError as exc:
             with database.sessions() as db:
                 jobs.fail(db, job_id, token, problem_document(exc, stage=stage), utcnow())

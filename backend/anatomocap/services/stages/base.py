@@ -30,7 +30,7 @@ from anatomocap.db.models import Artifact, Calibration, Camera, DetectorModel, J
 from anatomocap.io.csv_markers import MarkersCsv, read_markers_csv
 from anatomocap.io.filled_runs import FILLED_KEY
 from anatomocap.services.calibrations import core_rig
-from anatomocap.services.errors import Conflict, ServiceError
+from anatomocap.services.errors import Conflict
 from anatomocap.services.storage import Storage
 
 #: Artifact stage of uploaded inputs.
@@ -69,7 +69,7 @@ def canonical_hash(value: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def problem_document(exc: AnatomocapError | ServiceError, **context: Any) -> dict[str, Any]:
+def problem_document(exc: AnatomocapError, **context: Any) -> dict[str, Any]:
     """The RFC 9457 document a failed job stores (``type``, ``title``, ``detail``, fields, ``context``)."""
     return {"type": exc.type, "title": exc.title, "detail": exc.detail, **exc.fields, **context}
 
