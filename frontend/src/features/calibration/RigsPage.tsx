@@ -4,7 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import { asProblem, fieldErrors, fileProblem } from "../../api/problem";
-import { checkFile } from "../subjects-sessions/upload";
+import { checkFile } from "../../api/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";

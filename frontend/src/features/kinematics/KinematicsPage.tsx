@@ -8,9 +8,9 @@ import { useMemo, useState } from "react";
 import { Link } from "react-router-dom";
 import { API_BASE, request } from "../../api/client";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
+import { TimePlot } from "../../components/charts/TimePlot";
+import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
-import { createFrameStore } from "../trial-review/frameStore";
-import { TimePlot } from "../trial-review/TimePlot";
 import { bandSeries, coordinateLabel, cycleBand, statText, type KinematicsDocument, type SideCurves } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };

@@ -8,9 +8,9 @@ import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import type { Trial } from "../../api/types";
 import { fileProblem } from "../../api/problem";
+import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "../../api/upload";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { JobProgress } from "./JobProgress";
-import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "./upload";
 
 export function TrialPage({ id: trialId }: { id: number }) {
   const trial = useQuery({

@@ -9,16 +9,16 @@ import { useQuery } from "@tanstack/react-query";
 import { useCallback, useEffect, useMemo, useRef, useState } from "react";
 import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
+import { TimePlot } from "../../components/charts/TimePlot";
+import { createFrameStore, useFrame, type FrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
 import { coverageNote } from "./calibrationCoverage";
 import { KIND_LABELS, markerSetOf } from "./markerSet";
-import { createFrameStore, useFrame, type FrameStore } from "./frameStore";
 import { decodeMarkers, type MarkerColumns } from "./markerColumns";
 import { frameQuality, markerSeries } from "./plotData";
 import { resultJobsNote } from "./resultJobs";
 import type { CameraModel } from "./projection";
-import { TimePlot } from "./TimePlot";
 import { formatReviewState, SPEEDS, toggleMarker, URL_DELAY_MS, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
 import { VideoOverlay } from "./VideoOverlay";
 

@@ -4,7 +4,7 @@
  */
 import { useEffect, useRef, useState } from "react";
 import { API_BASE } from "../../api/client";
-import { useFrame, type FrameStore } from "./frameStore";
+import { useFrame, type FrameStore } from "../../components/frameStore";
 import { placeLabels } from "./labelLayout";
 import { framePositions, type MarkerColumns } from "./markerColumns";
 import { projectFrame, type CameraModel } from "./projection";

@@ -1,7 +1,8 @@
 import { readFileSync } from "node:fs";
 import { describe, expect, it } from "vitest";
 import { decodeMarkers } from "./markerColumns";
-import { boxRows, frameAt, frameQuality, gapRanges, gapSpans, markerSeries, sortErrorRows, timePoints } from "./plotData";
+import { timePoints } from "../../components/charts/timeSeries";
+import { boxRows, frameQuality, gapRanges, markerSeries, sortErrorRows } from "./plotData";
 
 // Written by the service's writer (__fixtures__/make_markers_f32.py): RASIS missing at frames 1–2, LASIS at 3.
 const bytes = readFileSync(new URL("./__fixtures__/markers.f32", import.meta.url));
@@ -48,24 +49,8 @@ describe("frameQuality", () => {
 });
 
 describe("chart data", () => {
-  it("interleaves times with values and keeps gaps as NaN", () => {
+  it("plots a marker's axis with its gaps broken", () => {
     expect([...timePoints(doc.time_s, markerSeries(doc, "RASIS").x)]).toEqual([0, 1, 0.02, NaN, 0.04, NaN, 0.06, 4]);
-    expect([...timePoints([0, 1], [null, 2])]).toEqual([0, NaN, 1, 2]);
-  });
-
-  it("shades a gap over its whole frames", () => {
-    const [[start, end]] = gapSpans([{ start: 1, end: 2 }], doc.time_s, 50);
-    expect(start).toBeCloseTo(0.01, 12);
-    expect(end).toBeCloseTo(0.05, 12);
-  });
-
-  it("finds the frame nearest a time", () => {
-    expect(frameAt(doc.time_s, -1)).toBe(0);
-    expect(frameAt(doc.time_s, 0.029)).toBe(1);
-    expect(frameAt(doc.time_s, 0.031)).toBe(2);
-    expect(frameAt(doc.time_s, 9)).toBe(3);
-    const long = Array.from({ length: 30_000 }, (_, i) => i / 50);
-    expect(frameAt(long, 412.345)).toBe(20617);
   });
 });
 

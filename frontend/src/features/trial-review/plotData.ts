@@ -1,12 +1,10 @@
 /**
  * Shaping the trial's results for the review plots: per-marker x/y/z series with their gaps, per-frame
- * ray count and maxRayDistance, chart points and gap spans, box-plot rows and the sortable table of the error
- * report.
+ * ray count and maxRayDistance, box-plot rows and the sortable table of the error report (chart points and
+ * gap spans: `components/charts/timeSeries`).
  */
+import type { FrameRange, Series } from "../../components/charts/timeSeries";
 import { markerAxis, markerIndex, type MarkerColumns } from "./markerColumns";
-
-/** Values over the frames; null or NaN where missing. */
-export type Series = ArrayLike<number | null>;
 
 export interface MarkerSeries {
   label: string;
@@ -15,12 +13,6 @@ export interface MarkerSeries {
   y: Float32Array;
   z: Float32Array;
   gaps: FrameRange[];
-}
-
-/** Inclusive range of frame indices. */
-export interface FrameRange {
-  start: number;
-  end: number;
 }
 
 /** x, y, z (mm) of one marker over the frames, and the frames where it is missing. */
@@ -72,35 +64,6 @@ export function frameQuality(doc: MarkerColumns, labels: string[]): { rayCount: 
   }
   for (let f = 0; f < F; f++) rayCount[f] = used[f] > 0 ? rayCount[f] / used[f] : NaN;
   return { rayCount, maxRayDistanceMm };
-}
-
-/** Chart points of a series: [t0, v0, t1, v1, …] (s, value), NaN where missing (the line is broken there). */
-export function timePoints(time_s: ArrayLike<number>, values: Series): Float64Array {
-  const out = new Float64Array(2 * values.length);
-  for (let i = 0; i < values.length; i++) {
-    const v = values[i];
-    out[2 * i] = time_s[i];
-    out[2 * i + 1] = v === null || !Number.isFinite(v) ? NaN : v;
-  }
-  return out;
-}
-
-/** Gap ranges as time spans (s) from the start of the first missing frame to the end of the last, for shading. */
-export function gapSpans(gaps: FrameRange[], time_s: ArrayLike<number>, frameRate: number): [number, number][] {
-  const half = 0.5 / frameRate;
-  return gaps.map((g) => [(time_s[g.start] ?? g.start / frameRate) - half, (time_s[g.end] ?? g.end / frameRate) + half]);
-}
-
-/** The frame whose time is nearest `t` (s), within the trial. */
-export function frameAt(time_s: ArrayLike<number>, t: number): number {
-  let lo = 0;
-  let hi = time_s.length - 1;
-  if (hi < 0) return 0;
-  while (hi - lo > 1) {
-    const mid = (lo + hi) >> 1;
-    if (time_s[mid] <= t) lo = mid; else hi = mid;
-  }
-  return Math.abs(time_s[hi] - t) < Math.abs(time_s[lo] - t) ? hi : lo;
 }
 
 /** Error statistics of one marker in the report (mm). */

@@ -1,7 +1,7 @@
 /**
- * The review's current frame in a small store outside React state, so that a frame step re-renders only
- * what shows the frame (read-outs, the slider, the video overlay) and moves the charts' cursors directly,
- * not the whole page (`useSyncExternalStore`).
+ * A page's current frame (the review's, the kinematics page's) in a small store outside React state, so that
+ * a frame step re-renders only what shows the frame (read-outs, the slider, the video overlay) and moves the
+ * charts' cursors directly, not the whole page (`useSyncExternalStore`).
  */
 import { useSyncExternalStore } from "react";
 

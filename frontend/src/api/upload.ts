@@ -1,12 +1,13 @@
 /**
- * Trial uploads from the browser: checks before sending, the 2D detections (one PUT with progress) and
- * camera videos through the API's resumable protocol (open → PATCH chunks with Content-Range → complete),
- * which resumes from the committed offset after a network drop or a page reload.
+ * Uploads from the browser: checks before sending (a trial's detections and videos, a rig's calibration and
+ * wand recording), the 2D detections (one PUT with progress) and camera videos through the API's resumable
+ * protocol (open → PATCH chunks with Content-Range → complete), which resumes from the committed offset after
+ * a network drop or a page reload.
  */
 import { sha256 } from "@noble/hashes/sha2.js";
 import { bytesToHex } from "@noble/hashes/utils.js";
-import { API_BASE, authHeaders, problemOf, request } from "../../api/client";
-import { ApiError, asProblem } from "../../api/problem";
+import { API_BASE, authHeaders, problemOf, request } from "./client";
+import { ApiError, asProblem } from "./problem";
 
 export const VIDEO_EXTENSIONS = [".mp4", ".mov", ".avi", ".mkv", ".webm"];
 /** The service's default limits (the service checks again and answers 413 past its own). */

@@ -8,9 +8,9 @@
  */
 import type { ECharts } from "echarts/core";
 import { useCallback, useEffect, useMemo, useRef } from "react";
-import { EChart, type ChartOption } from "../../components/charts/EChart";
-import { useFrame, type FrameStore } from "./frameStore";
-import { frameAt, gapSpans, timePoints, type FrameRange, type Series } from "./plotData";
+import { useFrame, type FrameStore } from "../frameStore";
+import { EChart, type ChartOption } from "./EChart";
+import { frameAt, gapSpans, timePoints, type FrameRange, type Series } from "./timeSeries";
 
 export interface PlotLine {
   name: string;
