@@ -1,7 +1,7 @@
 /**
  * The front end's layout, checked on the sources: a feature folder imports no other feature (what two
- * features share lives in `api/` or `components/`), and the shared folders import no feature (only `app/`,
- * which assembles the pages, does).
+ * features share lives in `api/` or `components/`), the shared folders import no feature (only `app/`,
+ * which assembles the pages, does), and every query key comes from `api/queryKeys.ts`.
  */
 import { readdirSync, readFileSync } from "node:fs";
 import { dirname, join, relative, resolve, sep } from "node:path";
@@ -10,6 +10,9 @@ import { describe, expect, it } from "vitest";
 
 const SRC = dirname(fileURLToPath(import.meta.url));
 const FEATURES = join(SRC, "features");
+const QUERY_KEYS = join(SRC, "api", "queryKeys.ts");
+/** A query key written out as an array where a query, a filter or a cache write takes one. */
+const INLINE_KEY = /\bqueryKey\s*:\s*\[|\b[gs]etQueryData\(\s*\[/;
 
 /** Every TypeScript source under `folder`, as absolute paths. */
 function sources(folder: string): string[] {
@@ -49,6 +52,14 @@ describe("relativeImports", () => {
   });
 });
 
+describe("inline query keys", () => {
+  it("are found in queries, invalidations and cache writes", () => {
+    for (const text of ['useQuery({ queryKey: ["trial", id], queryFn })', 'invalidateQueries({ queryKey: ["rigs"] })',
+                        'setQueryData(["me"], null)']) expect(INLINE_KEY.test(text)).toBe(true);
+    expect(INLINE_KEY.test("useQuery({ queryKey: queryKeys.trial(id), queryFn })")).toBe(false);
+  });
+});
+
 describe("layout", () => {
   it("has feature folders to check", () => {
     expect(new Set(sources(FEATURES).map(featureOf)).size).toBeGreaterThan(3);
@@ -60,6 +71,12 @@ describe("layout", () => {
       return target !== null && target !== featureOf(from);
     });
     expect(crossing).toEqual([]);
+  });
+
+  it("every query key comes from the factory", () => {
+    const inline = sources(SRC).filter((file) => file !== QUERY_KEYS && !file.endsWith("layout.test.ts")
+                                                 && INLINE_KEY.test(readFileSync(file, "utf8")));
+    expect(inline.map((file) => relative(SRC, file))).toEqual([]);
   });
 
   it("the shared folders import no feature", () => {

@@ -1,8 +1,9 @@
 /** Who is signed in: `GET /auth/me` with the session cookie; sign-in stores the CSRF token for this tab. */
-import { useQuery, useQueryClient } from "@tanstack/react-query";
+import { partialMatchKey, useQuery, useQueryClient } from "@tanstack/react-query";
 import { createContext, useContext, type ReactNode } from "react";
 import { api, csrf, unwrap } from "../api/client";
 import { ApiError } from "../api/problem";
+import { queryKeys } from "../api/queryKeys";
 import type { Me } from "../api/types";
 
 interface Auth {
@@ -17,7 +18,7 @@ const AuthContext = createContext<Auth | null>(null);
 export function AuthProvider({ children }: { children: ReactNode }) {
   const queryClient = useQueryClient();
   const me = useQuery({
-    queryKey: ["me"],
+    queryKey: queryKeys.me(),
     queryFn: async () => {
       try {
         return await unwrap(await api.GET("/api/v1/auth/me"));
@@ -32,14 +33,14 @@ export function AuthProvider({ children }: { children: ReactNode }) {
     const out = await unwrap(await api.POST("/api/v1/auth/login", { body: { username, password } }));
     csrf.set(out.csrf_token);
     const signedIn = await unwrap(await api.GET("/api/v1/auth/me"));
-    queryClient.removeQueries({ predicate: (query) => query.queryKey[0] !== "me" });
-    queryClient.setQueryData(["me"], signedIn);
+    queryClient.removeQueries({ predicate: (query) => !partialMatchKey(query.queryKey, queryKeys.me()) });
+    queryClient.setQueryData(queryKeys.me(), signedIn);
   };
   const signOut = async () => {
     await api.POST("/api/v1/auth/logout");
     csrf.set(null);
-    queryClient.removeQueries({ predicate: (query) => query.queryKey[0] !== "me" });
-    queryClient.setQueryData(["me"], null);
+    queryClient.removeQueries({ predicate: (query) => !partialMatchKey(query.queryKey, queryKeys.me()) });
+    queryClient.setQueryData(queryKeys.me(), null);
   };
   return (
     <AuthContext.Provider value={{ me: me.data ?? null, loading: me.isPending, signIn, signOut }}>

@@ -3,6 +3,7 @@ import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { isManager, useAuth } from "../../app/auth";
@@ -41,8 +42,8 @@ function defaultLab(role: string, myLab: number | null, labs: { id: number }[]):
 
 function Users() {
   const queryClient = useQueryClient();
-  const users = useQuery({ queryKey: ["users"], queryFn: async () => unwrap(await api.GET("/api/v1/users", { params: { query: { limit: 200 } } })) });
-  const labs = useQuery({ queryKey: ["labs"], queryFn: async () => unwrap(await api.GET("/api/v1/labs", { params: { query: { limit: 200 } } })) });
+  const users = useQuery({ queryKey: queryKeys.users(), queryFn: async () => unwrap(await api.GET("/api/v1/users", { params: { query: { limit: 200 } } })) });
+  const labs = useQuery({ queryKey: queryKeys.labs(), queryFn: async () => unwrap(await api.GET("/api/v1/labs", { params: { query: { limit: 200 } } })) });
   const { me } = useAuth();
   const [form, setForm] = useState({ username: "", password: "", role: "clinician", lab_id: null as string | null });
   const labId = form.lab_id ?? defaultLab(form.role, me?.lab_id ?? null, labs.data?.items ?? []);
@@ -56,7 +57,7 @@ function Users() {
     onSuccess: (user) => {
       setCreated(`User ${user.username} created (${user.role.replace("_", " ")}${user.lab_id !== null ? `, ${labName(user.lab_id)}` : ""}); they can sign in now.`);
       setForm({ username: "", password: "", role: "clinician", lab_id: null });
-      void queryClient.invalidateQueries({ queryKey: ["users"] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.users() });
     },
   });
   const toggle = useMutation({
@@ -66,7 +67,7 @@ function Users() {
     onMutate: () => setChanged(null),
     onSuccess: (user) => {
       setChanged(`${user.username} is ${user.is_active ? "active again" : "deactivated: they can no longer sign in"}.`);
-      void queryClient.invalidateQueries({ queryKey: ["users"] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.users() });
     },
   });
   const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
@@ -113,19 +114,19 @@ function Users() {
 
 function Tokens() {
   const queryClient = useQueryClient();
-  const tokens = useQuery({ queryKey: ["tokens"], queryFn: async () => unwrap(await api.GET("/api/v1/auth/tokens", { params: { query: { limit: 200 } } })) });
+  const tokens = useQuery({ queryKey: queryKeys.tokens(), queryFn: async () => unwrap(await api.GET("/api/v1/auth/tokens", { params: { query: { limit: 200 } } })) });
   const [name, setName] = useState("");
   const [days, setDays] = useState("90");
   const create = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/auth/tokens", { body: { name, expires_in_days: Number(days) } })),
     onSuccess: () => {
       setName("");
-      void queryClient.invalidateQueries({ queryKey: ["tokens"] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.tokens() });
     },
   });
   const revoke = useMutation({
     mutationFn: async (id: number) => unwrap(await api.DELETE("/api/v1/auth/tokens/{token_id}", { params: { path: { token_id: id } } })),
-    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["tokens"] }),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: queryKeys.tokens() }),
   });
   const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
   return (

@@ -2,16 +2,17 @@
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState } from "react";
 import { api, request, unwrap } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 
 export function DetectorModels() {
   const queryClient = useQueryClient();
   const models = useQuery({
-    queryKey: ["detector-models"],
+    queryKey: queryKeys.detectorModels(),
     queryFn: async () => unwrap(await api.GET("/api/v1/detector-models", { params: { query: { limit: 200 } } })),
   });
-  const refresh = () => void queryClient.invalidateQueries({ queryKey: ["detector-models"] });
+  const refresh = () => void queryClient.invalidateQueries({ queryKey: queryKeys.detectorModels() });
   const toggle = useMutation({
     mutationFn: async ({ id, enabled }: { id: number; enabled: boolean }) => unwrap(enabled
       ? await api.POST("/api/v1/detector-models/{model_id}/disable", { params: { path: { model_id: id } } })

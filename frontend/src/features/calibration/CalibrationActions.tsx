@@ -1,6 +1,7 @@
 /** Activate or retire a calibration (lab managers and admins); the API's answer shown beside the buttons. */
 import { useMutation, useQueryClient } from "@tanstack/react-query";
 import { api, unwrap } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import type { Calibration } from "../../api/types";
 import { isManager, useAuth } from "../../app/auth";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -10,11 +11,11 @@ export function CalibrationActions({ calibration }: { calibration: Calibration }
   const path = { params: { path: { calibration_id: calibration.id } } };
   const { me } = useAuth();
   const done = () => {
-    void queryClient.invalidateQueries({ queryKey: ["calibrations", calibration.rig_id] });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.calibrations(calibration.rig_id) });
     // Activating a calibration sets the rig's cameras: the rig cards show them at once.
-    void queryClient.invalidateQueries({ queryKey: ["rigs"] });
-    void queryClient.invalidateQueries({ queryKey: ["rig", calibration.rig_id] });
-    void queryClient.invalidateQueries({ queryKey: ["calibration", calibration.id] });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.rigs() });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.rig(calibration.rig_id) });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.calibration(calibration.id) });
   };
   const activate = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/activate", path)), onSuccess: done });
   const retire = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/calibrations/{calibration_id}/retire", path)), onSuccess: done });

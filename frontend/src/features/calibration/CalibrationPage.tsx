@@ -2,6 +2,7 @@
 import { useQuery } from "@tanstack/react-query";
 import { Link } from "react-router-dom";
 import { API_BASE, api, unwrap } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { CalibrationActions } from "./CalibrationActions";
 
@@ -27,8 +28,8 @@ function FiguresTable({ figures }: { figures: Figures }) {
 
 export function CalibrationPage({ id: calibrationId }: { id: number }) {
   const path = { params: { path: { calibration_id: calibrationId } } };
-  const calibration = useQuery({ queryKey: ["calibration", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", path)) });
-  const report = useQuery({ queryKey: ["calibration-report", calibrationId], queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}/report", path)) });
+  const calibration = useQuery({ queryKey: queryKeys.calibration(calibrationId), queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", path)) });
+  const report = useQuery({ queryKey: queryKeys.calibrationReport(calibrationId), queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}/report", path)) });
   if (calibration.error) return <ProblemAlert error={calibration.error} action="Loading the calibration" />;
   if (!calibration.data) return <p className="loading">Loading…</p>;
   const c = calibration.data;

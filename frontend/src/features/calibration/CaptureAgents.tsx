@@ -2,6 +2,7 @@
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState } from "react";
 import { api, unwrap } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 
@@ -17,7 +18,7 @@ interface AgentState {
 export function CaptureAgents({ rigId }: { rigId: number }) {
   const queryClient = useQueryClient();
   const agents = useQuery({
-    queryKey: ["agents", rigId],
+    queryKey: queryKeys.agents(rigId),
     queryFn: async () => unwrap(await api.GET("/api/v1/agents", { params: { query: { rig_id: rigId, limit: 50 } } })),
     refetchInterval: 5_000,
   });
@@ -27,7 +28,7 @@ export function CaptureAgents({ rigId }: { rigId: number }) {
       unwrap(await api.POST("/api/v1/agents/{agent_id}/commands", {
         params: { path: { agent_id: agentId } },
         body: { action, trial_id: action === "start" ? Number(trial) : null, process: action === "start" } })),
-    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["agents", rigId] }),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: queryKeys.agents(rigId) }),
   });
   const items = agents.data?.items.filter((a) => a.rig_id === rigId) ?? [];
   if (agents.error) return <ProblemAlert error={agents.error} action="Loading the capture agents" />;

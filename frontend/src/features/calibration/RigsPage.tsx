@@ -4,6 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import { asProblem, fieldErrors, fileProblem } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import { checkFile } from "../../api/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
@@ -12,7 +13,7 @@ import { CalibrationActions } from "./CalibrationActions";
 import { CaptureAgents } from "./CaptureAgents";
 
 export function RigsPage() {
-  const rigs = useQuery({ queryKey: ["rigs"], queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
+  const rigs = useQuery({ queryKey: queryKeys.rigs(), queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
   return (
     <section>
       <h1>Rigs &amp; calibrations</h1>
@@ -27,14 +28,14 @@ export function RigsPage() {
 function RigCard({ rig }: { rig: Rig }) {
   const queryClient = useQueryClient();
   const calibrations = useQuery({
-    queryKey: ["calibrations", rig.id],
+    queryKey: queryKeys.calibrations(rig.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/calibrations", { params: { query: { rig_id: rig.id, limit: 100 } } })),
   });
   const [error, setError] = useState<unknown>(null);
   const [busy, setBusy] = useState<string | null>(null);
   const refresh = () => {
-    void queryClient.invalidateQueries({ queryKey: ["calibrations", rig.id] });
-    void queryClient.invalidateQueries({ queryKey: ["rigs"] });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.calibrations(rig.id) });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.rigs() });
   };
   const refused = (kind: "calibration" | "wand", file: File) => {
     const reason = checkFile(kind, file);
@@ -116,7 +117,7 @@ function NewRig() {
     onSuccess: () => {
       setName("");
       setCameras("");
-      void queryClient.invalidateQueries({ queryKey: ["rigs"] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.rigs() });
     },
   });
   const errors = create.error ? fieldErrors(asProblem(create.error)) : {};

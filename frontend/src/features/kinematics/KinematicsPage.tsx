@@ -7,6 +7,7 @@ import { useQuery } from "@tanstack/react-query";
 import { useMemo, useState } from "react";
 import { Link } from "react-router-dom";
 import { API_BASE, request } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore } from "../../components/frameStore";
@@ -18,7 +19,7 @@ const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b
 
 export function KinematicsPage({ id: trialId }: { id: number }) {
   const kinematics = useQuery({
-    queryKey: ["kinematics", trialId],
+    queryKey: queryKeys.kinematics(trialId),
     queryFn: async () => (await (await request(`/trials/${trialId}/kinematics`)).json()) as KinematicsDocument,
     retry: false,
   });

@@ -5,6 +5,7 @@
 import { useQueryClient } from "@tanstack/react-query";
 import { useEffect, useState } from "react";
 import { API_BASE } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import type { Job } from "../../api/types";
 import { ProblemType } from "../../components/ProblemAlert";
 import { cameraRows, detectionSecondsLeft, formatTimeLeft, runningDetection, secondsLeft, type DetectionProgress } from "./progressRows";
@@ -41,8 +42,10 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
     });
     source.addEventListener("end", () => {
       source.close();
-      void queryClient.invalidateQueries({ queryKey: ["trial", initial.trial_id] });
-      void queryClient.invalidateQueries({ queryKey: ["jobs", initial.trial_id] });
+      const trialId = initial.trial_id;
+      if (trialId === null) return;
+      void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trialId) });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.trialJobs(trialId) });
     });
     source.onerror = () => setConnection("reconnecting");
     return () => source.close();

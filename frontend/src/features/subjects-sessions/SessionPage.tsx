@@ -4,6 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link, useNavigate } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { useUrlFilter } from "../../components/useUrlFilter";
@@ -15,11 +16,11 @@ export function SessionPage({ id: sessionId }: { id: number }) {
   const [params, setFilter] = useUrlFilter();
   const filter = { name: params.get("name") ?? "", status: params.get("status") ?? "", kind: params.get("kind") ?? "" };
   const session = useQuery({
-    queryKey: ["session", sessionId],
+    queryKey: queryKeys.session(sessionId),
     queryFn: async () => unwrap(await api.GET("/api/v1/sessions/{session_id}", { params: { path: { session_id: sessionId } } })),
   });
   const trials = useQuery({
-    queryKey: ["trials", sessionId, filter],
+    queryKey: queryKeys.trialList(sessionId, filter),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials", { params: { query: {
       session_id: sessionId, name: filter.name || undefined, status: (filter.status || undefined) as never,
       kind: (filter.kind || undefined) as never, limit: 200 } } })),
@@ -61,14 +62,14 @@ export function SessionPage({ id: sessionId }: { id: number }) {
 function NewTrial({ sessionId }: { sessionId: number }) {
   const queryClient = useQueryClient();
   const navigate = useNavigate();
-  const rigs = useQuery({ queryKey: ["rigs"], queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
+  const rigs = useQuery({ queryKey: queryKeys.rigs(), queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
   const [form, setForm] = useState({ name: "", kind: "dynamic", rig_id: "" });
   const rigId = form.rig_id || String(rigs.data?.items[0]?.id ?? "");
   const create = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/trials", {
       body: { session_id: sessionId, rig_id: Number(rigId), kind: form.kind as never, name: form.name, notes: "" } })),
     onSuccess: (trial) => {
-      void queryClient.invalidateQueries({ queryKey: ["trials", sessionId] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.trials(sessionId) });
       navigate(`/trials/${trial.id}`);
     },
   });

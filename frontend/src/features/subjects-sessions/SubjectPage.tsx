@@ -4,6 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import type { Subject } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -13,12 +14,12 @@ import { useUrlFilter } from "../../components/useUrlFilter";
 export function SubjectPage({ id: subjectId }: { id: number }) {
   const [params, setFilter] = useUrlFilter();
   const subject = useQuery({
-    queryKey: ["subject", subjectId],
+    queryKey: queryKeys.subject(subjectId),
     queryFn: async () => unwrap(await api.GET("/api/v1/subjects/{subject_id}", { params: { path: { subject_id: subjectId } } })),
   });
   const filter = { condition: params.get("condition") ?? "", date_from: params.get("from") ?? "", date_to: params.get("to") ?? "" };
   const sessions = useQuery({
-    queryKey: ["sessions", subjectId, filter],
+    queryKey: queryKeys.sessionList(subjectId, filter),
     queryFn: async () => unwrap(await api.GET("/api/v1/sessions", { params: { query: {
       subject_id: subjectId, condition: filter.condition || undefined, date_from: filter.date_from || undefined,
       date_to: filter.date_to || undefined, limit: 200 } } })),
@@ -63,7 +64,7 @@ function EditSubject({ subject }: { subject: Subject }) {
       params: { path: { subject_id: subject.id } },
       body: { height_m: height.trim() === "" ? null : Number(height.trim().replace(",", ".")), notes },
     })),
-    onSuccess: (data) => queryClient.setQueryData(["subject", subject.id], data),
+    onSuccess: (data) => queryClient.setQueryData(queryKeys.subject(subject.id), data),
   });
   const [local, setLocal] = useState<Record<string, string>>({});
   const errors = { ...(save.error ? fieldErrors(asProblem(save.error)) : {}), ...local };
@@ -91,7 +92,7 @@ function NewSession({ subjectId }: { subjectId: number }) {
   const [form, setForm] = useState({ date: new Date().toISOString().slice(0, 10), condition: "", assistive_device: "", notes: "" });
   const create = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/sessions", { body: { subject_id: subjectId, ...form } })),
-    onSuccess: () => void queryClient.invalidateQueries({ queryKey: ["sessions", subjectId] }),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: queryKeys.sessions(subjectId) }),
   });
   const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
   const set = (key: keyof typeof form) => (e: { target: { value: string } }) => setForm({ ...form, [key]: e.target.value });

@@ -4,6 +4,7 @@ import { useState, type FormEvent } from "react";
 import { Link, useSearchParams } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 
@@ -16,7 +17,7 @@ export function SubjectsPage() {
   const [params, setParams] = useSearchParams();
   const code = params.get("code") ?? "";
   const subjects = useQuery({
-    queryKey: ["subjects", code],
+    queryKey: queryKeys.subjectList(code),
     queryFn: async () => unwrap(await api.GET("/api/v1/subjects", { params: { query: { code: code || undefined, limit: 200 } } })),
   });
   return (
@@ -70,7 +71,7 @@ function NewSubject() {
     })),
     onSuccess: () => {
       setForm({ code: "", sex: "", height_m: "", mass_kg: "", birth_year: "", notes: "" });
-      void queryClient.invalidateQueries({ queryKey: ["subjects"] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.subjects() });
     },
   });
   const [local, setLocal] = useState<Record<string, string>>({});

@@ -8,13 +8,14 @@ import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import type { Trial } from "../../api/types";
 import { fileProblem } from "../../api/problem";
+import { queryKeys } from "../../api/queryKeys";
 import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "../../api/upload";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { JobProgress } from "./JobProgress";
 
 export function TrialPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
-    queryKey: ["trial", trialId],
+    queryKey: queryKeys.trial(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
   });
   if (trial.error) return <ProblemAlert error={trial.error} action="Loading the trial" />;
@@ -25,32 +26,32 @@ export function TrialPage({ id: trialId }: { id: number }) {
 function TrialView({ trial }: { trial: Trial }) {
   const queryClient = useQueryClient();
   const inputs = useQuery({
-    queryKey: ["inputs", trial.id],
+    queryKey: queryKeys.trialInputs(trial.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trial.id } } })),
   });
   const rig = useQuery({
-    queryKey: ["rig", trial.rig_id],
+    queryKey: queryKeys.rig(trial.rig_id),
     queryFn: async () => unwrap(await api.GET("/api/v1/rigs/{rig_id}", { params: { path: { rig_id: trial.rig_id } } })),
   });
   const jobs = useQuery({
-    queryKey: ["jobs", trial.id],
+    queryKey: queryKeys.trialJobs(trial.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/jobs", { params: { query: { trial_id: trial.id, limit: 5 } } })),
   });
   const refresh = () => {
     process.reset();
-    void queryClient.invalidateQueries({ queryKey: ["inputs", trial.id] });
-    void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.trialInputs(trial.id) });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
   };
   const process = useMutation({
     mutationFn: async () => unwrap(await api.POST("/api/v1/trials/{trial_id}/process", {
       params: { path: { trial_id: trial.id } }, body: { method: "strategic" } as never })),
     onSuccess: () => {
-      void queryClient.invalidateQueries({ queryKey: ["jobs", trial.id] });
-      void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.trialJobs(trial.id) });
+      void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
     },
   });
   const onFinished = useCallback(() => {
-    void queryClient.invalidateQueries({ queryKey: ["trial", trial.id] });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
   }, [queryClient, trial.id]);
   const latest = jobs.data?.items[0];
   return (

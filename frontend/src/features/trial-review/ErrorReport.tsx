@@ -6,6 +6,7 @@
 import { useQuery } from "@tanstack/react-query";
 import { memo, useMemo, useState } from "react";
 import { API_BASE, request } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { boxRows, sortErrorRows, type ErrorColumn, type MarkerErrorStats } from "./plotData";
 import type { CalibrationCoverage } from "./calibrationCoverage";
@@ -197,7 +198,7 @@ function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perM
 }
 
 function ServerPlots({ trialId }: { trialId: number }) {
-  const plots = useQuery({ queryKey: ["report-plots", trialId], queryFn: async () => (await (await request(`/trials/${trialId}/report/plots`)).json()) as string[] });
+  const plots = useQuery({ queryKey: queryKeys.reportPlots(trialId), queryFn: async () => (await (await request(`/trials/${trialId}/report/plots`)).json()) as string[] });
   if (!plots.data || plots.data.length === 0) return null;
   return (
     <details className="card server-plots">

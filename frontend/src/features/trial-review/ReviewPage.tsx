@@ -9,6 +9,7 @@ import { useQuery } from "@tanstack/react-query";
 import { useCallback, useEffect, useMemo, useRef, useState } from "react";
 import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
+import { queryKeys } from "../../api/queryKeys";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore, useFrame, type FrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -31,26 +32,26 @@ async function json<T>(path: string): Promise<T> {
 
 export function ReviewPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
-    queryKey: ["trial", trialId],
+    queryKey: queryKeys.trial(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
   });
   const markers = useQuery({
-    queryKey: ["markers", trialId],
+    queryKey: queryKeys.markers(trialId),
     queryFn: async () => decodeMarkers(await (await request(`/trials/${trialId}/markers?format=f32`)).arrayBuffer()),
   });
-  const report = useQuery({ queryKey: ["report", trialId], queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
+  const report = useQuery({ queryKey: queryKeys.report(trialId), queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
   const results = useQuery({
-    queryKey: ["results", trialId],
+    queryKey: queryKeys.results(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/results", { params: { path: { trial_id: trialId } } })),
   });
   const calibrationId = trial.data?.calibration_id;
   const calibration = useQuery({
-    queryKey: ["calibration", calibrationId],
+    queryKey: queryKeys.calibration(calibrationId),
     enabled: calibrationId !== undefined,
     queryFn: async () => unwrap(await api.GET("/api/v1/calibrations/{calibration_id}", { params: { path: { calibration_id: calibrationId! } } })),
   });
   const inputs = useQuery({
-    queryKey: ["inputs", trialId],
+    queryKey: queryKeys.trialInputs(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trialId } } })),
   });
   const error = trial.error ?? markers.error;
@@ -310,7 +311,7 @@ function MarkerPlot({ markers, label, frames, onSeek }: { markers: MarkerColumns
 
 function Viewer3D({ trialId }: { trialId: number }) {
   const viewer = useQuery({
-    queryKey: ["viewer", trialId],
+    queryKey: queryKeys.viewer(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/viewer", { params: { path: { trial_id: trialId } } })),
     retry: false,
   });
@@ -378,7 +379,7 @@ function useViewerSync(trialId: number, frames: FrameStore, selected: string[]) 
 function useViewerPicks(trialId: number, onPick: (selected: string[]) => void) {
   const seen = useRef(0);
   const picks = useQuery({
-    queryKey: ["viewer-picks", trialId],
+    queryKey: queryKeys.viewerPicks(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/viewer/state", { params: { path: { trial_id: trialId } } })),
     refetchInterval: (query) => (query.state.error ? false : 1500),
     retry: false,
