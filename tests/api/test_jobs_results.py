@@ -9,6 +9,7 @@ import hashlib
 import numpy as np
 from sqlalchemy import select
 
+from anatomocap.api.schemas.documents import TrialReportDocument
 from anatomocap.core.detections import Detections
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.triangulation import TemporalConfig
@@ -23,6 +24,7 @@ from anatomocap.io.trc import parse_trc
 from anatomocap.pipeline.triangulate import triangulate_files
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import API, assert_problem
+from tests.api.test_documents import assert_describes
 from tests.api.test_uploads import stored_files
 from tests.api.trial_files import make_trial, put_file, upload_inputs
 
@@ -131,6 +133,7 @@ def test_report_plots_and_summary(world, app, scene):
     assert document["markers"]["overall"]["mean_mm"] < 30 and 0 < document["markers"]["overall"]["auc"] <= 1
     assert document["joint_centres"] is not None and document["triangulation_quality"] is not None
     assert document["config"]["triangulation"] == job["config"]["triangulation"]
+    assert_describes(TrialReportDocument, document)
     plots = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report/plots").json()
     assert {"accuracy_profile", "marker_errors"} <= set(plots)
     for name in plots:
@@ -329,7 +332,9 @@ def test_a_calibrations_coverage_and_exposure_offsets_reach_the_trial(world, app
     calibration = world.call("clinician_a", "GET", f"/calibrations/{trial['calibration_id']}/report").json()
     assert calibration["coverage_url"] is not None
     assert calibration["quality"]["cameras"][0]["image_coverage"]["share"] == 0.5
-    report = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report").json()["calibration_coverage"]
+    document = world.call("clinician_a", "GET", f"/trials/{trial['id']}/report").json()
+    assert_describes(TrialReportDocument, document)
+    report = document["calibration_coverage"]
     reference, _ = triangulate_files(path, scene.files.detections, tmp_path / "ref.csv",
                                      diagnostics_path=tmp_path / "diag.npz")
     with np.load(tmp_path / "diag.npz") as diagnostics:

@@ -4,9 +4,11 @@ the plots, for the trial's own lab only."""
 
 from __future__ import annotations
 
+from anatomocap.api.schemas.documents import GaitDocument, KinematicsDocument
 from anatomocap.db.enums import JobStatus
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
+from tests.api.test_documents import assert_describes
 from tests.api.trial_files import make_trial, upload_inputs
 
 
@@ -55,7 +57,9 @@ def test_kinematics_stage_problems_then_results(world, app, scene):
     model = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/scaled.osim")
     assert model.status_code == 200 and "<Model" in model.text
     gait = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/gait.json").json()
-    assert gait == summary["gait"]
+    assert gait == summary["gait"] and gait["walking"] is True
+    assert_describes(KinematicsDocument, summary)
+    assert_describes(GaitDocument, gait)
     plots = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots").json()
     assert "angles" in plots
     png = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots/angles")

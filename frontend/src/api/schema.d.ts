@@ -1112,7 +1112,7 @@ export interface paths {
         };
         /**
          * Get Kinematics
-         * @description The kinematics summary (shape in this module's docstring and the README).
+         * @description The kinematics summary (its shape: ``schemas.documents.KinematicsDocument``, this module's docstring).
          */
         get: operations["get_kinematics_api_v1_trials__trial_id__kinematics_get"];
         put?: never;
@@ -1564,6 +1564,20 @@ export type webhooks = Record<string, never>;
 export interface components {
     schemas: {
         /**
+         * AccuracyProfile
+         * @description Share of the ground-truth samples whose error is within each threshold, and its normalised area.
+         */
+        AccuracyProfile: {
+            /** Auc */
+            auc: number | null;
+            /** N Ground Truth */
+            n_ground_truth: number;
+            /** Share */
+            share: (number | null)[];
+            /** Thresholds Mm */
+            thresholds_mm: number[];
+        };
+        /**
          * AgentAction
          * @description What a command asks an agent to do.
          * @enum {string}
@@ -1815,6 +1829,34 @@ export interface components {
             /** Translation M */
             translation_m: number[];
         };
+        /**
+         * CalibrationCoverage
+         * @description Triangulated points with a ray through an image region the calibration points never covered.
+         */
+        CalibrationCoverage: {
+            /** Definition */
+            definition: string;
+            /** N Points */
+            n_points: number;
+            /** N Uncovered */
+            n_uncovered: number;
+            /** Per Marker */
+            per_marker: {
+                [key: string]: number | null;
+            };
+            /** Share Uncovered */
+            share_uncovered: number | null;
+            /**
+             * Uncovered Frames
+             * @description Per marker with flagged points, their frames as inclusive [first, last] runs (the service's reports).
+             */
+            uncovered_frames?: {
+                [key: string]: [
+                    number,
+                    number
+                ][];
+            } | null;
+        };
         /** CalibrationOut */
         CalibrationOut: {
             /** Activated At */
@@ -1997,6 +2039,39 @@ export interface components {
          * @enum {string}
          */
         CommandStatus: "queued" | "delivered" | "done" | "failed";
+        /** CoordinateSummary */
+        CoordinateSummary: {
+            /**
+             * Bias Deg
+             * @description Mean of (angle − reference); null without one.
+             */
+            bias_deg?: number | null;
+            /**
+             * Range Deg
+             * @description [min, max]
+             */
+            range_deg: [
+                number,
+                number
+            ];
+            /**
+             * Rmse Deg
+             * @description Against the reference; null without one.
+             */
+            rmse_deg: number | null;
+        };
+        /**
+         * CycleCurve
+         * @description A coordinate over the normalised gait cycle: 101 samples (0, 1, …, 100 %) of the mean and SD, degrees.
+         */
+        CycleCurve: {
+            /** Cycles */
+            cycles: number;
+            /** Mean Deg */
+            mean_deg: number[];
+            /** Sd Deg */
+            sd_deg: number[];
+        };
         /**
          * DetectionProgressOut
          * @description How far detection from video is, per camera, written by the worker while the detect stage runs (at
@@ -2057,6 +2132,108 @@ export interface components {
             /** Name */
             name: string;
         };
+        /**
+         * ErrorReport
+         * @description Errors per marker and pooled, with the accuracy profile.
+         */
+        ErrorReport: {
+            accuracy_profile: components["schemas"]["AccuracyProfile"];
+            /** Estimate Only */
+            estimate_only: string[];
+            /** Ground Truth Only */
+            ground_truth_only: string[];
+            /**
+             * Markers
+             * @description The markers compared.
+             */
+            markers: string[];
+            overall: components["schemas"]["ErrorStats"];
+            /** Per Marker */
+            per_marker: {
+                [key: string]: components["schemas"]["ErrorStats"];
+            };
+        };
+        /**
+         * ErrorStats
+         * @description Euclidean errors of one marker (or of several pooled) against the ground truth, mm; ``std_mm`` with
+         *     ddof 0, percentiles with numpy's linear interpolation; null without error samples.
+         */
+        ErrorStats: {
+            /**
+             * Auc
+             * @description Area under the accuracy profile, 0 to 1.
+             */
+            auc: number | null;
+            /**
+             * Count
+             * @description Error samples (ground truth and estimate both present).
+             */
+            count: number;
+            /**
+             * Coverage
+             * @description count / n_ground_truth.
+             */
+            coverage: number | null;
+            /** Max Mm */
+            max_mm: number | null;
+            /** Mean Mm */
+            mean_mm: number | null;
+            /** Median Mm */
+            median_mm: number | null;
+            /** Min Mm */
+            min_mm: number | null;
+            /** N Ground Truth */
+            n_ground_truth: number;
+            /** P95 Mm */
+            p95_mm: number | null;
+            /** Q1 Mm */
+            q1_mm: number | null;
+            /** Q3 Mm */
+            q3_mm: number | null;
+            /** Std Mm */
+            std_mm: number | null;
+        };
+        /** GaitCurves */
+        GaitCurves: {
+            /** @description The reference's curves over the same cycles. */
+            ground_truth?: components["schemas"]["SideCurves"] | null;
+            left?: components["schemas"]["CycleCurve"] | null;
+            right?: components["schemas"]["CycleCurve"] | null;
+        };
+        /**
+         * GaitDocument
+         * @description Gait events (Zeni et al. 2008), spatiotemporal parameters and cycle-normalised curves; a trial that is
+         *     not a walk has ``walking`` false, a ``note``, and no events or curves.
+         */
+        GaitDocument: {
+            /**
+             * Curves
+             * @description Per gait coordinate (hip_flexion, knee_angle, …).
+             */
+            curves: {
+                [key: string]: components["schemas"]["GaitCurves"];
+            };
+            events: components["schemas"]["GaitEvents"] | null;
+            /** Note */
+            note: string | null;
+            spatiotemporal: components["schemas"]["Spatiotemporal"] | null;
+            /** Walking */
+            walking: boolean;
+        };
+        /** GaitEvents */
+        GaitEvents: {
+            /**
+             * Direction
+             * @description The walking direction, a unit vector in the world frame.
+             */
+            direction: number[];
+            left: components["schemas"]["SideEvents"];
+            /** Method */
+            method: string;
+            /** Pelvis Speed M S */
+            pelvis_speed_m_s: number;
+            right: components["schemas"]["SideEvents"];
+        };
         /** HealthOut */
         HealthOut: {
             /**
@@ -2071,6 +2248,20 @@ export interface components {
             status: "ok";
             /** Version */
             version: string;
+        };
+        /**
+         * IkResiduals
+         * @description Inverse kinematics' marker residuals, mm.
+         */
+        IkResiduals: {
+            /** Max */
+            max: number | null;
+            /** Mean */
+            mean: number | null;
+            /** Per Marker */
+            per_marker: {
+                [key: string]: components["schemas"]["MarkerResidual"];
+            };
         };
         /**
          * InputOut
@@ -2172,6 +2363,99 @@ export interface components {
          * @enum {string}
          */
         JobStatus: "queued" | "running" | "succeeded" | "failed" | "cancelled";
+        /**
+         * JointCentreErrors
+         * @description The 12 joint centres computed with the same rules from the estimate and from the ground truth.
+         */
+        JointCentreErrors: {
+            accuracy_profile: components["schemas"]["AccuracyProfile"];
+            /**
+             * Config
+             * @description The rules' parameters and their sources.
+             */
+            config: {
+                [key: string]: unknown;
+            };
+            /** Estimate Only */
+            estimate_only: string[];
+            /** Ground Truth Only */
+            ground_truth_only: string[];
+            /**
+             * Markers
+             * @description The markers compared.
+             */
+            markers: string[];
+            overall: components["schemas"]["ErrorStats"];
+            /** Per Marker */
+            per_marker: {
+                [key: string]: components["schemas"]["ErrorStats"];
+            };
+            /**
+             * Rules
+             * @description One sentence per joint centre: its rule.
+             */
+            rules: {
+                [key: string]: string;
+            };
+        };
+        /**
+         * KinematicsDocument
+         * @description OpenSim scaling and inverse kinematics of the trial's markers, shaped for charts.
+         */
+        KinematicsDocument: {
+            /**
+             * Angles Deg
+             * @description Per rotational coordinate, one value a frame.
+             */
+            angles_deg: {
+                [key: string]: number[];
+            };
+            /** Coordinates */
+            coordinates: {
+                [key: string]: components["schemas"]["CoordinateSummary"];
+            };
+            /**
+             * Format
+             * @constant
+             */
+            format: "anatomocap-kinematics";
+            /** Frame Rate */
+            frame_rate: number;
+            /** Frames */
+            frames: number;
+            gait: components["schemas"]["GaitDocument"];
+            /** Ik Ms Per Frame */
+            ik_ms_per_frame: number;
+            ik_residuals_mm: components["schemas"]["IkResiduals"];
+            /** Ik Seconds */
+            ik_seconds: number;
+            /** Marker Set */
+            marker_set: string;
+            /** Mean Rmse Deg */
+            mean_rmse_deg: number | null;
+            /** Model */
+            model: string;
+            /**
+             * Reference
+             * @description What the RMSE is against; null without a reference.
+             */
+            reference: string | null;
+            /** Simulated */
+            simulated: boolean;
+            static: components["schemas"]["StaticPose"];
+            subject: components["schemas"]["KinematicsSubject"];
+            /** Time S */
+            time_s: number[];
+            /** Version */
+            version: number;
+        };
+        /** KinematicsSubject */
+        KinematicsSubject: {
+            /** Height M */
+            height_m: number;
+            /** Mass Kg */
+            mass_kg: number;
+        };
         /** LabCreate */
         LabCreate: {
             /** Name */
@@ -2209,6 +2493,38 @@ export interface components {
              */
             expires_at: string;
             user: components["schemas"]["UserOut"];
+        };
+        /**
+         * MarkerQuality
+         * @description Triangulation quality of one marker (or of all markers pooled).
+         */
+        MarkerQuality: {
+            /** Gap Count */
+            gap_count: number;
+            /** Longest Gap Frames */
+            longest_gap_frames: number;
+            /** Mean Max Ray Distance Mm */
+            mean_max_ray_distance_mm: number | null;
+            /** Mean Ray Count */
+            mean_ray_count: number | null;
+            /** N Samples */
+            n_samples: number;
+            /** P95 Max Ray Distance Mm */
+            p95_max_ray_distance_mm: number | null;
+            /**
+             * Reconstructed
+             * @description Samples with at least one ray.
+             */
+            reconstructed: number;
+        };
+        /** MarkerResidual */
+        MarkerResidual: {
+            /** Max */
+            max: number;
+            /** Mean */
+            mean: number;
+            /** Rms */
+            rms: number;
         };
         /**
          * MarkerSetOut
@@ -2663,6 +2979,71 @@ export interface components {
          * @enum {string}
          */
         Sex: "female" | "male" | "other";
+        /** SideCurves */
+        SideCurves: {
+            left?: components["schemas"]["CycleCurve"] | null;
+            right?: components["schemas"]["CycleCurve"] | null;
+        };
+        /** SideEvents */
+        SideEvents: {
+            /** Heel Strike S */
+            heel_strike_s: number[];
+            /** Toe Off S */
+            toe_off_s: number[];
+        };
+        /**
+         * SideSpatiotemporal
+         * @description One side's spatiotemporal parameters over its complete cycles; null without one.
+         */
+        SideSpatiotemporal: {
+            cadence_steps_per_min: components["schemas"]["Stat"] | null;
+            /** Cycles */
+            cycles: number;
+            speed_m_s: components["schemas"]["Stat"] | null;
+            stance_share_percent: components["schemas"]["Stat"] | null;
+            step_length_m: components["schemas"]["Stat"] | null;
+            stride_length_m: components["schemas"]["Stat"] | null;
+            stride_time_s: components["schemas"]["Stat"] | null;
+        };
+        /** Spatiotemporal */
+        Spatiotemporal: {
+            left: components["schemas"]["SideSpatiotemporal"];
+            right: components["schemas"]["SideSpatiotemporal"];
+        };
+        /**
+         * Stat
+         * @description Mean and standard deviation (ddof 0) over ``n`` values.
+         */
+        Stat: {
+            /** Mean */
+            mean: number;
+            /** N */
+            n: number;
+            /** Sd */
+            sd: number;
+        };
+        /**
+         * StaticPose
+         * @description The frames the model was scaled from.
+         */
+        StaticPose: {
+            /** End S */
+            end_s: number;
+            /** Mean Speed M S */
+            mean_speed_m_s: number;
+            /**
+             * Source
+             * @enum {string}
+             */
+            source: "static-trial" | "standing-window";
+            /** Start S */
+            start_s: number;
+            /**
+             * Trial Id
+             * @description The static trial's id; null for a standing window.
+             */
+            trial_id: number | null;
+        };
         /** SubjectCreate */
         SubjectCreate: {
             /** Birth Year */
@@ -2724,6 +3105,76 @@ export interface components {
             /** Notes */
             notes?: string | null;
             sex?: components["schemas"]["Sex"] | null;
+        };
+        /**
+         * SubsetResult
+         * @description Errors of one camera combination, all compared markers pooled.
+         */
+        SubsetResult: {
+            /**
+             * Auc
+             * @description Area under the accuracy profile, 0 to 1.
+             */
+            auc: number | null;
+            /** Camera Names */
+            camera_names: string[];
+            /** Cameras */
+            cameras: number[];
+            /**
+             * Count
+             * @description Error samples (ground truth and estimate both present).
+             */
+            count: number;
+            /**
+             * Coverage
+             * @description count / n_ground_truth.
+             */
+            coverage: number | null;
+            /** Max Mm */
+            max_mm: number | null;
+            /** Mean Mm */
+            mean_mm: number | null;
+            /** Median Mm */
+            median_mm: number | null;
+            /** Min Mm */
+            min_mm: number | null;
+            /** N Cameras */
+            n_cameras: number;
+            /** N Ground Truth */
+            n_ground_truth: number;
+            /** P95 Mm */
+            p95_mm: number | null;
+            /** Q1 Mm */
+            q1_mm: number | null;
+            /** Q3 Mm */
+            q3_mm: number | null;
+            /** Std Mm */
+            std_mm: number | null;
+        };
+        /**
+         * SubsetSize
+         * @description The best and the worst combination (mean error) among those of ``n_cameras`` cameras.
+         */
+        SubsetSize: {
+            best: components["schemas"]["SubsetResult"];
+            /** N Cameras */
+            n_cameras: number;
+            /** N Combinations */
+            n_combinations: number;
+            worst: components["schemas"]["SubsetResult"];
+        };
+        /** SubsetStudy */
+        SubsetStudy: {
+            /** Camera Names */
+            camera_names: string[];
+            /** Combinations */
+            combinations: components["schemas"]["SubsetResult"][];
+            /** Marker Names */
+            marker_names: string[];
+            /** Per Size */
+            per_size: components["schemas"]["SubsetSize"][];
+            /** Ranking */
+            ranking: string;
         };
         /**
          * SyncReport
@@ -2916,6 +3367,53 @@ export interface components {
             status: components["schemas"]["TrialStatus"];
         };
         /**
+         * TrialReportDocument
+         * @description The trial report: triangulation quality and, with ground truth, the errors per marker and joint centre.
+         */
+        TrialReportDocument: {
+            /** @description Null when the calibration records no image coverage. */
+            calibration_coverage?: components["schemas"]["CalibrationCoverage"] | null;
+            /**
+             * Config
+             * @description The job's configuration.
+             */
+            config: {
+                [key: string]: unknown;
+            };
+            /**
+             * Format
+             * @constant
+             */
+            format: "anatomocap-trial-report";
+            /** Frame Rate */
+            frame_rate: number;
+            joint_centres: components["schemas"]["JointCentreErrors"] | null;
+            marker_set?: components["schemas"]["MarkerSetOut"] | null;
+            /** @description Null without ground truth. */
+            markers: components["schemas"]["ErrorReport"] | null;
+            /**
+             * Method
+             * @description What produced the estimate (name, triangulation, cameras, detector).
+             */
+            method: {
+                [key: string]: unknown;
+            };
+            /** N Frames */
+            n_frames: number;
+            /** Notes */
+            notes: string[];
+            /** Simulated */
+            simulated: boolean;
+            subset_study: components["schemas"]["SubsetStudy"] | null;
+            triangulation_quality: components["schemas"]["TriangulationQuality"] | null;
+            /** Units */
+            units: {
+                [key: string]: string;
+            };
+            /** Version */
+            version: number;
+        };
+        /**
          * TrialStatus
          * @description ``created``: inputs being added; ``ready``: inputs complete; then processing to processed or failed.
          * @enum {string}
@@ -2930,6 +3428,14 @@ export interface components {
             name?: string | null;
             /** Notes */
             notes?: string | null;
+        };
+        /** TriangulationQuality */
+        TriangulationQuality: {
+            overall: components["schemas"]["MarkerQuality"];
+            /** Per Marker */
+            per_marker: {
+                [key: string]: components["schemas"]["MarkerQuality"];
+            };
         };
         /** UploadComplete */
         UploadComplete: {
@@ -9380,7 +9886,7 @@ export interface operations {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": unknown;
+                    "application/json": components["schemas"]["KinematicsDocument"];
                 };
             };
             /** @description Unauthorized */
@@ -9452,7 +9958,7 @@ export interface operations {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": unknown;
+                    "application/json": components["schemas"]["GaitDocument"];
                 };
             };
             /** @description Unauthorized */
@@ -9997,7 +10503,7 @@ export interface operations {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": unknown;
+                    "application/json": components["schemas"]["TrialReportDocument"];
                 };
             };
             /** @description Unauthorized */

@@ -31,6 +31,7 @@ from fastapi.responses import FileResponse
 from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
+from anatomocap.api.schemas.documents import GaitDocument, KinematicsDocument
 from anatomocap.services import results
 from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
 
@@ -48,9 +49,9 @@ def _artifact(request: Request, db, actor, trial_id: int, kind: str, filename: s
 
 
 @router.get("/{trial_id}/kinematics", response_class=FileResponse,
-            responses={200: {"content": {"application/json": {}}, "description": "The kinematics summary."}})
+            responses={200: {"model": KinematicsDocument, "description": "The kinematics summary."}})
 def get_kinematics(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
-    """The kinematics summary (shape in this module's docstring and the README)."""
+    """The kinematics summary (its shape: ``schemas.documents.KinematicsDocument``, this module's docstring)."""
     return _artifact(request, db, actor, trial_id, SUMMARY, "kinematics.json", attachment=False)
 
 
@@ -67,7 +68,7 @@ def get_model(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> F
 
 
 @router.get("/{trial_id}/kinematics/gait.json", response_class=FileResponse,
-            responses={200: {"content": {"application/json": {}}, "description": "The gait report."}})
+            responses={200: {"model": GaitDocument, "description": "The gait report."}})
 def get_gait(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, GAIT, "gait.json", attachment=False)
 

@@ -16,6 +16,7 @@ from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
+from anatomocap.api.schemas.documents import MarkerSetOut, TrialReportDocument
 from anatomocap.services import results
 from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
 
@@ -34,23 +35,6 @@ class OutputOut(BaseModel):
     content_type: str
     checksum: str
     size_bytes: int
-
-
-class AugmenterOut(BaseModel):
-    name: str
-    sha256: str
-
-
-class MarkerSetOut(BaseModel):
-    """What the trial's markers are: anatomical landmarks from the detector, anatomical markers augmented from
-    wild keypoints (and by which model), or wild keypoints only, with the reason in one sentence and each
-    marker's source."""
-
-    kind: Literal["anatomical", "augmented", "wild"]
-    detector: str = Field(description="mediapipe, model:ID or uploaded")
-    augmenter: AugmenterOut | None
-    reason: str
-    sources: dict[str, Literal["detected", "augmented"]]
 
 
 class ResultsOut(BaseModel):
@@ -124,7 +108,7 @@ def get_joint_centres(trial_id: DbInt, request: Request, actor: CurrentActor, db
 
 
 @router.get("/{trial_id}/report", response_class=FileResponse,
-            responses={200: {"content": {"application/json": {}}, "description": "The trial report."}})
+            responses={200: {"model": TrialReportDocument, "description": "The trial report."}})
 def get_report(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     """The report: triangulation quality (rays, maxRayDistance, gaps) and, with ground truth, the errors per
     marker and overall, the accuracy profile and AUC, and joint-centre errors; ``simulated`` says whether

@@ -1,0 +1,287 @@
+"""The result documents a trial's routes answer as stored files: the trial report (``GET /trials/{id}/report``,
+``anatomocap-trial-report`` version 1, ``core.evaluation.report.TrialReport.to_dict``), the kinematics summary
+(``GET /trials/{id}/kinematics``, ``anatomocap-kinematics`` version 1, ``kinematics.run.run_kinematics``) and
+its gait report (``GET /trials/{id}/kinematics/gait.json``, ``kinematics.run.gait_report``).
+
+The routes send the files as they are (``FileResponse``); these models only describe them in the OpenAPI
+document (``responses={200: {"model": ...}}``), so that the front end's client types are generated. Distances
+are mm in the report, angles degrees and times seconds in the kinematics; ``null`` stands for an undefined
+value (no sample, NaN). Members added after a document's first version are optional: a stored document of an
+earlier job may lack them. ``tests/api/test_documents.py`` and the routes' tests check that each document
+validates and dumps back to the same JSON.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field
+
+Side = Literal["right", "left"]
+
+
+class AugmenterOut(BaseModel):
+    name: str
+    sha256: str
+
+
+class MarkerSetOut(BaseModel):
+    """What the trial's markers are: anatomical landmarks from the detector, anatomical markers augmented from
+    wild keypoints (and by which model), or wild keypoints only, with the reason in one sentence and each
+    marker's source."""
+
+    kind: Literal["anatomical", "augmented", "wild"]
+    detector: str = Field(description="mediapipe, model:ID or uploaded")
+    augmenter: AugmenterOut | None
+    reason: str
+    sources: dict[str, Literal["detected", "augmented"]]
+
+
+# The trial report.
+
+class ErrorStats(BaseModel):
+    """Euclidean errors of one marker (or of several pooled) against the ground truth, mm; ``std_mm`` with
+    ddof 0, percentiles with numpy's linear interpolation; null without error samples."""
+
+    count: int = Field(description="Error samples (ground truth and estimate both present).")
+    n_ground_truth: int
+    coverage: float | None = Field(description="count / n_ground_truth.")
+    mean_mm: float | None
+    median_mm: float | None
+    std_mm: float | None
+    p95_mm: float | None
+    min_mm: float | None
+    q1_mm: float | None
+    q3_mm: float | None
+    max_mm: float | None
+    auc: float | None = Field(description="Area under the accuracy profile, 0 to 1.")
+
+
+class AccuracyProfile(BaseModel):
+    """Share of the ground-truth samples whose error is within each threshold, and its normalised area."""
+
+    thresholds_mm: list[float]
+    share: list[float | None]
+    auc: float | None
+    n_ground_truth: int
+
+
+class ErrorReport(BaseModel):
+    """Errors per marker and pooled, with the accuracy profile."""
+
+    markers: list[str] = Field(description="The markers compared.")
+    overall: ErrorStats
+    per_marker: dict[str, ErrorStats]
+    accuracy_profile: AccuracyProfile
+    estimate_only: list[str]
+    ground_truth_only: list[str]
+
+
+class JointCentreErrors(ErrorReport):
+    """The 12 joint centres computed with the same rules from the estimate and from the ground truth."""
+
+    config: dict[str, Any] = Field(description="The rules' parameters and their sources.")
+    rules: dict[str, str] = Field(description="One sentence per joint centre: its rule.")
+
+
+class SubsetResult(ErrorStats):
+    """Errors of one camera combination, all compared markers pooled."""
+
+    cameras: list[int]
+    camera_names: list[str]
+    n_cameras: int
+
+
+class SubsetSize(BaseModel):
+    """The best and the worst combination (mean error) among those of ``n_cameras`` cameras."""
+
+    n_cameras: int
+    n_combinations: int
+    best: SubsetResult
+    worst: SubsetResult
+
+
+class SubsetStudy(BaseModel):
+    camera_names: list[str]
+    marker_names: list[str]
+    ranking: str
+    per_size: list[SubsetSize]
+    combinations: list[SubsetResult]
+
+
+class MarkerQuality(BaseModel):
+    """Triangulation quality of one marker (or of all markers pooled)."""
+
+    n_samples: int
+    reconstructed: int = Field(description="Samples with at least one ray.")
+    mean_ray_count: float | None
+    mean_max_ray_distance_mm: float | None
+    p95_max_ray_distance_mm: float | None
+    gap_count: int
+    longest_gap_frames: int
+
+
+class TriangulationQuality(BaseModel):
+    overall: MarkerQuality
+    per_marker: dict[str, MarkerQuality]
+
+
+class CalibrationCoverage(BaseModel):
+    """Triangulated points with a ray through an image region the calibration points never covered."""
+
+    share_uncovered: float | None
+    n_points: int
+    n_uncovered: int
+    per_marker: dict[str, float | None]
+    definition: str
+    uncovered_frames: dict[str, list[tuple[int, int]]] | None = Field(
+        None, description="Per marker with flagged points, their frames as inclusive [first, last] runs (the "
+                          "service's reports).")
+
+
+class TrialReportDocument(BaseModel):
+    """The trial report: triangulation quality and, with ground truth, the errors per marker and joint centre."""
+
+    format: Literal["anatomocap-trial-report"]
+    version: int
+    units: dict[str, str]
+    method: dict[str, Any] = Field(description="What produced the estimate (name, triangulation, cameras, "
+                                               "detector).")
+    config: dict[str, Any] = Field(description="The job's configuration.")
+    simulated: bool
+    n_frames: int
+    frame_rate: float
+    markers: ErrorReport | None = Field(description="Null without ground truth.")
+    joint_centres: JointCentreErrors | None
+    subset_study: SubsetStudy | None
+    triangulation_quality: TriangulationQuality | None
+    calibration_coverage: CalibrationCoverage | None = Field(
+        None, description="Null when the calibration records no image coverage.")
+    notes: list[str]
+    marker_set: MarkerSetOut | None = None
+
+
+# The kinematics summary and its gait report.
+
+class Stat(BaseModel):
+    """Mean and standard deviation (ddof 0) over ``n`` values."""
+
+    mean: float
+    sd: float
+    n: int
+
+
+class SideSpatiotemporal(BaseModel):
+    """One side's spatiotemporal parameters over its complete cycles; null without one."""
+
+    cycles: int
+    stride_time_s: Stat | None
+    cadence_steps_per_min: Stat | None
+    speed_m_s: Stat | None
+    stride_length_m: Stat | None
+    step_length_m: Stat | None
+    stance_share_percent: Stat | None
+
+
+class Spatiotemporal(BaseModel):
+    right: SideSpatiotemporal
+    left: SideSpatiotemporal
+
+
+class SideEvents(BaseModel):
+    heel_strike_s: list[float]
+    toe_off_s: list[float]
+
+
+class GaitEvents(BaseModel):
+    right: SideEvents
+    left: SideEvents
+    method: str
+    direction: list[float] = Field(description="The walking direction, a unit vector in the world frame.")
+    pelvis_speed_m_s: float
+
+
+class CycleCurve(BaseModel):
+    """A coordinate over the normalised gait cycle: 101 samples (0, 1, …, 100 %) of the mean and SD, degrees."""
+
+    mean_deg: list[float]
+    sd_deg: list[float]
+    cycles: int
+
+
+class SideCurves(BaseModel):
+    right: CycleCurve | None = None
+    left: CycleCurve | None = None
+
+
+class GaitCurves(SideCurves):
+    ground_truth: SideCurves | None = Field(None, description="The reference's curves over the same cycles.")
+
+
+class GaitDocument(BaseModel):
+    """Gait events (Zeni et al. 2008), spatiotemporal parameters and cycle-normalised curves; a trial that is
+    not a walk has ``walking`` false, a ``note``, and no events or curves."""
+
+    walking: bool
+    note: str | None
+    events: GaitEvents | None
+    spatiotemporal: Spatiotemporal | None
+    curves: dict[str, GaitCurves] = Field(description="Per gait coordinate (hip_flexion, knee_angle, …).")
+
+
+class CoordinateSummary(BaseModel):
+    range_deg: tuple[float, float] = Field(description="[min, max]")
+    rmse_deg: float | None = Field(description="Against the reference; null without one.")
+    bias_deg: float | None = Field(None, description="Mean of (angle − reference); null without one.")
+
+
+class MarkerResidual(BaseModel):
+    mean: float
+    rms: float
+    max: float
+
+
+class IkResiduals(BaseModel):
+    """Inverse kinematics' marker residuals, mm."""
+
+    per_marker: dict[str, MarkerResidual]
+    mean: float | None
+    max: float | None
+
+
+class StaticPose(BaseModel):
+    """The frames the model was scaled from."""
+
+    source: Literal["static-trial", "standing-window"]
+    start_s: float
+    end_s: float
+    mean_speed_m_s: float
+    trial_id: int | None = Field(description="The static trial's id; null for a standing window.")
+
+
+class KinematicsSubject(BaseModel):
+    height_m: float
+    mass_kg: float
+
+
+class KinematicsDocument(BaseModel):
+    """OpenSim scaling and inverse kinematics of the trial's markers, shaped for charts."""
+
+    format: Literal["anatomocap-kinematics"]
+    version: int
+    marker_set: str
+    model: str
+    subject: KinematicsSubject
+    static: StaticPose
+    frames: int
+    frame_rate: float
+    coordinates: dict[str, CoordinateSummary]
+    mean_rmse_deg: float | None
+    reference: str | None = Field(description="What the RMSE is against; null without a reference.")
+    time_s: list[float]
+    angles_deg: dict[str, list[float]] = Field(description="Per rotational coordinate, one value a frame.")
+    ik_residuals_mm: IkResiduals
+    ik_seconds: float
+    ik_ms_per_frame: float
+    simulated: bool
+    gait: GaitDocument
