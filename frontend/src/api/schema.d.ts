@@ -1851,10 +1851,7 @@ export interface components {
              * @description Per marker with flagged points, their frames as inclusive [first, last] runs (the service's reports).
              */
             uncovered_frames?: {
-                [key: string]: [
-                    number,
-                    number
-                ][];
+                [key: string]: number[][];
             } | null;
         };
         /** CalibrationOut */
@@ -2050,10 +2047,7 @@ export interface components {
              * Range Deg
              * @description [min, max]
              */
-            range_deg: [
-                number,
-                number
-            ];
+            range_deg: number[];
             /**
              * Rmse Deg
              * @description Against the reference; null without one.

@@ -13,11 +13,13 @@ validates and dumps back to the same JSON.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
-Side = Literal["right", "left"]
+#: Two numbers, [first, last] or [min, max] (a list, not a tuple: the typed client reads tuples as lists).
+Pair = Annotated[list[float], Field(min_length=2, max_length=2)]
+FramePair = Annotated[list[int], Field(min_length=2, max_length=2)]
 
 
 class AugmenterOut(BaseModel):
@@ -134,7 +136,7 @@ class CalibrationCoverage(BaseModel):
     n_uncovered: int
     per_marker: dict[str, float | None]
     definition: str
-    uncovered_frames: dict[str, list[tuple[int, int]]] | None = Field(
+    uncovered_frames: dict[str, list[FramePair]] | None = Field(
         None, description="Per marker with flagged points, their frames as inclusive [first, last] runs (the "
                           "service's reports).")
 
@@ -230,7 +232,7 @@ class GaitDocument(BaseModel):
 
 
 class CoordinateSummary(BaseModel):
-    range_deg: tuple[float, float] = Field(description="[min, max]")
+    range_deg: Pair = Field(description="[min, max]")
     rmse_deg: float | None = Field(description="Against the reference; null without one.")
     bias_deg: float | None = Field(None, description="Mean of (angle − reference); null without one.")
 
