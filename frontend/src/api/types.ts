@@ -12,3 +12,16 @@ export type Calibration = Schemas["CalibrationOut"];
 export type User = Schemas["UserOut"];
 export type ApiToken = Schemas["ApiTokenOut"];
 export type TrialInputs = Schemas["TrialInputsOut"];
+
+// The result documents (generated from api/schemas/documents.py).
+export type TrialReportDocument = Schemas["TrialReportDocument"];
+/** The report's errors of the markers or of the joint centres. */
+export type ErrorsSection = Schemas["ErrorReport"];
+export type ErrorStats = Schemas["ErrorStats"];
+export type MarkerSet = Schemas["MarkerSetOut"];
+export type CalibrationCoverage = Schemas["CalibrationCoverage"];
+export type KinematicsDocument = Schemas["KinematicsDocument"];
+export type SideSpatiotemporal = Schemas["SideSpatiotemporal"];
+export type Stat = Schemas["Stat"];
+export type CycleCurve = Schemas["CycleCurve"];
+export type SideCurves = Schemas["SideCurves"];

@@ -6,13 +6,14 @@
 import { useQuery } from "@tanstack/react-query";
 import { useMemo, useState } from "react";
 import { Link } from "react-router-dom";
-import { API_BASE, request } from "../../api/client";
+import { API_BASE, api, unwrap } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
+import type { KinematicsDocument, SideCurves, SideSpatiotemporal } from "../../api/types";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
-import { bandSeries, coordinateLabel, cycleBand, statText, type KinematicsDocument, type SideCurves } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, statText } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -20,7 +21,7 @@ const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b
 export function KinematicsPage({ id: trialId }: { id: number }) {
   const kinematics = useQuery({
     queryKey: queryKeys.kinematics(trialId),
-    queryFn: async () => (await (await request(`/trials/${trialId}/kinematics`)).json()) as KinematicsDocument,
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/kinematics", { params: { path: { trial_id: trialId } } })),
     retry: false,
   });
   return (
@@ -39,23 +40,23 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
   const names = Object.keys(doc.angles_deg);
   const [chosen, setChosen] = useState<string[]>(() => names.filter((n) => /^(hip_flexion|knee_angle|ankle_angle)_r$/.test(n)).slice(0, 3));
   const [frames] = useState(() => createFrameStore(0));
-  const frameRate = doc.frame_rate ?? (doc.time_s.length > 1 ? 1 / (doc.time_s[1] - doc.time_s[0]) : 1);
+  const frameRate = doc.frame_rate;
   const lines = useMemo(() => chosen.map((name, i) => ({ name: coordinateLabel(name), values: doc.angles_deg[name], color: PALETTE[i % PALETTE.length] })), [chosen, doc]);
-  const curves = doc.gait?.curves ?? {};
+  const { gait, static: pose } = doc;
   return (
     <>
       <p className="muted">
-        {doc.frames ?? doc.time_s.length} frames at {frameRate.toFixed(0)} Hz · IK {doc.ik_seconds?.toFixed(1) ?? "—"} s
-        {doc.static ? ` · static pose: ${doc.static.source.replaceAll("-", " ")}${doc.static.start_s !== null && doc.static.start_s !== undefined ? ` ${doc.static.start_s.toFixed(2)}–${doc.static.end_s?.toFixed(2)} s` : ""}` : ""}
-        {doc.mean_rmse_deg !== null && doc.mean_rmse_deg !== undefined ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
+        {doc.frames} frames at {frameRate.toFixed(0)} Hz · IK {doc.ik_seconds.toFixed(1)} s
+        {` · static pose: ${pose.source.replaceAll("-", " ")} ${pose.start_s.toFixed(2)}–${pose.end_s.toFixed(2)} s`}
+        {doc.mean_rmse_deg !== null ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
       <h2>Normalised gait cycle</h2>
       <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>
-      {doc.gait?.walking === false && <p className="muted">{doc.gait.note ?? "Not a walk: no gait cycles."}</p>}
+      {!gait.walking && <p className="muted">{gait.note ?? "Not a walk: no gait cycles."}</p>}
       <div className="plots">
-        {Object.entries(curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
+        {Object.entries(gait.curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
       </div>
-      {doc.gait?.spatiotemporal && <Spatiotemporal figures={doc.gait.spatiotemporal} />}
+      {gait.spatiotemporal && <Spatiotemporal figures={gait.spatiotemporal} />}
       <h2>Joint angles over time</h2>
       <fieldset className="marker-picker">
         <legend>Coordinates (up to 6)</legend>
@@ -112,15 +113,15 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
   );
 }
 
-function Spatiotemporal({ figures }: { figures: NonNullable<NonNullable<KinematicsDocument["gait"]>["spatiotemporal"]> }) {
-  const keys = Array.from(new Set([...Object.keys(figures.right ?? {}), ...Object.keys(figures.left ?? {})]));
+function Spatiotemporal({ figures }: { figures: NonNullable<KinematicsDocument["gait"]["spatiotemporal"]> }) {
+  const keys = Array.from(new Set([...Object.keys(figures.right), ...Object.keys(figures.left)])) as (keyof SideSpatiotemporal)[];
   return (
     <table aria-label="Spatiotemporal parameters" className="card-table">
       <caption>Spatiotemporal parameters (mean ± SD over the cycles)</caption>
       <thead><tr><th>Parameter</th><th>Right</th><th>Left</th></tr></thead>
       <tbody>
         {keys.map((key) => (
-          <tr key={key}><td>{key.replaceAll("_", " ")}</td><td>{statText(figures.right?.[key] as never)}</td><td>{statText(figures.left?.[key] as never)}</td></tr>
+          <tr key={key}><td>{key.replaceAll("_", " ")}</td><td>{statText(figures.right[key])}</td><td>{statText(figures.left[key])}</td></tr>
         ))}
       </tbody>
     </table>
@@ -135,7 +136,7 @@ function CoordinateTable({ doc }: { doc: KinematicsDocument }) {
         <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th><th>RMSE</th></tr></thead>
         <tbody>
           {Object.entries(doc.coordinates).map(([name, c]) => (
-            <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0]?.toFixed(1)}</td><td>{c.range_deg[1]?.toFixed(1)}</td><td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td></tr>
+            <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0].toFixed(1)}</td><td>{c.range_deg[1].toFixed(1)}</td><td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td></tr>
           ))}
         </tbody>
       </table>
@@ -144,14 +145,14 @@ function CoordinateTable({ doc }: { doc: KinematicsDocument }) {
 }
 
 function Residuals({ doc }: { doc: KinematicsDocument }) {
-  const perMarker = doc.ik_residuals_mm?.per_marker ?? {};
+  const residuals = doc.ik_residuals_mm;
   return (
     <div className="table-scroll">
       <table aria-label="IK residuals" className="card-table">
-        <caption>Inverse-kinematics marker residuals (mm): mean {doc.ik_residuals_mm?.mean?.toFixed(1) ?? "—"}, largest {doc.ik_residuals_mm?.max?.toFixed(1) ?? "—"}</caption>
+        <caption>Inverse-kinematics marker residuals (mm): mean {residuals.mean?.toFixed(1) ?? "—"}, largest {residuals.max?.toFixed(1) ?? "—"}</caption>
         <thead><tr><th>Marker</th><th>Mean</th><th>RMS</th><th>Max</th></tr></thead>
         <tbody>
-          {Object.entries(perMarker).sort(([, a], [, b]) => b.rms - a.rms).map(([name, r]) => (
+          {Object.entries(residuals.per_marker).sort(([, a], [, b]) => b.rms - a.rms).map(([name, r]) => (
             <tr key={name}><td>{name}</td><td>{r.mean.toFixed(1)}</td><td>{r.rms.toFixed(1)}</td><td>{r.max.toFixed(1)}</td></tr>
           ))}
         </tbody>

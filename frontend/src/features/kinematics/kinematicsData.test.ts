@@ -1,7 +1,8 @@
 import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
-import { bandSeries, coordinateLabel, cycleBand, cyclePercent, statText, type KinematicsDocument } from "./kinematicsData";
+import type { KinematicsDocument } from "../../api/types";
+import { bandSeries, coordinateLabel, cycleBand, cyclePercent, statText } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 

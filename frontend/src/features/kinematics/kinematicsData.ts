@@ -1,37 +1,10 @@
 /**
- * The kinematics summary (`GET /trials/{id}/kinematics`, `anatomocap-kinematics` version 1, issue 13) and
- * its shaping for charts: joint angles over time, and the normalised gait cycle (0–100 %) per side as a
- * mean with a ±1 SD band, beside the ground truth when the trial has one.
+ * The shaping of the kinematics summary (`GET /trials/{id}/kinematics`, `anatomocap-kinematics` version 1,
+ * issue 13; its type is generated, `KinematicsDocument`) for charts: joint angles over time, and the
+ * normalised gait cycle (0–100 %) per side as a mean with a ±1 SD band, beside the ground truth when the
+ * trial has one.
  */
-
-export interface Stat { mean: number; sd: number; n: number }
-
-export interface CycleCurve { mean_deg: number[]; sd_deg: number[]; cycles: number }
-
-export interface SideCurves { right?: CycleCurve | null; left?: CycleCurve | null }
-
-export interface KinematicsDocument {
-  coordinates: Record<string, { range_deg: [number, number] | number[]; rmse_deg: number | null }>;
-  mean_rmse_deg?: number | null;
-  time_s: number[];
-  angles_deg: Record<string, (number | null)[]>;
-  ik_residuals_mm?: { per_marker?: Record<string, { mean: number; rms: number; max: number }>; mean?: number | null; max?: number | null } | null;
-  static?: { source: string; start_s?: number | null; end_s?: number | null; mean_speed_m_s?: number | null; trial_id?: number | null } | null;
-  gait?: {
-    walking?: boolean;
-    note?: string | null;
-    events?: Record<string, unknown> | null;
-    spatiotemporal?: { right?: Record<string, Stat | number | null>; left?: Record<string, Stat | number | null> } | null;
-    curves?: Record<string, SideCurves & { ground_truth?: SideCurves | null }> | null;
-  } | null;
-  marker_set?: unknown;
-  model?: unknown;
-  frame_rate?: number;
-  frames?: number;
-  ik_seconds?: number | null;
-  ik_ms_per_frame?: number | null;
-  simulated?: boolean;
-}
+import type { CycleCurve, Stat } from "../../api/types";
 
 /** Percent of the gait cycle at each of the curves' samples (101 samples: 0, 1, …, 100). */
 export function cyclePercent(samples: number): number[] {

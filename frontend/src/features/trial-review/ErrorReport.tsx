@@ -5,46 +5,11 @@
  */
 import { useQuery } from "@tanstack/react-query";
 import { memo, useMemo, useState } from "react";
-import { API_BASE, request } from "../../api/client";
+import { API_BASE, api, unwrap } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
+import type { ErrorsSection, ErrorStats, TrialReportDocument } from "../../api/types";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
-import { boxRows, sortErrorRows, type ErrorColumn, type MarkerErrorStats } from "./plotData";
-import type { CalibrationCoverage } from "./calibrationCoverage";
-
-export interface ErrorsSection {
-  markers: string[];
-  overall: MarkerErrorStats & { auc?: number | null };
-  per_marker: Record<string, MarkerErrorStats>;
-  accuracy_profile: { thresholds_mm: number[]; share: (number | null)[]; auc: number | null; n_ground_truth: number };
-}
-
-interface SubsetRow {
-  n_cameras: number;
-  n_combinations: number;
-  best: { camera_names: string[]; mean_mm: number | null; median_mm: number | null };
-  worst: { camera_names: string[]; mean_mm: number | null; median_mm: number | null };
-}
-
-/** The trial report's `marker_set` (issue 12): which markers the result holds and why. */
-export interface MarkerSetInfo {
-  kind: "anatomical" | "augmented" | "wild";
-  detector: string;
-  augmenter: { name: string; sha256: string } | null;
-  reason: string;
-  sources?: Record<string, "detected" | "augmented">;
-}
-
-export interface TrialReportDocument {
-  simulated: boolean;
-  n_frames: number;
-  markers: ErrorsSection | null;
-  joint_centres?: ErrorsSection | null;
-  subset_study: { per_size: SubsetRow[] } | null;
-  triangulation_quality: { overall: Record<string, number | null> } | null;
-  notes: string[];
-  marker_set?: MarkerSetInfo | null;
-  calibration_coverage?: CalibrationCoverage | null;
-}
+import { boxRows, sortErrorRows, type ErrorColumn } from "./plotData";
 
 const fmt = (v: number | null | undefined, digits = 1) => (v === null || v === undefined ? "—" : v.toFixed(digits));
 
@@ -106,7 +71,7 @@ const COLUMNS: { key: ErrorColumn; label: string }[] = [
 function ErrorTable({ title, section, selected, onSelect }: { title: string; section: ErrorsSection; selected: string[]; onSelect?: (label: string) => void }) {
   const [sort, setSort] = useState<{ column: ErrorColumn; descending: boolean }>({ column: "mean_mm", descending: true });
   const rows = useMemo(() => sortErrorRows(section.per_marker, sort.column, sort.descending), [section, sort]);
-  const cells = (s: MarkerErrorStats) => (
+  const cells = (s: ErrorStats) => (
     <>
       <td>{fmt(s.mean_mm)}</td><td>{fmt(s.median_mm)}</td><td>{fmt(s.std_mm)}</td><td>{fmt(s.p95_mm)}</td><td>{fmt(s.max_mm)}</td>
       <td>{s.coverage === null || s.coverage === undefined ? "—" : `${(s.coverage * 100).toFixed(0)} %`}</td>
@@ -163,7 +128,7 @@ function AccuracyProfile({ profile }: { profile: ErrorsSection["accuracy_profile
   );
 }
 
-function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perMarker: Record<string, MarkerErrorStats>; selected: string[]; onSelect?: (label: string) => void }) {
+function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perMarker: Record<string, ErrorStats>; selected: string[]; onSelect?: (label: string) => void }) {
   const rows = useMemo(() => boxRows(perMarker).reverse(), [perMarker]);
   const option = useMemo<ChartOption>(() => ({
     animation: false,
@@ -198,7 +163,10 @@ function BoxPlot({ title, perMarker, selected, onSelect }: { title: string; perM
 }
 
 function ServerPlots({ trialId }: { trialId: number }) {
-  const plots = useQuery({ queryKey: queryKeys.reportPlots(trialId), queryFn: async () => (await (await request(`/trials/${trialId}/report/plots`)).json()) as string[] });
+  const plots = useQuery({
+    queryKey: queryKeys.reportPlots(trialId),
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/report/plots", { params: { path: { trial_id: trialId } } })),
+  });
   if (!plots.data || plots.data.length === 0) return null;
   return (
     <details className="card server-plots">

@@ -10,10 +10,11 @@ import { useCallback, useEffect, useMemo, useRef, useState } from "react";
 import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
+import type { TrialReportDocument } from "../../api/types";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore, useFrame, type FrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
-import { ErrorReport, type TrialReportDocument } from "./ErrorReport";
+import { ErrorReport } from "./ErrorReport";
 import { coverageNote } from "./calibrationCoverage";
 import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { decodeMarkers, type MarkerColumns } from "./markerColumns";
@@ -26,10 +27,6 @@ import { VideoOverlay } from "./VideoOverlay";
 const AXIS_COLORS = { x: "#d62728", y: "#2ca02c", z: "#1f77b4" };
 const MAX_PLOTTED = 4;
 
-async function json<T>(path: string): Promise<T> {
-  return (await (await request(path)).json()) as T;
-}
-
 export function ReviewPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
     queryKey: queryKeys.trial(trialId),
@@ -39,7 +36,10 @@ export function ReviewPage({ id: trialId }: { id: number }) {
     queryKey: queryKeys.markers(trialId),
     queryFn: async () => decodeMarkers(await (await request(`/trials/${trialId}/markers?format=f32`)).arrayBuffer()),
   });
-  const report = useQuery({ queryKey: queryKeys.report(trialId), queryFn: () => json<TrialReportDocument>(`/trials/${trialId}/report`) });
+  const report = useQuery({
+    queryKey: queryKeys.report(trialId),
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/report", { params: { path: { trial_id: trialId } } })),
+  });
   const results = useQuery({
     queryKey: queryKeys.results(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/results", { params: { path: { trial_id: trialId } } })),

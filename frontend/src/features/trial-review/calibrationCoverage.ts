@@ -3,15 +3,7 @@
  * image region the calibration points never covered (there the lens model extrapolates), as a plain note for
  * the review, naming the markers most affected and, where the service recorded them, their frames.
  */
-
-export interface CalibrationCoverage {
-  share_uncovered: number | null;
-  n_points: number;
-  n_uncovered: number;
-  per_marker: Record<string, number | null>;
-  definition: string;
-  uncovered_frames?: Record<string, number[][]>;
-}
+import type { CalibrationCoverage } from "../../api/types";
 
 export interface CoverageNote {
   text: string;

@@ -3,7 +3,10 @@
  * one; otherwise inferred from the marker names — COCO-WholeBody or BODY_25B keypoint names are wild
  * keypoints, not anatomical landmarks.
  */
-import type { MarkerSetInfo } from "./ErrorReport";
+import type { MarkerSet } from "../../api/types";
+
+/** What the page says about a marker set: the report's `marker_set`, or one inferred (no per-marker sources). */
+export type MarkerSetLabel = Omit<MarkerSet, "sources">;
 
 const WILD_NAMES = new Set(["nose", "left_eye", "right_eye", "left_ear", "right_ear", "left_shoulder", "right_shoulder",
   "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee",
@@ -12,15 +15,15 @@ const WILD_NAMES = new Set(["nose", "left_eye", "right_eye", "left_ear", "right_
   "Nose", "Neck", "RShoulder", "LShoulder", "RElbow", "LElbow", "RWrist", "LWrist", "RHip", "LHip", "RKnee", "LKnee",
   "RAnkle", "LAnkle", "RBigToe", "LBigToe", "RSmallToe", "LSmallToe", "RHeel", "LHeel", "REye", "LEye", "REar", "LEar"]);
 
-export const KIND_LABELS: Record<MarkerSetInfo["kind"], string> = {
+export const KIND_LABELS: Record<MarkerSet["kind"], string> = {
   anatomical: "Detected anatomical markers",
   augmented: "Augmented anatomical markers",
   wild: "Wild keypoints (not anatomical markers)",
 };
 
 /** The marker set of a result: `declared` as the report gives it, else inferred from the names. */
-export function markerSetOf(declared: MarkerSetInfo | null | undefined, names: readonly string[],
-                            metadata: Record<string, unknown> | undefined): MarkerSetInfo {
+export function markerSetOf(declared: MarkerSet | null | undefined, names: readonly string[],
+                            metadata: Record<string, unknown> | undefined): MarkerSetLabel {
   if (declared) return declared;
   const wild = names.filter((n) => WILD_NAMES.has(n)).length;
   const detector = typeof metadata?.detector === "string" ? metadata.detector : null;

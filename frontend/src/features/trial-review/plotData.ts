@@ -3,6 +3,7 @@
  * ray count and maxRayDistance, box-plot rows and the sortable table of the error report (chart points and
  * gap spans: `components/charts/timeSeries`).
  */
+import type { ErrorStats } from "../../api/types";
 import type { FrameRange, Series } from "../../components/charts/timeSeries";
 import { markerAxis, markerIndex, type MarkerColumns } from "./markerColumns";
 
@@ -66,20 +67,6 @@ export function frameQuality(doc: MarkerColumns, labels: string[]): { rayCount: 
   return { rayCount, maxRayDistanceMm };
 }
 
-/** Error statistics of one marker in the report (mm). */
-export interface MarkerErrorStats {
-  count: number;
-  mean_mm: number | null;
-  median_mm: number | null;
-  min_mm: number | null;
-  q1_mm: number | null;
-  q3_mm: number | null;
-  max_mm: number | null;
-  p95_mm?: number | null;
-  std_mm?: number | null;
-  coverage?: number | null;
-}
-
 export interface BoxRow {
   label: string;
   min: number;
@@ -90,8 +77,11 @@ export interface BoxRow {
   mean: number;
 }
 
+/** The figures of a marker's errors that its box shows (mm). */
+export type BoxStats = Pick<ErrorStats, "count" | "min_mm" | "q1_mm" | "median_mm" | "q3_mm" | "max_mm" | "mean_mm">;
+
 /** Box-plot rows (five-number summaries) of the markers with errors, largest median first. */
-export function boxRows(perMarker: Record<string, MarkerErrorStats>): BoxRow[] {
+export function boxRows(perMarker: Record<string, BoxStats>): BoxRow[] {
   return Object.entries(perMarker)
     .filter(([, s]) => s.count > 0 && [s.min_mm, s.q1_mm, s.median_mm, s.q3_mm, s.max_mm, s.mean_mm].every((v) => v !== null))
     .map(([label, s]) => ({ label, min: s.min_mm!, q1: s.q1_mm!, median: s.median_mm!, q3: s.q3_mm!, max: s.max_mm!,
@@ -102,13 +92,16 @@ export function boxRows(perMarker: Record<string, MarkerErrorStats>): BoxRow[] {
 /** A column of the per-marker error table. */
 export type ErrorColumn = "label" | "mean_mm" | "median_mm" | "std_mm" | "p95_mm" | "max_mm" | "coverage";
 
+/** The figures the table sorts by (mm; coverage a share); null or absent where undefined. */
+export type ErrorFigures = Partial<Record<Exclude<ErrorColumn, "label">, number | null>>;
+
 /**
  * Table rows sorted by a column, ascending or descending; missing values (null) always last, ties by label.
  */
-export function sortErrorRows(perMarker: Record<string, MarkerErrorStats>, column: ErrorColumn,
-                              descending: boolean): { label: string; stats: MarkerErrorStats }[] {
+export function sortErrorRows<S extends ErrorFigures>(perMarker: Record<string, S>, column: ErrorColumn,
+                                                    descending: boolean): { label: string; stats: S }[] {
   const rows = Object.entries(perMarker).map(([label, stats]) => ({ label, stats }));
-  const value = (row: { label: string; stats: MarkerErrorStats }) => (column === "label" ? row.label : row.stats[column] ?? null);
+  const value = (row: { label: string; stats: S }) => (column === "label" ? row.label : row.stats[column] ?? null);
   return rows.sort((a, b) => {
     const [va, vb] = [value(a), value(b)];
     if (va === null || vb === null) return va === vb ? a.label.localeCompare(b.label) : va === null ? 1 : -1;
