@@ -1,7 +1,7 @@
 """The result documents a trial's routes answer as stored files: the trial report (``GET /trials/{id}/report``,
 ``anatomocap-trial-report`` version 1, ``core.evaluation.report.TrialReport.to_dict``), the kinematics summary
-(``GET /trials/{id}/kinematics``, ``anatomocap-kinematics`` version 1, ``kinematics.run.run_kinematics``) and
-its gait report (``GET /trials/{id}/kinematics/gait.json``, ``kinematics.run.gait_report``).
+(``GET /trials/{id}/kinematics``, ``anatomocap-kinematics`` version 1, ``pipeline.kinematics.run``) and
+its gait report (``GET /trials/{id}/kinematics/gait.json``, ``pipeline.kinematics.run.gait_report``).
 
 The routes send the files as they are (``FileResponse``); these models only describe them in the OpenAPI
 document (``responses={200: {"model": ...}}``), so that the front end's client types are generated. Distances
