@@ -1,7 +1,9 @@
 """The models that describe the result documents in the OpenAPI document (``api/schemas/documents.py``) say
 what the writers write: a document validates against its model and dumps back to the same JSON, so no member
 is left out (a member the model lacks is dropped from the dump) and none is typed wrongly. Here on a report
-the core writes with every optional part; the routes' tests check the service's own documents the same way."""
+the core writes with a camera-subset study (which the service's reports lack), calibration coverage and a
+marker set; the routes' tests check the service's own report (with joint-centre errors and coverage), summary
+and gait report the same way."""
 
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ def assert_describes(model: type[BaseModel], document: dict) -> None:
     assert model.model_validate(document).model_dump(mode="json", exclude_unset=True) == document
 
 
-def _report_with_every_part() -> dict:
+def _report_with_its_optional_parts() -> dict:
     rng = np.random.default_rng(5)
     names = ("A", "B", "C")
     truth = Trajectories(rng.normal(scale=0.3, size=(8, 3, 3)), names, 50.0)
@@ -45,18 +47,19 @@ def _report_with_every_part() -> dict:
     return json.loads(report_json_text(replace(report, calibration_coverage=coverage, marker_set=marker_set)))
 
 
-def test_the_report_model_describes_a_report_with_every_part():
-    document = _report_with_every_part()
+def test_the_report_model_describes_a_report_with_its_optional_parts():
+    document = _report_with_its_optional_parts()
     assert document["subset_study"]["per_size"] and document["markers"]["per_marker"]["B"]["count"] == 7
     assert_describes(TrialReportDocument, document)
 
 
 def test_a_member_the_model_lacks_or_mistypes_is_caught():
-    document = _report_with_every_part()
+    document = _report_with_its_optional_parts()
     with pytest.raises(AssertionError):
         assert_describes(TrialReportDocument, {**document, "new_member": 1})
     with pytest.raises(ValidationError):
         assert_describes(TrialReportDocument, {**document, "n_frames": "eight"})
+    # The gait report of a trial that is not a walk (pipeline.kinematics.run.gait_report's early answer).
     not_a_walk = {"walking": False, "events": None, "spatiotemporal": None, "curves": {}, "note": "not a walk"}
     assert_describes(GaitDocument, not_a_walk)
     with pytest.raises(ValidationError):
