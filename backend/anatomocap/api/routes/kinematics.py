@@ -31,6 +31,7 @@ from fastapi.responses import FileResponse
 from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
+from anatomocap.api.schemas.common import DbInt
 from anatomocap.api.schemas.documents import GaitDocument, KinematicsDocument
 from anatomocap.services import results
 from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
@@ -50,26 +51,26 @@ def _artifact(request: Request, db, actor, trial_id: int, kind: str, filename: s
 
 @router.get("/{trial_id}/kinematics", response_class=FileResponse,
             responses={200: {"model": KinematicsDocument, "description": "The kinematics summary."}})
-def get_kinematics(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_kinematics(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     """The kinematics summary (its shape: ``schemas.documents.KinematicsDocument``, this module's docstring)."""
     return _artifact(request, db, actor, trial_id, SUMMARY, "kinematics.json", attachment=False)
 
 
 @router.get("/{trial_id}/kinematics/ik.mot", response_class=FileResponse,
             responses={200: {"content": {"text/plain": {}}, "description": "OpenSim motion (degrees)."}})
-def get_motion(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_motion(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, MOT, "ik.mot")
 
 
 @router.get("/{trial_id}/kinematics/scaled.osim", response_class=FileResponse,
             responses={200: {"content": {"application/xml": {}}, "description": "The scaled OpenSim model."}})
-def get_model(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_model(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, OSIM, "scaled.osim")
 
 
 @router.get("/{trial_id}/kinematics/gait.json", response_class=FileResponse,
             responses={200: {"model": GaitDocument, "description": "The gait report."}})
-def get_gait(trial_id: int, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_gait(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, GAIT, "gait.json", attachment=False)
 
 
@@ -78,14 +79,14 @@ def _plots(found) -> list[str]:
 
 
 @router.get("/{trial_id}/kinematics/plots")
-def list_kinematics_plots(trial_id: int, actor: CurrentActor, db: Db) -> list[str]:
+def list_kinematics_plots(trial_id: DbInt, actor: CurrentActor, db: Db) -> list[str]:
     """Names of the kinematics plots (``angles``; ``gait_curves`` for a walk)."""
     return _plots(results.result_artifact(db, actor, trial_id, SUMMARY, "kinematics"))
 
 
 @router.get("/{trial_id}/kinematics/plots/{name}", response_class=FileResponse,
             responses={200: {"content": {"image/png": {}}, "description": "The plot."}})
-def get_kinematics_plot(trial_id: int, name: str, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+def get_kinematics_plot(trial_id: DbInt, name: str, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     found = results.result_artifact(db, actor, trial_id, SUMMARY, "kinematics")
     if name not in _plots(found):
         raise results.ResultNotAvailable(f"trial {trial_id}'s kinematics has no plot {name!r}; it has "
