@@ -74,7 +74,8 @@ def test_finding_4_integers_beyond_64_bits_are_validation_errors(world, scene):
     make_trial(world, scene)
     for path, params in ((f"/subjects/{HUGE}", None), ("/subjects", {"offset": HUGE}),
                          (f"/trials/{HUGE}/inputs", None), ("/jobs", {"trial_id": HUGE}),
-                         (f"/trials/{HUGE}/kinematics", None), (f"/trials/{HUGE}/kinematics/gait.json", None)):
+                         (f"/trials/{HUGE}/kinematics", None), (f"/trials/{HUGE}/kinematics/gait.json", None),
+                         (f"/calibrations/{HUGE}/report/coverage.png", None)):
         assert_problem(world.call("manager_a", "GET", path, params=params), 422, "validation-error")
     body = {"subject_id": HUGE, "date": "2024-03-04"}
     assert_problem(world.call("manager_a", "POST", "/sessions", json=body), 422, "validation-error")

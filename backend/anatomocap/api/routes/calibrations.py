@@ -178,7 +178,7 @@ def get_calibration_camera_map(calibration_id: DbInt, request: Request, actor: C
 @router.get("/{calibration_id}/report/coverage.png", response_class=Response,
             responses={200: {"content": {"image/png": {}},
                              "description": "Each camera's image cells that held calibration points."}})
-def get_calibration_coverage(calibration_id: int, actor: CurrentActor, db: Db) -> Response:
+def get_calibration_coverage(calibration_id: DbInt, actor: CurrentActor, db: Db) -> Response:
     """Each camera's image, the cells that held calibration points shaded, the covered share in each title
     (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
     calibration's points are unknown (an imported file)."""
