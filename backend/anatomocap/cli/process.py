@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -14,9 +14,11 @@ from anatomocap.cli.detect import CameraProgress, Detector, Device, Workers, rep
 from anatomocap.core.errors import InvalidConfig, InvalidVideo
 
 if TYPE_CHECKING:
+    from anatomocap.core.evaluation.report import TrialReport
     from anatomocap.core.kinematics import Subject
     from anatomocap.core.reconstruction import Reconstruction
     from anatomocap.core.trajectories import Trajectories
+    from anatomocap.pipeline.detect import DetectorSpec
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v")
 
@@ -57,7 +59,7 @@ class _TrialFiles:
     output: Path
     calibration: Path
     videos: list[Path]
-    detector: Any
+    detector: DetectorSpec
     workers: int
     method: str
     augment_mode: str
@@ -66,7 +68,7 @@ class _TrialFiles:
     subject: Subject | None
     static: Path | None
     reconstruction: Reconstruction | None = None
-    quality: Any = None
+    quality: TrialReport | None = None
     centres: Trajectories | None = None
 
     @property
