@@ -19,7 +19,7 @@ router = APIRouter(prefix="/rigs", tags=["rigs"], route_class=ApiRoute, response
 @router.get("")
 def list_rigs(actor: CurrentActor, db: Db, window: PageWindow,
               name: Annotated[str | None, Query(max_length=120, description="Substring.")] = None,
-              lab_id: Annotated[int | None, Query(description="Admins: one lab only.")] = None,
+              lab_id: Annotated[DbInt | None, Query(description="Admins: one lab only.")] = None,
               ) -> Page[RigOut]:
     page = rigs.list_rigs(db, actor, name=name, lab_id=lab_id, limit=window.limit, offset=window.offset)
     return page_of(RigOut, page)

@@ -14,8 +14,9 @@ Label = Annotated[str, StringConstraints(strip_whitespace=True, max_length=200,
                                          pattern=r"^[^\x00-\x1f\x7f]*$")]
 #: Free text (newlines and tabs allowed, no NUL, which PostgreSQL cannot store and SQLite truncates at).
 Notes = Annotated[str, StringConstraints(max_length=10_000, pattern=r"^[^\x00]*$")]
-#: An integer the database can hold (ids, offsets: signed 64 bits); larger ones are a 422, not a 500.
-DbInt = Annotated[int, annotated_types.Interval(ge=-(2**63), le=2**63 - 1)]
+#: An integer the database's integer columns hold (ids: ``INTEGER``, signed 32 bits on PostgreSQL, 64 on SQLite);
+#: a larger one is a 422, not a 500 from the database.
+DbInt = Annotated[int, annotated_types.Interval(ge=-(2**31), le=2**31 - 1)]
 
 
 class Out(BaseModel):

@@ -1,0 +1,58 @@
+"""Regression tests of the second independent probe of the service (issue #34), each named after its finding."""
+
+from __future__ import annotations
+
+import re
+
+from tests.api.conftest import API, assert_problem
+
+#: Beyond PostgreSQL's INTEGER (the id columns) and beyond 64 bits (SQLite's).
+HUGE = (2**40, 2**70)
+DB_INT_BOUNDS = {"minimum": -(2**31), "maximum": 2**31 - 1}
+
+
+def _id_parameters(document: dict) -> list[tuple[str, str, dict]]:
+    """(method, path, parameter) of every path or query parameter that names a record (``id``, ``*_id``)."""
+    found = []
+    for path, operations in document["paths"].items():
+        for method, operation in operations.items():
+            for parameter in operation.get("parameters", []):
+                if parameter["in"] in ("path", "query") and re.fullmatch(r"(\w+_)?id", parameter["name"]):
+                    found.append((method, path, parameter))
+    return found
+
+
+def _integer_schema(parameter: dict) -> dict | None:
+    schema = parameter["schema"]
+    for candidate in (schema, *schema.get("anyOf", [])):
+        if candidate.get("type") == "integer":
+            return candidate
+    return None
+
+
+def test_finding_2_every_id_parameter_is_a_bounded_integer(app):
+    """One type for every id: each path and query parameter naming a record is an integer the id columns hold
+    (PostgreSQL's INTEGER, 32 bits), so a larger one is a validation error, never an overflow in the database."""
+    parameters = _id_parameters(app.openapi())
+    assert len(parameters) > 50
+    unbounded = [(method, path, p["name"]) for method, path, p in parameters
+                 if p["name"] != "upload_id" and {k: (_integer_schema(p) or {}).get(k) for k in DB_INT_BOUNDS}
+                 != DB_INT_BOUNDS]
+    assert unbounded == []
+
+
+def test_finding_2_ids_beyond_64_bits_are_validation_errors_on_every_read(world, app):
+    """Every GET with an id in its path, and every id filter of a list, answers an id beyond the id columns
+    (2⁴⁰: PostgreSQL's INTEGER; 2⁷⁰: 64 bits) with 422 ``validation-error`` (was 500 on the coverage map, the
+    kinematics files and ``GET /rigs?lab_id=`` on SQLite, and on every id between 2³¹ and 2⁶³ on PostgreSQL)."""
+    calls = set()
+    for method, path, parameter in _id_parameters(app.openapi()):
+        if method != "get" or _integer_schema(parameter) is None:
+            continue
+        for huge in HUGE:
+            concrete = re.sub(r"\{[^}]+\}", str(huge), path.removeprefix(API))
+            params = {parameter["name"]: huge} if parameter["in"] == "query" else None
+            calls.add((concrete, tuple((params or {}).items())))
+    assert any("coverage.png" in path for path, _ in calls) and any(q == (("lab_id", 2**40),) for _, q in calls)
+    for path, query in sorted(calls):
+        assert_problem(world.call("admin", "GET", path, params=dict(query) or None), 422, "validation-error")
