@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import hashlib
 import re
+import threading
+import time
 
+import httpx
+from sqlalchemy import select
+
+from anatomocap.db.models import Upload, Video
 from tests.api.conftest import API, assert_problem
+from tests.api.live_server import live_server
+from tests.api.trial_files import make_trial, video_bytes
 
 #: Beyond PostgreSQL's INTEGER (the id columns) and beyond 64 bits (SQLite's).
 HUGE = (2**40, 2**70)
@@ -56,3 +65,80 @@ def test_finding_2_ids_beyond_64_bits_are_validation_errors_on_every_read(world,
     assert any("coverage.png" in path for path, _ in calls) and any(q == (("lab_id", 2**40),) for _, q in calls)
     for path, query in sorted(calls):
         assert_problem(world.call("admin", "GET", path, params=dict(query) or None), 422, "validation-error")
+
+
+def _uploaded_video(world, scene, base: str) -> tuple[str, bytes]:
+    """A trial's resumable upload of cam01's video with all its bytes sent: its URL path and the bytes."""
+    trial = make_trial(world, scene)
+    video = video_bytes()
+    opened = world.call("clinician_a", "POST", f"/trials/{trial['id']}/videos/cam01/uploads",
+                        json={"size_bytes": len(video), "content_type": "video/mp4",
+                              "sha256": hashlib.sha256(video).hexdigest()})
+    assert opened.status_code == 201, opened.text
+    path = f"{API}/trials/{trial['id']}/videos/cam01/uploads/{opened.json()['id']}"
+    chunk = {"Content-Type": "application/octet-stream", "Content-Range": f"bytes 0-{len(video) - 1}/{len(video)}"}
+    sent = httpx.patch(f"{base}{path}", content=video, timeout=30, headers=world.headers("clinician_a") | chunk)
+    assert sent.status_code == 200, sent.text
+    return path, video
+
+
+def test_finding_1_concurrent_completions_of_one_upload_one_succeeds_the_others_are_closed(
+        world, app, scene, storage, monkeypatch):
+    """Four ``POST …/complete`` of the same upload at once: exactly one 200, the others 409 ``upload-closed``
+    (were 500: each moved the part, the later ones found it gone), and the stored video is the whole upload."""
+    finish_part = storage.finish_part
+
+    def slow_finish(*args, **kwargs):  # widens the window between the status check and the part's move
+        time.sleep(0.3)
+        return finish_part(*args, **kwargs)
+
+    with live_server(app) as base:
+        path, video = _uploaded_video(world, scene, base)
+        monkeypatch.setattr(storage, "finish_part", slow_finish)
+        answers: dict[int, httpx.Response] = {}
+
+        def complete(index: int) -> None:
+            answers[index] = httpx.post(f"{base}{path}/complete", headers=world.headers("clinician_a"), timeout=30)
+
+        threads = [threading.Thread(target=complete, args=(index,)) for index in range(4)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        statuses = sorted(answer.status_code for answer in answers.values())
+        assert statuses == [200, 409, 409, 409], [answer.text for answer in answers.values()]
+        for answer in answers.values():
+            if answer.status_code == 409:
+                assert_problem(answer, 409, "upload-closed")
+        state = httpx.get(f"{base}{path}", headers=world.headers("clinician_a"), timeout=30).json()
+    assert state["status"] == "complete"
+    trial_id = path.split("/")[-5]
+    videos = world.call("clinician_a", "GET", f"/trials/{trial_id}/inputs").json()["videos"]
+    assert [(v["camera"], v["checksum"], v["size_bytes"]) for v in videos] == [
+        ("cam01", hashlib.sha256(video).hexdigest(), len(video))]
+    with app.state.database.sessions() as db:
+        stored = db.scalars(select(Video)).one()
+        assert not storage.exists(db.get_one(Upload, state["id"]).temp_path)
+    assert storage.local_path(stored.path).read_bytes() == video
+
+
+def test_finding_1_a_completion_that_fails_for_a_retryable_reason_gives_the_upload_back(
+        world, app, scene, storage, monkeypatch):
+    """The claim a completion takes is released when it fails for a reason the client can retry (here the
+    storage failing to move the part): the upload stays open with its bytes, and completing again succeeds."""
+    finish_part = storage.finish_part
+
+    def failing_finish(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    with live_server(app) as base:
+        path, video = _uploaded_video(world, scene, base)
+        monkeypatch.setattr(storage, "finish_part", failing_finish)
+        failed = httpx.post(f"{base}{path}/complete", headers=world.headers("clinician_a"), timeout=30)
+        assert failed.status_code >= 500
+        state = httpx.get(f"{base}{path}", headers=world.headers("clinician_a"), timeout=30).json()
+        assert (state["status"], state["offset"]) == ("open", len(video))
+        monkeypatch.setattr(storage, "finish_part", finish_part)
+        done = httpx.post(f"{base}{path}/complete", headers=world.headers("clinician_a"), timeout=30)
+        assert done.status_code == 200, done.text
+        assert done.json()["checksum"] == hashlib.sha256(video).hexdigest()

@@ -91,6 +91,12 @@ def complete_upload(db: Session, storage: Storage, actor: Actor, trial_id: int, 
                     upload_id: str, *, sha256: str | None, now: datetime) -> Video:
     """Check the complete upload's size and SHA-256 and make it the camera's video of the trial.
 
+    The upload is claimed before its part is touched: one conditional UPDATE moves it from ``open`` to
+    ``complete``, so of concurrent completions exactly one proceeds and the others are ``upload-closed``
+    (as are chunks and aborts arriving meanwhile). A completion that fails for a reason the client can retry
+    (the storage failing to move the part, which stays where it was) gives the claim back: the upload is
+    ``open`` again with its bytes. A checksum mismatch or a video the service cannot use discards it.
+
     Raises:
         Conflict: ``upload-closed``, ``upload-incomplete`` (with ``offset``), ``trial-busy``.
         InvalidInput: ``checksum-required`` (none given at start or now), ``checksum-mismatch`` (the upload
@@ -98,7 +104,7 @@ def complete_upload(db: Session, storage: Storage, actor: Actor, trial_id: int, 
     """
     upload = get_upload(db, actor, trial_id, camera_name, upload_id)
     if upload.status is not UploadStatus.open or upload.expires_at <= now:
-        raise Conflict(f"upload {upload.id} is not open", problem_type="upload-closed", upload_id=upload.id)
+        raise _closed(upload)
     if upload.received_bytes != upload.size_bytes:
         raise Conflict(f"upload {upload.id} has {upload.received_bytes} of {upload.size_bytes} bytes",
                        problem_type="upload-incomplete", offset=upload.received_bytes)
@@ -113,25 +119,51 @@ def complete_upload(db: Session, storage: Storage, actor: Actor, trial_id: int, 
     trial = uploads.accepting_trial(db, actor, trial_id)
     camera = db.get_one(Camera, upload.camera_id)
     key = uploads.video_key(trial, camera, upload.content_type)
+    temp_path, content_type = upload.temp_path, upload.content_type
+    _claim(db, upload, now)
     try:
-        stored = storage.finish_part(upload.temp_path, key, expected)
+        stored = storage.finish_part(temp_path, key, expected)
     except ChecksumMismatch as exc:
         db.execute(update(Upload).where(Upload.id == upload.id).values(status=UploadStatus.aborted))
         db.commit()
-        storage.delete(upload.temp_path)
+        storage.delete(temp_path)
         raise InvalidInput(f"upload {upload.id}: the bytes received have SHA-256 {exc.actual}, not "
                            f"{expected}; it was discarded, upload the file again",
                            problem_type="checksum-mismatch",
                            expected=expected, actual=exc.actual) from None
+    except BaseException:
+        db.rollback()
+        db.execute(update(Upload).where(Upload.id == upload.id, Upload.status == UploadStatus.complete)
+                   .values(status=UploadStatus.open))
+        db.commit()
+        raise
     return uploads.put_video(db, storage, actor, trial, camera, stored.key, stored.sha256, stored.size_bytes,
-                             upload.content_type, upload)
+                             content_type, upload)
+
+
+def _closed(upload: Upload) -> Conflict:
+    return Conflict(f"upload {upload.id} is not open", problem_type="upload-closed", upload_id=upload.id)
+
+
+def _claim(db: Session, upload: Upload, now: datetime) -> None:
+    """Take the open, unexpired, fully received upload for this completion (``complete``; commits), or raise
+    ``upload-closed`` if another request changed it since it was read."""
+    result = db.execute(update(Upload).where(Upload.id == upload.id, Upload.status == UploadStatus.open,
+                                             Upload.expires_at > now,
+                                             Upload.received_bytes == Upload.size_bytes)
+                        .values(status=UploadStatus.complete, updated_at=now))
+    db.commit()
+    if result.rowcount != 1:
+        raise _closed(upload)
 
 
 def abort_upload(db: Session, storage: Storage, actor: Actor, trial_id: int, camera_name: str,
                  upload_id: str) -> None:
-    """Discard an open upload and its bytes."""
+    """Discard an open upload and its bytes (one being completed is left to its completion)."""
     upload = get_upload(db, actor, trial_id, camera_name, upload_id)
-    if upload.status is UploadStatus.open:
-        upload.status = UploadStatus.aborted
-        db.commit()
-        storage.delete(upload.temp_path)
+    temp_path = upload.temp_path
+    result = db.execute(update(Upload).where(Upload.id == upload.id, Upload.status == UploadStatus.open)
+                        .values(status=UploadStatus.aborted))
+    db.commit()
+    if result.rowcount == 1:
+        storage.delete(temp_path)
