@@ -6,11 +6,16 @@ import hashlib
 import re
 import threading
 import time
+import tomllib
 
 import httpx
+import pytest
+import tomli_w
 from sqlalchemy import select
 
+from anatomocap.core.errors import InvalidCalibration
 from anatomocap.db.models import Upload, Video
+from anatomocap.io.calibration_qca import parse_calibration_qca
 from tests.api.conftest import API, assert_problem
 from tests.api.live_server import live_server
 from tests.api.trial_files import make_trial, video_bytes
@@ -142,3 +147,53 @@ def test_finding_1_a_completion_that_fails_for_a_retryable_reason_gives_the_uplo
         done = httpx.post(f"{base}{path}/complete", headers=world.headers("clinician_a"), timeout=30)
         assert done.status_code == 200, done.text
         assert done.json()["checksum"] == hashlib.sha256(video).hexdigest()
+
+
+def _qca_camera(serial: str, right: int = 1087, k1: str = "-0.064") -> str:
+    """A Qualisys ``.qca.txt`` camera element (1088 × 1920 px, 1500 px focal length)."""
+    return (f'<camera active="1" model="Miqus Video" serial="{serial}" viewrotation="0">'
+            f'<fov_video bottom="1919" left="0" right="{right}" top="0"/>'
+            '<transform r11="1" r12="0" r13="0" r21="0" r22="1" r23="0" r31="0" r32="0" r33="1" x="100" '
+            'y="-2000" z="1500"/><intrinsic centerPointU="34816" centerPointV="61440" focalLengthU="96000" '
+            f'focalLengthV="96064" radialDistortion1="{k1}" radialDistortion2="0.128" radialDistortion3="0" '
+            'tangentalDistortion1="0.0064" tangentalDistortion2="-0.0032" skew="0.0"/></camera>')
+
+
+def _qca(*cameras: str) -> str:
+    return f"<?xml version='1.0'?><calibration><cameras>{''.join(cameras)}</cameras></calibration>"
+
+
+def test_finding_3_a_calibration_is_refused_beyond_the_rigs_camera_limit_and_plausible_lenses(world, scene):
+    """The rig's limit (64 cameras, as ``PUT /rigs/{id}/cameras``): a calibration TOML of 1,000 cameras,
+    distortion [1e300, 1e300, 0, 0] or an image of 1e9 × 1e9 px is a 422 ``invalid-calibration`` naming the
+    limit (were 201: the rig got 1,000 cameras and its camera map took 16 s), at once and with nothing
+    stored; the same limits hold for a Qualisys ``.qca.txt``."""
+    rig = world.call("manager_a", "POST", "/rigs", json={"name": "empty"}).json()
+    document = tomllib.loads(scene.files.calibration.read_text())
+    first = next(key for key, table in document.items() if key != "metadata" and isinstance(table, dict))
+
+    def upload(changed: dict):
+        return world.call("manager_a", "POST", "/calibrations", data={"rig_id": str(rig["id"])},
+                          files={"file": ("calib.toml", tomli_w.dumps(changed).encode(), "application/toml")})
+
+    many = {f"c{index:04d}": {**document[first], "name": f"c{index:04d}"} for index in range(1000)}
+    started = time.monotonic()
+    problem = assert_problem(upload(many), 422, "invalid-calibration")
+    assert time.monotonic() - started < 1.0
+    assert "1000 cameras" in problem["detail"] and "at most 64" in problem["detail"]
+    assert (problem["cameras"], problem["max_cameras"]) == (1000, 64)
+    for field, value, limit in (("distortions", [1e300, 1e300, 0.0, 0.0], "1000"),
+                                ("size", [1e9, 1e9], "16384")):
+        hostile = {**document, first: {**document[first], field: value}}
+        problem = assert_problem(upload(hostile), 422, "invalid-calibration")
+        assert limit in problem["detail"] and problem["camera"] == document[first]["name"], problem
+    shown = world.call("manager_a", "GET", f"/rigs/{rig['id']}").json()
+    assert shown["cameras"] == [] and world.call("manager_a", "GET", "/calibrations").json()["total"] == 0
+    assert upload(document).status_code == 201  # the scene's own calibration is within every limit
+
+    for text, limit in ((_qca(*(_qca_camera(f"s{index}") for index in range(65))), "at most 64"),
+                        (_qca(_qca_camera("a", right=99_999), _qca_camera("b")), "16384"),
+                        (_qca(_qca_camera("a", k1="1e300"), _qca_camera("b")), "1000")):
+        with pytest.raises(InvalidCalibration, match=limit):
+            parse_calibration_qca(text, source="calib.qca.txt")
+    assert len(parse_calibration_qca(_qca(*(_qca_camera(f"s{index}") for index in range(64))))) == 64

@@ -18,6 +18,38 @@ from anatomocap.core.errors import InvalidCalibration
 #: Undistortion iterates to convergence: OpenCV's default is a fixed 5 iterations (see its docs).
 UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10)
 
+# Limits of a calibration, held by every camera and rig whatever file they come from (every reader builds
+# them here, and the service's rigs take the same camera limit), so that no file can make the work that
+# scales with them (camera maps, coverage, triangulation over camera subsets) unbounded.
+
+#: Most cameras a rig may have: laboratory marker-less set-ups have 2 to about 30 video cameras; 64 leaves
+#: room above the largest and is what the service's rigs allow (``PUT /rigs/{id}/cameras``).
+MAX_RIG_CAMERAS = 64
+
+#: Largest image side, pixels: twice the widest frame of standard video (8K UHD, 8192 × 4320, the largest
+#: H.264/HEVC levels carry); a 16384 × 16384 frame is already 268 Mpx.
+MAX_IMAGE_SIDE_PX = 16384
+
+#: Largest magnitude of a distortion coefficient (dimensionless: they multiply powers of normalised image
+#: coordinates). Real lenses are far below it: the shared Qualisys demo's |k| <= 0.14, fisheye k1..k4 are
+#: below 1, and OpenCV's rational model, whose numerator and denominator nearly cancel, gives coefficients
+#: of tens up to a few hundred. Beyond it the polynomial's terms no longer describe a lens (1e300 · r⁶
+#: overflows to infinity for r > 1) and undistortion has nothing to converge to. This bounds the values only;
+#: whether a model folds inside its image is ``core.calibration.mocap.radial_fold``'s question.
+MAX_DISTORTION_COEFFICIENT = 1000.0
+
+
+def check_camera_count(count: int) -> None:
+    """Nothing if a rig may have ``count`` cameras (at most :data:`MAX_RIG_CAMERAS`); readers call it before
+    building the cameras, the rig itself again.
+
+    Raises:
+        InvalidCalibration: more cameras than that (fields ``cameras``, ``max_cameras``).
+    """
+    if count > MAX_RIG_CAMERAS:
+        raise InvalidCalibration(f"the calibration has {count} cameras; a rig has at most {MAX_RIG_CAMERAS}",
+                                 cameras=count, max_cameras=MAX_RIG_CAMERAS)
+
 
 def _as_float_array(value, shape: tuple[int, ...], what: str, camera: str) -> np.ndarray:
     array = np.asarray(value, dtype=np.float64)
@@ -46,7 +78,8 @@ class Camera:
 
     Raises:
         InvalidCalibration: non-finite values, wrong shapes, a singular intrinsic matrix or non-positive
-            focal lengths, or a non-positive image size.
+            focal lengths, an image side outside 1 to :data:`MAX_IMAGE_SIDE_PX` px, or a distortion
+            coefficient beyond ±:data:`MAX_DISTORTION_COEFFICIENT`.
     """
 
     name: str
@@ -69,12 +102,19 @@ class Camera:
                 f"camera {name!r}: distortion must be {' or '.join(map(str, allowed))} finite values, "
                 f"got {distortion.size}", camera=name, field="distortion",
             )
+        if distortion.size and np.abs(distortion).max() > MAX_DISTORTION_COEFFICIENT:
+            raise InvalidCalibration(
+                f"camera {name!r}: distortion coefficient {np.abs(distortion).max():g} is beyond what a lens "
+                f"gives; each must be within ±{MAX_DISTORTION_COEFFICIENT:g}", camera=name, field="distortion",
+                max_abs=MAX_DISTORTION_COEFFICIENT,
+            )
         rotation = _as_float_array(self.rotation, (3,), "rotation", name)
         translation = _as_float_array(self.translation, (3,), "translation", name)
-        width, height = (int(round(float(v))) for v in self.size_px)
-        if width <= 0 or height <= 0:
-            raise InvalidCalibration(f"camera {name!r}: image size {width}x{height} is not positive",
-                                     camera=name, field="size")
+        width, height = (int(round(float(v))) for v in _as_float_array(self.size_px, (2,), "size", name))
+        if not (1 <= width <= MAX_IMAGE_SIDE_PX and 1 <= height <= MAX_IMAGE_SIDE_PX):
+            raise InvalidCalibration(f"camera {name!r}: image size {width}x{height} px is not within 1 to "
+                                     f"{MAX_IMAGE_SIDE_PX} px a side", camera=name, field="size",
+                                     max_px=MAX_IMAGE_SIDE_PX)
         fx, fy = matrix[0, 0], matrix[1, 1]
         if fx <= 0 or fy <= 0 or abs(np.linalg.det(matrix)) < 1e-9 or not np.allclose(matrix[2], [0, 0, 1]):
             raise InvalidCalibration(
@@ -167,7 +207,7 @@ class Rig:
     """A set of calibrated cameras with unique names, in a fixed order.
 
     Raises:
-        InvalidCalibration: fewer than two cameras, or duplicate names.
+        InvalidCalibration: fewer than two cameras or more than :data:`MAX_RIG_CAMERAS`, or duplicate names.
     """
 
     cameras: tuple[Camera, ...]
@@ -175,6 +215,7 @@ class Rig:
     def __post_init__(self) -> None:
         cameras = tuple(self.cameras)
         object.__setattr__(self, "cameras", cameras)
+        check_camera_count(len(cameras))
         names = [c.name for c in cameras]
         if len(cameras) < 2:
             raise InvalidCalibration(

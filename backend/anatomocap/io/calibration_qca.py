@@ -44,7 +44,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from anatomocap.core.camera import Camera, Rig
+from anatomocap.core.camera import Camera, Rig, check_camera_count
 from anatomocap.core.errors import AnatomocapError, InvalidCalibration
 
 #: Qualisys stores focal length and principal point in 1/64 pixel.
@@ -136,9 +136,10 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
         The rig, cameras in file order; world frame of the Qualisys calibration, metres.
 
     Raises:
-        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras, a camera missing an
-            element or attribute, a non-rotation transform, a rotated view or skew, or fewer than two (video)
-            cameras.
+        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras or more (video) cameras than
+            a rig may have (checked before any is built), a camera missing an element or attribute, a
+            non-rotation transform, a rotated view or skew, a camera outside the limits of ``core.camera``,
+            or fewer than two (video) cameras.
     """
     if distortion_reading not in DISTORTION_READINGS:
         raise _fail(source, f"unknown distortion reading {distortion_reading!r}; use one of "
@@ -151,16 +152,21 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
     if not elements:
         raise _fail(source, "no <cameras><camera> elements: not a Qualisys calibration export")
     names = dict(camera_names or {})
-    cameras, left_out = [], []
+    kept, left_out = [], []
     for element in elements:
         serial = element.attrib.get("serial")
         if not serial:
             raise _fail(source, "a <camera> element has no serial", field="serial")
         if video_only and not _is_video_camera(element.attrib.get("model", "")):
             left_out.append(serial)
-            continue
-        cameras.append(_camera(element, names.get(serial, serial), DISTORTION_READINGS[distortion_reading],
-                               source))
+        else:
+            kept.append((element, serial))
+    try:
+        check_camera_count(len(kept))
+    except InvalidCalibration as exc:
+        raise _fail(source, exc.detail, **exc.fields) from None
+    cameras = [_camera(element, names.get(serial, serial), DISTORTION_READINGS[distortion_reading], source)
+               for element, serial in kept]
     try:
         return Rig(tuple(cameras))
     except InvalidCalibration as exc:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import tomli_w
 
-from anatomocap.core.camera import Camera, Rig
+from anatomocap.core.camera import Camera, Rig, check_camera_count
 from anatomocap.core.errors import AnatomocapError, InvalidCalibration
 from anatomocap.io._files import atomic_path
 
@@ -24,8 +24,9 @@ def parse_calibration_toml(text: str, source: str = "<string>") -> Rig:
     """Parse calibration TOML text into a rig, cameras in file order.
 
     Raises:
-        InvalidCalibration: not TOML (or nested too deeply to parse), a camera table missing a field, a
-            singular camera, fewer than two cameras.
+        InvalidCalibration: not TOML (or nested too deeply to parse), more camera tables than a rig may have
+            (checked before any camera is built), a camera table missing a field, a camera outside the
+            limits of ``core.camera``, fewer than two cameras.
     """
     try:
         document = tomllib.loads(text)
@@ -33,10 +34,13 @@ def parse_calibration_toml(text: str, source: str = "<string>") -> Rig:
         raise InvalidCalibration(f"{source}: not a valid TOML file ({exc})", source=source) from exc
     except RecursionError as exc:
         raise InvalidCalibration(f"{source}: the TOML is nested too deeply", source=source) from exc
+    tables = {key: table for key, table in document.items() if key != "metadata" and isinstance(table, dict)}
+    try:
+        check_camera_count(len(tables))
+    except InvalidCalibration as exc:
+        raise InvalidCalibration(f"{source}: {exc.detail}", source=source, **exc.fields) from None
     cameras = []
-    for key, table in document.items():
-        if key == "metadata" or not isinstance(table, dict):
-            continue
+    for key, table in tables.items():
         missing = [f for f in _REQUIRED if f not in table]
         if missing:
             raise InvalidCalibration(f"{source}: camera table [{key}] lacks {missing}", source=source,

@@ -8,6 +8,7 @@ from typing import Annotated, Any
 from pydantic import Field, StringConstraints
 
 from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out
+from anatomocap.core.camera import MAX_RIG_CAMERAS
 from anatomocap.db.enums import CalibrationStatus
 from anatomocap.services.rigs import CAMERA_NAME_PATTERN
 
@@ -25,7 +26,7 @@ class CameraOut(Out):
 class RigCreate(In):
     name: RigName
     description: Notes = ""
-    cameras: list[CameraName] = Field(default_factory=list, max_length=64,
+    cameras: list[CameraName] = Field(default_factory=list, max_length=MAX_RIG_CAMERAS,
                                       description="Camera names in order; empty: taken from the first "
                                                   "calibration uploaded.")
     lab_id: DbInt | None = Field(None, description="Admins only: the lab; others create in their own.")
@@ -37,7 +38,7 @@ class RigUpdate(In):
 
 
 class RigCamerasIn(In):
-    cameras: list[CameraName] = Field(max_length=64)
+    cameras: list[CameraName] = Field(max_length=MAX_RIG_CAMERAS)
 
 
 class RigOut(Out):
