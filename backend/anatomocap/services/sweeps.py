@@ -65,16 +65,15 @@ def sweep(db: Session, storage: Storage, now: datetime, *, heartbeat_timeout_s: 
                                         Job.heartbeat_at == job.heartbeat_at)
                       .values(heartbeat_at=now)).rowcount:
             dispatches.append(dispatch_of(job))
-    expired = db.scalars(select(Upload).where(Upload.status == UploadStatus.open,
-                                              Upload.expires_at < now)).all()
-    parts = []
-    for upload in expired:
-        upload.status = UploadStatus.aborted
-        parts.append(upload.temp_path)
+    expired = db.execute(select(Upload.id, Upload.temp_path).where(Upload.status == UploadStatus.open,
+                                                                   Upload.expires_at < now)).all()
+    swept = [(upload_id, part) for upload_id, part in expired  # one a completion claimed meanwhile is its own
+             if db.execute(update(Upload).where(Upload.id == upload_id, Upload.status == UploadStatus.open)
+                           .values(status=UploadStatus.aborted)).rowcount]
     db.commit()
-    for key in parts:
-        storage.delete(key)
-    return SweepReport(dispatches, released, failed, [u.id for u in expired])
+    for _, part in swept:
+        storage.delete(part)
+    return SweepReport(dispatches, released, failed, [upload_id for upload_id, _ in swept])
 
 
 def sweep_and_send(db: Session, storage: Storage, dispatcher: Dispatcher, settings: Settings,
