@@ -13,8 +13,10 @@ import pytest
 import tomli_w
 from sqlalchemy import select
 
+from anatomocap.core.camera import Camera
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.db.models import Upload, Video
+from anatomocap.io import calibration_toml
 from anatomocap.io.calibration_qca import parse_calibration_qca
 from tests.api.conftest import API, assert_problem
 from tests.api.live_server import live_server
@@ -163,7 +165,8 @@ def _qca(*cameras: str) -> str:
     return f"<?xml version='1.0'?><calibration><cameras>{''.join(cameras)}</cameras></calibration>"
 
 
-def test_finding_3_a_calibration_is_refused_beyond_the_rigs_camera_limit_and_plausible_lenses(world, scene):
+def test_finding_3_a_calibration_is_refused_beyond_the_rigs_camera_limit_and_plausible_lenses(world, scene,
+                                                                                          monkeypatch):
     """The rig's limit (64 cameras, as ``PUT /rigs/{id}/cameras``): a calibration TOML of 1,000 cameras,
     distortion [1e300, 1e300, 0, 0] or an image of 1e9 × 1e9 px is a 422 ``invalid-calibration`` naming the
     limit (were 201: the rig got 1,000 cameras and its camera map took 16 s), at once and with nothing
@@ -176,10 +179,16 @@ def test_finding_3_a_calibration_is_refused_beyond_the_rigs_camera_limit_and_pla
         return world.call("manager_a", "POST", "/calibrations", data={"rig_id": str(rig["id"])},
                           files={"file": ("calib.toml", tomli_w.dumps(changed).encode(), "application/toml")})
 
+    built = []
+
+    def counted_camera(**fields):
+        built.append(fields["name"])
+        return Camera(**fields)
+
     many = {f"c{index:04d}": {**document[first], "name": f"c{index:04d}"} for index in range(1000)}
-    started = time.monotonic()
+    monkeypatch.setattr(calibration_toml, "Camera", counted_camera)
     problem = assert_problem(upload(many), 422, "invalid-calibration")
-    assert time.monotonic() - started < 1.0
+    assert built == []  # refused from the count of camera tables, before any camera is built
     assert "1000 cameras" in problem["detail"] and "at most 64" in problem["detail"]
     assert (problem["cameras"], problem["max_cameras"]) == (1000, 64)
     for field, value, limit in (("distortions", [1e300, 1e300, 0.0, 0.0], "1000"),
