@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import re
+
+import pytest
 
 from tests.api.conftest import API, assert_problem
 
@@ -56,3 +59,15 @@ def test_finding_2_ids_beyond_64_bits_are_validation_errors_on_every_read(world,
     assert any("coverage.png" in path for path, _ in calls) and any(q == (("lab_id", 2**40),) for _, q in calls)
     for path, query in sorted(calls):
         assert_problem(world.call("admin", "GET", path, params=dict(query) or None), 422, "validation-error")
+
+
+@pytest.mark.parametrize("password", ["12345678", "aaaaaaaa", "password1", "qwertyuiop", "new.clinician2024"])
+def test_finding_6_common_passwords_are_refused(world, password):
+    """Common, trivial and username-derived passwords are a 422 ``weak-password`` saying why (zxcvbn's
+    feedback), and the password is not echoed; a passphrase is accepted."""
+    body = {"username": "new.clinician", "password": password, "role": "clinician"}
+    problem = assert_problem(world.call("manager_a", "POST", "/users", json=body), 422, "weak-password")
+    assert "too easy to guess" in problem["detail"] and problem["warning"] + "".join(problem["suggestions"])
+    assert password not in json.dumps(problem)
+    body["password"] = "ledger ferry spoon quietly"
+    assert world.call("manager_a", "POST", "/users", json=body).status_code == 201

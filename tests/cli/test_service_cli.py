@@ -89,6 +89,20 @@ def test_refuses_empty_or_weak_passwords(env, password):
         database.dispose()
 
 
+@pytest.mark.parametrize("password", ["12345678", "aaaaaaaa", "root12345"])
+def test_finding_6_common_passwords_are_refused(env, password):
+    """``users create`` refuses common, trivial and username-derived passwords, saying why, before it touches
+    the database (the same check as the API's)."""
+    result = runner.invoke(users_app, ["create", "root", "--role", "admin"], input=f"{password}\n")
+    assert result.exit_code == 1
+    assert "too easy to guess" in result.output and password not in result.output
+    database = Database.from_url(env)
+    try:
+        assert "users" not in inspect(database.engine).get_table_names()
+    finally:
+        database.dispose()
+
+
 def test_refuses_taken_and_malformed_usernames(env):
     assert (
         runner.invoke(users_app, ["create", "root", "--role", "admin"], input="a long passphrase\n").exit_code

@@ -63,7 +63,7 @@ def create_user(
     lab: Annotated[str | None, typer.Option("--lab", help="Lab name, created if new; required unless admin.")]
     = None,
 ) -> None:
-    """Create a user; the password comes from standard input (at least 8 characters)."""
+    """Create a user; the password comes from standard input (at least 8 characters, not guessable)."""
     from sqlalchemy import select
 
     from anatomocap.db.migrate import upgrade_database
@@ -80,7 +80,7 @@ def create_user(
         if role is not Role.admin and lab is None:
             raise _fail(f"a {role.value} belongs to a lab: give --lab")
         password = _read_password()
-        validate_password(password)
+        validate_password(password, [username])
     except ServiceError as exc:
         raise _fail(exc.detail) from exc
     upgrade_database(settings.database_url)

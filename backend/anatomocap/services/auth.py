@@ -16,6 +16,7 @@ import os
 import re
 import secrets
 import threading
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timedelta
 
@@ -23,6 +24,7 @@ from argon2 import PasswordHasher, Type
 from argon2.exceptions import InvalidHashError, VerificationError
 from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
+from zxcvbn import zxcvbn
 
 from anatomocap.db.enums import TokenKind
 from anatomocap.db.models import ApiToken, BrowserSession, User
@@ -34,15 +36,26 @@ TOKEN_PREFIX = "amc_"
 USERNAME_PATTERN = r"^[a-z0-9][a-z0-9_.@-]{1,63}$"
 MIN_PASSWORD_LENGTH = 8
 MAX_PASSWORD_LENGTH = 1024
+#: zxcvbn's score (0-4) a password needs: 3 is "safely unguessable", about 10⁸ guesses.
+MIN_PASSWORD_SCORE = 3
+ESTIMATED_LENGTH = 72
 #: ``last_used_at`` / ``last_seen_at`` are written at most this often per credential.
 _TOUCH_INTERVAL = timedelta(seconds=60)
 
 
-def validate_password(password: str) -> None:
-    """Refuse empty, too short or absurdly long passwords (NIST SP 800-63B: at least 8 characters).
+def validate_password(password: str, user_inputs: Sequence[str] = ()) -> None:
+    """Refuse empty, too short, absurdly long, common or trivial passwords (NIST SP 800-63B: at least 8
+    characters, and none from lists of common or expected values).
+
+    Strength is zxcvbn's estimate (Wheeler 2016: dictionaries of common passwords, names and words, keyboard
+    patterns, repeats, sequences, dates, and ``user_inputs`` such as the username): at least
+    ``MIN_PASSWORD_SCORE``, i.e. about 10⁸ guesses. It is estimated on the first ``ESTIMATED_LENGTH``
+    characters, the estimator's limit (its cost grows steeply with length); a longer password is at least as
+    strong as its beginning.
 
     Raises:
-        InvalidInput: with type ``weak-password``.
+        InvalidInput: with type ``weak-password`` and, for a guessable password, the estimator's ``warning``
+            and ``suggestions``.
     """
     if len(password) < MIN_PASSWORD_LENGTH or not password.strip():
         raise InvalidInput(f"a password needs at least {MIN_PASSWORD_LENGTH} characters, not all blank",
@@ -50,6 +63,13 @@ def validate_password(password: str) -> None:
     if len(password) > MAX_PASSWORD_LENGTH:
         raise InvalidInput(f"a password has at most {MAX_PASSWORD_LENGTH} characters",
                            problem_type="weak-password", max_length=MAX_PASSWORD_LENGTH)
+    estimate = zxcvbn(password[:ESTIMATED_LENGTH], user_inputs=list(user_inputs), max_length=ESTIMATED_LENGTH)
+    if estimate["score"] < MIN_PASSWORD_SCORE:
+        feedback = estimate["feedback"]
+        reasons = " ".join(filter(None, [feedback["warning"], *feedback["suggestions"]]))
+        raise InvalidInput(f"this password is too easy to guess{': ' + reasons if reasons else ''}",
+                           problem_type="weak-password", warning=feedback["warning"],
+                           suggestions=feedback["suggestions"])
 
 
 def _background_priority() -> None:
@@ -73,9 +93,14 @@ class Passwords:
         # Verified against when the user does not exist, so that the answer takes as long either way.
         self._absent_user_hash = self._pool.submit(self._hasher.hash, secrets.token_urlsafe(16)).result()
 
-    def hash(self, password: str) -> str:
+    def hash(self, password: str, user_inputs: Sequence[str] = ()) -> str:
         """The PHC string of an acceptable password. Raises ``InvalidInput`` (see ``validate_password``)."""
-        validate_password(password)
+        validate_password(password, user_inputs)
+        return self._pool.submit(self._hasher.hash, password).result()
+
+    def rehash(self, password: str) -> str:
+        """The PHC string, under the current cost parameters, of a password that was accepted when it was set
+        (a login's): not checked again, so that a rule made stricter since does not lock its owner out."""
         return self._pool.submit(self._hasher.hash, password).result()
 
     def verify(self, password_hash: str | None, password: str) -> bool:
@@ -119,7 +144,7 @@ def authenticate(db: Session, passwords: Passwords, username: str, password: str
         raise AuthenticationFailed("wrong username or password, or the account is deactivated",
                                    problem_type="invalid-credentials")
     if passwords.needs_rehash(user.password_hash):
-        user.password_hash = passwords.hash(password)
+        user.password_hash = passwords.rehash(password)
     user.last_login_at = now
     return user
 

@@ -33,7 +33,7 @@ def create_user(db: Session, passwords: Passwords, actor: Actor | None, *, usern
     if role is not Role.admin and lab_id is None:
         raise InvalidInput(f"a {role.value} belongs to a lab: name one", problem_type="lab-required")
     username = validate_username(username)
-    password_hash = passwords.hash(password)
+    password_hash = passwords.hash(password, [username])
     with conflict_on_integrity(db, f"the username {username!r} is taken", problem_type="username-taken",
                                username=username):
         user = User(username=username, role=role, lab_id=lab_id, password_hash=password_hash)

@@ -29,7 +29,7 @@ class UserOut(Out):
 class UserCreate(In):
     username: Username
     password: str = Field(min_length=1, max_length=1024, repr=False,
-                          description="At least 8 characters.")
+                          description="At least 8 characters, and not a common or easily guessed password.")
     role: Role
     lab_id: DbInt | None = Field(None, description="Required for lab managers and clinicians "
                                                  "(lab managers: their own lab, the default).")

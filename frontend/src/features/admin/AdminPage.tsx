@@ -96,7 +96,7 @@ function Users() {
         <h3>New user</h3>
         <div className="grid">
           <Field label="Username" name="username" value={form.username} autoComplete="off" onChange={(e) => setForm({ ...form, username: e.target.value })} error={errors.username} />
-          <Field label="Password (at least 8 characters)" name="password" type="password" autoComplete="new-password" value={form.password}
+          <Field label="Password (at least 8 characters, not a common one)" name="password" type="password" autoComplete="new-password" value={form.password}
                  onChange={(e) => setForm({ ...form, password: e.target.value })} error={errors.password} />
           <Select label="Role" name="role" value={form.role} onChange={(v) => setForm({ ...form, role: v, lab_id: null })}
                   options={ROLES.filter((r) => r !== "admin" || me?.role === "admin").map((r) => ({ value: r, label: r.replace("_", " ") }))} error={errors.role} />
