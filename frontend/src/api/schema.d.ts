@@ -3501,7 +3501,7 @@ export interface components {
             lab_id?: number | null;
             /**
              * Password
-             * @description At least 8 characters.
+             * @description At least 8 characters, and not a common or easily guessed password.
              */
             password: string;
             role: components["schemas"]["Role"];
