@@ -23,7 +23,8 @@ def live_server(app) -> Iterator[str]:
     """The base URL of ``app`` served on a free loopback port until the block ends."""
     port = free_port()
     server = uvicorn.Server(
-        uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning", lifespan="off")
+        uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning", lifespan="off",
+                      server_header=False)
     )
     thread = threading.Thread(target=server.run, name="live-server", daemon=True)
     thread.start()

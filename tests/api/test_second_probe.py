@@ -7,7 +7,8 @@ import re
 
 import pytest
 
-from tests.api.conftest import API, assert_problem
+from anatomocap.api.app import create_app
+from tests.api.conftest import API, TestClient, assert_problem, make_settings
 
 #: Beyond PostgreSQL's INTEGER (the id columns) and beyond 64 bits (SQLite's).
 HUGE = (2**40, 2**70)
@@ -71,3 +72,30 @@ def test_finding_6_common_passwords_are_refused(world, password):
     assert password not in json.dumps(problem)
     body["password"] = "ledger ferry spoon quietly"
     assert world.call("manager_a", "POST", "/users", json=body).status_code == 201
+
+
+def test_finding_7_answers_carry_security_headers(world):
+    """The API, its errors and the front end's pages say nosniff, may not be framed, and carry a
+    Content-Security-Policy that keeps the page to its own origin (framing only the 3D viewer's port); the
+    API's documentation page may load Swagger UI from its CDN."""
+    answers = [world.call("admin", "GET", "/labs"), world.client.get(f"{API}/health"),
+               world.client.get(f"{API}/no-such-route"), world.client.get("/trials/1/review")]
+    for response in answers:
+        assert response.headers["x-content-type-options"] == "nosniff"
+        assert response.headers["x-frame-options"] == "DENY"
+        policy = response.headers["content-security-policy"]
+        assert "default-src 'self'" in policy and "script-src 'self';" in policy
+        assert "frame-ancestors 'none'" in policy and "frame-src 'none'" in policy
+    docs = world.client.get(f"{API}/docs").headers["content-security-policy"]
+    assert "https://cdn.jsdelivr.net" in docs and "frame-ancestors 'none'" in docs
+
+
+def test_finding_7_the_viewer_may_be_framed(tmp_path, database_url):
+    """With a viewer port, the pages' policy frames that port on any host (the viewer's address is the
+    page's host: ``routes.review.viewer_url``) and nothing else."""
+    app = create_app(make_settings(tmp_path / "data", database_url, viewer_port=8123))
+    try:
+        with TestClient(app) as client:
+            assert "frame-src http://*:8123;" in client.get("/").headers["content-security-policy"]
+    finally:
+        app.state.database.dispose()

@@ -31,6 +31,7 @@ from anatomocap.api.routes import (
     users,
 )
 from anatomocap.api.routes.frontend import install_frontend
+from anatomocap.api.security_headers import SecurityHeaders
 from anatomocap.db.session import Database
 from anatomocap.services.auth import Passwords
 from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
@@ -86,6 +87,7 @@ def create_app(settings: Settings) -> FastAPI:
     for router in ROUTERS:
         app.include_router(router, prefix=API_PREFIX)
     install_frontend(app)
+    app.add_middleware(SecurityHeaders, viewer_port=settings.viewer_port, docs_path=app.docs_url)
     return app
 
 

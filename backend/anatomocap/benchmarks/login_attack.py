@@ -92,7 +92,8 @@ def measure(workdir: Path) -> dict:
         port = probe.getsockname()[1]
     env = {k: v for k, v in os.environ.items() if not k.startswith(("ANATOMOCAP_ARGON2_", "ANATOMOCAP_LOGIN_"))}
     server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                               "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"],
+                               "--no-server-header", "--host", "127.0.0.1",
+                                  "--port", str(port), "--log-level", "warning"],
                               env=env | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir)})
     base = f"http://127.0.0.1:{port}/api/v1"
     try:

@@ -199,7 +199,8 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = Non
         if job_id is not None:
             threading.Thread(target=_announce_when_processed, args=(settings, base_url, job_id),
                              daemon=True).start()
-        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info")).run()
+        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info",
+                                     server_header=False)).run()
     except (KeyboardInterrupt, _Terminated):
         pass
     finally:
