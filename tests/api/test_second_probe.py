@@ -99,3 +99,14 @@ def test_finding_7_the_viewer_may_be_framed(tmp_path, database_url):
             assert "frame-src http://*:8123;" in client.get("/").headers["content-security-policy"]
     finally:
         app.state.database.dispose()
+
+
+@pytest.mark.parametrize("body", [b'{"code": "S\xff\xfe01"}', '{"code": "S01"}'.encode("utf-16"),
+                                  '{"code": "S01"}'.encode("utf-32")])
+def test_finding_7_a_body_that_is_not_json_is_invalid_json(world, body):
+    """A JSON body that is not UTF-8 text (invalid bytes; UTF-16 or UTF-32, with their byte-order
+    marks) is 400 ``invalid-json`` (UTF-16 and UTF-32 were read as JSON), and nothing is created."""
+    response = world.call("clinician_a", "POST", "/subjects", content=body,
+                          headers={"Content-Type": "application/json"})
+    assert "not acceptable JSON" in assert_problem(response, 400, "invalid-json")["detail"]
+    assert world.call("clinician_a", "GET", "/subjects").json()["total"] == 0

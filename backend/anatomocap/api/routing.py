@@ -5,8 +5,9 @@
   (FastAPI alone reads a JSON body sent as ``text/plain`` as raw bytes and answers an obscure 422.)
   Requiring ``application/json`` also keeps cross-site HTML forms, which cannot send it, away from the
   cookie-authenticated JSON routes.
-- A JSON body with NaN or Infinity (not JSON: RFC 8259 §6), or nested too deeply to parse, is refused with
-  400 ``invalid-json`` before validation, so no non-finite number reaches a use-case or a stored record.
+- A JSON body that is not UTF-8 text (RFC 8259 §8.1), has NaN or Infinity (not JSON: RFC 8259 §6), or
+  is nested too deeply to parse, is refused with 400 ``invalid-json`` before validation, so no non-finite
+  number reaches a use-case or a stored record.
 - Such bodies are limited to the settings' ``max_request_bytes`` (413): a too large ``Content-Length`` is
   refused at once, a chunked body as soon as it passes the limit, so nothing large is read or spooled.
 
@@ -66,9 +67,13 @@ def _not_json(constant: str) -> None:
 
 
 def _check_json(body: bytes) -> None:
-    """400 ``invalid-json`` for NaN/Infinity or too deep nesting; malformed JSON is left to FastAPI (400)."""
+    """400 ``invalid-json`` for a body that is not UTF-8 text (RFC 8259 §8.1; Python's parser would also take
+    UTF-16 and UTF-32), NaN/Infinity or too deep nesting; malformed JSON is left to FastAPI (422)."""
     try:
-        json.loads(body, parse_constant=_not_json)
+        json.loads(body.decode("utf-8"), parse_constant=_not_json)
+    except UnicodeDecodeError as exc:
+        raise ApiProblem(400, "invalid-json", "the request body is not acceptable JSON: it is not UTF-8 text "
+                         f"(byte {exc.start})") from None
     except json.JSONDecodeError:
         return
     except (ValueError, RecursionError) as exc:
