@@ -110,3 +110,17 @@ def test_finding_7_a_body_that_is_not_json_is_invalid_json(world, body):
                           headers={"Content-Type": "application/json"})
     assert "not acceptable JSON" in assert_problem(response, 400, "invalid-json")["detail"]
     assert world.call("clinician_a", "GET", "/subjects").json()["total"] == 0
+
+
+@pytest.mark.parametrize(("route", "filename", "shown"), [("/detector-models", "lab model.pt", "lab model.pt"),
+                                                          ("/augmenter-models", "lab augmenter.pt", "lab augmenter.pt"),
+                                                          ("/augmenter-models", None, "augmenter.pt")])
+def test_finding_7_a_refused_checkpoint_is_named_as_uploaded(world, route, filename, shown):
+    """A refused checkpoint's 422 names the uploaded file (or the route's default name), never the temporary
+    file it was written to, and its title fits both kinds of checkpoint."""
+    params = {"name": "junk"} | ({"filename": filename} if filename else {})
+    response = world.call("manager_a", "POST", route, params=params, content=b"not a zip" * 10,
+                          headers={"Content-Type": "application/octet-stream"})
+    problem = assert_problem(response, 422, "invalid-checkpoint")
+    assert problem["source"] == shown and problem["detail"].startswith(f"{shown}: ")
+    assert problem["title"] == "Invalid checkpoint" and "obj-" not in response.text

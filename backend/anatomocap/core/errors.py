@@ -79,9 +79,9 @@ class InvalidVideo(AnatomocapError, type="invalid-video", title="Invalid video")
     (frame count, frame rate) or the calibration (no camera of that name, another image size)."""
 
 
-class InvalidCheckpoint(AnatomocapError, type="invalid-checkpoint", title="Invalid detector checkpoint"):
-    """A detector checkpoint that cannot be loaded: not a checkpoint of this project, a checksum that does not
-    match the registered one, or another keypoint set than the one asked for."""
+class InvalidCheckpoint(AnatomocapError, type="invalid-checkpoint", title="Invalid checkpoint"):
+    """A detector or augmenter checkpoint that cannot be loaded: not a checkpoint of this project or of the
+    kind asked for, a checksum that does not match the registered one, or another keypoint set than needed."""
 
 
 class NoPersonDetected(AnatomocapError, type="no-person-detected", title="No person in view"):

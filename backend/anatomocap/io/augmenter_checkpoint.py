@@ -57,15 +57,18 @@ class LoadedAugmenter:
 
 
 def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
-                   max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> LoadedAugmenter:
+                   max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES,
+                   display_name: str | None = None) -> LoadedAugmenter:
     """Build the network a checkpoint describes and load its weights.
 
     Raises:
         InvalidCheckpoint: see ``torch_payload.CheckpointFormat.read`` (a detector checkpoint or any other file
-            given as an augmenter is named as such); parameters or weights that do not fit the network.
+            given as an augmenter is named as such); parameters or weights that do not fit the network. Errors
+            call the file ``display_name`` (default its name).
     """
-    payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
-    name = Path(path).name
+    payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
+                                         display_name=display_name)
+    name = display_name or Path(path).name
     try:
         config = AugmenterTrainingConfig.from_dict(payload["config"])
         keypoints = tuple(str(n) for n in payload["keypoint_names"])

@@ -60,23 +60,26 @@ class LoadedCheckpoint:
 
 
 def read_checkpoint_payload(path: str | os.PathLike, *, sha256: str | None = None,
-                            max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> tuple[dict[str, Any], str]:
+                            max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES,
+                            display_name: str | None = None) -> tuple[dict[str, Any], str]:
     """The checkpoint's dictionary and the file's SHA-256, after checking format and checksum.
 
     Only torch's zip format (``torch.save``'s default since torch 1.6) is read, and only when its members
     unpack to at most ``max_unpacked_bytes`` (:func:`anatomocap.io._archive.check_zip`), before
-    ``torch.load`` sees it. Errors name the file, never its folder (``source`` is the file name).
+    ``torch.load`` sees it. Errors name the file (or ``display_name``), never its folder (``source``).
 
     Raises:
         InvalidCheckpoint: missing or unreadable file, not a zip, over the budget, another format, or a
             checksum other than ``sha256``.
     """
-    return KEYPOINT_RCNN.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
+    return KEYPOINT_RCNN.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
+                              display_name=display_name)
 
 
 def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | None = None,
                     sha256: str | None = None,
-                    max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> LoadedCheckpoint:
+                    max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES,
+                    display_name: str | None = None) -> LoadedCheckpoint:
     """Build the model the checkpoint describes and load its weights.
 
     Args:
@@ -84,13 +87,15 @@ def load_checkpoint(path: str | os.PathLike, *, keypoint_names: Sequence[str] | 
         keypoint_names: the keypoint set the caller needs (e.g. KEYPOINTS67); ``None`` accepts the file's.
         sha256: the registered checksum, checked before the file is read.
         max_unpacked_bytes: budget of the file's unpacked bytes (see :func:`read_checkpoint_payload`).
+        display_name: what errors call the file (default its name): an upload's name, not its temporary file's.
 
     Raises:
         InvalidCheckpoint: see :func:`read_checkpoint_payload`; a keypoint set other than ``keypoint_names``
             (count or names); weights that do not fit the architecture.
     """
-    payload, actual = read_checkpoint_payload(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes)
-    name = Path(path).name
+    payload, actual = read_checkpoint_payload(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
+                                              display_name=display_name)
+    name = display_name or Path(path).name
     names = tuple(str(n) for n in payload.get("keypoint_names", ()))
     if keypoint_names is not None and tuple(keypoint_names) != names:
         expected = tuple(keypoint_names)

@@ -36,12 +36,14 @@ class CheckpointFormat:
         return file_sha256(path)
 
     def read(self, path: str | os.PathLike, *, sha256: str | None = None,
-             max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES) -> tuple[dict[str, Any], str]:
+             max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES,
+             display_name: str | None = None) -> tuple[dict[str, Any], str]:
         """The checkpoint's dictionary and the file's SHA-256, after checking checksum, format and version.
 
         Only torch's zip format (``torch.save``'s default since torch 1.6) is read, and only when its members
         unpack to at most ``max_unpacked_bytes`` (:func:`anatomocap.io._archive.check_zip`), before
-        ``torch.load`` sees it. Errors name the file, never its folder (``source`` is the file name).
+        ``torch.load`` sees it. Errors name the file, never its folder (``source`` is the file name, or
+        ``display_name``: an upload's name rather than the temporary file it is written to).
 
         Raises:
             InvalidCheckpoint: missing or unreadable file, a checksum other than ``sha256``, not a zip, over
@@ -49,35 +51,36 @@ class CheckpointFormat:
                 another version.
         """
         path = Path(path)
+        name = display_name or path.name
         if not path.is_file():
-            raise InvalidCheckpoint(f"{path.name}: no such checkpoint file", source=path.name)
+            raise InvalidCheckpoint(f"{name}: no such checkpoint file", source=name)
         actual = file_sha256(path)
         if sha256 is not None and actual != sha256.lower():
-            raise InvalidCheckpoint(f"{path.name}: SHA-256 {actual} does not match the registered {sha256}",
-                                    source=path.name, expected_sha256=sha256, sha256=actual)
+            raise InvalidCheckpoint(f"{name}: SHA-256 {actual} does not match the registered {sha256}",
+                                    source=name, expected_sha256=sha256, sha256=actual)
         if not zipfile.is_zipfile(path):
-            raise InvalidCheckpoint(f"{path.name}: not a checkpoint file: not a zip archive (torch.save writes one; "
-                                    f"is it a markers, ONNX or other file?)", source=path.name)
+            raise InvalidCheckpoint(f"{name}: not a checkpoint file: not a zip archive (torch.save writes one; "
+                                    f"is it a markers, ONNX or other file?)", source=name)
         try:
             check_zip(path, max_unpacked_bytes=max_unpacked_bytes)
         except ArchiveRefused as exc:
-            raise InvalidCheckpoint(f"{path.name}: not a checkpoint that can be read ({exc})", source=path.name,
+            raise InvalidCheckpoint(f"{name}: not a checkpoint that can be read ({exc})", source=name,
                                     **exc.fields) from exc
         try:
             payload = torch.load(path, map_location="cpu", weights_only=True)
         except (OSError, RuntimeError, EOFError, IndexError, pickle.UnpicklingError, zipfile.BadZipFile,
                 ValueError) as exc:
             first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            raise InvalidCheckpoint(f"{path.name}: not a readable checkpoint file ({first_line})"[:400],
-                                    source=path.name) from exc
+            raise InvalidCheckpoint(f"{name}: not a readable checkpoint file ({first_line})"[:400],
+                                    source=name) from exc
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         if found != self.format:
-            raise InvalidCheckpoint(f"{path.name}: {KNOWN_FORMATS.get(str(found), f'format {found!r}')}, not "
-                                    f"{self.description}", source=path.name, format=str(found),
+            raise InvalidCheckpoint(f"{name}: {KNOWN_FORMATS.get(str(found), f'format {found!r}')}, not "
+                                    f"{self.description}", source=name, format=str(found),
                                     expected_format=self.format)
         if payload.get("version") != self.version:
-            raise InvalidCheckpoint(f"{path.name}: checkpoint version {payload.get('version')} is not "
-                                    f"{self.version}", source=path.name)
+            raise InvalidCheckpoint(f"{name}: checkpoint version {payload.get('version')} is not "
+                                    f"{self.version}", source=name)
         return payload, actual
 
 

@@ -37,7 +37,7 @@ KEY_PREFIX = "detector-models"
 _COPY_BYTES = 1 << 20
 
 
-def _validated(path: Path, kind: str, max_unpacked_bytes: int) -> tuple[list[str], str, dict]:
+def _validated(path: Path, kind: str, max_unpacked_bytes: int, display_name: str) -> tuple[list[str], str, dict]:
     """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise.
 
     The checkpoint readers (torch, torchvision: ≈ 4 s to import) load with the first validation, not with
@@ -47,9 +47,10 @@ def _validated(path: Path, kind: str, max_unpacked_bytes: int) -> tuple[list[str
     from anatomocap.io.keypoint_checkpoint import load_checkpoint
 
     if kind == AUGMENTER_KIND:
-        loaded = load_augmenter(path, max_unpacked_bytes=max_unpacked_bytes)
+        loaded = load_augmenter(path, max_unpacked_bytes=max_unpacked_bytes, display_name=display_name)
         return list(loaded.marker_names), loaded.sha256, loaded.meta
-    checkpoint = load_checkpoint(path, keypoint_names=KEYPOINTS67, max_unpacked_bytes=max_unpacked_bytes)
+    checkpoint = load_checkpoint(path, keypoint_names=KEYPOINTS67, max_unpacked_bytes=max_unpacked_bytes,
+                                 display_name=display_name)
     return list(checkpoint.keypoint_names), checkpoint.sha256, checkpoint.meta
 
 
@@ -117,7 +118,7 @@ def register_pending(db: Session, storage: Storage, actor: Actor | None, pending
         Conflict, PermissionDenied, NotFound, InvalidInput: see :func:`check_registration`.
     """
     lab = check_registration(db, actor, name, lab_id)
-    names, sha256, meta = _validated(pending.local_path, kind, max_unpacked_bytes)
+    names, sha256, meta = _validated(pending.local_path, kind, max_unpacked_bytes, display_name)
     stored = pending.commit()
     try:
         model = DetectorModel(lab_id=lab, name=name.strip(), kind=kind, keypoint_names=names,
