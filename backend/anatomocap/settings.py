@@ -133,6 +133,15 @@ class Settings(BaseSettings):
         return self.data_dir / "storage"
 
 
+def private_file(path: Path) -> Path:
+    """``path`` created empty if missing, in an owner-only folder, and made owner-only (0600): SQLite files
+    (their -wal, -shm and -journal files take the same mode)."""
+    private_folder(path.parent)
+    os.close(os.open(path, os.O_CREAT | os.O_RDWR, 0o600))
+    os.chmod(path, 0o600)
+    return path
+
+
 def private_folder(path: Path) -> Path:
     """``path`` created owner-only (0700) with its missing parents; an existing folder keeps its mode."""
     if not path.is_dir():

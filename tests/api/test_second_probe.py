@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import pytest
@@ -124,3 +125,23 @@ def test_finding_7_a_refused_checkpoint_is_named_as_uploaded(world, route, filen
     problem = assert_problem(response, 422, "invalid-checkpoint")
     assert problem["source"] == shown and problem["detail"].startswith(f"{shown}: ")
     assert problem["title"] == "Invalid checkpoint" and "obj-" not in response.text
+
+
+def test_finding_7_the_embedded_broker_is_owner_only(tmp_path):
+    """The embedded broker's SQLite file is 0600 like the database (its messages name jobs), however wide
+    the umask."""
+    import stat
+
+    from anatomocap.services.queue import celery_app
+    from anatomocap.settings import Settings
+
+    settings = Settings(data_dir=tmp_path / "data")
+    settings.data_dir.mkdir(mode=0o700)
+    previous = os.umask(0o022)
+    try:
+        app = celery_app(settings)
+        with app.connection_for_write() as connection:
+            connection.default_channel.queue_declare("probe")  # kombu creates its tables
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE((settings.data_dir / "broker.db").stat().st_mode) == 0o600

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
-from anatomocap.settings import Settings, private_folder
+from anatomocap.settings import Settings, private_file
 
 
 def create_db_engine(url: str) -> Engine:
@@ -26,9 +25,7 @@ def create_db_engine(url: str) -> Engine:
     if parsed.get_backend_name() != "sqlite":
         return create_engine(url, pool_pre_ping=True)
     if parsed.database and parsed.database != ":memory:":
-        private_folder(Path(parsed.database).parent)
-        os.close(os.open(parsed.database, os.O_CREAT | os.O_RDWR, 0o600))
-        os.chmod(parsed.database, 0o600)
+        private_file(Path(parsed.database))
     engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30})
 
     @event.listens_for(engine, "connect")

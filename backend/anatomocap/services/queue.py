@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from celery import Celery
@@ -22,7 +23,7 @@ from kombu import Exchange, Queue
 from sqlalchemy import make_url
 from sqlalchemy.pool import NullPool
 
-from anatomocap.settings import Settings
+from anatomocap.settings import Settings, private_file
 
 logger = logging.getLogger(__name__)
 
@@ -47,9 +48,12 @@ def _transport_options(broker_url: str, settings: Settings) -> dict[str, Any]:
         # kombu caches one engine per URL for the whole process; without a pool, a worker's forked child
         # never inherits an open broker connection from its parent.
         options: dict[str, Any] = {"poolclass": NullPool}
-        if make_url(broker_url.split("+", 1)[1]).get_backend_name() == "sqlite":
+        database = make_url(broker_url.split("+", 1)[1])
+        if database.get_backend_name() == "sqlite":
             # The api publishes while the worker polls the same file: wait for the lock instead of failing.
             options["connect_args"] = {"timeout": 30}
+            if database.database and database.database != ":memory:":
+                private_file(Path(database.database))  # owner-only, like the database: messages name jobs
         return options
     if scheme in ("redis", "rediss"):
         return {"visibility_timeout": settings.broker_visibility_timeout_s}
