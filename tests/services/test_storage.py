@@ -123,3 +123,31 @@ def test_parts_keep_committed_chunks_and_drop_a_cut_one(storage):
     assert mismatch.value.actual == hashlib.sha256(expected).hexdigest() and storage.part_size(key) == 120
     stored = storage.finish_part(key, "trials/1/videos/2/v.mp4", hashlib.sha256(expected).hexdigest())
     assert storage.local_path(stored.key).read_bytes() == expected and storage.part_size(key) == 0
+
+
+def test_finding_7_scratch_folders_of_dead_processes_are_removed(tmp_path):
+    """A scratch folder left by a killed process (issue #34, finding 7) is removed by the sweep's
+    ``remove_stale_scratch``; one in use, in this process or another, is kept."""
+    import multiprocessing
+    import signal
+
+    storage = LocalStorage(tmp_path / "storage")
+    context = multiprocessing.get_context("fork")
+    ready = context.Event()
+
+    def hold_then_hang() -> None:
+        with storage.scratch() as folder:
+            (folder / "part").write_bytes(b"x")
+            ready.set()
+            signal.pause()
+
+    child = context.Process(target=hold_then_hang)
+    child.start()
+    assert ready.wait(30)
+    with storage.scratch() as mine:
+        assert storage.remove_stale_scratch() == 0
+        child.kill()
+        child.join()
+        assert storage.remove_stale_scratch() == 1
+        assert [p for p in (tmp_path / "storage" / ".tmp").iterdir() if p.is_dir()] == [mine]
+    assert list((tmp_path / "storage" / ".tmp").iterdir()) == []

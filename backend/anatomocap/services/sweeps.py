@@ -74,6 +74,7 @@ def sweep(db: Session, storage: Storage, now: datetime, *, heartbeat_timeout_s: 
     db.commit()
     for key in parts:
         storage.delete(key)
+    storage.remove_stale_scratch()
     return SweepReport(dispatches, released, failed, [u.id for u in expired])
 
 
