@@ -73,6 +73,7 @@ def sweep(db: Session, storage: Storage, now: datetime, *, heartbeat_timeout_s: 
     db.commit()
     for _, part in swept:
         storage.delete(part)
+    storage.remove_stale_scratch()
     return SweepReport(dispatches, released, failed, [upload_id for upload_id, _ in swept])
 
 
