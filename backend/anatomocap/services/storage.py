@@ -24,14 +24,13 @@ import os
 import re
 import shutil
 import tempfile
-import time
 import uuid
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Protocol
 
 from anatomocap.io._files import file_sha256
+from anatomocap.services.scratch import held_scratch, remove_stale_scratch
 
 _SEGMENT = r"[a-z0-9][a-z0-9_.\-]*"
 KEY_PATTERN = re.compile(rf"^{_SEGMENT}(/{_SEGMENT})*$")
@@ -183,8 +182,6 @@ def _hash_file(path: Path) -> tuple[int, str]:
 
 
 #: The lock file of a scratch folder in use, and how old a folder without one must be to be removed.
-_SCRATCH_LOCK = ".held"
-_UNLOCKED_SCRATCH_AGE_S = 3600
 
 
 class LocalStorage:
@@ -225,50 +222,11 @@ class LocalStorage:
         self._place(Path(path), key)
         return StoredObject(key, size, sha256)
 
-    @contextlib.contextmanager
-    def scratch(self) -> Iterator[Path]:
-        """The folder is held by a shared lock on ``<folder>.held`` beside it while in use (released by the
-        kernel when its process dies), which :meth:`remove_stale_scratch` tells stale folders by."""
-        self._tmp.mkdir(parents=True, exist_ok=True)
-        folder = Path(tempfile.mkdtemp(prefix="scratch-", dir=self._tmp))
-        lock = folder.with_name(folder.name + _SCRATCH_LOCK)
-        holder = os.open(lock, os.O_CREAT | os.O_RDWR, 0o600)
-        try:
-            fcntl.flock(holder, fcntl.LOCK_SH)
-            yield folder
-        finally:
-            shutil.rmtree(folder, ignore_errors=True)
-            lock.unlink(missing_ok=True)
-            os.close(holder)
+    def scratch(self) -> contextlib.AbstractContextManager[Path]:
+        return held_scratch(self._tmp)
 
     def remove_stale_scratch(self) -> int:
-        """Scratch folders whose ``<folder>.held`` lock is free, or without one (made before locks, or a process
-        killed between creating and locking it) older than ``_UNLOCKED_SCRATCH_AGE_S``, are removed."""
-        removed = 0
-        for folder in self._tmp.glob("scratch-*") if self._tmp.is_dir() else ():
-            if folder.suffix == _SCRATCH_LOCK:
-                continue
-            lock = folder.with_name(folder.name + _SCRATCH_LOCK)
-            try:
-                holder = os.open(lock, os.O_RDWR)
-            except FileNotFoundError:
-                try:
-                    stale = time.time() - folder.stat().st_mtime > _UNLOCKED_SCRATCH_AGE_S
-                except FileNotFoundError:
-                    continue
-            else:
-                try:
-                    fcntl.flock(holder, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                    stale = True
-                except BlockingIOError:
-                    stale = False
-                finally:
-                    os.close(holder)
-            if stale:
-                shutil.rmtree(folder, ignore_errors=True)
-                lock.unlink(missing_ok=True)
-                removed += 1
-        return removed
+        return remove_stale_scratch(self._tmp)
 
     def _work_path(self, key: str) -> Path:
         path = (self.root / ".work" / check_key(key)).resolve()
