@@ -16,6 +16,7 @@ import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -135,7 +136,6 @@ class StageInputs:
         self.outputs: dict[str, int] = job.outputs or {}
         self.rig: Rig | None = None
         self.calibration_quality: dict[str, Any] | None = None
-        self._static: tuple[Artifact | None] | None = None
 
     def has_output(self, kind: str) -> bool:
         """Whether an earlier stage of the job produced ``kind``."""
@@ -182,15 +182,14 @@ class StageInputs:
                            f"{self.job.id} was created", problem_type="inputs-changed", input=key)
         return {key: InputFile(row.path, row.checksum, {"name": row.name})}
 
+    @cached_property
     def static_markers(self) -> Artifact | None:
         """The triangulated markers of the latest processed static trial in the job's trial's session, if any
         (looked up once)."""
-        if self._static is None:
-            trial = self.db.get_one(Trial, self.job.trial_id)
-            self._static = (self.db.scalar(select(Artifact).join(Trial, Artifact.trial_id == Trial.id).where(
-                Trial.session_id == trial.session_id, Trial.kind == TrialKind.static, Trial.id != trial.id,
-                Artifact.stage == "triangulate", Artifact.kind == MARKERS).order_by(Artifact.id.desc()).limit(1)),)
-        return self._static[0]
+        trial = self.db.get_one(Trial, self.job.trial_id)
+        return self.db.scalar(select(Artifact).join(Trial, Artifact.trial_id == Trial.id).where(
+            Trial.session_id == trial.session_id, Trial.kind == TrialKind.static, Trial.id != trial.id,
+            Artifact.stage == "triangulate", Artifact.kind == MARKERS).order_by(Artifact.id.desc()).limit(1))
 
     def videos(self) -> dict[str, InputFile]:
         """The job's videos, {``video:<camera>``: file} (meta ``camera``)."""

@@ -30,7 +30,7 @@ def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, A
     """The job's kinematics parameters and the subject's height, mass and static trial (part of the key, so a
     corrected record gives new outputs)."""
     subject = inputs.db.get_one(Trial, inputs.job.trial_id).session.subject
-    static = inputs.static_markers()
+    static = inputs.static_markers
     return {"kinematics": job_config.get("kinematics", {}),
             "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg,
                         "static_trial_id": None if static is None else static.trial_id}}
@@ -39,7 +39,7 @@ def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, A
 def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     """The trial's markers and, when there is one, the static trial's."""
     files = {MARKERS: inputs.earlier(MARKERS)}
-    static = inputs.static_markers()
+    static = inputs.static_markers
     if static is not None:
         files[STATIC_MARKERS] = base.InputFile(static.path, static.checksum, dict(static.meta))
     return files
