@@ -24,9 +24,12 @@ COPY workers ./workers
 COPY migrations ./migrations
 COPY --from=frontend /build/frontend/dist ./frontend/dist
 # Editable, so that the migrations and alembic.ini stay beside the package (anatomocap.db.migrate finds them).
-# The `ml` extra and MediaPipe (--no-deps: see pyproject.toml) are what the detect stage needs; the pose2sim
-# wheel's files (--no-deps: see scripts/_venv.sh) are OpenCap's augmenter and the OpenSim models and setups.
-RUN pip install -e '.[ml]' \
+# MediaPipe (--no-deps: see pyproject.toml) is the default detector; the pose2sim wheel's files (--no-deps: see
+# scripts/_venv.sh) are OpenCap's augmenter and the OpenSim models and setups. EXTRAS: the `torch` extra by
+# default, for the GPU worker's anatomical detector and for training (README, "Installing"); `--build-arg EXTRAS=`
+# builds the lean image.
+ARG EXTRAS=torch
+RUN pip install -e ".${EXTRAS:+[$EXTRAS]}" \
     && pip install --no-deps mediapipe==0.10.21 pose2sim==0.10.49 \
     && useradd --create-home --uid 1000 anatomocap \
     && mkdir /data && chown anatomocap /data

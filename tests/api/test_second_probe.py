@@ -6,6 +6,7 @@ import hashlib
 import json
 import os
 import re
+import sys
 import threading
 import time
 import tomllib
@@ -293,3 +294,17 @@ def test_finding_7_the_embedded_broker_is_owner_only(tmp_path):
     finally:
         os.umask(previous)
     assert stat.S_IMODE((settings.data_dir / "broker.db").stat().st_mode) == 0o600
+
+
+@pytest.mark.parametrize("route", ["/detector-models", "/augmenter-models"])
+def test_finding_8_registering_a_model_without_torch_names_the_extra(world, storage, monkeypatch, route):
+    """A model upload to an install without torch is a 501 naming the ``torch`` extra, refused before the body
+    is stored."""
+    monkeypatch.setitem(sys.modules, "torch", None)  # an install without the extra: find_spec answers None
+    monkeypatch.setitem(sys.modules, "torchvision", None)
+    response = world.call("manager_a", "POST", route, params={"name": "lab model", "filename": "lab.pt"},
+                          content=b"PK" + b"\0" * 100, headers={"Content-Type": "application/octet-stream"})
+    problem = assert_problem(response, 501, "extra-not-installed")
+    assert problem["extra"] == "torch" and problem["missing"] == ["torch", "torchvision"]
+    assert "pip install -e '.[torch]'" in problem["detail"]
+    assert not (storage.root / "detector-models").exists() or not any((storage.root / "detector-models").iterdir())

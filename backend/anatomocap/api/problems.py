@@ -58,6 +58,13 @@ PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
     for status in (401, 403, 404, 409, 422)
 }
 
+#: ``responses=`` of a route whose feature needs an optional part of the install (``core.extras``): 501
+#: ``extra-not-installed`` where it is missing.
+NEEDS_EXTRA_RESPONSES: dict[int | str, dict[str, Any]] = {
+    501: {"model": Problem, "content": {PROBLEM_JSON: {}},
+          "description": "Not implemented by this installation: it lacks the optional part the feature needs"},
+}
+
 
 class ApiProblem(StarletteHTTPException):
     """An HTTP-level problem raised by the API layer itself.

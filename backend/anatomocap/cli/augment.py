@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from anatomocap.core.extras import require_torch
+
 
 def augment(
     keypoints: Annotated[Path, typer.Argument(help="triangulated wild keypoints: .trc, .c3d or .csv")],
@@ -29,6 +31,7 @@ def augment(
 
     augmenter = None
     if model is not None:
+        require_torch("the lab's own augmenter")
         from anatomocap.io.augmenter_checkpoint import load_lab_augmenter
 
         augmenter = load_lab_augmenter(model)

@@ -10,6 +10,7 @@ import typer
 
 from anatomocap.cli.errors import fails_cleanly
 from anatomocap.cli.groups import command_group
+from anatomocap.core.extras import require_torch
 
 augmenter_app = command_group(help="A lab's own marker augmenter, learnt from its marker-based sessions.",
                             no_args_is_help=True)
@@ -40,6 +41,7 @@ def train(
 ) -> None:
     """Synthesise the wild keypoints from the markers, train with augmentations and early stopping on held-out
     recordings, write a checksummed checkpoint and its loss log (OUTPUT.losses.jsonl)."""
+    require_torch("training an augmenter")
     from anatomocap.core.augmenter_training.config import preset as training_preset
     from anatomocap.pipeline.augmenter_training import train_files
 

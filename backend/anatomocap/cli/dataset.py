@@ -10,6 +10,7 @@ import typer
 
 from anatomocap.cli.groups import command_group
 from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.extras import require_torch
 
 dataset_app = command_group(help="Training sets from marker-based sessions (paper §III-B).", no_args_is_help=True)
 
@@ -97,6 +98,7 @@ def train(
     log: Annotated[Path | None, typer.Option(help="loss log, JSON lines (default: OUTPUT.losses.jsonl)")] = None,
 ) -> None:
     """Train the 67-keypoint Keypoint R-CNN; the checkpoint loads in 'anatomocap detect --detector rcnn:PATH'."""
+    require_torch("training a detector model")
     import torch
 
     from anatomocap.core.training.config import preset as named_preset

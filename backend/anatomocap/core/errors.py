@@ -88,6 +88,11 @@ class NoPersonDetected(AnatomocapError, type="no-person-detected", title="No per
     """The detector found nobody in a camera's frames, so that camera has no keypoints to give."""
 
 
+class ExtraNotInstalled(AnatomocapError, type="extra-not-installed", title="Not installed", status=501):
+    """A feature needs an optional part of the install (a pyproject extra, e.g. ``torch``) that this one lacks;
+    ``extra`` names it, ``missing`` the packages that are not there."""
+
+
 class InvalidDataset(AnatomocapError, type="invalid-dataset", title="Invalid training dataset"):
     """Training-data input that cannot make a labelled dataset or feed a training run: a session without a
     calibration, cameras with different frame counts, markers the dataset needs missing from the mocap, a

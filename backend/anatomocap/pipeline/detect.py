@@ -42,6 +42,7 @@ from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.base import Detector
 from anatomocap.core.detections import Detections
 from anatomocap.core.errors import DetectionFailed, InvalidConfig, InvalidVideo, NoPersonDetected
+from anatomocap.core.extras import require_torch
 from anatomocap.io._files import atomic_path, file_sha256
 from anatomocap.io.detections_npz import write_detections
 from anatomocap.io.video import VideoInfo, probe_video, read_frames
@@ -75,6 +76,7 @@ class DetectorSpec:
             from anatomocap.core.detection.mediapipe_pose import MediaPipePoseDetector
 
             return MediaPipePoseDetector()
+        require_torch("the anatomical detector")
         from anatomocap.core.detection.rcnn_detector import KeypointRcnnDetector
         from anatomocap.core.markerset import KEYPOINTS67
         from anatomocap.io.keypoint_checkpoint import load_checkpoint
@@ -97,6 +99,7 @@ def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = N
     if spec == "mediapipe":
         return DetectorSpec("mediapipe")
     if spec.startswith("rcnn:") and len(spec) > 5:
+        require_torch("the anatomical detector")
         from anatomocap.io.keypoint_checkpoint import read_checkpoint_payload
 
         path_text, _, expected = spec[5:].partition("@")

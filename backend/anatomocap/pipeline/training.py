@@ -23,6 +23,7 @@ from anatomocap.core.dataset.build import DatasetConfig, prepare_frame
 from anatomocap.core.dataset.coco import ImageRecord
 from anatomocap.core.dataset.labels import VideoTiming, label_session, project_keypoints
 from anatomocap.core.errors import InvalidConfig, InvalidDataset
+from anatomocap.core.extras import require_torch
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.core.timing import resample
 from anatomocap.core.training.config import TrainingConfig
@@ -195,6 +196,7 @@ def train_files(dataset_dir: str | os.PathLike, checkpoint: str | os.PathLike, c
         InvalidConfig: a fine-tuning schedule (head-only phase) without initial weights.
         InvalidCheckpoint: an ``init`` or ``resume`` file that is not a 67-keypoint checkpoint.
     """
+    require_torch("training a detector model")
     import torch
 
     from anatomocap.core.detection.keypoint_rcnn import build_keypoint_rcnn

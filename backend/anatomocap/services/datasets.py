@@ -30,6 +30,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.dataset.build import DatasetConfig
 from anatomocap.core.dataset.labels import LabelConfig, VideoTiming
 from anatomocap.core.errors import InvalidDataset
+from anatomocap.core.extras import require_torch
 from anatomocap.core.training.config import preset
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus, Role
@@ -196,8 +197,10 @@ def run_training(database: Database, storage: Storage, job: Job, token: str, pro
     a correct result.
 
     Raises:
-        AnatomocapError (InvalidDataset, InvalidVideo, UnknownMarkers, InvalidConfig, ...), ServiceError.
+        AnatomocapError (InvalidDataset, InvalidVideo, UnknownMarkers, InvalidConfig, ExtraNotInstalled, ...),
+            ServiceError.
     """
+    require_torch("training a detector model")
     import torch
 
     from anatomocap.core.training.config import TrainingConfig

@@ -19,6 +19,7 @@ from pathlib import Path
 from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
+from anatomocap.core.extras import require_torch
 from anatomocap.core.markerset import KEYPOINTS67
 from anatomocap.db.enums import Role
 from anatomocap.db.models import DetectorModel
@@ -41,8 +42,9 @@ def _validated(path: Path, kind: str, max_unpacked_bytes: int, display_name: str
     """(names the model gives, SHA-256, meta) of a checkpoint of ``kind``; InvalidCheckpoint otherwise.
 
     The checkpoint readers (torch, torchvision: ≈ 4 s to import) load with the first validation, not with
-    the API.
+    the API; an install without them refuses (ExtraNotInstalled, 501).
     """
+    require_torch(f"registering a {LABELS[kind]}")
     from anatomocap.io.augmenter_checkpoint import load_augmenter
     from anatomocap.io.keypoint_checkpoint import load_checkpoint
 

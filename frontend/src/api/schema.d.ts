@@ -160,7 +160,8 @@ export interface paths {
          * Register Augmenter Model
          * @description Register a lab augmenter checkpoint (the body: a file written by ``anatomocap augmenter train``) after
          *     validating it; a detector checkpoint or any other file is a 422 ``invalid-checkpoint`` problem naming what
-         *     it is, and nothing is stored.
+         *     it is, and nothing is stored; an installation without the ``torch`` extra answers 501
+         *     ``extra-not-installed``.
          */
         post: operations["register_augmenter_model_api_v1_augmenter_models_post"];
         delete?: never;
@@ -556,7 +557,8 @@ export interface paths {
          * Register Detector Model
          * @description Register a Keypoint R-CNN checkpoint (the body, ``application/octet-stream``: a file written by
          *     ``anatomocap train``) after validating it: the project's format, the 67 keypoints, weights that fit the
-         *     model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored.
+         *     model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored; an installation without
+         *     the ``torch`` extra answers 501 ``extra-not-installed``.
          */
         post: operations["register_detector_model_api_v1_detector_models_post"];
         delete?: never;
@@ -4603,6 +4605,16 @@ export interface operations {
                     "application/problem+json": unknown;
                 };
             };
+            /** @description Not implemented by this installation: it lacks the optional part the feature needs */
+            501: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
         };
     };
     get_augmenter_model_api_v1_augmenter_models__model_id__get: {
@@ -6501,6 +6513,16 @@ export interface operations {
             };
             /** @description Unprocessable Entity */
             422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not implemented by this installation: it lacks the optional part the feature needs */
+            501: {
                 headers: {
                     [name: string]: unknown;
                 };

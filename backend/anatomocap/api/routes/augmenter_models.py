@@ -11,7 +11,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 
 from anatomocap.api.bodies import binary_body
 from anatomocap.api.deps import CurrentActor, Db, ManagerActor, NewLocation, PageWindow
-from anatomocap.api.problems import PROBLEM_RESPONSES
+from anatomocap.api.problems import NEEDS_EXTRA_RESPONSES, PROBLEM_RESPONSES
 from anatomocap.api.routes.detector_models import receive_checkpoint
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
@@ -26,7 +26,8 @@ router = APIRouter(prefix="/augmenter-models", tags=["augmenter-models"], route_
 MAX_AUGMENTER_BYTES = 64 << 20
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
+@router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"),
+             responses=NEEDS_EXTRA_RESPONSES)
 async def register_augmenter_model(
     request: Request, location: NewLocation, actor: ManagerActor, db: Db,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
@@ -36,7 +37,8 @@ async def register_augmenter_model(
 ) -> DetectorModelOut:
     """Register a lab augmenter checkpoint (the body: a file written by ``anatomocap augmenter train``) after
     validating it; a detector checkpoint or any other file is a 422 ``invalid-checkpoint`` problem naming what
-    it is, and nothing is stored."""
+    it is, and nothing is stored; an installation without the ``torch`` extra answers 501
+    ``extra-not-installed``."""
     model = await receive_checkpoint(request, db, actor, name=name, lab_id=lab_id, limit=MAX_AUGMENTER_BYTES,
                                      display=filename or "augmenter.pt", kind=AUGMENTER_KIND)
     if model is None:

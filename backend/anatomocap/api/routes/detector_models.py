@@ -12,11 +12,12 @@ from starlette.concurrency import run_in_threadpool
 
 from anatomocap.api.bodies import ClientGone, binary_body, declared_length, media_type, stream_body
 from anatomocap.api.deps import CurrentActor, CurrentSettings, Db, ManagerActor, NewLocation, PageWindow
-from anatomocap.api.problems import PROBLEM_RESPONSES, ApiProblem
+from anatomocap.api.problems import NEEDS_EXTRA_RESPONSES, PROBLEM_RESPONSES, ApiProblem
 from anatomocap.api.routes.calibrations import display_name
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt, Page, page_of
 from anatomocap.api.schemas.detector_models import DetectorModelOut
+from anatomocap.core.extras import require_torch
 from anatomocap.db.models import DetectorModel
 from anatomocap.services import detector_models
 from anatomocap.services.common import Actor
@@ -32,7 +33,9 @@ async def receive_checkpoint(request: Request, db: Session, actor: Actor, *, nam
                              limit: int, display: str, kind: str = detector_models.KIND) -> DetectorModel | None:
     """Stream a checkpoint body (at most ``limit`` bytes) into storage and register it as a model of ``kind``
     (``services.detector_models.register_pending``: validated first, nothing stored otherwise); None when the
-    client went away mid-body (nothing stored)."""
+    client went away mid-body (nothing stored). An installation without the checkpoint readers (the ``torch``
+    extra) refuses before the body is read."""
+    require_torch(f"registering a {detector_models.LABELS[kind]}")
     media_type(request, CHECKPOINT_MEDIA_TYPES, "a checkpoint")
     declared_length(request, limit, "the checkpoint")
     await run_in_threadpool(detector_models.check_registration, db, actor, name, lab_id)
@@ -50,7 +53,8 @@ async def receive_checkpoint(request: Request, db: Session, actor: Actor, *, nam
                                        max_unpacked_bytes=limit)
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"))
+@router.post("", status_code=status.HTTP_201_CREATED, openapi_extra=binary_body("application/octet-stream"),
+             responses=NEEDS_EXTRA_RESPONSES)
 async def register_detector_model(
     request: Request, location: NewLocation, actor: ManagerActor, db: Db, settings: CurrentSettings,
     name: Annotated[str, Query(min_length=1, max_length=120, description="Unique within the lab.")],
@@ -60,7 +64,8 @@ async def register_detector_model(
 ) -> DetectorModelOut:
     """Register a Keypoint R-CNN checkpoint (the body, ``application/octet-stream``: a file written by
     ``anatomocap train``) after validating it: the project's format, the 67 keypoints, weights that fit the
-    model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored."""
+    model. Anything else is a 422 ``invalid-checkpoint`` problem and nothing is stored; an installation without
+    the ``torch`` extra answers 501 ``extra-not-installed``."""
     model = await receive_checkpoint(request, db, actor, name=name, lab_id=lab_id,
                                      limit=settings.max_checkpoint_bytes, display=filename or "checkpoint.pt")
     if model is None:

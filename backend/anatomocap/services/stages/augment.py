@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 
 from anatomocap.core.augmentation import Augmenter
 from anatomocap.core.errors import InvalidSubject
+from anatomocap.core.extras import require_torch
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.db.models import Trial
 from anatomocap.io._files import atomic_path
@@ -159,6 +160,7 @@ def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, fo
     markers, csv = read_markers(storage, plan.files[MARKERS])
     augmenter = None
     if AUGMENTER_MODEL in plan.files:
+        require_torch("the lab's own augmenter")
         from anatomocap.io.augmenter_checkpoint import load_lab_augmenter
 
         model = plan.files[AUGMENTER_MODEL]

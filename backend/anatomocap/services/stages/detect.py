@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from anatomocap.core.errors import AnatomocapError
+from anatomocap.core.extras import require_torch
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.pipeline.detect import DetectorSpec, default_workers, detect_videos
 from anatomocap.services.choices import MEDIAPIPE, detector_of
@@ -45,6 +46,7 @@ def detection_spec(plan: base.StagePlan, storage: Storage) -> DetectorSpec:
     model = plan.files.get(DETECTOR_MODEL)
     if model is None:
         return DetectorSpec(MEDIAPIPE)
+    require_torch("the anatomical detector")
     import torch
 
     device = "cuda" if torch.cuda.is_available() else "cpu"
