@@ -36,4 +36,4 @@ RUN pip install -e ".${EXTRAS:+[$EXTRAS]}" \
 USER anatomocap
 VOLUME /data
 EXPOSE 8000 8001
-CMD ["uvicorn", "--factory", "anatomocap.api.app:asgi_app", "--no-server-header", "--host", "0.0.0.0", "--port", "8000"]
+CMD ["uvicorn", "--factory", "anatomocap.api.app:asgi_app", "--no-server-header", "--no-proxy-headers", "--host", "0.0.0.0", "--port", "8000"]

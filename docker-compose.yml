@@ -45,7 +45,7 @@ services:
   api:
     <<: *app
     command: ["uvicorn", "--factory", "anatomocap.api.app:asgi_app", "--host", "0.0.0.0", "--port", "8000",
-              "--no-server-header", "--proxy-headers"]
+              "--no-server-header", "--no-proxy-headers"]
     ports:
       - "8000:8000"
     depends_on: *ready

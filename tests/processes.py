@@ -204,7 +204,7 @@ def api_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
     api command) with the ``ANATOMOCAP_*`` variables ``env``, on a loopback port, output to ``log``."""
     with open(log, "ab") as output:
         return subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                                 "--no-server-header", "--host", "127.0.0.1",
+                                 "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
                                   "--port", str(port)], env={**os.environ, **env},
                                 stdout=output, stderr=subprocess.STDOUT, start_new_session=True)
 

@@ -12,13 +12,14 @@ not set, :func:`resolve_secret_key` generates one on first start and keeps it in
 from __future__ import annotations
 
 import functools
+import ipaddress
 import os
 import secrets
 import tempfile
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, SecretStr, model_validator
+from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES, DEFAULT_MAX_UNPACKED_BYTES
@@ -100,10 +101,19 @@ class Settings(BaseSettings):
     cookie_samesite: Literal["lax", "strict"] = "lax"
     csrf_header: str = "X-CSRF-Token"
 
-    login_account_attempts: int = Field(5, ge=1, description=(
-        "Login attempts per account within login_window_s (a success clears them); more answer 429."))
+    login_pair_attempts: int = Field(5, ge=1, description=(
+        "Login attempts per account from one client address within login_window_s (a success clears them); "
+        "more answer 429."))
+    login_account_attempts: int = Field(30, ge=1, description=(
+        "Login attempts per account within login_window_s from addresses it has not signed in from lately; "
+        "more answer 429 (its addresses of the last login_known_address_s are not refused by this limit)."))
     login_address_attempts: int = Field(20, ge=1, description=(
         "Failed login attempts per client address within login_window_s; more answer 429."))
+    login_known_address_s: float = Field(30 * 24 * 3600.0, gt=0, description=(
+        "How long an address an account signed in from is exempt from the account's limit."))
+    trusted_proxies: str = Field("", description=(
+        "Comma-separated addresses or networks (CIDR) of the reverse proxies in front of the API, whose "
+        "X-Forwarded-For and X-Forwarded-Proto are believed; empty (the default): the client is the peer."))
     login_window_s: float = Field(300.0, gt=0, description="The sliding window of the login attempt limits.")
     login_hash_concurrency: int = Field(2, ge=1, description=(
         "Password verifications running at once per API process (each takes argon2_memory_kib)."))
@@ -112,6 +122,28 @@ class Settings(BaseSettings):
     argon2_time_cost: int = Field(3, ge=1, description="Argon2id passes (RFC 9106 second recommendation).")
     argon2_memory_kib: int = Field(64 * 1024, ge=8, description="Argon2id memory in KiB.")
     argon2_parallelism: int = Field(4, ge=1)
+
+    @field_validator("trusted_proxies")
+    @classmethod
+    def _proxy_networks(cls, value: str) -> str:
+        """Each entry an IP address or a CIDR network, written as ``ipaddress`` writes it (a network with
+        host bits, ``10.0.0.7/24``, becomes ``10.0.0.0/24``); no wildcard."""
+        entries = []
+        for entry in (entry.strip() for entry in value.split(",")):
+            if not entry:
+                continue
+            try:
+                entries.append(str(ipaddress.ip_network(entry, strict=False)) if "/" in entry
+                               else str(ipaddress.ip_address(entry)))
+            except ValueError:
+                raise ValueError(f"trusted_proxies: {entry!r} is not an IP address or network (CIDR); list "
+                                 "the proxies' addresses, e.g. 10.0.0.5,172.18.0.0/16") from None
+        return ",".join(entries)
+
+    @property
+    def trusted_proxy_networks(self) -> list[str]:
+        """The ``trusted_proxies`` entries (addresses or CIDR networks); empty when no proxy is trusted."""
+        return self.trusted_proxies.split(",") if self.trusted_proxies else []
 
     @model_validator(mode="after")
     def _derived_defaults(self) -> Settings:

@@ -11,6 +11,8 @@ from contextlib import contextmanager
 
 import uvicorn
 
+from anatomocap.api.app import API_SERVER_OPTIONS
+
 
 def free_port() -> int:
     with socket.socket() as probe:
@@ -24,7 +26,7 @@ def live_server(app) -> Iterator[str]:
     port = free_port()
     server = uvicorn.Server(
         uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning", lifespan="off",
-                      server_header=False)
+                      **API_SERVER_OPTIONS)
     )
     thread = threading.Thread(target=server.run, name="live-server", daemon=True)
     thread.start()

@@ -34,7 +34,7 @@ def _login(world, username: str, password: str, route: str = "token"):
 
 def test_wrong_passwords_for_one_account_are_throttled_then_let_through(world, app):
     clock = FakeClock()
-    app.state.login_throttle = LoginThrottle(ThrottleLimits(account_attempts=5, address_attempts=50,
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(pair_attempts=5, address_attempts=50,
                                                             window_s=60), clock)
     for attempt in range(5):
         assert_problem(_login(world, "clinician_a", "wrong password", "token" if attempt % 2 else "login"), 401,
@@ -42,7 +42,7 @@ def test_wrong_passwords_for_one_account_are_throttled_then_let_through(world, a
     for route in ("token", "login"):
         response = _login(world, "Clinician_A ", PASSWORD, route)  # the right password too, any spelling
         problem = assert_problem(response, 429, "login-throttled")
-        assert problem["scope"] == "account" and problem["retry_after_s"] == 60
+        assert problem["scope"] == "account from this address" and problem["retry_after_s"] == 60
         assert response.headers["retry-after"] == "60"
     assert _login(world, "manager_a", PASSWORD).status_code == 200  # other accounts are not locked out
     clock.now += 60.5
@@ -53,7 +53,7 @@ def test_wrong_passwords_for_one_account_are_throttled_then_let_through(world, a
 
 def test_many_accounts_from_one_address_are_throttled(world, app):
     clock = FakeClock()
-    app.state.login_throttle = LoginThrottle(ThrottleLimits(account_attempts=5, address_attempts=8,
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(pair_attempts=5, address_attempts=8,
                                                             window_s=30), clock)
     for index in range(8):
         assert_problem(_login(world, f"guess{index}", "wrong password"), 401, "invalid-credentials")
@@ -83,7 +83,7 @@ def test_health_stays_fast_while_64_wrong_logins_arrive_32_at_a_time(world, sett
         result = _attacked_server(settings, tmp_path / f"attack-{attempt}")
         statuses = result.statuses
         assert len(statuses) == 64 and set(statuses) <= {401, 429}, statuses
-        assert 1 <= statuses.count(401) <= defaults.login_account_attempts  # verified at most this often
+        assert 1 <= statuses.count(401) <= defaults.login_pair_attempts  # verified at most this often
         assert result.retry_after_ok
         assert len(result.health_s) >= 10
         p95s.append(result.health_p95_s)

@@ -35,7 +35,8 @@ FOLDER = tempfile.TemporaryDirectory(prefix="anatomocap-schemathesis-")
 def _app():
     folder = Path(FOLDER.name)
     app_settings = make_settings(folder / "data", f"sqlite:///{folder / 'api.db'}",
-                                 login_account_attempts=10_000, login_address_attempts=10_000)
+                                 login_pair_attempts=10_000, login_account_attempts=10_000,
+                                 login_address_attempts=10_000)
     upgrade_database(app_settings.database_url)
     app = create_app(app_settings)
     with app.state.database.sessions() as db:

@@ -6,10 +6,12 @@ import hashlib
 import json
 import os
 import re
+import subprocess
 import sys
 import threading
 import time
 import tomllib
+from pathlib import Path
 
 import httpx
 import pytest
@@ -22,9 +24,12 @@ from anatomocap.core.errors import InvalidCalibration
 from anatomocap.db.models import Upload, Video
 from anatomocap.io import calibration_toml
 from anatomocap.io.calibration_qca import parse_calibration_qca
-from tests.api.conftest import API, TestClient, assert_problem, make_settings
-from tests.api.live_server import live_server
+from anatomocap.services.login_throttle import LoginThrottle, ThrottleLimits
+from anatomocap.settings import Settings
+from tests.api.conftest import API, PASSWORD, TestClient, assert_problem, make_settings
+from tests.api.live_server import free_port, live_server, wait_for
 from tests.api.trial_files import make_trial, video_bytes
+from tests.processes import serve_process, settings_environment
 
 #: Beyond PostgreSQL's INTEGER (the id columns) and beyond 64 bits (SQLite's).
 HUGE = (2**40, 2**70)
@@ -308,3 +313,123 @@ def test_finding_8_registering_a_model_without_torch_names_the_extra(world, stor
     assert problem["extra"] == "torch" and problem["missing"] == ["torch", "torchvision"]
     assert "pip install -e '.[torch]'" in problem["detail"]
     assert not (storage.root / "detector-models").exists() or not any((storage.root / "detector-models").iterdir())
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _lab_api_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
+    """docker-compose.yml's api command (the Dockerfile's CMD is checked to agree), on a loopback port."""
+    yaml = pytest.importorskip("yaml", reason="PyYAML parses docker-compose.yml")
+    command = list(yaml.safe_load((REPO / "docker-compose.yml").read_text())["services"]["api"]["command"])
+    dockerfile = re.search(r"^CMD (\[.*\])$", (REPO / "Dockerfile").read_text(), re.M)
+    assert {"--no-proxy-headers", "--no-server-header"} <= set(json.loads(dockerfile.group(1)))
+    command[command.index("--host") + 1], command[command.index("--port") + 1] = "127.0.0.1", str(port)
+    with open(log, "ab") as output:
+        return subprocess.Popen([sys.executable, "-m", *command], env={**os.environ, **env}, stdout=output,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def _served(launch: str, settings: Settings, folder: Path, port: int) -> subprocess.Popen:
+    log = folder / f"{launch}.log"
+    env = settings_environment(settings)
+    if launch == "lab deployment":
+        return _lab_api_process(env, port, log)
+    return serve_process(settings.data_dir, port, env, log, "--no-example")
+
+
+@pytest.mark.parametrize("launch", ["lab deployment", "anatomocap serve"])
+def test_finding_4_forwarded_for_from_a_local_peer_is_not_the_client(launch, settings, tmp_path):
+    """The API as docker-compose.yml and ``anatomocap serve`` run it, tried from 127.0.0.1 with a new
+    ``X-Forwarded-For`` each time: the login limit counts the real peer, so the 21st wrong login from this
+    address is 429 ``login-throttled`` (scope ``address``) whatever the header says (was never throttled:
+    uvicorn believed the header from 127.0.0.1)."""
+    port = free_port()
+    server = _served(launch, settings, tmp_path, port)
+    base = f"http://127.0.0.1:{port}{API}"
+    try:
+        def healthy() -> bool:
+            assert server.poll() is None, (tmp_path / f"{launch}.log").read_text()
+            try:
+                return httpx.get(f"{base}/health", timeout=5).status_code == 200
+            except httpx.TransportError:
+                return False
+
+        wait_for(healthy, 90, "the API server")
+        statuses = []
+        for attempt in range(settings.login_address_attempts + 1):
+            answer = httpx.post(f"{base}/auth/token", data={"username": f"guess{attempt}", "password": "wrong"},
+                                headers={"X-Forwarded-For": f"203.0.113.{attempt + 1}"}, timeout=30)
+            statuses.append(answer.status_code)
+        assert statuses == [401] * settings.login_address_attempts + [429], statuses
+        assert answer.json()["scope"] == "address"
+    finally:
+        os.killpg(server.pid, 15)
+        server.wait(timeout=60)
+
+
+def test_finding_4_a_trusted_proxy_names_the_client(tmp_path, database_url):
+    """With ``ANATOMOCAP_TRUSTED_PROXIES`` naming the proxy, the client is the rightmost ``X-Forwarded-For``
+    address that is not a trusted proxy (a client cannot choose it by prefixing the header); a peer that is
+    not a trusted proxy is counted as itself; a setting that is not an address or a network is refused."""
+    app = create_app(make_settings(tmp_path / "data", database_url, trusted_proxies="127.0.0.1, 10.1.0.0/16"))
+    try:
+        proxy = TestClient(app, client=("127.0.0.1", 40000))
+        for attempt in range(20):  # spoofed first entries, one real client behind two trusted proxies
+            answer = proxy.post(f"{API}/auth/token", data={"username": f"guess{attempt}", "password": "wrong"},
+                                headers={"X-Forwarded-For": f"203.0.113.{attempt + 1}, 198.51.100.7, 10.1.2.3"})
+            assert answer.status_code == 401, answer.text
+        refused = proxy.post(f"{API}/auth/token", data={"username": "guess", "password": "wrong"},
+                             headers={"X-Forwarded-For": "198.51.100.7"})
+        assert assert_problem(refused, 429, "login-throttled")["scope"] == "address"
+        other = proxy.post(f"{API}/auth/token", data={"username": "guess", "password": "wrong"},
+                           headers={"X-Forwarded-For": "198.51.100.8"})
+        assert other.status_code == 401
+        untrusted = TestClient(app, client=("192.0.2.50", 40000))
+        for attempt in range(20):
+            untrusted.post(f"{API}/auth/token", data={"username": f"guess{attempt}", "password": "wrong"},
+                           headers={"X-Forwarded-For": f"203.0.113.{attempt + 1}"})
+        assert untrusted.post(f"{API}/auth/token", data={"username": "x", "password": "wrong"}).status_code == 429
+    finally:
+        app.state.database.dispose()
+    with pytest.raises(ValueError, match="'\\*' is not an IP address or network"):
+        Settings(data_dir=tmp_path, trusted_proxies="10.0.0.1,*")
+    assert Settings(data_dir=tmp_path, trusted_proxies=" 10.0.0.7/24 ,::1").trusted_proxy_networks == [
+        "10.0.0.0/24", "::1"]
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_finding_4_wrong_passwords_from_elsewhere_do_not_lock_the_owner_out(world, app):
+    """At the default limits: an attacker's wrong passwords for a known user name lock out only the attacker's
+    (account, address) pair (was: the account, its owner's right password refused for 300 s); a distributed
+    attack from many addresses is slowed to 30 tries per 300 s for the account, while its owner, from the
+    address they signed in from, still signs in."""
+    clock = _Clock()
+    app.state.login_throttle = LoginThrottle(ThrottleLimits(), clock)
+    limits = app.state.login_throttle.limits
+
+    def login(address: str, password: str):
+        client = TestClient(app, client=(address, 50000))
+        return client.post(f"{API}/auth/token", data={"username": "clinician_a", "password": password})
+
+    assert login("192.0.2.10", PASSWORD).status_code == 200  # the owner's usual address
+    for _ in range(limits.pair_attempts):
+        assert_problem(login("198.51.100.1", "wrong password"), 401, "invalid-credentials")
+    assert login("192.0.2.10", PASSWORD).status_code == 200
+    refused = assert_problem(login("198.51.100.1", PASSWORD), 429, "login-throttled")
+    assert refused["scope"] == "account from this address" and refused["retry_after_s"] == 300
+    for index in range(2, limits.account_attempts - limits.pair_attempts + 2):  # the rest of the account's 30
+        assert_problem(login(f"198.51.100.{index}", "wrong password"), 401, "invalid-credentials")
+    slowed = assert_problem(login("198.51.100.200", PASSWORD), 429, "login-throttled")
+    assert slowed["scope"] == "account" and slowed["limit"] == limits.account_attempts
+    assert login("192.0.2.10", PASSWORD).status_code == 200
+    assert login("192.0.2.99", PASSWORD).status_code == 429  # a new address waits for the account's window
+    clock.now += limits.window_s + 1
+    assert login("192.0.2.99", PASSWORD).status_code == 200

@@ -6,6 +6,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
 
 from anatomocap import __version__
 from anatomocap.api.access_log import install_access_log_filter
@@ -40,6 +41,10 @@ from anatomocap.services.storage import LocalStorage
 from anatomocap.settings import Settings, get_settings, resolve_secret_key
 
 API_PREFIX = "/api/v1"
+#: uvicorn's options for every API server (``anatomocap serve``, the Dockerfile and docker-compose.yml's
+#: ``--no-server-header --no-proxy-headers``): no ``Server`` header, and no belief in ``X-Forwarded-For``
+#: from any peer (uvicorn's default believes 127.0.0.1's); trusted proxies are the app's setting.
+API_SERVER_OPTIONS = {"server_header": False, "proxy_headers": False}
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
            results.router, audit.router, agents.router, agents.trial_router, review.router,
@@ -48,6 +53,11 @@ ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.r
 
 def create_app(settings: Settings) -> FastAPI:
     """The API for one deployment. The database must be migrated (``anatomocap db upgrade``).
+
+    The client's address (the login limits') is the TCP peer: the servers run with uvicorn's proxy headers
+    off (``API_SERVER_OPTIONS``); only when ``settings.trusted_proxies`` names the reverse proxies does the
+    app take the client from their ``X-Forwarded-For`` (the rightmost address that is not a trusted proxy)
+    and the scheme from ``X-Forwarded-Proto``.
 
     ``app.state`` holds the settings, the ``Database`` (engine and sessions), the password hasher, the key
     that signs session cookies (generated into ``data_dir`` on first start if not configured), the file
@@ -76,8 +86,9 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.passwords = Passwords(settings.argon2_time_cost, settings.argon2_memory_kib,
                                     settings.argon2_parallelism, workers=settings.login_hash_concurrency)
     app.state.login_throttle = LoginThrottle(ThrottleLimits(
-        account_attempts=settings.login_account_attempts, address_attempts=settings.login_address_attempts,
-        window_s=settings.login_window_s, hash_concurrency=settings.login_hash_concurrency,
+        pair_attempts=settings.login_pair_attempts, account_attempts=settings.login_account_attempts,
+        address_attempts=settings.login_address_attempts, window_s=settings.login_window_s,
+        known_address_s=settings.login_known_address_s, hash_concurrency=settings.login_hash_concurrency,
         hash_wait_s=settings.login_hash_wait_s))
     app.state.secret_key = resolve_secret_key(settings)
     app.state.storage = LocalStorage(settings.storage_dir)
@@ -88,6 +99,8 @@ def create_app(settings: Settings) -> FastAPI:
         app.include_router(router, prefix=API_PREFIX)
     install_frontend(app)
     app.add_middleware(SecurityHeaders, viewer_port=settings.viewer_port, docs_path=app.docs_url)
+    if settings.trusted_proxy_networks:
+        app.add_middleware(ProxyHeadersMiddleware, trusted_hosts=settings.trusted_proxy_networks)
     return app
 
 

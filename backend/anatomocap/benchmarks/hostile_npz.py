@@ -227,7 +227,7 @@ def measure(megabytes: float, workdir: Path) -> dict:
     env = os.environ | {"ANATOMOCAP_DATA_DIR": str(data_dir), "ANATOMOCAP_ARGON2_MEMORY_KIB": "8",
                         "ANATOMOCAP_ARGON2_TIME_COST": "1", "ANATOMOCAP_ARGON2_PARALLELISM": "1"}
     server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                               "--no-server-header", "--host", "127.0.0.1",
+                               "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
                                   "--port", str(port), "--log-level", "warning"], env=env)
     base = f"http://127.0.0.1:{port}/api/v1"
     try:

@@ -92,7 +92,7 @@ def measure(workdir: Path) -> dict:
         port = probe.getsockname()[1]
     env = {k: v for k, v in os.environ.items() if not k.startswith(("ANATOMOCAP_ARGON2_", "ANATOMOCAP_LOGIN_"))}
     server = subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                               "--no-server-header", "--host", "127.0.0.1",
+                               "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
                                   "--port", str(port), "--log-level", "warning"],
                               env=env | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir)})
     base = f"http://127.0.0.1:{port}/api/v1"
@@ -143,7 +143,8 @@ def main(argv: list[str] | None = None) -> None:
         f"The API as the lab deployment runs it (one uvicorn process, SQLite) at the default argon2 cost (m = "
         f"{settings.argon2_memory_kib // 1024} MiB, t = {settings.argon2_time_cost}, p = "
         f"{settings.argon2_parallelism}; {settings.login_hash_concurrency} verifications at once) and login "
-        f"limits ({settings.login_account_attempts} per account, {settings.login_address_attempts} per address "
+        f"limits ({settings.login_pair_attempts} per account and address, {settings.login_address_attempts} "
+        "per address "
         f"in {settings.login_window_s:g} s). `/health` asked every 20 ms by one client; two bursts of 32 "
         "concurrent wrong logins to one account.",
         "",

@@ -81,7 +81,7 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
                         settings.database_url, "ANATOMOCAP_VIEWER_PORT": str(viewer_port)}
     ports = [_free_port(), _free_port()]
     processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                                   "--no-server-header", "--host", "127.0.0.1",
+                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
                                   "--port", str(port), "--log-level", "warning"], env=env)
                  for port in ports]
     processes.append(subprocess.Popen(viewer_command("127.0.0.1", viewer_port), env=env,

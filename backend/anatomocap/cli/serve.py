@@ -31,7 +31,7 @@ from pathlib import Path
 import typer
 import uvicorn
 
-from anatomocap.api.app import create_app
+from anatomocap.api.app import API_SERVER_OPTIONS, create_app
 from anatomocap.db.base import utcnow
 from anatomocap.db.migrate import REPO_ROOT, upgrade_database
 from anatomocap.db.models import Job
@@ -200,7 +200,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = Non
             threading.Thread(target=_announce_when_processed, args=(settings, base_url, job_id),
                              daemon=True).start()
         uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info",
-                                     server_header=False)).run()
+                                     **API_SERVER_OPTIONS)).run()
     except (KeyboardInterrupt, _Terminated):
         pass
     finally:
