@@ -14,6 +14,8 @@
 # port 8001 of the same host: the review page embeds it, the browser opens its websocket with the api's
 # session cookie, and the api drives it through the database (ANATOMOCAP_VIEWER_PORT tells the api where it
 # is), so more api processes (behind a proxy on port 8000) can serve the review pages with one viewer.
+# The api believes no X-Forwarded-For (--no-proxy-headers: the login limits count the TCP peer); behind a
+# reverse proxy, name it in ANATOMOCAP_TRUSTED_PROXIES (addresses or CIDR networks, e.g. 172.18.0.0/16).
 x-app: &app
   build: .
   image: anatomocap:latest
@@ -23,6 +25,7 @@ x-app: &app
     ANATOMOCAP_DATA_DIR: /data
     ANATOMOCAP_DETECT_QUEUE: ${ANATOMOCAP_DETECT_QUEUE:-cpu}
     ANATOMOCAP_VIEWER_PORT: "8001"
+    ANATOMOCAP_TRUSTED_PROXIES: ${ANATOMOCAP_TRUSTED_PROXIES:-}
   volumes:
     - data:/data
   restart: unless-stopped

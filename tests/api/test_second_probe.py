@@ -319,11 +319,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def _lab_api_process(env: dict[str, str], port: int, log: Path) -> subprocess.Popen:
-    """docker-compose.yml's api command (the Dockerfile's CMD is checked to agree), on a loopback port."""
+    """docker-compose.yml's api command, on a loopback port."""
     yaml = pytest.importorskip("yaml", reason="PyYAML parses docker-compose.yml")
     command = list(yaml.safe_load((REPO / "docker-compose.yml").read_text())["services"]["api"]["command"])
-    dockerfile = re.search(r"^CMD (\[.*\])$", (REPO / "Dockerfile").read_text(), re.M)
-    assert {"--no-proxy-headers", "--no-server-header"} <= set(json.loads(dockerfile.group(1)))
     command[command.index("--host") + 1], command[command.index("--port") + 1] = "127.0.0.1", str(port)
     with open(log, "ab") as output:
         return subprocess.Popen([sys.executable, "-m", *command], env={**os.environ, **env}, stdout=output,
@@ -366,6 +364,8 @@ def test_finding_4_forwarded_for_from_a_local_peer_is_not_the_client(launch, set
     finally:
         os.killpg(server.pid, 15)
         server.wait(timeout=60)
+    dockerfile = re.search(r"^CMD (\[.*\])$", (REPO / "Dockerfile").read_text(), re.M)
+    assert {"--no-proxy-headers", "--no-server-header"} <= set(json.loads(dockerfile.group(1)))  # the image's
 
 
 def test_finding_4_a_trusted_proxy_names_the_client(tmp_path, database_url):
@@ -413,23 +413,26 @@ def test_finding_4_wrong_passwords_from_elsewhere_do_not_lock_the_owner_out(worl
     address they signed in from, still signs in."""
     clock = _Clock()
     app.state.login_throttle = LoginThrottle(ThrottleLimits(), clock)
-    limits = app.state.login_throttle.limits
+    pair_attempts, account_attempts, window_s = 5, 30, 300  # the defaults (settings.py)
 
     def login(address: str, password: str):
         client = TestClient(app, client=(address, 50000))
         return client.post(f"{API}/auth/token", data={"username": "clinician_a", "password": password})
 
     assert login("192.0.2.10", PASSWORD).status_code == 200  # the owner's usual address
-    for _ in range(limits.pair_attempts):
+    for _ in range(pair_attempts):
         assert_problem(login("198.51.100.1", "wrong password"), 401, "invalid-credentials")
     assert login("192.0.2.10", PASSWORD).status_code == 200
     refused = assert_problem(login("198.51.100.1", PASSWORD), 429, "login-throttled")
     assert refused["scope"] == "account from this address" and refused["retry_after_s"] == 300
-    for index in range(2, limits.account_attempts - limits.pair_attempts + 2):  # the rest of the account's 30
+    for index in range(2, account_attempts - pair_attempts + 2):  # the rest of the account's 30
         assert_problem(login(f"198.51.100.{index}", "wrong password"), 401, "invalid-credentials")
     slowed = assert_problem(login("198.51.100.200", PASSWORD), 429, "login-throttled")
-    assert slowed["scope"] == "account" and slowed["limit"] == limits.account_attempts
+    assert slowed["scope"] == "account" and slowed["limit"] == account_attempts
     assert login("192.0.2.10", PASSWORD).status_code == 200
     assert login("192.0.2.99", PASSWORD).status_code == 429  # a new address waits for the account's window
-    clock.now += limits.window_s + 1
+    clock.now += window_s + 1
     assert login("192.0.2.99", PASSWORD).status_code == 200
+    configured = app.state.settings
+    assert (configured.login_pair_attempts, configured.login_account_attempts, configured.login_window_s) == (
+        pair_attempts, account_attempts, window_s)
