@@ -11,6 +11,7 @@ import pytest
 import viser
 from sqlalchemy import select
 from viser import _messages
+from websockets.sync.client import connect
 
 from anatomocap.core.camera import Camera
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
@@ -19,7 +20,14 @@ from anatomocap.db.base import utcnow
 from anatomocap.db.enums import Role
 from anatomocap.db.models import BrowserSession, User, ViewerState
 from anatomocap.services import labs, users
-from anatomocap.viewer.probe import cookie_header, open_viewer, receive, selected_position
+from anatomocap.viewer.probe import (
+    PROTOCOL,
+    cookie_header,
+    handshake_refusal,
+    open_viewer,
+    receive,
+    selected_position,
+)
 from anatomocap.viewer.scene import MARKER_EDGES, PointSet, TrialScene, edge_indices
 from anatomocap.viewer.server import (
     REFUSED_CLOSE_CODE,
@@ -97,15 +105,10 @@ def test_a_signed_in_browser_gets_the_trial_scene_and_the_page_drives_its_frame(
     assert closed == {"open": False, "picks": 1, "selected": ["LASIS"], "frame": 10_000}
 
 
-def _refusal(reviewed, path: str, cookie: str | None, origin: str | None = None):
-    """What a client other than viser's page receives from the viewer before it closes the websocket."""
-    with open_viewer(reviewed.viewer.port, path, cookie, origin) as websocket:
-        return receive(websocket, lambda r: False, 20)
-
-
 def test_the_viewer_refuses_clients_the_api_would_refuse(reviewed):
-    """Finding 11 of issue 16, with the ``websockets`` library: each refused client has its websocket closed
-    with 1008 and the reason, and gets nothing of the trial (no marker, joint centre or camera node)."""
+    """Finding 11 of issue 16 and finding 5 of issue 34, with the ``websockets`` library: each client the API
+    would refuse is refused in the websocket's opening handshake (403, 404 for a trial it may not see) with the
+    reason, so it never gets a websocket (nor anything of the trial)."""
     database, passwords = reviewed.app.state.database, reviewed.app.state.passwords
     admin = reviewed.login(reviewed.admin, reviewed.password)
     expiring = reviewed.login(reviewed.admin, reviewed.password)
@@ -120,25 +123,42 @@ def test_the_viewer_refuses_clients_the_api_would_refuse(reviewed):
     trial = f"/trials/{reviewed.trial_id}"
     own_origin = f"http://127.0.0.1:{reviewed.viewer.port}"
     cases = {
-        "no cookie": (trial, None, own_origin, "not logged in"),
-        "forged cookie": (trial, "anatomocap_session=forged.signature", own_origin, "not valid"),
-        "expired cookie": (trial, cookie_header(expiring), own_origin, "expired"),
-        "another lab's user": (trial, cookie_header(outsider), own_origin, "not found"),
-        "foreign origin": (trial, cookie_header(admin), "http://evil.example", "may not open this viewer"),
-        "malformed path": ("/etc/passwd", cookie_header(admin), own_origin, "must end in /trials/ID"),
-        "traversing path": (f"{trial}/../1", cookie_header(admin), own_origin, "must end in /trials/ID"),
-        "unknown trial": ("/trials/999999", cookie_header(admin), own_origin, "not found"),
+        "no cookie": (trial, None, own_origin, 403, "not logged in"),
+        "forged cookie": (trial, "anatomocap_session=forged.signature", own_origin, 403, "not valid"),
+        "expired cookie": (trial, cookie_header(expiring), own_origin, 403, "expired"),
+        "another lab's user": (trial, cookie_header(outsider), own_origin, 404, "not found"),
+        "foreign origin": (trial, cookie_header(admin), "http://evil.example", 403, "may not open this viewer"),
+        "malformed path": ("/etc/passwd", cookie_header(admin), own_origin, 403, "must end in /trials/ID"),
+        "traversing path": (f"{trial}/../1", cookie_header(admin), own_origin, 403, "must end in /trials/ID"),
+        "unknown trial": ("/trials/999999", cookie_header(admin), own_origin, 404, "not found"),
     }
-    for case, (path, cookie, origin, reason) in cases.items():
-        received = _refusal(reviewed, path, cookie, origin)
-        assert received.close_code == REFUSED_CLOSE_CODE, f"{case}: not closed as refused ({received.close_code})"
-        assert reason in received.close_reason, f"{case}: {received.close_reason!r}"
-        shown = {n for n in received.names() if n.startswith(("/markers", "/joint_centres", "/cameras",
-                                                              "/ground_truth", "/selected"))}
-        assert not shown, f"{case}: the refused client was sent {sorted(shown)}"
+    for case, (path, cookie, origin, status, reason) in cases.items():
+        refused = handshake_refusal(reviewed.viewer.port, path, cookie, origin)
+        assert refused is not None, f"{case}: the websocket opened"
+        assert refused[0] == status and reason in refused[1], f"{case}: {refused}"
     assert outsider.get(f"/trials/{reviewed.trial_id}/viewer").status_code == 404
     assert not reviewed.viewer.views((_user_id(reviewed, "outsider"), reviewed.trial_id))
     assert not reviewed.viewer.views((_user_id(reviewed, reviewed.admin), reviewed.trial_id))
+
+
+def test_a_session_ended_after_the_handshake_is_refused_when_the_client_connects(reviewed):
+    """The check runs again when viser counts the client as connected (its first camera message): a session
+    ended after the handshake has its websocket closed with 1008 and the reason, and nothing of the trial."""
+    browser = reviewed.login(reviewed.admin, reviewed.password)
+    cookie = cookie_header(browser)
+    websocket = connect(f"ws://127.0.0.1:{reviewed.viewer.port}/trials/{reviewed.trial_id}",
+                        subprotocols=[PROTOCOL], additional_headers={"Cookie": cookie}, open_timeout=20)
+    with websocket:
+        assert browser.post("/auth/logout").status_code == 204
+        pose = _messages.ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(3.0, -3.0, 2.0), fov=1.0,
+                                             near=0.01, far=100.0, image_height=600, image_width=800,
+                                             look_at=(0.0, 0.0, 1.0), up_direction=(0.0, 0.0, 1.0))
+        websocket.send(msgspec.msgpack.encode(pose.as_serializable_dict()))
+        received = receive(websocket, lambda r: False, 20)
+    assert received.close_code == REFUSED_CLOSE_CODE and "not valid" in received.close_reason, received
+    shown = {n for n in received.names() if n.startswith(("/markers", "/joint_centres", "/cameras",
+                                                          "/ground_truth", "/selected"))}
+    assert not shown, f"the refused client was sent {sorted(shown)}"
 
 
 def test_viewer_routes_need_a_viewer_and_a_credential(reviewed):

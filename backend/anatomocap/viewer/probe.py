@@ -11,7 +11,7 @@ import msgspec
 import viser
 import zstandard
 from viser import _messages
-from websockets.exceptions import ConnectionClosed
+from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import ClientConnection, connect
 
 PROTOCOL = f"viser-v{viser.__version__}"
@@ -27,6 +27,19 @@ def open_viewer(port: int, path: str, cookie: str | None, origin: str | None = N
                                          up_direction=(0.0, 0.0, 1.0))
     websocket.send(msgspec.msgpack.encode(pose.as_serializable_dict()))
     return websocket
+
+
+def handshake_refusal(port: int, path: str, cookie: str | None, origin: str | None = None,
+                      timeout_s: float = 20.0) -> tuple[int, str] | None:
+    """The HTTP status and body the viewer refuses a websocket's opening handshake at ``path`` with, or None
+    if the websocket opened (it is closed again at once)."""
+    try:
+        websocket = connect(f"ws://127.0.0.1:{port}{path}", subprotocols=[PROTOCOL], origin=origin,
+                            additional_headers={"Cookie": cookie} if cookie else {}, open_timeout=timeout_s)
+    except InvalidStatus as refused:
+        return refused.response.status_code, refused.response.body.decode(errors="replace")
+    websocket.close()
+    return None
 
 
 def decode(frame: bytes) -> list[dict]:

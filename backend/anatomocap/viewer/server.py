@@ -1,12 +1,15 @@
 """The review viewer: one viser server process (``anatomocap viewer``) shared by every browser client.
 
 A client is the viser page opened at ``/?websocket=ws://HOST:PORT/trials/ID`` (the review page embeds it in
-an iframe; ``GET /api/v1/trials/{id}/viewer`` gives the address). When its websocket connects, the viewer
-reads the trial id from the websocket's path and the session cookie from its handshake — the browser sends
-the API's cookie, since the viewer is on the same host; a page of another host is refused — and checks it
-exactly as the API does
-(``services.auth.resolve_browser_session``, then the trial through the service layer with that user's lab).
-A client without a valid session, or asking for a trial it may not see, has its websocket closed with code
+an iframe; ``GET /api/v1/trials/{id}/viewer`` gives the address). In its websocket's opening handshake the
+viewer reads the trial id from the path and the session cookie from the headers — the browser sends the
+API's cookie, since the viewer is on the same host; a page of another host is refused — and checks them
+exactly as the API does (``services.auth.resolve_browser_session``, then the trial through the service
+layer with that user's lab; ``viewer.handshake`` hooks the check into viser's websockets server, which
+sends no ``Server`` header). A client without a valid session, or asking for a trial it may not see, is
+answered 403 (404 for the trial) with the reason and gets no websocket. The check runs again, with the
+trial's scene loaded, when viser counts the client as connected (its first camera message); a client
+refused then (its session ended meanwhile, the trial has no results) has its websocket closed with code
 1008 (policy violation) and the reason, before any of the trial is sent.
 
 Each client has its own scene (``client.scene``): the 40 virtual markers and the joint centres as points
@@ -28,6 +31,7 @@ import logging
 import re
 import threading
 from dataclasses import dataclass, field
+from http import HTTPStatus
 from http.cookies import CookieError, SimpleCookie
 from urllib.parse import urlsplit
 
@@ -35,16 +39,19 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 from sqlalchemy.exc import SQLAlchemyError
+from websockets.asyncio.server import ServerConnection
+from websockets.http11 import Request, Response
 
 from anatomocap.core.camera import Camera
 from anatomocap.db.base import utcnow
 from anatomocap.db.models import ViewerState
 from anatomocap.db.session import Database
-from anatomocap.services import auth, viewer_state
+from anatomocap.services import auth, trials, viewer_state
 from anatomocap.services.common import Actor
-from anatomocap.services.errors import ServiceError
+from anatomocap.services.errors import NotFound, ServiceError
 from anatomocap.services.storage import Storage
 from anatomocap.services.viewer_state import ViewKey
+from anatomocap.viewer.handshake import HandshakeNotHooked, checked_handshake
 from anatomocap.viewer.scene import PointSet, TrialScene, load_trial_scene
 
 log = logging.getLogger(__name__)
@@ -216,7 +223,12 @@ class ReviewViewer:
         self._stopping = threading.Event()
         with database.sessions() as db:
             viewer_state.reset_viewers(db)
-        self._server = viser.ViserServer(host=host, port=port, label="anatomocap review", verbose=False)
+        try:
+            with checked_handshake(self._handshake):
+                self._server = viser.ViserServer(host=host, port=port, label="anatomocap review", verbose=False)
+        except HandshakeNotHooked:
+            self._server.stop()
+            raise
         if port != 0 and self._server.get_port() != port:
             self._server.stop()
             raise OSError(f"port {port} is in use: the viewer cannot listen there")
@@ -276,18 +288,48 @@ class ReviewViewer:
         # has no public accessor for it, nor a way to close one client.
         return self._server._websock_server._live_connections.get(client.client_id)
 
+    def _actor(self, db, request: Request) -> tuple[Actor, int]:
+        """The user of the handshake's session cookie and the trial its path names, which that user may see.
+
+        Raises:
+            ViewerDenied: a bad path, another host's page, no session cookie.
+            ServiceError: the session is not valid (forged, expired, ended); the trial is not found for
+                the user (unknown, another lab's).
+        """
+        trial_id = trial_id_from_path(request.path)
+        check_origin(request.headers.get("Origin"), request.headers.get("Host"))
+        cookie = session_cookie(request.headers.get("Cookie"), self._cookie_name)
+        user = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow()).user
+        actor = Actor(user_id=user.id, role=user.role, lab_id=user.lab_id)
+        trials.get_trial(db, actor, trial_id)
+        return actor, trial_id
+
+    def _check_request(self, request: Request) -> None:
+        with self._database.sessions() as db:
+            self._actor(db, request)
+
+    async def _handshake(self, connection: ServerConnection, request: Request) -> Response | None:
+        """The opening handshake's check: a client the API would refuse gets 403 (404: a trial it may not
+        see; 503: the database cannot be read) with the reason, and no websocket."""
+        try:
+            await asyncio.to_thread(self._check_request, request)
+        except (ViewerDenied, ServiceError) as exc:
+            log.info("viewer handshake for %s refused: %s", urlsplit(request.path).path, exc)
+            status = HTTPStatus.NOT_FOUND if isinstance(exc, NotFound) else HTTPStatus.FORBIDDEN
+            return connection.respond(status, f"{exc}\n")
+        except SQLAlchemyError as exc:
+            log.warning("viewer handshake refused, the database cannot be read: %s", exc)
+            return connection.respond(HTTPStatus.SERVICE_UNAVAILABLE,
+                                      "the database cannot be reached; reload the page to try again\n")
+        return None
+
     def _authorise(self, client: viser.ClientHandle) -> tuple[ViewKey, TrialScene]:
         connection = self._connection(client)
         if connection is None:
             raise ViewerDenied("the client went away")
-        request = connection.request
-        trial_id = trial_id_from_path(request.path)
-        check_origin(request.headers.get("Origin"), request.headers.get("Host"))
-        cookie = session_cookie(request.headers.get("Cookie"), self._cookie_name)
         with self._database.sessions() as db:
-            user = auth.resolve_browser_session(db, cookie, self._secret_key, utcnow()).user
-            actor = Actor(user_id=user.id, role=user.role, lab_id=user.lab_id)
-            return (user.id, trial_id), load_trial_scene(db, self._storage, actor, trial_id)
+            actor, trial_id = self._actor(db, connection.request)
+            return (actor.user_id, trial_id), load_trial_scene(db, self._storage, actor, trial_id)
 
     def _refuse(self, client: viser.ClientHandle, reason: str) -> None:
         """Close the client's websocket with ``REFUSED_CLOSE_CODE`` and ``reason`` (at most 123 bytes)."""
