@@ -6,12 +6,15 @@ from __future__ import annotations
 import time
 
 import httpx
+import pytest
+import websockets.asyncio.server
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
+from anatomocap.viewer.handshake import HandshakeNotHooked, checked_handshake
 from anatomocap.viewer.probe import PROTOCOL, cookie_header
 
-#: The probe's count of websockets opened at once.
+#: The probe's count of websockets left open without a cookie.
 PROBE_SOCKETS = 32
 
 
@@ -65,3 +68,17 @@ def test_finding_7_viewer_sends_no_server_header(reviewed):
                  open_timeout=20) as websocket:
         assert websocket.response.status_code == 101
         assert "Server" not in websocket.response.headers, dict(websocket.response.headers)
+
+
+def test_finding_5_the_viewer_does_not_run_without_its_handshake_check():
+    """Should viser stop starting its server through ``websockets.asyncio.server.serve``, the hook finds no
+    server to check and says so, instead of a viewer running unchecked; the function is put back either way."""
+    serve = websockets.asyncio.server.serve
+
+    async def allow(_connection, _request):
+        return None
+
+    with pytest.raises(HandshakeNotHooked, match="cannot be installed"):
+        with checked_handshake(allow):
+            assert websockets.asyncio.server.serve is not serve
+    assert websockets.asyncio.server.serve is serve
