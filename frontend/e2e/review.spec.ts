@@ -290,15 +290,8 @@ test("admin: the new-user form's defaults work, success is confirmed, and the ad
   await shoot(page, "admin");
 });
 
-test("the kinematics page of a walk without a static pose says why and what to do, not a blank page", async ({ page }) => {
+test("the kinematics page of a walk without a static trial: what to do before processing, then angles scaled from the walk", async ({ page }) => {
   const { users } = state();
-  const clinician = await api(users.clinician);
-  // The SIMULATED walk has no standing window and its session no static trial: the stage refuses, as it should.
-  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${setup.trialId}/process`, { data: { stages: ["kinematics"] } }));
-  await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 300_000 }).toBe("failed");
-  const failed = await ok<{ problem: { type: string } }>(clinician.get(`/api/v1/jobs/${job.id}`));
-  expect(failed.problem.type).toBe("no-static-pose");
-  await clinician.dispose();
   await signIn(page, users.clinician);
   await page.goto(review());
   await page.getByRole("link", { name: /Joint kinematics/ }).click();
@@ -306,6 +299,14 @@ test("the kinematics page of a walk without a static pose says why and what to d
   await expect(page.getByRole("alert")).toContainText("Loading the kinematics failed");
   await expect(page.getByText(/Process the trial with the kinematics stage/)).toBeVisible();
   await shoot(page, "kinematics-not-processed");
+  const clinician = await api(users.clinician);
+  // The SIMULATED walk has no standing window and its session no static trial: the model is scaled from the walk (#30).
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${setup.trialId}/process`, { data: { stages: ["kinematics"] } }));
+  await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 300_000 }).toBe("succeeded");
+  await clinician.dispose();
+  await page.reload();
+  await expect(page.getByText(/scaled from the dynamic trial/)).toBeVisible();
+  await expect(page.getByText(/expected error of this scaling against a static trial: \d+\.\d° mean RMSE/)).toBeVisible();
 });
 
 test("the kinematics page of a processed walk: gait cycles, joint angles, tables, exports", async ({ page }) => {
@@ -332,7 +333,7 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await page.goto(`${state().baseURL}/trials/${walk}/kinematics`);
   await expect(page.getByRole("heading", { level: 1 })).toHaveText("Joint kinematicsSIMULATED");
   await expect(page.getByRole("alert")).toHaveCount(0);
-  await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · static pose: static trial/)).toBeVisible();
+  await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · scaled from the session.s static trial/)).toBeVisible();
   for (const name of ["knee angle", "hip flexion", "ankle angle"]) {
     await expect(page.getByRole("img", { name: `${name} over the gait cycle` })).toBeVisible();
   }

@@ -1,6 +1,7 @@
 """The kinematics stage through the service: asked for by name; a clear problem when the subject record lacks
-its mass or no static pose exists; with the session's static trial, the summary, the motion, the model and
-the plots, for the trial's own lab only."""
+its mass; without a static trial in the session, scaled from the walk itself (``dynamic-trial``); with the
+session's static trial, from it: the summary, the motion, the model and the plots, for the trial's own lab
+only."""
 
 from __future__ import annotations
 
@@ -37,7 +38,13 @@ def test_kinematics_stage_problems_then_results(world, app, scene):
                          json={"height_m": 1.7, "mass_kg": 65.0})
     assert patched.status_code == 200, patched.text
     _, finished = _process(world, app, trial["id"], ["kinematics"])
-    assert finished.status is JobStatus.failed and finished.problem["type"] == "no-static-pose"
+    assert finished.status is JobStatus.succeeded, finished.problem      # #30: a walk alone gives angles
+    walk_alone = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics").json()
+    assert walk_alone["static"]["source"] == "dynamic-trial" and walk_alone["static"]["trial_id"] is None
+    assert walk_alone["static"]["description"].startswith("scaled from the dynamic trial")
+    assert walk_alone["static"]["expected_error"]["mean_rmse_deg"] > 0
+    assert walk_alone["gait"]["walking"] is True and len(walk_alone["angles_deg"]["knee_angle_r"]) > 10
+    assert_describes(KinematicsDocument, walk_alone)
 
     static = world.call("clinician_a", "POST", "/trials", json={
         "session_id": trial["session_id"], "rig_id": trial["rig_id"], "kind": "static", "name": "static"}).json()

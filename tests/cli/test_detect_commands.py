@@ -22,8 +22,17 @@ def anatomocap(*args) -> subprocess.CompletedProcess:
                           text=True, timeout=600)
 
 
+#: Knee flexion in adult gait, degrees: ≈ 0–5° at heel strike, ≈ 15–20° in loading response, ≈ 5° at mid-stance,
+#: ≈ 60–65° peak in swing
+#: (Perry & Burnfield, Gait Analysis, 2nd ed., 2010, ch. 4; Winter, Biomechanics and Motor Control of Human
+#: Movement, 4th ed., 2009): the sanity bounds are that range widened by the augmented path's known knee offset
+#: (up to +23°, issue #29, docs/benchmarks.md) and a dynamic-trial scaling's (≈ +2–4°).
+KNEE_PLAUSIBLE_DEG = (-10.0, 95.0)
+
+
 def test_process_a_trial_folder(shared_data, tmp_path):
-    """MediaPipe → triangulate → augment (with height and mass) → joint centres → report; one detection run."""
+    """MediaPipe → triangulate → augment (with height and mass) → joint centres → kinematics → report; one
+    detection run. The demo has no static trial and no still window (#30): the model is scaled from the trial."""
     demo = shared_data / "video" / "pose2sim-demo"
     calibration = demo / "calibration" / "Calib_qualisys.toml"
     refused = anatomocap("process", demo, "-o", tmp_path / "no", "--calibration", calibration, "--augment", "yes",
@@ -32,8 +41,18 @@ def test_process_a_trial_folder(shared_data, tmp_path):
         in refused.stderr
     assert not (tmp_path / "no").exists()  # refused before anything was detected or written
     result = anatomocap("process", demo, "-o", tmp_path / "out", "--calibration", calibration, "--workers", "2",
-                        "--height-m", "1.72", "--mass-kg", "70")
+                        "--height-m", "1.72", "--mass-kg", "70", "--kinematics")
     assert result.returncode == 0, result.stderr
+    assert "scaling: scaled from the dynamic trial" in result.stdout and "expected error" in result.stdout
+    kinematics = json.loads((tmp_path / "out" / "kinematics" / "summary.json").read_text())
+    assert kinematics["static"]["source"] == "dynamic-trial" and kinematics["marker_set"] == "lstm"
+    assert kinematics["frames"] == 100 and kinematics["static"]["frames_used"] >= 80
+    for side in ("r", "l"):
+        knee = np.array(kinematics["angles_deg"][f"knee_angle_{side}"])
+        assert KNEE_PLAUSIBLE_DEG[0] < knee.min() and knee.max() < KNEE_PLAUSIBLE_DEG[1], (side, knee.min(),
+                                                                                             knee.max())
+        assert np.ptp(knee) > 20.0                          # the person walks: the knee bends
+    assert kinematics["ik_residuals_mm"]["mean"] < 40.0
     assert "43 markers augmented by opencap-lstm-v0.3 in 100.0% of frames" in result.stdout
     assert "all present in 100.0% of frames" in result.stdout
     detections = read_detections(tmp_path / "out" / "detections.npz")

@@ -1,4 +1,5 @@
-"""The pure part of kinematics: subject data, the standing window, trial checks, RMSE per coordinate."""
+"""The pure part of kinematics: subject data, the standing window, segment lengths of a dynamic trial, trial
+checks, RMSE per coordinate."""
 
 from __future__ import annotations
 
@@ -12,7 +13,9 @@ from anatomocap.core.kinematics import (
     Subject,
     check_trial,
     coordinate_summary,
+    dynamic_segment_lengths,
     static_pose_of,
+    still_window,
 )
 from anatomocap.core.trajectories import Trajectories
 
@@ -44,6 +47,52 @@ def test_a_trial_without_a_still_window_has_no_static_pose():
     moving = Trajectories(markers.points[:150], markers.names, markers.frame_rate)
     with pytest.raises(NoStaticPose, match="give a static trial"):
         static_pose_of(moving, ["A", "B"], KinematicsConfig(), static_trial=False)
+
+
+def test_a_walk_has_no_still_window_and_is_scaled_from_itself():
+    markers = _moving_then_still()
+    moving = Trajectories(markers.points[:150], markers.names, markers.frame_rate)
+    assert still_window(moving, ["A", "B"], KinematicsConfig()) is None
+    assert still_window(markers, ["A", "B"], KinematicsConfig()).source == "standing-window"
+
+
+def _walking_segment(rate=100.0, n=400, seed=0):
+    """A 0.40 m rigid segment (A–B) swinging while carried at 1.2 m/s, 1 mm noise; C–D spans a 'joint' whose
+    length is 0.30 m except in the fastest swing, where its markers slip (as a detector errs there); a
+    few gross outliers. Returns the trajectories and the frames of the outliers."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate
+    angle = 0.5 * np.sin(2 * np.pi * 0.9 * t)
+    base = np.stack([1.2 * t, np.zeros_like(t), np.full_like(t, 1.0)], axis=1)
+    tip = base + 0.40 * np.stack([np.sin(angle), np.zeros_like(t), -np.cos(angle)], axis=1)
+    swing = np.abs(np.gradient(angle, t))
+    slip = np.where(swing > np.quantile(swing, 0.95), 0.25, 0.0)
+    d = base + np.array([0.0, 0.30, 0.0]) + slip[:, None] * np.array([0.0, 1.0, 0.0])
+    points = np.stack([base, tip, base, d], axis=1) + rng.normal(0, 0.001, (n, 4, 3))
+    outliers = rng.choice(n, n // 30, replace=False)
+    points[outliers, 1] += 0.5
+    points[::7, 3] = np.nan                           # C–D's marker D missing in some frames
+    return Trajectories(points, ("A", "B", "C", "D"), rate)
+
+
+def test_dynamic_segment_lengths_are_robust_to_outliers_and_the_fastest_frames():
+    markers = _walking_segment()
+    lengths = dynamic_segment_lengths(markers, [("A", "B"), ("C", "D"), ("A", "E")], KinematicsConfig())
+    assert lengths.length_of(("A", "B")) == pytest.approx(0.40, abs=0.002)
+    assert lengths.length_of(("C", "D")) == pytest.approx(0.30, abs=0.002)
+    assert np.isnan(lengths.length_of(("A", "E"))) and lengths.frames[2] == 0      # E is not in the trial
+    assert lengths.spread_m[0] < 0.005
+    assert lengths.pose.source == "dynamic-trial" and lengths.pose.end_s == pytest.approx(3.99)
+    assert lengths.frames[0] == pytest.approx(0.9 * 400, abs=2)     # the fastest 10 % left out
+    plain = np.linalg.norm(markers.marker("A") - markers.marker("B"), axis=1).mean()
+    assert abs(plain - 0.40) > 0.005                 # a plain mean would be off by the outliers
+    assert lengths.pose.to_dict()["description"].startswith("scaled from the dynamic trial")
+
+
+def test_dynamic_segment_lengths_need_enough_frames():
+    markers = _walking_segment(n=8)
+    with pytest.raises(NoStaticPose, match="confident frames"):
+        dynamic_segment_lengths(markers, [("A", "B")], KinematicsConfig())
 
 
 def test_trial_checks_name_missing_markers_and_too_few_frames():

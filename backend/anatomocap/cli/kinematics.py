@@ -16,7 +16,7 @@ def kinematics(
     height_m: Annotated[float | None, typer.Option("--height-m", help="subject height (m)")] = None,
     mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="subject mass (kg)")] = None,
     static: Annotated[Path | None, typer.Option("--static", help="static trial (default: the trial's stillest "
-                                                                 "standing window)")] = None,
+                                                                 "standing window, else the trial itself)")] = None,
     ground_truth: Annotated[Path | None, typer.Option("--ground-truth", help="reference angles (.mot), or "
                                                       "marker-based markers (.trc/.c3d/.tsv) put through the "
                                                       "same scaling and IK: RMSE per coordinate")] = None,
@@ -25,7 +25,8 @@ def kinematics(
     marker_set: Annotated[str, typer.Option("--marker-set", help="auto, rris40, lstm or body25b")] = "auto",
     y_up: Annotated[bool, typer.Option("--y-up", help="TRC inputs are in OpenSim's Y-up axes (Pose2Sim)")] = False,
 ) -> None:
-    """Scaled model (ScaleTool + MarkerPlacer on the static pose), joint angles (InverseKinematicsTool, .mot in
+    """Scaled model (ScaleTool + MarkerPlacer on the static pose; without one, ScaleTool on the trial's segment
+    lengths, said in the summary's ``static``), joint angles (InverseKinematicsTool, .mot in
     degrees), per-coordinate range and RMSE, per-marker IK residuals, gait events and cycle curves."""
     from anatomocap.core.kinematics import Subject
     from anatomocap.pipeline.kinematics.run import kinematics_files
@@ -35,3 +36,16 @@ def kinematics(
                              ground_truth_static=ground_truth_static, marker_set=marker_set, y_up=y_up)
     for kind, path in paths.items():
         typer.echo(f"{kind}: {path}")
+    typer.echo(scaling_line(paths["summary"]))
+
+
+def scaling_line(summary_path: Path) -> str:
+    """What the model was scaled from, in a line (the summary's ``static.description``, with the expected
+    error when scaled from the dynamic trial)."""
+    import json
+
+    static = json.loads(summary_path.read_text(encoding="utf-8"))["static"]
+    error = static.get("expected_error")
+    extra = (f" (expected error against a static trial: {error['mean_rmse_deg']:.1f}° mean RMSE, mostly constant "
+             "offsets; docs/benchmarks.md)") if error else ""
+    return f"scaling: {static['description']}{extra}"

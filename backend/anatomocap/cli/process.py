@@ -140,12 +140,14 @@ class _TrialFiles:
         """OpenSim scaling and IK into ``kinematics/``, when asked for (``--kinematics``)."""
         if self.subject is None:
             return
+        from anatomocap.cli.kinematics import scaling_line
         from anatomocap.pipeline.kinematics.run import kinematics_files
 
         augmented = self.augmented.is_file()
         paths = kinematics_files(self.augmented if augmented else self.markers, self.output / "kinematics",
                                  self.subject, static_path=self.static, marker_set="lstm" if augmented else "auto")
         typer.echo(f"{paths['ik_mot']}: joint angles; {paths['summary']}: summary and gait report")
+        typer.echo(scaling_line(paths["summary"]))
 
     def report(self) -> None:
         """The quality report of the triangulation (``quality.json``)."""
@@ -172,7 +174,8 @@ def process(
     kinematics: Annotated[bool, typer.Option("--kinematics", help="then OpenSim scaling and IK into "
                                              "OUT/kinematics/ (needs --height-m and --mass-kg)")] = False,
     static: Annotated[Path | None, typer.Option("--static", help="static trial's markers for --kinematics "
-                                                "(default: the trial's stillest standing window)")] = None,
+                                                "(default: the trial's stillest standing window, else the trial "
+                                                "itself)")] = None,
 ) -> None:
     """One shot: detect → triangulate → (augment) → joint centres → (kinematics) → report, on a folder of
     per-camera videos."""

@@ -8,6 +8,7 @@ Angles are degrees (OpenSim's ``.mot`` with ``inDegrees=yes``); translations of 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -49,29 +50,53 @@ class KinematicsConfig:
         standing_window_s: length of the standing window sought in a trial without a static trial.
         standing_speed_m_s: largest mean marker speed of a window taken as standing.
         walking_speed_m_s: the pelvis's mean horizontal speed above which the trial is a walk (gait report).
+        dynamic_fastest_share: scaling from a dynamic trial: the share of its frames, the fastest, left out
+            (motion blur and the detector's worst frames; Pose2Sim leaves out 10 %).
+        dynamic_trim_share: scaling from a dynamic trial: the share of each marker distance's values cut from
+            each end before the mean (0.25: the interquartile mean; Pose2Sim's ``trimmed_extrema_percent`` 50).
     """
 
     min_frames: int = 10
     standing_window_s: float = 0.5
     standing_speed_m_s: float = 0.05
     walking_speed_m_s: float = 0.3
+    dynamic_fastest_share: float = 0.1
+    dynamic_trim_share: float = 0.25
 
     def __post_init__(self) -> None:
         if self.min_frames < 2 or self.standing_window_s <= 0 or self.standing_speed_m_s <= 0:
             raise InvalidConfig("kinematics: min_frames ≥ 2, standing_window_s > 0 and standing_speed_m_s > 0",
                                 field="kinematics")
+        if not (0 <= self.dynamic_fastest_share < 1 and 0 <= self.dynamic_trim_share < 0.5):
+            raise InvalidConfig("kinematics: dynamic_fastest_share in [0, 1) and dynamic_trim_share in [0, 0.5)",
+                                field="kinematics")
 
     def to_dict(self) -> dict:
         return {"min_frames": self.min_frames, "standing_window_s": self.standing_window_s,
-                "standing_speed_m_s": self.standing_speed_m_s, "walking_speed_m_s": self.walking_speed_m_s}
+                "standing_speed_m_s": self.standing_speed_m_s, "walking_speed_m_s": self.walking_speed_m_s,
+                "dynamic_fastest_share": self.dynamic_fastest_share,
+                "dynamic_trim_share": self.dynamic_trim_share}
 
 
 PRESETS = {"default": KinematicsConfig()}
 
 
+#: Where the model's scaling comes from, in the order they are tried, and how the summary says it.
+SCALING_SOURCES = {
+    "static-trial": "scaled from the session's static trial",
+    "standing-window": "scaled from a still window of the trial",
+    "dynamic-trial": "scaled from the dynamic trial (no static trial and no still window): segment lengths "
+                     "over its confident frames, as Pose2Sim scales",
+}
+
+
 @dataclass(frozen=True)
 class StaticPose:
-    """The frames the model is scaled from: ``source`` is ``static-trial`` or ``standing-window``."""
+    """The frames the model is scaled from: ``source`` is a key of :data:`SCALING_SOURCES`.
+
+    For ``dynamic-trial`` the span is the whole trial and ``mean_speed_m_s`` the mean speed of the frames
+    the segment lengths come from (:func:`dynamic_segment_lengths`).
+    """
 
     source: str
     start_s: float
@@ -79,7 +104,8 @@ class StaticPose:
     mean_speed_m_s: float
 
     def to_dict(self) -> dict:
-        return {"source": self.source, "start_s": round(self.start_s, 6), "end_s": round(self.end_s, 6),
+        return {"source": self.source, "description": SCALING_SOURCES[self.source],
+                "start_s": round(self.start_s, 6), "end_s": round(self.end_s, 6),
                 "mean_speed_m_s": round(self.mean_speed_m_s, 6)}
 
 
@@ -100,8 +126,7 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
         static_trial: ``markers`` is a trial of kind ``static``: the whole trial is used (ScaleTool averages
             it), its mean speed reported, not limited (triangulated markers jitter).
 
-    In a dynamic trial the window is ``config.standing_window_s`` long (at least 2 frames); its score is the
-    mean speed of the required markers, every one present in every frame of it.
+    In a dynamic trial the window is :func:`still_window`'s.
 
     Raises:
         NoStaticPose: a static trial that never has every required marker; a dynamic trial without a window
@@ -114,20 +139,127 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
             raise NoStaticPose("no static pose: the static trial never has every required marker at once",
                                frames=markers.n_frames)
         return StaticPose("static-trial", float(markers.time_s[0]), float(markers.time_s[-1]), score)
-    window = max(1, int(round(config.standing_window_s * markers.frame_rate)))
-    if len(speed) < window:
-        raise NoStaticPose(f"{markers.n_frames} frames are too few for a static pose", frames=markers.n_frames)
-    sums = np.convolve(np.nan_to_num(speed, nan=np.inf), np.ones(window), mode="valid") / window
-    best = int(np.argmin(sums))
-    score = float(sums[best])
-    if not math.isfinite(score) or score > config.standing_speed_m_s:
+    pose = still_window(markers, required, config)
+    if pose is None:
+        sums = _window_speeds(speed, max(1, int(round(config.standing_window_s * markers.frame_rate))))
+        if sums.size == 0:
+            raise NoStaticPose(f"{markers.n_frames} frames are too few for a static pose", frames=markers.n_frames)
+        score = float(sums.min())
         raise NoStaticPose(f"no static pose: in the stillest {config.standing_window_s} s window of the trial "
                            f"the required markers move at {score:.3f} m/s (limit {config.standing_speed_m_s} "
                            "m/s) or are not all present; give a static trial",
                            mean_speed_m_s=score if math.isfinite(score) else None,
                            limit_m_s=config.standing_speed_m_s)
-    return StaticPose("standing-window", float(markers.time_s[best]),
-                      float(markers.time_s[best + window]), score)
+    return pose
+
+
+def _window_speeds(speed: np.ndarray, window: int) -> np.ndarray:
+    """(F-window,) mean of ``speed`` (F-1,) over each run of ``window`` intervals; inf where one is NaN."""
+    if len(speed) < window:
+        return np.zeros(0)
+    return np.convolve(np.nan_to_num(speed, nan=np.inf), np.ones(window), mode="valid") / window
+
+
+def still_window(markers: Trajectories, required: Sequence[str], config: KinematicsConfig) -> StaticPose | None:
+    """The stillest ``config.standing_window_s`` window of a dynamic trial (at least 2 frames), or ``None``
+    when no window has every required marker in every frame and a mean speed of at most
+    ``config.standing_speed_m_s`` (then the model is scaled from the whole trial,
+    :func:`dynamic_segment_lengths`).
+
+    Args:
+        markers: (F, K, 3) metres.
+        required: markers that must all be present in the window.
+    """
+    window = max(1, int(round(config.standing_window_s * markers.frame_rate)))
+    sums = _window_speeds(_mean_speed(markers, required), window)
+    if sums.size == 0:
+        return None
+    best = int(np.argmin(sums))
+    score = float(sums[best])
+    if not math.isfinite(score) or score > config.standing_speed_m_s:
+        return None
+    return StaticPose("standing-window", float(markers.time_s[best]), float(markers.time_s[best + window]), score)
+
+
+@dataclass(frozen=True)
+class SegmentLengths:
+    """Distances between marker pairs over a dynamic trial's confident frames (:func:`dynamic_segment_lengths`).
+
+    Attributes:
+        pairs: (P,) marker-name pairs, as the scaling setup's measurements list them.
+        length_m: (P,) the trimmed mean distance, metres; NaN where a pair has fewer than ``min_frames``.
+        spread_m: (P,) the distance's interquartile range over the same frames, metres (NaN likewise).
+        frames: (P,) how many frames each distance is from.
+        pose: the frames considered: ``dynamic-trial`` over the whole trial, with the mean marker speed of
+            the confident frames.
+    """
+
+    pairs: tuple[tuple[str, str], ...]
+    length_m: np.ndarray
+    spread_m: np.ndarray
+    frames: np.ndarray
+    pose: StaticPose
+
+    def length_of(self, pair: tuple[str, str]) -> float:
+        return float(self.length_m[self.pairs.index(pair)])
+
+
+def dynamic_segment_lengths(markers: Trajectories, pairs: Sequence[tuple[str, str]],
+                            config: KinematicsConfig) -> SegmentLengths:
+    """Marker distances of a trial in which the person moves, for scaling without a static pose.
+
+    Pose2Sim's way (``Pose2Sim.kinematics.perform_scaling``, read, not copied): the segment lengths are
+    robust statistics over the trial instead of one averaged pose. The frames are the confident ones: the
+    ``config.dynamic_fastest_share`` fastest (by the mean speed of the pairs' markers, m/s) are left out —
+    a detector errs most there; then per pair the distance in every remaining frame where both markers are
+    present, its ``config.dynamic_trim_share`` lowest and highest values cut (outliers, and the few frames
+    where a pair spanning a joint is far from its usual configuration) and the rest averaged. A pair on one
+    rigid body has the same length in every pose, so this is its length; one that spans a joint (e.g. ASIS
+    to the lateral epicondyle) gets its length in the trial's typical pose, not in the upright one, which is
+    the main error of the method (``docs/benchmarks.md``, "Kinematics without a static trial").
+
+    Args:
+        markers: (F, K, 3) metres.
+        pairs: (P,) marker-name pairs; pairs with a marker absent from ``markers`` get NaN.
+
+    Raises:
+        NoStaticPose: no pair has ``config.min_frames`` confident frames with both markers.
+    """
+    names = sorted({n for pair in pairs for n in pair if n in markers.names})
+    points = markers.select(names, allow_missing=True).points if names else np.zeros((markers.n_frames, 0, 3))
+    step = np.linalg.norm(np.diff(points, axis=0), axis=-1) * markers.frame_rate          # (F-1, N)
+    padded = np.full((markers.n_frames + 1, len(names)), np.nan)
+    padded[1:-1] = step
+    with warnings.catch_warnings():   # all-NaN rows (no marker present) are expected: their speed is NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        frame_speed = np.nanmean(np.nanmean(np.stack([padded[:-1], padded[1:]]), axis=0), axis=1)   # (F,)
+    known = np.isfinite(frame_speed)
+    confident = known.copy()
+    if known.any():
+        confident &= frame_speed <= np.quantile(frame_speed[known], 1.0 - config.dynamic_fastest_share)
+    lengths, spreads, counts = [], [], []
+    for a, b in pairs:
+        values = np.zeros(0)
+        if a in names and b in names:
+            d = np.linalg.norm(points[:, names.index(a)] - points[:, names.index(b)], axis=-1)[confident]
+            values = np.sort(d[np.isfinite(d)])
+        counts.append(len(values))
+        if len(values) < config.min_frames:
+            lengths.append(math.nan)
+            spreads.append(math.nan)
+            continue
+        cut = int(len(values) * config.dynamic_trim_share)
+        lengths.append(float(values[cut:len(values) - cut].mean()))
+        q25, q75 = np.quantile(values, [0.25, 0.75])
+        spreads.append(float(q75 - q25))
+    if not any(c >= config.min_frames for c in counts):
+        raise NoStaticPose(f"no static pose: no static trial, no still window, and fewer than {config.min_frames} "
+                           "confident frames with the scaling markers to scale from the trial itself",
+                           frames=markers.n_frames, confident_frames=int(confident.sum()))
+    pose = StaticPose("dynamic-trial", float(markers.time_s[0]), float(markers.time_s[-1]),
+                      float(frame_speed[confident].mean()))
+    return SegmentLengths(tuple((a, b) for a, b in pairs), np.array(lengths), np.array(spreads),
+                          np.array(counts), pose)
 
 
 def check_trial(markers: Trajectories, required: Sequence[str], config: KinematicsConfig, what: str) -> None:

@@ -2036,6 +2036,13 @@ export interface components {
          * @enum {string}
          */
         CommandStatus: "queued" | "delivered" | "done" | "failed";
+        /** CoordinateError */
+        CoordinateError: {
+            /** Bias Deg */
+            bias_deg: number;
+            /** Rmse Deg */
+            rmse_deg: number;
+        };
         /** CoordinateSummary */
         CoordinateSummary: {
             /**
@@ -2909,6 +2916,62 @@ export interface components {
          * @enum {string}
          */
         Role: "admin" | "lab_manager" | "clinician";
+        /**
+         * ScalingError
+         * @description The expected error of scaling from the dynamic trial, measured on a SIMULATED walk with a static trial
+         *     (dynamic-trial against static-trial scaling, degrees).
+         */
+        ScalingError: {
+            /** Mean Rmse Deg */
+            mean_rmse_deg: number;
+            /** Per Coordinate */
+            per_coordinate: {
+                [key: string]: components["schemas"]["CoordinateError"];
+            };
+            /**
+             * Source
+             * @description Where the figures come from (docs/benchmarks.md).
+             */
+            source: string;
+        };
+        /**
+         * SegmentPair
+         * @description One marker pair's length over the dynamic trial's confident frames, metres.
+         */
+        SegmentPair: {
+            /** Frames */
+            frames: number;
+            /**
+             * Iqr M
+             * @description Interquartile range of the distance.
+             */
+            iqr_m: number;
+            /**
+             * Length M
+             * @description Trimmed (interquartile) mean distance over the frames.
+             */
+            length_m: number;
+            /**
+             * Model M
+             * @description The generic model's distance in its default pose.
+             */
+            model_m: number;
+        };
+        /**
+         * SegmentScale
+         * @description One measurement of the scaling setup: its factor (null: not measured, generic size kept).
+         */
+        SegmentScale: {
+            /**
+             * Pairs
+             * @description By pair, "A–B".
+             */
+            pairs: {
+                [key: string]: components["schemas"]["SegmentPair"];
+            };
+            /** Scale */
+            scale: number | null;
+        };
         /** SessionCreate */
         SessionCreate: {
             /**
@@ -3018,23 +3081,46 @@ export interface components {
         };
         /**
          * StaticPose
-         * @description The frames the model was scaled from.
+         * @description How the model was scaled: from the session's static trial, else a still window of the trial, else the
+         *     trial itself (segment lengths over its confident frames, as Pose2Sim scales).
          */
         StaticPose: {
+            /**
+             * Description
+             * @description The source in a sentence, e.g. 'scaled from the dynamic trial …'.
+             */
+            description: string;
             /** End S */
             end_s: number;
-            /** Mean Speed M S */
+            /** @description dynamic-trial: its measured error; null where not measured for this marker set. */
+            expected_error?: components["schemas"]["ScalingError"] | null;
+            /**
+             * Frames Used
+             * @description dynamic-trial: the confident frames the lengths are from.
+             */
+            frames_used?: number | null;
+            /**
+             * Mean Speed M S
+             * @description Mean marker speed of the frames scaled from, m/s.
+             */
             mean_speed_m_s: number;
+            /**
+             * Segments
+             * @description dynamic-trial: by measurement.
+             */
+            segments?: {
+                [key: string]: components["schemas"]["SegmentScale"];
+            } | null;
             /**
              * Source
              * @enum {string}
              */
-            source: "static-trial" | "standing-window";
+            source: "static-trial" | "standing-window" | "dynamic-trial";
             /** Start S */
             start_s: number;
             /**
              * Trial Id
-             * @description The static trial's id; null for a standing window.
+             * @description The static trial's id; null for a standing window or the trial.
              */
             trial_id: number | null;
         };

@@ -68,6 +68,31 @@ def test_scaling_and_ik_of_real_mocap_fit_the_markers(rris, tmp_path):
     assert again.summary["mean_rmse_deg"] == pytest.approx(0.0, abs=1e-3)
 
 
+def test_a_walk_without_a_static_trial_is_scaled_from_itself(rris, tmp_path):
+    """Regression (#30): no static trial and no still window gave 'no static pose … move at 0.677 m/s'."""
+    walking, static = rris
+    result = run_kinematics(walking, Subject(1.70, 65.0), work=tmp_path)
+    pose = result.summary["static"]
+    assert pose["source"] == "dynamic-trial" and pose["description"].startswith("scaled from the dynamic trial")
+    assert pose["frames_used"] >= 0.85 * walking.n_frames
+    femur = pose["segments"]["femur_r"]
+    assert 0.8 < femur["scale"] < 0.9 and femur["pairs"]["RASIS–RFLE"]["frames"] == pose["frames_used"]
+    assert pose["expected_error"]["per_coordinate"]["knee_angle_r"]["rmse_deg"] > 0
+    assert "SIMULATED" in pose["expected_error"]["source"]
+    (tmp_path / "static").mkdir()
+    by_static = run_kinematics(walking, Subject(1.70, 65.0), static=static, work=tmp_path / "static")
+    # the same segment lengths as the static trial within a few per cent: the scaled tibia is as long
+    tibia = pose["segments"]["tibia_r"]["pairs"]["RFLE–RFAL"]["length_m"]
+    static_tibia = np.linalg.norm(np.nanmean(static.marker("RFLE") - static.marker("RFAL"), axis=0))
+    assert tibia == pytest.approx(static_tibia, rel=0.03)
+    knee = result.summary["coordinates"]["knee_angle_r"]["range_deg"]
+    assert knee[1] - knee[0] > 40.0                                   # a walk bends the knee
+    # the curve's shape is the static-scaled one's up to an offset (docs/benchmarks.md: SD 5° at the knee)
+    difference = result.ik.angles.column("knee_angle_r") - by_static.ik.angles.column("knee_angle_r")
+    assert np.std(difference) < 7.0
+    assert max(result.summary["ik_residuals_mm"]["per_marker"][m]["mean"] for m in ("RFAL", "LFAL")) < 30.0
+
+
 def _invoke(*args):
     return runner.invoke(app, ["kinematics", *map(str, args)], catch_exceptions=False)
 
@@ -96,11 +121,15 @@ def test_bad_input_fails_cleanly_and_writes_nothing(rris, tmp_path):
     write_trc(no_knee, tmp_path / "no_knee.trc")
     write_trc(_short(walking, 5), tmp_path / "short.trc")
     write_trc(walking, tmp_path / "walk.trc")
+    gappy = static.points.copy()
+    gappy[0::2, static.index("RFLE")] = np.nan       # a static trial never complete at once
+    gappy[1::2, static.index("LFLE")] = np.nan
+    write_trc(Trajectories(gappy, static.names, static.frame_rate, static.time_s), tmp_path / "gappy.trc")
     cases = {
         "missing-markers": ["no_knee.trc", "--static", "static.trc", "--height-m", 1.7, "--mass-kg", 65],
         "invalid-trajectories": ["short.trc", "--static", "static.trc", "--height-m", 1.7, "--mass-kg", 65],
         "invalid-subject": ["walk.trc", "--static", "static.trc", "--mass-kg", 65],
-        "no-static-pose": ["walk.trc", "--height-m", 1.7, "--mass-kg", 65],
+        "no-static-pose": ["walk.trc", "--static", "gappy.trc", "--height-m", 1.7, "--mass-kg", 65],
     }
     for problem, args in cases.items():
         out = tmp_path / f"out-{problem}"

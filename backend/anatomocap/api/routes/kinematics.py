@@ -9,8 +9,10 @@ for charts:
   ``mean_rmse_deg``;
 - ``time_s`` [F] and ``angles_deg`` {coordinate: [F]} (degrees; pelvis translations only in ``ik.mot``);
 - ``ik_residuals_mm`` {``per_marker`` {name: {mean, rms, max}}, ``mean``, ``max``};
-- ``static``: how the pose was chosen (``source`` ``static-trial`` | ``standing-window``, ``start_s``,
-  ``end_s``, ``mean_speed_m_s``, ``trial_id`` of the static trial or null);
+- ``static``: how the model was scaled (``source`` ``static-trial`` | ``standing-window`` | ``dynamic-trial``,
+  tried in that order; ``description``, a sentence; ``start_s``, ``end_s``, ``mean_speed_m_s``, ``trial_id``
+  of the static trial or null; for ``dynamic-trial`` also ``frames_used``, ``segments`` {measurement: {scale,
+  pairs}} and ``expected_error`` {mean_rmse_deg, per_coordinate, source}, measured on a SIMULATED walk);
 - ``gait``: ``walking``, ``note``, ``events`` {right, left: {heel_strike_s, toe_off_s}, method, direction,
   pelvis_speed_m_s}, ``spatiotemporal`` {right, left: {cycles, stride_time_s, cadence_steps_per_min,
   speed_m_s, stride_length_m, step_length_m, stance_share_percent: {mean, sd, n} or null}}, ``curves``

@@ -251,14 +251,50 @@ class IkResiduals(BaseModel):
     max: float | None
 
 
-class StaticPose(BaseModel):
-    """The frames the model was scaled from."""
+class SegmentPair(BaseModel):
+    """One marker pair's length over the dynamic trial's confident frames, metres."""
 
-    source: Literal["static-trial", "standing-window"]
+    length_m: float = Field(description="Trimmed (interquartile) mean distance over the frames.")
+    iqr_m: float = Field(description="Interquartile range of the distance.")
+    frames: int
+    model_m: float = Field(description="The generic model's distance in its default pose.")
+
+
+class SegmentScale(BaseModel):
+    """One measurement of the scaling setup: its factor (null: not measured, generic size kept)."""
+
+    scale: float | None
+    pairs: dict[str, SegmentPair] = Field(description='By pair, "A–B".')
+
+
+class CoordinateError(BaseModel):
+    rmse_deg: float
+    bias_deg: float
+
+
+class ScalingError(BaseModel):
+    """The expected error of scaling from the dynamic trial, measured on a SIMULATED walk with a static trial
+    (dynamic-trial against static-trial scaling, degrees)."""
+
+    mean_rmse_deg: float
+    per_coordinate: dict[str, CoordinateError]
+    source: str = Field(description="Where the figures come from (docs/benchmarks.md).")
+
+
+class StaticPose(BaseModel):
+    """How the model was scaled: from the session's static trial, else a still window of the trial, else the
+    trial itself (segment lengths over its confident frames, as Pose2Sim scales)."""
+
+    source: Literal["static-trial", "standing-window", "dynamic-trial"]
+    description: str = Field(description="The source in a sentence, e.g. 'scaled from the dynamic trial …'.")
     start_s: float
     end_s: float
-    mean_speed_m_s: float
-    trial_id: int | None = Field(description="The static trial's id; null for a standing window.")
+    mean_speed_m_s: float = Field(description="Mean marker speed of the frames scaled from, m/s.")
+    trial_id: int | None = Field(description="The static trial's id; null for a standing window or the trial.")
+    frames_used: int | None = Field(None, description="dynamic-trial: the confident frames the lengths are from.")
+    segments: dict[str, SegmentScale] | None = Field(None, description="dynamic-trial: by measurement.")
+    expected_error: ScalingError | None = Field(None, description="dynamic-trial: its measured error; null where "
+                                                "not measured for this marker set.")
 
 
 class KinematicsSubject(BaseModel):

@@ -23,7 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from anatomocap.core.errors import KinematicsFailed
-from anatomocap.core.kinematics import JointAngles, StaticPose, Subject
+from anatomocap.core.kinematics import (
+    JointAngles,
+    KinematicsConfig,
+    SegmentLengths,
+    StaticPose,
+    Subject,
+    dynamic_segment_lengths,
+)
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.opensim_storage import read_mot, read_storage
 from anatomocap.io.trc import Y_UP_AXES, write_trc
@@ -71,6 +78,28 @@ def _check_output(step: str, path: Path) -> None:
         raise KinematicsFailed(f"OpenSim {step} did not write {path.name}", step=step, file=path.name)
 
 
+def _scale_tool(opensim, profile: MarkerSetProfile, subject: Subject, work: Path):
+    """The profile's ScaleTool with the subject's mass and height and the generic model and marker set copied
+    into ``work`` (the setup shared by both ways of scaling)."""
+    _copy_resource(MODEL, work / GENERIC_MODEL)
+    _copy_resource(profile.markers, work / MARKER_SET)
+    _copy_resource(profile.scaling_setup, work / "scale_generic.xml")
+    tool = opensim.ScaleTool(str(work / "scale_generic.xml"))
+    tool.setSubjectMass(subject.mass_kg)
+    tool.setSubjectHeight(subject.height_m * 1000.0)
+    maker = tool.getGenericModelMaker()
+    maker.setModelFileName(GENERIC_MODEL)
+    maker.setMarkerSetFileName(MARKER_SET)
+    return tool
+
+
+def _run_scale_tool(opensim, tool, work: Path) -> Path:
+    tool.printToXML(str(work / "scale_setup.xml"))
+    _run("scaling", lambda: opensim.ScaleTool(str(work / "scale_setup.xml")).run())
+    _check_output("scaling", work / SCALED_MODEL)
+    return work / SCALED_MODEL
+
+
 def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfile, subject: Subject,
                 work: Path) -> Path:
     """Scale the generic model to the static pose and place its markers (ScaleTool + MarkerPlacer).
@@ -88,15 +117,7 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     opensim = _opensim()
     work = work.resolve()
     write_trc(static, work / "static.trc", y_up=True)
-    _copy_resource(MODEL, work / GENERIC_MODEL)
-    _copy_resource(profile.markers, work / MARKER_SET)
-    _copy_resource(profile.scaling_setup, work / "scale_generic.xml")
-    tool = opensim.ScaleTool(str(work / "scale_generic.xml"))
-    tool.setSubjectMass(subject.mass_kg)
-    tool.setSubjectHeight(subject.height_m * 1000.0)
-    maker = tool.getGenericModelMaker()
-    maker.setModelFileName(GENERIC_MODEL)
-    maker.setMarkerSetFileName(MARKER_SET)
+    tool = _scale_tool(opensim, profile, subject, work)
     window = _time_range(opensim, pose.start_s, pose.end_s)
     scaler = tool.getModelScaler()
     scaler.setApply(True)
@@ -111,10 +132,136 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setOutputModelFileName(SCALED_MODEL)
     placer.setOutputMotionFileName("static_pose.mot")
     placer.setOutputMarkerFileName("")
-    tool.printToXML(str(work / "scale_setup.xml"))
-    _run("scaling", lambda: opensim.ScaleTool(str(work / "scale_setup.xml")).run())
-    _check_output("scaling", work / SCALED_MODEL)
-    return work / SCALED_MODEL
+    return _run_scale_tool(opensim, tool, work)
+
+
+@dataclass(frozen=True)
+class DynamicScaling:
+    """A model scaled from a dynamic trial (:func:`scale_model_from_trial`).
+
+    Attributes:
+        model: ``scaled.osim`` in the scratch folder.
+        lengths: the trial's marker distances (``core.kinematics.dynamic_segment_lengths``).
+        model_length_m: {pair: the generic model's distance between the pair's markers in its default pose, m}.
+        scale_factors: {measurement of the scaling setup: its factor, or ``None`` where no pair was measured
+            (its bodies keep the generic size)}.
+        measurement_pairs: {measurement: its marker pairs}.
+    """
+
+    model: Path
+    lengths: SegmentLengths
+    model_length_m: dict[tuple[str, str], float]
+    scale_factors: dict[str, float | None]
+    measurement_pairs: dict[str, tuple[tuple[str, str], ...]]
+
+    def to_dict(self) -> dict:
+        """The summary's ``static.segments``: {measurement: {scale, pairs: {"A–B": {length_m, iqr_m, frames,
+        model_m}}}}, metres; the pairs measured in the trial only."""
+        out = {}
+        for measurement, factor in self.scale_factors.items():
+            pairs = {}
+            for pair in self.measurement_pairs[measurement]:
+                i = self.lengths.pairs.index(pair)
+                if np.isfinite(self.lengths.length_m[i]) and pair in self.model_length_m:
+                    pairs[f"{pair[0]}–{pair[1]}"] = {
+                        "length_m": round(float(self.lengths.length_m[i]), 4),
+                        "iqr_m": round(float(self.lengths.spread_m[i]), 4), "frames": int(self.lengths.frames[i]),
+                        "model_m": round(self.model_length_m[pair], 4)}
+            out[measurement] = {"scale": None if factor is None else round(factor, 4), "pairs": pairs}
+        return out
+
+
+def _measurements(tool) -> list[tuple[str, list[tuple[str, str]], list[tuple[str, tuple[str, ...]]]]]:
+    """The scaling setup's applied measurements: (name, marker pairs, [(body, axes)])."""
+    out = []
+    measurements = tool.getModelScaler().getMeasurementSet()
+    for i in range(measurements.getSize()):
+        m = measurements.get(i)
+        if not m.getApply():
+            continue
+        pairs = [(m.getMarkerPairSet().get(j).getMarkerName(0), m.getMarkerPairSet().get(j).getMarkerName(1))
+                 for j in range(m.getMarkerPairSet().getSize())]
+        bodies = []
+        for j in range(m.getBodyScaleSet().getSize()):
+            scale = m.getBodyScaleSet().get(j)
+            axes = scale.getAxisNames()
+            bodies.append((scale.getName(), tuple(axes.get(k) for k in range(axes.getSize()))))
+        out.append((m.getName(), pairs, bodies))
+    return out
+
+
+def _model_lengths(opensim, work: Path, pairs: list[tuple[str, str]]) -> dict[tuple[str, str], float]:
+    """{pair: distance (m) between the generic model's markers in its default pose}, for pairs on the model
+    (what ScaleTool's measurements compare a static pose with)."""
+    model = opensim.Model(str(work / GENERIC_MODEL))
+    model.set_MarkerSet(opensim.MarkerSet(str(work / MARKER_SET)))
+    state = model.initSystem()
+    markers = model.getMarkerSet()
+    on_model = {markers.get(i).getName() for i in range(markers.getSize())}
+    where = {name: markers.get(name).getLocationInGround(state).to_numpy() for name in on_model}
+    return {pair: float(np.linalg.norm(where[pair[0]] - where[pair[1]])) for pair in pairs
+            if pair[0] in on_model and pair[1] in on_model}
+
+
+def scale_model_from_trial(markers: Trajectories, profile: MarkerSetProfile, subject: Subject, work: Path,
+                           config: KinematicsConfig) -> DynamicScaling:
+    """Scale the generic model from a trial in which the person moves (no static trial, no still window).
+
+    The same ScaleTool setup as :func:`scale_model` (the profile's measurements: which marker pairs scale
+    which bodies along which axes), with one difference: each measurement's experimental distances are the
+    trial's robust segment lengths (``core.kinematics.dynamic_segment_lengths``) instead of the distances in
+    one averaged pose, which a moving trial does not have. Each measurement's factor is the mean over its
+    measured pairs of (trial length / generic model length), as ScaleTool computes it; the factors go to
+    ScaleTool as a manual scale set. The MarkerPlacer is not run, so the markers keep the generic marker
+    set's places on the scaled bodies (as Pose2Sim does): placing them on one frame of the walk bakes that
+    frame's pose into the markers (tried on the RRIS walk's markers, RRIS40 set, frames 10–160 of 179: mean
+    RMSE 3.9–9.9° against the static-trial scaling, knee offsets up to −25°, against 4.5° without), and a
+    constant offset between the model's markers and the segments cannot be seen in motion alone — the
+    static trial is what defines the neutral pose, so the angles' offsets are the price of its absence.
+
+    Args:
+        markers: (F, K, 3) metres, Z up.
+        work: an empty scratch folder; ``scaled.osim`` is written there.
+
+    Raises:
+        NoStaticPose: too few confident frames with the scaling markers.
+        KinematicsFailed: OpenSim raised or did not write the scaled model.
+    """
+    opensim = _opensim()
+    work = work.resolve()
+    tool = _scale_tool(opensim, profile, subject, work)
+    measurements = _measurements(tool)
+    pairs = list(dict.fromkeys(pair for _, pairs, _ in measurements for pair in pairs))
+    lengths = dynamic_segment_lengths(markers, pairs, config)
+    model_length = _model_lengths(opensim, work, pairs)
+    factors: dict[str, float | None] = {}
+    body_scales: dict[str, list[float]] = {}
+    for name, pairs_of, bodies in measurements:
+        ratios = [lengths.length_of(p) / model_length[p] for p in pairs_of
+                  if p in model_length and np.isfinite(lengths.length_of(p)) and model_length[p] > 0]
+        factors[name] = float(np.mean(ratios)) if ratios else None
+        for body, axes in bodies:
+            scales = body_scales.setdefault(body, [1.0, 1.0, 1.0])
+            for axis in axes:
+                if ratios:
+                    scales["XYZ".index(axis.upper())] = factors[name]
+    scaler = tool.getModelScaler()
+    scaler.setApply(True)
+    order = opensim.ArrayStr()
+    order.append("manualScale")
+    scaler.setScalingOrder(order)
+    for body, scales in body_scales.items():
+        scale = opensim.Scale()
+        scale.setSegmentName(body)
+        scale.setScaleFactors(opensim.Vec3(*scales))
+        scale.setApply(True)
+        scaler.addScale(scale)
+    scaler.setMarkerFileName("Unassigned")
+    scaler.setOutputModelFileName(SCALED_MODEL)
+    scaler.setOutputScaleFileName("")
+    tool.getMarkerPlacer().setApply(False)
+    return DynamicScaling(_run_scale_tool(opensim, tool, work), lengths, model_length, factors,
+                          {name: tuple(pairs_of) for name, pairs_of, _ in measurements})
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,10 @@
 Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` stage and the benchmark.
 
 The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
-version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the pose was chosen:
-``source`` static-trial | standing-window, ``start_s``, ``end_s``, ``mean_speed_m_s``), ``frames``,
+version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the model was scaled:
+``source`` static-trial | standing-window | dynamic-trial, ``description`` (a sentence), ``start_s``, ``end_s``,
+``mean_speed_m_s``; for dynamic-trial also ``frames_used``, ``segments`` {measurement: {scale, pairs}} and
+``expected_error`` {mean_rmse_deg, per_coordinate, source} or null), ``frames``,
 ``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
 ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
 {mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
@@ -29,12 +31,12 @@ from anatomocap.core.kinematics import (
     PRESETS,
     JointAngles,
     KinematicsConfig,
-    StaticPose,
     Subject,
     check_trial,
     coordinate_summary,
     mean_rmse_deg,
     static_pose_of,
+    still_window,
 )
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
@@ -46,8 +48,14 @@ from anatomocap.pipeline.kinematics.marker_sets import (
     body25b_named,
     choose_profile,
     opencap_named,
+    resource,
 )
-from anatomocap.pipeline.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
+from anatomocap.pipeline.kinematics.opensim_tools import (
+    InverseKinematics,
+    inverse_kinematics,
+    scale_model,
+    scale_model_from_trial,
+)
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
 #: Coordinates of the gait curves: name → (right, left) model coordinates (the simple model's knee and
@@ -63,6 +71,19 @@ GAIT_COORDINATES = {
     "ankle_angle": ("ankle_angle_r", "ankle_angle_l"),
     "subtalar_angle": ("subtalar_angle_r", "subtalar_angle_l"),
 }
+
+#: The expected error of scaling from the dynamic trial, per marker set (the angles of a SIMULATED walk
+#: scaled from itself against the same walk scaled from its static trial: RMSE and mean offset per
+#: coordinate, degrees), as ``python -m anatomocap.benchmarks.kinematics_scaling --record`` measured it.
+DYNAMIC_SCALING_ERROR = ("anatomocap.pipeline.kinematics", "data/dynamic_scaling_error.json")
+
+
+def dynamic_scaling_error(marker_set: str) -> dict | None:
+    """{``mean_rmse_deg``, ``per_coordinate`` {name: {rmse_deg, bias_deg}}, ``source``} for ``marker_set``,
+    or ``None`` where the benchmark did not measure it."""
+    document = json.loads(resource(*DYNAMIC_SCALING_ERROR).read_text(encoding="utf-8"))
+    measured = document["marker_sets"].get(marker_set)
+    return None if measured is None else {**measured, "source": document["source"]}
 
 
 @dataclass(frozen=True)
@@ -120,6 +141,23 @@ def _residual_summary(residuals_mm: dict[str, np.ndarray]) -> dict:
             "max": max((v["max"] for v in per_marker.values()), default=None)}
 
 
+def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: MarkerSetProfile, subject: Subject,
+                  config: KinematicsConfig, work: Path) -> tuple[Path, dict]:
+    """The scaled model and the summary's ``static`` member, from the first that exists of: the static trial
+    (``static-trial``), the trial's still window (``standing-window``), the trial itself (``dynamic-trial``:
+    ``opensim_tools.scale_model_from_trial``, with ``frames_used``, ``segments`` and ``expected_error``)."""
+    if static is not None:
+        pose = static_pose_of(static, profile.required, config, static_trial=True)
+        return scale_model(static, pose, profile, subject, work), pose.to_dict()
+    pose = still_window(markers, profile.required, config)
+    if pose is not None:
+        return scale_model(markers, pose, profile, subject, work), pose.to_dict()
+    scaling = scale_model_from_trial(markers, profile, subject, work, config)
+    document = {**scaling.lengths.pose.to_dict(), "frames_used": int(scaling.lengths.frames.max()),
+                "segments": scaling.to_dict(), "expected_error": dynamic_scaling_error(profile.name)}
+    return scaling.model, document
+
+
 def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, static: Trajectories | None = None,
                    marker_set: str = "auto", config: KinematicsConfig = PRESETS["default"],
                    reference: JointAngles | None = None, reference_label: str | None = None) -> KinematicsResult:
@@ -132,13 +170,14 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         markers: the dynamic trial, (F, K, 3) metres, Z up.
         subject: height and mass (from the subject record, or the command line).
         work: an existing scratch folder for OpenSim's files (the caller removes it).
-        static: a static trial; without one, the stillest window of ``markers`` (reported in ``static``).
+        static: a static trial; without one, the stillest window of ``markers``, and without a still window
+            ``markers`` themselves (:func:`_scaled_model`; ``static.source`` says which).
         marker_set: ``auto`` or a key of ``marker_sets.PROFILES``.
         reference: joint angles to compare with (e.g. IK of marker-based ground truth): ``rmse_deg``.
 
     Raises:
         MissingMarkers, InvalidTrajectories: a trial lacks required markers or has too few frames.
-        NoStaticPose: no static trial and no standing window.
+        NoStaticPose: a static trial never complete, or a trial too short or too incomplete to scale from.
         KinematicsFailed: OpenSim failed.
     """
     if WILD_TO_BODY25B.keys() & set(markers.names):
@@ -151,9 +190,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     check_trial(markers, profile.required, config, "trial")
     if static is not None:
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
-    pose: StaticPose = static_pose_of(static if static is not None else markers, profile.required, config,
-                                      static_trial=static is not None)
-    model = scale_model(static if static is not None else markers, pose, profile, subject, work)
+    model, static_document = _scaled_model(markers, static, profile, subject, config, work)
     ik = inverse_kinematics(markers, model, profile, work)
     angles = ik.angles
     coordinates = coordinate_summary(angles, reference)
@@ -164,7 +201,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "marker_set": profile.name,
         "model": Path(MODEL[1]).name,
         "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg},
-        "static": pose.to_dict(),
+        "static": static_document,
         "frames": int(len(angles.time_s)),
         "frame_rate": markers.frame_rate,
         "coordinates": coordinates,

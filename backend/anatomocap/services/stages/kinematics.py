@@ -1,9 +1,11 @@
 """The ``kinematics`` stage: OpenSim scaling and IK of a trial's virtual markers, with the gait report.
 
 Inputs: the trial's markers (the triangulate stage's output), the subject's height and mass (the subject
-record; part of the stage's key, so a corrected record gives new outputs), and the static pose: the markers
-of the latest processed trial of kind ``static`` in the same session, else the stillest standing window of the
-trial itself (``static.source`` in the summary says which). Outputs: ``kinematics`` (the summary JSON of
+record; part of the stage's key, so a corrected record gives new outputs), and what the model is scaled from,
+the first that exists of: the markers of the latest processed trial of kind ``static`` in the same session,
+the stillest standing window of the trial itself, the trial itself (segment lengths over its confident frames,
+as Pose2Sim scales; ``static.source`` and ``static.description`` in the summary say which, and for the last
+``static.expected_error`` its measured error). Outputs: ``kinematics`` (the summary JSON of
 ``anatomocap.pipeline.kinematics.run``), ``kinematics_mot`` (``ik.mot``), ``kinematics_osim`` (the scaled model),
 ``kinematics_gait`` (``gait.json``) and PNG plots ``kinematics_plot_angles``, ``kinematics_plot_gait_curves``.
 """

@@ -47,7 +47,9 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
     <>
       <p className="muted">
         {doc.frames} frames at {frameRate.toFixed(0)} Hz · IK {doc.ik_seconds.toFixed(1)} s
-        {` · static pose: ${pose.source.replaceAll("-", " ")} ${pose.start_s.toFixed(2)}–${pose.end_s.toFixed(2)} s`}
+        {` · ${pose.description}`}
+        {pose.source === "standing-window" ? ` (${pose.start_s.toFixed(2)}–${pose.end_s.toFixed(2)} s)` : ""}
+        {pose.expected_error ? ` · expected error of this scaling against a static trial: ${pose.expected_error.mean_rmse_deg.toFixed(1)}° mean RMSE, mostly constant offsets (measured on a SIMULATED walk)` : ""}
         {doc.mean_rmse_deg !== null ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
       <h2>Normalised gait cycle</h2>
