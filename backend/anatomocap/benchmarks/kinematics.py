@@ -28,7 +28,7 @@ from pathlib import Path
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.errors import AnatomocapError
-from anatomocap.core.kinematics import Subject
+from anatomocap.core.kinematics import PRESETS, STATIC_NEUTRAL_JOINTS, KinematicsConfig, Subject
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
@@ -122,109 +122,182 @@ def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path)
             "peak_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}
 
 
-def _anatomical_only(trial: Path, static_trial: Path, seed: int, work: Path) -> dict:
-    """Markerless (anatomical markers) against marker-based IK of another recording with its static trial."""
+def _scene(trial: Path, static_trial: Path, seed: int, augmented: bool) -> dict[str, Trajectories]:
+    """The SIMULATED inputs of one recording with its static trial: ground truth and anatomical markers of
+    both, and with ``augmented`` the augmenter's markers of both."""
     walk, walk_truth = _markerless(trial, seed)
     static, static_truth = _markerless(static_trial, seed)
-    for name in ("ref", "ml"):
-        (work / name).mkdir(parents=True)
-    reference, _ = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
-    return run_kinematics(walk, SUBJECT, static=static, marker_set="rris40", reference=reference,
-                          work=work / "ml").summary
+    scene = {"walk": walk, "walk_truth": walk_truth, "static": static, "static_truth": static_truth}
+    if augmented:
+        scene["aug_walk"], scene["aug_static"] = _augmented(trial, seed), _augmented(static_trial, seed)
+    return scene
+
+
+def _compare(scene: dict[str, Trajectories], config: KinematicsConfig, work: Path, label: str,
+             paths: tuple[str, ...] = ("anatomical", "augmented")) -> dict:
+    """Reference IK of the ground truth and IK of each markerless path, all with ``config``: the summaries."""
+    work.mkdir(parents=True)
+    (work / "ref").mkdir()
+    reference, ref_summary = reference_from_markers(scene["walk_truth"], SUBJECT, static=scene["static_truth"],
+                                                    config=config, work=work / "ref")
+    out = {"reference": ref_summary}
+    for path in paths:
+        (work / path).mkdir()
+        walk, static, marker_set = ((scene["walk"], scene["static"], "rris40") if path == "anatomical" else
+                                    (scene["aug_walk"], scene["aug_static"], "lstm"))
+        out[path] = run_kinematics(walk, SUBJECT, static=static, marker_set=marker_set, config=config,
+                                   reference=reference, reference_label=label, work=work / path).summary
+    return out
+
+
+#: Which joints the static pose holds at 0° (``KinematicsConfig.static_neutral``): the controlled experiment.
+VARIANTS = {"setup files' own tasks (before)": None, "none held": (), "knee, ankle": ("knee_angle", "ankle_angle"),
+            "hip flexion, knee, ankle (after, default)": STATIC_NEUTRAL_JOINTS}
 
 
 def run(seed: int = 0, record: bool = False) -> dict:
     data = shared_data_dir()
-    rows = {}
+    mocap = data / "mocap"
+    after, before = PRESETS["default"], PRESETS["setup-files"]
+    rows: dict = {}
     with tempfile.TemporaryDirectory() as scratch:
         work = Path(scratch)
-        walk, walk_truth = _markerless(data / "mocap" / "rris-walking.tsv", seed)
-        static, static_truth = _markerless(data / "mocap" / "rris-static.tsv", seed)
-        for name in ("ref", "ml"):
-            (work / name).mkdir()
-        reference, ref_summary = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
+        rris = _scene(mocap / "rris-walking.tsv", mocap / "rris-static.tsv", seed, augmented=True)
+        bio = _scene(mocap / "biobuddy-right-hip.c3d", mocap / "biobuddy-static.c3d", seed, augmented=True)
         started = time.perf_counter()
-        markerless = run_kinematics(walk, SUBJECT, static=static, marker_set="rris40", reference=reference,
-                                    reference_label="IK of rris-walking.tsv markers", work=work / "ml")
+        rows["after"] = _compare(rris, after, work / "after", "IK of rris-walking.tsv markers")
         stage_s = time.perf_counter() - started
-        rows["markerless"] = markerless.summary
-        rows["reference"] = ref_summary
-        rows["command"] = _fresh_process_peak(walk, static, work / "command")
-        (work / "aug").mkdir()
-        rows["augmented"] = run_kinematics(
-            _augmented(data / "mocap" / "rris-walking.tsv", seed), SUBJECT,
-            static=_augmented(data / "mocap" / "rris-static.tsv", seed), marker_set="lstm", reference=reference,
-            reference_label="IK of rris-walking.tsv markers", work=work / "aug").summary
-        rows["biobuddy"] = _anatomical_only(data / "mocap" / "biobuddy-right-hip.c3d",
-                                            data / "mocap" / "biobuddy-static.c3d", seed, work / "biobuddy")
+        rows["before"] = _compare(rris, before, work / "before", "IK of rris-walking.tsv markers")
+        rows["bio_after"] = _compare(bio, after, work / "bio_after", "IK of biobuddy-right-hip.c3d markers")
+        rows["bio_before"] = _compare(bio, before, work / "bio_before", "IK of biobuddy-right-hip.c3d markers")
+        rows["variants"] = {}
+        for i, (name, joints) in enumerate(VARIANTS.items()):
+            if joints == after.static_neutral:
+                rows["variants"][name] = rows["after"]
+            elif joints is None:
+                rows["variants"][name] = rows["before"]
+            else:
+                rows["variants"][name] = _compare(rris, KinematicsConfig(static_neutral=joints),
+                                                  work / f"variant{i}", "IK of rris-walking.tsv markers")
+        rows["command"] = _fresh_process_peak(rris["walk"], rris["static"], work / "command")
         (work / "video").mkdir()
         try:
             rows["video"] = _video_agreement(data, work / "video")
         except AnatomocapError as exc:
             rows["video_problem"] = f"{exc.type}: {exc.detail}"
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    ml, aug, video = rows["markerless"], rows["augmented"], rows.get("video")
-    bio = rows["biobuddy"]
-    table = ["| coordinate | RRIS walk, anatomical markers: RMSE (°) | RRIS walk, augmented (OpenCap LSTM): RMSE (°) "
-             "| augmented: bias (°) | RRIS reference range (°) | biobuddy hip movements, anatomical: RMSE (°) "
-             "| real video, ours vs peer: RMSE (°) |", "|---|---|---|---|---|---|---|"]
+    text = "\n".join(_report(rows, seed, stage_s, peak_mib))
+    print(text)
+    if record:
+        record_section("kinematics", text)
+    return rows
+
+
+def _cell(summary: dict, name: str) -> str:
+    entry = summary["coordinates"][name]
+    return f"{entry['rmse_deg']:.2f} / {entry['bias_deg']:+.2f}"
+
+
+def _max_bias(summary: dict) -> float:
+    return max(abs(summary["coordinates"][n]["bias_deg"]) for n in COORDINATES)
+
+
+def _static(summary: dict, name: str) -> str:
+    value = summary["static"]["solved_deg"].get(name)
+    return "n/a" if value is None else f"{value:.1f}"
+
+
+def _report(rows: dict, seed: int, stage_s: float, peak_mib: float) -> list[str]:
+    after, before, bio, bio_before = rows["after"], rows["before"], rows["bio_after"], rows["bio_before"]
+    video = rows.get("video")
+    columns = [("RRIS walk, anatomical", before, after, "anatomical"),
+               ("RRIS walk, augmented", before, after, "augmented"),
+               ("biobuddy, anatomical", bio_before, bio, "anatomical"),
+               ("biobuddy, augmented", bio_before, bio, "augmented")]
+    header = "| coordinate | " + " | ".join(f"{label}: before | after" for label, *_ in columns)
+    table = [header + " | RRIS reference range (°) | real video, ours vs peer: RMSE |",
+             "|---|" + "---|---|" * len(columns) + "---|---|"]
     for name in COORDINATES:
-        lo, hi = rows["reference"]["coordinates"][name]["range_deg"]
+        lo, hi = after["reference"]["coordinates"][name]["range_deg"]
         agree = video["agreement"][name]["rmse_deg"] if video else None
-        agree_text = "n/a" if agree is None else f"{agree:.2f}"
-        table.append(f"| {name} | {ml['coordinates'][name]['rmse_deg']:.2f} | "
-                     f"{aug['coordinates'][name]['rmse_deg']:.2f} | {aug['coordinates'][name]['bias_deg']:+.2f} | "
-                     f"{lo:.1f} … {hi:.1f} | {bio['coordinates'][name]['rmse_deg']:.2f} | {agree_text} |")
+        cells = " | ".join(f"{_cell(b[path], name)} | {_cell(a[path], name)}" for _, b, a, path in columns)
+        table.append(f"| {name} | {cells} | {lo:.1f} … {hi:.1f} | {'n/a' if agree is None else f'{agree:.2f}'} |")
+    means = " | ".join(f"**{_mean(b[path]['coordinates']):.2f}** | **{_mean(a[path]['coordinates']):.2f}**"
+                       for _, b, a, path in columns)
     video_mean = f"**{_mean(video['agreement']):.2f}**" if video else "n/a"
-    table.append(f"| **mean** | **{_mean(ml['coordinates']):.2f}** | **{_mean(aug['coordinates']):.2f}** | | | "
-                 f"**{_mean(bio['coordinates']):.2f}** | {video_mean} |")
+    table.append(f"| **mean RMSE** | {means} | | {video_mean} |")
+    table.append("| **largest \\|bias\\|** | " + " | ".join(
+        f"{_max_bias(b[path]):.2f} | {_max_bias(a[path]):.2f}" for _, b, a, path in columns) + " | | |")
+    variants = ["| static pose holds at 0° | augmented: mean RMSE (°) | largest \\|bias\\| (°) "
+                "| knee bias R / L (°) | hip flexion bias R / L (°) | static solved, augmented: hip / knee / ankle R "
+                "(°) | static solved, reference: hip / knee / ankle R (°) | anatomical: mean RMSE (°) |",
+                "|---|---|---|---|---|---|---|---|"]
+    for name, result in rows["variants"].items():
+        aug, ref = result["augmented"], result["reference"]
+        bias = aug["coordinates"]
+        variants.append(
+            f"| {name} | {_mean(bias):.2f} | {_max_bias(aug):.2f} | {bias['knee_angle_r']['bias_deg']:+.2f} / "
+            f"{bias['knee_angle_l']['bias_deg']:+.2f} | {bias['hip_flexion_r']['bias_deg']:+.2f} / "
+            f"{bias['hip_flexion_l']['bias_deg']:+.2f} | "
+            + " / ".join(_static(aug, f"{j}_r") for j in STATIC_NEUTRAL_JOINTS) + " | "
+            + " / ".join(_static(ref, f"{j}_r") for j in STATIC_NEUTRAL_JOINTS)
+            + f" | {_mean(result['anatomical']['coordinates']):.2f} |")
+    ml, ref = after["anatomical"], after["reference"]
+    aug = after["augmented"]
     lines = [
         "## Kinematics: markerless against marker-based IK",
         "",
         f"`python -m anatomocap.benchmarks.kinematics --seed {seed} --record` on {today()}, {machine_description()},"
         f" load average {os.getloadavg()[0]:.1f}. Model_Pose2Sim_simple.osim and OpenSim 4.6 ScaleTool + "
-        "MarkerPlacer + InverseKinematicsTool throughout. Reference: IK of `rris-walking.tsv`'s own markers "
-        f"(RRIS40 set) at the {ml['frames']} simulated video frames (50 fps), scaled from `rris-static.tsv`. "
-        "Anatomical markers: strategic triangulation of SIMULATED anatomical detections (8-camera ring, default "
-        f"corruption, seed {seed}) of both trials, RRIS40 set. Augmented: SIMULATED wild-keypoint detections of "
-        "both trials (`core/synthetic/wild_keypoints.py`), strategic triangulation, OpenCap's LSTM augmenter "
-        "v0.3, OpenCap's `Markers_LSTM.xml` set. RMSE over all frames, no offset removed. Real video: the "
-        "pose2sim demo trial (real, 4 cameras, 100 frames at 60 fps), our strategic triangulation of the peer's "
-        "own 2D BODY_25B keypoints against the peer's triangulation, both scaled from the whole trial (the "
-        "subject never stands still) and solved with the wheel's BODY_25B set: agreement, not accuracy. "
-        "biobuddy: `biobuddy-right-hip.c3d` with `biobuddy-static.c3d`, anatomical markers as for RRIS. Not "
-        "measured: `bmc-walk1.trc` (a walk without a static trial or a standing window) and "
+        "MarkerPlacer + InverseKinematicsTool throughout, the same configuration for the reference and the "
+        "markerless paths. Reference: IK of the recording's own markers (RRIS40 set) at the simulated video "
+        f"frames ({ml['frames']} at 50 fps for RRIS), scaled from its static trial (`rris-static.tsv`, "
+        "`biobuddy-static.c3d`). Anatomical markers: strategic triangulation of SIMULATED anatomical "
+        f"detections (8-camera ring, default corruption, seed {seed}) of both trials, RRIS40 set. Augmented: "
+        "SIMULATED wild-keypoint detections of both trials (`core/synthetic/wild_keypoints.py`), strategic "
+        "triangulation, OpenCap's LSTM augmenter v0.3, OpenCap's `Markers_LSTM.xml` set. Cells: RMSE / mean "
+        "offset (bias, markerless − reference), degrees, over all frames, no offset removed. **before**: the "
+        "`setup-files` preset, the previous default (each setup file's own MarkerPlacer coordinate tasks: the "
+        "wheel's LSTM setup leaves hips and knees free, the RRIS40 setup holds knees and ankles); **after**: the "
+        "default, the static pose held at the anatomical neutral (hip flexion, knee, ankle at 0°, weight 0.1, "
+        "as OpenCap's scaling setup) for every marker set (`docs/kinematics-static-pose.md`). Real video: the "
+        "pose2sim demo trial (real, 4 cameras, 100 frames at 60 fps), our strategic triangulation of the "
+        "peer's own 2D BODY_25B keypoints against the peer's triangulation, both scaled from the whole trial "
+        "(the subject never stands still) and solved with the wheel's BODY_25B set: agreement, not accuracy. "
+        "Not measured: `bmc-walk1.trc` (a walk without a static trial or a standing window) and "
         "`pig-stairs-movement.c3d` (Plug-in Gait lacks the medial knee, ankle and 5th metatarsal markers the "
         "RRIS40 set needs).",
         "",
         *table,
         "",
+        "Which joints the static pose holds (RRIS walk, the same choice for reference and markerless; "
+        "`KinematicsConfig.static_neutral`). The static solved: the MarkerPlacer's solution of the static trial "
+        "(`static.solved_deg`), which becomes the zero of every later angle:",
+        "",
+        *variants,
+        "",
         "Published anchors (mean error against marker-based IK, ALGORITHMS.md §8): video keypoints without "
         "augmentation 9.6°, OpenCap's original augmenter 5.3°, the 2024 marker enhancer 4.1°. Our figures come "
-        "from simulated detections of one subject's real motion and are not comparable one to one: the "
-        "simulated detector errs by the documented corruption model only (no soft-tissue or clothing effects, "
-        "the camera model is exact). The augmented path's error is mostly a constant offset at the knees and "
-        "ankles (bias column; the spread about it is ≈ 5°): scaling from the walking trial instead of the T-pose "
-        "static, or without the MarkerPlacer, did not remove it in a check by hand on seed 0. The "
-        "synthetic wild keypoints are true joint centres (`core/synthetic/wild_keypoints.py`), while the "
-        "augmenter was trained on OpenPose keypoints, whose knee and ankle sit elsewhere: a likely cause, not "
-        "proven here.",
+        "from simulated detections of real motion and are not comparable one to one: the simulated detector "
+        "errs by the documented corruption model only (no soft-tissue or clothing effects, the camera model is "
+        "exact).",
         "",
-        f"IK residuals (mean per marker): reference {rows['reference']['ik_residuals_mm']['mean']} mm, anatomical "
+        f"IK residuals (mean per marker, after): reference {ref['ik_residuals_mm']['mean']} mm, anatomical "
         f"{ml['ik_residuals_mm']['mean']} mm, augmented {aug['ik_residuals_mm']['mean']} mm. Gait, right side "
-        f"(reference / anatomical / augmented): cadence {_fmt(rows['reference'], 'right', 'cadence_steps_per_min')}"
+        f"(reference / anatomical / augmented): cadence {_fmt(ref, 'right', 'cadence_steps_per_min')}"
         f" / {_fmt(ml, 'right', 'cadence_steps_per_min')} / {_fmt(aug, 'right', 'cadence_steps_per_min')} "
-        f"steps/min, speed {_fmt(rows['reference'], 'right', 'speed_m_s')} / {_fmt(ml, 'right', 'speed_m_s')} / "
-        f"{_fmt(aug, 'right', 'speed_m_s')} m/s, stance {_fmt(rows['reference'], 'right', 'stance_share_percent')} "
+        f"steps/min, speed {_fmt(ref, 'right', 'speed_m_s')} / {_fmt(ml, 'right', 'speed_m_s')} / "
+        f"{_fmt(aug, 'right', 'speed_m_s')} m/s, stance {_fmt(ref, 'right', 'stance_share_percent')} "
         f"/ {_fmt(ml, 'right', 'stance_share_percent')} / {_fmt(aug, 'right', 'stance_share_percent')} %.",
         "",
         f"Speed: IK of the anatomical-marker trial {ml['ik_ms_per_frame']:.2f} ms per frame, "
         f"**{ml['ik_ms_per_frame']:.2f} s per 1,000 frames** (InverseKinematicsTool.run() alone, 36 marker tasks, "
-        f"on this shared, loaded machine); scaling + IK + report {stage_s:.1f} s. Scaling, IK and report files of the "
-        f"same trial in a fresh process importing only the kinematics modules: {rows['command']['seconds']:.1f} s "
-        f"wall, **peak resident memory {rows['command']['peak_mib']:.0f} MiB** (the stage's computation; the "
-        f"whole benchmark process peaked at {peak_mib:.0f} MiB). ALGORITHMS.md §8 measured ≈ 2 ms per frame "
-        "on a quiet machine; this figure was taken with the load average above on 2 cores shared by eight engineers.",
+        f"on this shared, loaded machine); reference + anatomical + augmented scaling, IK and report {stage_s:.1f} s. "
+        "Scaling, IK and report files of the same trial in a fresh process importing only the kinematics modules: "
+        f"{rows['command']['seconds']:.1f} s wall, **peak resident memory {rows['command']['peak_mib']:.0f} MiB** "
+        f"(the stage's computation; the whole benchmark process peaked at {peak_mib:.0f} MiB). ALGORITHMS.md §8 "
+        "measured ≈ 2 ms per frame on a quiet machine; this figure was taken with the load average above on 2 "
+        "cores shared with other engineers.",
     ]
     if video:
         lines += ["", f"Real video: IK residual mean {video['ours']['ik_residuals_mm']['mean']} mm (ours), "
@@ -232,11 +305,7 @@ def run(seed: int = 0, record: bool = False) -> dict:
                   f"{video['ours']['gait']['note'] or 'walking'}."]
     if "video_problem" in rows:
         lines += ["", f"Real video: not computed — {rows['video_problem']}."]
-    text = "\n".join(lines)
-    print(text)
-    if record:
-        record_section("kinematics", text)
-    return rows
+    return lines
 
 
 def _mean(coordinates: dict) -> float:

@@ -40,6 +40,13 @@ class Subject:
                 raise InvalidSubject(f"{name} = {value} is outside {low}–{high}", field=name, value=value)
 
 
+#: Joints a static trial holds at their anatomical neutral (0°, both sides) while OpenSim's MarkerPlacer solves
+#: the static pose: hip flexion, knee and ankle, as OpenCap's scaling setup does (``ALGORITHMS.md`` §9).
+STATIC_NEUTRAL_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
+#: OpenCap's weight of those coordinate tasks (``Setup_scaling_*.xml``: 0.1, against marker weights of 10).
+STATIC_NEUTRAL_WEIGHT = 0.1
+
+
 @dataclass(frozen=True)
 class KinematicsConfig:
     """Parameters of the kinematics stage.
@@ -49,24 +56,53 @@ class KinematicsConfig:
         standing_window_s: length of the standing window sought in a trial without a static trial.
         standing_speed_m_s: largest mean marker speed of a window taken as standing.
         walking_speed_m_s: the pelvis's mean horizontal speed above which the trial is a walk (gait report).
+        static_neutral: joints (model coordinates without the ``_r``/``_l`` side) the static pose holds at 0°
+            while the MarkerPlacer solves it, so that the static trial is the anatomical neutral of every later
+            angle, for every marker set alike (markerless and marker-based); the setup files' own coordinate
+            tasks are replaced. Empty: no coordinate task, the static pose is whatever the markers alone give.
+            ``None``: the setup files' own tasks (the previous default, preset ``setup-files``: the wheel's
+            ``Scaling_Setup_Pose2Sim_LSTM.xml`` leaves hips and knees free, ``Scaling_Setup_RRIS40.xml``
+            holds knees and ankles), so that markerless and marker-based trials get different zeros.
+        static_neutral_weight: weight of those coordinate tasks (radians², against markers' metres²).
     """
 
     min_frames: int = 10
     standing_window_s: float = 0.5
     standing_speed_m_s: float = 0.05
     walking_speed_m_s: float = 0.3
+    static_neutral: tuple[str, ...] | None = STATIC_NEUTRAL_JOINTS
+    static_neutral_weight: float = STATIC_NEUTRAL_WEIGHT
 
     def __post_init__(self) -> None:
         if self.min_frames < 2 or self.standing_window_s <= 0 or self.standing_speed_m_s <= 0:
             raise InvalidConfig("kinematics: min_frames ≥ 2, standing_window_s > 0 and standing_speed_m_s > 0",
                                 field="kinematics")
+        if self.static_neutral is not None:
+            object.__setattr__(self, "static_neutral", tuple(self.static_neutral))
+        unknown = [j for j in self.static_neutral or () if j not in STATIC_NEUTRAL_JOINTS]
+        if unknown:
+            raise InvalidConfig(f"kinematics: static_neutral joints {unknown} are not among "
+                                f"{list(STATIC_NEUTRAL_JOINTS)}", field="static_neutral")
+        if not math.isfinite(self.static_neutral_weight) or self.static_neutral_weight <= 0:
+            raise InvalidConfig(f"kinematics: static_neutral_weight must be > 0, got {self.static_neutral_weight}",
+                                field="static_neutral_weight")
+
+    def neutral_coordinates(self) -> tuple[str, ...] | None:
+        """The model coordinates held at 0° in the static pose (both sides of :attr:`static_neutral`), or
+        ``None`` for the setup files' own tasks."""
+        if self.static_neutral is None:
+            return None
+        return tuple(f"{joint}_{side}" for joint in self.static_neutral for side in "rl")
 
     def to_dict(self) -> dict:
         return {"min_frames": self.min_frames, "standing_window_s": self.standing_window_s,
-                "standing_speed_m_s": self.standing_speed_m_s, "walking_speed_m_s": self.walking_speed_m_s}
+                "standing_speed_m_s": self.standing_speed_m_s, "walking_speed_m_s": self.walking_speed_m_s,
+                "static_neutral": None if self.static_neutral is None else list(self.static_neutral),
+                "static_neutral_weight": self.static_neutral_weight}
 
 
-PRESETS = {"default": KinematicsConfig()}
+#: ``setup-files``: the previous default (see :attr:`KinematicsConfig.static_neutral`), kept to compare with.
+PRESETS = {"default": KinematicsConfig(), "setup-files": KinematicsConfig(static_neutral=None)}
 
 
 @dataclass(frozen=True)

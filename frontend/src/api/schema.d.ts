@@ -3026,6 +3026,18 @@ export interface components {
             /** Mean Speed M S */
             mean_speed_m_s: number;
             /**
+             * Neutral
+             * @description Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial taken as the anatomical neutral); null: the setup files' own coordinate tasks.
+             */
+            neutral: string[] | null;
+            /**
+             * Solved Deg
+             * @description Hip, knee and ankle flexion (degrees) of the solved static pose: what IK reads when the subject stands as in the static trial.
+             */
+            solved_deg: {
+                [key: string]: number;
+            };
+            /**
              * Source
              * @enum {string}
              */

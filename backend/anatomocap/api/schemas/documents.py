@@ -258,6 +258,12 @@ class StaticPose(BaseModel):
     start_s: float
     end_s: float
     mean_speed_m_s: float
+    neutral: list[str] | None = Field(
+        description="Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the "
+                    "static trial taken as the anatomical neutral); null: the setup files' own coordinate tasks.")
+    solved_deg: dict[str, float] = Field(
+        description="Hip, knee and ankle flexion (degrees) of the solved static pose: what IK reads when the "
+                    "subject stands as in the static trial.")
     trial_id: int | None = Field(description="The static trial's id; null for a standing window.")
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import shutil
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,8 @@ GENERIC_MODEL = "generic.osim"
 MARKER_SET = "markers.xml"
 SCALED_MODEL = "scaled.osim"
 MOTION = "ik.mot"
+#: The MarkerPlacer's solved static pose (OpenSim states: radians, ``/jointset/<joint>/<coordinate>/value``).
+STATIC_POSE = "static_pose.mot"
 #: The wheel's bone meshes (only for viewing; without them OpenSim warns for every mesh).
 GEOMETRY = ("Pose2Sim", "OpenSim_Setup/Geometry")
 
@@ -71,13 +74,43 @@ def _check_output(step: str, path: Path) -> None:
         raise KinematicsFailed(f"OpenSim {step} did not write {path.name}", step=step, file=path.name)
 
 
+def _hold_neutral(opensim, placer, neutral: Sequence[str], weight: float) -> None:
+    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` held at 0 with ``weight``.
+
+    The MarkerPlacer solves one IK frame of the static pose with its tasks, then moves the markers onto the
+    measured ones in that pose, so the pose it finds becomes the zero of every later IK (ALGORITHMS.md §9).
+    Without a task a joint takes whatever the unplaced markers give: for OpenCap's augmented markers on the
+    wheel's ``Markers_LSTM.xml`` places that is a crouch (28° / 23° of knee flexion on RRIS's standing trial),
+    which every later angle then carries as an offset. The same tasks serve every marker set, so markerless
+    and marker-based kinematics define their zero alike.
+    """
+    tasks = placer.getIKTaskSet()
+    for i in range(tasks.getSize()):
+        if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None:
+            tasks.get(i).setApply(False)
+    for name in neutral:
+        task = opensim.IKCoordinateTask()
+        task.setName(name)
+        task.setApply(True)
+        task.setWeight(weight)
+        task.setValueType(opensim.IKCoordinateTask.ManualValue)
+        task.setValue(0.0)
+        index = tasks.getIndex(name)
+        if index >= 0:
+            tasks.remove(index)
+        tasks.cloneAndAppend(task)
+
+
 def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfile, subject: Subject,
-                work: Path) -> Path:
+                work: Path, *, neutral: Sequence[str] | None, neutral_weight: float) -> Path:
     """Scale the generic model to the static pose and place its markers (ScaleTool + MarkerPlacer).
 
     Args:
         static: (F, K, 3) metres, Z up; the frames of ``pose`` are used (their mean, as ScaleTool does).
         work: an empty scratch folder; ``scaled.osim`` is written there.
+        neutral: model coordinates held at 0 rad in the static pose (``KinematicsConfig.neutral_coordinates``),
+            the setup file's own coordinate tasks switched off; ``None`` keeps the setup file's tasks.
+        neutral_weight: their tasks' weight.
 
     Returns:
         The scaled model with its placed markers (those present in the static trial).
@@ -109,12 +142,29 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setMarkerFileName("static.trc")
     placer.setTimeRange(window)
     placer.setOutputModelFileName(SCALED_MODEL)
-    placer.setOutputMotionFileName("static_pose.mot")
+    placer.setOutputMotionFileName(STATIC_POSE)
     placer.setOutputMarkerFileName("")
+    if neutral is not None:
+        _hold_neutral(opensim, placer, neutral, neutral_weight)
     tool.printToXML(str(work / "scale_setup.xml"))
     _run("scaling", lambda: opensim.ScaleTool(str(work / "scale_setup.xml")).run())
     _check_output("scaling", work / SCALED_MODEL)
     return work / SCALED_MODEL
+
+
+def static_pose_deg(work: Path, coordinates: Sequence[str]) -> dict[str, float]:
+    """The static pose as the MarkerPlacer solved it (``static_pose.mot`` of :func:`scale_model` in ``work``):
+    {coordinate: degrees} for those of ``coordinates`` it holds; empty when it wrote no pose."""
+    path = work / STATIC_POSE
+    if not path.is_file():
+        return {}
+    _, columns, values = read_storage(path)
+    out = {}
+    for name in coordinates:
+        column = next((i for i, c in enumerate(columns) if c.endswith(f"/{name}/value")), None)
+        if column is not None:
+            out[name] = round(float(np.degrees(values[0, column])), 3)
+    return out
 
 
 @dataclass(frozen=True)

@@ -4,14 +4,16 @@ Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` st
 
 The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
 version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the pose was chosen:
-``source`` static-trial | standing-window, ``start_s``, ``end_s``, ``mean_speed_m_s``), ``frames``,
-``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
-``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
-{mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
-RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and :func:`gait_report`: ``walking``,
-``note``, ``events``, ``spatiotemporal`` {right, left}, ``curves`` {coordinate: {right, left: {mean_deg[101],
-sd_deg[101], cycles}, ground_truth?: {right, left}}}). Pelvis translations are not in ``coordinates`` or
-``angles_deg`` (they are in ``ik.mot``).
+``source`` static-trial | standing-window, ``start_s``, ``end_s``, ``mean_speed_m_s``; ``neutral``, the
+coordinates held at 0° while the MarkerPlacer solved it, null for the setup files' own tasks; ``solved_deg``
+{coordinate: degrees}, hip, knee and ankle flexion in that solved pose: what IK reads when the subject stands
+as in the static trial), ``frames``, ``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg,
+bias_deg (null without a reference)}}, ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]},
+``ik_residuals_mm`` {per_marker: {name: {mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``,
+``simulated``, ``reference`` (what the RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and
+:func:`gait_report`: ``walking``, ``note``, ``events``, ``spatiotemporal`` {right, left}, ``curves``
+{coordinate: {right, left: {mean_deg[101], sd_deg[101], cycles}, ground_truth?: {right, left}}}). Pelvis
+translations are not in ``coordinates`` or ``angles_deg`` (they are in ``ik.mot``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 from anatomocap.core import gait
 from anatomocap.core.kinematics import (
     PRESETS,
+    STATIC_NEUTRAL_JOINTS,
     JointAngles,
     KinematicsConfig,
     StaticPose,
@@ -47,7 +50,12 @@ from anatomocap.pipeline.kinematics.marker_sets import (
     choose_profile,
     opencap_named,
 )
-from anatomocap.pipeline.kinematics.opensim_tools import InverseKinematics, inverse_kinematics, scale_model
+from anatomocap.pipeline.kinematics.opensim_tools import (
+    InverseKinematics,
+    inverse_kinematics,
+    scale_model,
+    static_pose_deg,
+)
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
 #: Coordinates of the gait curves: name → (right, left) model coordinates (the simple model's knee and
@@ -63,6 +71,10 @@ GAIT_COORDINATES = {
     "ankle_angle": ("ankle_angle_r", "ankle_angle_l"),
     "subtalar_angle": ("subtalar_angle_r", "subtalar_angle_l"),
 }
+
+
+#: Coordinates of the solved static pose in the summary (``static.solved_deg``).
+_STATIC_REPORTED = tuple(f"{joint}_{side}" for joint in STATIC_NEUTRAL_JOINTS for side in "rl")
 
 
 @dataclass(frozen=True)
@@ -153,7 +165,9 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
     pose: StaticPose = static_pose_of(static if static is not None else markers, profile.required, config,
                                       static_trial=static is not None)
-    model = scale_model(static if static is not None else markers, pose, profile, subject, work)
+    neutral = config.neutral_coordinates()
+    model = scale_model(static if static is not None else markers, pose, profile, subject, work,
+                        neutral=neutral, neutral_weight=config.static_neutral_weight)
     ik = inverse_kinematics(markers, model, profile, work)
     angles = ik.angles
     coordinates = coordinate_summary(angles, reference)
@@ -164,7 +178,8 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "marker_set": profile.name,
         "model": Path(MODEL[1]).name,
         "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg},
-        "static": pose.to_dict(),
+        "static": {**pose.to_dict(), "neutral": None if neutral is None else list(neutral),
+                   "solved_deg": static_pose_deg(work.resolve(), _STATIC_REPORTED)},
         "frames": int(len(angles.time_s)),
         "frame_rate": markers.frame_rate,
         "coordinates": coordinates,

@@ -3,10 +3,11 @@
 	<!-- Scaling of Model_Pose2Sim_simple.osim from an RRIS40 static trial: segment lengths from marker-pair
 	     distances (the pairs of the wheel's Scaling_Setup_Pose2Sim_LSTM.xml, with the femur from ASIS to the
 	     femoral epicondyles since RRIS40 has no hip-joint-centre marker, and the pelvis from the ASIS width
-	     alone, as gait2392's setup does: skin-marker ASIS-PSIS depth overstates the bony pelvis), then the MarkerPlacer
-	     with the knees, ankles, subtalar and toe joints held near 0 (a standing pose, as gait2392's setup does)
-	     so that the placed markers do not absorb a wrongly solved static pose. Paths,
-	     mass, height and time range are set by anatomocap.pipeline.kinematics. -->
+	     alone, as gait2392's setup does: skin-marker ASIS-PSIS depth overstates the bony pelvis), then the
+	     MarkerPlacer. Its coordinate tasks below (knees, ankles, subtalar and toe joints held at 0) are this
+	     file's own and apply only with KinematicsConfig(static_neutral=None), the "setup-files" preset; by
+	     default anatomocap.pipeline.kinematics replaces them by the static neutral that every marker set shares
+	     (hip flexion, knee and ankle at 0). Paths, mass, height and time range are set there too. -->
 	<ScaleTool name="RRIS40_scaled">
 		<mass>-1</mass>
 		<height>-1</height>

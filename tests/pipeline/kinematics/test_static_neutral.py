@@ -1,0 +1,79 @@
+"""The static trial is the anatomical neutral for every marker set: regression tests of the knee offset.
+
+Before the fix, the video path (wild keypoints → OpenCap's augmenter → scaling + IK with ``Markers_LSTM.xml``)
+read RRIS walking with a constant knee flexion offset of +23° / +20° against marker-based IK: the wheel's LSTM
+scaling setup leaves hips and knees free while the MarkerPlacer solves the static pose, which it solved as a
+28° crouch, and that pose became the zero of every later angle, while the marker-based reference held its
+knees at 0 (``docs/kinematics-static-pose.md``). The scene here is the benchmark's (SIMULATED detections of the
+real RRIS walking and static recordings, default corruption, seed 0), through the same code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.kinematics import KinematicsConfig, Subject
+from anatomocap.core.reconstruction import reconstruct
+from anatomocap.core.synthetic.corruption import CorruptionModel
+from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
+from anatomocap.core.trajectories import Trajectories
+from anatomocap.pipeline.augment import augment_trajectories
+from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
+from anatomocap.pipeline.simulate import source_trajectories
+
+SUBJECT = Subject(1.70, 65.0)
+
+
+def _augmented_and_truth(recording) -> tuple[Trajectories, Trajectories]:
+    """OpenCap's augmented markers from simulated wild-keypoint detections of ``recording`` (8-camera ring,
+    default corruption, seed 0, strategic triangulation), and the recording's markers at the same video times."""
+    wild = simulate_wild_scene(source_trajectories(recording), None, CorruptionModel.preset("default"), 0)
+    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, "strategic").markers
+    keypoints = Trajectories(keypoints.points, keypoints.names, keypoints.frame_rate, wild.anatomical.time_s)
+    return augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers, wild.anatomical
+
+
+@pytest.fixture(scope="module")
+def rris_video_path(shared_data, tmp_path_factory):
+    """(augmented walk's summary against the marker-based reference, reference summary), default config."""
+    work = tmp_path_factory.mktemp("static-neutral")
+    walk, walk_truth = _augmented_and_truth(shared_data / "mocap" / "rris-walking.tsv")
+    static, static_truth = _augmented_and_truth(shared_data / "mocap" / "rris-static.tsv")
+    (work / "ref").mkdir()
+    (work / "aug").mkdir()
+    reference, ref_summary = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
+    augmented = run_kinematics(walk, SUBJECT, static=static, marker_set="lstm", reference=reference,
+                               work=work / "aug")
+    return augmented.summary, ref_summary
+
+
+def test_no_constant_knee_offset_on_the_video_path(rris_video_path):
+    summary, _ = rris_video_path
+    bias = {name: entry["bias_deg"] for name, entry in summary["coordinates"].items()
+            if entry["bias_deg"] is not None}
+    for knee in ("knee_angle_r", "knee_angle_l"):
+        assert abs(bias[knee]) < 3.0, bias          # was +23.0 / +19.6
+    lower = [n for n in bias if n.startswith(("pelvis_", "hip_", "knee_", "ankle_"))]
+    assert max(abs(bias[n]) for n in lower) < 4.0, bias     # hips were +5.4 / +3.8, ankles +17.0 / +14.5
+    assert summary["coordinates"]["knee_angle_r"]["rmse_deg"] < 5.0
+
+
+def test_both_paths_take_the_static_trial_as_the_neutral(rris_video_path):
+    summary, ref_summary = rris_video_path
+    for document in (summary, ref_summary):
+        static = document["static"]
+        assert static["neutral"] == list(KinematicsConfig().neutral_coordinates())
+        solved = static["solved_deg"]
+        assert set(solved) == {f"{j}_{s}" for j in ("hip_flexion", "knee_angle", "ankle_angle") for s in "rl"}
+        assert np.all(np.abs(list(solved.values())) < 1.5), solved  # the augmented static solved as 28° knee
+
+
+def test_the_static_neutral_is_checked():
+    assert KinematicsConfig(static_neutral=["knee_angle"]).neutral_coordinates() == ("knee_angle_r", "knee_angle_l")
+    assert KinematicsConfig(static_neutral=None).neutral_coordinates() is None
+    with pytest.raises(InvalidConfig, match="elbow_flex"):
+        KinematicsConfig(static_neutral=("knee_angle", "elbow_flex"))
+    with pytest.raises(InvalidConfig, match="static_neutral_weight"):
+        KinematicsConfig(static_neutral_weight=0.0)
