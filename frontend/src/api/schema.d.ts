@@ -3107,11 +3107,23 @@ export interface components {
              */
             mean_speed_m_s: number;
             /**
+             * Neutral
+             * @description Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial taken as the anatomical neutral); null: the setup files' own coordinate tasks, or no MarkerPlacer (dynamic-trial).
+             */
+            neutral?: string[] | null;
+            /**
              * Segments
              * @description dynamic-trial: by measurement.
              */
             segments?: {
                 [key: string]: components["schemas"]["SegmentScale"];
+            } | null;
+            /**
+             * Solved Deg
+             * @description Hip, knee and ankle flexion (degrees) of the solved static pose: what IK reads when the subject stands as in the static trial; null for dynamic-trial (no static pose is solved).
+             */
+            solved_deg?: {
+                [key: string]: number;
             } | null;
             /**
              * Source

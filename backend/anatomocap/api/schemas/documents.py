@@ -290,6 +290,13 @@ class StaticPose(BaseModel):
     start_s: float
     end_s: float
     mean_speed_m_s: float = Field(description="Mean marker speed of the frames scaled from, m/s.")
+    neutral: list[str] | None = Field(None, description=(
+        "Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial "
+        "taken as the anatomical neutral); null: the setup files' own coordinate tasks, or no MarkerPlacer "
+        "(dynamic-trial)."))
+    solved_deg: dict[str, float] | None = Field(None, description=(
+        "Hip, knee and ankle flexion (degrees) of the solved static pose: what IK reads when the subject stands "
+        "as in the static trial; null for dynamic-trial (no static pose is solved)."))
     trial_id: int | None = Field(description="The static trial's id; null for a standing window or the trial.")
     frames_used: int | None = Field(None, description="dynamic-trial: the confident frames the lengths are from.")
     segments: dict[str, SegmentScale] | None = Field(None, description="dynamic-trial: by measurement.")

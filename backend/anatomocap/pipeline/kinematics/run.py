@@ -5,7 +5,9 @@ Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` st
 The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
 version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the model was scaled:
 ``source`` static-trial | standing-window | dynamic-trial, ``description`` (a sentence), ``start_s``, ``end_s``,
-``mean_speed_m_s``; for dynamic-trial also ``frames_used``, ``segments`` {measurement: {scale, pairs}} and
+``mean_speed_m_s``; ``neutral``, the coordinates held at 0° while the MarkerPlacer solved the
+static pose, null for the setup files' own tasks; ``solved_deg`` {coordinate: degrees}, hip, knee and ankle
+flexion in that solved pose; for dynamic-trial also ``frames_used``, ``segments`` {measurement: {scale, pairs}} and
 ``expected_error`` {mean_rmse_deg, per_coordinate, source} or null), ``frames``,
 ``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
 ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
@@ -29,6 +31,7 @@ import numpy as np
 from anatomocap.core import gait
 from anatomocap.core.kinematics import (
     PRESETS,
+    STATIC_NEUTRAL_JOINTS,
     JointAngles,
     KinematicsConfig,
     Subject,
@@ -55,6 +58,7 @@ from anatomocap.pipeline.kinematics.opensim_tools import (
     inverse_kinematics,
     scale_model,
     scale_model_from_trial,
+    static_pose_deg,
 )
 
 SUMMARY_FORMAT = "anatomocap-kinematics"
@@ -84,6 +88,10 @@ def dynamic_scaling_error(marker_set: str) -> dict | None:
     document = json.loads(resource(*DYNAMIC_SCALING_ERROR).read_text(encoding="utf-8"))
     measured = document["marker_sets"].get(marker_set)
     return None if measured is None else {**measured, "source": document["source"]}
+
+
+#: Coordinates of the solved static pose in the summary (``static.solved_deg``).
+_STATIC_REPORTED = tuple(f"{joint}_{side}" for joint in STATIC_NEUTRAL_JOINTS for side in "rl")
 
 
 @dataclass(frozen=True)
@@ -147,11 +155,15 @@ def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: M
     (``static-trial``), the trial's still window (``standing-window``), the trial itself (``dynamic-trial``:
     ``opensim_tools.scale_model_from_trial``, with ``frames_used``, ``segments`` and ``expected_error``)."""
     if static is not None:
-        pose = static_pose_of(static, profile.required, config, static_trial=True)
-        return scale_model(static, pose, profile, subject, work), pose.to_dict()
-    pose = still_window(markers, profile.required, config)
+        source, pose = static, static_pose_of(static, profile.required, config, static_trial=True)
+    else:
+        source, pose = markers, still_window(markers, profile.required, config)
     if pose is not None:
-        return scale_model(markers, pose, profile, subject, work), pose.to_dict()
+        neutral = config.neutral_coordinates()
+        model = scale_model(source, pose, profile, subject, work, neutral=neutral,
+                            neutral_weight=config.static_neutral_weight)
+        return model, {**pose.to_dict(), "neutral": None if neutral is None else list(neutral),
+                       "solved_deg": static_pose_deg(work.resolve(), _STATIC_REPORTED)}
     scaling = scale_model_from_trial(markers, profile, subject, work, config)
     document = {**scaling.lengths.pose.to_dict(), "frames_used": int(scaling.lengths.frames.max()),
                 "segments": scaling.to_dict(), "expected_error": dynamic_scaling_error(profile.name)}
