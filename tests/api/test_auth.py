@@ -97,6 +97,27 @@ def test_cookie_session_needs_csrf_on_unsafe_methods(world, app):
     assert_problem(world.client.get(f"{API}/auth/me"), 401, "not-authenticated")
 
 
+def test_a_second_tab_gets_the_sessions_csrf_token_from_me(world, app):
+    """Issue #30: a tab opened after the login (the same cookie, no login answer) could not write."""
+    login = _login(world.client).json()["csrf_token"]
+    cookie_name = app.state.settings.cookie_name
+    with TestClient(app) as second_tab:
+        second_tab.cookies.set(cookie_name, world.client.cookies[cookie_name])
+        me = second_tab.get(f"{API}/auth/me")
+        assert me.status_code == 200 and me.headers["cache-control"] == "no-store"
+        assert me.json()["csrf_token"] == login
+        assert_problem(second_tab.post(f"{API}/subjects", json={"code": "S01"}), 403, "csrf-failed")
+        created = second_tab.post(f"{API}/subjects", json={"code": "S01"}, headers={"X-CSRF-Token": login})
+        assert created.status_code == 201, created.text
+    # Another session's token is no good for this one; a bearer token is told none.
+    other = TestClient(app)
+    other_token = _login(other, "clinician_b").json()["csrf_token"]
+    assert other_token != login
+    assert_problem(world.client.post(f"{API}/subjects", json={"code": "S02"}, headers={"X-CSRF-Token": other_token}),
+                   403, "csrf-failed")
+    assert world.client.get(f"{API}/auth/me", headers=world.headers("clinician_a")).json()["csrf_token"] is None
+
+
 def test_forged_and_expired_session_cookies(world, app):
     _login(world.client)
     cookie_name = app.state.settings.cookie_name

@@ -7,7 +7,7 @@ export const API_BASE = "/api/v1";
 const CSRF_KEY = "anatomocap.csrf";
 const UNSAFE = new Set(["POST", "PUT", "PATCH", "DELETE"]);
 
-/** The session's CSRF token (from login), kept for this tab; sent on unsafe methods. */
+/** The session's CSRF token (from login or `GET /auth/me`), kept for this tab; sent on unsafe methods. */
 export const csrf = {
   get: (): string | null => sessionStorage.getItem(CSRF_KEY),
   set: (token: string | null) =>

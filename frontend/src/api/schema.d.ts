@@ -293,7 +293,11 @@ export interface paths {
         };
         /**
          * Me
-         * @description The authenticated user, their lab and how they authenticated.
+         * @description The authenticated user, their lab and how they authenticated; with the session cookie, also the
+         *     session's CSRF token, so that a tab opened after the login can write too.
+         *
+         *     Handing the token to a GET keeps the double submit sound: only a page of this origin can read the
+         *     answer (no CORS headers are sent, and the cookie is SameSite), and it is never cached (``no-store``).
          */
         get: operations["me_api_v1_auth_me_get"];
         put?: never;
@@ -2557,6 +2561,11 @@ export interface components {
              * Format: date-time
              */
             created_at: string;
+            /**
+             * Csrf Token
+             * @description With the session cookie: the session's CSRF token, to send in X-CSRF-Token on unsafe methods (so that every tab of the session can write, not only the one that logged in); null with a bearer token, which needs none.
+             */
+            csrf_token: string | null;
             /** Id */
             id: number;
             /** Is Active */

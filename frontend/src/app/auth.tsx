@@ -1,4 +1,7 @@
-/** Who is signed in: `GET /auth/me` with the session cookie; sign-in stores the CSRF token for this tab. */
+/**
+ * Who is signed in: `GET /auth/me` with the session cookie. Its answer carries the session's CSRF token, kept
+ * for this tab, so that a tab opened after sign-in (same cookie, no login answer) can write as well.
+ */
 import { partialMatchKey, useQuery, useQueryClient } from "@tanstack/react-query";
 import { createContext, useContext, type ReactNode } from "react";
 import { api, csrf, unwrap } from "../api/client";
@@ -21,7 +24,9 @@ export function AuthProvider({ children }: { children: ReactNode }) {
     queryKey: queryKeys.me(),
     queryFn: async () => {
       try {
-        return await unwrap(await api.GET("/api/v1/auth/me"));
+        const signedIn = await unwrap(await api.GET("/api/v1/auth/me"));
+        if (signedIn.csrf_token) csrf.set(signedIn.csrf_token);
+        return signedIn;
       } catch (error) {
         if (error instanceof ApiError && error.status === 401) return null;
         throw error;

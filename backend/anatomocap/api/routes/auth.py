@@ -84,11 +84,19 @@ def logout(principal: CurrentPrincipal, response: Response, db: Db, settings: Cu
 
 
 @router.get("/me")
-def me(principal: CurrentPrincipal) -> MeOut:
-    """The authenticated user, their lab and how they authenticated."""
+def me(principal: CurrentPrincipal, response: Response) -> MeOut:
+    """The authenticated user, their lab and how they authenticated; with the session cookie, also the
+    session's CSRF token, so that a tab opened after the login can write too.
+
+    Handing the token to a GET keeps the double submit sound: only a page of this origin can read the
+    answer (no CORS headers are sent, and the cookie is SameSite), and it is never cached (``no-store``).
+    """
     user = principal.user
+    session = principal.browser_session
+    response.headers.update(_NO_STORE)
     return MeOut(**UserOut.model_validate(user).model_dump(), lab_name=user.lab.name if user.lab else None,
-                 auth="token" if principal.token is not None else "cookie")
+                 auth="token" if principal.token is not None else "cookie",
+                 csrf_token=session.csrf_token if session is not None else None)
 
 
 @router.get("/tokens")

@@ -36,6 +36,10 @@ class LoginOut(Out):
 class MeOut(UserOut):
     lab_name: str | None
     auth: Literal["token", "cookie"]
+    csrf_token: str | None = Field(
+        description="With the session cookie: the session's CSRF token, to send in X-CSRF-Token on unsafe "
+                    "methods (so that every tab of the session can write, not only the one that logged in); "
+                    "null with a bearer token, which needs none.")
 
 
 class ApiTokenOut(Out):
