@@ -212,7 +212,7 @@ def test_cancel_stops_the_job_and_frees_the_inputs(world, app, scene):
 
 def test_an_unreadable_video_fails_detection_with_a_problem_naming_the_camera(world, app, scene):
     trial = make_trial(world, scene)
-    for camera in scene.camera_names[:2]:
+    for camera in scene.camera_names:
         response = put_file(world, "clinician_a", trial["id"], f"videos/{camera}", video_bytes(), "video/mp4")
         assert response.status_code == 200
     # The stored file of the first camera is damaged after its upload was probed.

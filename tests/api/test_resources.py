@@ -203,9 +203,15 @@ def test_trials_link_the_active_calibration_at_creation(world):
         "status",
         "notes",
         "created_by_id",
+        "subject_id",
+        "subject_code",
+        "latest_failure",
     }
     assert {k: v for k, v in trial.items() if k not in ("id", "created_at")} == {
         "session_id": session["id"],
+        "subject_id": subject["id"],
+        "subject_code": "S01",
+        "latest_failure": None,
         "calibration_id": calibration_ids[0],
         "rig_id": rig["id"],
         "name": "walk 1",

@@ -102,43 +102,56 @@ def dispatch_of(job: Job) -> Dispatch:
     return Dispatch(job.id, job.stage, job.celery_task_id, stage_queue(job, job.stage))
 
 
-def _every_camera_has_a_video(db: Session, trial: Trial) -> bool:
-    names = {camera["name"] for camera in trial.calibration.cameras}
+def missing_cameras(db: Session, trial: Trial) -> list[str]:
+    """The cameras of the trial's calibration without a (probed, usable) video, in the calibration's order."""
     with_video = set(db.scalars(select(Camera.name).join(Video, Video.camera_id == Camera.id)
                                 .where(Video.trial_id == trial.id)))
-    return bool(names) and names <= with_video
+    return [camera["name"] for camera in trial.calibration.cameras if camera["name"] not in with_video]
 
 
 def refresh_trial_status(db: Session, trial_id: int) -> TrialStatus:
     """Set the trial's status from its jobs and inputs (caller commits).
 
-    ``processing`` with a queued or running job; else ``processed`` if the latest finished job succeeded and
-    its outputs still exist (replacing an input removes the results derived from it), ``failed`` if it
-    failed; else ``ready`` with 2D detections or a (probed, usable) video for every camera of its
-    calibration, ``created`` otherwise.
+    ``processing`` with a queued or running job; else ``processed`` if a succeeded job's outputs still exist
+    (replacing an input removes the results derived from it), even when a later job failed (an add-on such
+    as joint angles failing hides no good result: the failure is the trial's ``latest_failure``);
+    ``failed`` if the latest finished job failed and no result is left; else ``ready`` with 2D detections or
+    a (probed, usable) video for every camera of its calibration, ``created`` otherwise.
     """
     trial = db.get_one(Trial, trial_id)
     if db.scalar(select(exists().where(Job.trial_id == trial_id, Job.status.in_(ACTIVE)))):
         status = TrialStatus.processing
+    elif any(_outputs_intact(db, job) for job in db.scalars(
+            select(Job).where(Job.trial_id == trial_id, Job.status == JobStatus.succeeded)
+            .order_by(Job.id.desc()).execution_options(populate_existing=True))):
+        status = TrialStatus.processed
+    elif latest_failure_of(db, [trial_id]):
+        status = TrialStatus.failed
     else:
-        latest = db.scalar(select(Job).where(Job.trial_id == trial_id,
-                                             Job.status.in_((JobStatus.succeeded, JobStatus.failed)))
-                           .order_by(Job.id.desc()).limit(1).execution_options(populate_existing=True))
-        ids = set((latest.outputs or {}).values()) if latest is not None else set()
-        intact = bool(ids) and db.scalar(select(func.count()).select_from(Artifact)
-                                         .where(Artifact.id.in_(ids))) == len(ids)
         has_detections = db.scalar(select(exists().where(Artifact.trial_id == trial_id,
                                                          Artifact.stage == UPLOAD_STAGE,
                                                          Artifact.kind == DETECTIONS)))
-        has_inputs = has_detections or _every_camera_has_a_video(db, trial)
-        if latest is not None and latest.status is JobStatus.failed:
-            status = TrialStatus.failed
-        elif latest is not None and intact:
-            status = TrialStatus.processed
-        else:
-            status = TrialStatus.ready if has_inputs else TrialStatus.created
+        has_inputs = has_detections or not missing_cameras(db, trial)
+        status = TrialStatus.ready if has_inputs else TrialStatus.created
     trial.status = status
     return status
+
+
+def _outputs_intact(db: Session, job: Job) -> bool:
+    ids = set((job.outputs or {}).values())
+    return bool(ids) and db.scalar(select(func.count()).select_from(Artifact)
+                                   .where(Artifact.id.in_(ids))) == len(ids)
+
+
+def latest_failure_of(db: Session, trial_ids: list[int]) -> dict[int, Job]:
+    """Per trial, its latest finished (succeeded or failed) job if that job failed: a failure no later job
+    has made good. Trials whose latest finished job succeeded, or that have none, are absent."""
+    latest = (select(func.max(Job.id)).where(Job.trial_id.in_(trial_ids),
+                                             Job.status.in_((JobStatus.succeeded, JobStatus.failed)))
+              .group_by(Job.trial_id))
+    failed = db.scalars(select(Job).where(Job.id.in_(latest), Job.status == JobStatus.failed)
+                        .execution_options(populate_existing=True))
+    return {job.trial_id: job for job in failed}
 
 
 def lock_trial(db: Session, trial_id: int) -> None:
@@ -157,7 +170,8 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     Raises:
         NotFound: the trial is not the actor's lab's.
         InvalidConfig: bad options (unknown stage, method, preset, parameter).
-        Conflict: the trial has nothing to process (``missing-inputs``).
+        Conflict: the trial has no 2D detections and not a video for every camera of its calibration
+            (``missing-inputs``, with ``missing_cameras``).
         InvalidSubject: augmentation asked for (``augment: yes``) while the subject lacks height or mass.
         InvalidInput: the idempotency key was used for a different request (``idempotency-key-reused``);
             ``model:<id>`` that is not an enabled model of the trial's lab (``unknown-detector-model``).
@@ -167,9 +181,15 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     require_measurements(db, trial.id, options.augment)
     lock_trial(db, trial.id)
     config["inputs"] = current_inputs(db, trial)
-    if config["inputs"][DETECTIONS] is None and not config["inputs"]["videos"]:
-        raise Conflict(f"trial {trial.id} has nothing to process: upload detections (or videos) first",
-                       problem_type="missing-inputs", trial_id=trial.id)
+    missing = missing_cameras(db, trial) if config["inputs"][DETECTIONS] is None else []
+    if missing and not config["inputs"]["videos"]:
+        raise Conflict(f"trial {trial.id} has nothing to process: upload 2D detections or one video per "
+                       f"camera ({', '.join(missing)})", problem_type="missing-inputs", trial_id=trial.id,
+                       missing_cameras=missing)
+    if missing:
+        raise Conflict(f"trial {trial.id} has no video yet for camera{'s' * (len(missing) > 1)} "
+                       f"{', '.join(missing)}: upload one video per camera (or 2D detections) before "
+                       "processing", problem_type="missing-inputs", trial_id=trial.id, missing_cameras=missing)
     if model_id(options.detector) is not None:
         # Checked even when uploaded detections make the detect stage skip it: another lab's model or an
         # unknown one is refused, never queued.

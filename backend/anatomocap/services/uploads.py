@@ -31,7 +31,7 @@ from anatomocap.services import audit
 from anatomocap.services.calibrations import core_rig
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import Conflict, InvalidInput, renamed_error
-from anatomocap.services.jobs import has_active_job, lock_trial, refresh_trial_status
+from anatomocap.services.jobs import has_active_job, lock_trial, missing_cameras, refresh_trial_status
 from anatomocap.services.stages.base import DETECTIONS, GROUND_TRUTH, UPLOAD_STAGE
 from anatomocap.services.stages.detect import camera_video_name
 from anatomocap.services.stages.registry import STAGES
@@ -266,7 +266,8 @@ def store_video(db: Session, storage: Storage, actor: Actor, trial: Trial, camer
 
 
 def trial_inputs(db: Session, actor: Actor, trial_id: int) -> dict[str, Any]:
-    """The trial's stored inputs: detections, ground truth, videos and open uploads."""
+    """The trial's stored inputs: detections, ground truth, videos, open uploads, and the cameras still
+    without a video (none needed once 2D detections are stored)."""
     trial = get_trial(db, actor, trial_id)
     uploads = {a.kind: a for a in db.scalars(select(Artifact).where(Artifact.trial_id == trial.id,
                                                                       Artifact.stage == UPLOAD_STAGE))}
@@ -278,4 +279,5 @@ def trial_inputs(db: Session, actor: Actor, trial_id: int) -> dict[str, Any]:
                               .order_by(Upload.created_at)).all()
     return {"trial": trial, "detections": uploads.get(DETECTIONS), "ground_truth": uploads.get(GROUND_TRUTH),
             "videos": [(cameras[v.camera_id], v) for v in videos],
-            "uploads": [(cameras[u.camera_id], u) for u in open_uploads]}
+            "uploads": [(cameras[u.camera_id], u) for u in open_uploads],
+            "missing_cameras": [] if DETECTIONS in uploads else missing_cameras(db, trial)}

@@ -3324,10 +3324,43 @@ export interface components {
             /** Session Id */
             session_id: number;
         };
+        /**
+         * TrialFailureOut
+         * @description The trial's latest finished job, when it failed and no later job succeeded: shown beside the results
+         *     an earlier job left (they stay reachable; ``TrialOut.status`` is then ``processed``).
+         */
+        TrialFailureOut: {
+            /** Finished At */
+            finished_at: string | null;
+            /** Job Id */
+            job_id: number;
+            /**
+             * Problem
+             * @description Its RFC 9457 document (type, title, detail).
+             */
+            problem: {
+                [key: string]: unknown;
+            } | null;
+            /**
+             * Stage
+             * @description The stage that failed.
+             */
+            stage: string | null;
+            /**
+             * Stages
+             * @description The stages the job was to run.
+             */
+            stages: string[];
+        };
         /** TrialInputsOut */
         TrialInputsOut: {
             detections: components["schemas"]["InputOut"] | null;
             ground_truth: components["schemas"]["InputOut"] | null;
+            /**
+             * Missing Cameras
+             * @description Cameras of the trial's calibration without a video; the trial can be processed when this is empty (or 2D detections are stored, which makes it empty).
+             */
+            missing_cameras: string[];
             /** Trial Id */
             trial_id: number;
             /**
@@ -3343,7 +3376,11 @@ export interface components {
          * @enum {string}
          */
         TrialKind: "static" | "dynamic" | "validation";
-        /** TrialOut */
+        /**
+         * TrialOut
+         * @description A trial. ``status``: ``processed`` while a job's results are intact, even if a later job failed
+         *     (``latest_failure`` says which and why).
+         */
         TrialOut: {
             /** Calibration Id */
             calibration_id: number;
@@ -3359,6 +3396,7 @@ export interface components {
             /** Id */
             id: number;
             kind: components["schemas"]["TrialKind"];
+            latest_failure?: components["schemas"]["TrialFailureOut"] | null;
             /** Name */
             name: string;
             /** Notes */
@@ -3368,6 +3406,13 @@ export interface components {
             /** Session Id */
             session_id: number;
             status: components["schemas"]["TrialStatus"];
+            /**
+             * Subject Code
+             * @description The pseudonymous code of the trial's subject.
+             */
+            subject_code: string;
+            /** Subject Id */
+            subject_id: number;
         };
         /**
          * TrialReportDocument

@@ -94,6 +94,7 @@ def get_inputs(trial_id: DbInt, actor: CurrentActor, db: Db) -> TrialInputsOut:
         ground_truth=InputOut.model_validate(found["ground_truth"]) if found["ground_truth"] else None,
         videos=[_video_out(camera, video) for camera, video in found["videos"]],
         uploads=[_upload_out(camera, upload) for camera, upload in found["uploads"]],
+        missing_cameras=found["missing_cameras"],
     )
 
 

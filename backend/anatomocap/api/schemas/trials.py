@@ -31,9 +31,26 @@ class TrialUpdate(Patch):
     notes: Notes | None = None
 
 
+class TrialFailureOut(Out):
+    """The trial's latest finished job, when it failed and no later job succeeded: shown beside the results
+    an earlier job left (they stay reachable; ``TrialOut.status`` is then ``processed``)."""
+
+    job_id: DbInt = Field(validation_alias="id")
+    stage: str | None = Field(description="The stage that failed.")
+    stages: list[str] = Field(description="The stages the job was to run.")
+    problem: dict[str, Any] | None = Field(description="Its RFC 9457 document (type, title, detail).")
+    finished_at: datetime | None
+
+
 class TrialOut(Out):
+    """A trial. ``status``: ``processed`` while a job's results are intact, even if a later job failed
+    (``latest_failure`` says which and why)."""
+
     id: DbInt
     session_id: DbInt
+    subject_id: DbInt = Field(validation_alias=AliasPath("session", "subject_id"))
+    subject_code: str = Field(validation_alias=AliasPath("session", "subject", "code"),
+                              description="The pseudonymous code of the trial's subject.")
     calibration_id: DbInt
     rig_id: DbInt = Field(validation_alias=AliasPath("calibration", "rig_id"))
     name: str
@@ -43,6 +60,7 @@ class TrialOut(Out):
     notes: str
     created_by_id: DbInt | None
     created_at: datetime
+    latest_failure: TrialFailureOut | None = None
 
 
 class AuditOut(Out):

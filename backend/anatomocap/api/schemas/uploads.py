@@ -64,3 +64,6 @@ class TrialInputsOut(Out):
     ground_truth: InputOut | None
     videos: list[VideoOut]
     uploads: list[UploadOut] = Field(description="Open resumable uploads.")
+    missing_cameras: list[str] = Field(description="Cameras of the trial's calibration without a video; the "
+                                       "trial can be processed when this is empty (or 2D detections are "
+                                       "stored, which makes it empty).")
