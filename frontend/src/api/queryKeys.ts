@@ -15,6 +15,7 @@ export const queryKeys = {
   labs: () => ["labs"] as const,
   tokens: () => ["tokens"] as const,
   detectorModels: () => ["detector-models"] as const,
+  augmenterModels: () => ["augmenter-models"] as const,
 
   /** All the subject lists, whatever their filter. */
   subjects: () => ["subjects"] as const,

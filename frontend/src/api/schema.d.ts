@@ -2963,6 +2963,11 @@ export interface components {
             id: number;
             /** Notes */
             notes: string;
+            /**
+             * Subject Code
+             * @description The pseudonymous code of the session's subject.
+             */
+            subject_code: string;
             /** Subject Id */
             subject_id: number;
         };

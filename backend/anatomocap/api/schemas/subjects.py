@@ -5,7 +5,7 @@ from __future__ import annotations
 import datetime as dt
 from typing import Annotated
 
-from pydantic import Field, StringConstraints, field_validator
+from pydantic import AliasPath, Field, StringConstraints, field_validator
 
 from anatomocap.api.schemas.common import DbInt, In, Label, Notes, Out, Patch
 from anatomocap.db.enums import Sex
@@ -83,6 +83,8 @@ class SessionUpdate(Patch):
 class SessionOut(Out):
     id: DbInt
     subject_id: DbInt
+    subject_code: str = Field(validation_alias=AliasPath("subject", "code"),
+                              description="The pseudonymous code of the session's subject.")
     date: dt.date
     condition: str
     assistive_device: str

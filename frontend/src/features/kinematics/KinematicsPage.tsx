@@ -13,6 +13,7 @@ import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { bandSeries, coordinateLabel, cycleBand, statText } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
@@ -24,12 +25,16 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/kinematics", { params: { path: { trial_id: trialId } } })),
     retry: false,
   });
+  const trial = useQuery({
+    queryKey: queryKeys.trial(trialId),
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
+  });
   return (
     <section>
-      <p className="crumbs"><Link to={`/trials/${trialId}`}>Trial</Link> › <Link to={`/trials/${trialId}/review`}>Review</Link> ›</p>
+      <TrialCrumbs trial={trial.data} />
       <h1>Joint kinematics{kinematics.data?.simulated ? <span className="badge">SIMULATED</span> : null}</h1>
       <ProblemAlert error={kinematics.error} action="Loading the kinematics" />
-      {kinematics.error ? <p>Process the trial with the kinematics stage (the subject needs a height and a mass) from <Link to={`/trials/${trialId}`}>its page</Link>.</p> : null}
+      {kinematics.error ? <p>No joint angles for this trial yet: on <Link to={`/trials/${trialId}`}>the trial’s page</Link>, process it again with “Joint angles” ticked (the subject needs a height and a mass). <Link to={`/trials/${trialId}/review`}>Open the review</Link></p> : null}
       {!kinematics.data && !kinematics.error && <p className="loading">Loading the kinematics…</p>}
       {kinematics.data && <Kinematics trialId={trialId} doc={kinematics.data} />}
     </section>

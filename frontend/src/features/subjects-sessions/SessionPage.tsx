@@ -1,4 +1,7 @@
-/** One session: its trials (search by name, filter by status and kind) and a form for a new trial. */
+/**
+ * One session: its trials (search by name, filter by status and kind; a later job's failure shown beside
+ * the results it left) and a form for a new trial.
+ */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { Link, useNavigate } from "react-router-dom";
@@ -8,6 +11,7 @@ import { queryKeys } from "../../api/queryKeys";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { useUrlFilter } from "../../components/useUrlFilter";
+import { failureSentence, type FailureProblem } from "./processChoice";
 
 const KINDS = ["static", "dynamic", "validation"];
 const STATUSES = ["created", "ready", "processing", "processed", "failed"];
@@ -29,8 +33,9 @@ export function SessionPage({ id: sessionId }: { id: number }) {
   if (!session.data) return <p className="loading">Loading…</p>;
   return (
     <section>
-      <p className="crumbs"><Link to="/subjects">Subjects</Link> › <Link to={`/subjects/${session.data.subject_id}`}>subject</Link> ›</p>
+      <p className="crumbs"><Link to="/subjects">Subjects</Link> › <Link to={`/subjects/${session.data.subject_id}`}>Subject {session.data.subject_code}</Link> ›</p>
       <h1>Session of {session.data.date}{session.data.condition ? ` — ${session.data.condition}` : ""}</h1>
+      <p className="muted">Subject {session.data.subject_code}</p>
       <h2>Trials</h2>
       <div className="toolbar" role="search">
         <Field label="Name contains" type="search" value={filter.name} onChange={(e) => setFilter("name", e.target.value)} />
@@ -46,7 +51,10 @@ export function SessionPage({ id: sessionId }: { id: number }) {
           {trials.data?.items.map((t) => (
             <tr key={t.id}>
               <td><Link to={`/trials/${t.id}`}>{t.name || `trial ${t.id}`}</Link></td><td>{t.kind}</td>
-              <td><span className={`status status-${t.status}`}>{t.status}</span></td>
+              <td>
+                <span className={`status status-${t.status}`}>{t.status}</span>
+                {t.latest_failure && <div className="field-error" data-testid="trial-failure">{failureSentence(t.latest_failure.stage, t.latest_failure.problem as FailureProblem | null)}</div>}
+              </td>
               <td>{new Date(t.created_at).toLocaleString()}</td>
               <td>{t.status === "processed" && <Link to={`/trials/${t.id}/review`}>Review</Link>}</td>
             </tr>

@@ -45,7 +45,7 @@ export function SubjectsPage() {
   );
 }
 
-function numberOrNull(text: string): number | null {
+export function numberOrNull(text: string): number | null {
   return text.trim() === "" ? null : Number(text.trim().replace(",", "."));
 }
 

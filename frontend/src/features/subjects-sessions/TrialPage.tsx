@@ -1,6 +1,7 @@
 /**
  * One trial: upload its inputs (2D detections, or one video per camera, resumable; ground truth for
- * validation trials), process it and watch the job, then open the review.
+ * validation trials), process it (the processing dialog; not before every camera has its input) and watch
+ * the job, then open the review. A later job's failure is shown beside the results it left.
  */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useCallback, useState } from "react";
@@ -11,7 +12,10 @@ import { fileProblem } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "../../api/upload";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { JobProgress } from "./JobProgress";
+import { ProcessDialog } from "./ProcessDialog";
+import { failureSentence, missingInputs, type FailureProblem, type ProcessBody } from "./processChoice";
 
 export function TrialPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
@@ -25,6 +29,7 @@ export function TrialPage({ id: trialId }: { id: number }) {
 
 function TrialView({ trial }: { trial: Trial }) {
   const queryClient = useQueryClient();
+  const [dialogOpen, setDialogOpen] = useState(false);
   const inputs = useQuery({
     queryKey: queryKeys.trialInputs(trial.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trial.id } } })),
@@ -32,6 +37,10 @@ function TrialView({ trial }: { trial: Trial }) {
   const rig = useQuery({
     queryKey: queryKeys.rig(trial.rig_id),
     queryFn: async () => unwrap(await api.GET("/api/v1/rigs/{rig_id}", { params: { path: { rig_id: trial.rig_id } } })),
+  });
+  const subject = useQuery({
+    queryKey: queryKeys.subject(trial.subject_id),
+    queryFn: async () => unwrap(await api.GET("/api/v1/subjects/{subject_id}", { params: { path: { subject_id: trial.subject_id } } })),
   });
   const jobs = useQuery({
     queryKey: queryKeys.trialJobs(trial.id),
@@ -43,9 +52,10 @@ function TrialView({ trial }: { trial: Trial }) {
     void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
   };
   const process = useMutation({
-    mutationFn: async () => unwrap(await api.POST("/api/v1/trials/{trial_id}/process", {
-      params: { path: { trial_id: trial.id } }, body: { method: "strategic" } as never })),
+    mutationFn: async (body: ProcessBody) => unwrap(await api.POST("/api/v1/trials/{trial_id}/process", {
+      params: { path: { trial_id: trial.id } }, body: body as never })),
     onSuccess: () => {
+      setDialogOpen(false);
       void queryClient.invalidateQueries({ queryKey: queryKeys.trialJobs(trial.id) });
       void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
     },
@@ -54,12 +64,25 @@ function TrialView({ trial }: { trial: Trial }) {
     void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
   }, [queryClient, trial.id]);
   const latest = jobs.data?.items[0];
+  const missing = inputs.data ? missingInputs(inputs.data.missing_cameras, rig.data?.cameras.length ?? inputs.data.missing_cameras.length) : null;
+  const failure = trial.latest_failure;
+  const processed = trial.status === "processed";
   return (
     <section>
-      <p className="crumbs"><Link to={`/sessions/${trial.session_id}`}>Session</Link> ›</p>
+      <TrialCrumbs trial={trial} trialLink={false} />
       <h1>{trial.name || `Trial ${trial.id}`} <span className={`status status-${trial.status}`} data-testid="trial-status">{trial.status}</span></h1>
-      <p className="muted">{trial.kind} trial · calibration {trial.calibration_id} · rig {rig.data?.name ?? trial.rig_id}</p>
-      {trial.status === "processed" && <p><Link className="button" to={`/trials/${trial.id}/review`}>Open the review</Link></p>}
+      <p className="muted">Subject {trial.subject_code} · {trial.kind} trial · rig {rig.data?.name ?? trial.rig_id} · calibration {trial.calibration_id}</p>
+      {(processed || failure) && (
+        <div className="results">
+          {processed && <Link className="button" to={`/trials/${trial.id}/review`}>Open the review</Link>}
+          {failure && (
+            <div className="problem" role="status" data-testid="trial-failure">
+              {failureSentence(failure.stage, failure.problem as FailureProblem | null)}
+              {processed && <span className="muted"> The earlier results stay available.</span>}
+            </div>
+          )}
+        </div>
+      )}
       <div className="columns">
         <div className="card">
           <h2>Inputs</h2>
@@ -83,12 +106,19 @@ function TrialView({ trial }: { trial: Trial }) {
         </div>
         <div className="card">
           <h2>Processing</h2>
-          <button type="button" onClick={() => process.mutate()} disabled={process.isPending}>Process the trial</button>
-          <ProblemAlert error={process.error} action="Starting the job" />
+          <button type="button" onClick={() => { process.reset(); setDialogOpen(true); }}
+                  disabled={!inputs.data || missing !== null || trial.status === "processing"}
+                  aria-describedby={missing ? "missing-inputs" : undefined}>
+            {latest ? "Process again…" : "Process the trial…"}
+          </button>
+          {missing && <p id="missing-inputs" className="notice" data-testid="missing-inputs">{missing}</p>}
           {latest && <JobProgress key={latest.id} initial={latest} onFinished={onFinished} />}
           {!latest && jobs.isSuccess && <p className="muted">Not processed yet.</p>}
         </div>
       </div>
+      <ProcessDialog open={dialogOpen} again={latest !== undefined} subject={subject.data} fromVideo={!inputs.data?.detections}
+                     pending={process.isPending} error={process.error} onStart={(body) => process.mutate(body)}
+                     onClose={() => setDialogOpen(false)} />
     </section>
   );
 }

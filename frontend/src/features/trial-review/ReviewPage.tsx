@@ -10,10 +10,11 @@ import { useCallback, useEffect, useMemo, useRef, useState } from "react";
 import { Link, useSearchParams } from "react-router-dom";
 import { API_BASE, api, request, unwrap } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
-import type { TrialReportDocument } from "../../api/types";
+import type { Trial, TrialReportDocument } from "../../api/types";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore, useFrame, type FrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { ErrorReport } from "./ErrorReport";
 import { coverageNote } from "./calibrationCoverage";
 import { KIND_LABELS, markerSetOf } from "./markerSet";
@@ -66,7 +67,7 @@ export function ReviewPage({ id: trialId }: { id: number }) {
   }
   if (!trial.data || !markers.data || !calibration.data) return <p className="loading">Loading the results…</p>;
   return (
-    <Review trialId={trialId} title={trial.data.name || `Trial ${trialId}`} sessionId={trial.data.session_id}
+    <Review trialId={trialId} title={trial.data.name || `Trial ${trialId}`} trial={trial.data}
             markers={markers.data} report={report.data ?? null} reportError={report.error}
             resultJobs={resultJobsNote(results.data?.result_jobs)}
             cameras={calibration.data.cameras as CameraModel[]} videoCameras={inputs.data?.videos.map((v) => v.camera) ?? []} />
@@ -76,7 +77,7 @@ export function ReviewPage({ id: trialId }: { id: number }) {
 interface ReviewProps {
   trialId: number;
   title: string;
-  sessionId: number;
+  trial: Trial;
   markers: MarkerColumns;
   report: TrialReportDocument | null;
   reportError: unknown;
@@ -88,7 +89,7 @@ interface ReviewProps {
 
 type ViewState = Omit<ReviewState, "frame">;
 
-function Review({ trialId, title, sessionId, markers, report, reportError, resultJobs, cameras, videoCameras }: ReviewProps) {
+function Review({ trialId, title, trial, markers, report, reportError, resultJobs, cameras, videoCameras }: ReviewProps) {
   const frameCount = markers.frameCount;
   const [params, setParams] = useSearchParams();
   const limits = useMemo<ReviewLimits>(() => ({ frameCount, markerNames: markers.names, cameraNames: cameras.map((c) => c.name) }),
@@ -193,7 +194,7 @@ function Review({ trialId, title, sessionId, markers, report, reportError, resul
   const scope = view.markers.length ? "selected markers" : "all markers";
   return (
     <section className="review" onKeyDown={onKey}>
-      <p className="crumbs"><Link to={`/sessions/${sessionId}`}>Session</Link> › <Link to={`/trials/${trialId}`}>{title}</Link> ›</p>
+      <TrialCrumbs trial={trial} />
       <h1>Review: {title}{report?.simulated || markers.metadata?.simulated ? <span className="badge">SIMULATED</span> : null}
         <span className={`badge badge-${markerSet.kind}`} data-testid="marker-set">{KIND_LABELS[markerSet.kind]}</span></h1>
       <p className="marker-set-reason" data-testid="marker-set-reason">

@@ -1,0 +1,41 @@
+import { describe, expect, it } from "vitest";
+import { cannotRun, choiceNotes, defaultChoice, failureSentence, missingInputs, processBody, stageLabel } from "./processChoice";
+
+const measured = { height_m: 1.72, mass_kg: 68 };
+const unmeasured = { height_m: 1.72, mass_kg: null };
+
+describe("the processing dialog's choice", () => {
+  it("turns joint angles on by default only when the subject has height and mass", () => {
+    expect(defaultChoice(measured).parts.kinematics).toBe(true);
+    expect(defaultChoice(unmeasured).parts.kinematics).toBe(false);
+    expect(cannotRun("kinematics", unmeasured)).toBe("Enter the subject's height and mass to get joint angles.");
+    expect(cannotRun("kinematics", measured)).toBeNull();
+    expect(choiceNotes(defaultChoice(unmeasured), unmeasured)[0]).toMatch(/height and mass/);
+  });
+  it("makes the process request, joint angles bringing the anatomical markers", () => {
+    expect(processBody(defaultChoice(measured))).toEqual({
+      stages: ["triangulate", "augment", "joint_centres", "report", "export", "kinematics"],
+      method: "strategic", detector: "mediapipe", augmenter: "default", augment: "auto" });
+    const choice = defaultChoice(measured);
+    const body = processBody({ ...choice, parts: { ...choice.parts, augment: false, report: false } });
+    expect(body.stages).toEqual(["triangulate", "augment", "joint_centres", "export", "kinematics"]);
+    expect(body.augment).toBe("auto");
+    const none = processBody({ ...choice, parts: { augment: false, joint_centres: false, report: false, export: false, kinematics: false } });
+    expect(none).toMatchObject({ stages: ["triangulate"], augment: "no" });
+  });
+});
+
+describe("sentences", () => {
+  it("names the cameras still missing their video", () => {
+    expect(missingInputs([], 4)).toBeNull();
+    expect(missingInputs(["cam02", "cam03", "cam04"], 4)).toBe(
+      "Still missing the videos of cam02, cam03 and cam04 (1 of 4 uploaded): upload them, or the 2D detections, to process the trial.");
+    expect(missingInputs(["cam01", "cam02"], 2)).toMatch(/^Upload one video per camera/);
+  });
+  it("says which part failed and why, without stage names", () => {
+    expect(stageLabel("kinematics")).toBe("Joint angles");
+    expect(failureSentence("kinematics", { type: "invalid-subject", detail: "kinematics needs mass_kg" }))
+      .toBe("Joint angles failed: the subject's height and mass are needed. Enter them on the subject's page and process again.");
+    expect(failureSentence("report", { type: "x", detail: "no marker is visible" })).toBe("Quality report failed: no marker is visible.");
+  });
+});
