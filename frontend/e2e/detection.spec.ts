@@ -6,7 +6,7 @@
 import { expect, test } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
-import { api, ARTIFACTS, ok, signIn, state } from "./helpers";
+import { api, ARTIFACTS, ok, processWithDialog, signIn, state } from "./helpers";
 
 const CAMERAS = ["cam_01", "cam_02", "cam_03", "cam_04"];
 
@@ -33,7 +33,7 @@ test("the trial page shows each camera's detection and the time left while the j
   await signIn(page, users.clinician);
   await page.goto(`${state().baseURL}/trials/${trial.id}`);
   await expect(page.getByTestId("trial-status")).toHaveText("ready");
-  await page.getByRole("button", { name: "Process the trial" }).click();
+  await processWithDialog(page);
   const job = page.getByLabel(/^Job \d+$/);
   const cameras = job.getByTestId("camera-progress");
   await expect(cameras).toBeVisible({ timeout: 60_000 });

@@ -2,12 +2,12 @@
  * The main flows in the browser against the real service: a lab manager sets up a rig and activates its
  * calibration; a clinician creates a subject and a session, uploads a trial's detections and ground truth,
  * watches it process, reviews it (scrubbing frames, selecting a marker) and downloads a TRC; bad input,
- * a dropped connection during a video upload and a job that cannot run are shown, not lost.
+ * a dropped connection during a video upload and a trial that cannot be processed yet are shown, not lost.
  */
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { ARTIFACTS, api, ok, signIn, state } from "./helpers";
+import { ARTIFACTS, api, ok, processWithDialog, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -92,7 +92,7 @@ test("a clinician uploads a trial, watches it process, reviews it and downloads 
   await page.getByLabel(/Ground truth/).setInputFiles(join(scene, "ground_truth.trc"));
   await expect(page.locator(".upload", { hasText: "Ground truth" })).toContainText("stored");
 
-  await page.getByRole("button", { name: "Process the trial" }).click();
+  await processWithDialog(page);
   const job = page.getByLabel(/^Job \d+$/);
   await expect(job).toBeVisible();
   await expect(job.getByRole("progressbar", { name: "Overall progress" })).toBeVisible();
@@ -186,6 +186,10 @@ test("a dropped connection during a video upload resumes; bad files and a job th
   await expect(cam02.getByRole("alert")).toContainText("the video of camera cam02");
   await expect(cam02.getByRole("alert")).toContainText("Problem type: invalid-video");
   await expect(page.getByTestId("trial-status")).toHaveText("created");
+  // A partial upload (1 video of 4) cannot be processed, and the page names the cameras still missing.
+  await expect(page.getByRole("button", { name: "Process the trial…" })).toBeDisabled();
+  await expect(page.getByTestId("missing-inputs")).toContainText("Still missing the videos of cam02, cam03 and cam04 (1 of 4 uploaded)");
+  await page.screenshot({ path: join(ARTIFACTS, "trial-partial-upload-1280x800.png"), fullPage: true });
 
   await createTrialAndProcessWithoutInputs(page);
 });
@@ -193,11 +197,8 @@ test("a dropped connection during a video upload resumes; bad files and a job th
 async function createTrialAndProcessWithoutInputs(page: Page) {
   await page.goto(sessionUrl);
   await createTrial(page, "empty", "dynamic");
-  await page.getByRole("button", { name: "Process the trial" }).click();
-  const alert = page.locator(".card", { hasText: "Processing" }).getByRole("alert");
-  await expect(alert).toBeVisible({ timeout: 60_000 });
-  await expect(alert).toContainText("nothing to process");
-  await expect(alert).toContainText("Upload the 2D detections");
+  await expect(page.getByRole("button", { name: "Process the trial…" })).toBeDisabled();
+  await expect(page.getByTestId("missing-inputs")).toHaveText("Upload one video per camera, or the 2D detections, to process the trial.");
   await expect(page.getByRole("heading", { name: "empty" })).toBeVisible();
 }
 

@@ -1,5 +1,5 @@
 /** What the flows share: the service started by global-setup, and signing in through the page. */
-import { expect, request as apiRequest, type APIRequestContext, type APIResponse, type Page } from "@playwright/test";
+import { expect, request as apiRequest, type APIRequestContext, type APIResponse, type Locator, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -46,4 +46,14 @@ export async function ok<T>(response: Promise<APIResponse>): Promise<T> {
   const answer = await response;
   if (!answer.ok()) throw new Error(`${answer.url()}: ${answer.status()} ${await answer.text()}`);
   return (await answer.json()) as T;
+}
+
+/** Open the trial page's processing dialog and start the job with its defaults (or after ``adjust``). */
+export async function processWithDialog(page: Page, adjust?: (dialog: Locator) => Promise<void>): Promise<void> {
+  await page.getByRole("button", { name: /^Process (the trial|again)…$/ }).click();
+  const dialog = page.getByRole("dialog", { name: /^Process the trial/ });
+  await expect(dialog).toBeVisible();
+  if (adjust) await adjust(dialog);
+  await dialog.getByRole("button", { name: "Start processing" }).click();
+  await expect(dialog).toBeHidden();
 }

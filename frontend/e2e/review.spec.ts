@@ -191,10 +191,9 @@ test("a fake video is refused naming the camera; a reload mid-upload offers to r
   await expect(refused.locator(".problem-type")).toHaveText("Problem type: invalid-video");
   await expect(page.getByTestId("trial-status")).toHaveText("created");
 
-  // The process button's "nothing to process" goes away once an input arrives.
-  await page.getByRole("button", { name: "Process the trial" }).click();
-  const processing = page.locator(".card", { hasText: "Processing" });
-  await expect(processing.getByRole("alert")).toContainText("nothing to process");
+  // The processing stays disabled, naming what is missing, while no camera has its video.
+  await expect(page.getByRole("button", { name: "Process the trial…" })).toBeDisabled();
+  await expect(page.getByTestId("missing-inputs")).toContainText("Upload one video per camera");
 
   // A slow connection: each chunk waits, so the page shows bytes moving; the page is reloaded after the first chunk.
   let patches = 0;
@@ -220,7 +219,7 @@ test("a fake video is refused naming the camera; a reload mid-upload offers to r
   await page.getByTestId("upload-video-cam02").locator("input[type=file]").setInputFiles(fitVideo);
   await expect(page.getByTestId("upload-video-cam02")).toContainText("stored", { timeout: 60_000 });
   expect(ranges[0]).toMatch(/^bytes 2097152-/);
-  await expect(processing.getByRole("alert")).toHaveCount(0);
+  await expect(page.getByTestId("missing-inputs")).toContainText("Still missing the videos of cam01, cam03 and cam04");
   await shoot(page, "trial-uploads");
 });
 
@@ -304,7 +303,7 @@ test("the kinematics page of a walk without a static pose says why and what to d
   await page.getByRole("link", { name: /Joint kinematics/ }).click();
   await expect(page.getByRole("heading", { name: /Joint kinematics/ })).toBeVisible();
   await expect(page.getByRole("alert")).toContainText("Loading the kinematics failed");
-  await expect(page.getByText(/Process the trial with the kinematics stage/)).toBeVisible();
+  await expect(page.getByText(/No joint angles for this trial yet/)).toBeVisible();
   await shoot(page, "kinematics-not-processed");
 });
 
