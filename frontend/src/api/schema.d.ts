@@ -294,7 +294,11 @@ export interface paths {
         };
         /**
          * Me
-         * @description The authenticated user, their lab and how they authenticated.
+         * @description The authenticated user, their lab and how they authenticated; with the session cookie, also the
+         *     session's CSRF token, so that a tab opened after the login can write too.
+         *
+         *     Handing the token to a GET keeps the double submit sound: only a page of this origin can read the
+         *     answer (no CORS headers are sent, and the cookie is SameSite), and it is never cached (``no-store``).
          */
         get: operations["me_api_v1_auth_me_get"];
         put?: never;
@@ -2566,6 +2570,11 @@ export interface components {
              * Format: date-time
              */
             created_at: string;
+            /**
+             * Csrf Token
+             * @description With the session cookie: the session's CSRF token, to send in X-CSRF-Token on unsafe methods (so that every tab of the session can write, not only the one that logged in); null with a bearer token, which needs none.
+             */
+            csrf_token: string | null;
             /** Id */
             id: number;
             /** Is Active */
@@ -3019,6 +3028,11 @@ export interface components {
             id: number;
             /** Notes */
             notes: string;
+            /**
+             * Subject Code
+             * @description The pseudonymous code of the session's subject.
+             */
+            subject_code: string;
             /** Subject Id */
             subject_id: number;
         };
@@ -3415,10 +3429,43 @@ export interface components {
             /** Session Id */
             session_id: number;
         };
+        /**
+         * TrialFailureOut
+         * @description The trial's latest finished job, when it failed and no later job succeeded: shown beside the results
+         *     an earlier job left (they stay reachable; ``TrialOut.status`` is then ``processed``).
+         */
+        TrialFailureOut: {
+            /** Finished At */
+            finished_at: string | null;
+            /** Job Id */
+            job_id: number;
+            /**
+             * Problem
+             * @description Its RFC 9457 document (type, title, detail).
+             */
+            problem: {
+                [key: string]: unknown;
+            } | null;
+            /**
+             * Stage
+             * @description The stage that failed.
+             */
+            stage: string | null;
+            /**
+             * Stages
+             * @description The stages the job was to run.
+             */
+            stages: string[];
+        };
         /** TrialInputsOut */
         TrialInputsOut: {
             detections: components["schemas"]["InputOut"] | null;
             ground_truth: components["schemas"]["InputOut"] | null;
+            /**
+             * Missing Cameras
+             * @description Cameras of the trial's calibration without a video; the trial can be processed when this is empty (or 2D detections are stored, which makes it empty).
+             */
+            missing_cameras: string[];
             /** Trial Id */
             trial_id: number;
             /**
@@ -3434,7 +3481,11 @@ export interface components {
          * @enum {string}
          */
         TrialKind: "static" | "dynamic" | "validation";
-        /** TrialOut */
+        /**
+         * TrialOut
+         * @description A trial. ``status``: ``processed`` while a job's results are intact, even if a later job failed
+         *     (``latest_failure`` says which and why).
+         */
         TrialOut: {
             /** Calibration Id */
             calibration_id: number;
@@ -3450,6 +3501,7 @@ export interface components {
             /** Id */
             id: number;
             kind: components["schemas"]["TrialKind"];
+            latest_failure?: components["schemas"]["TrialFailureOut"] | null;
             /** Name */
             name: string;
             /** Notes */
@@ -3459,6 +3511,13 @@ export interface components {
             /** Session Id */
             session_id: number;
             status: components["schemas"]["TrialStatus"];
+            /**
+             * Subject Code
+             * @description The pseudonymous code of the trial's subject.
+             */
+            subject_code: string;
+            /** Subject Id */
+            subject_id: number;
         };
         /**
          * TrialReportDocument
