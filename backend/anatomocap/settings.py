@@ -36,6 +36,10 @@ class Settings(BaseSettings):
     database_url: str = Field("", description="SQLAlchemy URL; default sqlite:///<data_dir>/anatomocap.db.")
     broker_url: str = Field("", description="Celery broker; default sqla+sqlite:///<data_dir>/broker.db.")
     secret_key: SecretStr | None = Field(None, description="Signs session cookies; generated if unset.")
+    database_pool_size: int = Field(20, ge=1, le=200, description=(
+        "Pooled database connections per process (10 more may open beyond them). An API process lets at most "
+        "this many requests hold a database session at once; the others wait for one without taking a "
+        "worker thread (api/request_sessions.py)."))
 
     max_request_bytes: int = Field(4 << 20, gt=0, description=(
         "Largest JSON or form request body, calibration files included (videos and detections are streamed "

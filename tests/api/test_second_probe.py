@@ -308,3 +308,25 @@ def test_finding_8_registering_a_model_without_torch_names_the_extra(world, stor
     assert problem["extra"] == "torch" and problem["missing"] == ["torch", "torchvision"]
     assert "pip install -e '.[torch]'" in problem["detail"]
     assert not (storage.root / "detector-models").exists() or not any((storage.root / "detector-models").iterdir())
+
+
+def test_under_load_requests_never_deadlock_on_the_connection_pool(world, app):
+    """The lab deployment under load (issue #34): more concurrent requests than pooled connections and worker
+    threads are all answered, at once. Before, every worker thread ended up waiting in the pool for a
+    connection held by a request that was waiting for a worker thread: 30 s of standstill, then 500s."""
+    import asyncio
+
+    headers = world.headers("clinician_a")
+
+    async def load(base: str) -> list[int]:
+        async with httpx.AsyncClient(base_url=f"{base}{API}", headers=headers, timeout=60) as http:
+            answers = await asyncio.gather(*(http.get(path) for _ in range(40)
+                                             for path in ("/subjects", "/trials", "/sessions")))
+        return [answer.status_code for answer in answers]
+
+    with live_server(app) as base:
+        started = time.monotonic()
+        statuses = asyncio.run(load(base))
+        elapsed_s = time.monotonic() - started
+    assert statuses == [200] * 120
+    assert elapsed_s < 20, f"120 concurrent requests took {elapsed_s:.1f} s"

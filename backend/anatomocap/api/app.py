@@ -10,6 +10,7 @@ from fastapi import FastAPI
 from anatomocap import __version__
 from anatomocap.api.access_log import install_access_log_filter
 from anatomocap.api.problems import install_problem_handlers
+from anatomocap.api.request_sessions import RequestSessions
 from anatomocap.api.routes import (
     agents,
     audit,
@@ -73,6 +74,7 @@ def create_app(settings: Settings) -> FastAPI:
     )
     app.state.settings = settings
     app.state.database = database
+    app.state.request_sessions = RequestSessions(database, settings.database_pool_size)
     app.state.passwords = Passwords(settings.argon2_time_cost, settings.argon2_memory_kib,
                                     settings.argon2_parallelism, workers=settings.login_hash_concurrency)
     app.state.login_throttle = LoginThrottle(ThrottleLimits(

@@ -10,7 +10,7 @@ browsers never attach it by themselves.
 from __future__ import annotations
 
 import hmac
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Annotated, Any
 
@@ -38,10 +38,14 @@ def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_db(request: Request) -> Iterator[Session]:
-    """A session per request; what a use-case did not commit is rolled back at the end."""
-    with request.app.state.database.sessions() as db:
+async def get_db(request: Request) -> AsyncIterator[Session]:
+    """A session per request (``api/request_sessions.py``: waited for without taking a worker thread); what a
+    use-case did not commit is rolled back at the end."""
+    db = await request.app.state.request_sessions.open()
+    try:
         yield db
+    finally:
+        db.close()
 
 
 def get_passwords(request: Request) -> auth.Passwords:

@@ -29,13 +29,13 @@ import numpy as np
 GOAL_MS = 100.0
 
 
-def _free_port() -> int:
+def free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         return probe.getsockname()[1]
 
 
-def _prepare(settings) -> tuple[int, str, str]:
+def prepare_example(settings) -> tuple[int, str, str]:
     """The migrated database with the example trial processed: its id, the admin's name and password."""
     from anatomocap.db.base import utcnow
     from anatomocap.db.migrate import upgrade_database
@@ -57,7 +57,7 @@ def _prepare(settings) -> tuple[int, str, str]:
     return example.trial_id, example.admin_username, example.admin_password
 
 
-def _wait(ready, process: subprocess.Popen, what: str, timeout_s: float = 90.0) -> None:
+def wait_started(ready, process: subprocess.Popen, what: str, timeout_s: float = 90.0) -> None:
     deadline = time.monotonic() + timeout_s
     while not ready():
         if process.poll() is not None or time.monotonic() > deadline:
@@ -74,12 +74,12 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
     from anatomocap.settings import Settings
     from anatomocap.viewer.probe import cookie_header, open_viewer, receive, selected_position
 
-    viewer_port = _free_port()
+    viewer_port = free_port()
     settings = Settings(data_dir=workdir / "data", database_url=database_url, viewer_port=viewer_port)
-    trial_id, admin, password = _prepare(settings)
+    trial_id, admin, password = prepare_example(settings)
     env = os.environ | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir), "ANATOMOCAP_DATABASE_URL":
                         settings.database_url, "ANATOMOCAP_VIEWER_PORT": str(viewer_port)}
-    ports = [_free_port(), _free_port()]
+    ports = [free_port(), free_port()]
     processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                    "--no-server-header", "--host", "127.0.0.1",
                                   "--port", str(port), "--log-level", "warning"], env=env)
@@ -94,14 +94,14 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
                     return httpx.get(f"{base}/health", timeout=5).status_code == 200
                 except httpx.TransportError:
                     return False
-            _wait(healthy, process, f"the API at {base}")
+            wait_started(healthy, process, f"the API at {base}")
 
         def listening() -> bool:
             try:
                 return httpx.get(f"http://127.0.0.1:{viewer_port}/", timeout=5).status_code == 200
             except httpx.TransportError:
                 return False
-        _wait(listening, processes[-1], "the viewer")
+        wait_started(listening, processes[-1], "the viewer")
         login = httpx.post(f"{bases[0]}/auth/login", json={"username": admin, "password": password})
         login.raise_for_status()
         headers = {"X-CSRF-Token": login.json()["csrf_token"]}

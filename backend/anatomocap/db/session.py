@@ -11,8 +11,8 @@ from sqlalchemy.orm import Session, sessionmaker
 from anatomocap.settings import Settings, private_file
 
 
-def create_db_engine(url: str) -> Engine:
-    """An engine for ``url``.
+def create_db_engine(url: str, pool_size: int = 5) -> Engine:
+    """An engine for ``url`` keeping ``pool_size`` connections (SQLAlchemy's 10 of overflow beyond them).
 
     SQLite: a missing folder of the file is created owner-only (0700) and the file itself is 0600 (it holds
     password hashes; SQLite gives its -wal and -shm files the same mode), foreign keys are enforced, writers
@@ -23,10 +23,10 @@ def create_db_engine(url: str) -> Engine:
     """
     parsed = make_url(url)
     if parsed.get_backend_name() != "sqlite":
-        return create_engine(url, pool_pre_ping=True)
+        return create_engine(url, pool_pre_ping=True, pool_size=pool_size)
     if parsed.database and parsed.database != ":memory:":
         private_file(Path(parsed.database))
-    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30})
+    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": 30}, pool_size=pool_size)
 
     @event.listens_for(engine, "connect")
     def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -48,14 +48,15 @@ class Database:
     sessions: sessionmaker[Session]
 
     @classmethod
-    def from_url(cls, url: str) -> Database:
-        engine = create_db_engine(url)
+    def from_url(cls, url: str, pool_size: int = 5) -> Database:
+        engine = create_db_engine(url, pool_size)
         return cls(engine=engine, sessions=sessionmaker(engine, expire_on_commit=False))
 
     @classmethod
     def from_settings(cls, settings: Settings) -> Database:
-        """The database that ``settings.database_url`` names."""
-        return cls.from_url(settings.database_url)
+        """The database that ``settings.database_url`` names, keeping ``settings.database_pool_size``
+        connections."""
+        return cls.from_url(settings.database_url, settings.database_pool_size)
 
     def dispose(self) -> None:
         """Close the pooled connections."""
