@@ -63,8 +63,9 @@ def _api_processes(count: int, environment: dict[str, str]) -> Iterator[list[str
     """``count`` uvicorn processes of the API on free ports; yields their base URLs once each answers."""
     ports = [free_port() for _ in range(count)]
     processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1", "--port", str(port),
-                                   "--log-level", "warning"], env=environment) for port in ports]
+                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
+                                   "--port", str(port), "--log-level", "warning"], env=environment)
+                 for port in ports]
     bases = [f"http://127.0.0.1:{port}/api/v1" for port in ports]
     try:
         for base, process in zip(bases, processes, strict=True):
