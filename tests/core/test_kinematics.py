@@ -16,6 +16,7 @@ from anatomocap.core.kinematics import (
     dynamic_segment_lengths,
     static_pose_of,
     still_window,
+    upright_frame,
 )
 from anatomocap.core.trajectories import Trajectories
 
@@ -115,3 +116,14 @@ def test_rmse_per_coordinate_against_an_interpolated_reference():
     assert summary["knee_angle_r"]["rmse_deg"] == pytest.approx(3.0)
     assert summary["knee_angle_r"]["bias_deg"] == pytest.approx(3.0)
     assert summary["knee_angle_r"]["range_deg"] == [10.0, 10.0]
+
+
+def test_upright_frame_is_the_straightest_knee_while_the_foot_is_still():
+    """Mid-stance, not heel strike: at frame 2 the knee is straightest but the foot still moves."""
+    knee = np.array([30.0, 10.0, 2.0, 12.0, 6.0, 4.0, 9.0, 40.0, 60.0, 30.0])
+    foot = np.array([1.0, 0.9, 0.8, 0.05, 0.02, 0.03, 0.04, 1.5, 2.0, 1.2])
+    assert upright_frame(knee, foot, 0.4) == 5
+    assert upright_frame(knee + 25.0, foot, 0.4) == 5          # a constant offset does not move it
+    assert upright_frame(knee, foot, 1.0) == 2
+    with pytest.raises(NoStaticPose):
+        upright_frame(np.full(4, np.nan), np.ones(4), 0.5)

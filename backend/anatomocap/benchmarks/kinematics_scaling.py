@@ -55,7 +55,9 @@ def _compare(walk, static, marker_set: str, reference, work: Path) -> dict:
                       "dynamic_vs_reference_deg": runs["dynamic"].summary["coordinates"][name]["rmse_deg"]}
     return {"coordinates": rows, "scales": {m: v["scale"] for m, v in
                                             runs["dynamic"].summary["static"]["segments"].items()},
-            "frames_used": runs["dynamic"].summary["static"]["frames_used"], "frames": dynamic.values.shape[0]}
+            "frames_used": runs["dynamic"].summary["static"]["frames_used"], "frames": dynamic.values.shape[0],
+            "placement": {side: f"frame {v['frame']}" for side, v in
+                          (runs["dynamic"].summary["static"]["placement"] or {}).items()}}
 
 
 def _mean(rows: dict, key: str) -> float:
@@ -89,6 +91,8 @@ def run(seed: int = 0, record: bool = False) -> dict:
     against = "; ".join(
         f"{labels[k]}: static-trial scaling {_mean(results[k]['coordinates'], 'static_vs_reference_deg'):.2f}°, "
         f"dynamic-trial scaling {_mean(results[k]['coordinates'], 'dynamic_vs_reference_deg'):.2f}°" for k in labels)
+    placements = "; ".join(f"{k}: right {results[k]['placement']['right']}, left {results[k]['placement']['left']}"
+                           for k in labels)
     scales = "; ".join(f"{k}: " + ", ".join(f"{m} {s}" for m, s in results[k]["scales"].items()) for k in labels)
     lines = [
         "## Kinematics without a static trial: scaling from the dynamic trial",
@@ -100,8 +104,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
         "scaled twice, the same model, marker set and IK: from the static trial (`static-trial`: ScaleTool "
         "measurements + MarkerPlacer) and from the walk itself (`dynamic-trial`: the same measurements on the "
         "walk's segment lengths — the interquartile mean over its frames without the fastest 10 % — as a "
-        f"manual scale set, no MarkerPlacer; {results['lstm']['frames_used']} of {results['lstm']['frames']} "
-        "frames). Per coordinate: dynamic − static over all frames, RMSE, mean offset and the SD about the "
+        f"manual scale set ({results['lstm']['frames_used']} of {results['lstm']['frames']} frames), then the "
+        "MarkerPlacer once per leg on a 9-frame window around that leg's most upright frame — the straightest "
+        "knee (IK with the generic marker places) among the 30 % of frames in which its foot moves slowest — "
+        "with that leg's hip flexion, knee and ankle held at 0°; the leg's markers from its own placement, the "
+        f"pelvis and trunk markers the mean of both; frames used: {placements}). Per coordinate: dynamic − "
+        "static over all frames, RMSE, mean offset and the SD about the "
         "offset (what is left once the offset is removed).",
         "",
         *table,
@@ -109,14 +117,15 @@ def run(seed: int = 0, record: bool = False) -> dict:
         f"Against marker-based IK of the recording (mean RMSE of these 13 coordinates): {against}. Scale "
         f"factors from the walk: {scales}.",
         "",
-        "What it means: the segment lengths a walk gives are close to the static trial's (on the recording's "
-        "own markers, RRIS40 set, the walk's factors differed from the static trial's by ≤ 3 % for the legs and "
-        "pelvis, 8–10 % for the torso's depth and the arms), so the shape of the curves is kept "
-        "(the SD column); the error is mostly a constant offset per coordinate, because without a static trial "
-        "the markers stay at the generic marker set's places on the segments, and a constant offset between a "
-        "marker and its segment cannot be seen in motion alone. Placing the markers on one frame of the walk "
-        "instead was tried and is worse (it bakes that frame's pose in). The summary of a trial scaled this way "
-        "says so (`static.source` `dynamic-trial`, `static.description`) and quotes this table as "
+        "What it means: the segment lengths a walk gives are close to the static trial's, so the shape of the "
+        "curves is kept (the SD column); what a walk cannot give is the neutral pose that places the markers. "
+        "Without any placement (the markers at the generic marker set's places) the video path read 9.01° "
+        "against marker-based IK with knee offsets +23.7 / +21.4° (2026-12-24); a leg's mid-stance, held at "
+        "0°, stands in for the static trial's neutral. The remaining offsets are that frame's true angles "
+        "(≈ 2–5° of knee flexion and hip flexion at mid-stance) and the augmenter's pose-dependent error. "
+        "The summary of a trial scaled this way "
+        "says so (`static.source` `dynamic-trial`, `static.description`, `static.placement`) and quotes this "
+        "table as "
         "`static.expected_error` (from `pipeline/kinematics/data/dynamic_scaling_error.json`).",
     ]
     text = "\n".join(lines)

@@ -46,6 +46,12 @@ class Subject:
 STATIC_NEUTRAL_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
 #: OpenCap's weight of those coordinate tasks (``Setup_scaling_*.xml``: 0.1, against marker weights of 10).
 STATIC_NEUTRAL_WEIGHT = 0.1
+#: Joint angles (degrees, flexion and dorsiflexion positive) at mid-stance of normal walking, the frame in which
+#: the stance knee is straightest: Perry & Burnfield, *Gait Analysis: Normal and Pathological Function* (2nd ed.,
+#: 2010), Rancho Los Amigos phases — the hip extends to neutral, the knee to ≈ 5° of flexion, the ankle
+#: dorsiflexes to ≈ 5°. Measured as ``dynamic_neutral_deg`` it was worse than 0° (RRIS walk, video path: knee
+#: offsets +7.6 / +9.0° against +2.8 / +4.6°, docs/kinematics-static-pose.md), so it is not the default.
+MID_STANCE_DEG = (("hip_flexion", 0.0), ("knee_angle", 5.0), ("ankle_angle", 5.0))
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,17 @@ class KinematicsConfig:
             ``Scaling_Setup_Pose2Sim_LSTM.xml`` leaves hips and knees free, ``Scaling_Setup_RRIS40.xml``
             holds knees and ankles), so that markerless and marker-based trials get different zeros.
         static_neutral_weight: weight of those coordinate tasks (radians², against markers' metres²).
+        dynamic_placement: scaling from a dynamic trial: place the markers on the scaled model (MarkerPlacer)
+            once per side, in that side's most upright frames (:func:`upright_frame`), that side's
+            :attr:`static_neutral` joints held at :attr:`dynamic_neutral_deg`; ``False``: no MarkerPlacer,
+            the generic marker set's places (Pose2Sim's way).
+        dynamic_still_foot_share: the share of the trial's frames, those in which the side's foot moves
+            slowest, among which its upright frame is sought (the foot flat on the ground: stance).
+        dynamic_window_frames: frames of the window the MarkerPlacer averages around each upright frame, and
+            of the moving mean of the knee angle and foot speed that choose it.
+        dynamic_neutral_deg: {joint: degrees} the upright frame's joints are held at; joints not listed are
+            held at 0° (the default: all; :data:`MID_STANCE_DEG`, the literature's mid-stance angles, measured
+            worse).
     """
 
     min_frames: int = 10
@@ -79,6 +96,10 @@ class KinematicsConfig:
     dynamic_trim_share: float = 0.25
     static_neutral: tuple[str, ...] | None = STATIC_NEUTRAL_JOINTS
     static_neutral_weight: float = STATIC_NEUTRAL_WEIGHT
+    dynamic_placement: bool = True
+    dynamic_still_foot_share: float = 0.3
+    dynamic_window_frames: int = 9
+    dynamic_neutral_deg: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.min_frames < 2 or self.standing_window_s <= 0 or self.standing_speed_m_s <= 0:
@@ -93,6 +114,16 @@ class KinematicsConfig:
         if unknown:
             raise InvalidConfig(f"kinematics: static_neutral joints {unknown} are not among "
                                 f"{list(STATIC_NEUTRAL_JOINTS)}", field="static_neutral")
+        if not 0 < self.dynamic_still_foot_share <= 1 or self.dynamic_window_frames < 1:
+            raise InvalidConfig("kinematics: dynamic_still_foot_share in (0, 1] and dynamic_window_frames ≥ 1",
+                                field="kinematics")
+        object.__setattr__(self, "dynamic_neutral_deg", tuple((str(j), float(v)) for j, v in
+                                                              dict(self.dynamic_neutral_deg).items()))
+        unknown = [j for j, v in self.dynamic_neutral_deg if j not in STATIC_NEUTRAL_JOINTS or not math.isfinite(v)]
+        if unknown:
+            raise InvalidConfig(f"kinematics: dynamic_neutral_deg joints {unknown} are not among "
+                                f"{list(STATIC_NEUTRAL_JOINTS)} or their angle is not finite",
+                                field="dynamic_neutral_deg")
         if not math.isfinite(self.static_neutral_weight) or self.static_neutral_weight <= 0:
             raise InvalidConfig(f"kinematics: static_neutral_weight must be > 0, got {self.static_neutral_weight}",
                                 field="static_neutral_weight")
@@ -110,7 +141,10 @@ class KinematicsConfig:
                 "dynamic_fastest_share": self.dynamic_fastest_share,
                 "dynamic_trim_share": self.dynamic_trim_share,
                 "static_neutral": None if self.static_neutral is None else list(self.static_neutral),
-                "static_neutral_weight": self.static_neutral_weight}
+                "static_neutral_weight": self.static_neutral_weight, "dynamic_placement": self.dynamic_placement,
+                "dynamic_still_foot_share": self.dynamic_still_foot_share,
+                "dynamic_window_frames": self.dynamic_window_frames,
+                "dynamic_neutral_deg": dict(self.dynamic_neutral_deg)}
 
 
 #: ``setup-files``: the previous default (see :attr:`KinematicsConfig.static_neutral`), kept to compare with.
@@ -296,6 +330,41 @@ def dynamic_segment_lengths(markers: Trajectories, pairs: Sequence[tuple[str, st
                       float(frame_speed[confident].mean()))
     return SegmentLengths(tuple((a, b) for a, b in pairs), np.array(lengths), np.array(spreads),
                           np.array(counts), pose)
+
+
+def _moving_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """(F,) centred moving mean over ``window`` frames of the finite values (NaN where none)."""
+    kernel = np.ones(window)
+    known = np.isfinite(values)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (np.convolve(np.where(known, values, 0.0), kernel, mode="same")
+                / np.convolve(known.astype(float), kernel, mode="same"))
+
+
+def upright_frame(knee_deg: np.ndarray, foot_speed_m_s: np.ndarray, still_share: float, window: int = 1) -> int:
+    """The frame in which one leg is most upright in a trial without a static pose: the straightest knee
+    among the frames in which that side's foot moves slowest (its ``still_share`` slowest frames: the foot
+    flat on the ground). In a walk that is mid-stance (the knee's stance minimum, ≈ 20–30 % of the gait
+    cycle); the foot condition keeps out heel strike, where the knee is as straight but the hip flexed by
+    ≈ 25–30°. Only the order of ``knee_deg`` matters, so a constant offset (IK before the markers are placed)
+    does not change the choice.
+
+    Args:
+        knee_deg: (F,) knee flexion, degrees (NaN where unknown).
+        foot_speed_m_s: (F,) the side's foot markers' mean speed, m/s (NaN where unknown).
+        still_share: in (0, 1].
+        window: both signals are first averaged over this many frames (triangulation noise).
+
+    Raises:
+        NoStaticPose: no frame has both values.
+    """
+    knee_deg, foot_speed_m_s = _moving_mean(knee_deg, window), _moving_mean(foot_speed_m_s, window)
+    known = np.isfinite(knee_deg) & np.isfinite(foot_speed_m_s)
+    if not known.any():
+        raise NoStaticPose("no static pose: no frame of the trial has both the knee angle and the foot's speed "
+                           "to choose an upright frame from", frames=int(len(knee_deg)))
+    still = known & (foot_speed_m_s <= np.quantile(foot_speed_m_s[known], still_share))
+    return int(np.argmin(np.where(still, knee_deg, np.inf)))
 
 
 def check_trial(markers: Trajectories, required: Sequence[str], config: KinematicsConfig, what: str) -> None:

@@ -77,3 +77,33 @@ def test_the_static_neutral_is_checked():
         KinematicsConfig(static_neutral=("knee_angle", "elbow_flex"))
     with pytest.raises(InvalidConfig, match="static_neutral_weight"):
         KinematicsConfig(static_neutral_weight=0.0)
+
+
+@pytest.fixture(scope="module")
+def rris_video_path_without_static(shared_data, tmp_path_factory):
+    """The augmented walk scaled from itself (no static trial), against the marker-based reference scaled
+    from the recording's static trial; default config and with the dynamic placement off."""
+    work = tmp_path_factory.mktemp("dynamic-placement")
+    walk, walk_truth = _augmented_and_truth(shared_data / "mocap" / "rris-walking.tsv")
+    _, static_truth = _augmented_and_truth(shared_data / "mocap" / "rris-static.tsv")
+    (work / "ref").mkdir()
+    reference, _ = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
+    summaries = {}
+    for label, config in (("placed", KinematicsConfig()), ("generic", KinematicsConfig(dynamic_placement=False))):
+        (work / label).mkdir()
+        summaries[label] = run_kinematics(walk, SUBJECT, marker_set="lstm", reference=reference, config=config,
+                                          work=work / label).summary
+    return summaries
+
+
+def test_no_constant_knee_offset_without_a_static_trial(rris_video_path_without_static):
+    """Regression (#30): scaled from the walk alone, the markers at the generic places gave knee offsets of
+    +23.7 / +21.4° (mean 9.0°); placed per leg on its mid-stance, held at 0°, under 5°."""
+    placed, generic = rris_video_path_without_static["placed"], rris_video_path_without_static["generic"]
+    assert placed["static"]["source"] == "dynamic-trial"
+    assert set(placed["static"]["placement"]) == {"right", "left"}
+    assert "most upright frames" in placed["static"]["description"] and generic["static"]["placement"] is None
+    for knee in ("knee_angle_r", "knee_angle_l"):
+        assert abs(placed["coordinates"][knee]["bias_deg"]) < 5.0, placed["coordinates"][knee]
+        assert generic["coordinates"][knee]["bias_deg"] > 15.0      # the offset the placement removes
+    assert placed["mean_rmse_deg"] < 5.0 < generic["mean_rmse_deg"]

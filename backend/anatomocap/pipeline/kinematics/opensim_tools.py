@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -103,8 +103,8 @@ def _run_scale_tool(opensim, tool, work: Path) -> Path:
     return work / SCALED_MODEL
 
 
-def _hold_neutral(opensim, placer, neutral: Sequence[str], weight: float) -> None:
-    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` held at 0 with ``weight``.
+def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) -> None:
+    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``.
 
     The MarkerPlacer solves one IK frame of the static pose with its tasks, then moves the markers onto the
     measured ones in that pose, so the pose it finds becomes the zero of every later IK (ALGORITHMS.md §9).
@@ -117,13 +117,13 @@ def _hold_neutral(opensim, placer, neutral: Sequence[str], weight: float) -> Non
     for i in range(tasks.getSize()):
         if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None:
             tasks.get(i).setApply(False)
-    for name in neutral:
+    for name, degrees in neutral.items():
         task = opensim.IKCoordinateTask()
         task.setName(name)
         task.setApply(True)
         task.setWeight(weight)
         task.setValueType(opensim.IKCoordinateTask.ManualValue)
-        task.setValue(0.0)
+        task.setValue(float(np.radians(degrees)))
         index = tasks.getIndex(name)
         if index >= 0:
             tasks.remove(index)
@@ -166,7 +166,7 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setOutputMotionFileName(STATIC_POSE)
     placer.setOutputMarkerFileName("")
     if neutral is not None:
-        _hold_neutral(opensim, placer, neutral, neutral_weight)
+        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight)
     return _run_scale_tool(opensim, tool, work)
 
 
@@ -247,12 +247,12 @@ def scale_model_from_trial(markers: Trajectories, profile: MarkerSetProfile, sub
     trial's robust segment lengths (``core.kinematics.dynamic_segment_lengths``) instead of the distances in
     one averaged pose, which a moving trial does not have. Each measurement's factor is the mean over its
     measured pairs of (trial length / generic model length), as ScaleTool computes it; the factors go to
-    ScaleTool as a manual scale set. The MarkerPlacer is not run, so the markers keep the generic marker
-    set's places on the scaled bodies (as Pose2Sim does): placing them on one frame of the walk bakes that
-    frame's pose into the markers (tried on the RRIS walk's markers, RRIS40 set, frames 10–160 of 179: mean
-    RMSE 3.9–9.9° against the static-trial scaling, knee offsets up to −25°, against 4.5° without), and a
-    constant offset between the model's markers and the segments cannot be seen in motion alone — the
-    static trial is what defines the neutral pose, so the angles' offsets are the price of its absence.
+    ScaleTool as a manual scale set. The MarkerPlacer is not run here, so the markers keep the generic marker
+    set's places on the scaled bodies (as Pose2Sim does), which a walk reads with offsets of up to +24° of
+    knee flexion; ``pipeline.kinematics.run`` then places them per leg on the trial's most upright frames
+    (:func:`place_markers_per_side`). Placing them on one frame of the walk with no joint held baked that
+    frame's pose in (RRIS walk's markers, RRIS40 set, frames 10–160 of 179: mean RMSE 3.9–9.9°, knee offsets
+    up to −25°).
 
     Args:
         markers: (F, K, 3) metres, Z up.
@@ -299,10 +299,79 @@ def scale_model_from_trial(markers: Trajectories, profile: MarkerSetProfile, sub
                           {name: tuple(pairs_of) for name, pairs_of, _ in measurements})
 
 
-def static_pose_deg(work: Path, coordinates: Sequence[str]) -> dict[str, float]:
-    """The static pose as the MarkerPlacer solved it (``static_pose.mot`` of :func:`scale_model` in ``work``):
-    {coordinate: degrees} for those of ``coordinates`` it holds; empty when it wrote no pose."""
-    path = work / STATIC_POSE
+#: Model coordinates and bodies of one side end in these suffixes (``Model_Pose2Sim_simple.osim``).
+SIDE_SUFFIX = {"right": "_r", "left": "_l"}
+
+
+def place_markers_per_side(markers: Trajectories, model_path: Path, profile: MarkerSetProfile, subject: Subject,
+                           work: Path, windows_s: Mapping[str, tuple[float, float]],
+                           held_deg: Mapping[str, Mapping[str, float]], weight: float) -> Path:
+    """Place a scaled model's markers on a dynamic trial, once per side, and join the two placements.
+
+    For each side in turn the MarkerPlacer (ScaleTool, scaling off) averages the trial's markers over that
+    side's window, solves that pose with the side's coordinates in ``held_deg`` held (the other side's joints
+    free, so its markers cost the pose little) and moves the markers onto the measured ones
+    (ALGORITHMS.md §9). The joined model takes the markers of a side's bodies (``*_r`` / ``*_l``) from that
+    side's placement and those of the unsided bodies (pelvis, torso, head) as the mean of both (placing them
+    from one side only, and the other side with them fixed, was worse: RRIS walk, video path, 6.3° mean
+    against 4.3°).
+
+    Args:
+        markers: (F, K, 3) metres, Z up.
+        model_path: the scaled model in ``work`` (:func:`scale_model_from_trial`), overwritten with the
+            placed markers.
+        windows_s: {"right" | "left": (start_s, end_s)}, the frames averaged.
+        held_deg: {side: {model coordinate: degrees}}.
+        weight: the coordinate tasks' weight.
+
+    Returns:
+        ``model_path``. The solved poses are ``static_pose_right.mot`` and ``static_pose_left.mot`` in
+        ``work``.
+
+    Raises:
+        KinematicsFailed: OpenSim raised or did not write a placed model.
+    """
+    opensim = _opensim()
+    work = work.resolve()
+    write_trc(markers, work / "placement.trc", y_up=True)
+    shutil.copyfile(model_path, work / "unplaced.osim")
+    placed = {}
+    for side, (start_s, end_s) in windows_s.items():
+        tool = _scale_tool(opensim, profile, subject, work)
+        tool.getGenericModelMaker().setModelFileName("unplaced.osim")
+        tool.getGenericModelMaker().setMarkerSetFileName("Unassigned")
+        tool.getModelScaler().setApply(False)
+        placer = tool.getMarkerPlacer()
+        placer.setApply(True)
+        placer.setMarkerFileName("placement.trc")
+        placer.setTimeRange(_time_range(opensim, start_s, end_s))
+        placer.setOutputModelFileName(f"placed_{side}.osim")
+        placer.setOutputMotionFileName(f"static_pose_{side}.mot")
+        placer.setOutputMarkerFileName("")
+        _hold_neutral(opensim, placer, held_deg[side], weight)
+        tool.printToXML(str(work / f"place_{side}.xml"))
+        _run("marker placement", lambda side=side: opensim.ScaleTool(str(work / f"place_{side}.xml")).run())
+        _check_output("marker placement", work / f"placed_{side}.osim")
+        placed[side] = opensim.Model(str(work / f"placed_{side}.osim"))   # kept: its marker set is a view
+    joined = opensim.Model(str(work / "unplaced.osim"))
+    for i in range(joined.getMarkerSet().getSize()):
+        marker = joined.getMarkerSet().get(i)
+        body = marker.getParentFrameName()
+        sources = [side for side in placed if body.endswith(SIDE_SUFFIX[side])] or list(placed)
+        if all(placed[side].getMarkerSet().contains(marker.getName()) for side in sources):
+            where = np.mean([placed[side].getMarkerSet().get(marker.getName()).get_location().to_numpy()
+                             for side in sources], axis=0)
+            marker.set_location(opensim.Vec3(*where))
+    joined.printToXML(str(model_path))
+    _check_output("marker placement", model_path)
+    return model_path
+
+
+def static_pose_deg(work: Path, coordinates: Sequence[str], pose_file: str = STATIC_POSE) -> dict[str, float]:
+    """The static pose as the MarkerPlacer solved it (``pose_file`` in ``work``, by default
+    ``static_pose.mot`` of :func:`scale_model`): {coordinate: degrees} for those of ``coordinates`` it holds;
+    empty when it wrote no pose."""
+    path = work / pose_file
     if not path.is_file():
         return {}
     _, columns, values = read_storage(path)

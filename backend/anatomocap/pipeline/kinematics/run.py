@@ -40,6 +40,7 @@ from anatomocap.core.kinematics import (
     mean_rmse_deg,
     static_pose_of,
     still_window,
+    upright_frame,
 )
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
@@ -54,8 +55,10 @@ from anatomocap.pipeline.kinematics.marker_sets import (
     resource,
 )
 from anatomocap.pipeline.kinematics.opensim_tools import (
+    SIDE_SUFFIX,
     InverseKinematics,
     inverse_kinematics,
+    place_markers_per_side,
     scale_model,
     scale_model_from_trial,
     static_pose_deg,
@@ -166,8 +169,48 @@ def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: M
                        "solved_deg": static_pose_deg(work.resolve(), _STATIC_REPORTED)}
     scaling = scale_model_from_trial(markers, profile, subject, work, config)
     document = {**scaling.lengths.pose.to_dict(), "frames_used": int(scaling.lengths.frames.max()),
-                "segments": scaling.to_dict(), "expected_error": dynamic_scaling_error(profile.name)}
+                "segments": scaling.to_dict(), "placement": None,
+                "expected_error": dynamic_scaling_error(profile.name)}
+    if config.dynamic_placement:
+        document["placement"] = _place_on_trial(markers, scaling.model, profile, subject, config, work)
+        document["description"] += DYNAMIC_PLACEMENT_DESCRIPTION
     return scaling.model, document
+
+
+#: What the summary's ``static.description`` adds when the markers were placed on the dynamic trial.
+DYNAMIC_PLACEMENT_DESCRIPTION = ("; the markers placed on each leg's most upright frames (the straightest knee "
+                                 "while its foot is flat: mid-stance in a walk), that leg's hip, knee and ankle "
+                                 "held at 0° there")
+
+
+def _place_on_trial(markers: Trajectories, model: Path, profile: MarkerSetProfile, subject: Subject,
+                    config: KinematicsConfig, work: Path) -> dict:
+    """Place the markers of a model scaled from ``markers`` itself (``opensim_tools.place_markers_per_side``):
+    IK with the markers at the generic places finds each side's knee angle, ``core.kinematics.upright_frame``
+    that side's most upright frame, and the MarkerPlacer holds that side's ``config.static_neutral`` joints
+    at ``config.dynamic_neutral_deg`` over a ``config.dynamic_window_frames`` window around it.
+
+    Returns:
+        The summary's ``static.placement``: {right, left: {frame, start_s, end_s, held_deg, solved_deg}}.
+    """
+    unplaced = inverse_kinematics(markers, model, profile, work, name="unplaced").angles
+    values = dict(config.dynamic_neutral_deg)
+    half = config.dynamic_window_frames // 2
+    windows, held, frames = {}, {}, {}
+    for side, suffix in SIDE_SUFFIX.items():
+        foot = markers.select([profile.gait.heel[side], profile.gait.toe[side]], allow_missing=True).points
+        speed = np.linalg.norm(np.gradient(foot, axis=0), axis=-1).mean(axis=1) * markers.frame_rate
+        knee = np.interp(markers.time_s, unplaced.time_s, unplaced.column(f"knee_angle{suffix}"))
+        frame = upright_frame(knee, speed, config.dynamic_still_foot_share, config.dynamic_window_frames)
+        first, last = max(frame - half, 0), min(frame + half, markers.n_frames - 1)
+        frames[side] = frame
+        windows[side] = (float(markers.time_s[first]), float(markers.time_s[last]))
+        held[side] = {f"{joint}{suffix}": values.get(joint, 0.0) for joint in config.static_neutral or ()}
+    place_markers_per_side(markers, model, profile, subject, work, windows, held, config.static_neutral_weight)
+    return {side: {"frame": frames[side], "start_s": round(windows[side][0], 6), "end_s": round(windows[side][1], 6),
+                   "held_deg": held[side],
+                   "solved_deg": static_pose_deg(work.resolve(), list(held[side]), f"static_pose_{side}.mot")}
+            for side in SIDE_SUFFIX}
 
 
 def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, static: Trajectories | None = None,
