@@ -281,6 +281,16 @@ class ScalingError(BaseModel):
     source: str = Field(description="Where the figures come from (docs/benchmarks.md).")
 
 
+class LegPlacement(BaseModel):
+    """dynamic-trial: where one leg's markers were placed (its most upright frames, the joints held)."""
+
+    frame: int = Field(description="The upright frame (index into the trial).")
+    start_s: float
+    end_s: float = Field(description="The window the MarkerPlacer averaged, seconds.")
+    held_deg: dict[str, float] = Field(description="Model coordinates held while placing, degrees.")
+    solved_deg: dict[str, float] = Field(description="Their values in the solved pose, degrees.")
+
+
 class StaticPose(BaseModel):
     """How the model was scaled: from the session's static trial, else a still window of the trial, else the
     trial itself (segment lengths over its confident frames, as Pose2Sim scales)."""
@@ -300,6 +310,9 @@ class StaticPose(BaseModel):
     trial_id: int | None = Field(description="The static trial's id; null for a standing window or the trial.")
     frames_used: int | None = Field(None, description="dynamic-trial: the confident frames the lengths are from.")
     segments: dict[str, SegmentScale] | None = Field(None, description="dynamic-trial: by measurement.")
+    placement: dict[str, LegPlacement] | None = Field(None, description=(
+        "dynamic-trial: by side (right, left), where the markers were placed; null: the generic marker "
+        "set's places."))
     expected_error: ScalingError | None = Field(None, description="dynamic-trial: its measured error; null where "
                                                 "not measured for this marker set.")
 
