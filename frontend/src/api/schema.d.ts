@@ -2480,6 +2480,38 @@ export interface components {
             /** Name */
             name: string;
         };
+        /**
+         * LegPlacement
+         * @description dynamic-trial: where one leg's markers were placed (its most upright frames, the joints held).
+         */
+        LegPlacement: {
+            /**
+             * End S
+             * @description The window the MarkerPlacer averaged, seconds.
+             */
+            end_s: number;
+            /**
+             * Frame
+             * @description The upright frame (index into the trial).
+             */
+            frame: number;
+            /**
+             * Held Deg
+             * @description Model coordinates held while placing, degrees.
+             */
+            held_deg: {
+                [key: string]: number;
+            };
+            /**
+             * Solved Deg
+             * @description Their values in the solved pose, degrees.
+             */
+            solved_deg: {
+                [key: string]: number;
+            };
+            /** Start S */
+            start_s: number;
+        };
         /** LoginIn */
         LoginIn: {
             /** Password */
@@ -3125,6 +3157,13 @@ export interface components {
              * @description Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial taken as the anatomical neutral); null: the setup files' own coordinate tasks, or no MarkerPlacer (dynamic-trial).
              */
             neutral?: string[] | null;
+            /**
+             * Placement
+             * @description dynamic-trial: by side (right, left), where the markers were placed; null: the generic marker set's places.
+             */
+            placement?: {
+                [key: string]: components["schemas"]["LegPlacement"];
+            } | null;
             /**
              * Segments
              * @description dynamic-trial: by measurement.
