@@ -7,6 +7,7 @@ lengths in metres.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -37,6 +38,23 @@ MAX_IMAGE_SIDE_PX = 16384
 #: overflows to infinity for r > 1) and undistortion has nothing to converge to. This bounds the values only;
 #: whether a model folds inside its image is ``core.calibration.mocap.radial_fold``'s question.
 MAX_DISTORTION_COEFFICIENT = 1000.0
+
+
+def camera_name_key(name: str) -> str:
+    """A camera name without case and punctuation (``Cam_01`` → ``cam01``): how names that mean the same
+    camera are recognised (:func:`matching_camera_name`)."""
+    return re.sub(r"[^0-9a-z]", "", name.lower())
+
+
+def matching_camera_name(name: str, names: Sequence[str]) -> str | None:
+    """The camera of ``names`` that ``name`` means: the same name, else the only one that is the same without
+    case and punctuation (``cam01`` ↔ ``cam_01``, ``CAM-01``); None for none, or for two or more such (then no
+    guess is made). The one matcher for video names (``pipeline.detect.match_videos``), calibration files
+    and wand recordings against a rig's cameras (``services.calibrations.camera_mapping``)."""
+    if name in names:
+        return name
+    candidates = [candidate for candidate in names if camera_name_key(candidate) == camera_name_key(name)]
+    return candidates[0] if len(candidates) == 1 else None
 
 
 def check_camera_count(count: int) -> None:

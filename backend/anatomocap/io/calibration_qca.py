@@ -136,14 +136,17 @@ def parse_calibration_qca(text: str | bytes, source: str = "<string>", *,
         The rig, cameras in file order; world frame of the Qualisys calibration, metres.
 
     Raises:
-        InvalidCalibration: an unknown ``distortion_reading``, not XML, no cameras or more (video) cameras than
-            a rig may have (checked before any is built), a camera missing an element or attribute, a
-            non-rotation transform, a rotated view or skew, a camera outside the limits of ``core.camera``,
+        InvalidCalibration: an unknown ``distortion_reading``, not XML, a ``<!DOCTYPE>``, no cameras or more
+            (video) cameras than a rig may have (checked before any is built), a camera missing an element or
+            attribute, a non-rotation transform, a rotated view or skew, a camera outside the limits of ``core.camera``,
             or fewer than two (video) cameras.
     """
     if distortion_reading not in DISTORTION_READINGS:
         raise _fail(source, f"unknown distortion reading {distortion_reading!r}; use one of "
                             f"{sorted(DISTORTION_READINGS)}", field="distortion_reading")
+    if b"<!DOCTYPE" in (text if isinstance(text, bytes) else text.encode("utf-8", "replace")).upper():
+        raise _fail(source, "a document type declaration (<!DOCTYPE ...>) is not accepted: a Qualisys export "
+                            "has none, and its entities could expand without bound")
     try:
         root = ET.fromstring(text)
     except (ET.ParseError, ValueError) as exc:

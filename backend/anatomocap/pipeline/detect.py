@@ -25,7 +25,6 @@ import hashlib
 import json
 import multiprocessing
 import os
-import re
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -36,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from anatomocap.core.camera import Rig
+from anatomocap.core.camera import Rig, camera_name_key, matching_camera_name
 from anatomocap.core.cores import usable_cores
 from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.base import Detector
@@ -110,10 +109,6 @@ def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = N
                         field="detector")
 
 
-def _key(name: str) -> str:
-    return re.sub(r"[^0-9a-z]", "", name.lower())
-
-
 def source_stem(path: Path) -> str:
     """The camera part of a video or JSON folder name: ``cam01.mp4`` → ``cam01``, ``cam01_json`` → ``cam01``."""
     stem = path.name.split(".")[0]
@@ -127,16 +122,10 @@ def match_videos(videos: Sequence[str | os.PathLike], rig: Rig) -> dict[str, Pat
     Raises:
         InvalidVideo: a source for no camera of the calibration, two for one camera, fewer than two.
     """
-    by_key: dict[str, list[str]] = {}
-    for name in rig.names:
-        by_key.setdefault(_key(name), []).append(name)
     matched: dict[str, Path] = {}
     for video in map(Path, videos):
         stem = source_stem(video)
-        camera = stem if stem in rig.names else None
-        if camera is None:
-            candidates = by_key.get(_key(stem), [])
-            camera = candidates[0] if len(candidates) == 1 else None
+        camera = matching_camera_name(stem, rig.names)
         if camera is None:
             raise InvalidVideo(f"{video.name}: no camera of the calibration is named like {stem!r}; the calibration "
                                f"has {list(rig.names)}", source=str(video), calibration_cameras=list(rig.names))
@@ -197,7 +186,7 @@ def check_video_size(info: VideoInfo, camera: str, size_px: tuple[int, int]) -> 
 
 
 def _part_path(work_dir: Path, camera: str) -> Path:
-    return work_dir / f"{_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
+    return work_dir / f"{camera_name_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
 
 
 def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]] | None:

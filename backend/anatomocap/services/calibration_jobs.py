@@ -30,7 +30,6 @@ from sqlalchemy.orm import Session
 from anatomocap.core.calibration.frames import interleaved_split, leading_split
 from anatomocap.core.calibration.mocap import WandRecording, calibrate_mocap, preset
 from anatomocap.core.calibration.quality import wand_report
-from anatomocap.core.camera import Camera as CoreCamera
 from anatomocap.core.camera import Rig as CoreRig
 from anatomocap.core.errors import AnatomocapError, InvalidConfig
 from anatomocap.db.enums import CalibrationStatus, JobStatus, Role
@@ -39,7 +38,7 @@ from anatomocap.io._archive import DEFAULT_MAX_UNPACKED_BYTES
 from anatomocap.io.calibration_inputs import read_wand_npz
 from anatomocap.io.calibration_report import plot_camera_map, report_json_text
 from anatomocap.services import audit, jobs
-from anatomocap.services.calibrations import camera_parameters, check_camera_names, match_rig
+from anatomocap.services.calibrations import camera_parameters, check_camera_names, match_rig, renamed_quality
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import Conflict, renamed_error
 from anatomocap.services.queue import Dispatch
@@ -233,9 +232,10 @@ def record_calibration(db: Session, storage: Storage, plan: CalibrationPlan, out
     stored = storage.put_file(new_key(f"calibrations/rig-{plan.rig_id}", ".png"), output.camera_map)
     try:
         rig = db.get_one(Rig, plan.rig_id)
-        cameras: list[CoreCamera] = match_rig(rig, output.rig, WAND_DISPLAY_NAME)
+        cameras = match_rig(rig, output.rig, WAND_DISPLAY_NAME)
         calibration = Calibration(rig=rig, method=METHOD, status=CalibrationStatus.draft,
-                                  cameras=[camera_parameters(c) for c in cameras], quality=output.quality,
+                                  cameras=[camera_parameters(c, file_name) for c, file_name in cameras],
+                                  quality=renamed_quality(output.quality, cameras),
                                   source_name=WAND_DISPLAY_NAME, checksum=plan.wand_checksum,
                                   camera_map_path=stored.key, created_by_id=job.created_by_id)
         db.add(calibration)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import tomllib
 from collections.abc import Sequence
+from dataclasses import replace
 from datetime import datetime
 from typing import Any
 
@@ -19,20 +20,26 @@ from anatomocap.core.calibration.coverage import ImageCoverage, coverage_from_me
 from anatomocap.core.calibration.quality import board_report, coverage_notes
 from anatomocap.core.camera import Camera as CoreCamera
 from anatomocap.core.camera import Rig as CoreRig
+from anatomocap.core.camera import matching_camera_name
 from anatomocap.core.errors import InvalidCalibration
 from anatomocap.db.enums import CalibrationStatus, Role
 from anatomocap.db.models import Calibration, Camera, Rig, Trial
-from anatomocap.io.calibration_report import plot_camera_map, plot_image_coverage
+from anatomocap.io.calibration_qca import parse_calibration_qca
+from anatomocap.io.calibration_report import plot_camera_map
 from anatomocap.io.calibration_toml import calibration_toml_text, parse_calibration_toml
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
-from anatomocap.services.errors import Conflict, NotFound
-from anatomocap.services.rigs import get_rig, validate_camera_names
+from anatomocap.services.errors import Conflict
+from anatomocap.services.rigs import check_not_retired, get_rig, validate_camera_names
 from anatomocap.services.storage import Storage
 
+#: Suffixes of the calibration files the service imports (the file's name decides its format).
+QCA_SUFFIXES = (".qca.txt", ".qca")
 
-def camera_parameters(camera: CoreCamera) -> dict[str, Any]:
-    """One camera as stored: pixels, metres, Rodrigues ``cam_from_world`` (ALGORITHMS.md §1)."""
+
+def camera_parameters(camera: CoreCamera, file_name: str | None = None) -> dict[str, Any]:
+    """One camera as stored: pixels, metres, Rodrigues ``cam_from_world`` (ALGORITHMS.md §1); ``file_name``
+    where the file named the rig's camera otherwise (``check_camera_names``)."""
     return {
         "name": camera.name,
         "size_px": list(camera.size_px),
@@ -41,6 +48,7 @@ def camera_parameters(camera: CoreCamera) -> dict[str, Any]:
         "rotation": camera.rotation.tolist(),
         "translation_m": camera.translation.tolist(),
         "fisheye": camera.fisheye,
+        **({"file_name": file_name} if file_name not in (None, camera.name) else {}),
     }
 
 
@@ -55,70 +63,112 @@ def core_rig(calibration: Calibration) -> CoreRig:
 
 
 def check_camera_names(expected: Sequence[str], names: Sequence[str], source: str, *, rig_name: str,
-                       rig_id: int) -> None:
-    """Nothing if ``names`` are the rig's cameras ``expected`` (in any order), or the rig has none yet.
+                       rig_id: int) -> dict[str, str]:
+    """{name in the file: rig camera}: each of ``names`` matched to one of the rig's cameras ``expected`` the
+    way ``detect`` matches video names (:func:`anatomocap.core.camera.matching_camera_name`: the same name, or
+    the only one that is the same without case and punctuation, ``cam_01`` → ``cam01``), in any order; the
+    names themselves when the rig has no cameras yet.
 
     Raises:
-        InvalidCalibration: the names differ from the rig's (naming the missing and unexpected ones).
+        InvalidCalibration: a rig camera no name matches (``missing``), a name that matches none
+            (``unexpected``), or two names for one rig camera (``ambiguous``).
     """
     if not expected:
-        return
-    missing = sorted(set(expected) - set(names))
-    unexpected = sorted(set(names) - set(expected))
-    if missing or unexpected:
+        return {name: name for name in names}
+    mapping = {name: camera for name in names if (camera := matching_camera_name(name, expected)) is not None}
+    missing = sorted(set(expected) - set(mapping.values()))
+    unexpected = sorted(set(names) - set(mapping))
+    ambiguous = sorted(name for name, camera in mapping.items() if list(mapping.values()).count(camera) > 1)
+    if missing or unexpected or ambiguous:
+        detail = f"missing {missing}, not in the rig {unexpected}"
+        if ambiguous:
+            detail += f", naming one rig camera twice {ambiguous}"
         raise InvalidCalibration(
-            f"{source}: cameras do not match rig {rig_name!r} (missing {missing}, not in the rig "
-            f"{unexpected})",
-            source=source, rig_id=rig_id, missing=missing, unexpected=unexpected,
+            f"{source}: cameras do not match rig {rig_name!r} ({detail}; names match without case and "
+            f"punctuation, e.g. cam_01 = cam01)",
+            source=source, rig_id=rig_id, missing=missing, unexpected=unexpected, ambiguous=ambiguous,
         )
+    return mapping
 
 
-def match_rig(rig: Rig, parsed: CoreRig, source: str) -> list[CoreCamera]:
-    """The parsed cameras in the rig's order; a rig without cameras takes the file's, if they are valid
-    camera names (:func:`anatomocap.services.rigs.validate_camera_names`).
+def match_rig(rig: Rig, parsed: CoreRig, source: str) -> list[tuple[CoreCamera, str]]:
+    """The parsed cameras renamed to the rig's cameras and in the rig's order, each with its name in the file
+    (``check_camera_names``); a rig without cameras takes the file's, if they are valid camera names
+    (:func:`anatomocap.services.rigs.validate_camera_names`).
 
     Raises:
-        InvalidCalibration: the file's camera names differ from the rig's.
+        InvalidCalibration: the file's camera names do not match the rig's.
         InvalidInput: a rig without cameras and names it cannot have.
     """
-    check_camera_names([c.name for c in rig.cameras], parsed.names, source, rig_name=rig.name,
-                       rig_id=rig.id)
+    mapping = check_camera_names([c.name for c in rig.cameras], parsed.names, source, rig_name=rig.name,
+                                 rig_id=rig.id)
     if not rig.cameras:
         validate_camera_names(parsed.names)
         rig.cameras.extend(Camera(name=name, index=i) for i, name in enumerate(parsed.names))
-        return list(parsed)
-    return [parsed[c.name] for c in rig.cameras]
+        return [(camera, camera.name) for camera in parsed]
+    file_name = {camera: name for name, camera in mapping.items()}
+    return [(replace(parsed[file_name[c.name]], name=c.name), file_name[c.name]) for c in rig.cameras]
 
 
-def create_from_toml(db: Session, actor: Actor, *, rig_id: int, data: bytes, source: str) -> Calibration:
-    """A draft calibration of a rig from Pose2Sim/anipose TOML bytes. Nothing is stored on failure.
+def renamed_quality(quality: dict[str, Any], cameras: Sequence[tuple[CoreCamera, str]]) -> dict[str, Any]:
+    """``quality`` with its ``cameras[].name`` (the file's names) turned into the rig's (``match_rig``'s
+    pairs), so that its per-camera figures follow the stored cameras."""
+    renamed = {file_name: camera.name for camera, file_name in cameras}
+    entries = [{**entry, "name": renamed.get(entry.get("name"), entry.get("name"))}
+               for entry in quality.get("cameras", [])]
+    return {**quality, "cameras": entries} if "cameras" in quality else quality
+
+
+def parse_calibration_file(data: bytes, source: str) -> tuple[CoreRig, str, dict[str, Any]]:
+    """(cameras as the file names them, method, recorded quality) of an imported file: Qualisys ``.qca.txt``
+    (``io.calibration_qca``; method ``qca-import``, no quality recorded) or else Pose2Sim/anipose TOML
+    (``toml-import``; its ``[metadata]``'s figures, ``recorded_quality``), by ``source``'s suffix.
+
+    Raises:
+        InvalidCalibration: not UTF-8 (TOML), not TOML or XML, or a bad camera.
+    """
+    if source.lower().endswith(QCA_SUFFIXES):
+        return parse_calibration_qca(data, source=source), "qca-import", {}
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidCalibration(f"{source}: not UTF-8 text (byte {exc.start})", source=source) from exc
+    parsed = parse_calibration_toml(text, source=source)
+    return parsed, "toml-import", recorded_quality(parsed, text)
+
+
+def create_from_file(db: Session, actor: Actor, *, rig_id: int, data: bytes, source: str) -> Calibration:
+    """A draft calibration of a rig from an imported file (``parse_calibration_file``): its cameras matched
+    to the rig's (``match_rig``), stored under the rig's names with the file's where they differ. Nothing is
+    stored on failure.
 
     Args:
-        source: the file's display name (already stripped of any client path), used in messages.
+        source: the file's display name (already stripped of any client path), used in messages; its suffix
+            picks the format.
 
     Raises:
         NotFound: the rig is not the actor's lab's.
-        InvalidCalibration: not UTF-8, not TOML, a bad camera, or cameras that do not match the rig.
+        Conflict: the rig is retired (``rig-retired``).
+        InvalidCalibration: not a readable file, a bad camera, or cameras that do not match the rig.
         PermissionDenied: a clinician's file would set the cameras of a rig without cameras (only lab
             managers and admins set a rig's cameras, as ``PUT /rigs/{id}/cameras``).
         InvalidInput: camera names a rig cannot have (``invalid-camera-name``).
     """
     rig = get_rig(db, actor, rig_id)
+    check_not_retired(rig)
     if not rig.cameras:
         actor.require(Role.admin, Role.lab_manager)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InvalidCalibration(f"{source}: not UTF-8 text (byte {exc.start})", source=source) from exc
-    cameras = match_rig(rig, parse_calibration_toml(text, source=source), source)
-    calibration = Calibration(rig=rig, method="toml-import", status=CalibrationStatus.draft,
-                              cameras=[camera_parameters(c) for c in cameras],
-                              quality=recorded_quality(CoreRig(tuple(cameras)), text), source_name=source,
+    parsed, method, quality = parse_calibration_file(data, source)
+    cameras = match_rig(rig, parsed, source)
+    calibration = Calibration(rig=rig, method=method, status=CalibrationStatus.draft,
+                              cameras=[camera_parameters(c, file_name) for c, file_name in cameras],
+                              quality=renamed_quality(quality, cameras), source_name=source,
                               checksum=hashlib.sha256(data).hexdigest(), created_by_id=actor.user_id)
     db.add(calibration)
     db.flush()
     audit.record(db, actor, "create", "calibration", calibration.id, rig.lab_id, rig_id=rig.id,
-                 source=source, checksum=calibration.checksum)
+                 source=source, checksum=calibration.checksum,
+                 renamed={f: c.name for c, f in cameras if f != c.name})
     db.commit()
     return calibration
 
@@ -245,17 +295,3 @@ def camera_map_png(calibration: Calibration) -> bytes:
     """The cameras from above (``io.calibration_report.plot_camera_map``) drawn from the calibration's
     extrinsics alone: the map of a calibration that has no stored one (an imported file)."""
     return plot_camera_map(board_report(core_rig(calibration), {}, {}, None))
-
-
-def coverage_png(db: Session, actor: Actor, calibration_id: int) -> bytes:
-    """Each camera's covered image cells as PNG (``io.calibration_report.plot_image_coverage``).
-
-    Raises:
-        NotFound: another lab's calibration, or one whose report records no image coverage (an imported
-            file: its calibration points are unknown).
-    """
-    calibration = get_calibration(db, actor, calibration_id)
-    coverages = image_coverage(calibration)
-    if not coverages:
-        raise NotFound("image coverage of calibration", calibration.id)
-    return plot_image_coverage(board_report(core_rig(calibration), {}, {}, None, image=coverages))

@@ -29,8 +29,8 @@ class Conflict(ServiceError, type="conflict", title="Conflict", status=409):
 class InUse(Conflict, type="in-use"):
     """A record that other records still refer to cannot be deleted (``resource`` and ``id`` name it)."""
 
-    def __init__(self, resource: str, resource_id: int, detail: str) -> None:
-        super().__init__(detail, resource=resource, id=resource_id)
+    def __init__(self, resource: str, resource_id: int, detail: str, **fields: Any) -> None:
+        super().__init__(detail, resource=resource, id=resource_id, **fields)
 
 
 class PermissionDenied(ServiceError, type="forbidden", title="Forbidden", status=403):

@@ -87,7 +87,7 @@ def create_example(db: Session, storage: Storage, passwords: Passwords, scratch:
                                               condition="SIMULATED walk", notes=SIMULATED_NOTE)
     rig = rigs.create_rig(db, actor, lab_id=lab.id, name="SIMULATED ring of 8 cameras",
                           description=SIMULATED_NOTE, camera_names=list(scene.rig.names))
-    calibration = calibrations.create_from_toml(db, actor, rig_id=rig.id, data=files.calibration.read_bytes(),
+    calibration = calibrations.create_from_file(db, actor, rig_id=rig.id, data=files.calibration.read_bytes(),
                                                 source="simulated-calibration.toml")
     calibrations.activate(db, actor, calibration.id, now)
     trial = trials.create_trial(db, actor, session_id=session.id, rig_id=rig.id, kind=TrialKind.validation,

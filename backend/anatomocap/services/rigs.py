@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from datetime import datetime
 
-from sqlalchemy import exists, select
+from sqlalchemy import exists, func, select
 from sqlalchemy.orm import Session
 
 from anatomocap.db.enums import Role
-from anatomocap.db.models import Calibration, Camera, Rig
+from anatomocap.db.models import Agent, Calibration, Camera, Rig, Trial
 from anatomocap.services import audit
 from anatomocap.services.common import Actor, Page, conflict_on_integrity, narrowed, one_or_not_found, paginate, scoped
 from anatomocap.services.errors import Conflict, InUse, InvalidInput
@@ -64,10 +65,35 @@ def get_rig(db: Session, actor: Actor, rig_id: int) -> Rig:
     return one_or_not_found(db, scoped(select(Rig).where(Rig.id == rig_id), actor, Rig.lab_id), "rig", rig_id)
 
 
-def list_rigs(db: Session, actor: Actor, *, name: str | None, lab_id: int | None, limit: int,
-              offset: int) -> Page[Rig]:
+def list_rigs(db: Session, actor: Actor, *, name: str | None, lab_id: int | None, include_retired: bool = False,
+              limit: int, offset: int) -> Page[Rig]:
+    """The lab's rigs by name; retired ones only with ``include_retired`` (what a trial may be recorded on is
+    the default list)."""
     statement = narrowed(scoped(select(Rig), actor, Rig.lab_id), {Rig.lab_id: lab_id}, containing={Rig.name: name})
+    if not include_retired:
+        statement = statement.where(Rig.retired_at.is_(None))
     return paginate(db, statement.order_by(Rig.name, Rig.id), limit, offset)
+
+
+def check_not_retired(rig: Rig) -> None:
+    """Nothing for a rig in use; ``Conflict`` (``rig-retired``) for a retired one, which takes no new trial or
+    calibration."""
+    if rig.retired_at is not None:
+        raise Conflict(f"rig {rig.name!r} is retired: it takes no new trials or calibrations; choose another "
+                       f"rig, or ask a lab manager to bring it back into use", problem_type="rig-retired",
+                       rig_id=rig.id)
+
+
+def set_retired(db: Session, actor: Actor, rig_id: int, retired: bool, now: datetime) -> Rig:
+    """Retire the rig (hidden from new trials, kept with its calibrations for the trials recorded on it) or
+    bring it back into use; audited (``retire``, ``restore``). No change: no entry."""
+    actor.require(Role.admin, Role.lab_manager)
+    rig = get_rig(db, actor, rig_id)
+    if (rig.retired_at is not None) != retired:
+        rig.retired_at = now if retired else None
+        audit.record(db, actor, "retire" if retired else "restore", "rig", rig.id, rig.lab_id, name=rig.name)
+        db.commit()
+    return rig
 
 
 def update_rig(db: Session, actor: Actor, rig_id: int, *, name: str | None, description: str | None) -> Rig:
@@ -97,12 +123,28 @@ def set_cameras(db: Session, actor: Actor, rig_id: int, camera_names: Sequence[s
     return rig
 
 
+def _references(db: Session, rig: Rig) -> dict[str, int]:
+    """{what: count} of the records that refer to the rig (its calibrations, their trials, its capture
+    agents), those with a count only."""
+    counts = {
+        "calibrations": db.scalar(select(func.count()).where(Calibration.rig_id == rig.id)),
+        "trials": db.scalar(select(func.count()).select_from(Trial).join(Trial.calibration)
+                            .where(Calibration.rig_id == rig.id)),
+        "capture agents": db.scalar(select(func.count()).where(Agent.rig_id == rig.id)),
+    }
+    return {what: count for what, count in counts.items() if count}
+
+
 def delete_rig(db: Session, actor: Actor, rig_id: int) -> None:
-    """Delete a rig without calibrations. Raises ``InUse`` (``in-use``) otherwise."""
+    """Delete a rig that nothing refers to. Raises ``InUse`` (``in-use``, ``references``: {what: count})
+    naming what does (a rig with trials is retired instead)."""
     actor.require(Role.admin, Role.lab_manager)
     rig = get_rig(db, actor, rig_id)
-    if _has_calibrations(db, rig):
-        raise InUse("rig", rig.id, f"rig {rig.name!r} has calibrations; only a rig without any can be deleted")
+    references = _references(db, rig)
+    if references:
+        named = ", ".join(f"{count} {what}" for what, count in references.items())
+        raise InUse("rig", rig.id, f"rig {rig.name!r} cannot be deleted: {named} refer to it; retire it "
+                                   f"instead (it is then offered for no new trial)", references=references)
     audit.record(db, actor, "delete", "rig", rig.id, rig.lab_id, name=rig.name)
     db.delete(rig)
     db.commit()

@@ -13,7 +13,7 @@ from anatomocap.services import audit
 from anatomocap.services.capture_sessions import get_session
 from anatomocap.services.common import Actor, Page, narrowed, one_or_not_found, paginate, scoped
 from anatomocap.services.errors import Conflict, InUse, InvalidInput
-from anatomocap.services.rigs import get_rig
+from anatomocap.services.rigs import check_not_retired, get_rig
 
 EDITABLE = frozenset({"name", "kind", "frame_rate", "notes"})
 
@@ -30,10 +30,11 @@ def create_trial(db: Session, actor: Actor, *, session_id: int, rig_id: int, kin
     Raises:
         NotFound: the session or the rig is not the actor's lab's.
         InvalidInput: (admins) the rig and the session belong to different labs (``lab-mismatch``).
-        Conflict: the rig has no active calibration (``no-active-calibration``).
+        Conflict: the rig is retired (``rig-retired``) or has no active calibration (``no-active-calibration``).
     """
     session = get_session(db, actor, session_id)
     rig = get_rig(db, actor, rig_id)
+    check_not_retired(rig)
     if rig.lab_id != session.subject.lab_id:
         raise InvalidInput(f"rig {rig.id} and session {session.id} belong to different labs",
                            problem_type="lab-mismatch", rig_id=rig.id, session_id=session.id)

@@ -1,5 +1,5 @@
-"""Calibrations: upload (Pose2Sim/anipose TOML) as a draft, or compute one from a wand recording (a job);
-review (the report and camera map), activate one per rig, retire."""
+"""Calibrations: upload (Pose2Sim/anipose TOML or Qualisys .qca.txt) as a draft, or compute one from a wand
+recording (a job); review (the report, camera map and coverage), activate one per rig, retire."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from anatomocap.api.schemas.jobs import JobOut
 from anatomocap.api.schemas.rigs import CalibrationOut, CalibrationReportOut
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import CalibrationStatus
-from anatomocap.services import calibration_jobs, calibrations
+from anatomocap.services import calibration_coverage, calibration_jobs, calibrations
 from anatomocap.services.storage import new_key
 
 router = APIRouter(prefix="/calibrations", tags=["calibrations"], route_class=ApiRoute,
@@ -28,9 +28,10 @@ router = APIRouter(prefix="/calibrations", tags=["calibrations"], route_class=Ap
 #: ``POST /rigs/{id}/calibrations/mocap`` (a calibration job of the rig).
 rig_router = APIRouter(prefix="/rigs", tags=["calibrations"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 
-#: Media types a TOML file part may be sent as (clients label it variously, or not at all).
-TOML_MEDIA_TYPES = frozenset({"", "application/toml", "application/x-toml", "text/toml", "text/x-toml",
-                              "text/plain", "application/octet-stream"})
+#: Media types a calibration file part may be sent as (clients label TOML and Qualisys XML variously, or
+#: not at all); the file's name picks the format.
+CALIBRATION_MEDIA_TYPES = frozenset({"", "application/toml", "application/x-toml", "text/toml", "text/x-toml",
+                                     "text/plain", "application/octet-stream", "application/xml", "text/xml"})
 TOML_MEDIA_TYPE = "application/toml"
 WAND_MEDIA_TYPES = frozenset({"application/octet-stream", "application/x-npz", "application/zip"})
 
@@ -44,21 +45,26 @@ def display_name(filename: str | None) -> str:
 
 @router.post("", status_code=status.HTTP_201_CREATED)
 def upload_calibration(rig_id: Annotated[DbInt, Form()],
-                       file: Annotated[UploadFile, File(description="Pose2Sim/anipose calibration TOML.")],
+                       file: Annotated[UploadFile, File(description=(
+                           "Pose2Sim/anipose calibration .toml, or a Qualisys export .qca.txt (by its name)."))],
                        actor: CurrentActor, location: NewLocation, db: Db,
                        settings: CurrentSettings) -> CalibrationOut:
-    """Store a calibration of a rig as a draft. The file's cameras must be the rig's (a rig without cameras
-    takes them from the file). A corrupt file is a 422 problem naming the fault; nothing is stored."""
+    """Store a calibration of a rig as a draft: a Pose2Sim/anipose ``.toml`` or a Qualisys ``.qca.txt`` (told
+    apart by the file's name). The file's cameras must be the rig's, matched as ``detect`` matches video names
+    (case and punctuation ignored: ``cam_01`` is rig camera ``cam01``; each stored camera keeps the file's name
+    as ``file_name`` where it differs); a rig without cameras takes them from the file. A corrupt file is a 422
+    problem naming the fault; a retired rig a 409; nothing is stored."""
     media_type = (file.content_type or "").split(";")[0].strip().lower()
-    if media_type not in TOML_MEDIA_TYPES:
-        raise ApiProblem(415, "unsupported-media-type", f"the calibration file is {media_type}, not TOML",
-                         content_type=media_type, accepted=sorted(t for t in TOML_MEDIA_TYPES if t))
+    if media_type not in CALIBRATION_MEDIA_TYPES:
+        raise ApiProblem(415, "unsupported-media-type",
+                         f"the calibration file is {media_type}, not TOML or Qualisys XML",
+                         content_type=media_type, accepted=sorted(t for t in CALIBRATION_MEDIA_TYPES if t))
     data = file.file.read(settings.max_calibration_bytes + 1)
     if len(data) > settings.max_calibration_bytes:
         raise ApiProblem(413, "content-too-large",
                          f"a calibration file has at most {settings.max_calibration_bytes} bytes",
                          limit_bytes=settings.max_calibration_bytes)
-    calibration = calibrations.create_from_toml(db, actor, rig_id=rig_id, data=data,
+    calibration = calibrations.create_from_file(db, actor, rig_id=rig_id, data=data,
                                                 source=display_name(file.filename))
     location.set("get_calibration", calibration_id=calibration.id)
     return CalibrationOut.model_validate(calibration)
@@ -149,15 +155,20 @@ def get_calibration_report(calibration_id: DbInt, request: Request, actor: Curre
     """The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
     error (mean, median, p95, mm), the coverage of the capture volume and of each image (``quality.cameras[]
     .image_coverage``: share of covered cells, the grid, ``low``; warnings in ``quality.notes``); the
-    addresses of the camera map (every calibration) and of the coverage picture (null when the calibration
-    points are unknown)."""
+    addresses of the camera map (every calibration) and of the coverage picture; where that coverage comes
+    from (``coverage_source``: the calibration's own points, or for an imported file a trial's detections
+    made with it, or none) and a sentence saying so (``coverage_note``)."""
     calibration = calibrations.get_calibration(db, actor, calibration_id)
+    coverage = calibration_coverage.calibration_coverage(db, request.app.state.storage, calibration)
     camera_map = str(request.url_for("get_calibration_camera_map", calibration_id=calibration.id))
-    coverage = (str(request.url_for("get_calibration_coverage", calibration_id=calibration.id))
-                if calibrations.image_coverage(calibration) else None)
+    coverage_url = (str(request.url_for("get_calibration_coverage", calibration_id=calibration.id))
+                    if coverage.cameras else None)
     return CalibrationReportOut(calibration_id=calibration.id, method=calibration.method,
                                 status=calibration.status, quality=calibration.quality,
-                                camera_map_url=camera_map, coverage_url=coverage)
+                                camera_map_url=camera_map, coverage_url=coverage_url,
+                                coverage_source=coverage.source, coverage_trial_id=coverage.trial_id,
+                                coverage_note=coverage.note,
+                                image_coverage=[{"camera": c.camera, **c.to_dict()} for c in coverage.cameras])
 
 
 @router.get("/{calibration_id}/report/camera-map.png", response_class=FileResponse,
@@ -178,9 +189,9 @@ def get_calibration_camera_map(calibration_id: DbInt, request: Request, actor: C
 @router.get("/{calibration_id}/report/coverage.png", response_class=Response,
             responses={200: {"content": {"image/png": {}},
                              "description": "Each camera's image cells that held calibration points."}})
-def get_calibration_coverage(calibration_id: DbInt, actor: CurrentActor, db: Db) -> Response:
-    """Each camera's image, the cells that held calibration points shaded, the covered share in each title
-    (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
-    calibration's points are unknown (an imported file)."""
-    return Response(calibrations.coverage_png(db, actor, calibration_id),
+def get_calibration_coverage(calibration_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> Response:
+    """Each camera's image, the covered cells shaded (the calibration's points, or for an imported file the
+    detections of a trial made with it: ``coverage_source`` of the report), the covered share in each title
+    (in red below 50 %). 404 when neither is known."""
+    return Response(calibration_coverage.coverage_png(db, request.app.state.storage, actor, calibration_id),
                     media_type=calibration_jobs.CAMERA_MAP_MEDIA_TYPE)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, StringConstraints
 
@@ -48,6 +48,7 @@ class RigOut(Out):
     description: str
     cameras: list[CameraOut]
     created_at: datetime
+    retired_at: datetime | None = Field(description="Set: retired, offered for no new trial or calibration.")
 
 
 class CalibrationCameraOut(Out):
@@ -60,6 +61,9 @@ class CalibrationCameraOut(Out):
     rotation: list[float]
     translation_m: list[float]
     fisheye: bool
+    file_name: str | None = Field(None, description=(
+        "The camera's name in the imported file where it differs from the rig's (names match without case "
+        "and punctuation: cam_01 = cam01)."))
 
 
 class CalibrationOut(Out):
@@ -77,10 +81,21 @@ class CalibrationOut(Out):
     retired_at: datetime | None
 
 
+class ImageCoverageOut(Out):
+    """One camera's covered image cells: ``share`` of cells, ``cell_px`` (square cells), ``low`` (below
+    half), ``grid`` rows of ``#`` (covered) and ``.``."""
+
+    camera: str
+    share: float
+    cell_px: float
+    low: bool
+    grid: list[str]
+
+
 class CalibrationReportOut(Out):
     """A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
     an imported file), the address of its camera map (every calibration has one) and of its image-coverage
-    picture (null when the calibration points are unknown)."""
+    picture (null when its coverage is unknown), and where that coverage comes from."""
 
     calibration_id: DbInt
     method: str
@@ -88,3 +103,9 @@ class CalibrationReportOut(Out):
     quality: dict[str, Any]
     camera_map_url: str | None
     coverage_url: str | None = None
+    coverage_source: Literal["calibration", "detections", "none"] = Field(description=(
+        "calibration: the cells that held its own points; detections: an imported file's, from the detections "
+        "of trial coverage_trial_id made with it; none: unknown (coverage_note says why)."))
+    coverage_trial_id: DbInt | None = None
+    coverage_note: str = Field(description="A sentence for the page: what the coverage shows, or why none.")
+    image_coverage: list[ImageCoverageOut] = Field(default_factory=list)

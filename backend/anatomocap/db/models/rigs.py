@@ -13,7 +13,8 @@ from anatomocap.db.enums import CalibrationStatus
 
 
 class Rig(CreatedAt, Base):
-    """A set of synchronised cameras in a lab."""
+    """A set of synchronised cameras in a lab; ``retired_at`` set: kept for its trials, offered for no new
+    trial or calibration."""
 
     __tablename__ = "rigs"
     __table_args__ = (UniqueConstraint("lab_id", "name"),)
@@ -22,6 +23,7 @@ class Rig(CreatedAt, Base):
     lab_id: Mapped[int] = mapped_column(ForeignKey("labs.id"), index=True)
     name: Mapped[str] = mapped_column(String(120))
     description: Mapped[str] = mapped_column(Text, default="")
+    retired_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
 
     cameras: Mapped[list[Camera]] = relationship(
         back_populates="rig", order_by="Camera.index", cascade="all, delete-orphan", lazy="selectin"
