@@ -249,7 +249,7 @@ test("a clinician is not offered admin or rig pages; files of the wrong kind are
   await page.getByRole("link", { name: "Rigs & calibrations" }).click();
   const rig = page.getByRole("article", { name: `Rig ${RIG}` });
   await rig.getByLabel(/Upload a calibration/).setInputFiles(fitVideo);
-  await expect(rig.getByRole("alert")).toContainText("is not a calibration: choose a Pose2Sim/anipose .toml file");
+  await expect(rig.getByRole("alert")).toContainText("is not a calibration: choose a Pose2Sim/anipose .toml or a Qualisys .qca.txt file");
   await expect(rig.getByRole("alert")).toContainText("Problem type: invalid-file");
   await expect(rig.getByRole("alert")).not.toContainText("No answer from the service");
   await rig.getByLabel(/Calibrate from a wand/).setInputFiles(fitVideo);

@@ -389,8 +389,11 @@ export interface paths {
         put?: never;
         /**
          * Upload Calibration
-         * @description Store a calibration of a rig as a draft. The file's cameras must be the rig's (a rig without cameras
-         *     takes them from the file). A corrupt file is a 422 problem naming the fault; nothing is stored.
+         * @description Store a calibration of a rig as a draft: a Pose2Sim/anipose ``.toml`` or a Qualisys ``.qca.txt`` (told
+         *     apart by the file's name). The file's cameras must be the rig's, matched as ``detect`` matches video names
+         *     (case and punctuation ignored: ``cam_01`` is rig camera ``cam01``; each stored camera keeps the file's name
+         *     as ``file_name`` where it differs); a rig without cameras takes them from the file. A corrupt file is a 422
+         *     problem naming the fault; a retired rig a 409; nothing is stored.
          */
         post: operations["upload_calibration_api_v1_calibrations_post"];
         delete?: never;
@@ -452,8 +455,9 @@ export interface paths {
          * @description The calibration's quality figures: per camera reprojection RMS and inliers, the held-out 3D wand
          *     error (mean, median, p95, mm), the coverage of the capture volume and of each image (``quality.cameras[]
          *     .image_coverage``: share of covered cells, the grid, ``low``; warnings in ``quality.notes``); the
-         *     addresses of the camera map (every calibration) and of the coverage picture (null when the calibration
-         *     points are unknown).
+         *     addresses of the camera map (every calibration) and of the coverage picture; where that coverage comes
+         *     from (``coverage_source``: the calibration's own points, or for an imported file a trial's detections
+         *     made with it, or none) and a sentence saying so (``coverage_note``).
          */
         get: operations["get_calibration_report_api_v1_calibrations__calibration_id__report_get"];
         put?: never;
@@ -494,9 +498,9 @@ export interface paths {
         };
         /**
          * Get Calibration Coverage
-         * @description Each camera's image, the cells that held calibration points shaded, the covered share in each title
-         *     (in red below 50 %): where the lens model was measured and where it extrapolates. 404 when the
-         *     calibration's points are unknown (an imported file).
+         * @description Each camera's image, the covered cells shaded (the calibration's points, or for an imported file the
+         *     detections of a trial made with it: ``coverage_source`` of the report), the covered share in each title
+         *     (in red below 50 %). 404 when neither is known.
          */
         get: operations["get_calibration_coverage_api_v1_calibrations__calibration_id__report_coverage_png_get"];
         put?: never;
@@ -796,7 +800,8 @@ export interface paths {
         post?: never;
         /**
          * Delete Rig
-         * @description Delete a rig that has no calibrations (409 otherwise).
+         * @description Delete a rig that nothing refers to (409 ``in-use`` naming its calibrations, trials and capture agents
+         *     otherwise: retire it instead).
          */
         delete: operations["delete_rig_api_v1_rigs__rig_id__delete"];
         options?: never;
@@ -843,6 +848,47 @@ export interface paths {
          */
         put: operations["set_cameras_api_v1_rigs__rig_id__cameras_put"];
         post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/rigs/{rig_id}/restore": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Restore Rig
+         * @description Bring a retired rig back into use.
+         */
+        post: operations["restore_rig_api_v1_rigs__rig_id__restore_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/rigs/{rig_id}/retire": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Retire Rig
+         * @description Retire the rig: kept, with its calibrations, for the trials recorded on it; no new trial or calibration
+         *     takes it and the default rig list leaves it out.
+         */
+        post: operations["retire_rig_api_v1_rigs__rig_id__retire_post"];
         delete?: never;
         options?: never;
         head?: never;
@@ -1809,7 +1855,7 @@ export interface components {
             /**
              * File
              * Format: binary
-             * @description Pose2Sim/anipose calibration TOML.
+             * @description Pose2Sim/anipose calibration .toml, or a Qualisys export .qca.txt (by its name).
              */
             file: string;
             /** Rig Id */
@@ -1822,6 +1868,11 @@ export interface components {
         CalibrationCameraOut: {
             /** Distortion */
             distortion: number[];
+            /**
+             * File Name
+             * @description The camera's name in the imported file where it differs from the rig's (names match without case and punctuation: cam_01 = cam01).
+             */
+            file_name?: string | null;
             /** Fisheye */
             fisheye: boolean;
             /** Matrix */
@@ -1898,15 +1949,30 @@ export interface components {
          * CalibrationReportOut
          * @description A calibration's review figures (``quality``: the report of the procedure that produced it; empty for
          *     an imported file), the address of its camera map (every calibration has one) and of its image-coverage
-         *     picture (null when the calibration points are unknown).
+         *     picture (null when its coverage is unknown), and where that coverage comes from.
          */
         CalibrationReportOut: {
             /** Calibration Id */
             calibration_id: number;
             /** Camera Map Url */
             camera_map_url: string | null;
+            /**
+             * Coverage Note
+             * @description A sentence for the page: what the coverage shows, or why none.
+             */
+            coverage_note: string;
+            /**
+             * Coverage Source
+             * @description calibration: the cells that held its own points; detections: an imported file's, from the detections of trial coverage_trial_id made with it; none: unknown (coverage_note says why).
+             * @enum {string}
+             */
+            coverage_source: "calibration" | "detections" | "none";
+            /** Coverage Trial Id */
+            coverage_trial_id?: number | null;
             /** Coverage Url */
             coverage_url?: string | null;
+            /** Image Coverage */
+            image_coverage?: components["schemas"]["ImageCoverageOut"][];
             /** Method */
             method: string;
             /** Quality */
@@ -2269,6 +2335,23 @@ export interface components {
             per_marker: {
                 [key: string]: components["schemas"]["MarkerResidual"];
             };
+        };
+        /**
+         * ImageCoverageOut
+         * @description One camera's covered image cells: ``share`` of cells, ``cell_px`` (square cells), ``low`` (below
+         *     half), ``grid`` rows of ``#`` (covered) and ``.``.
+         */
+        ImageCoverageOut: {
+            /** Camera */
+            camera: string;
+            /** Cell Px */
+            cell_px: number;
+            /** Grid */
+            grid: string[];
+            /** Low */
+            low: boolean;
+            /** Share */
+            share: number;
         };
         /**
          * InputOut
@@ -2913,6 +2996,11 @@ export interface components {
             lab_id: number;
             /** Name */
             name: string;
+            /**
+             * Retired At
+             * @description Set: retired, offered for no new trial or calibration.
+             */
+            retired_at: string | null;
         };
         /** RigUpdate */
         RigUpdate: {
@@ -7486,6 +7574,8 @@ export interface operations {
                 name?: string | null;
                 /** @description Admins: one lab only. */
                 lab_id?: number | null;
+                /** @description Retired rigs too (the default lists the rigs a new trial may be recorded on). */
+                include_retired?: boolean;
                 /** @description Items per page. */
                 limit?: number;
                 /** @description Items skipped. */
@@ -8103,6 +8193,150 @@ export interface operations {
                 };
                 content: {
                     "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    restore_rig_api_v1_rigs__rig_id__restore_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                rig_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RigOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    retire_rig_api_v1_rigs__rig_id__retire_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                rig_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RigOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
                 };
             };
             /** @description Unprocessable Entity */

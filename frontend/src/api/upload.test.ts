@@ -18,10 +18,12 @@ describe("checkFile", () => {
   });
 
   it("refuses a video chosen as a calibration or a wand recording, naming what is wanted", () => {
-    expect(checkFile("calibration", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a calibration: choose a Pose2Sim\/anipose .toml/);
+    expect(checkFile("calibration", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a calibration: choose a Pose2Sim\/anipose .toml or a Qualisys .qca.txt/);
     expect(checkFile("wand", { name: "cam01.mp4", size: 10, type: "video/mp4" })).toMatch(/not a wand recording/);
     expect(checkFile("calibration", { name: "c.toml", size: 3 << 20, type: "" })).toMatch(/3.0 MiB; the service takes at most 1.0 MiB/);
     expect(checkFile("calibration", { name: "Calib.TOML", size: 100, type: "" })).toBeNull();
+    expect(checkFile("calibration", { name: "Calib.qca.txt", size: 100, type: "text/plain" })).toBeNull();
+    expect(checkFile("calibration", { name: "notes.txt", size: 100, type: "text/plain" })).toMatch(/not a calibration/);
   });
 });
 

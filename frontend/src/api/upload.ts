@@ -15,6 +15,9 @@ export const LIMITS = { detections: 1 << 30, video: 50 * 2 ** 30, calibration: 1
 export const CHUNK_BYTES = 2 << 20;
 const RETRY_DELAYS_MS = [500, 1000, 2000, 4000, 8000];
 
+/** Calibration files the service imports (the name picks the format). */
+export const CALIBRATION_EXTENSIONS = [".toml", ".qca.txt", ".qca"];
+
 export type UploadKind = "detections" | "video" | "calibration" | "wand";
 
 export interface FileLike {
@@ -30,7 +33,9 @@ export function checkFile(kind: UploadKind, file: FileLike, limits = LIMITS): st
   if (kind === "detections") {
     if (!name.endsWith(".npz")) return `${file.name} is not 2D detections: choose the .npz file (keypoints, camera_names, keypoint_names, frame_rate)`;
   } else if (kind === "calibration") {
-    if (!name.endsWith(".toml")) return `${file.name} is not a calibration: choose a Pose2Sim/anipose .toml file`;
+    if (!CALIBRATION_EXTENSIONS.some((ext) => name.endsWith(ext))) {
+      return `${file.name} is not a calibration: choose a Pose2Sim/anipose .toml or a Qualisys .qca.txt file`;
+    }
   } else if (kind === "wand") {
     if (!name.endsWith(".npz")) return `${file.name} is not a wand recording: choose the .npz of wand marker centroids`;
   } else if (!file.type.startsWith("video/") && !VIDEO_EXTENSIONS.some((ext) => name.endsWith(ext))) {

@@ -1,4 +1,8 @@
-/** Lab managers: the rigs, their calibrations (upload a TOML draft, run a wand calibration), activate/retire. */
+/**
+ * Lab managers: the rigs (rename, retire, delete), their calibrations (import a Pose2Sim/anipose .toml or a
+ * Qualisys .qca.txt as a draft, its cameras matched to the rig's and the matching shown; run a wand
+ * calibration), activate/retire.
+ */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { Link } from "react-router-dom";
@@ -9,11 +13,13 @@ import { checkFile } from "../../api/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { cameraMapping } from "./cameraMapping";
 import { CalibrationActions } from "./CalibrationActions";
 import { CaptureAgents } from "./CaptureAgents";
+import { RigActions } from "./RigActions";
 
 export function RigsPage() {
-  const rigs = useQuery({ queryKey: queryKeys.rigs(), queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200 } } })) });
+  const rigs = useQuery({ queryKey: queryKeys.rigs(), queryFn: async () => unwrap(await api.GET("/api/v1/rigs", { params: { query: { limit: 200, include_retired: true } } })) });
   return (
     <section>
       <h1>Rigs &amp; calibrations</h1>
@@ -44,7 +50,7 @@ function RigCard({ rig }: { rig: Rig }) {
     if (reason) setError(fileProblem(reason, wrongKind ? "invalid-file" : "content-too-large"));
     return reason !== null;
   };
-  const uploadToml = async (file: File | undefined) => {
+  const uploadCalibration = async (file: File | undefined) => {
     if (!file) return;
     setError(null);
     if (refused("calibration", file)) return;
@@ -75,36 +81,55 @@ function RigCard({ rig }: { rig: Rig }) {
       setBusy(null);
     }
   };
+  const retired = rig.retired_at !== null && rig.retired_at !== undefined;
   return (
-    <article className="card" aria-label={`Rig ${rig.name}`}>
-      <h2>{rig.name}</h2>
-      <p className="muted">{rig.cameras.map((c) => c.name).join(", ") || "no cameras yet (taken from the first calibration)"}</p>
-      <table>
-        <thead><tr><th>Calibration</th><th>Method</th><th>Status</th><th>Source</th><th>Created</th><th>Actions</th></tr></thead>
+    <article className={retired ? "card retired" : "card"} aria-label={`Rig ${rig.name}`}>
+      <div className="rig-head">
+        <h2>{rig.name} {retired && <span className="status status-retired-rig">retired</span>}</h2>
+        <RigActions rig={rig} />
+      </div>
+      {retired && <p className="muted">Retired {new Date(rig.retired_at as string).toLocaleDateString()}: not offered for new trials; the trials recorded on it keep it.</p>}
+      <p className="muted">{rig.cameras.length > 0 ? `Cameras: ${rig.cameras.map((c) => c.name).join(", ")}` : "This rig has no cameras yet: the first calibration names them."}</p>
+      {(calibrations.data?.items.length ?? 0) > 0 && <table>
+        <thead><tr><th>Calibration</th><th>Method</th><th>Status</th><th>Source</th><th>Cameras matched</th><th>Created</th><th>Actions</th></tr></thead>
         <tbody>
           {calibrations.data?.items.map((c) => (
             <tr key={c.id}>
-              <td><Link to={`/calibrations/${c.id}`}>#{c.id}</Link></td><td>{c.method}</td>
+              <td><Link to={`/calibrations/${c.id}`}>#{c.id}</Link></td><td>{methodLabel(c.method)}</td>
               <td><span className={`status status-${c.status}`} data-testid={`calibration-${c.id}-status`}>{c.status}</span></td>
-              <td>{c.source_name}</td><td>{new Date(c.created_at).toLocaleString()}</td>
+              <td>{c.source_name}</td>
+              <td className="camera-mapping" data-testid={`calibration-${c.id}-mapping`}>
+                {cameraMapping(c.cameras).split(", ").map((pair, i, all) => <span key={pair} className="pair">{pair}{i < all.length - 1 ? ", " : ""}</span>)}
+              </td>
+              <td>{new Date(c.created_at).toLocaleString()}</td>
               <td><CalibrationActions calibration={c} /></td>
             </tr>
           ))}
         </tbody>
-      </table>
-      <div className="upload">
-        <label htmlFor={`toml-${rig.id}`}>Upload a calibration (Pose2Sim/anipose .toml)</label>
-        <input id={`toml-${rig.id}`} type="file" accept=".toml" onChange={(e) => void uploadToml(e.target.files?.[0])} />
-      </div>
-      <div className="upload">
+      </table>}
+      {calibrations.data?.items.length === 0 && <p className="muted">{retired ? "No calibration." : "No calibration yet: upload a file or calibrate from a wand recording below."}</p>}
+      {!retired && <div className="upload">
+        <label htmlFor={`calibration-${rig.id}`}>Upload a calibration (Pose2Sim/anipose .toml or Qualisys .qca.txt)</label>
+        <input id={`calibration-${rig.id}`} type="file" accept=".toml,.qca.txt,.qca,.txt" onChange={(e) => void uploadCalibration(e.target.files?.[0])} />
+      </div>}
+      {!retired && <p className="muted">A file’s camera names are matched to the rig’s without case and punctuation: <code>cam_01</code> in the file is camera <code>cam01</code>.</p>}
+      {!retired && <div className="upload">
         <label htmlFor={`wand-${rig.id}`}>Calibrate from a wand recording (.npz)</label>
         <input id={`wand-${rig.id}`} type="file" accept=".npz" onChange={(e) => void uploadWand(e.target.files?.[0])} />
-      </div>
+      </div>}
       {busy && <p role="status">{busy}</p>}
       <ProblemAlert error={error ?? calibrations.error} action="Calibration" />
       <CaptureAgents rigId={rig.id} />
     </article>
   );
+}
+
+const METHODS: Record<string, string> = {
+  "toml-import": "imported .toml", "qca-import": "imported Qualisys .qca.txt", mocap: "wand (mocap-assisted)",
+};
+
+function methodLabel(method: string): string {
+  return METHODS[method] ?? method;
 }
 
 function NewRig() {
