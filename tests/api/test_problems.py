@@ -30,6 +30,17 @@ def test_validation_problem_names_the_fields_and_echoes_no_input(world):
     assert secret not in response.text
 
 
+def test_validation_issues_carry_their_constraint_for_the_page_to_word(world):
+    """Issue 30: a height of 172 gave only "Input should be less than 3"; the issue now carries its bound
+    (``ctx``) so that the page can say "Height is in metres: between 0.3 and 3 m"; an empty code its length."""
+    problem = assert_problem(world.call("clinician_a", "POST", "/subjects", json={"code": "", "height_m": 172}),
+                             422, "validation-error")
+    by_field = {e["field"]: e for e in problem["errors"]}
+    assert by_field["height_m"]["type"] == "less_than" and by_field["height_m"]["ctx"] == {"lt": 3.0}
+    assert by_field["code"]["type"] == "string_too_short" and by_field["code"]["ctx"] == {"min_length": 1}
+    assert "172" not in str(problem["errors"])
+
+
 def test_query_and_path_validation(world):
     problem = assert_problem(
         world.call("clinician_a", "GET", "/subjects", params={"limit": 0}), 422, "validation-error"

@@ -8,7 +8,7 @@ A document has ``type`` (a stable slug, the same as the error class's ``type``),
   unauthenticated 401 (with ``WWW-Authenticate``), invalid input 422, too many requests 429 (with
   ``Retry-After``), and content the pipeline cannot use (corrupt calibration, detections, trajectories) 422;
 - ``ApiProblem`` (HTTP-level: unsupported media type 415, too large 413, CSRF 403);
-- request validation: 422 ``validation-error`` with ``errors`` [{loc, field, msg, type}] (input values are
+- request validation: 422 ``validation-error`` with ``errors`` [{loc, field, msg, type, ctx?}] (input values are
   not echoed: they may be passwords);
 - Starlette's HTTP errors (unknown route 404, method 405, ...), the database being unreachable (503), and
   anything unexpected (500, no internals).
@@ -107,10 +107,20 @@ def _api_problem(request: Request, exc: ApiProblem) -> JSONResponse:
     return problem_response(request, exc.status_code, exc.type, exc.detail, headers=exc.headers, **exc.fields)
 
 
+def _context(error: dict) -> dict:
+    """The error's constraint (``{"ctx": {"lt": 3.0}}``, ``{"ctx": {"min_length": 1}}``) so that the page can
+    say the range in words; numbers and text only (a validator's exception becomes its message)."""
+    ctx = error.get("ctx")
+    if not ctx:
+        return {}
+    return {"ctx": {key: value if isinstance(value, (int, float, str, bool)) else str(value)
+                    for key, value in ctx.items()}}
+
+
 def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
     errors = [
         {"loc": list(e["loc"]), "field": ".".join(str(p) for p in e["loc"][1:]) or str(e["loc"][0]),
-         "msg": e["msg"], "type": e["type"]}
+         "msg": e["msg"], "type": e["type"], **_context(e)}
         for e in exc.errors()
     ]
     fields = ", ".join(sorted({e["field"] for e in errors}))

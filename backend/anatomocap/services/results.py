@@ -44,8 +44,8 @@ def _succeeded_jobs(db: Session, trial: Trial):
 
 
 def _not_processed(trial: Trial) -> ResultNotAvailable:
-    return ResultNotAvailable(f"trial {trial.id} has not been processed yet: POST "
-                              f"/api/v1/trials/{trial.id}/process and wait for the job", trial_id=trial.id)
+    return ResultNotAvailable(f"trial {trial.id} has not been processed yet: process it on its page and wait "
+                              "until the processing has finished", trial_id=trial.id)
 
 
 def _results_of(db: Session, trial: Trial, job: Job) -> TrialResults:
@@ -93,10 +93,10 @@ def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, descrip
             return _results_of(db, trial, job)
     if latest is None:
         raise _not_processed(trial)
-    stages = ", ".join(latest.stages)
-    raise ResultNotAvailable(f"no job of trial {trial_id} produced {description}: the latest, job {latest.id} "
-                             f"(stages {stages}; export formats {latest.config['export']['formats']}), did not",
-                             problem_type="result-not-produced", trial_id=trial_id, job_id=latest.id, kind=kind)
+    raise ResultNotAvailable(f"trial {trial_id} was processed without {description}: process it again with "
+                             "that chosen",
+                             problem_type="result-not-produced", trial_id=trial_id, job_id=latest.id, kind=kind,
+                             stages=list(latest.stages), export_formats=list(latest.config["export"]["formats"]))
 
 
 #: The results the review reads, by name, and the output each is found by.

@@ -57,11 +57,16 @@ from anatomocap.viewer.scene import PointSet, TrialScene, load_trial_scene
 log = logging.getLogger(__name__)
 
 _TRIAL_PATH = re.compile(r"^/trials/(\d{1,12})/?$")
-MARKER_RGB = (40, 110, 220)
-SELECTED_RGB = (255, 140, 0)
-CENTRE_RGB = (30, 160, 70)
-TRUTH_RGB = (220, 30, 30)
-CAMERA_RGB = (90, 90, 90)
+# Saturated, dark enough to stand out on viser's white background (issue 30: "a small, pale figure").
+MARKER_RGB = (20, 75, 200)
+SELECTED_RGB = (255, 120, 0)
+CENTRE_RGB = (20, 130, 50)
+TRUTH_RGB = (210, 25, 25)
+CAMERA_RGB = (70, 70, 70)
+#: Radius of a selected marker's sphere (m), and the heights above it (m) its label takes in turn, so that the
+#: labels of markers close together (the two ankles: "LFALRFAL") stand one above the other.
+SELECTED_RADIUS_M = 0.035
+LABEL_HEIGHTS_M = (0.06, 0.16, 0.26, 0.36)
 
 
 class ViewerDenied(Exception):
@@ -397,7 +402,7 @@ class ReviewViewer:
         view.client.scene.add_point_cloud(f"{name}/points", present.reshape(-1, 3).astype(np.float32),
                                           colors=rgb, point_size=size, point_shape="circle")
         view.client.scene.add_line_segments(f"{name}/bones", segments(frame_points, points.edges),
-                                            colors=rgb, thickness=0.006)
+                                            colors=rgb, thickness=0.012)
 
     def _draw_clickable_markers(self, view: ClientView) -> None:
         frame_points = view.scene.markers.points_m[view.frame]
@@ -414,7 +419,7 @@ class ReviewViewer:
     def _draw_frame(self, view: ClientView) -> None:
         scene = view.scene
         with view.client.atomic():
-            self._draw_points(view, "/markers", scene.markers, MARKER_RGB, 0.025)
+            self._draw_points(view, "/markers", scene.markers, MARKER_RGB, 0.03)
             self._draw_clickable_markers(view)
             if scene.joint_centres is not None:
                 self._draw_points(view, "/joint_centres", scene.joint_centres, CENTRE_RGB, 0.035)
@@ -425,10 +430,15 @@ class ReviewViewer:
                     view.client.scene.remove_by_name("/ground_truth")
             view.client.scene.remove_by_name("/selected")
             names = scene.markers.names
-            for label in view.selected:
+            for i, label in enumerate(view.selected):
                 point = scene.markers.points_m[view.frame, names.index(label)]
                 if np.isfinite(point).all():
-                    view.client.scene.add_icosphere(f"/selected/{label}", radius=0.02, color=SELECTED_RGB,
-                                                    position=tuple(point))
-                    view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, 0.03))
+                    height_m = LABEL_HEIGHTS_M[i % len(LABEL_HEIGHTS_M)]
+                    view.client.scene.add_icosphere(f"/selected/{label}", radius=SELECTED_RADIUS_M,
+                                                    color=SELECTED_RGB, position=tuple(point))
+                    view.client.scene.add_line_segments(
+                        f"/selected/{label}/leader", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, height_m]]]),
+                        colors=SELECTED_RGB, thickness=2.0, thickness_units="screen")
+                    view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, height_m),
+                                                font_screen_scale=1.3, anchor="bottom-center")
         view.client.flush()  # now, not at the end of viser's 1/60 s message window

@@ -5,14 +5,14 @@ describe("fieldErrors", () => {
   it("puts each validation message under its form field", () => {
     const problem = { type: "validation-error", title: "Invalid request", status: 422, detail: "height_m, code",
       errors: [
-        { loc: ["body", "height_m"], field: "body.height_m", msg: "Input should be less than 3" },
-        { loc: ["body", "code"], field: "body.code", msg: "String should have at least 1 character" },
+        { loc: ["body", "height_m"], field: "body.height_m", msg: "Input should be less than 3", type: "less_than", ctx: { lt: 3 } },
+        { loc: ["body", "code"], field: "body.code", msg: "String should have at least 1 character", type: "string_too_short", ctx: { min_length: 1 } },
         { loc: ["body", "code"], field: "body.code", msg: "String should match pattern" },
         { loc: ["body"], field: "body", msg: "Field required" },
       ] };
     expect(fieldErrors(problem)).toEqual({
-      height_m: "Input should be less than 3",
-      code: "String should have at least 1 character; String should match pattern",
+      height_m: "Height is in metres: between 0.3 and 3 m.",
+      code: "Code cannot be empty. Code: String should match pattern",
       "": "Field required",
     });
   });

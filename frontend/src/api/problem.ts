@@ -1,10 +1,13 @@
 /** RFC 9457 problem documents from the API, and how the pages show them. */
+import { issueWords } from "./fieldMessages";
 
 export interface FieldIssue {
   loc?: (string | number)[];
   field: string;
   msg: string;
   type?: string;
+  /** The constraint that failed (`{lt: 3}`, `{min_length: 1}`). */
+  ctx?: Record<string, unknown>;
 }
 
 export interface Problem {
@@ -51,14 +54,16 @@ export function asProblem(error: unknown): Problem {
 
 /**
  * Validation messages by form field: the last element of each issue's `loc` (`["body", "height_m"]` →
- * `height_m`), or `field`. Messages for the same field are joined. Issues of the whole body go under "".
+ * `height_m`), or `field`, each worded for people (`issueWords`: the field's name, unit and range). Messages
+ * for the same field are joined. Issues of the whole body go under "".
  */
 export function fieldErrors(problem: Problem | null | undefined): Record<string, string> {
   const out: Record<string, string> = {};
   for (const issue of problem?.errors ?? []) {
     const last = issue.loc && issue.loc.length > 1 ? String(issue.loc[issue.loc.length - 1]) : issue.field;
     const key = last === "body" ? "" : last;
-    out[key] = out[key] ? `${out[key]}; ${issue.msg}` : issue.msg;
+    const words = key ? issueWords({ ...issue, field: key }) : issue.msg;
+    out[key] = out[key] ? `${out[key]} ${words}` : words;
   }
   return out;
 }

@@ -5,6 +5,8 @@
  * window), so a 30,000-frame trial draws as fast as a short one. The chart's option depends on the data only:
  * the cursor is an overlay moved from the frame store without React or ECharts redrawing anything, and only
  * the small read-out under the chart re-renders on a frame step; a click in the plot seeks to that time.
+ * The title is a heading in the page (not drawn in the canvas), so that screen readers and search find it;
+ * the read-out gives the unit once, after the values ("x 12.3 · y 45.6 · z 7.8 mm").
  */
 import type { ECharts } from "echarts/core";
 import { useCallback, useEffect, useMemo, useRef } from "react";
@@ -38,7 +40,6 @@ export function TimePlot({ title, unit, lines, time_s, frameRate, frames, gaps, 
     const spans = gapSpans(gaps ?? [], time_s, frameRate);
     return {
       animation: false,
-      title: { text: title, left: 8, top: 2, textStyle: { fontSize: 13, fontWeight: 600 } },
       legend: { top: 2, right: 8, itemHeight: 8, textStyle: { fontSize: 12 } },
       grid: { left: 64, right: 16, top: 32, bottom: 62 },
       tooltip: { trigger: "axis", axisPointer: { type: "line" },
@@ -56,7 +57,7 @@ export function TimePlot({ title, unit, lines, time_s, frameRate, frames, gaps, 
           : undefined,
       })),
     };
-  }, [title, unit, lines, time_s, frameRate, gaps]);
+  }, [unit, lines, time_s, frameRate, gaps]);
   const place = useCallback(() => {
     const instance = chart.current;
     const node = cursor.current;
@@ -76,6 +77,7 @@ export function TimePlot({ title, unit, lines, time_s, frameRate, frames, gaps, 
   const onClickX = useCallback((t: number) => onSeek?.(frameAt(time_s, t)), [onSeek, time_s]);
   return (
     <figure className={`plot${highlighted ? " plot-highlighted" : ""}`}>
+      <h3 className="plot-title">{title}</h3>
       <div className="chart-frame">
         <EChart option={option} label={`${title} over time`} onChart={onChart} onClickX={onSeek ? onClickX : undefined} className="chart chart-time" />
         <div ref={cursor} className="chart-cursor" aria-hidden="true" />
@@ -85,16 +87,18 @@ export function TimePlot({ title, unit, lines, time_s, frameRate, frames, gaps, 
   );
 }
 
-/** "At frame k: x … y … z …", the only part of a plot that re-renders on a frame step. */
+/** "At frame k: x … · y … · z … mm", the only part of a plot that re-renders on a frame step. */
 function PlotReadout({ frames, lines, unit }: { frames: FrameStore; lines: PlotLine[]; unit: string }) {
   const frame = useFrame(frames);
   const at = (values: Series) => {
     const v = values[frame];
-    return v === null || v === undefined || !Number.isFinite(v) ? "—" : `${v.toFixed(1)} ${unit}`;
+    return v === null || v === undefined || !Number.isFinite(v) ? "—" : v.toFixed(1);
   };
   return (
     <figcaption>
-      At frame {frame}: {lines.map((l) => <span key={l.name} style={{ color: l.color }}>{l.name} {at(l.values)} </span>)}
+      At frame {frame}: {lines.map((l, i) => (
+        <span key={l.name}>{i > 0 ? " · " : ""}<span style={{ color: l.color }}>{l.name} {at(l.values)}</span></span>
+      ))} {unit}
     </figcaption>
   );
 }

@@ -1,7 +1,8 @@
 /**
  * A trial's joint kinematics (issue 13's `GET /trials/{id}/kinematics`): joint angles over time, the
  * normalised gait cycle per side (mean ± 1 SD, left and right, the ground truth dashed when there is one),
- * spatiotemporal figures, per-coordinate ranges and RMSE, IK residuals, and the exports.
+ * spatiotemporal figures, per-coordinate ranges and RMSE, IK residuals, and the exports. Pelvis rotation is
+ * shown relative to the walking direction (its mean heading over the trial), not to the lab's axes.
  */
 import { useQuery } from "@tanstack/react-query";
 import { useMemo, useState } from "react";
@@ -14,7 +15,7 @@ import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
-import { bandSeries, coordinateLabel, cycleBand, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, HEADING_COORDINATE, headingOffsetDeg, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -41,7 +42,36 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
   );
 }
 
-function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument }) {
+/**
+ * The document with pelvis rotation relative to the walking direction: the estimate's mean heading taken off
+ * its angles, cycle curves (and the ground truth's, so the two stay comparable) and range. RMSE is unchanged.
+ */
+function relativeToWalk(doc: KinematicsDocument): { doc: KinematicsDocument; headingDeg: number | null } {
+  const angles = doc.angles_deg[HEADING_COORDINATE];
+  const headingDeg = angles ? headingOffsetDeg(angles) : null;
+  if (headingDeg === null) return { doc, headingDeg };
+  const shift = (values: (number | null)[]) => values.map((v) => relativeDeg(v, headingDeg));
+  const shiftCurve = <C extends { mean_deg: (number | null)[] } | null | undefined>(curve: C): C =>
+    (curve ? { ...curve, mean_deg: shift(curve.mean_deg) } : curve);
+  const curves = doc.gait.curves[HEADING_COORDINATE];
+  const coordinate = doc.coordinates[HEADING_COORDINATE];
+  return {
+    headingDeg,
+    doc: {
+      ...doc,
+      angles_deg: { ...doc.angles_deg, [HEADING_COORDINATE]: shift(angles) as number[] },
+      gait: curves ? { ...doc.gait, curves: { ...doc.gait.curves, [HEADING_COORDINATE]: {
+        ...curves, right: shiftCurve(curves.right), left: shiftCurve(curves.left),
+        ground_truth: curves.ground_truth && { ...curves.ground_truth, right: shiftCurve(curves.ground_truth.right), left: shiftCurve(curves.ground_truth.left) },
+      } } } : doc.gait,
+      coordinates: coordinate ? { ...doc.coordinates, [HEADING_COORDINATE]: {
+        ...coordinate, range_deg: [coordinate.range_deg[0] - headingDeg, coordinate.range_deg[1] - headingDeg] } } : doc.coordinates,
+    },
+  };
+}
+
+function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: KinematicsDocument }) {
+  const { doc, headingDeg } = useMemo(() => relativeToWalk(labDoc), [labDoc]);
   const names = Object.keys(doc.angles_deg);
   const [chosen, setChosen] = useState<string[]>(() => names.filter((n) => /^(hip_flexion|knee_angle|ankle_angle)_r$/.test(n)).slice(0, 3));
   const [frames] = useState(() => createFrameStore(0));
@@ -57,6 +87,9 @@ function Kinematics({ trialId, doc }: { trialId: number; doc: KinematicsDocument
         {pose.expected_error ? ` · expected error of this scaling against a static trial: ${pose.expected_error.mean_rmse_deg.toFixed(1)}° mean RMSE, mostly constant offsets (measured on a SIMULATED walk)` : ""}
         {doc.mean_rmse_deg !== null ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
+      {headingDeg !== null && (
+        <p className="muted" data-testid="heading-note">Pelvis rotation is shown relative to the walking direction: the pelvis’s mean heading over the trial ({headingDeg.toFixed(0)}° from the lab’s x axis) is taken off. The downloads keep the lab’s axes.</p>
+      )}
       <h2>Normalised gait cycle</h2>
       <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>
       {!gait.walking && <p className="muted">{gait.note ?? "Not a walk: no gait cycles."}</p>}
@@ -102,7 +135,6 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
     }
     return {
       animation: false,
-      title: { text: coordinateLabel(name), left: 8, top: 2, textStyle: { fontSize: 13, fontWeight: 600 } },
       legend: { bottom: 0, textStyle: { fontSize: 11 }, data: series.map((s) => (s as { name: string }).name).filter((n) => !n.includes("SD")) },
       grid: { left: 56, right: 16, top: 32, bottom: 72 },
       tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
@@ -114,6 +146,7 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
   }, [name, sides, truth]);
   return (
     <figure className="plot">
+      <h3 className="plot-title">{coordinateLabel(name)}</h3>
       <EChart option={option} label={`${coordinateLabel(name)} over the gait cycle`} className="chart chart-cycle" />
       {truth && <figcaption>Dashed: the ground truth’s mean cycle.</figcaption>}
     </figure>
@@ -128,22 +161,26 @@ function Spatiotemporal({ figures }: { figures: NonNullable<KinematicsDocument["
       <thead><tr><th>Parameter</th><th>Right</th><th>Left</th></tr></thead>
       <tbody>
         {keys.map((key) => (
-          <tr key={key}><td>{key.replaceAll("_", " ")}</td><td>{statText(figures.right[key])}</td><td>{statText(figures.left[key])}</td></tr>
+          <tr key={key}><td>{parameterLabel(key)}</td><td>{statText(figures.right[key])}</td><td>{statText(figures.left[key])}</td></tr>
         ))}
       </tbody>
     </table>
   );
 }
 
+/** Range per coordinate, and RMSE only when the trial has a reference to compare with (else a column of dashes). */
 function CoordinateTable({ doc }: { doc: KinematicsDocument }) {
+  const rows = Object.entries(doc.coordinates);
+  const hasReference = rows.some(([, c]) => c.rmse_deg !== null);
   return (
     <div className="table-scroll">
       <table aria-label="Coordinates" className="card-table">
-        <caption>Range of motion and RMSE against the ground truth (degrees)</caption>
-        <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th><th>RMSE</th></tr></thead>
+        <caption>{hasReference ? "Range of motion and RMSE against the ground truth (degrees)" : "Range of motion (degrees); no ground truth to compare with"}</caption>
+        <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th>{hasReference && <th>RMSE</th>}</tr></thead>
         <tbody>
-          {Object.entries(doc.coordinates).map(([name, c]) => (
-            <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0].toFixed(1)}</td><td>{c.range_deg[1].toFixed(1)}</td><td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td></tr>
+          {rows.map(([name, c]) => (
+            <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0].toFixed(1)}</td><td>{c.range_deg[1].toFixed(1)}</td>
+              {hasReference && <td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td>}</tr>
           ))}
         </tbody>
       </table>

@@ -2,7 +2,7 @@ import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
 import type { KinematicsDocument } from "../../api/types";
-import { bandSeries, coordinateLabel, cycleBand, cyclePercent, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cyclePercent, headingOffsetDeg, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 
@@ -59,5 +59,28 @@ describe("band series in ECharts", () => {
     expect(low).toBeLessThanOrEqual(-32);
     expect(high).toBeGreaterThanOrEqual(-18);
     expect(high).toBeLessThan(-10);
+  });
+});
+
+describe("parameterLabel", () => {
+  it("writes units as units, not as words", () => {
+    expect(parameterLabel("speed_m_s")).toBe("Walking speed (m/s)");
+    expect(parameterLabel("stance_share_percent")).toBe("Stance (% of the cycle)");
+    expect(parameterLabel("something_new")).toBe("something new");
+  });
+});
+
+describe("headingOffsetDeg and relativeDeg", () => {
+  it("takes the walking direction out of pelvis rotation (issue 30: −97…−87° shown for a straight walk)", () => {
+    const walk = [-97, -92, -87, -92, null];
+    const offset = headingOffsetDeg(walk)!;
+    expect(offset).toBeCloseTo(-92, 6);
+    expect(walk.map((v) => relativeDeg(v, offset))).toEqual([expect.closeTo(-5, 6), expect.closeTo(0, 6), expect.closeTo(5, 6), expect.closeTo(0, 6), null]);
+  });
+
+  it("averages headings across ±180° on the circle", () => {
+    expect(Math.abs(headingOffsetDeg([179, -179])!)).toBeCloseTo(180, 6);
+    expect(relativeDeg(-179, 179)).toBeCloseTo(2, 6);
+    expect(headingOffsetDeg([null, Number.NaN])).toBeNull();
   });
 });

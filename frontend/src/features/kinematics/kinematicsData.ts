@@ -53,3 +53,41 @@ export function statText(value: Stat | number | null | undefined, digits = 2): s
   if (typeof value === "number") return value.toFixed(digits);
   return `${value.mean.toFixed(digits)} ± ${value.sd.toFixed(digits)} (n = ${value.n})`;
 }
+
+/** Names for people of the spatiotemporal parameters, each with its unit written once. */
+const PARAMETER_LABELS: Record<string, string> = {
+  cycles: "Cycles", stride_time_s: "Stride time (s)", cadence_steps_per_min: "Cadence (steps/min)",
+  speed_m_s: "Walking speed (m/s)", stride_length_m: "Stride length (m)", step_length_m: "Step length (m)",
+  stance_share_percent: "Stance (% of the cycle)",
+};
+
+/** A spatiotemporal parameter's name for people: `speed_m_s` → `Walking speed (m/s)`. */
+export function parameterLabel(key: string): string {
+  return PARAMETER_LABELS[key] ?? key.replaceAll("_", " ");
+}
+
+/** The coordinate whose value depends on where the lab's axes point: the pelvis's heading. */
+export const HEADING_COORDINATE = "pelvis_rotation";
+
+/**
+ * The walking direction as the pelvis's mean heading (degrees): the circular mean of the finite values of
+ * `pelvis_rotation` over the trial, so that −179° and 179° average to 180°, not 0°. Null without values.
+ */
+export function headingOffsetDeg(values: ArrayLike<number | null>): number | null {
+  let sin = 0;
+  let cos = 0;
+  for (let i = 0; i < values.length; i++) {
+    const v = values[i];
+    if (v === null || !Number.isFinite(v)) continue;
+    sin += Math.sin((v * Math.PI) / 180);
+    cos += Math.cos((v * Math.PI) / 180);
+  }
+  return sin === 0 && cos === 0 ? null : (Math.atan2(sin, cos) * 180) / Math.PI;
+}
+
+/** `value_deg − offset_deg` wrapped to (−180°, 180°]; null stays null. */
+export function relativeDeg(value: number | null, offsetDeg: number): number | null {
+  if (value === null || !Number.isFinite(value)) return value;
+  const d = (((value - offsetDeg) % 360) + 540) % 360 - 180;
+  return d === -180 ? 180 : d;
+}

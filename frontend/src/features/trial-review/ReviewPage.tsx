@@ -1,6 +1,7 @@
 /**
- * Trial review, side by side: the viser 3D view, the chosen camera's video with the projected markers,
- * plots of the selected markers and of the triangulation quality, the error report and the exports. The
+ * Trial review, side by side: the viser 3D view and the chosen camera's video with the projected markers
+ * (either one the larger, swapped and enlarged with the buttons above them), a chart for every selected
+ * marker (up to `MAX_CHARTS`, the rest named) and of the triangulation quality, the error report and the exports. The
  * frame, camera, selected markers and speed live in the URL; the page drives the 3D view to the same frame,
  * and a marker clicked in the 3D view becomes selected here too. Where the results come from different jobs
  * (a later job ran other stages or another method), a notice names each one's job.
@@ -13,6 +14,7 @@ import { queryKeys } from "../../api/queryKeys";
 import type { Trial, TrialReportDocument } from "../../api/types";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore, useFrame, type FrameStore } from "../../components/frameStore";
+import { usePageTitle } from "../../components/pageTitle";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { ErrorReport } from "./ErrorReport";
@@ -21,12 +23,13 @@ import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { decodeMarkers, type MarkerColumns } from "./markerColumns";
 import { frameQuality, markerSeries } from "./plotData";
 import { resultJobsNote } from "./resultJobs";
+import { chartChoice, markerGroups } from "./reviewLayout";
 import type { CameraModel } from "./projection";
 import { formatReviewState, SPEEDS, toggleMarker, URL_DELAY_MS, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
 import { VideoOverlay } from "./VideoOverlay";
 
 const AXIS_COLORS = { x: "#d62728", y: "#2ca02c", z: "#1f77b4" };
-const MAX_PLOTTED = 4;
+const VIEW_NAMES = { viewer: "3D view", video: "video" } as const;
 
 export function ReviewPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
@@ -55,6 +58,7 @@ export function ReviewPage({ id: trialId }: { id: number }) {
     queryKey: queryKeys.trialInputs(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/inputs", { params: { path: { trial_id: trialId } } })),
   });
+  usePageTitle(`Review · ${trial.data?.name || `trial ${trialId}`}`);
   const error = trial.error ?? markers.error;
   if (error) {
     return (
@@ -147,6 +151,7 @@ function Review({ trialId, title, trial, markers, report, reportError, resultJob
     }
   }, [search, limits, frames, writeUrl]);
   const [enlarged, setEnlarged] = useState(false);
+  const [main, setMain] = useState<keyof typeof VIEW_NAMES>("viewer");
   const [playing, setPlaying] = useState(false);
   const camera = cameras.find((c) => c.name === view.camera) ?? cameras[0];
 
@@ -180,16 +185,17 @@ function Review({ trialId, title, trial, markers, report, reportError, resultJob
       setPlaying((p) => !p);
     }
   };
-  const plotted = view.markers.slice(0, MAX_PLOTTED);
+  const charts = chartChoice(view.markers);
   const qualityKey = view.markers.join(",");
   const quality = useMemo(() => {
     const q = frameQuality(markers, qualityKey ? qualityKey.split(",") : []);
-    return q && { rayLines: [{ name: "rays", values: q.rayCount, color: "#6a3d9a" }],
-                  distanceLines: [{ name: "maxRayDistance", values: q.maxRayDistanceMm, color: "#b15928" }] };
+    return q && { rayLines: [{ name: "mean", values: q.rayCount, color: "#6a3d9a" }],
+                  distanceLines: [{ name: "largest", values: q.maxRayDistanceMm, color: "#b15928" }] };
   }, [markers, qualityKey]);
   // Stable, so that the error report (a memo) is not redrawn when the frame changes.
   const select = useCallback((label: string) => setView(withoutFrame(toggleMarker({ ...viewRef.current, frame: 0 }, label))), [setView]);
   const markerSet = markerSetOf(report?.marker_set, markers.names, markers.metadata);
+  const groups = useMemo(() => markerGroups(markers.names, report?.marker_set?.sources), [markers.names, report?.marker_set?.sources]);
   const coverage = coverageNote(report?.calibration_coverage);
   const scope = view.markers.length ? "selected markers" : "all markers";
   return (
@@ -233,32 +239,47 @@ function Review({ trialId, title, trial, markers, report, reportError, resultJob
           {cameras.map((c) => <option key={c.name} value={c.name}>{c.name}{videoCameras.includes(c.name) ? "" : " (no video)"}</option>)}
         </select>
       </div>
-      <div className={`review-grid${enlarged ? " review-grid-enlarged" : ""}`}>
-        <div className="viewer-box">
+      <div className="view-buttons" role="group" aria-label="Views">
+        <button type="button" className="secondary" onClick={() => setMain(main === "viewer" ? "video" : "viewer")}>
+          Make the {VIEW_NAMES[main === "viewer" ? "video" : "viewer"]} the large view
+        </button>
+        <button type="button" className="secondary" aria-pressed={enlarged} onClick={() => setEnlarged(!enlarged)}>
+          {enlarged ? `Shrink the ${VIEW_NAMES[main]}` : `Enlarge the ${VIEW_NAMES[main]}`}
+        </button>
+      </div>
+      <div className={`review-grid${enlarged ? " review-grid-enlarged" : ""}`} data-main={main}>
+        <div className="viewer-box" style={{ order: main === "viewer" ? 0 : 1 }}>
           <Viewer3D trialId={trialId} />
-          <button type="button" className="viewer-size" aria-pressed={enlarged} onClick={() => setEnlarged(!enlarged)}>
-            {enlarged ? "Shrink the 3D view" : "Enlarge the 3D view"}
-          </button>
         </div>
-        <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} markers={markers}
-                      frames={frames} selected={view.markers} />
+        <div className="video-box" style={{ order: main === "video" ? 0 : 1 }}>
+          <VideoOverlay trialId={trialId} camera={camera} hasVideo={videoCameras.includes(camera.name)} markers={markers}
+                        frames={frames} selected={view.markers} />
+        </div>
       </div>
       <fieldset className="marker-picker">
-        <legend>Markers (selected ones are highlighted in the 3D view, the video and the plots)</legend>
-        {markers.names.map((label) => (
-          <label key={label} className={view.markers.includes(label) ? "chip chip-on" : "chip"}>
-            <input type="checkbox" checked={view.markers.includes(label)} onChange={() => select(label)} /> {label}
-          </label>
+        <legend>Markers: {view.markers.length} of {markers.names.length} selected (highlighted in the 3D view, the video and the charts)
+          {view.markers.length > 0 && <> · <button type="button" className="link" onClick={() => setView({ ...viewRef.current, markers: [] })}>Clear the selection</button></>}
+        </legend>
+        {groups.map((group) => (
+          <div key={group.title} className="marker-group" role="group" aria-label={group.title}>
+            <div className="marker-group-title">{group.title} ({group.names.length})</div>
+            {group.names.map((label) => (
+              <label key={label} className={view.markers.includes(label) ? "chip chip-on" : "chip"}>
+                <input type="checkbox" checked={view.markers.includes(label)} onChange={() => select(label)} /> {label}
+              </label>
+            ))}
+          </div>
         ))}
       </fieldset>
+      {charts.notice && <div className="notice" role="status" data-testid="charts-left-out">{charts.notice}</div>}
       <div className="plots">
-        {plotted.length === 0 && <p className="muted">Select markers to plot their x, y, z over time.</p>}
-        {plotted.map((label) => <MarkerPlot key={label} markers={markers} label={label} frames={frames} onSeek={seek} />)}
+        {charts.charted.length === 0 && <p className="muted">Select markers to chart their x, y, z over time.</p>}
+        {charts.charted.map((label) => <MarkerPlot key={label} markers={markers} label={label} frames={frames} onSeek={seek} />)}
         {quality && (
           <>
-            <TimePlot title={`Ray count (${scope}, mean)`} unit="rays" time_s={markers.time_s} frameRate={markers.frameRate}
+            <TimePlot title={`Rays per point (${scope}, mean)`} unit="rays" time_s={markers.time_s} frameRate={markers.frameRate}
                       frames={frames} onSeek={seek} lines={quality.rayLines} />
-            <TimePlot title={`maxRayDistance (${scope}, largest)`} unit="mm" time_s={markers.time_s} frameRate={markers.frameRate}
+            <TimePlot title={`Largest distance between a point and its rays (${scope})`} unit="mm" time_s={markers.time_s} frameRate={markers.frameRate}
                       frames={frames} onSeek={seek} lines={quality.distanceLines} />
           </>
         )}

@@ -1,6 +1,8 @@
 /**
  * The chosen camera's video at the review's frame with the virtual markers projected on it (as the paper's
- * Fig. 16); without an uploaded video the markers are drawn on the camera's blank image frame.
+ * Fig. 16); without an uploaded video the markers are drawn on the camera's blank image frame. Points and
+ * labels are sized in screen pixels (labels `LABEL_PX` high however small the video is shown), drawn in
+ * image pixels.
  */
 import { useEffect, useRef, useState } from "react";
 import { API_BASE } from "../../api/client";
@@ -8,6 +10,10 @@ import { useFrame, type FrameStore } from "../../components/frameStore";
 import { placeLabels } from "./labelLayout";
 import { framePositions, type MarkerColumns } from "./markerColumns";
 import { projectFrame, type CameraModel } from "./projection";
+
+/** Height of a label's text on the screen (CSS px), and the smallest radius of a point (CSS px). */
+const LABEL_PX = 14;
+const MIN_RADIUS_PX = 3;
 
 interface VideoOverlayProps {
   trialId: number;
@@ -47,7 +53,9 @@ export function VideoOverlay({ trialId, camera, hasVideo, markers, frames, selec
     if (!context) return;
     context.setTransform(backing[0] / width, 0, 0, backing[1] / height, 0, 0);
     context.clearRect(0, 0, width, height);
-    const radius = Math.max(width, height) / 250;
+    // Image pixels per CSS pixel of the shown video (a 1920-px frame shown 560 px wide: about 3.4).
+    const imagePerCss = (width * (window.devicePixelRatio || 1)) / backing[0];
+    const radius = Math.max(Math.max(width, height) / 250, MIN_RADIUS_PX * imagePerCss);
     for (const p of points) {
       const isSelected = selected.includes(p.label);
       context.beginPath();
@@ -55,7 +63,7 @@ export function VideoOverlay({ trialId, camera, hasVideo, markers, frames, selec
       context.fillStyle = isSelected ? "#ff8c00" : "#1e90ff";
       context.fill();
     }
-    const fontPx = radius * 5;
+    const fontPx = LABEL_PX * imagePerCss;
     context.font = `600 ${fontPx}px sans-serif`;
     const charWidth = context.measureText("M").width * 0.8;
     const labels = placeLabels(points.filter((p) => selected.includes(p.label)),
