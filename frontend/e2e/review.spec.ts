@@ -137,7 +137,7 @@ test("the review: charts with axes, a sortable error table with std, joint centr
   await expect(page.getByTestId("marker-set")).toHaveText("Detected anatomical markers");
   await expect(page.getByTestId("marker-set-reason")).toContainText("uploaded 2D detections");
   await expect(page.getByRole("img", { name: "RASIS position over time" })).toBeVisible();
-  await expect(page.getByRole("img", { name: /Ray count/ })).toBeVisible();
+  await expect(page.getByRole("img", { name: /Rays per point/ })).toBeVisible();
   await expect(page.getByRole("img", { name: "Accuracy profile" })).toBeVisible();
   await expect(page.getByRole("img", { name: "Errors per marker" })).toBeVisible();
   await expect(page.getByRole("img", { name: "Errors per joint centre" })).toBeVisible();
@@ -174,6 +174,63 @@ test("the review: charts with axes, a sortable error table with std, joint centr
   expect(after.height).toBeGreaterThan(700);
   await page.waitForTimeout(2000);
   await page.screenshot({ path: join(ARTIFACTS, "review-enlarged-1920x1080.png") });
+});
+
+test("every selected marker is charted (12 fit, the rest named), chart titles are in the page, each page has its title", async ({ page }) => {
+  await signIn(page, state().users.clinician);
+  await expect(page).toHaveTitle("Subjects · anatomocap");
+  const eight = ["RASIS", "LASIS", "RPSIS", "LPSIS", "RFLE", "LFLE", "RFAL", "LFAL"];
+  await page.goto(review(`?frame=60&markers=${eight.join(",")}&camera=cam02`));
+  await expect(page).toHaveTitle("Review · review walk · anatomocap");
+  // Issue 30: 8 selected markers gave 4 charts, with no word of the others.
+  for (const label of eight) {
+    await expect(page.getByRole("heading", { name: `${label} position`, level: 3 })).toBeVisible();
+    await expect(page.getByRole("img", { name: `${label} position over time` })).toBeVisible();
+  }
+  await expect(page.getByTestId("charts-left-out")).toHaveCount(0);
+  await expect(page.locator(".plot figcaption").first()).toHaveText(/^At frame 60: x -?\d+\.\d · y -?\d+\.\d · z -?\d+\.\d mm$/);
+  await expect(page.getByText(/rays \d+\.\d rays/)).toHaveCount(0);
+  await shoot(page, "review-eight-markers");
+  // Fourteen selected: twelve charts and a notice naming the two left out.
+  const fourteen = [...eight, "RFME", "LFME", "RTAM", "LTAM", "RFCC", "LFCC"];
+  await page.goto(review(`?frame=60&markers=${fourteen.join(",")}&camera=cam02`));
+  await expect(page.getByTestId("charts-left-out")).toHaveText("14 markers are selected and 12 charts fit on this page: RFCC, LFCC are not charted. Deselect some markers to chart them.");
+  await expect(page.getByRole("img", { name: /position over time$/ })).toHaveCount(12);
+  // The video becomes the large view, and can be enlarged.
+  const video = page.getByTestId("overlay-canvas");
+  const small = (await video.boundingBox())!;
+  await page.getByRole("button", { name: "Make the video the large view" }).click();
+  await page.getByRole("button", { name: "Enlarge the video" }).click();
+  expect((await video.boundingBox())!.width).toBeGreaterThan(small.width * 1.4);
+  await page.waitForTimeout(2000);
+  await page.screenshot({ path: join(ARTIFACTS, "review-video-enlarged-1280x800.png") });
+  await page.getByRole("link", { name: "Joint kinematics" }).click();
+  await expect(page).toHaveTitle(/^Joint kinematics · review walk · subject R-.* · anatomocap$/);
+  await page.goto(`${state().baseURL}/trials/${setup.trialId}`);
+  await expect(page).toHaveTitle(/^review walk · subject R-.* · anatomocap$/);
+  await page.goto(`${state().baseURL}/sessions/${setup.sessionId}`);
+  await expect(page).toHaveTitle(/^Session of 2026-12-17 · subject R-.* · anatomocap$/);
+});
+
+test("wording: a wrong password and a height in centimetres get sentences a person can act on", async ({ page }) => {
+  const { baseURL, users } = state();
+  await page.goto(`${baseURL}/sign-in`);
+  await expect(page).toHaveTitle("Sign in · anatomocap");
+  await page.getByLabel("Username").fill(users.clinician);
+  await page.getByLabel("Password").fill("not the password");
+  await page.getByRole("button", { name: "Sign in" }).click();
+  const refused = page.getByRole("alert");
+  await expect(refused).toContainText("The username or the password is not right");
+  await expect(refused).not.toContainText("Authentication required");
+  await shoot(page, "sign-in-refused");
+  await signIn(page, users.clinician);
+  const form = page.getByRole("form", { name: "New subject" });
+  await form.getByLabel("Code (pseudonymous)").fill(`W-${Date.now().toString(36)}`);
+  await form.getByLabel("Height (m)").fill("172");
+  await form.getByRole("button", { name: "Create subject" }).click();
+  await expect(form.getByText("Height is in metres: between 0.3 and 3 m.")).toBeVisible();
+  await expect(form).not.toContainText("Input should be");
+  await shoot(page, "subject-height-refused");
 });
 
 test("a fake video is refused naming the camera; a reload mid-upload offers to resume, with byte progress", async ({ page }) => {
@@ -285,6 +342,8 @@ test("admin: the new-user form's defaults work, success is confirmed, and the ad
   await expect(me.getByRole("button")).toHaveCount(0);
   await expect(me).toContainText("you");
   await page.getByRole("button", { name: "Deactivate nurse-e2e" }).click();
+  await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toHaveCount(0);
+  await page.getByRole("group", { name: "Confirm deactivating nurse-e2e" }).getByRole("button", { name: "Yes, deactivate nurse-e2e" }).click();
   await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toBeVisible();
   await shoot(page, "admin");
 });
@@ -339,9 +398,13 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await expect(page.getByRole("img", { name: "Joint angles over time" })).toBeVisible();
   await expect(page.getByRole("checkbox", { name: "knee angle (right)" })).toBeChecked();
   await page.getByRole("checkbox", { name: "knee angle (left)" }).check();
-  await expect(page.locator("figcaption", { hasText: "At frame 0" })).toContainText(/knee angle \(left\) -?[\d.]+ °/);
-  const cadence = page.getByRole("table", { name: "Spatiotemporal parameters" }).getByRole("row", { name: /cadence/ });
-  await expect(cadence).toContainText(/\d+\.\d+/);
+  await expect(page.locator("figcaption", { hasText: "At frame 0" })).toHaveText(/knee angle \(left\) -?\d+\.\d.* °$/);
+  const spatiotemporal = page.getByRole("table", { name: "Spatiotemporal parameters" });
+  await expect(spatiotemporal.getByRole("row", { name: /Cadence \(steps\/min\)/ })).toContainText(/\d+\.\d+/);
+  await expect(spatiotemporal.getByRole("row", { name: /Walking speed \(m\/s\)/ })).toContainText(/\d+\.\d+/);
+  await expect(spatiotemporal).not.toContainText(/speed m s|share percent/);
+  await expect(page.getByTestId("heading-note")).toContainText("relative to the walking direction");
+  await expect(page.getByRole("heading", { name: "knee angle (right)", level: 3 })).toBeVisible();
   const coordinates = page.getByRole("table", { name: "Coordinates" });
   await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ })).toContainText(/-?\d+\.\d/);
   await expect(page.getByRole("table", { name: "IK residuals" }).locator("tbody tr")).not.toHaveCount(0);

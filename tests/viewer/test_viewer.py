@@ -247,5 +247,5 @@ def test_the_view_frames_the_subject_from_between_the_cameras():
     distance = np.linalg.norm(position - look_at)
     low, high = np.percentile(walk, [1, 99], axis=0)
     walked = (high - low)[:2].max()
-    assert 2.2 * (high - low)[2] <= distance < 1.2 * walked  # most of the walk in view, the subject not a speck
+    assert 1.6 * (high - low)[2] <= distance < 1.2 * walked  # most of the walk in view, the subject not a speck
     assert position[2] > look_at[2]

@@ -66,7 +66,7 @@ CAMERA_RGB = (70, 70, 70)
 #: Radius of a selected marker's sphere (m), and the heights above it (m) its label takes in turn, so that the
 #: labels of markers close together (the two ankles: "LFALRFAL") stand one above the other.
 SELECTED_RADIUS_M = 0.035
-LABEL_HEIGHTS_M = (0.06, 0.16, 0.26, 0.36)
+LABEL_HEIGHTS_M = (0.06, 0.18, 0.30, 0.42)
 
 
 class ViewerDenied(Exception):
@@ -164,7 +164,8 @@ def subject_view(points_m: np.ndarray, cameras_m: np.ndarray, *,
     """Where to look from so that the subject fills the view: the centre of the box around all its points
     over the trial (F, K, 3 or N, 3, metres, z up), from a little above, from the horizontal direction farthest
     (in angle) from every camera of the rig (so that no frustum stands between the eye and the subject), at the
-    distance where three quarters of the area walked fits ``fov_rad`` but no closer than 2.2 body heights.
+    distance where three quarters of the area walked fits ``fov_rad`` but no closer than 1.6 body heights
+    (2.2 left the figure at 40 % of the view's height, issue 30).
 
     Returns:
         (look_at, position), metres, world frame.
@@ -175,7 +176,7 @@ def subject_view(points_m: np.ndarray, cameras_m: np.ndarray, *,
     centre = (low + high) / 2
     area = float(np.max((high - low)[:2]))
     body = float(high[2] - low[2])
-    distance = max(1.0, 0.75 * area / (2 * np.tan(fov_rad / 2)), 2.2 * body)
+    distance = max(1.0, 0.75 * area / (2 * np.tan(fov_rad / 2)), 1.6 * body)
     azimuths = np.deg2rad(np.arange(0, 360, 5.0))
     if len(cameras_m):
         camera_azimuths = np.arctan2(cameras_m[:, 1] - centre[1], cameras_m[:, 0] - centre[0])

@@ -4,6 +4,7 @@ import type { ComponentType, ReactNode } from "react";
 import { BrowserRouter, Navigate, NavLink, Outlet, Route, Routes, useLocation, useParams } from "react-router-dom";
 import { ErrorBoundary } from "../components/ErrorBoundary";
 import { BadId, RequireRole } from "../components/PageGuards";
+import { useDefaultTitle } from "../components/pageTitle";
 import { AdminPage } from "../features/admin/AdminPage";
 import { KinematicsPage } from "../features/kinematics/KinematicsPage";
 import { SignInPage } from "../features/auth/SignInPage";
@@ -21,17 +22,18 @@ const queryClient = new QueryClient({
   defaultOptions: { queries: { retry: (count, error) => count < 2 && !("problem" in (error as object)), staleTime: 5_000 } },
 });
 
-/** A page in its own error boundary (reset when the address changes). */
-function Page({ name, children }: { name: string; children: ReactNode }) {
+/** A page in its own error boundary (reset when the address changes), titled `title` until it titles itself. */
+function Page({ name, title, children }: { name: string; title: string; children: ReactNode }) {
   const location = useLocation();
+  useDefaultTitle(title);
   return <ErrorBoundary key={location.pathname} page={name}>{children}</ErrorBoundary>;
 }
 
 /** A page of one record: the link's id checked first (`/trials/abc` names no trial). */
-function RecordPage({ param, what, page: Inner }: { param: string; what: string; page: ComponentType<{ id: number }> }) {
+function RecordPage({ param, what, title, page: Inner }: { param: string; what: string; title: string; page: ComponentType<{ id: number }> }) {
   const text = useParams()[param];
   const id = parseId(text);
-  return <Page name={what}>{id === null ? <BadId what={what} text={text} /> : <Inner key={id} id={id} />}</Page>;
+  return <Page name={what} title={id === null ? `No such ${what}` : `${title} ${id}`}>{id === null ? <BadId what={what} text={text} /> : <Inner key={id} id={id} />}</Page>;
 }
 
 const MANAGERS = ["admin", "lab_manager"] as const;
@@ -40,7 +42,10 @@ function Layout() {
   const { me, loading, signOut } = useAuth();
   const location = useLocation();
   if (loading) return <p className="loading">Loading…</p>;
-  if (!me) return <Navigate to="/sign-in" replace state={{ from: location.pathname + location.search }} />;
+  if (!me) {
+    const from = location.pathname + location.search;
+    return <Navigate to={`/sign-in?next=${encodeURIComponent(from)}`} replace state={{ from }} />;
+  }
   return (
     <div className="shell">
       <a className="skip-link" href="#main">Skip to content</a>
@@ -61,6 +66,11 @@ function Layout() {
   );
 }
 
+function NoPage() {
+  useDefaultTitle("No such page");
+  return <p>There is no page here. <NavLink to="/subjects">Go to the subjects</NavLink>.</p>;
+}
+
 export function App() {
   return (
     <QueryClientProvider client={queryClient}>
@@ -70,16 +80,16 @@ export function App() {
             <Route path="/sign-in" element={<SignInPage />} />
             <Route element={<Layout />}>
               <Route index element={<Navigate to="/subjects" replace />} />
-              <Route path="/subjects" element={<Page name="subjects"><SubjectsPage /></Page>} />
-              <Route path="/subjects/:subjectId" element={<RecordPage param="subjectId" what="subject" page={SubjectPage} />} />
-              <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" page={SessionPage} />} />
-              <Route path="/trials/:trialId" element={<RecordPage param="trialId" what="trial" page={TrialPage} />} />
-              <Route path="/trials/:trialId/review" element={<RecordPage param="trialId" what="trial" page={ReviewPage} />} />
-              <Route path="/trials/:trialId/kinematics" element={<RecordPage param="trialId" what="trial" page={KinematicsPage} />} />
-              <Route path="/rigs" element={<Page name="rigs"><RequireRole roles={[...MANAGERS]} page="Rigs & calibrations"><RigsPage /></RequireRole></Page>} />
-              <Route path="/calibrations/:calibrationId" element={<RecordPage param="calibrationId" what="calibration" page={CalibrationPage} />} />
-              <Route path="/admin" element={<Page name="administration"><AdminPage /></Page>} />
-              <Route path="*" element={<p>There is no page here. <NavLink to="/subjects">Go to the subjects</NavLink>.</p>} />
+              <Route path="/subjects" element={<Page name="subjects" title="Subjects"><SubjectsPage /></Page>} />
+              <Route path="/subjects/:subjectId" element={<RecordPage param="subjectId" what="subject" title="Subject" page={SubjectPage} />} />
+              <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" title="Session" page={SessionPage} />} />
+              <Route path="/trials/:trialId" element={<RecordPage param="trialId" what="trial" title="Trial" page={TrialPage} />} />
+              <Route path="/trials/:trialId/review" element={<RecordPage param="trialId" what="trial" title="Review of trial" page={ReviewPage} />} />
+              <Route path="/trials/:trialId/kinematics" element={<RecordPage param="trialId" what="trial" title="Joint kinematics of trial" page={KinematicsPage} />} />
+              <Route path="/rigs" element={<Page name="rigs" title="Rigs & calibrations"><RequireRole roles={[...MANAGERS]} page="Rigs & calibrations"><RigsPage /></RequireRole></Page>} />
+              <Route path="/calibrations/:calibrationId" element={<RecordPage param="calibrationId" what="calibration" title="Calibration" page={CalibrationPage} />} />
+              <Route path="/admin" element={<Page name="administration" title="Administration"><AdminPage /></Page>} />
+              <Route path="*" element={<NoPage />} />
             </Route>
           </Routes>
         </BrowserRouter>

@@ -13,10 +13,10 @@ export function pageTitle(what: string | null | undefined): string {
   return text ? `${text} · ${APP_NAME}` : APP_NAME;
 }
 
-/** Sets `document.title` to `pageTitle(what)` while the page shows `what`. */
+/** Sets `document.title` to `pageTitle(what)` while the page shows `what` (leaves the route's title while `what` is not known yet). */
 export function usePageTitle(what: string | null | undefined): void {
   useEffect(() => {
-    document.title = pageTitle(what);
+    if (what !== null && what !== undefined) document.title = pageTitle(what);
   }, [what]);
 }
 

@@ -60,6 +60,8 @@ function Users() {
       void queryClient.invalidateQueries({ queryKey: queryKeys.users() });
     },
   });
+  // Deactivating asks first (the user is signed out everywhere); activating does not.
+  const [confirming, setConfirming] = useState<number | null>(null);
   const toggle = useMutation({
     mutationFn: async ({ id, active }: { id: number; active: boolean }) => unwrap(active
       ? await api.POST("/api/v1/users/{user_id}/deactivate", { params: { path: { user_id: id } } })
@@ -84,8 +86,17 @@ function Users() {
               <td>{u.username}</td><td>{u.role.replace("_", " ")}</td><td>{labName(u.lab_id)}</td><td>{u.is_active ? "yes" : "no"}</td>
               <td>{u.id === me?.id
                 ? <span className="muted">you</span>
-                : <button type="button" aria-label={`${u.is_active ? "Deactivate" : "Activate"} ${u.username}`}
-                           onClick={() => toggle.mutate({ id: u.id, active: u.is_active })}>{u.is_active ? "Deactivate" : "Activate"}</button>}</td>
+                : confirming === u.id ? (
+                  <span className="confirm" role="group" aria-label={`Confirm deactivating ${u.username}`}>
+                    {u.username} will no longer be able to sign in.{" "}
+                    <button type="button" className="danger" onClick={() => { setConfirming(null); toggle.mutate({ id: u.id, active: true }); }}>
+                      Yes, deactivate {u.username}</button>{" "}
+                    <button type="button" className="secondary" onClick={() => setConfirming(null)}>Cancel</button>
+                  </span>
+                ) : (
+                  <button type="button" className={u.is_active ? "danger" : "secondary"} aria-label={`${u.is_active ? "Deactivate" : "Activate"} ${u.username}`}
+                          onClick={() => (u.is_active ? setConfirming(u.id) : toggle.mutate({ id: u.id, active: false }))}>{u.is_active ? "Deactivate…" : "Activate"}</button>
+                )}</td>
             </tr>
           ))}
         </tbody>

@@ -14,6 +14,7 @@ import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { TimePlot } from "../../components/charts/TimePlot";
 import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { bandSeries, coordinateLabel, cycleBand, HEADING_COORDINATE, headingOffsetDeg, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
@@ -30,6 +31,7 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
     queryKey: queryKeys.trial(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
   });
+  usePageTitle(trial.data && `Joint kinematics · ${trial.data.name || `trial ${trialId}`} · subject ${trial.data.subject_code}`);
   return (
     <section>
       <TrialCrumbs trial={trial.data} />

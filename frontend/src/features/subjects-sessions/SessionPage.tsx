@@ -10,6 +10,7 @@ import { asProblem, fieldErrors } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { usePageTitle } from "../../components/pageTitle";
 import { useUrlFilter } from "../../components/useUrlFilter";
 import { failureSentence, type FailureProblem } from "./processChoice";
 
@@ -29,6 +30,7 @@ export function SessionPage({ id: sessionId }: { id: number }) {
       session_id: sessionId, name: filter.name || undefined, status: (filter.status || undefined) as never,
       kind: (filter.kind || undefined) as never, limit: 200 } } })),
   });
+  usePageTitle(session.data && `Session of ${session.data.date} · subject ${session.data.subject_code}`);
   if (session.error) return <ProblemAlert error={session.error} action="Loading the session" />;
   if (!session.data) return <p className="loading">Loading…</p>;
   return (

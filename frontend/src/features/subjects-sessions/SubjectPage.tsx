@@ -8,6 +8,7 @@ import { queryKeys } from "../../api/queryKeys";
 import type { Subject } from "../../api/types";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
+import { usePageTitle } from "../../components/pageTitle";
 import { numberFieldErrors, numberOrNull, SEX_OPTIONS } from "./SubjectsPage";
 import { useUrlFilter } from "../../components/useUrlFilter";
 
@@ -24,6 +25,7 @@ export function SubjectPage({ id: subjectId }: { id: number }) {
       subject_id: subjectId, condition: filter.condition || undefined, date_from: filter.date_from || undefined,
       date_to: filter.date_to || undefined, limit: 200 } } })),
   });
+  usePageTitle(subject.data && `Subject ${subject.data.code}`);
   if (subject.error) return <ProblemAlert error={subject.error} action="Loading the subject" />;
   if (!subject.data) return <p className="loading">Loading…</p>;
   return (

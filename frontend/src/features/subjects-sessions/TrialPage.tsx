@@ -1,21 +1,28 @@
 /**
  * One trial: upload its inputs (2D detections, or one video per camera, resumable; ground truth for
  * validation trials), process it (the processing dialog; not before every camera has its input) and watch
- * the job, then open the review. A later job's failure is shown beside the results it left.
+ * the job, then open the review. A later job's failure is shown beside the results it left. The job list is
+ * asked again every `JOBS_POLL_MS`, so that a job started elsewhere (another tab, the API) shows up without a
+ * reload; leaving the page mid-upload asks first.
  */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
-import { useCallback, useState } from "react";
+import { useCallback, useEffect, useState } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
 import type { Trial } from "../../api/types";
 import { fileProblem } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "../../api/upload";
+import { useLeaveWarning } from "../../components/leaveWarning";
+import { usePageTitle } from "../../components/pageTitle";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { JobProgress } from "./JobProgress";
 import { ProcessDialog } from "./ProcessDialog";
 import { failureSentence, missingInputs, type FailureProblem, type ProcessBody } from "./processChoice";
+
+/** How often the trial's jobs are asked for (ms). */
+const JOBS_POLL_MS = 5_000;
 
 export function TrialPage({ id: trialId }: { id: number }) {
   const trial = useQuery({
@@ -45,7 +52,9 @@ function TrialView({ trial }: { trial: Trial }) {
   const jobs = useQuery({
     queryKey: queryKeys.trialJobs(trial.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/jobs", { params: { query: { trial_id: trial.id, limit: 5 } } })),
+    refetchInterval: (query) => (query.state.error ? false : JOBS_POLL_MS),
   });
+  usePageTitle(`${trial.name || `Trial ${trial.id}`} · subject ${trial.subject_code}`);
   const refresh = () => {
     process.reset();
     void queryClient.invalidateQueries({ queryKey: queryKeys.trialInputs(trial.id) });
@@ -64,6 +73,11 @@ function TrialView({ trial }: { trial: Trial }) {
     void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
   }, [queryClient, trial.id]);
   const latest = jobs.data?.items[0];
+  // A new job (perhaps started elsewhere) changes the trial's status: ask for the trial again.
+  const latestId = latest?.id;
+  useEffect(() => {
+    if (latestId !== undefined) void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
+  }, [latestId, queryClient, trial.id]);
   const missing = inputs.data ? missingInputs(inputs.data.missing_cameras, rig.data?.cameras.length ?? inputs.data.missing_cameras.length) : null;
   const failure = trial.latest_failure;
   const processed = trial.status === "processed";
@@ -140,6 +154,8 @@ function FileUpload({ kind, label, accept, present, send, onDone, interrupted }:
   const [note, setNote] = useState<string | null>(null);
   const [error, setError] = useState<unknown>(null);
   const [invalid, setInvalid] = useState<string | null>(null);
+  const [uploading, setUploading] = useState(false);
+  useLeaveWarning(uploading);
   const choose = async (file: File | undefined) => {
     if (!file) return;
     setError(null);
@@ -148,6 +164,7 @@ function FileUpload({ kind, label, accept, present, send, onDone, interrupted }:
     if (invalidReason) return;
     setFraction(0);
     setBytes({ sent: 0, total: file.size });
+    setUploading(true);
     try {
       await send(file, (f, n, sent) => {
         setFraction(f);
@@ -159,6 +176,8 @@ function FileUpload({ kind, label, accept, present, send, onDone, interrupted }:
     } catch (e) {
       setError(e);
       setFraction(null);
+    } finally {
+      setUploading(false);
     }
   };
   const id = `upload-${kind}-${label}`.replace(/[^A-Za-z0-9_-]/g, "-");

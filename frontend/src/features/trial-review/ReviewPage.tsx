@@ -262,7 +262,7 @@ function Review({ trialId, title, trial, markers, report, reportError, resultJob
         </legend>
         {groups.map((group) => (
           <div key={group.title} className="marker-group" role="group" aria-label={group.title}>
-            <div className="marker-group-title">{group.title} ({group.names.length})</div>
+            {groups.length > 1 && <div className="marker-group-title">{group.title} ({group.names.length})</div>}
             {group.names.map((label) => (
               <label key={label} className={view.markers.includes(label) ? "chip chip-on" : "chip"}>
                 <input type="checkbox" checked={view.markers.includes(label)} onChange={() => select(label)} /> {label}
