@@ -404,7 +404,7 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await expect(spatiotemporal.getByRole("row", { name: /Walking speed \(m\/s\)/ })).toContainText(/\d+\.\d+/);
   await expect(spatiotemporal).not.toContainText(/speed m s|share percent/);
   await expect(page.getByTestId("heading-note")).toContainText("relative to the walking direction");
-  await expect(page.getByRole("heading", { name: "knee angle (right)", level: 3 })).toBeVisible();
+  await expect(page.getByRole("heading", { name: "knee angle", exact: true, level: 3 })).toBeVisible();
   const coordinates = page.getByRole("table", { name: "Coordinates" });
   await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ })).toContainText(/-?\d+\.\d/);
   await expect(page.getByRole("table", { name: "IK residuals" }).locator("tbody tr")).not.toHaveCount(0);
