@@ -233,6 +233,21 @@ test("wording: a wrong password and a height in centimetres get sentences a pers
   await shoot(page, "subject-height-refused");
 });
 
+test("a job started elsewhere (the API, another tab) shows on the open trial page without a reload", async ({ page }) => {
+  const { users, scene } = state();
+  const clinician = await api(users.clinician);
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: setup.sessionId, rig_id: setup.rigId, kind: "dynamic", name: "started elsewhere" } }));
+  await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "detections.npz")) }));
+  await signIn(page, users.clinician);
+  await page.goto(`${state().baseURL}/trials/${trial.id}`);
+  await expect(page.getByTestId("trial-status")).toHaveText("ready");
+  await expect(page.locator(".job")).toHaveCount(0);
+  const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trial.id}/process`, { data: { method: "strategic" } }));
+  await clinician.dispose();
+  await expect(page.getByText(`Job ${job.id}`, { exact: true })).toBeVisible({ timeout: 20_000 });
+  await expect(page.getByTestId("trial-status")).not.toHaveText("ready", { timeout: 20_000 });
+});
+
 test("a fake video is refused naming the camera; a reload mid-upload offers to resume, with byte progress", async ({ page }) => {
   const { users, fitVideo } = state();
   await signIn(page, users.clinician);
