@@ -94,7 +94,7 @@ function Users() {
                     <button type="button" className="secondary" onClick={() => setConfirming(null)}>Cancel</button>
                   </span>
                 ) : (
-                  <button type="button" className={u.is_active ? "danger" : "secondary"} aria-label={`${u.is_active ? "Deactivate" : "Activate"} ${u.username}`}
+                  <button type="button" className="secondary" aria-label={`${u.is_active ? "Deactivate" : "Activate"} ${u.username}`}
                           onClick={() => (u.is_active ? setConfirming(u.id) : toggle.mutate({ id: u.id, active: false }))}>{u.is_active ? "Deactivate…" : "Activate"}</button>
                 )}</td>
             </tr>
