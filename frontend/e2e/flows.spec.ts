@@ -20,7 +20,7 @@ test("a lab manager creates a rig, uploads its calibration and activates it", as
   const newRig = page.getByRole("form", { name: "New rig" });
   await newRig.getByLabel("Name").fill("");
   await newRig.getByRole("button", { name: "Create rig" }).click();
-  await expect(newRig.getByRole("alert").first()).toContainText(/at least 1 character/i);
+  await expect(newRig.getByRole("alert").first()).toContainText(/Name cannot be empty/);
   await newRig.getByLabel("Name").fill(RIG);
   await newRig.getByLabel(/Cameras/).fill("cam01, cam02, cam03, cam04");
   await newRig.getByRole("button", { name: "Create rig" }).click();
@@ -114,7 +114,7 @@ test("a clinician uploads a trial, watches it process, reviews it and downloads 
   await expect(page).toHaveURL(/markers=RASIS/);
   await expect(rasis).toBeChecked();
   await expect(page.getByRole("img", { name: "RASIS position over time" })).toBeVisible();
-  await expect(page.getByRole("img", { name: /Ray count/ })).toBeVisible();
+  await expect(page.getByRole("img", { name: /Rays per point/ })).toBeVisible();
   await expect(page.getByRole("img", { name: "Accuracy profile" })).toBeVisible();
   await expect(page.getByRole("table", { name: "Per-marker errors" })).toContainText("RASIS");
   const overlay = page.getByTestId("overlay-canvas");
