@@ -5,6 +5,10 @@ Authentication: a bearer API token (``Authorization: Bearer amc_…``) or the br
 the cookie, every unsafe method (POST, PUT, PATCH, DELETE) must also carry the session's CSRF token in the
 ``X-CSRF-Token`` header (double submit, compared in constant time); a bearer token needs none, since
 browsers never attach it by themselves.
+
+The dependencies that only read the request or their inputs are ``async def``: FastAPI runs every plain
+``def`` dependency in a worker thread of its own, a hop to the thread pool and back per request each (issue #34);
+those that query the database (``get_principal``) stay plain functions, off the event loop.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ _bearer = OAuth2PasswordBearer(tokenUrl=TOKEN_URL, auto_error=False,
                                description="A token from POST /auth/token or a personal token.")
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
@@ -48,7 +52,7 @@ async def get_db(request: Request) -> AsyncIterator[Session]:
         db.close()
 
 
-def get_passwords(request: Request) -> auth.Passwords:
+async def get_passwords(request: Request) -> auth.Passwords:
     return request.app.state.passwords
 
 
@@ -99,7 +103,7 @@ def get_principal(request: Request, db: Db, settings: CurrentSettings,
 CurrentPrincipal = Annotated[Principal, Depends(get_principal)]
 
 
-def current_actor(principal: CurrentPrincipal) -> Actor:
+async def current_actor(principal: CurrentPrincipal) -> Actor:
     return principal.actor
 
 
@@ -109,7 +113,7 @@ CurrentActor = Annotated[Actor, Depends(current_actor)]
 def require_roles(*roles: Role):
     """A dependency giving the actor if it has one of ``roles`` (else a 403 problem)."""
 
-    def dependency(actor: CurrentActor) -> Actor:
+    async def dependency(actor: CurrentActor) -> Actor:
         actor.require(*roles)
         return actor
 
@@ -126,8 +130,8 @@ class Window:
     offset: int
 
 
-def page_window(limit: Annotated[int, Query(ge=1, le=500, description="Items per page.")] = 50,
-                offset: Annotated[int, Query(ge=0, le=2**63 - 1, description="Items skipped.")] = 0) -> Window:
+async def page_window(limit: Annotated[int, Query(ge=1, le=500, description="Items per page.")] = 50,
+                      offset: Annotated[int, Query(ge=0, le=2**63 - 1, description="Items skipped.")] = 0) -> Window:
     return Window(limit=limit, offset=offset)
 
 
@@ -146,7 +150,7 @@ class Location:
         self.response.headers["Location"] = str(self.request.url_for(route, **path_params))
 
 
-def location(request: Request, response: Response) -> Location:
+async def location(request: Request, response: Response) -> Location:
     return Location(request, response)
 
 

@@ -15,7 +15,13 @@ markers in the compact binary form (``format=f32``) at once, as the browser does
 and body) as the client sees it; p50/p95/p99 per request and the errors are printed, and ``--record`` writes
 them into docs/benchmarks.md (section ``lab-load``) with the machine, date and load average.
 
+``--cost N`` measures instead what each request costs the server: one API process per configuration, N
+sequential requests of each kind (after a few to warm up), and the API process's CPU time over them
+(``/proc/PID/stat``, user + system) divided by N: milliseconds of server CPU per request, which, unlike
+latency, other work on a shared machine hardly disturbs. (The database server's own CPU is not in it.)
+
     python -m anatomocap.benchmarks.lab_load [--clients 50] [--seconds 30] [--think-s 1.5] [--record]
+    python -m anatomocap.benchmarks.lab_load --cost 300 [--only lab]
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from anatomocap.benchmarks.viewer_latency import free_port, prepare_example, wai
 #: p95 goal of every request but the markers document (issue #34), milliseconds.
 GOAL_MS = 100.0
 REQUESTS = ("trial", "job status", "report", "markers f32")
+_WARM_UP = 20
 
 
 @contextmanager
@@ -59,8 +66,9 @@ def _postgres_database(server_url: str) -> Iterator[str]:
 
 
 @contextmanager
-def _api_processes(count: int, environment: dict[str, str]) -> Iterator[list[str]]:
-    """``count`` uvicorn processes of the API on free ports; yields their base URLs once each answers."""
+def _api_processes(count: int, environment: dict[str, str]) -> Iterator[tuple[list[str], list[subprocess.Popen]]]:
+    """``count`` uvicorn processes of the API on free ports; yields their base URLs and the processes once each
+    answers."""
     ports = [free_port() for _ in range(count)]
     processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
                                    "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
@@ -75,11 +83,18 @@ def _api_processes(count: int, environment: dict[str, str]) -> Iterator[list[str
                 except httpx.TransportError:
                     return False
             wait_started(healthy, process, f"the API at {base}")
-        yield bases
+        yield bases, processes
     finally:
         for process in processes:
             process.terminate()
             process.wait(timeout=30)
+
+
+def _request_paths(trial_id: int) -> dict[str, tuple[str, dict | None]]:
+    """Each request of the review page (``REQUESTS``) and /health: its path and query."""
+    return {"trial": (f"/trials/{trial_id}", None), "job status": ("/jobs", {"trial_id": trial_id, "limit": 5}),
+            "report": (f"/trials/{trial_id}/report", None),
+            "markers f32": (f"/trials/{trial_id}/markers", {"format": "f32"}), "health": ("/health", None)}
 
 
 async def _page(http: httpx.AsyncClient, trial_id: int, samples: dict[str, list[float]], errors: list[str]) -> None:
@@ -98,10 +113,9 @@ async def _page(http: httpx.AsyncClient, trial_id: int, samples: dict[str, list[
             return
         samples[kind].append(time.perf_counter() - started)
 
-    await get("trial", f"/trials/{trial_id}")
-    await asyncio.gather(get("job status", "/jobs", {"trial_id": trial_id, "limit": 5}),
-                         get("report", f"/trials/{trial_id}/report"),
-                         get("markers f32", f"/trials/{trial_id}/markers", {"format": "f32"}))
+    paths = _request_paths(trial_id)
+    await get("trial", *paths["trial"])
+    await asyncio.gather(*(get(kind, *paths[kind]) for kind in REQUESTS[1:]))
 
 
 async def _load(bases: list[str], token: str, trial_id: int, clients: int, seconds: float, think_s: float):
@@ -122,9 +136,30 @@ async def _load(bases: list[str], token: str, trial_id: int, clients: int, secon
     return samples, errors, time.monotonic() - started
 
 
+def _cpu_s(pid: int) -> float:
+    """The process's CPU time so far (user + system), seconds."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _cost(base: str, pid: int, token: str, trial_id: int, count: int) -> dict[str, float]:
+    """Milliseconds of the API process's CPU per request of each kind, over ``count`` sequential requests."""
+    costs = {}
+    with httpx.Client(base_url=base, timeout=60, headers={"Authorization": f"Bearer {token}"}) as http:
+        for kind, (path, params) in _request_paths(trial_id).items():
+            for _ in range(_WARM_UP):
+                http.get(path, params=params).raise_for_status()
+            started = _cpu_s(pid)
+            for _ in range(count):
+                http.get(path, params=params).raise_for_status()
+            costs[kind] = (_cpu_s(pid) - started) / count * 1e3
+    return costs
+
+
 def measure(configuration: str, workdir: Path, *, clients: int, seconds: float, think_s: float,
-            postgres: str, redis: str) -> dict:
-    """Run one configuration (``lab`` or ``embedded``); its samples (seconds), errors and elapsed time."""
+            postgres: str, redis: str, cost: int = 0) -> dict:
+    """Run one configuration (``lab`` or ``embedded``); its samples (seconds), errors and elapsed time, or with
+    ``cost`` (a number of requests) one process's CPU milliseconds per request of each kind."""
     from anatomocap.settings import Settings
 
     with (_postgres_database(postgres) if configuration == "lab" else _nothing()) as database_url:
@@ -134,11 +169,15 @@ def measure(configuration: str, workdir: Path, *, clients: int, seconds: float, 
         environment = os.environ | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir),
                                     "ANATOMOCAP_DATABASE_URL": settings.database_url,
                                     "ANATOMOCAP_BROKER_URL": settings.broker_url}
-        with _api_processes(2 if configuration == "lab" else 1, environment) as bases:
+        count = 1 if cost or configuration != "lab" else 2
+        with _api_processes(count, environment) as (bases, processes):
             login = httpx.post(f"{bases[0]}/auth/token", data={"username": admin, "password": password})
             login.raise_for_status()
-            samples, errors, elapsed = asyncio.run(_load(bases, login.json()["access_token"], trial_id, clients,
-                                                         seconds, think_s))
+            token = login.json()["access_token"]
+            if cost:
+                return {"configuration": configuration,
+                        "cost_ms": _cost(bases[0], processes[0].pid, token, trial_id, cost)}
+            samples, errors, elapsed = asyncio.run(_load(bases, token, trial_id, clients, seconds, think_s))
     return {"configuration": configuration, "samples": samples, "errors": errors, "elapsed_s": elapsed,
             "processes": len(bases)}
 
@@ -189,6 +228,16 @@ def report(runs: list[dict], args: argparse.Namespace, load: tuple[float, float,
     return "\n".join(lines)
 
 
+def cost_report(runs: list[dict], count: int) -> str:
+    """The CPU cost table: one row per request kind, one column per configuration."""
+    lines = [f"Server CPU per request, ms (one API process, {count} sequential requests of each kind):", "",
+             "| request | " + " | ".join(run["configuration"] for run in runs) + " |",
+             "|---|" + "---|" * len(runs)]
+    lines += [f"| {kind} | " + " | ".join(f"{run['cost_ms'][kind]:.2f}" for run in runs) + " |"
+              for kind in runs[0]["cost_ms"]]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=50)
@@ -199,15 +248,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--redis", default="redis://127.0.0.1:6379/14")
     parser.add_argument("--only", choices=("lab", "embedded"), help="run one configuration")
     parser.add_argument("--record", action="store_true", help="rewrite this section of docs/benchmarks.md")
+    parser.add_argument("--cost", type=int, default=0, metavar="N",
+                        help="instead of the load: server CPU ms per request over N sequential requests of each")
     args = parser.parse_args(argv)
     if not 1 <= args.clients <= 500 or not 0 < args.seconds <= 600 or args.think_s < 0:
         raise SystemExit("--clients must be 1..500, --seconds 0..600 and --think-s ≥ 0")
+    if not 0 <= args.cost <= 100_000 or args.cost and args.record:
+        raise SystemExit("--cost must be 0..100000 requests and is not recorded (--record is for the load)")
     load = os.getloadavg()
     runs = []
     for configuration in [args.only] if args.only else ["lab", "embedded"]:
         with tempfile.TemporaryDirectory(prefix="lab-load-") as folder:
             runs.append(measure(configuration, Path(folder), clients=args.clients, seconds=args.seconds,
-                                think_s=args.think_s, postgres=args.postgres, redis=args.redis))
+                                think_s=args.think_s, postgres=args.postgres, redis=args.redis, cost=args.cost))
+    if args.cost:
+        print(cost_report(runs, args.cost))
+        return
     markdown = report(runs, args, load)
     print(markdown)
     if args.record:

@@ -30,7 +30,7 @@ from typing import Any
 
 from sqlalchemy import case, exists, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, lazyload
 
 from anatomocap.db.enums import JobStatus, TrialStatus
 from anatomocap.db.models import (
@@ -64,10 +64,17 @@ class LeaseLost(Exception):
     """The worker's claim on a job is gone (cancelled, or taken over): stop without writing."""
 
 
+#: Loader options for jobs read for their own fields (``JobOut``, a trial's results and failures): their trial
+#: and rig, each joined with its own eager relationships (session, subject, calibration, rig, cameras), load
+#: when read instead (issue #34).
+JOB_FIELDS_ONLY = (lazyload(Job.trial), lazyload(Job.rig))
+
+
 def _visible(actor: Actor):
-    """Jobs of the actor's lab: a trial's through its subject, a calibration job's through its rig."""
+    """Jobs of the actor's lab: a trial's through its subject, a calibration job's through its rig; their own
+    fields (``JOB_FIELDS_ONLY``)."""
     statement = (select(Job).outerjoin(Job.trial).outerjoin(Trial.session).outerjoin(CaptureSession.subject)
-                 .outerjoin(Rig, Rig.id == Job.rig_id))
+                 .outerjoin(Rig, Rig.id == Job.rig_id).options(*JOB_FIELDS_ONLY))
     return scoped(statement, actor, func.coalesce(Subject.lab_id, Rig.lab_id))
 
 
@@ -150,7 +157,7 @@ def latest_failure_of(db: Session, trial_ids: list[int]) -> dict[int, Job]:
                                              Job.status.in_((JobStatus.succeeded, JobStatus.failed)))
               .group_by(Job.trial_id))
     failed = db.scalars(select(Job).where(Job.id.in_(latest), Job.status == JobStatus.failed)
-                        .execution_options(populate_existing=True))
+                        .options(*JOB_FIELDS_ONLY).execution_options(populate_existing=True))
     return {job.trial_id: job for job in failed}
 
 

@@ -14,6 +14,7 @@ from anatomocap.db.enums import JobStatus
 from anatomocap.db.models import Artifact, Job, Trial
 from anatomocap.services.common import Actor
 from anatomocap.services.errors import NotFound, ServiceError
+from anatomocap.services.jobs import JOB_FIELDS_ONLY
 from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, REPORT
 from anatomocap.services.stages.export import stage_markers_f32
 from anatomocap.services.stages.kinematics import SUMMARY
@@ -38,9 +39,9 @@ class TrialResults:
 
 
 def _succeeded_jobs(db: Session, trial: Trial):
-    """The trial's succeeded jobs, newest first."""
+    """The trial's succeeded jobs, newest first (their own fields: ``JOB_FIELDS_ONLY``)."""
     return db.scalars(select(Job).where(Job.trial_id == trial.id, Job.status == JobStatus.succeeded)
-                      .order_by(Job.finished_at.desc(), Job.id.desc()))
+                      .options(*JOB_FIELDS_ONLY).order_by(Job.finished_at.desc(), Job.id.desc()))
 
 
 def _not_processed(trial: Trial) -> ResultNotAvailable:
@@ -68,7 +69,7 @@ def latest_results(db: Session, actor: Actor, trial_id: int) -> TrialResults:
         ResultNotAvailable: no job of the trial has succeeded (``not-processed``), or its results were
             invalidated since (an input was replaced: ``results-invalidated``).
     """
-    trial = get_trial(db, actor, trial_id)
+    trial = get_trial(db, actor, trial_id, with_calibration=False)
     job = _succeeded_jobs(db, trial).first()
     if job is None:
         raise _not_processed(trial)
@@ -85,7 +86,7 @@ def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, descrip
             invalidated (``results-invalidated``); no succeeded job produced ``kind`` (``result-not-produced``:
             a stage or format never asked for; the message names the latest job's stages and formats).
     """
-    trial = get_trial(db, actor, trial_id)
+    trial = get_trial(db, actor, trial_id, with_calibration=False)
     latest = None
     for job in _succeeded_jobs(db, trial):
         latest = latest or job

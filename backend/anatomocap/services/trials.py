@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from sqlalchemy import exists, or_, select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, joinedload
 
 from anatomocap.db.enums import CalibrationStatus, TrialKind, TrialStatus
 from anatomocap.db.models import Artifact, Calibration, CaptureSession, Job, Subject, Trial, Upload, Video
@@ -17,10 +17,16 @@ from anatomocap.services.rigs import get_rig
 
 EDITABLE = frozenset({"name", "kind", "frame_rate", "notes"})
 
+#: Loader options for a trial's own fields (what ``TrialOut`` answers, the lab scoping, the results): its
+#: session and subject joined as always, of its calibration only the rig's id. The calibration's JSON columns
+#: (every camera's intrinsics and extrinsics), its rig and the rig's cameras load when read, one query each,
+#: instead of with every trial (issue #34: a third of the review page's server time went on them).
+_OWN_FIELDS = (joinedload(Trial.calibration).load_only(Calibration.rig_id).lazyload(Calibration.rig),)
 
-def _visible(actor: Actor):
+
+def _visible(actor: Actor, *, with_calibration: bool = True):
     statement = select(Trial).join(Trial.session).join(CaptureSession.subject)
-    return scoped(statement, actor, Subject.lab_id)
+    return scoped(statement if with_calibration else statement.options(*_OWN_FIELDS), actor, Subject.lab_id)
 
 
 def create_trial(db: Session, actor: Actor, *, session_id: int, rig_id: int, kind: TrialKind, name: str,
@@ -52,16 +58,22 @@ def create_trial(db: Session, actor: Actor, *, session_id: int, rig_id: int, kin
     return trial
 
 
-def get_trial(db: Session, actor: Actor, trial_id: int) -> Trial:
-    return one_or_not_found(db, _visible(actor).where(Trial.id == trial_id), "trial", trial_id)
+def get_trial(db: Session, actor: Actor, trial_id: int, *, with_calibration: bool = True) -> Trial:
+    """The trial, if the actor's lab's (else ``NotFound``). ``with_calibration=False`` loads only its own fields
+    (``_OWN_FIELDS``): for callers that read its calibration's content, if at all, while the session is open
+    (a detached trial's unloaded attributes cannot load)."""
+    return one_or_not_found(db, _visible(actor, with_calibration=with_calibration).where(Trial.id == trial_id),
+                            "trial", trial_id)
 
 
 def list_trials(db: Session, actor: Actor, *, session_id: int | None, subject_id: int | None,
                 status: TrialStatus | None, kind: TrialKind | None, name: str | None, limit: int,
                 offset: int) -> Page[Trial]:
-    """Trials newest first, filtered by session, subject, status, kind and name substring."""
-    statement = narrowed(_visible(actor), {Trial.session_id: session_id, CaptureSession.subject_id: subject_id,
-                                           Trial.status: status, Trial.kind: kind}, containing={Trial.name: name})
+    """Trials newest first, filtered by session, subject, status, kind and name substring; their own fields
+    (``_OWN_FIELDS``)."""
+    statement = narrowed(_visible(actor, with_calibration=False),
+                         {Trial.session_id: session_id, CaptureSession.subject_id: subject_id, Trial.status: status,
+                          Trial.kind: kind}, containing={Trial.name: name})
     return paginate(db, statement.order_by(Trial.id.desc()), limit, offset)
 
 

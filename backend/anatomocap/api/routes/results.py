@@ -17,6 +17,7 @@ from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
 from anatomocap.api.schemas.documents import MarkerSetOut, TrialReportDocument
+from anatomocap.api.stored_files import StoredFileResponse
 from anatomocap.services import results
 from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
 
@@ -56,8 +57,8 @@ class ResultsOut(BaseModel):
 
 
 def _file(request: Request, artifact, filename: str, attachment: bool = True) -> FileResponse:
-    return FileResponse(request.app.state.storage.local_path(artifact.path), media_type=artifact.content_type,
-                        filename=filename, content_disposition_type="attachment" if attachment else "inline")
+    return StoredFileResponse(request.app.state.storage.local_path(artifact.path), media_type=artifact.content_type,
+                              filename=filename, content_disposition_type="attachment" if attachment else "inline")
 
 
 def _trajectory_file(request: Request, db, actor, trial_id: int, kind: str, format: str,
@@ -69,7 +70,7 @@ def _trajectory_file(request: Request, db, actor, trial_id: int, kind: str, form
         if isinstance(document, bytes):
             return Response(document, media_type=MEDIA_TYPES["f32"],
                             headers={"Content-Disposition": f'attachment; filename="{filename}"'})
-        return FileResponse(document, media_type=MEDIA_TYPES["f32"], filename=filename)
+        return StoredFileResponse(document, media_type=MEDIA_TYPES["f32"], filename=filename)
     found = results.result_artifact(db, actor, trial_id, f"{kind}_{format}", f"{description} as {format}")
     return _file(request, found.artifacts[f"{kind}_{format}"], filename)
 

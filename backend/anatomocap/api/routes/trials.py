@@ -49,7 +49,7 @@ def create_trial(body: TrialCreate, actor: CurrentActor, location: NewLocation, 
 
 @router.get("/{trial_id}")
 def get_trial(trial_id: DbInt, actor: CurrentActor, db: Db) -> TrialOut:
-    return _out(db, [trials.get_trial(db, actor, trial_id)])[0]
+    return _out(db, [trials.get_trial(db, actor, trial_id, with_calibration=False)])[0]
 
 
 @router.patch("/{trial_id}")
