@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from sqlalchemy import event
+
 from tests.api.calibration_files import ring_toml
 from tests.api.conftest import assert_problem
 
@@ -26,6 +28,23 @@ def test_subjects_pagination_and_filters(world):
     assert [s["code"] for s in underscore["items"]] == ["C_12"]
     assert world.call("clinician_a", "GET", "/subjects", params={"code": "%"}).json()["total"] == 0
     assert world.call("clinician_b", "GET", "/subjects", params={"code": "P"}).json()["total"] == 0
+
+
+def test_a_pages_total_is_counted_only_where_its_window_does_not_tell_it(world, app):
+    for code in ("S1", "S2", "S3", "S4", "S5", "S6"):
+        assert world.call("clinician_a", "POST", "/subjects", json={"code": code}).status_code == 201
+    statements = []
+    event.listen(app.state.database.engine, "before_cursor_execute", lambda *args: statements.append(args[2]))
+    # (limit, offset): items, total, whether a count was needed (a full window, or an empty one past the start)
+    for (limit, offset), items, counted in [((4, 0), 4, True), ((4, 4), 2, False), ((3, 3), 3, True),
+                                            ((6, 0), 6, True), ((7, 0), 6, False), ((5, 6), 0, True),
+                                            ((5, 60), 0, True), ((2, 5), 1, False)]:
+        statements.clear()
+        page = world.call("clinician_a", "GET", "/subjects", params={"limit": limit, "offset": offset}).json()
+        assert (len(page["items"]), page["total"]) == (items, 6), (limit, offset)
+        assert any("count(" in statement.lower() for statement in statements) is counted, (limit, offset)
+    empty = world.call("clinician_b", "GET", "/subjects").json()
+    assert empty["items"] == [] and empty["total"] == 0
 
 
 def test_subject_crud(world):

@@ -1,7 +1,8 @@
 """What the review page's four requests (the trial, its jobs, the report, the markers as f32) cost the API
 per request (issue #34): the SQL statements each issues, and the hops to the thread pool each makes, counted
 on a processed trial. Before: 4, 4, 6 and 6 statements (the calibration's rig and cameras loaded with every
-trial and job), 5, 6, 8 and 9 hops (plain-function dependencies, the file response's reads)."""
+trial and job; the jobs' total counted though the page held them all), 5, 6, 8 and 9 hops (plain-function
+dependencies, the file response's reads)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from tests.api.trial_files import make_trial, upload_inputs
 #: (path, query, most statements, most thread hops) of each request the review page makes on opening.
 REVIEW_REQUESTS = {
     "trial": ("/trials/{id}", None, 3, 3),
-    "job status": ("/jobs", {"trial_id": "{id}", "limit": 5}, 3, 3),
+    "job status": ("/jobs", {"trial_id": "{id}", "limit": 5}, 2, 3),
     "report": ("/trials/{id}/report", None, 4, 2),
     "markers f32": ("/trials/{id}/markers", {"format": "f32"}, 4, 2),
 }

@@ -106,6 +106,16 @@ def create_app(settings: Settings) -> FastAPI:
     return app
 
 
+def ready_to_serve(app: FastAPI) -> FastAPI:
+    """``app`` with every route's state built now, at the server's start: FastAPI builds an included route's
+    dependencies and handler at its first request otherwise, about 0.5 s of CPU per process spent on the first
+    requests (issue #34: 50 review pages opening at once on fresh processes). Building the OpenAPI document
+    builds them all, and serves ``/openapi.json`` from then on."""
+    app.openapi()
+    return app
+
+
 def asgi_app() -> FastAPI:
-    """The API for the settings in the environment (``uvicorn --factory anatomocap.api.app:asgi_app``)."""
-    return create_app(get_settings())
+    """The API for the settings in the environment (``uvicorn --factory anatomocap.api.app:asgi_app``), ready
+    to serve."""
+    return ready_to_serve(create_app(get_settings()))

@@ -31,7 +31,7 @@ from pathlib import Path
 import typer
 import uvicorn
 
-from anatomocap.api.app import API_SERVER_OPTIONS, create_app
+from anatomocap.api.app import API_SERVER_OPTIONS, create_app, ready_to_serve
 from anatomocap.db.base import utcnow
 from anatomocap.db.migrate import REPO_ROOT, upgrade_database
 from anatomocap.db.models import Job
@@ -199,7 +199,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: Path | None = Non
         if job_id is not None:
             threading.Thread(target=_announce_when_processed, args=(settings, base_url, job_id),
                              daemon=True).start()
-        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="info",
+        uvicorn.Server(uvicorn.Config(ready_to_serve(create_app(settings)), host=host, port=port, log_level="info",
                                      **API_SERVER_OPTIONS)).run()
     except (KeyboardInterrupt, _Terminated):
         pass

@@ -81,9 +81,13 @@ def narrowed(statement: S, equal: Mapping[Any, Any] | None = None, *,
 
 
 def paginate(db: Session, statement: Select[tuple[T]], limit: int, offset: int) -> Page[T]:
-    """Run ``statement`` (already ordered) for one window, with the total count of its rows."""
-    total = db.scalar(select(func.count()).select_from(statement.order_by(None).subquery())) or 0
+    """Run ``statement`` (already ordered) for one window, with the total count of its rows: counted by a
+    second query only where the window does not tell it (a full window, or an empty one past the start), so
+    the first page of a short list, such as the review page's five latest jobs of a trial, is one query."""
     items = db.scalars(statement.limit(limit).offset(offset)).unique().all()
+    if len(items) < limit and (items or offset == 0):
+        return Page(items=items, total=offset + len(items), limit=limit, offset=offset)
+    total = db.scalar(select(func.count()).select_from(statement.order_by(None).subquery())) or 0
     return Page(items=items, total=total, limit=limit, offset=offset)
 
 
