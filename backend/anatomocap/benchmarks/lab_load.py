@@ -17,8 +17,9 @@ them into docs/benchmarks.md (section ``lab-load``) with the machine, date and l
 
 ``--cost N`` measures instead what each request costs the server: one API process per configuration, N
 sequential requests of each kind (after a few to warm up), and the API process's CPU time over them
-(``/proc/PID/stat``, user + system) divided by N: milliseconds of server CPU per request, which, unlike
-latency, other work on a shared machine hardly disturbs. (The database server's own CPU is not in it.)
+(``/proc/PID/stat``, user + system, in clock ticks of 10 ms: N of a few hundred) divided by N: milliseconds
+of server CPU per request. Other work on the machine disturbs it far less than latency, though still by
+±20 % on a loaded 2-core machine: compare runs made back to back. (The database server's CPU is not in it.)
 
     python -m anatomocap.benchmarks.lab_load [--clients 50] [--seconds 30] [--think-s 1.5] [--record]
     python -m anatomocap.benchmarks.lab_load --cost 300 [--only lab]
