@@ -30,8 +30,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -42,7 +40,7 @@ import httpx
 import numpy as np
 
 from anatomocap.benchmarks.record import machine_description, record_section, today
-from anatomocap.benchmarks.viewer_latency import free_port, prepare_example, wait_started
+from anatomocap.benchmarks.viewer_latency import api_processes, prepare_example
 
 #: p95 goal of every request but the markers document (issue #34), milliseconds.
 GOAL_MS = 100.0
@@ -64,31 +62,6 @@ def _postgres_database(server_url: str) -> Iterator[str]:
     finally:
         with psycopg.connect(server_url, autocommit=True) as admin:
             admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
-
-
-@contextmanager
-def _api_processes(count: int, environment: dict[str, str]) -> Iterator[tuple[list[str], list[subprocess.Popen]]]:
-    """``count`` uvicorn processes of the API on free ports; yields their base URLs and the processes once each
-    answers."""
-    ports = [free_port() for _ in range(count)]
-    processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
-                                   "--port", str(port), "--log-level", "warning"], env=environment)
-                 for port in ports]
-    bases = [f"http://127.0.0.1:{port}/api/v1" for port in ports]
-    try:
-        for base, process in zip(bases, processes, strict=True):
-            def healthy(base=base) -> bool:
-                try:
-                    return httpx.get(f"{base}/health", timeout=5).status_code == 200
-                except httpx.TransportError:
-                    return False
-            wait_started(healthy, process, f"the API at {base}")
-        yield bases, processes
-    finally:
-        for process in processes:
-            process.terminate()
-            process.wait(timeout=30)
 
 
 def _request_paths(trial_id: int) -> dict[str, tuple[str, dict | None]]:
@@ -171,7 +144,7 @@ def measure(configuration: str, workdir: Path, *, clients: int, seconds: float, 
                                     "ANATOMOCAP_DATABASE_URL": settings.database_url,
                                     "ANATOMOCAP_BROKER_URL": settings.broker_url}
         count = 1 if cost or configuration != "lab" else 2
-        with _api_processes(count, environment) as (bases, processes):
+        with api_processes(count, environment) as (bases, processes):
             login = httpx.post(f"{bases[0]}/auth/token", data={"username": admin, "password": password})
             login.raise_for_status()
             token = login.json()["access_token"]

@@ -22,6 +22,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +67,38 @@ def wait_started(ready, process: subprocess.Popen, what: str, timeout_s: float =
         time.sleep(0.1)
 
 
+@contextmanager
+def api_processes(count: int, environment: dict[str, str]) -> Iterator[tuple[list[str], list[subprocess.Popen]]]:
+    """``count`` uvicorn processes of the API (``anatomocap.api.app:asgi_app``, as docker-compose.yml runs it) on
+    free loopback ports; yields their ``…/api/v1`` base URLs and the processes once each answers its health
+    check."""
+    import httpx
+
+    ports = [free_port() for _ in range(count)]
+    processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
+                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
+                                   "--port", str(port), "--log-level", "warning"], env=environment)
+                 for port in ports]
+    bases = [f"http://127.0.0.1:{port}/api/v1" for port in ports]
+    try:
+        for base, process in zip(bases, processes, strict=True):
+            def healthy(base=base) -> bool:
+                try:
+                    return httpx.get(f"{base}/health", timeout=5).status_code == 200
+                except httpx.TransportError:
+                    return False
+            wait_started(healthy, process, f"the API at {base}")
+        yield bases, processes
+    finally:
+        for process in processes:
+            _stop(process)
+
+
+def _stop(process: subprocess.Popen) -> None:
+    process.terminate()
+    process.wait(timeout=30)
+
+
 def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
     """Start the processes, open the 3D view, send ``requests`` PUTs; the latencies in milliseconds."""
     import httpx
@@ -79,29 +113,17 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
     trial_id, admin, password = prepare_example(settings)
     env = os.environ | {"ANATOMOCAP_DATA_DIR": str(settings.data_dir), "ANATOMOCAP_DATABASE_URL":
                         settings.database_url, "ANATOMOCAP_VIEWER_PORT": str(viewer_port)}
-    ports = [free_port(), free_port()]
-    processes = [subprocess.Popen([sys.executable, "-m", "uvicorn", "--factory", "anatomocap.api.app:asgi_app",
-                                   "--no-server-header", "--no-proxy-headers", "--host", "127.0.0.1",
-                                  "--port", str(port), "--log-level", "warning"], env=env)
-                 for port in ports]
-    processes.append(subprocess.Popen(viewer_command("127.0.0.1", viewer_port), env=env,
-                                      stdout=subprocess.DEVNULL))
-    bases = [f"http://127.0.0.1:{port}/api/v1" for port in ports]
-    try:
-        for base, process in zip(bases, processes, strict=False):
-            def healthy(base=base) -> bool:
-                try:
-                    return httpx.get(f"{base}/health", timeout=5).status_code == 200
-                except httpx.TransportError:
-                    return False
-            wait_started(healthy, process, f"the API at {base}")
+    with ExitStack() as stack:
+        bases, _ = stack.enter_context(api_processes(2, env))
+        viewer = subprocess.Popen(viewer_command("127.0.0.1", viewer_port), env=env, stdout=subprocess.DEVNULL)
+        stack.callback(_stop, viewer)
 
         def listening() -> bool:
             try:
                 return httpx.get(f"http://127.0.0.1:{viewer_port}/", timeout=5).status_code == 200
             except httpx.TransportError:
                 return False
-        wait_started(listening, processes[-1], "the viewer")
+        wait_started(listening, viewer, "the viewer")
         login = httpx.post(f"{bases[0]}/auth/login", json={"username": admin, "password": password})
         login.raise_for_status()
         headers = {"X-CSRF-Token": login.json()["csrf_token"]}
@@ -139,10 +161,6 @@ def measure(requests: int, workdir: Path, database_url: str = "") -> dict:
                 time.sleep(0.05)
         for api in apis:
             api.close()
-    finally:
-        for process in processes:
-            process.terminate()
-            process.wait(timeout=30)
     backend = "PostgreSQL" if settings.database_url.startswith("postgresql") else "SQLite (embedded)"
     return {"backend": backend, "update_ms": update_ms, "put_ms": put_ms, "after_ms": after_ms,
             "poll_s": settings.viewer_poll_s}
