@@ -16,7 +16,7 @@ import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
-import { bandSeries, coordinateLabel, cycleBand, HEADING_COORDINATE, headingOffsetDeg, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cycleCount, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -80,6 +80,7 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
   const frameRate = doc.frame_rate;
   const lines = useMemo(() => chosen.map((name, i) => ({ name: coordinateLabel(name), values: doc.angles_deg[name], color: PALETTE[i % PALETTE.length] })), [chosen, doc]);
   const { gait, static: pose } = doc;
+  const cycles = cycleCount(gait.curves);
   return (
     <>
       <p className="muted">
@@ -93,11 +94,14 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
         <p className="muted" data-testid="heading-note">Pelvis rotation is shown relative to the walking direction: the pelvis’s mean heading over the trial ({headingDeg.toFixed(0)}° from the lab’s x axis) is taken off. The downloads keep the lab’s axes.</p>
       )}
       <h2>Normalised gait cycle</h2>
-      <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>
+      {cycles > 0 && <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>}
       {!gait.walking && <p className="muted">{gait.note ?? "Not a walk: no gait cycles."}</p>}
-      <div className="plots">
-        {Object.entries(gait.curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
-      </div>
+      {gait.walking && cycles === 0 && <p className="muted" data-testid="no-cycle">{noCycleSentence(gait.events)}</p>}
+      {cycles > 0 && (
+        <div className="plots">
+          {Object.entries(gait.curves).map(([name, sides]) => <CyclePlot key={name} name={name} sides={sides} truth={sides.ground_truth ?? null} />)}
+        </div>
+      )}
       {gait.spatiotemporal && <Spatiotemporal figures={gait.spatiotemporal} />}
       <h2>Joint angles over time</h2>
       <fieldset className="marker-picker">
@@ -163,7 +167,7 @@ function Spatiotemporal({ figures }: { figures: NonNullable<KinematicsDocument["
       <thead><tr><th>Parameter</th><th>Right</th><th>Left</th></tr></thead>
       <tbody>
         {keys.map((key) => (
-          <tr key={key}><td>{parameterLabel(key)}</td><td>{statText(figures.right[key])}</td><td>{statText(figures.left[key])}</td></tr>
+          <tr key={key}><td>{parameterLabel(key)}</td><td>{statText(figures.right[key], key === "cycles" ? 0 : 2)}</td><td>{statText(figures.left[key], key === "cycles" ? 0 : 2)}</td></tr>
         ))}
       </tbody>
     </table>

@@ -2,7 +2,7 @@ import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
 import type { KinematicsDocument } from "../../api/types";
-import { bandSeries, coordinateLabel, cycleBand, cyclePercent, headingOffsetDeg, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cycleCount, cyclePercent, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 
@@ -82,5 +82,20 @@ describe("headingOffsetDeg and relativeDeg", () => {
     expect(Math.abs(headingOffsetDeg([179, -179])!)).toBeCloseTo(180, 6);
     expect(relativeDeg(-179, 179)).toBeCloseTo(2, 6);
     expect(headingOffsetDeg([null, Number.NaN])).toBeNull();
+  });
+});
+
+describe("a walk without a complete cycle", () => {
+  const doc = fixture as unknown as KinematicsDocument;
+  it("counts the cycles of the fixture's curves, and none where no side has one", () => {
+    expect(cycleCount(doc.gait.curves)).toBeGreaterThan(0);
+    const empty = { knee_angle: { right: { ...doc.gait.curves.knee_angle.right!, cycles: 0 }, left: null } };
+    expect(cycleCount(empty)).toBe(0);
+    expect(cycleCount({})).toBe(0);
+  });
+  it("names the heel strikes found per side", () => {
+    const events = { ...doc.gait.events!, right: { heel_strike_s: [1.15], toe_off_s: [0.25] }, left: { heel_strike_s: [], toe_off_s: [1.38] } };
+    expect(noCycleSentence(events)).toBe("No complete gait cycle in this trial: a cycle runs from one heel strike to the next of the same foot, and the heel strikes found are 1 right (at 1.15 s), 0 left. The joint angles over time are below.");
+    expect(noCycleSentence(null)).toContain("heel strikes found are none");
   });
 });

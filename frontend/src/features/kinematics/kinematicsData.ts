@@ -4,7 +4,7 @@
  * normalised gait cycle (0–100 %) per side as a mean with a ±1 SD band, beside the ground truth when the
  * trial has one.
  */
-import type { CycleCurve, Stat } from "../../api/types";
+import type { CycleCurve, KinematicsDocument, SideCurves, Stat } from "../../api/types";
 
 /** Percent of the gait cycle at each of the curves' samples (101 samples: 0, 1, …, 100). */
 export function cyclePercent(samples: number): number[] {
@@ -90,4 +90,28 @@ export function relativeDeg(value: number | null, offsetDeg: number): number | n
   if (value === null || !Number.isFinite(value)) return value;
   const d = (((value - offsetDeg) % 360) + 540) % 360 - 180;
   return d === -180 ? 180 : d;
+}
+
+/** The most complete gait cycles either side of any curve has (0: none, so no curve can be drawn). */
+export function cycleCount(curves: Record<string, SideCurves>): number {
+  let most = 0;
+  for (const sides of Object.values(curves)) {
+    for (const side of ["right", "left"] as const) most = Math.max(most, sides[side]?.cycles ?? 0);
+  }
+  return most;
+}
+
+/**
+ * Why a walk has no cycle curves, in a sentence: a cycle runs from one heel strike to the next of the same
+ * foot, and the heel strikes found are named per side (a short trial often has one).
+ */
+export function noCycleSentence(events: KinematicsDocument["gait"]["events"]): string {
+  const found = events
+    ? (["right", "left"] as const).map((side) => {
+        const strikes = events[side].heel_strike_s;
+        const at = strikes.length > 0 ? ` (at ${strikes.map((t) => `${t.toFixed(2)} s`).join(", ")})` : "";
+        return `${strikes.length} ${side}${at}`;
+      }).join(", ")
+    : "none";
+  return `No complete gait cycle in this trial: a cycle runs from one heel strike to the next of the same foot, and the heel strikes found are ${found}. The joint angles over time are below.`;
 }

@@ -55,15 +55,15 @@ export function ProcessDialog({ open, again, subject, fromVideo, pending, error,
         <h2 id="process-dialog-title">{title}</h2>
         <fieldset>
           <legend>What will run</legend>
-          <label className="check"><input type="checkbox" checked disabled /> {stageLabel("detect")} and {stageLabel("triangulate").toLowerCase()} <span className="muted">(always)</span></label>
+          <label className="check"><input type="checkbox" checked disabled /> <span>{stageLabel("detect")} and {stageLabel("triangulate")} <span className="muted">(always)</span></span></label>
           {PARTS.map((part) => {
             const blocked = cannotRun(part, subject);
             return (
               <div key={part}>
                 <label className="check">
                   <input type="checkbox" checked={choice.parts[part] && !blocked} disabled={blocked !== null}
-                         onChange={(e) => setPart(part, e.target.checked)} />{" "}
-                  {stageLabel(part)} <span className="muted">— {PART_NOTES[part]}</span>
+                         onChange={(e) => setPart(part, e.target.checked)} />
+                  <span>{stageLabel(part)} <span className="muted">— {PART_NOTES[part]}</span></span>
                 </label>
                 {blocked && (
                   <p className="notice" data-testid={`cannot-run-${part}`}>
