@@ -57,6 +57,15 @@ test("a lab manager imports the .qca.txt on a rig named like the videos", async 
   await expect(page.getByRole("columnheader", { name: "Name in the file" })).toBeVisible();
   await expect(page.getByRole("row", { name: /cam01 cam_01/ })).toBeVisible();
   await screenshots(page, "calibration-setup-toml-page");
+
+  // Retiring the active calibration asks first (#30, item 10).
+  await page.goBack();
+  await qcaRow.getByRole("button", { name: /^Retire #\d+…$/ }).click();
+  const confirm = qcaRow.getByRole("group", { name: /Retire calibration #\d+/ });
+  await expect(confirm).toContainText("trials made with this one keep it");
+  await expect(qcaRow.getByText("active", { exact: true })).toBeVisible();
+  await confirm.getByRole("button", { name: /^Yes, retire #\d+$/ }).click();
+  await expect(qcaRow.getByText("retired", { exact: true })).toBeVisible();
 });
 
 test("a lab manager renames and retires a rig, and deletes one nothing refers to", async ({ page }) => {

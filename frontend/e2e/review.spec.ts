@@ -343,7 +343,7 @@ test("a new rig shows its cameras once a calibration is activated, without a rel
   await expect(rig).not.toContainText("no cameras yet");
 });
 
-test("admin: the new-user form's defaults work, success is confirmed, and the admin cannot deactivate itself", async ({ page }) => {
+test("admin: the new-user form's defaults work, success is confirmed, the admin cannot deactivate itself, a new lab is created", async ({ page }) => {
   const { users } = state();
   await signIn(page, users.admin);
   await page.getByRole("link", { name: "Admin" }).click();
@@ -360,6 +360,12 @@ test("admin: the new-user form's defaults work, success is confirmed, and the ad
   await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toHaveCount(0);
   await page.getByRole("group", { name: "Confirm deactivating nurse-e2e" }).getByRole("button", { name: "Yes, deactivate nurse-e2e" }).click();
   await expect(page.getByRole("status").filter({ hasText: "nurse-e2e is deactivated" })).toBeVisible();
+  const labForm = page.getByRole("form", { name: "New lab" });
+  await labForm.getByLabel("Name").fill("second lab e2e");
+  await labForm.getByRole("button", { name: "Create lab" }).click();
+  await expect(labForm.getByRole("status")).toContainText("Lab second lab e2e created");
+  await expect(page.getByRole("list", { name: "Labs" })).toContainText("second lab e2e");
+  await expect(form.getByLabel("Lab")).toContainText("second lab e2e");
   await shoot(page, "admin");
 });
 

@@ -1,4 +1,4 @@
-/** Administration: users and roles of the lab, personal API tokens, detector models. */
+/** Administration: users and roles of the lab, labs (administrators), personal API tokens, detector models. */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
 import { api, unwrap } from "../../api/client";
@@ -29,6 +29,7 @@ export function AdminPage() {
         <Users />
         <Tokens />
       </div>
+      {me?.role === "admin" && <Labs />}
       <DetectorModels />
     </section>
   );
@@ -117,6 +118,36 @@ function Users() {
         </div>
         {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the user" />}
         <button type="submit" disabled={create.isPending}>Create user</button>
+        {created && <p role="status">{created}</p>}
+      </form>
+    </div>
+  );
+}
+
+/** The labs, and a new one (administrators only: the API refuses others). */
+function Labs() {
+  const queryClient = useQueryClient();
+  const labs = useQuery({ queryKey: queryKeys.labs(), queryFn: async () => unwrap(await api.GET("/api/v1/labs", { params: { query: { limit: 200 } } })) });
+  const [name, setName] = useState("");
+  const [created, setCreated] = useState<string | null>(null);
+  const create = useMutation({
+    mutationFn: async () => unwrap(await api.POST("/api/v1/labs", { body: { name } })),
+    onMutate: () => setCreated(null),
+    onSuccess: (lab) => {
+      setCreated(`Lab ${lab.name} created: add its lab manager in the new-user form above.`);
+      setName("");
+      void queryClient.invalidateQueries({ queryKey: queryKeys.labs() });
+    },
+  });
+  const errors = create.error ? fieldErrors(asProblem(create.error)) : {};
+  return (
+    <div className="card">
+      <h2>Labs</h2>
+      <ul aria-label="Labs">{(labs.data?.items ?? []).map((l) => <li key={l.id}>{l.name}</li>)}</ul>
+      <form aria-label="New lab" noValidate onSubmit={(e: FormEvent) => { e.preventDefault(); create.mutate(); }}>
+        <div className="grid"><Field label="Name" name="name" value={name} autoComplete="off" onChange={(e) => setName(e.target.value)} error={errors.name} /></div>
+        {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the lab" />}
+        <button type="submit" disabled={create.isPending}>Create lab</button>
         {created && <p role="status">{created}</p>}
       </form>
     </div>
