@@ -164,7 +164,10 @@ def test_no_results_before_processing_or_for_stages_not_run(world, app, scene):
         problem = assert_problem(
             world.call("clinician_a", "GET", f"/trials/{trial['id']}/{path}"), 404, "not-processed"
         )
-        assert f"POST /api/v1/trials/{trial['id']}/process" in problem["detail"]
+        # A sentence a clinician can act on, without a route in it (issue #30); scripts have trial_id.
+        assert problem["detail"] == (f"trial {trial['id']} has not been processed yet: process it on its page "
+                                     "and wait until the processing has finished")
+        assert problem["trial_id"] == trial["id"]
     upload_inputs(world, "clinician_a", trial["id"], scene, ground_truth=False)
     job = world.call(
         "clinician_a",
