@@ -33,7 +33,7 @@ import os
 import tempfile
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 import httpx
@@ -136,7 +136,7 @@ def measure(configuration: str, workdir: Path, *, clients: int, seconds: float, 
     ``cost`` (a number of requests) one process's CPU milliseconds per request of each kind."""
     from anatomocap.settings import Settings
 
-    with (_postgres_database(postgres) if configuration == "lab" else _nothing()) as database_url:
+    with (_postgres_database(postgres) if configuration == "lab" else nullcontext()) as database_url:
         settings = Settings(data_dir=workdir / "data", database_url=database_url or "",
                             broker_url=redis if configuration == "lab" else "")
         trial_id, admin, password = prepare_example(settings)
@@ -154,11 +154,6 @@ def measure(configuration: str, workdir: Path, *, clients: int, seconds: float, 
             samples, errors, elapsed = asyncio.run(_load(bases, token, trial_id, clients, seconds, think_s))
     return {"configuration": configuration, "samples": samples, "errors": errors, "elapsed_s": elapsed,
             "processes": len(bases)}
-
-
-@contextmanager
-def _nothing() -> Iterator[None]:
-    yield None
 
 
 def _row(name: str, values: list[float], elapsed_s: float) -> str:
