@@ -41,9 +41,10 @@ def trained(tmp_path_factory):
 def test_train_writes_a_checksummed_checkpoint_and_a_loss_log(trained):
     folder, model, output = trained
     sha256 = file_sha256(model)
-    assert f"sha256 {sha256}" in output and "40 markers from 16 keypoints" in output
+    assert f"sha256 {sha256}" in output and "29 markers corrected on top of opencap-lstm-v0.3" in output
+    assert "not given (OpenCap has no such marker): RTEMP, RHEAD, LHEAD, LTEMP" in output and "RCAP" in output
     loaded = load_lab_augmenter(model, sha256=sha256)
-    assert loaded.name == "our-lab" and loaded.sha256 == sha256 and "RASIS" in loaded.marker_names
+    assert loaded.name == "our-lab" and loaded.sha256 == sha256 and "RASIS" in loaded.correction.marker_names
     log = (folder / "lab.pt.losses.jsonl").read_text().splitlines()
     assert len(log) == 2 and '"holdout_error_mm"' in log[0]
     with pytest.raises(InvalidCheckpoint, match="does not match the registered"):
@@ -57,7 +58,7 @@ def test_augment_with_the_lab_model_labels_markers_with_its_name_and_checksum(tr
     out = tmp_path / "markers.c3d"
     result = invoke("augment", keypoints, "-o", out, "--height-m", "1.7", "--mass-kg", "65", "--model", model)
     assert result.exit_code == 0, result.output
-    assert "40 augmented markers (our-lab, sha256" in result.output
+    assert "43 augmented markers (our-lab, sha256" in result.output
     markers = read_markers(out)
     sources = markers.metadata["marker_sources"]
     assert sources["augmenter"] == {"name": "our-lab", "sha256": file_sha256(model)}
@@ -79,12 +80,32 @@ def test_a_checkpoint_of_another_kind_is_refused_by_name(trained, tmp_path):
     assert not (tmp_path / "out.trc").exists()
 
 
+@pytest.mark.parametrize(("change", "message"), [
+    ({"base": {"name": "opencap-lstm-v0.3", "sha256": "f" * 64}},
+     "a residual on top of opencap-lstm-v0.3 (sha256 ffffffffffff…), not of the installed opencap-lstm-v0.3"),
+    ({"marker_names": ["RHEAD"], "offsets_m": torch.zeros(1, 3, dtype=torch.float64)},
+     "no segment carries: ['RHEAD']"),
+    ({"version": 1}, "checkpoint version 1 is not 2"),
+])
+def test_a_residual_of_another_base_marker_set_or_version_is_refused(trained, tmp_path, change, message):
+    _, model, _ = trained
+    payload = torch.load(model, weights_only=True)
+    edited = tmp_path / "edited.pt"
+    torch.save({**payload, **change}, edited)
+    keypoints = tmp_path / "kp.trc"
+    write_markers(wild_keypoints(procedural_walk(60, 60.0, rng=3)), keypoints)
+    result = invoke("augment", keypoints, "-o", tmp_path / "out.trc", "--height-m", "1.7", "--mass-kg", "65",
+                    "--model", edited)
+    assert result.exit_code == 2 and "error [invalid-checkpoint]: edited.pt: " in result.output
+    assert message in result.output and not (tmp_path / "out.trc").exists()
+
+
 def test_too_little_data_and_missing_markers_fail_cleanly(tmp_path):
     short = tmp_path / "short.trc"
-    write_markers(procedural_walk(60, 100.0, rng=1), short)
+    write_markers(procedural_walk(12, 100.0, rng=1), short)
     result = invoke("augmenter", "train", short, "-o", tmp_path / "a.pt", "--preset", "tiny", "--height-m", "1.7")
     assert result.exit_code == 2 and "error [invalid-dataset]: too little training data" in result.output
-    assert "at least 64 frames" in result.output and not (tmp_path / "a.pt").exists()
+    assert "at least 20 frames" in result.output and not (tmp_path / "a.pt").exists()
 
 
 def test_real_recording_without_medial_markers_is_named(shared_data, tmp_path):

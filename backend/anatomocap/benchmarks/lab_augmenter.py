@@ -1,14 +1,17 @@
-"""The lab's own augmenter against OpenCap's on held-out marker-based recordings (issue 19).
+"""The lab's own placement (a residual on top of OpenCap's augmenter) against OpenCap's alone, on real
+marker-based recordings held out by recording, and across labs (issues 19 and 29).
 
-Per lab with two or more usable recordings in ``shared/data/mocap`` (RRIS: walking + static; biobuddy:
-right-hip movements + static): train on the dynamic recording (early stopping on its last quarter, a block of
-time), test on the lab's other recording (never seen in training), and on the other lab's recordings. Both
-augmenters get the same input keypoints, synthesised from the ground-truth markers
-(``core.synthetic.wild_keypoints``): ``perfect`` (exactly the synthesis) and ``noisy`` (the training
-augmentations' triangulation and detection errors without the dropouts — both models fill gaps alike — one
-fixed draw: ``augmentations.corrupt_keypoints``).
-Errors are per RRIS40 marker, both models' markers compared with the recording's own, in every frame where
-both exist. Also: training time and peak memory on this machine, inference time per 1,000 frames.
+Per lab with two recordings in ``shared/data/mocap`` (RRIS: walking + static; biobuddy: right-hip movements
++ static), in both directions: learn the lab's correction from one recording (``core.augmenter_training``,
+the ``default`` preset) and test on the lab's other recording (another motion, never seen in training) and
+on the other lab's two recordings. Both augmenters get the same input keypoints, synthesised from the
+ground-truth markers (``core.synthetic.wild_keypoints``) and reduced to what MediaPipe gives
+(``data.INPUT_KEYPOINTS``: OpenCap derives the small toes): ``perfect`` (exactly the synthesis) and ``noisy``
+(the training's keypoint errors, one fixed draw: ``augmentations.corrupt_keypoints``). Errors are per RRIS40
+marker the lab model corrects, both models' markers against the recording's own in every frame where all
+exist. Also: training time, inference time per 1,000 frames. ``bmc-walk1.trc`` (lower body only: no
+shoulders for OpenCap's inputs) and ``pig-stairs-movement.c3d`` (no medial knee or ankle markers for the
+keypoints' joint centres) cannot be scenes.
 
     python -m anatomocap.benchmarks.lab_augmenter [--record] [--iterations N]
 """
@@ -16,8 +19,7 @@ both exist. Also: training time and peak memory on this machine, inference time 
 from __future__ import annotations
 
 import argparse
-import resource
-import tempfile
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -29,127 +31,95 @@ from anatomocap.benchmarks.record import machine_description, record_section, to
 from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints
 from anatomocap.core.augmenter_training.config import PRESETS
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS
-from anatomocap.core.augmenter_training.train import train_augmenter
+from anatomocap.core.augmenter_training.residual import ResidualAugmenter
+from anatomocap.core.augmenter_training.train import train_residual
 from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.io.augmenter_checkpoint import load_lab_augmenter, save_augmenter
 from anatomocap.io.augmenter_model import load_opencap_lstm
 from anatomocap.pipeline.augmenter_training import prepare, read_recordings
 
-#: lab → (training recording, held-out test recording of the same lab).
+#: lab → its two recordings.
 LABS = {"RRIS": ("rris-walking.tsv", "rris-static.tsv"),
         "biobuddy": ("biobuddy-right-hip.c3d", "biobuddy-static.c3d")}
 CONDITIONS = ("perfect", "noisy")
+#: The goal on a held-out recording of the lab the model learnt from (issue 29).
+GOAL_MM = 25.0
 
 
-def _peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
-def _keypoints(recording, condition: str, rate_hz: float, seed: int) -> Trajectories:
-    """The scene's input: the synthesised wild keypoints, perfect or with one fixed draw of errors."""
-    wild = wild_keypoints(recording.markers)
+def _keypoints(recording, condition: str, seed: int) -> Trajectories:
+    """The scene's input: the synthesised keypoints MediaPipe gives, perfect or with one fixed draw of errors."""
+    wild = wild_keypoints(recording.markers).select(INPUT_KEYPOINTS)
     if condition == "noisy":
-        config = replace(PRESETS["default"].augmentation, dropout_rate_hz=0.0)
-        points = corrupt_keypoints(wild.points, wild.names, config, recording.markers.frame_rate,
-                                   np.random.default_rng(seed))
+        points = corrupt_keypoints(wild.points, wild.names, PRESETS["default"].augmentation,
+                                   recording.markers.frame_rate, np.random.default_rng(seed))
         wild = wild.with_points(points)
     return wild
 
 
-def _errors_mm(augmenter, recording, keypoints: Trajectories) -> dict[str, np.ndarray]:
-    """Per RRIS40 marker the error samples (mm) of an augmenter's markers against the recording's."""
-    result = augmenter.augment(keypoints, recording.height_m, recording.mass_kg)
-    out = {}
-    for name in result.augmented_names:
-        if name in recording.markers.names:
-            distance = 1000 * np.linalg.norm(result.markers.marker(name) - recording.markers.marker(name), axis=1)
-            if np.isfinite(distance).any():
-                out[name] = distance[np.isfinite(distance)]
-    return out
+def _errors_mm(augmenter, recording, keypoints: Trajectories, names) -> dict[str, np.ndarray]:
+    """Per marker of ``names`` the error samples (mm) against the recording, frames where every one exists."""
+    markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+    distance = 1000 * np.stack([np.linalg.norm(markers.marker(n) - recording.markers.marker(n), axis=1)
+                                for n in names], axis=1)
+    distance = distance[np.isfinite(distance).all(axis=1)]
+    return {name: distance[:, k] for k, name in enumerate(names)}
 
 
-def _summary(errors: dict[str, np.ndarray], names) -> float:
-    values = [errors[n] for n in names if n in errors]
-    return float(np.mean(np.concatenate(values))) if values else float("nan")
+def _mean(errors: dict[str, np.ndarray]) -> float:
+    return float(np.mean(np.concatenate(list(errors.values()))))
 
 
 def run(data: Path, *, iterations: int | None = None, record: bool = False) -> dict:
     started = time.perf_counter()
     mocap = data / "mocap"
     opencap = load_opencap_lstm()
-    trained_rows, scenes, per_marker, models = [], [], {}, {}
-    folder = Path(tempfile.mkdtemp(prefix="lab-augmenter-bench-"))
-    for lab, (train_file, _) in LABS.items():
-        recording = read_recordings([mocap / train_file])[0]
-        train_set, marker_names = prepare([recording])
-        presets = ("default", "tcn") if lab == "RRIS" else ("tcn",)
-        best = None
-        for preset_name in presets:
-            config = PRESETS[preset_name]
-            if iterations is not None:
-                config = replace(config, max_iterations=iterations)
-            before = _peak_rss_mb()
-            trained = train_augmenter(train_set, INPUT_KEYPOINTS, marker_names, config)
-            path = folder / f"{lab}-{preset_name}.pt"
-            save_augmenter(path, trained, name=f"{lab.lower()}-{preset_name}")
-            weights = sum(p.numel() for p in trained.net.parameters())
-            trained_rows.append({"lab": lab, "preset": preset_name, "architecture": config.network.architecture,
-                                 "weights": weights, "frames": trained.training["frames"],
-                                 "iterations": trained.log[-1]["iteration"], "best": trained.best_iteration,
-                                 "stopped": trained.training["stopped"], "seconds": trained.training["seconds"],
-                                 "holdout_mm": trained.holdout_error_mm, "rss_before_mb": before,
-                                 "rss_after_mb": _peak_rss_mb()})
-            print(trained_rows[-1], flush=True)
-            if best is None or trained.holdout_error_mm < best[0]:
-                best = (trained.holdout_error_mm, preset_name, path)
-        models[lab] = (best[1], load_lab_augmenter(best[2]))
-    for lab, (preset_name, augmenter) in models.items():
-        for other_lab, (train_file, test_file) in LABS.items():
-            scenes_of = ([(test_file, read_recordings([mocap / test_file])[0]),
-                          (f"{train_file} last quarter*", _last_quarter(read_recordings([mocap / train_file])[0]))]
-                         if other_lab == lab else
-                         [(file, read_recordings([mocap / file])[0]) for file in (train_file, test_file)])
-            for file, recording in scenes_of:
-                for condition in CONDITIONS:
-                    keypoints = _keypoints(recording, condition, augmenter.rate_hz, seed=7)
-                    ours = _errors_mm(augmenter, recording, keypoints)
-                    theirs = _errors_mm(opencap, recording, keypoints)
-                    common = sorted(set(ours) & set(theirs))
-                    row = {"model_lab": lab, "preset": preset_name, "scene": file, "same_lab": other_lab == lab,
-                           "condition": condition, "ours_all_mm": _summary(ours, ours),
-                           "ours_common_mm": _summary(ours, common), "opencap_common_mm": _summary(theirs, common),
-                           "common": len(common), "ours_markers": len(ours)}
-                    scenes.append(row)
-                    print(row, flush=True)
-                    if other_lab == lab and file == test_file:
-                        per_marker[(lab, file, condition)] = (ours, theirs)
-    speed = _inference_speed(models["RRIS"][1], opencap, mocap / LABS["RRIS"][0])
-    elapsed = time.perf_counter() - started
-    result = {"trained": trained_rows, "scenes": scenes, "speed": speed, "elapsed_s": elapsed}
+    config = PRESETS["default"] if iterations is None else replace(PRESETS["default"], max_iterations=iterations)
+    recordings = {file: read_recordings([mocap / file])[0] for files in LABS.values() for file in files}
+    lab_of = {file: lab for lab, files in LABS.items() for file in files}
+    trained_rows, scenes, per_marker = [], [], {}
+    for train_file, recording in recordings.items():
+        train_set, lab_markers = prepare([recording])
+        trained = train_residual(train_set, INPUT_KEYPOINTS, lab_markers, opencap, config)
+        ours = ResidualAugmenter(opencap, trained.correction, f"{lab_of[train_file]} residual", "bench")
+        names = trained.correction.marker_names
+        offsets_mm = 1000 * np.linalg.norm(trained.correction.offsets_m, axis=1)
+        trained_rows.append({"model": train_file, "lab": lab_of[train_file], "markers": len(names),
+                             "seconds_of_data": trained.training["seconds"], "frames": trained.training["frames"],
+                             "elapsed_s": trained.training["elapsed_s"], "train_mm": trained.train_error_mm,
+                             "opencap_train_mm": trained.base_train_error_mm,
+                             "offset_median_mm": float(np.median(offsets_mm)),
+                             "offset_max_mm": float(offsets_mm.max())})
+        print(trained_rows[-1], flush=True)
+        for test_file, test in recordings.items():
+            if test_file == train_file:
+                continue
+            for condition in CONDITIONS:
+                keypoints = _keypoints(test, condition, seed=7)
+                mine, theirs = _errors_mm(ours, test, keypoints, names), _errors_mm(opencap, test, keypoints, names)
+                worse = [n for n in names if np.mean(mine[n]) > np.mean(theirs[n])]
+                row = {"model": train_file, "scene": test_file, "same_lab": lab_of[test_file] == lab_of[train_file],
+                       "condition": condition, "lab_mm": _mean(mine), "opencap_mm": _mean(theirs),
+                       "markers": len(names), "worse": worse, "frames": len(next(iter(mine.values())))}
+                scenes.append(row)
+                print({k: v for k, v in row.items() if k != "worse"}, len(worse), "markers worse", flush=True)
+                if condition == "perfect":
+                    per_marker[(train_file, test_file)] = ({n: float(np.mean(mine[n])) for n in names},
+                                                           {n: float(np.mean(theirs[n])) for n in names})
+    speed = _inference_speed(ResidualAugmenter(opencap, trained.correction, "speed", "bench"), opencap,
+                             recordings[LABS["RRIS"][0]])
+    result = {"trained": trained_rows, "scenes": scenes, "per_marker": per_marker, "speed": speed,
+              "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": config}
     print(speed)
     if record:
-        record_section("lab-augmenter", _markdown(result, per_marker))
+        record_section("lab-augmenter", _markdown(result))
     return result
 
 
-def _last_quarter(recording):
-    """The block of time the training held out for early stopping (``TrainingRecording.split``)."""
-    cut = int(round(recording.markers.n_frames * (1 - PRESETS["default"].holdout_fraction)))
-    markers = recording.markers
-    block = Trajectories(markers.points[cut:], markers.names, markers.frame_rate, markers.time_s[cut:],
-                         dict(markers.metadata))
-    return replace(recording, markers=block)
-
-
-def _inference_speed(augmenter, opencap, walking: Path) -> dict:
+def _inference_speed(augmenter, opencap, recording) -> dict:
     """Seconds per 1,000 frames of 200 Hz keypoints (the RRIS walk tiled to 2,000 frames), each model."""
-    recording = read_recordings([walking])[0]
-    wild = wild_keypoints(recording.markers)
+    wild = wild_keypoints(recording.markers).select(INPUT_KEYPOINTS)
     frames = 2000
-    points = np.resize(wild.points, (frames,) + wild.points.shape[1:]) if len(wild.points) < frames else \
-        wild.points[:frames]
-    keypoints = Trajectories(points, wild.names, wild.frame_rate)
+    keypoints = Trajectories(np.resize(wild.points, (frames,) + wild.points.shape[1:]), wild.names, wild.frame_rate)
     out = {}
     for label, model in (("lab", augmenter), ("opencap", opencap)):
         model.augment(keypoints, recording.height_m, recording.mass_kg)
@@ -159,40 +129,58 @@ def _inference_speed(augmenter, opencap, walking: Path) -> dict:
     return out
 
 
-def _markdown(result: dict, per_marker: dict) -> str:
-    lines = ["## Lab augmenter: learnt from a lab's recordings, against OpenCap's (real mocap, held out by "
-             "recording)", "",
+def _markdown(result: dict) -> str:
+    config = result["config"]
+    load = result["load"]
+    lines = ["## Lab augmenter: the lab's placement on top of OpenCap's, against OpenCap's alone (real mocap, "
+             "held out by recording)", "",
              f"`python -m anatomocap.benchmarks.lab_augmenter --record` on {today()}, {machine_description()}, "
-             f"load average {__import__('os').getloadavg()[0]:.1f} (machine shared); {result['elapsed_s']:.0f} s.",
-             "", "Training (one recording per lab; early stopping on its last quarter, a block of time; one torch "
-             "thread):", "",
-             "| lab | preset | network | weights | frames (50 Hz) | iterations (best) | stopped | time | early-stop "
-             "error | peak RSS |", "|---|---|---|---|---|---|---|---|---|---|"]
+             f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (machine shared with other work); "
+             f"{result['elapsed_s']:.0f} s in all.", "",
+             "The lab model is OpenCap's LSTM v0.3 followed by one correction per marker, a fixed vector in the "
+             "frame of its segment (`core/augmenter_training/residual.py`), learnt from ONE recording of the lab "
+             f"(the `default` preset: the clean keypoints and {config.noisy_draws} noisy copies, corrections "
+             f"bounded at {config.bound_mm:g} mm, pulled toward zero with a prior of {config.prior_s:g} s, "
+             f"{config.max_iterations} Adam steps). Inputs: keypoints synthesised from each recording's markers, "
+             "MediaPipe's set (OpenCap derives the small toes); heights estimated from the markers, mass 70 kg. "
+             "Errors: mean distance to the recording's own markers over the 29 RRIS40 markers both give, every "
+             "frame. The lab's other markers (head, sternum, xiphoid, T10) have no OpenCap counterpart and are "
+             "not given. Goal (issue 29): ≤ 25 mm on the lab's held-out recording, never worse than OpenCap "
+             "elsewhere.", "",
+             "Training (one torch thread):", "",
+             "| learnt from | lab | seconds of data | frames | time | training error: lab / OpenCap | correction "
+             "length: median / max |", "|---|---|---|---|---|---|---|"]
     for r in result["trained"]:
-        lines.append(f"| {r['lab']} | {r['preset']} | {r['architecture']} | {r['weights']:,} | {r['frames']} | "
-                     f"{r['iterations']} ({r['best']}) | {r['stopped']} | {r['seconds']:.0f} s | "
-                     f"{r['holdout_mm']:.1f} mm | {r['rss_after_mb']:.0f} MB |")
-    lines += ["", "Mean error (mm) on the scenes; `common` = the markers both models give (OpenCap has no head, "
-              "sternum, xiphoid or T10 markers); `all` = every marker of the lab model. *The last quarter of the "
-              "training recording was held out of training but chose the stopping point: same recording, same "
-              "motion, not an independent test:", "",
-              "| lab model | scene | same lab | keypoints | lab model, all | lab model, common | OpenCap, common "
-              "| markers (common/all) |", "|---|---|---|---|---|---|---|---|"]
+        lines.append(f"| {r['model']} | {r['lab']} | {r['seconds_of_data']:.1f} s | {r['frames']} | "
+                     f"{r['elapsed_s']:.0f} s | {r['train_mm']:.1f} / {r['opencap_train_mm']:.1f} mm | "
+                     f"{r['offset_median_mm']:.0f} / {r['offset_max_mm']:.0f} mm |")
+    lines += ["", "Held-out scenes (never trained on), mean mm over the 29 markers; `worse` = markers whose mean "
+              "error is above OpenCap's on that scene:", "",
+              "| learnt from | scene | scene is | keypoints | lab model | OpenCap | lab − OpenCap | goal | markers "
+              "worse |", "|---|---|---|---|---|---|---|---|---|"]
     for r in result["scenes"]:
-        lines.append(f"| {r['model_lab']} ({r['preset']}) | {r['scene']} | {'yes' if r['same_lab'] else 'no'} | "
-                     f"{r['condition']} | {r['ours_all_mm']:.1f} | {r['ours_common_mm']:.1f} | "
-                     f"{r['opencap_common_mm']:.1f} | {r['common']}/{r['ours_markers']} |")
-    for (lab, file, condition), (ours, theirs) in per_marker.items():
-        if condition != "perfect":
-            continue
-        lines += ["", f"Per marker, {lab} model on `{file}` (held-out recording of its own lab), perfect "
-                  "keypoints, mean mm:", "", "| marker | lab model | OpenCap |", "|---|---|---|"]
-        for name in sorted(ours, key=lambda n: -float(np.mean(ours[n]))):
-            theirs_mm = f"{np.mean(theirs[name]):.1f}" if name in theirs else "—"
-            lines.append(f"| {name} | {np.mean(ours[name]):.1f} | {theirs_mm} |")
+        kind = "same lab, other motion" if r["same_lab"] else "other lab"
+        goal = ((f"≤ {GOAL_MM:g}: {'yes' if r['lab_mm'] <= GOAL_MM else 'NO'}") if r["same_lab"] else
+                f"≤ OpenCap: {'yes' if r['lab_mm'] <= r['opencap_mm'] else 'NO'}")
+        worse = ", ".join(r["worse"]) if r["worse"] else "none"
+        lines.append(f"| {r['model']} | {r['scene']} | {kind} | {r['condition']} | {r['lab_mm']:.1f} | "
+                     f"{r['opencap_mm']:.1f} | {r['lab_mm'] - r['opencap_mm']:+.1f} | {goal} | "
+                     f"{len(r['worse'])}: {worse} |")
+    for model in dict.fromkeys(m for m, _ in result["per_marker"]):
+        tests = [t for m, t in result["per_marker"] if m == model]
+        lines += ["", f"Per marker, learnt from `{model}`, perfect keypoints, mean mm, lab model / OpenCap:", "",
+                  "| marker | " + " | ".join(f"`{t}`" for t in tests) + " |", "|---|" + "---|" * len(tests)]
+        for name in result["per_marker"][(model, tests[0])][0]:
+            cells = []
+            for t in tests:
+                mine, theirs = result["per_marker"][(model, t)]
+                mark = " ▲" if mine[name] > theirs[name] else ""
+                cells.append(f"{mine[name]:.1f} / {theirs[name]:.1f}{mark}")
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
     speed = result["speed"]
-    lines += ["", f"Inference, 2,000 frames of 200 Hz keypoints: lab model {speed['lab']:.2f} s per 1,000 frames, "
-              f"OpenCap {speed['opencap']:.2f} s per 1,000 frames (both on the CPU, one thread)."]
+    lines += ["", "▲: the lab model is worse than OpenCap on that marker.", "",
+              f"Inference, 2,000 frames of 200 Hz keypoints: lab model {speed['lab']:.3f} s per 1,000 frames, "
+              f"OpenCap alone {speed['opencap']:.3f} s per 1,000 frames (the CPU, one thread; shared machine)."]
     return "\n".join(lines)
 
 

@@ -1,5 +1,5 @@
-"""``anatomocap augmenter train``: a lab's own augmenter (wild keypoints → the lab's anatomical markers) learnt
-on the CPU from its marker-based recordings; ``anatomocap augment --model`` runs it."""
+"""``anatomocap augmenter train``: a lab's own augmenter — OpenCap's, with the lab's placement of each marker
+learnt on the CPU from its marker-based recordings; ``anatomocap augment --model`` runs it."""
 
 from __future__ import annotations
 
@@ -23,24 +23,23 @@ def train(
     output: Annotated[Path, typer.Option("-o", "--output", help="the augmenter checkpoint to write (.pt)")],
     static: Annotated[list[Path] | None, typer.Option("--static", help="a static trial, trained on too "
                                                                        "(repeatable)")] = None,
-    holdout: Annotated[list[Path] | None, typer.Option("--holdout", help="a recording for early stopping only "
-                                                       "(repeatable; default: the last recording, or the last "
-                                                       "quarter of a single one)")] = None,
+    holdout: Annotated[list[Path] | None, typer.Option("--holdout", help="a recording only measured, never "
+                                                       "trained on (repeatable)")] = None,
     height_m: Annotated[float | None, typer.Option("--height-m", help="the subject's height (default: estimated "
                                                                       "from the markers)")] = None,
     mass_kg: Annotated[float | None, typer.Option("--mass-kg", help="the subject's mass (default: 70 kg, "
                                                                     "recorded as assumed)")] = None,
     marker_set: Annotated[str, typer.Option("--marker-set", help="the recordings' marker set (auto, rris, "
                                                                  "biobuddy, plug-in-gait, …)")] = "auto",
-    preset: Annotated[str, typer.Option("--preset", help="default (bidirectional GRU), tcn, tiny (tests)")]
-        = "default",
+    preset: Annotated[str, typer.Option("--preset", help="default, tiny (tests)")] = "default",
     iterations: Annotated[int | None, typer.Option("--iterations", help="at most this many steps")] = None,
     name: Annotated[str | None, typer.Option("--name", help="the model's name in outputs (default: the file's "
                                                             "stem)")] = None,
     seed: Annotated[int, typer.Option("--seed")] = 0,
 ) -> None:
-    """Synthesise the wild keypoints from the markers, train with augmentations and early stopping on held-out
-    recordings, write a checksummed checkpoint and its loss log (OUTPUT.losses.jsonl)."""
+    """Synthesise the wild keypoints from the markers, run OpenCap's augmenter on them (and on noisy copies),
+    learn each marker's correction in its segment's frame, write a checksummed checkpoint and its loss log
+    (OUTPUT.losses.jsonl)."""
     require_torch("training an augmenter")
     from anatomocap.core.augmenter_training.config import preset as training_preset
     from anatomocap.pipeline.augmenter_training import train_files
@@ -49,12 +48,18 @@ def train(
     config = training_preset(preset, **overrides)
 
     def show(record: dict) -> None:
-        typer.echo(f"iteration {record['iteration']}: train {record['train_loss_mm']:.1f} mm, held out "
-                   f"{record['holdout_error_mm']:.1f} mm ({record['elapsed_s']:.0f} s)", err=True)
+        held = "" if record["holdout_error_mm"] is None else f", held out {record['holdout_error_mm']:.1f} mm"
+        typer.echo(f"iteration {record['iteration']}: train {record['train_error_mm']:.1f} mm{held} "
+                   f"({record['elapsed_s']:.0f} s)", err=True)
 
     trained, sha256 = train_files(recordings, output, config, static=static or (), holdout=holdout or (),
                                   height_m=height_m, mass_kg=mass_kg, marker_set=marker_set, name=name,
                                   preset=preset, progress=show)
-    typer.echo(f"{output}: {len(trained.marker_names)} markers from {len(trained.keypoint_names)} keypoints, "
-               f"held-out error {trained.holdout_error_mm:.1f} mm at iteration {trained.best_iteration} "
-               f"({trained.training['stopped']}, {trained.training['seconds']:.0f} s), sha256 {sha256}")
+    c = trained.correction
+    held = ("" if trained.holdout_error_mm is None else f"; held out {trained.holdout_error_mm:.1f} mm "
+            f"(OpenCap {trained.base_holdout_error_mm:.1f} mm)")
+    not_given = trained.training["not_given"]
+    typer.echo(f"{output}: {len(c.marker_names)} markers corrected on top of {c.base_name}; training error "
+               f"{trained.train_error_mm:.1f} mm (OpenCap {trained.base_train_error_mm:.1f} mm){held}"
+               + (f"; not given (OpenCap has no such marker): {', '.join(not_given)}" if not_given else "")
+               + f"; sha256 {sha256}")

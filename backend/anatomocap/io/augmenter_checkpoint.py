@@ -3,15 +3,18 @@ and the service's augment stage load.
 
 A ``torch.save`` file of a plain dictionary, loaded with ``weights_only=True``:
 
-- ``format``: ``"anatomocap.lab-augmenter"``, ``version``: 1;
-- ``keypoint_names``: the K input keypoints (COCO-WholeBody names), in order; ``marker_names``: the M output
-  markers (RRIS40 labels);
-- ``config``: the training parameters (``AugmenterTrainingConfig.to_dict``: network, rate, augmentations);
-- ``model``: the network's ``state_dict`` (the input standardisation included);
-- ``meta``: JSON-like provenance: ``name``, the training and held-out recordings, the held-out error, the
-  best iteration, training time, the loss log.
+- ``format``: ``"anatomocap.lab-augmenter"``, ``version``: 2 (version 1 held a network learnt from scratch,
+  no longer read: retrain it);
+- ``kind``: ``"residual"``; ``base``: ``{"name", "sha256"}`` of the augmenter the correction sits on
+  (OpenCap's LSTM v0.3, ``io.augmenter_model.MODEL_SHA256``);
+- ``keypoint_names``: the K keypoints it was trained from; ``marker_names``: the M corrected markers (RRIS40
+  labels); ``offsets_m``: (M, 3) float64 tensor, each marker's correction in its segment's frame, metres;
+- ``config``: the training parameters (``AugmenterTrainingConfig.to_dict``);
+- ``meta``: JSON-like provenance: ``name``, the training and held-out recordings, the errors with the base's
+  beside them, the lab's markers not given, the loss log.
 
-The file's SHA-256 is its identity (checked against the registered one before the file is read).
+The file's SHA-256 is its identity (checked against the registered one before the file is read). Loading
+refuses a residual on another base than the installed one, and one whose markers the base does not give.
 """
 
 from __future__ import annotations
@@ -21,32 +24,40 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import torch
+
+from anatomocap.core.augmentation.base import Augmenter
 from anatomocap.core.augmenter_training.config import AugmenterTrainingConfig
-from anatomocap.core.augmenter_training.lab import LabAugmenter
-from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
-from anatomocap.core.augmenter_training.train import TrainedAugmenter
-from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
+from anatomocap.core.augmenter_training.residual import ResidualAugmenter, ResidualCorrection
+from anatomocap.core.augmenter_training.train import TrainedResidual
+from anatomocap.core.errors import InvalidAugmenterModel, InvalidCheckpoint, InvalidConfig
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
+from anatomocap.io.augmenter_model import load_opencap_lstm
 from anatomocap.io.torch_payload import LAB_AUGMENTER
 
+KIND = "residual"
 
-def save_augmenter(path: str | os.PathLike, trained: TrainedAugmenter, *, name: str,
+
+def save_augmenter(path: str | os.PathLike, trained: TrainedResidual, *, name: str,
                    meta: dict[str, Any] | None = None) -> str:
-    """Write a trained augmenter atomically and return the file's SHA-256."""
-    info = {"name": name, "training": trained.training, "holdout_error_mm": trained.holdout_error_mm,
-            "best_iteration": trained.best_iteration, "log": trained.log, **dict(meta or {})}
-    return LAB_AUGMENTER.save(path, {"keypoint_names": list(trained.keypoint_names),
-                                     "marker_names": list(trained.marker_names), "config": trained.config.to_dict(),
-                                     "model": trained.net.state_dict(), "meta": info})
+    """Write a trained residual atomically and return the file's SHA-256."""
+    c = trained.correction
+    info = {"name": name, "training": trained.training, "train_error_mm": trained.train_error_mm,
+            "holdout_error_mm": trained.holdout_error_mm, "base_train_error_mm": trained.base_train_error_mm,
+            "base_holdout_error_mm": trained.base_holdout_error_mm, "log": trained.log, **dict(meta or {})}
+    return LAB_AUGMENTER.save(path, {"kind": KIND, "base": {"name": c.base_name, "sha256": c.base_sha256},
+                                     "keypoint_names": list(trained.keypoint_names),
+                                     "marker_names": list(c.marker_names),
+                                     "offsets_m": torch.from_numpy(c.offsets_m.copy()),
+                                     "config": trained.config.to_dict(), "meta": info})
 
 
 @dataclass(frozen=True, eq=False)
 class LoadedAugmenter:
-    """A lab augmenter read back: the network (eval mode, CPU) and what it needs and gives."""
+    """A lab augmenter read back and checked against the installed base."""
 
-    net: SequenceAugmenterNet
+    correction: ResidualCorrection
     keypoint_names: tuple[str, ...]
-    marker_names: tuple[str, ...]
     config: AugmenterTrainingConfig
     sha256: str
     meta: dict[str, Any] = field(default_factory=dict)
@@ -55,36 +66,49 @@ class LoadedAugmenter:
     def name(self) -> str:
         return str(self.meta.get("name", "lab augmenter"))
 
+    @property
+    def marker_names(self) -> tuple[str, ...]:
+        return self.correction.marker_names
+
 
 def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
-                   max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES,
-                   display_name: str | None = None) -> LoadedAugmenter:
-    """Build the network a checkpoint describes and load its weights.
+                   max_unpacked_bytes: int = DEFAULT_MAX_CHECKPOINT_BYTES, display_name: str | None = None,
+                   base: Augmenter | None = None) -> LoadedAugmenter:
+    """Read a checkpoint and check it fits ``base`` (default: the installed OpenCap LSTM v0.3).
 
     Raises:
         InvalidCheckpoint: see ``torch_payload.CheckpointFormat.read`` (a detector checkpoint or any other file
-            given as an augmenter is named as such); parameters or weights that do not fit the network. Errors
-            call the file ``display_name`` (default its name).
+            given as an augmenter is named as such); members that do not fit; a residual learnt on another
+            base (both named); corrected markers the base does not give (named). Errors call the file
+            ``display_name`` (default its name).
     """
     payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
                                          display_name=display_name)
     name = display_name or Path(path).name
+    base = load_opencap_lstm() if base is None else base
     try:
+        if payload["kind"] != KIND:
+            raise InvalidCheckpoint(f"{name}: a lab augmenter of kind {payload['kind']!r}, not {KIND!r}",
+                                    source=name)
         config = AugmenterTrainingConfig.from_dict(payload["config"])
         keypoints = tuple(str(n) for n in payload["keypoint_names"])
-        markers = tuple(str(n) for n in payload["marker_names"])
-        net = SequenceAugmenterNet(3 * len(keypoints) + 2, len(markers), config.network)
-        net.load_state_dict(payload["model"])
-    except (KeyError, TypeError, RuntimeError, InvalidConfig) as exc:
-        raise InvalidCheckpoint(f"{name}: the lab augmenter's parameters or weights do not fit ({exc})"[:600],
+        correction = ResidualCorrection(tuple(str(n) for n in payload["marker_names"]),
+                                        payload["offsets_m"].numpy(), str(payload["base"]["name"]),
+                                        str(payload["base"]["sha256"]))
+    except (KeyError, TypeError, AttributeError, InvalidConfig, InvalidAugmenterModel) as exc:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter's members do not fit ({exc})"[:600],
                                 source=name) from exc
-    net.eval()
-    return LoadedAugmenter(net, keypoints, markers, config, actual, dict(payload.get("meta", {})))
+    try:
+        ResidualAugmenter(base, correction, name, actual)
+    except InvalidAugmenterModel as exc:
+        raise InvalidCheckpoint(f"{name}: {exc}", source=name, **exc.fields) from exc
+    return LoadedAugmenter(correction, keypoints, config, actual, dict(payload.get("meta", {})))
 
 
-def load_lab_augmenter(path: str | os.PathLike, *, sha256: str | None = None) -> LabAugmenter:
-    """The checkpoint as an ``Augmenter`` (``core.augmenter_training.lab.LabAugmenter``); see
+def load_lab_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
+                       base: Augmenter | None = None) -> ResidualAugmenter:
+    """The checkpoint as an ``Augmenter`` on top of ``base`` (default: the installed OpenCap LSTM v0.3); see
     :func:`load_augmenter`."""
-    loaded = load_augmenter(path, sha256=sha256)
-    return LabAugmenter(loaded.net, loaded.keypoint_names, loaded.marker_names, loaded.config.rate_hz,
-                        loaded.name, loaded.sha256)
+    base = load_opencap_lstm() if base is None else base
+    loaded = load_augmenter(path, sha256=sha256, base=base)
+    return ResidualAugmenter(base, loaded.correction, loaded.name, loaded.sha256)

@@ -85,6 +85,6 @@ class CheckpointFormat:
 
 
 KEYPOINT_RCNN = CheckpointFormat("anatomocap.keypoint-rcnn", 1, "a Keypoint R-CNN detector checkpoint")
-LAB_AUGMENTER = CheckpointFormat("anatomocap.lab-augmenter", 1, "a lab augmenter checkpoint")
+LAB_AUGMENTER = CheckpointFormat("anatomocap.lab-augmenter", 2, "a lab augmenter checkpoint")
 #: What each known ``format`` is, for the message when a file of another kind is given.
 KNOWN_FORMATS = {known.format: known.description for known in (KEYPOINT_RCNN, LAB_AUGMENTER)}

@@ -1,9 +1,9 @@
 """A lab's own augmenter on files: what ``anatomocap augmenter train`` and the benchmark run.
 
 Marker-based recordings (C3D, TRC, Qualisys TSV, read with ``io.ground_truth`` and its name maps to RRIS40)
-are put Z up (``core.vertical.to_z_up``), the wild keypoints are synthesised from their markers, and a network
-is trained (``core.augmenter_training``) and saved as a checksummed checkpoint (``io.augmenter_checkpoint``)
-with its loss log beside it (``AUGMENTER.pt.losses.jsonl``).
+are put Z up (``core.vertical.to_z_up``), the wild keypoints are synthesised from their markers, the lab's
+correction of OpenCap's augmenter is learnt (``core.augmenter_training``) and saved as a checksummed
+checkpoint (``io.augmenter_checkpoint``) with its loss log beside it (``AUGMENTER.pt.losses.jsonl``).
 """
 
 from __future__ import annotations
@@ -21,11 +21,12 @@ from anatomocap.core.augmenter_training.data import (
     lab_marker_names,
     training_recording,
 )
-from anatomocap.core.augmenter_training.train import TrainedAugmenter, TrainingRecording, train_augmenter
+from anatomocap.core.augmenter_training.train import TrainedResidual, TrainingRecording, train_residual
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.vertical import to_z_up
 from anatomocap.io._files import atomic_path
 from anatomocap.io.augmenter_checkpoint import save_augmenter
+from anatomocap.io.augmenter_model import load_opencap_lstm
 from anatomocap.io.ground_truth import read_ground_truth
 
 #: Mass used when none is given: the model takes mass as an input, and recordings rarely carry it.
@@ -76,13 +77,13 @@ def train_files(recordings: Sequence[str | os.PathLike], output: str | os.PathLi
                 *, static: Sequence[str | os.PathLike] = (), holdout: Sequence[str | os.PathLike] = (),
                 height_m: float | None = None, mass_kg: float | None = None, marker_set: str = "auto",
                 name: str | None = None, preset: str = "default",
-                progress: Callable[[dict], None] | None = None) -> tuple[TrainedAugmenter, str]:
-    """Train a lab augmenter on recordings and write it; return it and the file's SHA-256.
+                progress: Callable[[dict], None] | None = None) -> tuple[TrainedResidual, str]:
+    """Learn a lab's correction of OpenCap's augmenter from recordings and write it; return it and the file's
+    SHA-256.
 
     Args:
         recordings: dynamic marker-based trials. static: static trials, trained on as well.
-        holdout: trials for early stopping only (by default ``train_augmenter``'s choice: the last recording, or
-            the last block of a single one).
+        holdout: trials only measured (the loss log's held-out error), never trained on.
         output: the checkpoint; the loss log goes to ``output`` + ``.losses.jsonl``.
 
     Raises:
@@ -92,8 +93,9 @@ def train_files(recordings: Sequence[str | os.PathLike], output: str | os.PathLi
     training = read_recordings([*recordings, *static], height_m=height_m, mass_kg=mass_kg, marker_set=marker_set)
     held = read_recordings(holdout, height_m=height_m, mass_kg=mass_kg, marker_set=marker_set)
     train_set, markers = prepare(training)
-    held_set, _ = prepare(held, markers) if held else (None, markers)
-    trained = train_augmenter(train_set, INPUT_KEYPOINTS, markers, config, holdout=held_set, progress=progress)
+    held_set, _ = prepare(held, markers) if held else ([], markers)
+    trained = train_residual(train_set, INPUT_KEYPOINTS, markers, load_opencap_lstm(), config, holdout=held_set,
+                             progress=progress)
     meta = {"preset": preset, "marker_set": sorted({r.markers.metadata.get("marker_set", "") for r in training}),
             "subjects": [{"recording": r.path.name, "height_m": r.height_m, "height_estimated": r.height_estimated,
                           "mass_kg": r.mass_kg, "mass_assumed": mass_kg is None} for r in training]}

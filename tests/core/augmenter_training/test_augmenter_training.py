@@ -1,4 +1,6 @@
-"""The lab augmenter's core: heading-frame features, augmentations, training with early stopping, bad input."""
+"""The lab augmenter's core: OpenCap's augmenter plus the lab's correction in the segments' frames — exactly
+OpenCap at the start, training that recovers a known placement, a held-out check on real recordings, the
+keypoint errors of the noisy copies, and refusals of a mismatched base or marker set."""
 
 from __future__ import annotations
 
@@ -7,27 +9,38 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from anatomocap.core.augmenter_training.augmentations import (
-    Window,
-    augment_window,
-    corrupt_keypoints,
-    mirror_permutation,
-)
-from anatomocap.core.augmenter_training.config import NO_AUGMENTATION, AugmentationConfig, preset
+from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints, mirror_permutation
+from anatomocap.core.augmenter_training.config import NO_AUGMENTATION, AugmenterTrainingConfig, preset
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS, lab_marker_names, training_recording
-from anatomocap.core.augmenter_training.features import input_features, to_local, to_world
-from anatomocap.core.augmenter_training.lab import LabAugmenter
-from anatomocap.core.augmenter_training.train import nearest_keypoints, train_augmenter
-from anatomocap.core.errors import InvalidConfig, InvalidDataset, UnknownMarkers
+from anatomocap.core.augmenter_training.residual import (
+    UP_WORLD,
+    ResidualAugmenter,
+    ResidualCorrection,
+    marker_rotations,
+)
+from anatomocap.core.augmenter_training.segment_frames import MARKER_SEGMENTS, segment_frames
+from anatomocap.core.augmenter_training.train import train_residual
+from anatomocap.core.errors import InvalidAugmenterModel, InvalidConfig, InvalidDataset, UnknownMarkers
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.augmenter_model import load_opencap_lstm
+from anatomocap.pipeline.augmenter_training import prepare, read_recordings
 
 MARKERS = lab_marker_names([procedural_walk(2, rng=1)])
 
 
-def _recording(seed: int, frames: int = 400, rate: float = 100.0, height: float = 1.7):
+@pytest.fixture(scope="module")
+def opencap():
+    return load_opencap_lstm()
+
+
+def _recording(seed: int, frames: int = 300, rate: float = 100.0, height: float = 1.7):
     markers = procedural_walk(frames, rate, rng=seed, height_m=height)
     return training_recording(f"walk-{seed}", markers, lab_marker_names([markers]), height, 70.0)
+
+
+def _keypoints(rec) -> Trajectories:
+    return Trajectories(rec.keypoints, INPUT_KEYPOINTS, 1.0 / rec.frame_period_s, rec.time_s)
 
 
 def _yaw(points: np.ndarray, angle: float) -> np.ndarray:
@@ -35,38 +48,95 @@ def _yaw(points: np.ndarray, angle: float) -> np.ndarray:
     return points @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]).T
 
 
-def test_features_do_not_depend_on_heading_or_position_and_invert_exactly():
-    rec = _recording(1)
-    features, origin, rotation = input_features(rec.keypoints, INPUT_KEYPOINTS, 1.7, 70.0, 100.0)
-    moved = _yaw(rec.keypoints, 2.1) + np.array([3.0, -1.0, 0.0])
-    features_moved, _, _ = input_features(moved, INPUT_KEYPOINTS, 1.7, 70.0, 100.0)
-    np.testing.assert_allclose(features_moved, features, atol=1e-5)
-    assert features.shape == (len(rec.keypoints), 3 * len(INPUT_KEYPOINTS) + 2)
-    np.testing.assert_allclose(features[:, -2:], np.tile([1.7, 70.0], (len(features), 1)))
-    local = to_local(rec.markers, origin, rotation, 1.7)
-    np.testing.assert_allclose(to_world(local, origin, rotation, 1.7), rec.markers, atol=1e-12)
-    # The heading frame's x is the subject's right: the right ASIS lies at positive x.
-    rasis = local[:, MARKERS.index("RASIS")]
-    assert (rasis[:, 0] > 0.05).all()
+def test_the_untrained_residual_is_exactly_opencap(opencap):
+    keypoints = _keypoints(_recording(1, frames=120))
+    names = tuple(n for n in MARKERS if n in MARKER_SEGMENTS)
+    ours = ResidualAugmenter(opencap, ResidualCorrection.zero(names, opencap), "lab", "1" * 64)
+    result, theirs = ours.augment(keypoints, 1.7, 70.0), opencap.augment(keypoints, 1.7, 70.0)
+    np.testing.assert_array_equal(result.markers.points, theirs.markers.points)
+    assert result.markers.names == theirs.markers.names and result.sources == theirs.sources
+    assert result.model == "lab" and result.markers.metadata["marker_sources"]["augmenter"]["sha256"] == "1" * 64
+    assert result.details["base"] == {"name": opencap.name, "sha256": opencap.sha256}
+    assert len(names) == 29 and result.details["frames_without_segment_frame"] == 0
 
 
-def test_mirror_swaps_left_and_right_labels_of_keypoints_and_markers():
-    rec = _recording(2, frames=50)
-    names = MARKERS
-    window = Window(rec.keypoints, rec.markers, 1.7, 70.0)
-    mirrored = augment_window(window, INPUT_KEYPOINTS, names, replace(NO_AUGMENTATION, mirror_probability=1.0),
-                              100.0, np.random.default_rng(0))
+def test_segment_frames_are_rotations_that_turn_with_the_body():
+    rec = _recording(2, frames=80)
+    frames = segment_frames(rec.keypoints, INPUT_KEYPOINTS, UP_WORLD)
+    turned = segment_frames(_yaw(rec.keypoints, 1.3) + [2.0, -1.0, 0.0], INPUT_KEYPOINTS, UP_WORLD)
+    c, s = np.cos(1.3), np.sin(1.3)
+    yaw = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+    for name, rotation in frames.items():
+        np.testing.assert_allclose(np.einsum("fji,fjk->fik", rotation, rotation), np.broadcast_to(np.eye(3),
+                                   rotation.shape), atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(np.linalg.det(rotation), 1.0, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(turned[name], yaw @ rotation, atol=1e-9, err_msg=name)
+    # the thigh frame's z runs from the knee up to the hip; the foot's y from the heel to the toe
     k = {n: i for i, n in enumerate(INPUT_KEYPOINTS)}
-    m = {n: i for i, n in enumerate(names)}
-    centre = np.nanmean(rec.keypoints.reshape(-1, 3), axis=0) * [1, 1, 0]
-    reflect = np.array([1.0, -1.0, 1.0])
-    np.testing.assert_allclose(mirrored.keypoints[:, k["left_knee"]],
-                               (rec.keypoints[:, k["right_knee"]] - centre) * reflect + centre, atol=1e-12)
-    np.testing.assert_allclose(mirrored.markers[:, m["LASIS"]],
-                               (rec.markers[:, m["RASIS"]] - centre) * reflect + centre, atol=1e-12)
-    np.testing.assert_allclose(mirrored.markers[:, m["C7"]], (rec.markers[:, m["C7"]] - centre) * reflect + centre,
+    thigh = rec.keypoints[:, k["right_hip"]] - rec.keypoints[:, k["right_knee"]]
+    np.testing.assert_allclose(frames["right_thigh"][..., 2], thigh / np.linalg.norm(thigh, axis=1)[:, None],
                                atol=1e-12)
-    assert mirror_permutation(["left_hip", "nose", "right_hip"]).tolist() == [2, 1, 0]
+    assert (frames["left_foot"][..., 1] @ (rec.keypoints[:, k["left_big_toe"]] - rec.keypoints[:, k["left_heel"]])
+            .T).diagonal().min() > 0
+
+
+def test_training_recovers_a_known_placement_and_lowers_the_error(opencap):
+    """A lab whose markers are OpenCap's own moved by known vectors in their segments' frames: training finds
+    the vectors (the clean copy only, so the targets are exact)."""
+    names = ("RFLE", "LTAM", "RASIS", "RFCC", "LHLE")
+    true_m = np.array([[0.015, -0.01, 0.0], [0.0, 0.012, -0.008], [-0.02, 0.0, 0.01], [0.0, -0.018, 0.0],
+                       [0.01, 0.01, 0.01]])
+    recordings = []
+    for seed in (3, 4):
+        rec = _recording(seed)
+        base = opencap.augment(_keypoints(rec), 1.7, 70.0).markers.select(names).points
+        lab = base + np.einsum("fmij,mj->fmi", marker_rotations(rec.keypoints, INPUT_KEYPOINTS, names), true_m)
+        recordings.append(replace(rec, markers=lab))
+    config = preset("tiny", noisy_draws=0, max_iterations=150, prior_s=0.0)
+    trained = train_residual(recordings[:1], INPUT_KEYPOINTS, names, opencap, config, holdout=recordings[1:])
+    np.testing.assert_allclose(trained.correction.offsets_m, true_m, atol=0.0015)
+    assert trained.train_error_mm < 2.0 < 0.15 * trained.base_train_error_mm
+    assert trained.holdout_error_mm < 2.0 < 0.15 * trained.base_holdout_error_mm
+    errors = [r["train_error_mm"] for r in trained.log]
+    assert errors[-1] < 0.5 * errors[0] and len(errors) == 15
+    # the pull toward zero and the bound: a prior of many seconds shrinks every correction, none exceeds 40 mm
+    pulled = train_residual(recordings[:1], INPUT_KEYPOINTS, names, opencap, replace(config, prior_s=30.0))
+    assert (np.linalg.norm(pulled.correction.offsets_m, axis=1) < 0.5 * np.linalg.norm(true_m, axis=1)).all()
+    far = [replace(recordings[0], markers=recordings[0].markers + [0.3, 0.0, 0.0])]
+    bounded = train_residual(far, INPUT_KEYPOINTS, names, opencap, config)
+    assert np.linalg.norm(bounded.correction.offsets_m, axis=1).max() < 0.040
+
+
+def test_held_out_real_recording_of_the_same_lab(opencap, shared_data):
+    """Learnt from RRIS walking (3.6 s), tested on the same lab's static trial, never seen: below OpenCap's
+    error and within issue 29's 25 mm goal."""
+    walking, static = read_recordings([shared_data / "mocap" / "rris-walking.tsv",
+                                       shared_data / "mocap" / "rris-static.tsv"])
+    (train,), lab = prepare([walking])
+    (held,), _ = prepare([static], lab)
+    trained = train_residual([train], INPUT_KEYPOINTS, lab, opencap, preset("tiny"), holdout=[held])
+    assert trained.holdout_error_mm < 0.8 * trained.base_holdout_error_mm
+    assert trained.holdout_error_mm <= 25.0
+    assert trained.training["not_given"] == ["RTEMP", "RHEAD", "LHEAD", "LTEMP", "STER", "XPRO", "T10"]
+
+
+def test_a_residual_on_another_base_or_marker_set_is_refused(opencap):
+    names = ("RFLE", "RFME")
+    other = ResidualCorrection(names, np.zeros((2, 3)), opencap.name, "f" * 64)
+    with pytest.raises(InvalidAugmenterModel, match=r"a residual on top of opencap-lstm-v0.3 \(sha256 ffffffffffff…\)"
+                                                     r", not of the installed opencap-lstm-v0.3") as info:
+        ResidualAugmenter(opencap, other, "lab", "0" * 64)
+    assert info.value.fields["installed_sha256"] == opencap.sha256
+    renamed = ResidualCorrection(names, np.zeros((2, 3)), "marker-enhancer-v1", opencap.sha256)
+    with pytest.raises(InvalidAugmenterModel, match="on top of marker-enhancer-v1"):
+        ResidualAugmenter(opencap, renamed, "lab", "0" * 64)
+    with pytest.raises(InvalidAugmenterModel, match=r"no segment carries: \['RHEAD'\]"):
+        ResidualCorrection(("RHEAD",), np.zeros((1, 3)), opencap.name, opencap.sha256)
+
+
+def test_too_little_data_says_how_much_is_needed(opencap):
+    with pytest.raises(InvalidDataset, match=r"too little training data: 10 frames .* at least 20 frames"):
+        train_residual([_recording(8, frames=10)], INPUT_KEYPOINTS, MARKERS, opencap, preset("tiny"))
 
 
 def test_keypoint_errors_follow_their_parameters():
@@ -84,38 +154,7 @@ def test_keypoint_errors_follow_their_parameters():
     gaps = corrupt_keypoints(rec.keypoints, INPUT_KEYPOINTS, replace(NO_AUGMENTATION, dropout_rate_hz=0.5), 100.0,
                              rng)
     assert 0.02 < np.isnan(gaps[..., 0]).mean() < 0.2
-
-
-def test_tiny_training_learns_and_the_augmenter_labels_its_output():
-    config = preset("tiny", max_iterations=60, eval_every=10, patience=10)
-    trained = train_augmenter([_recording(4)], INPUT_KEYPOINTS, MARKERS, config, holdout=[_recording(5)])
-    errors = [r["holdout_error_mm"] for r in trained.log]
-    assert len(errors) == 6 and trained.training["holdout"] == ["walk-5"]
-    assert trained.holdout_error_mm == min(errors) < 0.8 * errors[0]
-    augmenter = LabAugmenter(trained.net, trained.keypoint_names, trained.marker_names, config.rate_hz, "tiny",
-                             "0" * 64)
-    rec = _recording(6, frames=150)
-    keypoints = Trajectories(rec.keypoints, INPUT_KEYPOINTS, 100.0)
-    result = augmenter.augment(keypoints, 1.7, 70.0)
-    assert result.model == "tiny" and result.sources["RASIS"] == "augmented"
-    assert result.sources["left_hip"] == "detected"
-    assert result.markers.metadata["marker_sources"]["augmenter"] == {"name": "tiny", "sha256": "0" * 64}
-    assert np.isfinite(result.markers.select(trained.marker_names).points).all()
-
-
-def test_early_stopping_keeps_the_best_weights():
-    config = preset("tiny", max_iterations=200, eval_every=5, patience=2, learning_rate=0.5)
-    trained = train_augmenter([_recording(7)], INPUT_KEYPOINTS, MARKERS,
-                              config)
-    assert trained.training["stopped"] == "early" and trained.log[-1]["iteration"] < 200
-    assert trained.holdout_error_mm == min(r["holdout_error_mm"] for r in trained.log)
-    assert trained.training["holdout"] == ["walk-7[300:]"]  # the last quarter, a block of time
-
-
-def test_too_little_data_says_how_much_is_needed():
-    with pytest.raises(InvalidDataset, match=r"too little training data: 25 frames .* at least 64 frames"):
-        train_augmenter([_recording(8, frames=50)], INPUT_KEYPOINTS, ("RASIS",), preset("tiny"),
-                        holdout=[_recording(9)])
+    assert mirror_permutation(["left_hip", "nose", "right_hip"]).tolist() == [2, 1, 0]
 
 
 def test_recording_without_the_input_markers_is_named():
@@ -127,15 +166,9 @@ def test_recording_without_the_input_markers_is_named():
 
 
 def test_bad_parameters_are_refused():
-    with pytest.raises(InvalidConfig):
-        AugmentationConfig(scale_range=(1.2, 0.8))
+    with pytest.raises(InvalidConfig, match="bound_mm"):
+        AugmenterTrainingConfig(bound_mm=0.0)
+    with pytest.raises(InvalidConfig, match="no dropouts"):
+        AugmenterTrainingConfig(augmentation=replace(NO_AUGMENTATION, dropout_rate_hz=0.1))
     with pytest.raises(InvalidConfig, match="unknown augmenter preset"):
         preset("huge")
-
-
-def test_each_marker_is_anchored_to_its_nearest_keypoint():
-    rec = _recording(10, frames=100)
-    anchors = nearest_keypoints([Window(rec.keypoints, rec.markers, 1.7, 70.0)])
-    anchor = {marker: INPUT_KEYPOINTS[k] for marker, k in zip(MARKERS, anchors, strict=True)}
-    assert anchor["RFLE"] == "right_knee" and anchor["LTAM"] == "left_ankle" and anchor["RHME"] == "right_elbow"
-    assert anchor["LFCC"] == "left_heel" and anchor["RUSP"] == "right_wrist"

@@ -1,8 +1,9 @@
 """The augmenter interface: wild keypoints in, anatomical markers out, each marker labelled with its source.
 
 Two implementations sit behind :class:`Augmenter`: OpenCap's LSTM v0.3 (``opencap.OpenCapAugmenter``) and a
-lab's own model (issue 19). Both return :class:`AugmentedMarkers`, which says which markers were detected
-(the detector's keypoints, passed through) and which augmented, and by which model (name and SHA-256).
+lab's own placement on top of it (``core.augmenter_training.residual.ResidualAugmenter``, issues 19 and 29).
+Both return :class:`AugmentedMarkers`, which says which markers were detected (the detector's keypoints,
+passed through) and which augmented, and by which model (name and SHA-256).
 """
 
 from __future__ import annotations
@@ -60,10 +61,12 @@ class Augmenter(Protocol):
     Attributes:
         name: model name recorded in every output.
         sha256: checksum of the model's files (hex).
+        marker_names: the augmented markers it gives (our output names).
     """
 
     name: str
     sha256: str
+    marker_names: tuple[str, ...]
 
     def augment(self, keypoints: Trajectories, height_m: float, mass_kg: float) -> AugmentedMarkers:
         """Anatomical markers for the keypoints of one subject.

@@ -130,6 +130,7 @@ class OpenCapAugmenter:
         self.sha256 = sha256
         self.policy = SegmentPolicy() if policy is None else policy
         self.trained_rate_hz = trained_rate_hz
+        self.marker_names = tuple(output_name(name) for part in self.parts for name in part.responses)
         options = onnxruntime.SessionOptions()
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
@@ -152,7 +153,7 @@ class OpenCapAugmenter:
     def augment(self, keypoints: Trajectories, height_m: float, mass_kg: float) -> AugmentedMarkers:
         """See ``base.Augmenter.augment``; ``details`` gives per-part segments, derived inputs and the rates."""
         height, mass = check_subject(height_m, mass_kg)
-        already = sorted(set(keypoints.names) & {output_name(n) for part in self.parts for n in part.responses})
+        already = sorted(set(keypoints.names) & set(self.marker_names))
         if already:
             raise InvalidTrajectories(f"the input already holds augmented or anatomical markers ({already[:6]}): "
                                       "augment the detector's wild keypoints, not a marker file", markers=already)

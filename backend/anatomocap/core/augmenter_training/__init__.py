@@ -1,10 +1,12 @@
-"""A lab's own marker augmenter: wild keypoints → the lab's anatomical markers, learnt on the CPU from its
-marker-based recordings (issue 19).
+"""A lab's own marker augmenter: OpenCap's augmenter plus the lab's placement of each marker, learnt on the
+CPU from its marker-based recordings (issues 19 and 29).
 
-- :mod:`.config`: the frozen parameters (data augmentations, the network, the training run) and presets;
-- :mod:`.features`: the pelvis heading frame, input features and targets, resampling, gap filling;
-- :mod:`.augmentations`: rotation about the vertical, scale, mirror with label swap, the detector and
-  triangulation errors on the keypoints (noise, bias, dropouts, left/right swaps, outliers);
-- :mod:`.model`: the small sequence networks (bidirectional GRU, temporal convolution);
-- :mod:`.train`: the training loop (held-out recordings, early stopping, loss log) and inference.
+- :mod:`.config`: the frozen parameters (the keypoint errors of the noisy copies, the bound and the pull
+  toward zero, the run) and presets;
+- :mod:`.segment_frames`: the segments' own frames from wild keypoints, and which segment carries each marker;
+- :mod:`.residual`: the correction and the augmenter that applies it on top of its base;
+- :mod:`.augmentations`: the detector and triangulation errors on the keypoints (noise, bias, dropouts,
+  left/right swaps, outliers);
+- :mod:`.train`: learning the correction (held-out recordings, loss log);
+- :mod:`.data`: training recordings from marker-based trials (keypoints synthesised from the markers).
 """

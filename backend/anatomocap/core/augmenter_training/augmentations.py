@@ -1,5 +1,5 @@
-"""Random changes that make a lab augmenter general: geometry (yaw, scale, mirror) on keypoints and markers
-together, and the errors of detection and triangulation on the keypoints alone.
+"""The errors of detection and triangulation drawn on synthesised keypoints: the noisy copies a lab
+augmenter is trained on (OpenCap's augmenter sees real keypoints with such errors).
 
 The keypoint errors follow the detector model of ``core.synthetic.corruption`` in 3D: a triangulated keypoint
 carries white noise and a slowly varying offset (AR(1), correlation ``bias_time_s``), gaps, left/right
@@ -10,28 +10,11 @@ state with per-frame probabilities ``1 − exp(−rate·Δt)``, as there.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from anatomocap.core.augmenter_training.config import AugmentationConfig
 from anatomocap.core.markerset import mirror
-
-
-@dataclass(frozen=True, eq=False)
-class Window:
-    """One training sample: keypoints and markers over the same frames, Z up, metres.
-
-    Attributes:
-        keypoints: (T, K, 3), NaN where missing.
-        markers: (T, M, 3), NaN where the recording has no marker.
-        height_m, mass_kg: the subject's.
-    """
-
-    keypoints: np.ndarray
-    markers: np.ndarray
-    height_m: float
-    mass_kg: float
 
 
 def mirror_permutation(names: Sequence[str]) -> np.ndarray:
@@ -54,31 +37,6 @@ def _bursts(rng: np.random.Generator, shape: tuple[int, int], rate_hz: float, du
         state = np.where(state, draws[t] >= end, draws[t] < start)
         out[t] = state
     return out
-
-
-def augment_window(window: Window, keypoint_names: Sequence[str], marker_names: Sequence[str],
-                   config: AugmentationConfig, rate_hz: float, rng: np.random.Generator) -> Window:
-    """A randomly changed copy of ``window`` (see :class:`AugmentationConfig`)."""
-    keypoints = np.array(window.keypoints, dtype=np.float64)
-    markers = np.array(window.markers, dtype=np.float64)
-    height_m, mass_kg = window.height_m, window.mass_kg
-    centre = np.nanmean(keypoints.reshape(-1, 3), axis=0) * np.array([1.0, 1.0, 0.0])
-    keypoints, markers = keypoints - centre, markers - centre
-    if config.yaw:
-        angle = rng.uniform(-np.pi, np.pi)
-        c, s = np.cos(angle), np.sin(angle)
-        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        keypoints, markers = keypoints @ rotation.T, markers @ rotation.T
-    low, high = config.scale_range
-    scale = rng.uniform(low, high)
-    keypoints, markers = keypoints * scale, markers * scale
-    height_m, mass_kg = height_m * scale, mass_kg * scale**2
-    if rng.random() < config.mirror_probability:
-        flip = np.array([1.0, -1.0, 1.0])
-        keypoints = (keypoints * flip)[:, mirror_permutation(keypoint_names)]
-        markers = (markers * flip)[:, mirror_permutation(marker_names)]
-    keypoints = corrupt_keypoints(keypoints, keypoint_names, config, rate_hz, rng)
-    return Window(keypoints + centre, markers + centre, height_m, mass_kg)
 
 
 def corrupt_keypoints(keypoints: np.ndarray, names: Sequence[str], config: AugmentationConfig, rate_hz: float,

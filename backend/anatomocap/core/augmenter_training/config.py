@@ -1,8 +1,8 @@
-"""Parameters of a lab augmenter and of its training, with named presets.
+"""Parameters of a lab augmenter's training, with named presets.
 
-``default`` is what ``anatomocap augmenter train`` uses: a 2-layer bidirectional GRU of 64 units (about
-0.13 M weights) trained on 1.28 s windows at 50 Hz, small enough to train in minutes on two CPU cores.
-``tiny`` is for tests: a few iterations of a very small network.
+A lab augmenter is OpenCap's augmenter plus the lab's own placement: a correction of each marker, a fixed
+vector in its segment's frame (``residual``). ``default`` is what ``anatomocap augmenter train`` uses; ``tiny``
+is for tests (a few iterations, one noisy draw).
 """
 
 from __future__ import annotations
@@ -10,119 +10,82 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from anatomocap.core.config import CheckedConfig, choice, integer, number
+from anatomocap.core.config import CheckedConfig, integer, number
 from anatomocap.core.errors import InvalidConfig
-
-ARCHITECTURES = ("bigru", "tcn")
 
 
 @dataclass(frozen=True)
 class AugmentationConfig(CheckedConfig, what="augmentation"):
-    """Random changes applied to every training window (inputs and targets together where geometric).
+    """The detector's and triangulation's errors drawn on the training keypoints (``augmentations``).
 
     Attributes:
-        yaw: rotate the whole window about the vertical by a uniform angle in [−π, π).
-        scale_range: uniform scale of all positions (and the height; the mass by its square, BMI kept).
-        mirror_probability: reflect the window in a vertical plane and swap every left/right label pair of
-            keypoints and markers (RRIS40 and COCO-WholeBody mirrors, ``markerset.mirror``).
         noise_m: per-axis white noise of a triangulated keypoint (m).
         bias_m, bias_time_s: per-axis slowly varying offset of each keypoint (an AR(1) process with this
             correlation time): the detector's correlated error (``CorruptionModel.bias_time_s`` = 0.3 s).
-        dropout_rate_hz, dropout_duration_s: gaps in a keypoint's trajectory (Markov bursts), filled by linear
-            interpolation as at inference.
+        dropout_rate_hz, dropout_duration_s: gaps in a keypoint's trajectory (Markov bursts); none in training
+            (OpenCap fills its own gaps; a dropped keypoint would leave a segment frame undefined).
         swap_rate_hz, swap_duration_s: bursts where a left/right keypoint pair trade places (the commonest gross
             error of 2D detectors, MARKERSET.md), surviving triangulation.
         outlier_probability, outlier_m: single-frame gross errors of a keypoint and their per-axis spread (m).
     """
 
-    yaw: bool = True
-    scale_range: tuple[float, float] = (0.9, 1.1)
-    mirror_probability: float = number(0.5, at_least=0, at_most=1)
     noise_m: float = number(0.006, at_least=0)
     bias_m: float = number(0.010, at_least=0)
     bias_time_s: float = number(0.3, above=0)
-    dropout_rate_hz: float = number(0.1, at_least=0)
+    dropout_rate_hz: float = number(0.0, at_least=0)
     dropout_duration_s: float = number(0.2, above=0)
     swap_rate_hz: float = number(0.05, at_least=0)
     swap_duration_s: float = number(0.1, above=0)
     outlier_probability: float = number(0.003, at_least=0, at_most=1)
     outlier_m: float = number(0.05, at_least=0)
 
-    def check(self) -> None:
-        low, high = self.scale_range
-        if not 0 < low <= high:
-            raise InvalidConfig(f"scale_range must be 0 < low ≤ high, got {self.scale_range}", field="scale_range")
 
-
-#: No augmentation at all (evaluation on clean keypoints, tests).
-NO_AUGMENTATION = AugmentationConfig(yaw=False, scale_range=(1.0, 1.0), mirror_probability=0.0, noise_m=0.0,
-                                     bias_m=0.0, dropout_rate_hz=0.0, swap_rate_hz=0.0, outlier_probability=0.0)
-
-
-@dataclass(frozen=True)
-class NetworkConfig(CheckedConfig, what="augmenter network"):
-    """Attributes:
-        architecture: ``"bigru"`` (bidirectional GRU) or ``"tcn"`` (non-causal dilated temporal convolution).
-        hidden: units per direction (GRU) or channels (TCN).
-        layers: GRU layers or TCN blocks (dilations 1, 2, 4, …).
-        kernel: TCN kernel size (odd).
-        dropout: between layers, in training.
-    """
-
-    architecture: str = choice("bigru", ARCHITECTURES)
-    hidden: int = integer(64, at_least=1)
-    layers: int = integer(2, at_least=1)
-    kernel: int = integer(5, at_least=1)
-    dropout: float = number(0.1, at_least=0, below=1)
-
-    def check(self) -> None:
-        if self.kernel % 2 == 0:
-            raise InvalidConfig(f"augmenter network: kernel must be odd, got {self.kernel}", field="kernel")
+#: No keypoint errors at all (evaluation on clean keypoints, tests).
+NO_AUGMENTATION = AugmentationConfig(noise_m=0.0, bias_m=0.0, dropout_rate_hz=0.0, swap_rate_hz=0.0,
+                                     outlier_probability=0.0)
 
 
 @dataclass(frozen=True)
 class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="training"):
-    """Attributes:
-        rate_hz: every recording is resampled to this rate; the model runs at it (inputs are resampled to it
-            and its outputs back to the input's times).
-        window_frames: training windows (at ``rate_hz``).
-        batch_size: windows per step.
-        max_iterations: the run ends here at the latest.
-        eval_every: iterations between held-out evaluations (early stopping, loss log).
-        patience: stop after this many evaluations without a better held-out error; the best weights are kept.
-        learning_rate, weight_decay: AdamW.
-        min_frames: the training recordings must give at least this many frames at ``rate_hz`` together.
-        holdout_fraction: with a single training recording, the held-out set is its last contiguous block of
-            this share (a block of time, never scattered frames); with several, whole recordings are held out.
-        seed: weights, windows and augmentations.
+    """How the lab's correction of OpenCap's markers is learnt (``residual.fit_residual``).
+
+    Attributes:
+        augmentation: the keypoint errors of the noisy copies of each training recording.
+        noisy_draws: noisy copies of each recording trained on beside the clean one (OpenCap is run on each).
+        bound_mm: no correction is longer than this: a lab places a landmark centimetres, not decimetres, from
+            where OpenCap's training lab did; a larger disagreement is OpenCap failing in a pose, which one
+            recording cannot teach to correct (40 mm: the largest placement difference seen between the
+            RRIS and biobuddy recordings' static trials and OpenCap's output, ``docs/benchmarks.md``).
+        prior_s: the zero correction counts as this many seconds of recording agreeing with OpenCap (the
+            pull toward zero weighs ``prior_s`` / the training recordings' seconds): thin data moves little.
+        max_iterations: full-batch Adam steps. learning_rate: Adam's.
+        eval_every: steps between records of the training and held-out errors (the loss log).
+        min_frames: the training recordings must have at least this many frames together.
+        seed: the noisy draws.
         threads: torch CPU threads.
     """
 
-    network: NetworkConfig = field(default_factory=NetworkConfig)
     augmentation: AugmentationConfig = field(default_factory=AugmentationConfig)
-    rate_hz: float = number(50.0, above=0)
-    window_frames: int = integer(64, at_least=8)
-    batch_size: int = integer(16, at_least=1)
-    max_iterations: int = integer(1000, at_least=1)
-    eval_every: int = integer(100, at_least=1)
-    patience: int = integer(6, at_least=1)
-    learning_rate: float = number(2e-3, above=0)
-    weight_decay: float = number(1e-4, at_least=0)
-    min_frames: int = integer(128, at_least=1)
-    holdout_fraction: float = number(0.25, above=0, below=1)
+    noisy_draws: int = integer(2, at_least=0)
+    bound_mm: float = number(40.0, above=0)
+    prior_s: float = number(0.25, at_least=0)
+    max_iterations: int = integer(300, at_least=1)
+    learning_rate: float = number(0.05, above=0)
+    eval_every: int = integer(50, at_least=1)
+    min_frames: int = integer(20, at_least=1)
     seed: int = 0
     threads: int = integer(1, at_least=1)
 
     def check(self) -> None:
-        if self.min_frames < self.window_frames:
-            raise InvalidConfig("min_frames must be at least window_frames", field="min_frames")
+        if self.augmentation.dropout_rate_hz > 0:
+            raise InvalidConfig("augmenter training: the noisy draws take no dropouts (OpenCap fills its own "
+                                "gaps; a dropped keypoint would leave a segment frame undefined)",
+                                field="augmentation.dropout_rate_hz")
 
 
 PRESETS: dict[str, AugmenterTrainingConfig] = {
     "default": AugmenterTrainingConfig(),
-    "tcn": AugmenterTrainingConfig(network=NetworkConfig(architecture="tcn", hidden=96, layers=4)),
-    "tiny": AugmenterTrainingConfig(network=NetworkConfig(hidden=16, layers=1, dropout=0.0), window_frames=32,
-                                    batch_size=4, max_iterations=30, eval_every=10, patience=2, min_frames=64),
+    "tiny": AugmenterTrainingConfig(noisy_draws=1, max_iterations=40, eval_every=10),
 }
 
 
