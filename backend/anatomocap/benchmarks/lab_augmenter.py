@@ -13,7 +13,10 @@ exist. Also: training time, inference time per 1,000 frames. ``bmc-walk1.trc`` (
 shoulders for OpenCap's inputs) and ``pig-stairs-movement.c3d`` (no medial knee or ankle markers for the
 keypoints' joint centres) cannot be scenes.
 
-    python -m anatomocap.benchmarks.lab_augmenter [--record] [--iterations N]
+``--bounds`` repeats the held-out scenes (perfect keypoints) for other values of ``bound_mm`` (the default
+was chosen on them: ``config.AugmenterTrainingConfig``).
+
+    python -m anatomocap.benchmarks.lab_augmenter [--record] [--iterations N] [--bounds 15,20,30,40]
 """
 
 from __future__ import annotations
@@ -69,7 +72,29 @@ def _mean(errors: dict[str, np.ndarray]) -> float:
     return float(np.mean(np.concatenate(list(errors.values()))))
 
 
-def run(data: Path, *, iterations: int | None = None, record: bool = False) -> dict:
+def _bound_sweep(recordings: dict, lab_of: dict, opencap, config, bounds) -> list[dict]:
+    """Pooled held-out errors (perfect keypoints) for each bound: lab model, OpenCap, markers worse."""
+    rows = []
+    for bound in bounds:
+        for train_file, recording in recordings.items():
+            train_set, lab_markers = prepare([recording])
+            trained = train_residual(train_set, INPUT_KEYPOINTS, lab_markers, opencap, replace(config, bound_mm=bound))
+            ours = ResidualAugmenter(opencap, trained.correction, "sweep", "bench")
+            names = trained.correction.marker_names
+            for test_file, test in recordings.items():
+                if test_file != train_file:
+                    keypoints = _keypoints(test, "perfect", seed=7)
+                    mine = _errors_mm(ours, test, keypoints, names)
+                    theirs = _errors_mm(opencap, test, keypoints, names)
+                    rows.append({"bound_mm": bound, "model": train_file, "scene": test_file,
+                                 "same_lab": lab_of[test_file] == lab_of[train_file], "lab_mm": _mean(mine),
+                                 "opencap_mm": _mean(theirs),
+                                 "worse": sum(np.mean(mine[n]) > np.mean(theirs[n]) for n in names)})
+                    print(rows[-1], flush=True)
+    return rows
+
+
+def run(data: Path, *, iterations: int | None = None, record: bool = False, bounds=()) -> dict:
     started = time.perf_counter()
     mocap = data / "mocap"
     opencap = load_opencap_lstm()
@@ -107,7 +132,8 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False) -> d
                                                            {n: float(np.mean(theirs[n])) for n in names})
     speed = _inference_speed(ResidualAugmenter(opencap, trained.correction, "speed", "bench"), opencap,
                              recordings[LABS["RRIS"][0]])
-    result = {"trained": trained_rows, "scenes": scenes, "per_marker": per_marker, "speed": speed,
+    sweep = _bound_sweep(recordings, lab_of, opencap, config, bounds)
+    result = {"trained": trained_rows, "scenes": scenes, "per_marker": per_marker, "speed": speed, "sweep": sweep,
               "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": config}
     print(speed)
     if record:
@@ -132,9 +158,11 @@ def _inference_speed(augmenter, opencap, recording) -> dict:
 def _markdown(result: dict) -> str:
     config = result["config"]
     load = result["load"]
+    swept = list(dict.fromkeys(r["bound_mm"] for r in result["sweep"]))
+    bounds = f" --bounds {','.join(f'{b:g}' for b in swept)}" if swept else ""
     lines = ["## Lab augmenter: the lab's placement on top of OpenCap's, against OpenCap's alone (real mocap, "
              "held out by recording)", "",
-             f"`python -m anatomocap.benchmarks.lab_augmenter --record` on {today()}, {machine_description()}, "
+             f"`python -m anatomocap.benchmarks.lab_augmenter --record{bounds}` on {today()}, {machine_description()}, "
              f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (machine shared with other work); "
              f"{result['elapsed_s']:.0f} s in all.", "",
              "The lab model is OpenCap's LSTM v0.3 followed by one correction per marker, a fixed vector in the "
@@ -177,6 +205,16 @@ def _markdown(result: dict) -> str:
                 mark = " ▲" if mine[name] > theirs[name] else ""
                 cells.append(f"{mine[name]:.1f} / {theirs[name]:.1f}{mark}")
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if result["sweep"]:
+        pairs = list(dict.fromkeys((r["model"], r["scene"]) for r in result["sweep"]))
+        lines += ["", "The bound `bound_mm` (the default was chosen on this table, so the figures above are not an "
+                  "independent test of it): pooled mean mm, lab model / OpenCap (markers worse), perfect keypoints:",
+                  "", "| learnt from → scene | " + " | ".join(f"{b:g} mm" for b in swept) + " |",
+                  "|---|" + "---|" * len(swept)]
+        for model, scene in pairs:
+            cells = [f"{r['lab_mm']:.1f} / {r['opencap_mm']:.1f} ({r['worse']})" for r in result["sweep"]
+                     if (r["model"], r["scene"]) == (model, scene)]
+            lines.append(f"| {model} → {scene} | " + " | ".join(cells) + " |")
     speed = result["speed"]
     lines += ["", "▲: the lab model is worse than OpenCap on that marker.", "",
               f"Inference, 2,000 frames of 200 Hz keypoints: lab model {speed['lab']:.3f} s per 1,000 frames, "
@@ -189,8 +227,10 @@ def main() -> None:
     parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
     parser.add_argument("--data", type=Path, default=None, help="the shared data folder")
     parser.add_argument("--iterations", type=int, default=None, help="cap the training steps")
+    parser.add_argument("--bounds", default="", help="other bound_mm values to compare, e.g. 15,20,30,40")
     args = parser.parse_args()
-    run(args.data or shared_data_dir(), iterations=args.iterations, record=args.record)
+    bounds = [float(b) for b in args.bounds.split(",") if b.strip()]
+    run(args.data or shared_data_dir(), iterations=args.iterations, record=args.record, bounds=bounds)
 
 
 if __name__ == "__main__":

@@ -84,8 +84,8 @@ def test_training_recovers_a_known_placement_and_lowers_the_error(opencap):
     """A lab whose markers are OpenCap's own moved by known vectors in their segments' frames: training finds
     the vectors (the clean copy only, so the targets are exact)."""
     names = ("RFLE", "LTAM", "RASIS", "RFCC", "LHLE")
-    true_m = np.array([[0.015, -0.01, 0.0], [0.0, 0.012, -0.008], [-0.02, 0.0, 0.01], [0.0, -0.018, 0.0],
-                       [0.01, 0.01, 0.01]])
+    true_m = np.array([[0.010, -0.006, 0.0], [0.0, 0.008, -0.005], [-0.009, 0.0, 0.006], [0.0, -0.011, 0.0],
+                       [0.006, 0.006, 0.006]])  # 9-12 mm, inside the 20 mm bound
     recordings = []
     for seed in (3, 4):
         rec = _recording(seed)
@@ -95,16 +95,16 @@ def test_training_recovers_a_known_placement_and_lowers_the_error(opencap):
     config = preset("tiny", noisy_draws=0, max_iterations=150, prior_s=0.0)
     trained = train_residual(recordings[:1], INPUT_KEYPOINTS, names, opencap, config, holdout=recordings[1:])
     np.testing.assert_allclose(trained.correction.offsets_m, true_m, atol=0.0015)
-    assert trained.train_error_mm < 2.0 < 0.15 * trained.base_train_error_mm
-    assert trained.holdout_error_mm < 2.0 < 0.15 * trained.base_holdout_error_mm
+    assert trained.train_error_mm < 1.5 and trained.base_train_error_mm > 8.0
+    assert trained.holdout_error_mm < 1.5 and trained.base_holdout_error_mm > 8.0
     errors = [r["train_error_mm"] for r in trained.log]
     assert errors[-1] < 0.5 * errors[0] and len(errors) == 15
-    # the pull toward zero and the bound: a prior of many seconds shrinks every correction, none exceeds 40 mm
+    # the pull toward zero and the bound: a prior of many seconds shrinks every correction, none exceeds 20 mm
     pulled = train_residual(recordings[:1], INPUT_KEYPOINTS, names, opencap, replace(config, prior_s=30.0))
     assert (np.linalg.norm(pulled.correction.offsets_m, axis=1) < 0.5 * np.linalg.norm(true_m, axis=1)).all()
     far = [replace(recordings[0], markers=recordings[0].markers + [0.3, 0.0, 0.0])]
     bounded = train_residual(far, INPUT_KEYPOINTS, names, opencap, config)
-    assert np.linalg.norm(bounded.correction.offsets_m, axis=1).max() < 0.040
+    assert np.linalg.norm(bounded.correction.offsets_m, axis=1).max() < 0.020
 
 
 def test_held_out_real_recording_of_the_same_lab(opencap, shared_data):
