@@ -68,6 +68,12 @@ def test_register_scope_and_kinds(world, lab_checkpoint, tmp_path):
     torch.save({"format": "anatomocap.keypoint-rcnn", "version": 1, "model": {}}, detector)
     wrong = assert_problem(_register(world, detector, "/augmenter-models", "as augmenter"), 422, "invalid-checkpoint")
     assert "a Keypoint R-CNN detector checkpoint, not a lab augmenter checkpoint" in wrong["detail"]
+    other_base = tmp_path / "other-base.pt"
+    torch.save({**torch.load(lab_checkpoint, weights_only=True),
+                "base": {"name": "opencap-lstm-v0.3", "sha256": "e" * 64}}, other_base)
+    wrong = assert_problem(_register(world, other_base, "/augmenter-models", "other base"), 422,
+                           "invalid-checkpoint")
+    assert "a residual on top of opencap-lstm-v0.3 (sha256 eeeeeeeeeeee…), not of the installed" in wrong["detail"]
     assert world.call("admin", "GET", "/augmenter-models").json()["total"] == 1  # nothing else stored
 
 
