@@ -12,7 +12,7 @@ import httpx
 from sqlalchemy import make_url, select
 
 from anatomocap.core.detections import Detections
-from anatomocap.core.triangulation import PRESETS
+from anatomocap.core.triangulation import PRESETS, TEMPORAL_PRESETS
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus, Role
 from anatomocap.db.models import Camera, Job, Video
@@ -52,7 +52,8 @@ def test_process_queues_a_job_with_its_full_config(world, app, scene, settings):
     assert job["status"] == "queued" and job["stage"] == "detect" and job["progress"] == 0.0
     assert job["stages"] == ["detect", "triangulate", "augment", "joint_centres", "report", "export"]
     config = job["config"]
-    assert config["triangulation"] == PRESETS["paper"].to_dict() and config["method"] == "strategic"
+    assert config["triangulation"] == PRESETS["paper"].to_dict() and config["method"] == "temporal"
+    assert config["temporal"] == TEMPORAL_PRESETS["robust-smoother"].to_dict()
     assert config["joint_centres"]["preset"] == "c-motion" and config["joint_centres"]["hip_lateral"] == 0.36
     inputs = world.call("clinician_a", "GET", f"/trials/{trial['id']}/inputs").json()
     assert config["inputs"]["detections"]["checksum"] == inputs["detections"]["checksum"]

@@ -289,7 +289,7 @@ def test_replacing_an_input_invalidates_what_was_derived_from_it(world, app, sce
     )
     assert run_inline(app.state.database, app.state.storage, second["id"]).status is JobStatus.succeeded
     markers = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers").json()
-    assert markers["metadata"]["method"] == "strategic"
+    assert markers["metadata"]["method"] == "temporal"
     assert np.array(markers["ray_count"]).max() == 3
 
 

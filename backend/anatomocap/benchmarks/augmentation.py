@@ -132,7 +132,7 @@ def demo_trial() -> dict:
         started = time.perf_counter()
         detect_files(calibration, videos, DetectorSpec("mediapipe"), out / "d.npz", workers=2)
         detected = time.perf_counter()
-        triangulate_files(calibration, out / "d.npz", out / "m.trc")
+        triangulate_files(calibration, out / "d.npz", out / "m.trc", method="strategic")
         triangulated = time.perf_counter()
         result = augment_files(out / "m.trc", out / "a.trc", height_m=DEMO_HEIGHT_M, mass_kg=DEMO_MASS_KG,
                                joint_centres_path=out / "jc.trc")

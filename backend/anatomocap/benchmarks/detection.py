@@ -150,7 +150,7 @@ def whole_trial(calibration: Path, videos: list[Path], workers: int, *, threads:
         else:
             detect_files(calibration, videos, DetectorSpec("mediapipe"), out / "d.npz", workers=workers)
         detected = time.perf_counter() - started
-        triangulate_files(calibration, out / "d.npz", out / "m.trc")
+        triangulate_files(calibration, out / "d.npz", out / "m.trc", method="strategic")
         centres = joint_centres_files(out / "m.trc", out / "jc.trc")
         return detected, time.perf_counter() - started, centres
 

@@ -23,6 +23,7 @@ from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.cli.process import process as process_command
 from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app, viewer_app
 from anatomocap.core.errors import InvalidConfig
+from anatomocap.core.triangulation_methods import DEFAULT_METHOD
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -85,8 +86,9 @@ def _config(preset: str, acceptance_limit_mm: float | None, two_ray_multiplier: 
     return StrategicConfig.from_dict(values)
 
 
-Method = Annotated[str, typer.Option("--method", help="strategic (paper §III-D), weighted (all cameras, eq. 2) "
-                                     "or temporal (strategic + robust smoother, docs/temporal-model.md)")]
+Method = Annotated[str, typer.Option("--method", help="temporal (the default: strategic + robust smoother, "
+                                     "docs/temporal-model.md), strategic (paper §III-D) or weighted (all cameras, "
+                                     "eq. 2)")]
 Preset = Annotated[str, typer.Option("--preset", help="parameter preset")]
 Limit = Annotated[float | None, typer.Option("--acceptance-limit-mm", help="override the acceptance limit")]
 Multiplier = Annotated[float | None, typer.Option("--two-ray-multiplier", help="override the 1.5 multiplier")]
@@ -98,7 +100,7 @@ def triangulate(
     calibration: Annotated[Path, typer.Argument(help="calibration .toml (Pose2Sim/anipose) or .qca.txt")],
     detections: Annotated[Path, typer.Argument(help="2D detections .npz (keypoints (C, F, K, 3), ...)")],
     output: Annotated[Path, typer.Option("-o", "--output", help="markers file: .trc, .c3d or .csv (mm)")],
-    method: Method = "strategic",
+    method: Method = DEFAULT_METHOD,
     report: Annotated[Path | None, typer.Option("--report", help="JSON quality report")] = None,
     diagnostics: Annotated[Path | None, typer.Option("--diagnostics", help=".npz of cameras used, rays, "
                                                      "maxRayDistance per point")] = None,
@@ -179,7 +181,7 @@ def subsets(
     ground_truth: Annotated[Path, typer.Argument()],
     report: Annotated[Path | None, typer.Option("--report", help="JSON of every combination")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="PNG: error against number of cameras")] = None,
-    method: Method = "strategic",
+    method: Method = DEFAULT_METHOD,
     time_offset_s: Annotated[float, typer.Option()] = 0.0,
 ) -> None:
     """Camera-subset study (paper §IV-G): every combination of ≥ 2 cameras, best and worst per size."""

@@ -10,6 +10,7 @@ from anatomocap.core.camera import Rig
 from anatomocap.core.detections import Detections
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import (
+    DEFAULT_METHOD,
     PRESETS,
     StrategicConfig,
     TemporalConfig,
@@ -37,7 +38,7 @@ class Reconstruction:
     camera_names: tuple[str, ...]
 
 
-def reconstruct(rig: Rig, detections: Detections, method: str = "strategic",
+def reconstruct(rig: Rig, detections: Detections, method: str = DEFAULT_METHOD,
                 config: StrategicConfig | None = None, progress=None,
                 temporal: TemporalConfig | None = None) -> Reconstruction:
     """Triangulate every keypoint of a trial (paper §III-D; ALGORITHMS.md §3).
@@ -45,7 +46,8 @@ def reconstruct(rig: Rig, detections: Detections, method: str = "strategic",
     Args:
         rig: the calibration.
         detections: (C, F, K, 3) keypoints; every keypoint is triangulated.
-        method: ``"strategic"``, ``"weighted"`` (all cameras) or ``"temporal"`` (strategic + temporal model).
+        method: ``"strategic"``, ``"weighted"`` (all cameras) or ``"temporal"`` (strategic + temporal model;
+            the default, ``DEFAULT_METHOD``).
         config: parameters, default the ``paper`` preset.
         progress: ``progress(done_frames, total_frames)``.
         temporal: the temporal model's parameters (``"temporal"`` only; default ``robust-smoother``); they
@@ -87,7 +89,7 @@ def filled_runs(filled: np.ndarray, names) -> list[dict]:
     return runs
 
 
-def subset_triangulator(rig: Rig, detections: Detections, method: str = "strategic",
+def subset_triangulator(rig: Rig, detections: Detections, method: str = DEFAULT_METHOD,
                         config: StrategicConfig | None = None):
     """A ``triangulate(camera_indices) -> points_world (F, K, 3)`` for the camera-subset study.
 

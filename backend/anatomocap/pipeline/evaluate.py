@@ -15,7 +15,7 @@ from anatomocap.core.joint_centres import JointCentreConfig
 from anatomocap.core.reconstruction import subset_triangulator
 from anatomocap.core.timing import resample
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.core.triangulation import StrategicConfig
+from anatomocap.core.triangulation import DEFAULT_METHOD, StrategicConfig
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.markers import read_markers
@@ -65,7 +65,7 @@ def evaluate_files(estimate_path: str | os.PathLike, ground_truth_path: str | os
 
 
 def subset_study_files(calibration_path: str | os.PathLike, detections_path: str | os.PathLike,
-                       ground_truth_path: str | os.PathLike, *, method: str = "strategic",
+                       ground_truth_path: str | os.PathLike, *, method: str = DEFAULT_METHOD,
                        config: StrategicConfig | None = None, marker_set: str = "auto",
                        time_offset_s: float = 0.0, min_cameras: int = 2, progress=None) -> SubsetStudy:
     """The camera-subset study (paper §IV-G): every combination of ≥ ``min_cameras`` cameras, re-triangulated."""

@@ -27,7 +27,7 @@ from anatomocap.core.evaluation.report import TrialReport, trial_report
 from anatomocap.core.reconstruction import Reconstruction, reconstruct
 from anatomocap.core.timing import rig_exposure_offset_s
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.core.triangulation import PRESETS, StrategicConfig, TemporalConfig
+from anatomocap.core.triangulation import DEFAULT_METHOD, PRESETS, StrategicConfig, TemporalConfig
 from anatomocap.io.calibration import read_calibration
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.markers import write_markers
@@ -68,14 +68,15 @@ class Triangulated:
                 for k, name in enumerate(self.markers.names) if flagged[:, k].any()}
 
 
-def run(rig: Rig, detections: Detections, *, method: str = "strategic", config: StrategicConfig | None = None,
+def run(rig: Rig, detections: Detections, *, method: str = DEFAULT_METHOD, config: StrategicConfig | None = None,
         temporal: TemporalConfig | None = None, time_offsets_s: Mapping[str, float] | None = None,
         coverages: Mapping[str, ImageCoverage] | None = None, progress=None) -> Triangulated:
     """Triangulate every keypoint of a trial (``core.reconstruction.reconstruct``) and time and flag it.
 
     Args:
         rig: the calibration; detections: (C, F, K, 3), cameras named like the rig's.
-        method, config, temporal: ``strategic`` (default, ``paper`` preset), ``weighted`` or ``temporal``.
+        method, config, temporal: ``temporal`` (the default, ``DEFAULT_METHOD``), ``strategic`` (``paper``
+            preset) or ``weighted``.
         time_offsets_s: the cameras' fitted exposure offsets {name: s}, from the calibration; they move the
             markers' time stamps to the rig's mean exposure time (``core.timing.rig_exposure_offset_s``).
         coverages: the cameras' covered image cells {name: coverage}, from the calibration.
@@ -113,7 +114,7 @@ def method_description(method: str, cameras, detector: str | None) -> dict:
 
 
 def triangulate_files(calibration_path: str | os.PathLike, detections_path: str | os.PathLike,
-                      output_path: str | os.PathLike, *, method: str = "strategic",
+                      output_path: str | os.PathLike, *, method: str = DEFAULT_METHOD,
                       config: StrategicConfig | None = None, report_path: str | os.PathLike | None = None,
                       diagnostics_path: str | os.PathLike | None = None, y_up: bool = False,
                       progress=None) -> tuple[Reconstruction, TrialReport]:

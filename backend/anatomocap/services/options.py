@@ -12,7 +12,14 @@ from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig
 from anatomocap.core.kinematics import PRESETS as KINEMATICS_PRESETS
-from anatomocap.core.triangulation import METHODS, PRESETS, TEMPORAL_PRESETS, StrategicConfig, TemporalConfig
+from anatomocap.core.triangulation import (
+    DEFAULT_METHOD,
+    METHODS,
+    PRESETS,
+    TEMPORAL_PRESETS,
+    StrategicConfig,
+    TemporalConfig,
+)
 from anatomocap.services.choices import (
     AUGMENT_MODES,
     AUGMENTERS,
@@ -33,8 +40,8 @@ class ProcessOptions:
 
     Attributes:
         stages: stages to run (the stages they need are added).
-        method: ``strategic`` (paper §III-D), ``weighted`` (all cameras, eq. 2) or ``temporal`` (strategic,
-            then the temporal model of docs/temporal-model.md).
+        method: ``temporal`` (the default, ``DEFAULT_METHOD``: strategic, then the temporal model of
+            docs/temporal-model.md), ``strategic`` (paper §III-D) or ``weighted`` (all cameras, eq. 2).
         preset: the triangulation preset (``paper``); ``triangulation`` overrides its fields.
         temporal: ``temporal`` only: overrides of the ``robust-smoother`` preset's fields.
         joint_centre_preset: ``c-motion`` (the paper's) or ``bell-1990-abstract``; ``joint_centres``
@@ -52,7 +59,7 @@ class ProcessOptions:
     """
 
     stages: tuple[str, ...] = DEFAULT_STAGES
-    method: str = "strategic"
+    method: str = DEFAULT_METHOD
     preset: str = "paper"
     triangulation: Mapping[str, Any] = field(default_factory=dict)
     temporal: Mapping[str, Any] = field(default_factory=dict)

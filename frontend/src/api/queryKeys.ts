@@ -10,6 +10,8 @@ export type ListFilter = Readonly<Record<string, string>>;
 
 export const queryKeys = {
   me: () => ["me"] as const,
+  /** The service's OpenAPI document (the process request's defaults). */
+  openapi: () => ["openapi"] as const,
 
   users: () => ["users"] as const,
   labs: () => ["labs"] as const,

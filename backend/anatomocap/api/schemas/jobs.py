@@ -9,7 +9,7 @@ from pydantic import Field
 
 from anatomocap.api.schemas.common import DbInt, In, Out
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
-from anatomocap.core.triangulation import METHODS
+from anatomocap.core.triangulation import DEFAULT_METHOD, METHODS
 from anatomocap.db.enums import JobStatus
 from anatomocap.services.choices import (
     AUGMENT_MODES,
@@ -26,12 +26,13 @@ ExportFormat = Literal[EXPORT_FORMATS]
 
 
 class ProcessIn(In):
-    """What to run; every field has the default of the paper's method. The stages a stage needs are added."""
+    """What to run; every field has a default (the triangulation method: ``DEFAULT_METHOD``, the paper's
+    strategic method by name). The stages a stage needs are added."""
 
     stages: list[Stage] = Field(default_factory=lambda: list(DEFAULT_STAGES), min_length=1)
     method: Literal[METHODS] = Field(
-        "strategic", description="strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal "
-        "(strategic, then gated re-triangulation and a robust smoother; filled samples flagged).")
+        DEFAULT_METHOD, description="temporal (the default: strategic, then gated re-triangulation and a robust "
+        "smoother; filled samples flagged), strategic (the paper's method, §III-D) or weighted (all cameras, eq. 2).")
     preset: str = Field("paper", max_length=64, description="Triangulation preset.")
     triangulation: dict[str, float | int] = Field(
         default_factory=dict, description="Overrides of the preset: acceptance_limit_m, two_ray_multiplier, "

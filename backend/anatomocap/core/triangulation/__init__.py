@@ -32,10 +32,10 @@ from anatomocap.core.triangulation.temporal import (
     triangulate_temporal,
 )
 from anatomocap.core.triangulation.weighted import RELATIVE_DETERMINANT_MIN, triangulate_rays
-
-METHODS = ("strategic", "weighted", "temporal")
+from anatomocap.core.triangulation_methods import DEFAULT_METHOD, METHODS
 
 __all__ = [
+    "DEFAULT_METHOD",
     "MAX_STRATEGIC_CAMERAS",
     "METHODS",
     "PRESETS",
@@ -98,7 +98,7 @@ def triangulation_function(method: str, *, frame_rate: float | None = None,
     return triangulate_strategic if method == "strategic" else triangulate_all_cameras
 
 
-def triangulate_detections(rig: Rig, detections: Detections, method: str = "strategic",
+def triangulate_detections(rig: Rig, detections: Detections, method: str = DEFAULT_METHOD,
                            config: StrategicConfig | None = None,
                            progress: Progress | None = None,
                            temporal: TemporalConfig | None = None) -> TriangulationResult:
@@ -108,7 +108,8 @@ def triangulate_detections(rig: Rig, detections: Detections, method: str = "stra
         rig: the trial's calibration; bit c of ``camera_mask`` is ``rig.cameras[c]``.
         detections: 2D keypoints with confidences (the weights), any camera order.
         method: ``"strategic"`` (paper §III-D), ``"weighted"`` (all cameras, no acceptance limit) or
-            ``"temporal"`` (strategic, then the temporal model at the detections' frame rate).
+            ``"temporal"`` (strategic, then the temporal model at the detections' frame rate; the default,
+            :data:`DEFAULT_METHOD`).
         config: parameters (default: the ``paper`` preset).
         progress: ``progress(done_frames, total_frames)`` after each chunk of frames.
         temporal: the temporal model's parameters (``"temporal"`` only; default ``robust-smoother``).

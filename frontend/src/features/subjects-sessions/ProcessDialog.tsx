@@ -6,13 +6,13 @@
 import { useQuery } from "@tanstack/react-query";
 import { useEffect, useRef, useState } from "react";
 import { Link } from "react-router-dom";
-import { api, unwrap } from "../../api/client";
+import { api, request, unwrap } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
 import type { Subject } from "../../api/types";
 import { Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import {
-  METHODS, PART_NOTES, PARTS, cannotRun, choiceNotes, defaultChoice, processBody, stageLabel,
+  PART_NOTES, PARTS, cannotRun, choiceNotes, defaultChoice, methodDefault, methodOptions, processBody, stageLabel,
   type Method, type ProcessBody, type ProcessChoice,
 } from "./processChoice";
 
@@ -47,6 +47,11 @@ export function ProcessDialog({ open, again, subject, fromVideo, pending, error,
     queryKey: queryKeys.augmenterModels(), enabled: open,
     queryFn: async () => unwrap(await api.GET("/api/v1/augmenter-models", { params: { query: { enabled: true, limit: 100 } } })),
   });
+  const openapi = useQuery({
+    queryKey: queryKeys.openapi(), enabled: open, staleTime: Infinity,
+    queryFn: async () => (await request("/openapi.json")).json() as Promise<unknown>,
+  });
+  const serviceDefault = methodDefault(openapi.data);
   const title = again ? "Process the trial again" : "Process the trial";
   const setPart = (part: (typeof PARTS)[number], on: boolean) => setChoice({ ...choice, parts: { ...choice.parts, [part]: on } });
   return (
@@ -85,8 +90,9 @@ export function ProcessDialog({ open, again, subject, fromVideo, pending, error,
                   onChange={(augmenter) => setChoice({ ...choice, augmenter })}
                   options={[{ value: "default", label: "The lab's default" }, { value: "opencap", label: "OpenCap" },
                             ...(augmenters.data?.items ?? []).map((m) => ({ value: `model:${m.id}`, label: m.name }))]} />
-          <Select label="Triangulation" value={choice.method} onChange={(method) => setChoice({ ...choice, method: method as Method })}
-                  options={METHODS} />
+          <Select label="Triangulation" value={choice.method ?? serviceDefault ?? ""}
+                  onChange={(method) => setChoice({ ...choice, method: (method || null) as Method | null })}
+                  options={methodOptions(serviceDefault)} />
         </div>
         {choiceNotes(choice, subject).map((note) => <p key={note} className="muted">{note}</p>)}
         <ProblemAlert error={error} action="Starting the processing" />

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { cannotRun, choiceNotes, defaultChoice, failureSentence, missingInputs, processBody, stageLabel } from "./processChoice";
+import { cannotRun, choiceNotes, defaultChoice, failureSentence, methodDefault, methodOptions, missingInputs, processBody, stageLabel } from "./processChoice";
 
 const measured = { height_m: 1.72, mass_kg: 68 };
 const unmeasured = { height_m: 1.72, mass_kg: null };
@@ -15,13 +15,31 @@ describe("the processing dialog's choice", () => {
   it("makes the process request, joint angles bringing the anatomical markers", () => {
     expect(processBody(defaultChoice(measured))).toEqual({
       stages: ["triangulate", "augment", "joint_centres", "report", "export", "kinematics"],
-      method: "strategic", detector: "mediapipe", augmenter: "default", augment: "auto" });
+      detector: "mediapipe", augmenter: "default", augment: "auto" });
+    expect(processBody({ ...defaultChoice(measured), method: "strategic" }).method).toBe("strategic");
     const choice = defaultChoice(measured);
     const body = processBody({ ...choice, parts: { ...choice.parts, augment: false, report: false } });
     expect(body.stages).toEqual(["triangulate", "augment", "joint_centres", "export", "kinematics"]);
     expect(body.augment).toBe("auto");
     const none = processBody({ ...choice, parts: { augment: false, joint_centres: false, report: false, export: false, kinematics: false } });
     expect(none).toMatchObject({ stages: ["triangulate"], augment: "no" });
+  });
+});
+
+describe("the triangulation method", () => {
+  it("takes the service's default from its OpenAPI document and names it among the choices", () => {
+    for (const value of ["temporal", "strategic"] as const) {
+      const openapi = { components: { schemas: { ProcessIn: { properties: { method: { type: "string", default: value } } } } } };
+      expect(methodDefault(openapi)).toBe(value);
+      const options = methodOptions(methodDefault(openapi));
+      expect(options.filter((o) => o.label.includes("(default, recommended)")).map((o) => o.value)).toEqual([value]);
+      expect(options.some((o) => o.value === "")).toBe(false);
+    }
+  });
+  it("offers the service's default, unnamed, while the document is unknown", () => {
+    expect(methodDefault(undefined)).toBeNull();
+    expect(methodDefault({ components: { schemas: { ProcessIn: { properties: { method: { default: "dlt" } } } } } })).toBeNull();
+    expect(methodOptions(null)[0]).toEqual({ value: "", label: "The service's default" });
   });
 });
 

@@ -35,10 +35,26 @@ export const PART_NOTES: Record<Part, string> = {
 };
 
 export const METHODS: { value: Method; label: string }[] = [
-  { value: "strategic", label: "Best cameras for each marker (recommended)" },
+  { value: "strategic", label: "Best cameras for each marker (the paper's method)" },
   { value: "weighted", label: "All cameras, weighted by confidence" },
   { value: "temporal", label: "Best cameras, then smoothed over time" },
 ];
+
+/**
+ * The service's default triangulation method, read from its OpenAPI document (`ProcessIn.method`'s
+ * default), so that the dialog never states a default of its own; null while unknown.
+ */
+export function methodDefault(openapi: unknown): Method | null {
+  const value = (openapi as { components?: { schemas?: { ProcessIn?: { properties?: { method?: { default?: unknown } } } } } } | undefined)
+    ?.components?.schemas?.ProcessIn?.properties?.method?.default;
+  return METHODS.some((m) => m.value === value) ? (value as Method) : null;
+}
+
+/** The method choices, the service's default named (or, while it is unknown, a choice of "the default"). */
+export function methodOptions(serviceDefault: Method | null): { value: string; label: string }[] {
+  const options = METHODS.map((m) => (m.value === serviceDefault ? { ...m, label: `${m.label} (default, recommended)` } : m));
+  return serviceDefault ? options : [{ value: "", label: "The service's default" }, ...options];
+}
 
 /** A stage's name for people ("kinematics" → "Joint angles"). */
 export function stageLabel(stage: string | null | undefined): string {
@@ -56,7 +72,8 @@ export const hasMeasures = (subject: Measures | undefined): boolean =>
 
 export interface ProcessChoice {
   parts: Record<Part, boolean>;
-  method: Method;
+  /** null: the service's default (the request leaves the method out). */
+  method: Method | null;
   /** `mediapipe` or `model:<id>`. */
   detector: string;
   /** `default`, `opencap` or `model:<id>`. */
@@ -67,7 +84,7 @@ export interface ProcessChoice {
 export function defaultChoice(subject: Measures | undefined): ProcessChoice {
   return {
     parts: { augment: true, joint_centres: true, report: true, export: true, kinematics: hasMeasures(subject) },
-    method: "strategic",
+    method: null,
     detector: "mediapipe",
     augmenter: "default",
   };
@@ -93,8 +110,8 @@ export function choiceNotes(choice: ProcessChoice, subject: Measures | undefined
 export function processBody(choice: ProcessChoice): ProcessBody {
   const parts = { ...choice.parts, augment: choice.parts.augment || choice.parts.kinematics };
   const stages: Stage[] = ["triangulate", ...PARTS.filter((part) => parts[part])];
-  return { stages, method: choice.method, detector: choice.detector, augmenter: choice.augmenter,
-           augment: parts.augment ? "auto" : "no" };
+  return { stages, ...(choice.method ? { method: choice.method } : {}), detector: choice.detector,
+           augmenter: choice.augmenter, augment: parts.augment ? "auto" : "no" };
 }
 
 /** "cam02", "cam02 and cam03", "cam02, cam03 and cam04". */
