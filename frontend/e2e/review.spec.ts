@@ -411,7 +411,11 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await signIn(page, users.clinician);
   await page.goto(`${state().baseURL}/trials/${walk}/kinematics`);
   await expect(page.getByRole("heading", { level: 1 })).toHaveText("Joint kinematicsSIMULATED");
-  await expect(page.getByRole("alert")).toHaveCount(0);
+  // This session's "static trial" is the walk itself: the page says it is not still, naming the marker; the
+  // warnings about the static pose are the page's only alerts.
+  const warnings = page.getByTestId("static-warning");
+  await expect(warnings.filter({ hasText: /^The static trial is not still: \S+ moves up to \d+ mm/ })).toHaveCount(1);
+  await expect(page.getByRole("alert")).toHaveCount(await warnings.count());
   await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · scaled from the session.s static trial/)).toBeVisible();
   for (const name of ["knee angle", "hip flexion", "ankle angle"]) {
     await expect(page.getByRole("img", { name: `${name} over the gait cycle` })).toBeVisible();
@@ -428,6 +432,9 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await expect(page.getByRole("heading", { name: "knee angle", exact: true, level: 3 })).toBeVisible();
   const coordinates = page.getByRole("table", { name: "Coordinates" });
   await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ })).toContainText(/-?\d+\.\d/);
+  // Every angle with its expected error (RMSE / mean offset), from the benchmark named under the table.
+  await expect(coordinates.getByRole("row", { name: /knee angle \(right\)/ }).locator("td").last()).toHaveText(/^\d+\.\d \/ [+−]\d+\.\d$/);
+  await expect(page.getByTestId("expected-error-source")).toContainText(/triangulation: docs\/benchmarks\.md, 'Kinematics: expected error per coordinate'.*rris-walking\.tsv/);
   await expect(page.getByRole("table", { name: "IK residuals" }).locator("tbody tr")).not.toHaveCount(0);
   const motion = page.getByRole("link", { name: "Motion (OpenSim .mot, degrees)" });
   const answer = await page.request.get(`${state().baseURL}${await motion.getAttribute("href")}`);

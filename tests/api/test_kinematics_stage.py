@@ -5,7 +5,7 @@ only."""
 
 from __future__ import annotations
 
-from anatomocap.api.schemas.documents import GaitDocument, KinematicsDocument
+from anatomocap.api.schemas.documents import GaitFile, KinematicsDocument
 from anatomocap.db.enums import JobStatus
 from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
@@ -64,9 +64,15 @@ def test_kinematics_stage_problems_then_results(world, app, scene):
     model = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/scaled.osim")
     assert model.status_code == 200 and "<Model" in model.text
     gait = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/gait.json").json()
-    assert gait == summary["gait"] and gait["walking"] is True
+    assert {k: v for k, v in gait.items() if k not in ("expected_error", "warnings")} == summary["gait"]
+    assert gait["walking"] is True and gait["warnings"] == summary["warnings"]
+    # every video-derived angle has its expected error, named by benchmark, recording and method
+    assert gait["expected_error"] == summary["expected_error"] and summary["expected_error"]["measured"]
+    knee = summary["expected_error"]["per_coordinate"]["knee_angle_r"]
+    assert knee["rmse_deg"] > 0 and knee["recording"] in summary["expected_error"]["source"]
+    assert summary["expected_error"]["method"] in summary["expected_error"]["source"]
     assert_describes(KinematicsDocument, summary)
-    assert_describes(GaitDocument, gait)
+    assert_describes(GaitFile, gait)
     plots = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots").json()
     assert "angles" in plots
     png = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/plots/angles")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from anatomocap.core.errors import InvalidSubject, InvalidTrajectories, MissingMarkers, NoStaticPose
+from anatomocap.core.errors import InvalidConfig, InvalidSubject, InvalidTrajectories, MissingMarkers, NoStaticPose
 from anatomocap.core.kinematics import (
     JointAngles,
     KinematicsConfig,
@@ -14,7 +14,9 @@ from anatomocap.core.kinematics import (
     check_trial,
     coordinate_summary,
     dynamic_segment_lengths,
+    static_motion,
     static_pose_of,
+    static_warnings,
     still_window,
     upright_frame,
 )
@@ -55,6 +57,34 @@ def test_a_walk_has_no_still_window_and_is_scaled_from_itself():
     moving = Trajectories(markers.points[:150], markers.names, markers.frame_rate)
     assert still_window(moving, ["A", "B"], KinematicsConfig()) is None
     assert still_window(markers, ["A", "B"], KinematicsConfig()).source == "standing-window"
+
+
+def test_a_static_trial_that_moves_is_warned_about_naming_the_marker():
+    rng = np.random.default_rng(4)
+    still = np.zeros((100, 2, 3)) + [[0.0, 0.0, 1.0], [0.0, 0.3, 1.0]] + rng.normal(0, 0.003, (100, 2, 3))
+    pose = static_pose_of(Trajectories(still, ("A", "B"), 100.0), ["A", "B"], KinematicsConfig(), static_trial=True)
+    assert pose.motion.p95_m < 0.012 and static_warnings(pose.to_dict(), KinematicsConfig()) == []
+    moving = still.copy()
+    moving[50:, 1, 0] += 0.25                                    # B steps 25 cm halfway through
+    moving[0, 0, 0] = 5.0                                        # one wild frame of A: the 95th percentile ignores it
+    motion = static_motion(Trajectories(moving, ("A", "B"), 100.0), ["A", "B"])
+    assert motion.marker == "B" and motion.p95_m == pytest.approx(0.125, abs=0.01)
+    pose = static_pose_of(Trajectories(moving, ("A", "B"), 100.0), ["A", "B"], KinematicsConfig(), static_trial=True)
+    [warning] = static_warnings(pose.to_dict(), KinematicsConfig())
+    assert warning["type"] == "static-not-still" and warning["marker"] == "B" and warning["limit_mm"] == 60.0
+    assert "B moves up to 12" in warning["detail"] and "standing still" in warning["detail"]
+    assert static_warnings(pose.to_dict(), KinematicsConfig(static_still_limit_m=0.2)) == []
+
+
+def test_a_bent_static_pose_is_warned_about_naming_the_joint_and_the_angle():
+    solved = {"hip_flexion_r": 0.4, "knee_angle_r": 12.3, "knee_angle_l": -4.9, "ankle_angle_r": -7.0}
+    warnings = static_warnings({"solved_deg": solved}, KinematicsConfig())
+    assert [(w["coordinate"], w["angle_deg"]) for w in warnings] == [("knee_angle_r", 12.3), ("ankle_angle_r", -7.0)]
+    assert "knee_angle_r at 12.3° (limit ±5°)" in warnings[0]["detail"]
+    assert static_warnings({"solved_deg": solved}, KinematicsConfig(static_bent_limit_deg=15.0)) == []
+    assert static_warnings({"solved_deg": None}, KinematicsConfig()) == []
+    with pytest.raises(InvalidConfig, match="static_bent_limit_deg"):
+        KinematicsConfig(static_bent_limit_deg=0.0)
 
 
 def _walking_segment(rate=100.0, n=400, seed=0):

@@ -42,28 +42,31 @@ COORDINATES = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "hip_flexion_r",
                "hip_rotation_l", "knee_angle_l", "ankle_angle_l")
 
 
-def _markerless(source: Path, seed: int) -> tuple[Trajectories, Trajectories]:
-    """(strategic triangulation, ground truth at the video frames) of a simulated scene of ``source``."""
+def _markerless(source: Path, seed: int, method: str) -> tuple[Trajectories, Trajectories]:
+    """(triangulation by ``method``, ground truth at the video frames) of a simulated scene of ``source``."""
     scene = simulate_scene_from(source, seed=seed)
-    markers = reconstruct(scene.rig, scene.detections, "strategic").markers
+    markers = reconstruct(scene.rig, scene.detections, method).markers
     truth = scene.ground_truth
     return (Trajectories(markers.points, markers.names, markers.frame_rate, truth.time_s,
                          {**markers.metadata, "simulated": True}), truth)
 
 
-def _augmented(source: Path, seed: int) -> Trajectories:
-    """OpenCap's augmenter on the strategic triangulation of simulated wild-keypoint detections of ``source``
-    (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
+def _augmented(source: Path, seed: int, method: str) -> Trajectories:
+    """OpenCap's augmenter on the triangulation (by ``method``) of simulated wild-keypoint detections of
+    ``source`` (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
     from anatomocap.core.synthetic.corruption import CorruptionModel
     from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
     from anatomocap.pipeline.augment import augment_trajectories
     from anatomocap.pipeline.simulate import source_trajectories
 
     wild = simulate_wild_scene(source_trajectories(source), None, CorruptionModel.preset("default"), seed)
-    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, "strategic").markers
+    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, method).markers
     keypoints = Trajectories(keypoints.points, keypoints.names, keypoints.frame_rate, wild.anatomical.time_s,
                              {**keypoints.metadata, "simulated": True})
-    return augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers
+    started = time.perf_counter()
+    augmented = augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers
+    return Trajectories(augmented.points, augmented.names, augmented.frame_rate, augmented.time_s,
+                        {**augmented.metadata, "augment_seconds": time.perf_counter() - started})
 
 
 #: The pose2sim demo's participant mass (its Config.toml; the height there is 'auto').
@@ -122,14 +125,17 @@ def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path)
             "peak_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}
 
 
-def _scene(trial: Path, static_trial: Path, seed: int, augmented: bool) -> dict[str, Trajectories]:
-    """The SIMULATED inputs of one recording with its static trial: ground truth and anatomical markers of
-    both, and with ``augmented`` the augmenter's markers of both."""
-    walk, walk_truth = _markerless(trial, seed)
-    static, static_truth = _markerless(static_trial, seed)
+def _scene(trial: Path, static_trial: Path, seed: int, augmented: bool,
+           method: str = "strategic") -> dict[str, Trajectories]:
+    """The SIMULATED inputs of one recording with its static trial, triangulated by ``method``: ground truth
+    and anatomical markers of both, and with ``augmented`` the augmenter's markers of both (the walk's
+    metadata ``augment_seconds``: the augmenter's time on it)."""
+    walk, walk_truth = _markerless(trial, seed, method)
+    static, static_truth = _markerless(static_trial, seed, method)
     scene = {"walk": walk, "walk_truth": walk_truth, "static": static, "static_truth": static_truth}
     if augmented:
-        scene["aug_walk"], scene["aug_static"] = _augmented(trial, seed), _augmented(static_trial, seed)
+        scene["aug_walk"] = _augmented(trial, seed, method)
+        scene["aug_static"] = _augmented(static_trial, seed, method)
     return scene
 
 

@@ -70,12 +70,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
     results = {}
     with tempfile.TemporaryDirectory() as scratch:
         work = Path(scratch)
-        walk, walk_truth = _markerless(walking, seed)
-        static, static_truth = _markerless(static_trial, seed)
+        walk, walk_truth = _markerless(walking, seed, "strategic")
+        static, static_truth = _markerless(static_trial, seed, "strategic")
         (work / "ref").mkdir()
         reference, _ = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
-        results["lstm"] = _compare(_augmented(walking, seed), _augmented(static_trial, seed), "lstm", reference,
-                                   work / "lstm")
+        results["lstm"] = _compare(_augmented(walking, seed, "strategic"), _augmented(static_trial, seed, "strategic"),
+                                   "lstm", reference, work / "lstm")
         results["rris40"] = _compare(walk, static, "rris40", reference, work / "rris40")
     labels = {"lstm": "video path (augmented, OpenCap LSTM set)", "rris40": "anatomical markers (RRIS40 set)"}
     table = ["| coordinate | " + " | ".join(f"{labels[k]}: RMSE (°) | offset (°) | SD (°)" for k in labels) + " |",

@@ -36,16 +36,28 @@ def kinematics(
                              ground_truth_static=ground_truth_static, marker_set=marker_set, y_up=y_up)
     for kind, path in paths.items():
         typer.echo(f"{kind}: {path}")
-    typer.echo(scaling_line(paths["summary"]))
+    typer.echo(summary_lines(paths["summary"]))
 
 
-def scaling_line(summary_path: Path) -> str:
-    """What the model was scaled from, in a line (the summary's ``static.description``, with the expected
-    error when scaled from the dynamic trial)."""
+def summary_lines(summary_path: Path) -> str:
+    """What the model was scaled from (the summary's ``static.description``, with the expected error when
+    scaled from the dynamic trial), the angles' expected error and each warning about the static pose, a line
+    each."""
     import json
 
-    static = json.loads(summary_path.read_text(encoding="utf-8"))["static"]
+    summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    static = summary["static"]
     error = static.get("expected_error")
     extra = (f" (expected error against a static trial: {error['mean_rmse_deg']:.1f}° mean RMSE, mostly constant "
              "offsets; docs/benchmarks.md)") if error else ""
-    return f"scaling: {static['description']}{extra}"
+    lines = [f"scaling: {static['description']}{extra}"]
+    angles = summary["expected_error"]
+    if angles["measured"]:
+        knees = " / ".join(f"{angles['per_coordinate'][n]['rmse_deg']:.1f}°" for n in ("knee_angle_r", "knee_angle_l")
+                           if n in angles["per_coordinate"])
+        lines.append(f"expected error of the angles: {angles['mean_rmse_deg']:.1f}° mean RMSE (knees {knees}), "
+                     f"per coordinate in summary.json's expected_error; from {angles['source']}")
+    else:
+        lines.append(f"expected error of the angles: {angles['note']}")
+    lines += [f"warning [{w['type']}]: {w['detail']}" for w in summary["warnings"]]
+    return "\n".join(lines)

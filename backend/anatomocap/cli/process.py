@@ -12,6 +12,7 @@ import typer
 
 from anatomocap.cli.detect import CameraProgress, Detector, Device, Workers, report_detections
 from anatomocap.core.errors import InvalidConfig, InvalidVideo
+from anatomocap.core.triangulation_methods import DEFAULT_METHOD
 
 if TYPE_CHECKING:
     from anatomocap.core.evaluation.report import TrialReport
@@ -140,14 +141,14 @@ class _TrialFiles:
         """OpenSim scaling and IK into ``kinematics/``, when asked for (``--kinematics``)."""
         if self.subject is None:
             return
-        from anatomocap.cli.kinematics import scaling_line
+        from anatomocap.cli.kinematics import summary_lines
         from anatomocap.pipeline.kinematics.run import kinematics_files
 
         augmented = self.augmented.is_file()
         paths = kinematics_files(self.augmented if augmented else self.markers, self.output / "kinematics",
                                  self.subject, static_path=self.static, marker_set="lstm" if augmented else "auto")
         typer.echo(f"{paths['ik_mot']}: joint angles; {paths['summary']}: summary and gait report")
-        typer.echo(scaling_line(paths["summary"]))
+        typer.echo(summary_lines(paths["summary"]))
 
     def report(self) -> None:
         """The quality report of the triangulation (``quality.json``)."""
@@ -165,7 +166,7 @@ def process(
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
-    method: Annotated[str, typer.Option("--method", help="strategic, weighted or temporal")] = "strategic",
+    method: Annotated[str, typer.Option("--method", help="temporal (default), strategic or weighted")] = DEFAULT_METHOD,
     augment: Annotated[str, typer.Option("--augment", help="auto: anatomical markers from wild keypoints with "
                                          "OpenCap's augmenter when --height-m and --mass-kg are given; yes: "
                                          "require it; no: never")] = "auto",

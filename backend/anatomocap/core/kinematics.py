@@ -86,6 +86,14 @@ class KinematicsConfig:
         dynamic_neutral_deg: {joint: degrees} the upright frame's joints are held at; joints not listed are
             held at 0° (the default: all; :data:`MID_STANCE_DEG`, the literature's mid-stance angles, measured
             worse).
+        static_bent_limit_deg: a held joint of the solved static pose beyond ± this (degrees) is warned about
+            (:func:`static_warnings`). 5°: the benchmark's statics solve within 0.6° of the neutral
+            (docs/benchmarks.md, kinematics), and 5–10° is what crouch, stiff-knee and recurvatum readings are
+            decided on (issue #29), so a neutral off by more changes a clinical reading.
+        static_still_limit_m: a static trial whose most moving required marker's 95th-percentile distance from
+            its median place exceeds this (metres) is warned about as not still. 0.06 m: 1.5× the largest such
+            figure of the benchmark's statics seen through the video path (39 mm, an elbow marker of the
+            augmented biobuddy static; the mocap statics themselves: ≤ 7 mm).
     """
 
     min_frames: int = 10
@@ -100,6 +108,8 @@ class KinematicsConfig:
     dynamic_still_foot_share: float = 0.3
     dynamic_window_frames: int = 9
     dynamic_neutral_deg: tuple[tuple[str, float], ...] = ()
+    static_bent_limit_deg: float = 5.0
+    static_still_limit_m: float = 0.06
 
     def __post_init__(self) -> None:
         if self.min_frames < 2 or self.standing_window_s <= 0 or self.standing_speed_m_s <= 0:
@@ -127,6 +137,10 @@ class KinematicsConfig:
         if not math.isfinite(self.static_neutral_weight) or self.static_neutral_weight <= 0:
             raise InvalidConfig(f"kinematics: static_neutral_weight must be > 0, got {self.static_neutral_weight}",
                                 field="static_neutral_weight")
+        for name in ("static_bent_limit_deg", "static_still_limit_m"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise InvalidConfig(f"kinematics: {name} must be > 0, got {value}", field=name)
 
     def neutral_coordinates(self) -> tuple[str, ...] | None:
         """The model coordinates held at 0° in the static pose (both sides of :attr:`static_neutral`), or
@@ -144,7 +158,9 @@ class KinematicsConfig:
                 "static_neutral_weight": self.static_neutral_weight, "dynamic_placement": self.dynamic_placement,
                 "dynamic_still_foot_share": self.dynamic_still_foot_share,
                 "dynamic_window_frames": self.dynamic_window_frames,
-                "dynamic_neutral_deg": dict(self.dynamic_neutral_deg)}
+                "dynamic_neutral_deg": dict(self.dynamic_neutral_deg),
+                "static_bent_limit_deg": self.static_bent_limit_deg,
+                "static_still_limit_m": self.static_still_limit_m}
 
 
 #: ``setup-files``: the previous default (see :attr:`KinematicsConfig.static_neutral`), kept to compare with.
@@ -172,11 +188,71 @@ class StaticPose:
     start_s: float
     end_s: float
     mean_speed_m_s: float
+    motion: StaticMotion | None = None
 
     def to_dict(self) -> dict:
-        return {"source": self.source, "description": SCALING_SOURCES[self.source],
-                "start_s": round(self.start_s, 6), "end_s": round(self.end_s, 6),
-                "mean_speed_m_s": round(self.mean_speed_m_s, 6)}
+        document = {"source": self.source, "description": SCALING_SOURCES[self.source],
+                    "start_s": round(self.start_s, 6), "end_s": round(self.end_s, 6),
+                    "mean_speed_m_s": round(self.mean_speed_m_s, 6)}
+        if self.motion is not None:
+            document["motion"] = self.motion.to_dict()
+        return document
+
+
+@dataclass(frozen=True)
+class StaticMotion:
+    """How much a static trial moves: the required marker farthest from its median place (the 95th percentile
+    of its distance over the frames, so a few jittered frames do not count), metres."""
+
+    marker: str
+    p95_m: float
+
+    def to_dict(self) -> dict:
+        return {"marker": self.marker, "p95_mm": round(self.p95_m * 1000, 1)}
+
+
+def static_motion(markers: Trajectories, required: Sequence[str]) -> StaticMotion:
+    """:class:`StaticMotion` of ``required`` in ``markers`` (F, K, 3) metres; frames missing a marker are left
+    out of that marker's figure (a marker never seen: NaN, not the most moving)."""
+    points = markers.select(required, allow_missing=True).points
+    with warnings.catch_warnings():   # a marker never seen has an all-NaN column: its figure is NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        distance = np.linalg.norm(points - np.nanmedian(points, axis=0), axis=-1)   # (F, K)
+        p95 = np.nanpercentile(distance, 95, axis=0)
+    k = int(np.nanargmax(np.where(np.isfinite(p95), p95, -np.inf)))
+    return StaticMotion(required[k], float(p95[k]))
+
+
+def static_warnings(static: dict, config: KinematicsConfig) -> list[dict]:
+    """Warnings about the pose the model was scaled from (the summary's ``static`` member): a held joint of
+    the solved static pose beyond ``config.static_bent_limit_deg`` (``bent-static``, naming the coordinate and
+    the angle), a static trial that moves more than ``config.static_still_limit_m`` (``static-not-still``,
+    naming the marker and how far).
+
+    Returns:
+        [{``type``, ``detail`` (a sentence), and ``coordinate``, ``angle_deg``, ``limit_deg`` or ``marker``,
+        ``motion_mm``, ``limit_mm``}].
+    """
+    found = []
+    motion = static.get("motion")
+    if motion is not None and motion["p95_mm"] > config.static_still_limit_m * 1000:
+        limit_mm = round(config.static_still_limit_m * 1000, 1)
+        found.append({"type": "static-not-still", "marker": motion["marker"], "motion_mm": motion["p95_mm"],
+                      "limit_mm": limit_mm,
+                      "detail": f"The static trial is not still: {motion['marker']} moves up to {motion['p95_mm']:.0f} "
+                                f"mm from its median place (95th percentile; limit {limit_mm:.0f} mm). The static "
+                                "pose is the zero of every angle: record the static trial again with the person "
+                                "standing still."})
+    for coordinate, angle in (static.get("solved_deg") or {}).items():
+        if angle is not None and abs(angle) > config.static_bent_limit_deg:
+            found.append({"type": "bent-static", "coordinate": coordinate, "angle_deg": round(angle, 1),
+                          "limit_deg": config.static_bent_limit_deg,
+                          "detail": f"The static pose solved with {coordinate} at {angle:.1f}° (limit "
+                                    f"±{config.static_bent_limit_deg:g}°), although the static is taken as the "
+                                    "anatomical neutral (0°): the person was probably not standing upright, or the "
+                                    f"markers disagree with the model. Every {coordinate} angle of this trial is "
+                                    "measured from that pose; check the static trial."})
+    return found
 
 
 def _mean_speed(markers: Trajectories, names: Sequence[str]) -> np.ndarray:
@@ -208,7 +284,8 @@ def static_pose_of(markers: Trajectories, required: Sequence[str], config: Kinem
         if not math.isfinite(score):
             raise NoStaticPose("no static pose: the static trial never has every required marker at once",
                                frames=markers.n_frames)
-        return StaticPose("static-trial", float(markers.time_s[0]), float(markers.time_s[-1]), score)
+        return StaticPose("static-trial", float(markers.time_s[0]), float(markers.time_s[-1]), score,
+                          static_motion(markers, required))
     pose = still_window(markers, required, config)
     if pose is None:
         sums = _window_speeds(speed, max(1, int(round(config.standing_window_s * markers.frame_rate))))

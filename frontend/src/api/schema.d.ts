@@ -2266,6 +2266,42 @@ export interface components {
             /** Std Mm */
             std_mm: number | null;
         };
+        /**
+         * ExpectedError
+         * @description The error to expect of each angle of this marker set against marker-based IK, from the kinematics
+         *     benchmark (SIMULATED video of real marker-based recordings, degrees), with where it comes from.
+         */
+        ExpectedError: {
+            /** Mean Rmse Deg */
+            mean_rmse_deg: number | null;
+            /**
+             * Measured
+             * @description false: the benchmark did not measure this marker set (no figures).
+             */
+            measured: boolean;
+            /**
+             * Method
+             * @description The triangulation method the figures were measured with.
+             */
+            method: string;
+            /**
+             * Note
+             * @description What the figures are (benchmark, not this lab's validation trials).
+             */
+            note: string;
+            /**
+             * Per Coordinate
+             * @description By model coordinate.
+             */
+            per_coordinate: {
+                [key: string]: components["schemas"]["MeasuredCoordinateError"];
+            };
+            /**
+             * Source
+             * @description Which benchmark, which recordings (docs/benchmarks.md).
+             */
+            source: string;
+        };
         /** GaitCurves */
         GaitCurves: {
             /** @description The reference's curves over the same cycles. */
@@ -2306,6 +2342,28 @@ export interface components {
             /** Pelvis Speed M S */
             pelvis_speed_m_s: number;
             right: components["schemas"]["SideEvents"];
+        };
+        /**
+         * GaitFile
+         * @description ``gait.json``: the summary's ``gait`` with the angles' expected error and the static pose's warnings.
+         */
+        GaitFile: {
+            /**
+             * Curves
+             * @description Per gait coordinate (hip_flexion, knee_angle, …).
+             */
+            curves: {
+                [key: string]: components["schemas"]["GaitCurves"];
+            };
+            events: components["schemas"]["GaitEvents"] | null;
+            expected_error: components["schemas"]["ExpectedError"];
+            /** Note */
+            note: string | null;
+            spatiotemporal: components["schemas"]["Spatiotemporal"] | null;
+            /** Walking */
+            walking: boolean;
+            /** Warnings */
+            warnings: components["schemas"]["KinematicsWarning"][];
         };
         /** HealthOut */
         HealthOut: {
@@ -2504,6 +2562,7 @@ export interface components {
             coordinates: {
                 [key: string]: components["schemas"]["CoordinateSummary"];
             };
+            expected_error: components["schemas"]["ExpectedError"];
             /**
              * Format
              * @constant
@@ -2538,6 +2597,11 @@ export interface components {
             time_s: number[];
             /** Version */
             version: number;
+            /**
+             * Warnings
+             * @description Problems with the static pose, each named.
+             */
+            warnings: components["schemas"]["KinematicsWarning"][];
         };
         /** KinematicsSubject */
         KinematicsSubject: {
@@ -2545,6 +2609,36 @@ export interface components {
             height_m: number;
             /** Mass Kg */
             mass_kg: number;
+        };
+        /**
+         * KinematicsWarning
+         * @description A problem with the pose the model was scaled from: ``bent-static`` (a held joint of the solved static
+         *     pose beyond the limit: ``coordinate``, ``angle_deg``, ``limit_deg``) or ``static-not-still`` (the static
+         *     trial moves: ``marker``, ``motion_mm``, ``limit_mm``).
+         */
+        KinematicsWarning: {
+            /** Angle Deg */
+            angle_deg?: number | null;
+            /** Coordinate */
+            coordinate?: string | null;
+            /**
+             * Detail
+             * @description The problem and what to do, in a sentence.
+             */
+            detail: string;
+            /** Limit Deg */
+            limit_deg?: number | null;
+            /** Limit Mm */
+            limit_mm?: number | null;
+            /** Marker */
+            marker?: string | null;
+            /** Motion Mm */
+            motion_mm?: number | null;
+            /**
+             * Type
+             * @enum {string}
+             */
+            type: "bent-static" | "static-not-still";
         };
         /** LabCreate */
         LabCreate: {
@@ -2703,6 +2797,18 @@ export interface components {
             role: components["schemas"]["Role"];
             /** Username */
             username: string;
+        };
+        /** MeasuredCoordinateError */
+        MeasuredCoordinateError: {
+            /** Bias Deg */
+            bias_deg: number;
+            /**
+             * Recording
+             * @description The benchmark recording the figure comes from (the one with the larger RMSE).
+             */
+            recording: string;
+            /** Rmse Deg */
+            rmse_deg: number;
         };
         /** OutputOut */
         OutputOut: {
@@ -2880,7 +2986,8 @@ export interface components {
         };
         /**
          * ProcessIn
-         * @description What to run; every field has the default of the paper's method. The stages a stage needs are added.
+         * @description What to run; every field has a default (the triangulation method: ``DEFAULT_METHOD``, the paper's
+         *     strategic method by name). The stages a stage needs are added.
          */
         ProcessIn: {
             /**
@@ -2919,8 +3026,8 @@ export interface components {
             };
             /**
              * Method
-             * @description strategic (paper §III-D), weighted (all cameras, eq. 2) or temporal (strategic, then gated re-triangulation and a robust smoother; filled samples flagged).
-             * @default strategic
+             * @description temporal (the default: strategic, then gated re-triangulation and a robust smoother; filled samples flagged), strategic (the paper's method, §III-D) or weighted (all cameras, eq. 2).
+             * @default temporal
              * @enum {string}
              */
             method: "strategic" | "weighted" | "temporal";
@@ -3216,6 +3323,16 @@ export interface components {
             sd: number;
         };
         /**
+         * StaticMotion
+         * @description How far a static trial's most moving required marker strays from its median place (95th percentile).
+         */
+        StaticMotion: {
+            /** Marker */
+            marker: string;
+            /** P95 Mm */
+            p95_mm: number;
+        };
+        /**
          * StaticPose
          * @description How the model was scaled: from the session's static trial, else a still window of the trial, else the
          *     trial itself (segment lengths over its confident frames, as Pose2Sim scales).
@@ -3240,6 +3357,8 @@ export interface components {
              * @description Mean marker speed of the frames scaled from, m/s.
              */
             mean_speed_m_s: number;
+            /** @description static-trial: how much it moves. */
+            motion?: components["schemas"]["StaticMotion"] | null;
             /**
              * Neutral
              * @description Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial taken as the anatomical neutral); null: the setup files' own coordinate tasks, or no MarkerPlacer (dynamic-trial).
@@ -10398,13 +10517,13 @@ export interface operations {
         };
         requestBody?: never;
         responses: {
-            /** @description The gait report. */
+            /** @description The gait report with the angles' expected error and the static pose's warnings. */
             200: {
                 headers: {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": components["schemas"]["GaitDocument"];
+                    "application/json": components["schemas"]["GaitFile"];
                 };
             };
             /** @description Unauthorized */

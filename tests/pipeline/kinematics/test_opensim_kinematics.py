@@ -12,13 +12,13 @@ import pytest
 from typer.testing import CliRunner
 
 from anatomocap.cli.main import app
-from anatomocap.core.kinematics import Subject
+from anatomocap.core.kinematics import KinematicsConfig, Subject
 from anatomocap.core.markerset import RRIS40
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.opensim_storage import read_mot
 from anatomocap.io.trc import write_trc
-from anatomocap.pipeline.kinematics.run import run_kinematics
+from anatomocap.pipeline.kinematics.run import run_kinematics, write_kinematics
 
 runner = CliRunner()
 #: MARKERSET.md's segment of each RRIS40 landmark → the model bodies it may sit on.
@@ -62,6 +62,13 @@ def test_scaling_and_ik_of_real_mocap_fit_the_markers(rris, tmp_path):
     assert 0.0 <= knee[0] < knee[1] < 100.0 and knee[1] - knee[0] > 10.0   # a walk bends the knee
     angles = read_mot(result.ik.motion)
     assert np.isfinite(angles.values).all() and len(angles.time_s) == walking.n_frames
+    # every angle has its expected error beside it, named by benchmark and recording; the upright static that
+    # stands still gives no warning
+    error = summary["expected_error"]
+    assert error["measured"] and set(error["per_coordinate"]) >= {"knee_angle_r", "hip_flexion_l"}
+    assert 0 < error["per_coordinate"]["knee_angle_r"]["rmse_deg"] < 5.0
+    assert error["per_coordinate"]["knee_angle_r"]["recording"] in error["source"] and "SIMULATED" in error["source"]
+    assert summary["warnings"] == [] and summary["static"]["motion"]["p95_mm"] < 60.0
     # the same trial as its own reference has zero RMSE
     (tmp_path / "again").mkdir()
     again = run_kinematics(walking, Subject(1.70, 65.0), static=static, reference=angles, work=tmp_path / "again")
@@ -93,6 +100,26 @@ def test_a_walk_without_a_static_trial_is_scaled_from_itself(rris, tmp_path):
     assert max(result.summary["ik_residuals_mm"]["per_marker"][m]["mean"] for m in ("RFAL", "LFAL")) < 30.0
 
 
+def test_a_moving_static_that_solves_away_from_neutral_is_warned_about(rris, tmp_path):
+    """A 'static trial' that is really the first 0.125 s of the walk, solved without the neutral hold: both
+    warnings, naming the moving marker and the joints off neutral."""
+    walking, _ = rris
+    result = run_kinematics(_short(walking, 12), Subject(1.70, 65.0), static=_short(walking, 25),
+                            config=KinematicsConfig(static_neutral=()), work=tmp_path)
+    warnings = {w["type"]: w for w in result.summary["warnings"][::-1]}
+    assert set(warnings) == {"static-not-still", "bent-static"}, result.summary["warnings"]
+    moving = warnings["static-not-still"]
+    assert moving["motion_mm"] > 150 and moving["marker"] in walking.names
+    assert moving["motion_mm"] == result.summary["static"]["motion"]["p95_mm"]
+    bent = warnings["bent-static"]
+    assert abs(result.summary["static"]["solved_deg"][bent["coordinate"]]) > 5.0
+    gait = result.summary["gait"]
+    (tmp_path / "files").mkdir()
+    written = json.loads(write_kinematics(result, tmp_path / "files")["gait"].read_text())
+    assert written["warnings"] == result.summary["warnings"] and written["curves"] == gait["curves"]
+    assert written["expected_error"] == result.summary["expected_error"]
+
+
 def _invoke(*args):
     return runner.invoke(app, ["kinematics", *map(str, args)], catch_exceptions=False)
 
@@ -110,6 +137,10 @@ def test_the_command_writes_its_files(rris, tmp_path):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["coordinates"]["hip_flexion_r"]["rmse_deg"] == pytest.approx(0.0, abs=1e-3)
+    knee = summary["expected_error"]["per_coordinate"]["knee_angle_r"]["rmse_deg"]
+    assert f"expected error of the angles: {summary['expected_error']['mean_rmse_deg']:.1f}° mean RMSE (knees " \
+           f"{knee:.1f}°" in result.output and "warning [" not in result.output
+    assert json.loads((out / "gait.json").read_text())["expected_error"] == summary["expected_error"]
     assert "<ScaleTool" not in (out / "scaled.osim").read_text() and "RFLE" in (out / "scaled.osim").read_text()
 
 

@@ -17,12 +17,17 @@ for charts:
   pelvis_speed_m_s}, ``spatiotemporal`` {right, left: {cycles, stride_time_s, cadence_steps_per_min,
   speed_m_s, stride_length_m, step_length_m, stance_share_percent: {mean, sd, n} or null}}, ``curves``
   {coordinate: {right, left: {mean_deg[101], sd_deg[101], cycles}, ground_truth?: {right, left}}};
+- ``expected_error``: the error to expect of each angle {measured, mean_rmse_deg, per_coordinate {name:
+  {rmse_deg, bias_deg, recording}}, source, method, note}, from the kinematics benchmark (SIMULATED video of
+  real recordings against marker-based IK); ``warnings`` [{type ``bent-static`` | ``static-not-still``,
+  detail, …}]: the static pose bent beyond the limit or moving, named;
 - ``marker_set``, ``model``, ``subject``, ``frames``, ``frame_rate``, ``ik_seconds``, ``ik_ms_per_frame``,
   ``simulated``.
 
 Files: ``…/kinematics/ik.mot`` (OpenSim motion, degrees), ``…/kinematics/scaled.osim``,
-``…/kinematics/gait.json`` (the ``gait`` member), ``…/kinematics/plots`` and ``…/kinematics/plots/{name}``
-(PNG). 404 problem ``not-processed`` / ``result-not-produced`` as for the other results.
+``…/kinematics/gait.json`` (the ``gait`` member with ``expected_error`` and ``warnings``),
+``…/kinematics/plots`` and ``…/kinematics/plots/{name}`` (PNG). 404 problem ``not-processed`` /
+``result-not-produced`` as for the other results.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from anatomocap.api.deps import CurrentActor, Db
 from anatomocap.api.problems import PROBLEM_RESPONSES
 from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
-from anatomocap.api.schemas.documents import GaitDocument, KinematicsDocument
+from anatomocap.api.schemas.documents import GaitFile, KinematicsDocument
 from anatomocap.services import results
 from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
 
@@ -71,7 +76,8 @@ def get_model(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) ->
 
 
 @router.get("/{trial_id}/kinematics/gait.json", response_class=FileResponse,
-            responses={200: {"model": GaitDocument, "description": "The gait report."}})
+            responses={200: {"model": GaitFile, "description": "The gait report with the angles' expected "
+                                                          "error and the static pose's warnings."}})
 def get_gait(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, GAIT, "gait.json", attachment=False)
 

@@ -281,6 +281,45 @@ class ScalingError(BaseModel):
     source: str = Field(description="Where the figures come from (docs/benchmarks.md).")
 
 
+class MeasuredCoordinateError(CoordinateError):
+    recording: str = Field(description="The benchmark recording the figure comes from (the one with the larger "
+                           "RMSE).")
+
+
+class ExpectedError(BaseModel):
+    """The error to expect of each angle of this marker set against marker-based IK, from the kinematics
+    benchmark (SIMULATED video of real marker-based recordings, degrees), with where it comes from."""
+
+    measured: bool = Field(description="false: the benchmark did not measure this marker set (no figures).")
+    mean_rmse_deg: float | None
+    per_coordinate: dict[str, MeasuredCoordinateError] = Field(description="By model coordinate.")
+    source: str = Field(description="Which benchmark, which recordings (docs/benchmarks.md).")
+    method: str = Field(description="The triangulation method the figures were measured with.")
+    note: str = Field(description="What the figures are (benchmark, not this lab's validation trials).")
+
+
+class KinematicsWarning(BaseModel):
+    """A problem with the pose the model was scaled from: ``bent-static`` (a held joint of the solved static
+    pose beyond the limit: ``coordinate``, ``angle_deg``, ``limit_deg``) or ``static-not-still`` (the static
+    trial moves: ``marker``, ``motion_mm``, ``limit_mm``)."""
+
+    type: Literal["bent-static", "static-not-still"]
+    detail: str = Field(description="The problem and what to do, in a sentence.")
+    coordinate: str | None = None
+    angle_deg: float | None = None
+    limit_deg: float | None = None
+    marker: str | None = None
+    motion_mm: float | None = None
+    limit_mm: float | None = None
+
+
+class StaticMotion(BaseModel):
+    """How far a static trial's most moving required marker strays from its median place (95th percentile)."""
+
+    marker: str
+    p95_mm: float
+
+
 class LegPlacement(BaseModel):
     """dynamic-trial: where one leg's markers were placed (its most upright frames, the joints held)."""
 
@@ -300,6 +339,7 @@ class StaticPose(BaseModel):
     start_s: float
     end_s: float
     mean_speed_m_s: float = Field(description="Mean marker speed of the frames scaled from, m/s.")
+    motion: StaticMotion | None = Field(None, description="static-trial: how much it moves.")
     neutral: list[str] | None = Field(None, description=(
         "Model coordinates held at 0° while OpenSim's MarkerPlacer solved the static pose (the static trial "
         "taken as the anatomical neutral); null: the setup files' own coordinate tasks, or no MarkerPlacer "
@@ -343,3 +383,12 @@ class KinematicsDocument(BaseModel):
     ik_ms_per_frame: float
     simulated: bool
     gait: GaitDocument
+    expected_error: ExpectedError
+    warnings: list[KinematicsWarning] = Field(description="Problems with the static pose, each named.")
+
+
+class GaitFile(GaitDocument):
+    """``gait.json``: the summary's ``gait`` with the angles' expected error and the static pose's warnings."""
+
+    expected_error: ExpectedError
+    warnings: list[KinematicsWarning]

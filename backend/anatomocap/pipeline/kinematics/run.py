@@ -5,7 +5,8 @@ Shared by the ``anatomocap kinematics`` command, the service's ``kinematics`` st
 The summary document (``summary.json``, and ``GET /trials/{id}/kinematics``), ``anatomocap-kinematics``
 version 1: ``marker_set``, ``model``, ``subject`` {height_m, mass_kg}, ``static`` (how the model was scaled:
 ``source`` static-trial | standing-window | dynamic-trial, ``description`` (a sentence), ``start_s``, ``end_s``,
-``mean_speed_m_s``; ``neutral``, the coordinates held at 0° while the MarkerPlacer solved the
+``mean_speed_m_s``; for a static trial ``motion`` {marker, p95_mm}, how far its most moving required marker
+strays from its median place; ``neutral``, the coordinates held at 0° while the MarkerPlacer solved the
 static pose, null for the setup files' own tasks; ``solved_deg`` {coordinate: degrees}, hip, knee and ankle
 flexion in that solved pose; for dynamic-trial also ``frames_used``, ``segments`` {measurement: {scale, pairs}} and
 ``expected_error`` {mean_rmse_deg, per_coordinate, source} or null), ``frames``,
@@ -14,7 +15,9 @@ flexion in that solved pose; for dynamic-trial also ``frames_used``, ``segments`
 {mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
 RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and :func:`gait_report`: ``walking``,
 ``note``, ``events``, ``spatiotemporal`` {right, left}, ``curves`` {coordinate: {right, left: {mean_deg[101],
-sd_deg[101], cycles}, ground_truth?: {right, left}}}). Pelvis translations are not in ``coordinates`` or
+sd_deg[101], cycles}, ground_truth?: {right, left}}}), ``expected_error`` (:func:`expected_error`: the error
+to expect of each angle, from the benchmark, with its source) and ``warnings`` (``core.kinematics.
+static_warnings``: a bent or moving static pose, named). Pelvis translations are not in ``coordinates`` or
 ``angles_deg`` (they are in ``ik.mot``).
 """
 
@@ -39,6 +42,7 @@ from anatomocap.core.kinematics import (
     coordinate_summary,
     mean_rmse_deg,
     static_pose_of,
+    static_warnings,
     still_window,
     upright_frame,
 )
@@ -85,12 +89,45 @@ GAIT_COORDINATES = {
 DYNAMIC_SCALING_ERROR = ("anatomocap.pipeline.kinematics", "data/dynamic_scaling_error.json")
 
 
+#: The expected error of the angles themselves, per marker set (SIMULATED video of real marker-based
+#: recordings scaled from their static trials against marker-based IK of the same recordings, with the
+#: default triangulation: per coordinate the larger RMSE of the recordings, its mean offset and the recording),
+#: as ``python -m anatomocap.benchmarks.kinematics_error --record`` measured it.
+EXPECTED_ERROR = ("anatomocap.pipeline.kinematics", "data/expected_error.json")
+
+
+def _recorded(data_file: tuple[str, str]) -> dict:
+    """A benchmark's recorded error document (``source``, ``marker_sets`` {name: figures})."""
+    return json.loads(resource(*data_file).read_text(encoding="utf-8"))
+
+
 def dynamic_scaling_error(marker_set: str) -> dict | None:
     """{``mean_rmse_deg``, ``per_coordinate`` {name: {rmse_deg, bias_deg}}, ``source``} for ``marker_set``,
     or ``None`` where the benchmark did not measure it."""
-    document = json.loads(resource(*DYNAMIC_SCALING_ERROR).read_text(encoding="utf-8"))
+    document = _recorded(DYNAMIC_SCALING_ERROR)
     measured = document["marker_sets"].get(marker_set)
     return None if measured is None else {**measured, "source": document["source"]}
+
+
+def expected_error(marker_set: str) -> dict:
+    """The summary's ``expected_error``: the error to expect of each angle of a ``marker_set`` trial.
+
+    Returns:
+        {``measured`` bool, ``mean_rmse_deg``, ``per_coordinate`` {name: {rmse_deg, bias_deg, recording}},
+        ``source`` (which benchmark, which recordings), ``method`` (the triangulation it was measured with),
+        ``note``}; where the benchmark did not measure the marker set, ``measured`` false, the figures null
+        and ``note`` says so. The lab's own validation trials are not used: the service computes no
+        marker-based joint angles of a validation trial yet.
+    """
+    document = _recorded(EXPECTED_ERROR)
+    measured = document["marker_sets"].get(marker_set)
+    note = ("Benchmark figures for markers triangulated from video (not for marker-based recordings), not this "
+            "lab's: no validation trial of this lab gives marker-based joint angles to compare with.")
+    if measured is None:
+        return {"measured": False, "mean_rmse_deg": None, "per_coordinate": {}, "source": document["source"],
+                "method": document["method"],
+                "note": f"Not measured for the {marker_set} marker set: no expected error can be given."}
+    return {"measured": True, **measured, "source": document["source"], "method": document["method"], "note": note}
 
 
 #: Coordinates of the solved static pose in the summary (``static.solved_deg``).
@@ -269,6 +306,8 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "ik_ms_per_frame": round(ik.seconds / max(len(angles.time_s), 1) * 1e3, 4),
         "simulated": bool(markers.metadata.get("simulated", False)),
         "gait": gait_report(markers, profile, angles, config, reference),
+        "expected_error": expected_error(profile.name),
+        "warnings": static_warnings(static_document, config),
     }
     return KinematicsResult(summary, ik, model, work)
 
@@ -278,8 +317,9 @@ def json_text(document: dict) -> str:
 
 
 def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Write ``ik.mot``, ``scaled.osim``, ``summary.json``, ``gait.json`` and ``plots/*.png`` into
-    ``out_dir``, each atomically; returns {kind: path}."""
+    """Write ``ik.mot``, ``scaled.osim``, ``summary.json``, ``gait.json`` (the summary's ``gait`` with its
+    ``expected_error`` and ``warnings``) and ``plots/*.png`` into ``out_dir``, each atomically; returns
+    {kind: path}."""
     from anatomocap.io.kinematics_plots import write_kinematics_plots
 
     out = Path(out_dir)
@@ -287,7 +327,9 @@ def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> di
              "gait": out / "gait.json"}
     install_file(result.ik.motion, paths["ik_mot"])
     install_file(result.model, paths["scaled_osim"])
-    for kind, document in (("summary", result.summary), ("gait", result.summary["gait"])):
+    gait_document = {**result.summary["gait"], "expected_error": result.summary["expected_error"],
+                     "warnings": result.summary["warnings"]}
+    for kind, document in (("summary", result.summary), ("gait", gait_document)):
         with atomic_path(paths[kind]) as tmp:
             tmp.write_text(json_text(document), encoding="utf-8")
     paths.update(write_kinematics_plots(result.summary, out / "plots"))

@@ -1,7 +1,8 @@
 /**
  * A trial's joint kinematics (issue 13's `GET /trials/{id}/kinematics`): joint angles over time, the
  * normalised gait cycle per side (mean ± 1 SD, left and right, the ground truth dashed when there is one),
- * spatiotemporal figures, per-coordinate ranges and RMSE, IK residuals, and the exports. Pelvis rotation is
+ * spatiotemporal figures, per-coordinate ranges, RMSE and the expected error of each angle (from the benchmark,
+ * its source named), warnings about the static pose, IK residuals, and the exports. Pelvis rotation is
  * shown relative to the walking direction (its mean heading over the trial), not to the lab's axes.
  */
 import { useQuery } from "@tanstack/react-query";
@@ -16,7 +17,7 @@ import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
-import { bandSeries, coordinateLabel, cycleBand, cycleCount, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cycleCount, expectedErrorSource, expectedErrorText, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -90,6 +91,9 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
         {pose.expected_error ? ` · expected error of this scaling against a static trial: ${pose.expected_error.mean_rmse_deg.toFixed(1)}° mean RMSE, mostly constant offsets (measured on a SIMULATED walk)` : ""}
         {doc.mean_rmse_deg !== null ? ` · mean RMSE against the ground truth ${doc.mean_rmse_deg.toFixed(1)}°` : ""}
       </p>
+      {(doc.warnings ?? []).map((warning) => (
+        <p key={`${warning.type}-${warning.coordinate ?? warning.marker}`} role="alert" className="problem" data-testid="static-warning">{warning.detail}</p>
+      ))}
       {headingDeg !== null && (
         <p className="muted" data-testid="heading-note">Pelvis rotation is shown relative to the walking direction: the pelvis’s mean heading over the trial ({headingDeg.toFixed(0)}° from the lab’s x axis) is taken off. The downloads keep the lab’s axes.</p>
       )}
@@ -181,15 +185,17 @@ function CoordinateTable({ doc }: { doc: KinematicsDocument }) {
   return (
     <div className="table-scroll">
       <table aria-label="Coordinates" className="card-table">
-        <caption>{hasReference ? "Range of motion and RMSE against the ground truth (degrees)" : "Range of motion (degrees); no ground truth to compare with"}</caption>
-        <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th>{hasReference && <th>RMSE</th>}</tr></thead>
+        <caption>{hasReference ? "Range of motion and RMSE against the ground truth (degrees)" : "Range of motion (degrees); no ground truth to compare with"}, and the expected error of each angle</caption>
+        <thead><tr><th>Coordinate</th><th>Min</th><th>Max</th>{hasReference && <th>RMSE</th>}<th>Expected error (RMSE / offset)</th></tr></thead>
         <tbody>
           {rows.map(([name, c]) => (
             <tr key={name}><td>{coordinateLabel(name)}</td><td>{c.range_deg[0].toFixed(1)}</td><td>{c.range_deg[1].toFixed(1)}</td>
-              {hasReference && <td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td>}</tr>
+              {hasReference && <td>{c.rmse_deg === null ? "—" : c.rmse_deg.toFixed(1)}</td>}
+              <td title={doc.expected_error?.per_coordinate[name]?.recording}>{expectedErrorText(doc.expected_error, name)}</td></tr>
           ))}
         </tbody>
       </table>
+      <p className="muted" data-testid="expected-error-source">{expectedErrorSource(doc.expected_error)}</p>
     </div>
   );
 }

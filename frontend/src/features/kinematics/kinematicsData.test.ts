@@ -2,7 +2,7 @@ import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
 import type { KinematicsDocument } from "../../api/types";
-import { bandSeries, coordinateLabel, cycleBand, cycleCount, cyclePercent, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { bandSeries, coordinateLabel, cycleBand, cycleCount, cyclePercent, expectedErrorSource, expectedErrorText, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 
@@ -97,5 +97,26 @@ describe("a walk without a complete cycle", () => {
     const events = { ...doc.gait.events!, right: { heel_strike_s: [1.15], toe_off_s: [0.25] }, left: { heel_strike_s: [], toe_off_s: [1.38] } };
     expect(noCycleSentence(events)).toBe("No complete gait cycle in this trial: a cycle runs from one heel strike to the next of the same foot, and the heel strikes found are 1 right (at 1.15 s), 0 left. The joint angles over time are below.");
     expect(noCycleSentence(null)).toContain("heel strikes found are none");
+  });
+});
+
+describe("the expected error beside each angle", () => {
+  const error: KinematicsDocument["expected_error"] = {
+    measured: true, mean_rmse_deg: 3.32, method: "temporal", note: "Benchmark figures, not this lab's.",
+    source: "docs/benchmarks.md, 'Kinematics: expected error per coordinate': SIMULATED video of rris-walking.tsv",
+    per_coordinate: { knee_angle_r: { rmse_deg: 2.89, bias_deg: -1.92, recording: "biobuddy-right-hip.c3d" },
+                      knee_angle_l: { rmse_deg: 3.15, bias_deg: 1.75, recording: "rris-walking.tsv" } },
+  };
+  it("shows RMSE and mean offset per coordinate, a dash where not measured", () => {
+    expect(expectedErrorText(error, "knee_angle_r")).toBe("2.9 / −1.9");
+    expect(expectedErrorText(error, "knee_angle_l")).toBe("3.1 / +1.8");
+    expect(expectedErrorText(error, "subtalar_angle_r")).toBe("—");
+    expect(expectedErrorText(undefined, "knee_angle_r")).toBe("—");
+  });
+  it("names where the figures come from, or why there are none", () => {
+    expect(expectedErrorSource(error)).toMatch(/temporal triangulation: docs\/benchmarks.md.*rris-walking.tsv\. Benchmark figures/);
+    expect(expectedErrorSource({ ...error, measured: false, note: "Not measured for the body25b marker set." }))
+      .toBe("Not measured for the body25b marker set.");
+    expect(expectedErrorSource(undefined)).toMatch(/process the trial again/);
   });
 });

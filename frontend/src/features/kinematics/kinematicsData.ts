@@ -115,3 +115,24 @@ export function noCycleSentence(events: KinematicsDocument["gait"]["events"]): s
     : "none";
   return `No complete gait cycle in this trial: a cycle runs from one heel strike to the next of the same foot, and the heel strikes found are ${found}. The joint angles over time are below.`;
 }
+
+type ExpectedError = KinematicsDocument["expected_error"];
+
+/**
+ * A coordinate's expected error against marker-based IK, "RMSE / mean offset" in degrees ("2.8 / −1.9"), or
+ * "—" where the benchmark did not measure it (or a summary from before the figures existed).
+ */
+export function expectedErrorText(error: ExpectedError | undefined, name: string): string {
+  const entry = error?.per_coordinate[name];
+  if (!entry) return "—";
+  const offset = entry.bias_deg.toFixed(1).replace("-", "−");
+  return `${entry.rmse_deg.toFixed(1)} / ${entry.bias_deg >= 0 ? "+" : ""}${offset}`;
+}
+
+/** Where the expected errors come from, in sentences (or why there are none). */
+export function expectedErrorSource(error: ExpectedError | undefined): string {
+  if (!error) return "No expected error was recorded with these angles: process the trial again to get it.";
+  if (!error.measured) return error.note;
+  return `Expected error of each angle (RMSE / mean offset against marker-based IK, degrees; mean RMSE ${error.mean_rmse_deg?.toFixed(1)}°), `
+    + `measured with ${error.method} triangulation: ${error.source}. ${error.note}`;
+}
