@@ -71,6 +71,22 @@ def test_register_scope_and_kinds(world, lab_checkpoint, tmp_path):
     assert world.call("admin", "GET", "/augmenter-models").json()["total"] == 1  # nothing else stored
 
 
+def test_a_lab_augmenter_of_another_marker_set_is_refused_naming_it(world, lab_checkpoint, tmp_path):
+    payload = torch.load(lab_checkpoint, weights_only=True)
+    renames = {"RASIS": "RASI", "LASIS": "LASI"}                      # Plug-in Gait's names for the ASIS
+    foreign = tmp_path / "plug-in-gait.pt"
+    torch.save({**payload, "marker_names": [renames.get(n, n) for n in payload["marker_names"]]}, foreign)
+    problem = assert_problem(_register(world, foreign, "/augmenter-models", "pig"), 422, "invalid-checkpoint")
+    assert "another marker set" in problem["detail"] and "'RASI'" in problem["detail"], problem
+    assert "RASIS" not in problem["detail"].split("another marker set")[1]
+    wild = tmp_path / "body25.pt"
+    torch.save({**payload, "keypoint_names": ["MidHip" if n == "left_hip" else n for n in payload["keypoint_names"]]},
+               wild)
+    problem = assert_problem(_register(world, wild, "/augmenter-models", "body25"), 422, "invalid-checkpoint")
+    assert "keypoints no detector here gives: ['MidHip']" in problem["detail"], problem
+    assert world.call("admin", "GET", "/augmenter-models").json()["total"] == 0   # nothing stored
+
+
 def test_trials_use_the_chosen_or_the_default_lab_augmenter(world, app, lab_checkpoint, wild_scene):  # noqa: F811
     model = _register(world, lab_checkpoint, "/augmenter-models").json()
     trial = _trial(world, wild_scene, height_m=1.70, mass_kg=68.0)

@@ -26,6 +26,7 @@ from anatomocap.core.augmenter_training.lab import LabAugmenter
 from anatomocap.core.augmenter_training.model import SequenceAugmenterNet
 from anatomocap.core.augmenter_training.train import TrainedAugmenter
 from anatomocap.core.errors import InvalidCheckpoint, InvalidConfig
+from anatomocap.core.markerset import RRIS40_LABELS, WILD27
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
 from anatomocap.io.torch_payload import LAB_AUGMENTER
 
@@ -63,8 +64,10 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
 
     Raises:
         InvalidCheckpoint: see ``torch_payload.CheckpointFormat.read`` (a detector checkpoint or any other file
-            given as an augmenter is named as such); parameters or weights that do not fit the network. Errors
-            call the file ``display_name`` (default its name).
+            given as an augmenter is named as such); parameters or weights that do not fit the network; a model
+            of another marker set (output markers that are not RRIS40 labels, or input keypoints that are not the
+            wild keypoints our detectors give: both named). Errors call the file ``display_name`` (default its
+            name).
     """
     payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
                                          display_name=display_name)
@@ -78,6 +81,17 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
     except (KeyError, TypeError, RuntimeError, InvalidConfig) as exc:
         raise InvalidCheckpoint(f"{name}: the lab augmenter's parameters or weights do not fit ({exc})"[:600],
                                 source=name) from exc
+    foreign = [m for m in markers if m not in RRIS40_LABELS]
+    if foreign:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter gives markers of another marker set: {foreign[:10]} are "
+                                "not RRIS40 labels (MARKERSET.md), and the joint centres and kinematics read RRIS40 "
+                                "markers; train it on recordings whose markers are mapped to RRIS40 labels",
+                                source=name, foreign_markers=foreign)
+    unknown = [k for k in keypoints if k not in WILD27]
+    if unknown:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter reads keypoints no detector here gives: {unknown[:10]} "
+                                "are not among the wild keypoints (COCO-WholeBody names, MARKERSET.md)",
+                                source=name, foreign_keypoints=unknown)
     net.eval()
     return LoadedAugmenter(net, keypoints, markers, config, actual, dict(payload.get("meta", {})))
 
