@@ -16,7 +16,6 @@ Run: ``python -m anatomocap.benchmarks.kinematics [--record]``. Markerless RRIS 
 
 from __future__ import annotations
 
-import argparse
 import os
 import resource
 import subprocess
@@ -26,7 +25,7 @@ import time
 from pathlib import Path
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
-from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.benchmarks.record import machine_description, record_section, seeded_main, today
 from anatomocap.core.errors import AnatomocapError
 from anatomocap.core.kinematics import PRESETS, STATIC_NEUTRAL_JOINTS, KinematicsConfig, Subject
 from anatomocap.core.reconstruction import reconstruct
@@ -325,11 +324,7 @@ def _fmt(summary: dict, side: str, key: str) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--record", action="store_true")
-    args = parser.parse_args()
-    run(args.seed, args.record)
+    seeded_main(__doc__.splitlines()[0], run)
 
 
 if __name__ == "__main__":

@@ -18,20 +18,16 @@ Run: ``python -m anatomocap.benchmarks.kinematics_error [--seed 0] [--record]``.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import tempfile
 import time
-from importlib.resources import files
 from pathlib import Path
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.kinematics import COORDINATES, SUBJECT, _mean, _scene
-from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.benchmarks.record import machine_description, record_data_file, record_section, seeded_main, today
 from anatomocap.core.kinematics import PRESETS
 from anatomocap.core.triangulation_methods import DEFAULT_METHOD
-from anatomocap.io._files import atomic_path
 from anatomocap.pipeline.kinematics.run import EXPECTED_ERROR, reference_from_markers, run_kinematics
 
 #: (label, trial, static trial) in ``shared/data/mocap``.
@@ -96,8 +92,7 @@ def run(seed: int = 0, record: bool = False) -> dict:
     print(text)
     if record:
         record_section("kinematics-error", text)
-        with atomic_path(Path(str(files(EXPECTED_ERROR[0]).joinpath(EXPECTED_ERROR[1])))) as tmp:
-            tmp.write_text(json.dumps(expected_error_document(rows, seed), indent=1) + "\n", encoding="utf-8")
+        record_data_file(EXPECTED_ERROR, expected_error_document(rows, seed))
     return rows
 
 
@@ -153,11 +148,7 @@ def _report(rows: dict, seed: int) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--record", action="store_true")
-    args = parser.parse_args()
-    run(args.seed, args.record)
+    seeded_main(__doc__.splitlines()[0], run)
 
 
 if __name__ == "__main__":

@@ -15,20 +15,16 @@ choice's expected error (``pipeline/kinematics/data/dynamic_scaling_error.json``
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import tempfile
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.kinematics import COORDINATES, SUBJECT, _augmented, _markerless
-from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.benchmarks.record import machine_description, record_data_file, record_section, seeded_main, today
 from anatomocap.core.kinematics import coordinate_summary
-from anatomocap.io._files import atomic_path
 from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
 
 #: Where the recorded figures live (read by ``pipeline.kinematics.run``).
@@ -139,17 +135,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
                                                                "bias_deg": round(r["bias_deg"], 2)}
                                                            for n, r in v["coordinates"].items()}}
                                     for k, v in results.items()}}
-        with atomic_path(Path(str(files(ERROR_FILE[0]).joinpath(ERROR_FILE[1])))) as tmp:
-            tmp.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+        record_data_file(ERROR_FILE, document)
     return results
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--record", action="store_true")
-    args = parser.parse_args()
-    run(args.seed, args.record)
+    seeded_main(__doc__.splitlines()[0], run)
 
 
 if __name__ == "__main__":

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import datetime as _dt
+import json
 import os
 import platform
 import re
+from collections.abc import Callable
+from importlib.resources import files
 from pathlib import Path
 
 from anatomocap.io._files import atomic_path
@@ -45,3 +49,18 @@ def record_section(name: str, markdown: str, path: Path = BENCHMARKS_MD) -> None
     text = pattern.sub(lambda _: block, text) if marker in text else text.rstrip("\n") + "\n\n" + block
     with atomic_path(path) as tmp:
         tmp.write_text(text.rstrip("\n") + "\n", encoding="utf-8")
+
+
+def record_data_file(data_file: tuple[str, str], document: dict) -> None:
+    """Write a benchmark's figures that the package reads (``(package, relative path)``, JSON) atomically."""
+    with atomic_path(Path(str(files(data_file[0]).joinpath(data_file[1])))) as tmp:
+        tmp.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+
+
+def seeded_main(description: str, run: Callable[[int, bool], object]) -> None:
+    """The command line of a benchmark run as ``run(seed, record)``: ``--seed N`` (default 0), ``--record``."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--record", action="store_true")
+    args = parser.parse_args()
+    run(args.seed, args.record)
