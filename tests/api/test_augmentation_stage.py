@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from anatomocap.core.detection.mediapipe_pose import MEDIAPIPE_KEYPOINTS
+from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.synthetic.corruption import CorruptionModel
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.core.synthetic.rig import fit_ring_rig
 from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
 from anatomocap.db.enums import JobStatus
 from anatomocap.io.augmenter_model import MODEL_SHA256
+from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.trc import parse_trc
 from anatomocap.pipeline.simulate import write_scene
 from anatomocap.services.runner import run_inline
@@ -69,6 +71,16 @@ def test_wild_keypoints_become_labelled_anatomical_markers(world, app, wild_scen
     centres = parse_trc(world.call("clinician_a", "GET", f"/trials/{trial['id']}/joint-centres",
                                    params={"format": "trc"}).text)
     assert np.isfinite(centres.marker("RHJC")).mean() > 0.9
+    # the default triangulation, temporal, is what the augmenter was fed: the detected keypoints kept beside
+    # the augmented markers are the temporal reconstruction's, not the strategic one's
+    document = world.call("clinician_a", "GET", f"/trials/{trial['id']}/markers", params={"format": "json"}).json()
+    assert document["metadata"]["method"] == "temporal"
+    detections = read_detections(wild_scene.files.detections)
+    k = document["names"].index("left_knee")
+    served = np.array([[np.nan] * 3 if p[k] is None else p[k] for p in document["positions_mm"]])
+    for method, agrees in (("temporal", True), ("strategic", False)):
+        knee = reconstruct(wild_scene.rig, detections, method).markers.marker("left_knee") * 1e3
+        assert np.allclose(served, knee, atol=0.01, equal_nan=True) is agrees, method
 
 
 def test_missing_height_or_mass_is_explained_or_refused(world, app, wild_scene):
