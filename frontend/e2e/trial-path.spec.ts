@@ -42,7 +42,12 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   await expect(dialog.getByRole("checkbox", { name: /Anatomical markers/ })).toBeChecked();
   await expect(dialog.getByRole("checkbox", { name: /Joint angles/ })).toBeDisabled();
   await expect(dialog.getByTestId("cannot-run-kinematics")).toContainText("Enter the subject's height and mass to get joint angles.");
-  await expect(dialog.getByLabel("Triangulation")).toHaveValue("strategic");
+  // The dialog's triangulation is the service's default, read from its OpenAPI document (temporal), named so.
+  const openapi = await (await page.request.get(`${baseURL}/api/v1/openapi.json`)).json();
+  const serviceDefault = openapi.components.schemas.ProcessIn.properties.method.default;
+  expect(serviceDefault).toBe("temporal");
+  await expect(dialog.getByLabel("Triangulation")).toHaveValue(serviceDefault);
+  await expect(dialog.getByLabel("Triangulation").locator("option:checked")).toHaveText(/ \(default\)$/);
   await expect(dialog.getByLabel(/Detector/)).toHaveCount(0); // 2D detections uploaded: no detection to choose
   await page.screenshot({ path: join(ARTIFACTS, "process-dialog-1280x800.png") });
   await dialog.getByRole("button", { name: "Cancel" }).click();
@@ -52,6 +57,8 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   const job = page.getByLabel(/^Job \d+$/);
   await expect(job.getByTestId("job-status")).toHaveText("succeeded", { timeout: 240_000 });
   await expect(page.getByRole("link", { name: "Open the review" })).toBeVisible();
+  const markers = await (await page.request.get(`${baseURL}/api/v1/trials/${setup.trialId}/markers`)).json();
+  expect(markers.metadata.method).toBe("temporal"); // the dialog left the method to the service
 
   // Joint angles asked for through the API while the subject has no mass: that job fails.
   const clinician = await api(users.clinician);

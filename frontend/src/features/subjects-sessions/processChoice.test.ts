@@ -32,7 +32,7 @@ describe("the triangulation method", () => {
       const openapi = { components: { schemas: { ProcessIn: { properties: { method: { type: "string", default: value } } } } } };
       expect(methodDefault(openapi)).toBe(value);
       const options = methodOptions(methodDefault(openapi));
-      expect(options.filter((o) => o.label.includes("(default, recommended)")).map((o) => o.value)).toEqual([value]);
+      expect(options.filter((o) => o.label.endsWith(" (default)")).map((o) => o.value)).toEqual([value]);
       expect(options.some((o) => o.value === "")).toBe(false);
     }
   });

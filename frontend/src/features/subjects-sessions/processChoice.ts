@@ -35,9 +35,9 @@ export const PART_NOTES: Record<Part, string> = {
 };
 
 export const METHODS: { value: Method; label: string }[] = [
-  { value: "strategic", label: "Best cameras for each marker (the paper's method)" },
+  { value: "strategic", label: "Best cameras for each marker" },
   { value: "weighted", label: "All cameras, weighted by confidence" },
-  { value: "temporal", label: "Best cameras, then smoothed over time" },
+  { value: "temporal", label: "Smoothed over time" },
 ];
 
 /**
@@ -52,7 +52,7 @@ export function methodDefault(openapi: unknown): Method | null {
 
 /** The method choices, the service's default named (or, while it is unknown, a choice of "the default"). */
 export function methodOptions(serviceDefault: Method | null): { value: string; label: string }[] {
-  const options = METHODS.map((m) => (m.value === serviceDefault ? { ...m, label: `${m.label} (default, recommended)` } : m));
+  const options = METHODS.map((m) => (m.value === serviceDefault ? { ...m, label: `${m.label} (default)` } : m));
   return serviceDefault ? options : [{ value: "", label: "The service's default" }, ...options];
 }
 
