@@ -16,7 +16,6 @@ Run: ``python -m anatomocap.benchmarks.kinematics [--record]``. Markerless RRIS 
 
 from __future__ import annotations
 
-import argparse
 import os
 import resource
 import subprocess
@@ -26,7 +25,7 @@ import time
 from pathlib import Path
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
-from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.benchmarks.record import machine_description, record_section, seeded_main, today
 from anatomocap.core.errors import AnatomocapError
 from anatomocap.core.kinematics import PRESETS, STATIC_NEUTRAL_JOINTS, KinematicsConfig, Subject
 from anatomocap.core.reconstruction import reconstruct
@@ -42,28 +41,31 @@ COORDINATES = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "hip_flexion_r",
                "hip_rotation_l", "knee_angle_l", "ankle_angle_l")
 
 
-def _markerless(source: Path, seed: int) -> tuple[Trajectories, Trajectories]:
-    """(strategic triangulation, ground truth at the video frames) of a simulated scene of ``source``."""
+def _markerless(source: Path, seed: int, method: str) -> tuple[Trajectories, Trajectories]:
+    """(triangulation by ``method``, ground truth at the video frames) of a simulated scene of ``source``."""
     scene = simulate_scene_from(source, seed=seed)
-    markers = reconstruct(scene.rig, scene.detections, "strategic").markers
+    markers = reconstruct(scene.rig, scene.detections, method).markers
     truth = scene.ground_truth
     return (Trajectories(markers.points, markers.names, markers.frame_rate, truth.time_s,
                          {**markers.metadata, "simulated": True}), truth)
 
 
-def _augmented(source: Path, seed: int) -> Trajectories:
-    """OpenCap's augmenter on the strategic triangulation of simulated wild-keypoint detections of ``source``
-    (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
+def _augmented(source: Path, seed: int, method: str) -> Trajectories:
+    """OpenCap's augmenter on the triangulation (by ``method``) of simulated wild-keypoint detections of
+    ``source`` (``core/synthetic/wild_keypoints.py``), on the recording's clock."""
     from anatomocap.core.synthetic.corruption import CorruptionModel
     from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
     from anatomocap.pipeline.augment import augment_trajectories
     from anatomocap.pipeline.simulate import source_trajectories
 
     wild = simulate_wild_scene(source_trajectories(source), None, CorruptionModel.preset("default"), seed)
-    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, "strategic").markers
+    keypoints = reconstruct(wild.scene.rig, wild.scene.detections, method).markers
     keypoints = Trajectories(keypoints.points, keypoints.names, keypoints.frame_rate, wild.anatomical.time_s,
                              {**keypoints.metadata, "simulated": True})
-    return augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers
+    started = time.perf_counter()
+    augmented = augment_trajectories(keypoints, SUBJECT.height_m, SUBJECT.mass_kg).augmented.markers
+    return Trajectories(augmented.points, augmented.names, augmented.frame_rate, augmented.time_s,
+                        {**augmented.metadata, "augment_seconds": time.perf_counter() - started})
 
 
 #: The pose2sim demo's participant mass (its Config.toml; the height there is 'auto').
@@ -122,14 +124,17 @@ def _fresh_process_peak(markers: Trajectories, static: Trajectories, work: Path)
             "peak_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}
 
 
-def _scene(trial: Path, static_trial: Path, seed: int, augmented: bool) -> dict[str, Trajectories]:
-    """The SIMULATED inputs of one recording with its static trial: ground truth and anatomical markers of
-    both, and with ``augmented`` the augmenter's markers of both."""
-    walk, walk_truth = _markerless(trial, seed)
-    static, static_truth = _markerless(static_trial, seed)
+def _scene(trial: Path, static_trial: Path, seed: int, augmented: bool,
+           method: str = "strategic") -> dict[str, Trajectories]:
+    """The SIMULATED inputs of one recording with its static trial, triangulated by ``method``: ground truth
+    and anatomical markers of both, and with ``augmented`` the augmenter's markers of both (the walk's
+    metadata ``augment_seconds``: the augmenter's time on it)."""
+    walk, walk_truth = _markerless(trial, seed, method)
+    static, static_truth = _markerless(static_trial, seed, method)
     scene = {"walk": walk, "walk_truth": walk_truth, "static": static, "static_truth": static_truth}
     if augmented:
-        scene["aug_walk"], scene["aug_static"] = _augmented(trial, seed), _augmented(static_trial, seed)
+        scene["aug_walk"] = _augmented(trial, seed, method)
+        scene["aug_static"] = _augmented(static_trial, seed, method)
     return scene
 
 
@@ -319,11 +324,7 @@ def _fmt(summary: dict, side: str, key: str) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--record", action="store_true")
-    args = parser.parse_args()
-    run(args.seed, args.record)
+    seeded_main(__doc__.splitlines()[0], run)
 
 
 if __name__ == "__main__":

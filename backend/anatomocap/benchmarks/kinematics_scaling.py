@@ -15,20 +15,16 @@ choice's expected error (``pipeline/kinematics/data/dynamic_scaling_error.json``
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import tempfile
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
 from anatomocap.benchmarks.accuracy import shared_data_dir
 from anatomocap.benchmarks.kinematics import COORDINATES, SUBJECT, _augmented, _markerless
-from anatomocap.benchmarks.record import machine_description, record_section, today
+from anatomocap.benchmarks.record import machine_description, record_data_file, record_section, seeded_main, today
 from anatomocap.core.kinematics import coordinate_summary
-from anatomocap.io._files import atomic_path
 from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
 
 #: Where the recorded figures live (read by ``pipeline.kinematics.run``).
@@ -70,12 +66,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
     results = {}
     with tempfile.TemporaryDirectory() as scratch:
         work = Path(scratch)
-        walk, walk_truth = _markerless(walking, seed)
-        static, static_truth = _markerless(static_trial, seed)
+        walk, walk_truth = _markerless(walking, seed, "strategic")
+        static, static_truth = _markerless(static_trial, seed, "strategic")
         (work / "ref").mkdir()
         reference, _ = reference_from_markers(walk_truth, SUBJECT, static=static_truth, work=work / "ref")
-        results["lstm"] = _compare(_augmented(walking, seed), _augmented(static_trial, seed), "lstm", reference,
-                                   work / "lstm")
+        results["lstm"] = _compare(_augmented(walking, seed, "strategic"), _augmented(static_trial, seed, "strategic"),
+                                   "lstm", reference, work / "lstm")
         results["rris40"] = _compare(walk, static, "rris40", reference, work / "rris40")
     labels = {"lstm": "video path (augmented, OpenCap LSTM set)", "rris40": "anatomical markers (RRIS40 set)"}
     table = ["| coordinate | " + " | ".join(f"{labels[k]}: RMSE (°) | offset (°) | SD (°)" for k in labels) + " |",
@@ -139,17 +135,12 @@ def run(seed: int = 0, record: bool = False) -> dict:
                                                                "bias_deg": round(r["bias_deg"], 2)}
                                                            for n, r in v["coordinates"].items()}}
                                     for k, v in results.items()}}
-        with atomic_path(Path(str(files(ERROR_FILE[0]).joinpath(ERROR_FILE[1])))) as tmp:
-            tmp.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+        record_data_file(ERROR_FILE, document)
     return results
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--record", action="store_true")
-    args = parser.parse_args()
-    run(args.seed, args.record)
+    seeded_main(__doc__.splitlines()[0], run)
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ from anatomocap.core.augmenter_training.config import AugmenterTrainingConfig
 from anatomocap.core.augmenter_training.residual import ResidualAugmenter, ResidualCorrection
 from anatomocap.core.augmenter_training.train import TrainedResidual
 from anatomocap.core.errors import InvalidAugmenterModel, InvalidCheckpoint, InvalidConfig
+from anatomocap.core.markerset import RRIS40_LABELS, WILD27
 from anatomocap.io._archive import DEFAULT_MAX_CHECKPOINT_BYTES
 from anatomocap.io.augmenter_model import load_opencap_lstm
 from anatomocap.io.torch_payload import LAB_AUGMENTER
@@ -78,9 +79,10 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
 
     Raises:
         InvalidCheckpoint: see ``torch_payload.CheckpointFormat.read`` (a detector checkpoint or any other file
-            given as an augmenter is named as such); members that do not fit; a residual learnt on another
-            base (both named); corrected markers the base does not give (named). Errors call the file
-            ``display_name`` (default its name).
+            given as an augmenter is named as such); members that do not fit; a model of another marker set
+            (corrected markers that are not RRIS40 labels, or input keypoints that are not the wild keypoints our
+            detectors give: both named); a residual learnt on another base (both named); corrected markers the
+            base does not give (named). Errors call the file ``display_name`` (default its name).
     """
     payload, actual = LAB_AUGMENTER.read(path, sha256=sha256, max_unpacked_bytes=max_unpacked_bytes,
                                          display_name=display_name)
@@ -92,10 +94,25 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
                                     source=name)
         config = AugmenterTrainingConfig.from_dict(payload["config"])
         keypoints = tuple(str(n) for n in payload["keypoint_names"])
-        correction = ResidualCorrection(tuple(str(n) for n in payload["marker_names"]),
-                                        payload["offsets_m"].numpy(), str(payload["base"]["name"]),
+        markers = tuple(str(n) for n in payload["marker_names"])
+    except (KeyError, TypeError, AttributeError, InvalidConfig) as exc:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter's members do not fit ({exc})"[:600],
+                                source=name) from exc
+    foreign = [m for m in markers if m not in RRIS40_LABELS]
+    if foreign:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter gives markers of another marker set: {foreign[:10]} are "
+                                "not RRIS40 labels (MARKERSET.md), and the joint centres and kinematics read RRIS40 "
+                                "markers; train it on recordings whose markers are mapped to RRIS40 labels",
+                                source=name, foreign_markers=foreign)
+    unknown = [k for k in keypoints if k not in WILD27]
+    if unknown:
+        raise InvalidCheckpoint(f"{name}: the lab augmenter reads keypoints no detector here gives: {unknown[:10]} "
+                                "are not among the wild keypoints (COCO-WholeBody names, MARKERSET.md)",
+                                source=name, foreign_keypoints=unknown)
+    try:
+        correction = ResidualCorrection(markers, payload["offsets_m"].numpy(), str(payload["base"]["name"]),
                                         str(payload["base"]["sha256"]))
-    except (KeyError, TypeError, AttributeError, InvalidConfig, InvalidAugmenterModel) as exc:
+    except (KeyError, TypeError, AttributeError, InvalidAugmenterModel) as exc:
         raise InvalidCheckpoint(f"{name}: the lab augmenter's members do not fit ({exc})"[:600],
                                 source=name) from exc
     try:
