@@ -23,6 +23,7 @@ from anatomocap.api.routes import (
     health,
     jobs,
     kinematics,
+    reports,
     results,
     review,
     rigs,
@@ -49,7 +50,8 @@ API_SERVER_OPTIONS = {"server_header": False, "proxy_headers": False}
 ROUTERS = (health.router, auth.router, users.router, subjects.router, sessions.router, rigs.router,
            calibrations.router, calibrations.rig_router, trials.router, uploads.router, jobs.router,
            results.router, audit.router, agents.router, agents.trial_router, review.router,
-           detector_models.router, augmenter_models.router, datasets.router, kinematics.router)
+           detector_models.router, augmenter_models.router, datasets.router, kinematics.router,
+           reports.router)
 
 
 def create_app(settings: Settings) -> FastAPI:

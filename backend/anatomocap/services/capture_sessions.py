@@ -39,10 +39,12 @@ def get_session(db: Session, actor: Actor, session_id: int) -> CaptureSession:
 
 
 def list_sessions(db: Session, actor: Actor, *, subject_id: int | None, date_from: dt.date | None,
-                  date_to: dt.date | None, condition: str | None, limit: int,
-                  offset: int) -> Page[CaptureSession]:
-    """Sessions newest date first, filtered by subject, date range (inclusive) and condition substring."""
-    statement = narrowed(_visible(actor), {CaptureSession.subject_id: subject_id},
+                  date_to: dt.date | None, condition: str | None, limit: int, offset: int,
+                  in_reference_group: bool | None = None) -> Page[CaptureSession]:
+    """Sessions newest date first, filtered by subject, date range (inclusive), condition substring and
+    membership of the lab's reference group."""
+    statement = narrowed(_visible(actor), {CaptureSession.subject_id: subject_id,
+                                           CaptureSession.in_reference_group: in_reference_group},
                          containing={CaptureSession.condition: condition})
     if date_from is not None:
         statement = statement.where(CaptureSession.date >= date_from)

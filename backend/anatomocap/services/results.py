@@ -87,17 +87,29 @@ def result_artifact(db: Session, actor: Actor, trial_id: int, kind: str, descrip
             a stage or format never asked for; the message names the latest job's stages and formats).
     """
     trial = get_trial(db, actor, trial_id, with_calibration=False)
-    latest = None
-    for job in _succeeded_jobs(db, trial):
-        latest = latest or job
-        if kind in (job.outputs or {}):
-            return _results_of(db, trial, job)
+    found = latest_producing(db, trial, kind)
+    if found is not None:
+        return found
+    latest = _succeeded_jobs(db, trial).first()
     if latest is None:
         raise _not_processed(trial)
     raise ResultNotAvailable(f"trial {trial_id} was processed without {description}: process it again with "
                              "that chosen",
                              problem_type="result-not-produced", trial_id=trial_id, job_id=latest.id, kind=kind,
                              stages=list(latest.stages), export_formats=list(latest.config["export"]["formats"]))
+
+
+def latest_producing(db: Session, trial: Trial, kind: str) -> TrialResults | None:
+    """The results of the trial's latest succeeded job that produced the output ``kind``; ``None`` where none
+    did. The trial is one the caller may see.
+
+    Raises:
+        ResultNotAvailable: that job's results were invalidated (``results-invalidated``).
+    """
+    for job in _succeeded_jobs(db, trial):
+        if kind in (job.outputs or {}):
+            return _results_of(db, trial, job)
+    return None
 
 
 #: The results the review reads, by name, and the output each is found by.

@@ -938,6 +938,86 @@ export interface paths {
         patch: operations["update_session_api_v1_sessions__session_id__patch"];
         trace?: never;
     };
+    "/api/v1/sessions/{session_id}/reference": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        /**
+         * Put Reference Membership
+         * @description Mark the session as one of the lab's reference group, or not (lab managers and admins).
+         */
+        put: operations["put_reference_membership_api_v1_sessions__session_id__reference_put"];
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/sessions/{session_id}/report": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Session Report
+         * @description The session report (``schemas.reports``: units and fields).
+         */
+        get: operations["get_session_report_api_v1_sessions__session_id__report_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/sessions/{session_id}/report.pdf": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Session Report Pdf
+         * @description The session report as a PDF to file: A4, the subject, date and lab on every page, page numbers.
+         */
+        get: operations["get_session_report_pdf_api_v1_sessions__session_id__report_pdf_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/sessions/{session_id}/report/left-out": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        /**
+         * Put Left Out Trials
+         * @description The trials the report leaves out (the list replaces the stored one; the others are included).
+         */
+        put: operations["put_left_out_trials_api_v1_sessions__session_id__report_left_out_put"];
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/v1/subjects": {
         parameters: {
             query?: never;
@@ -2108,6 +2188,37 @@ export interface components {
          * @enum {string}
          */
         CommandStatus: "queued" | "delivered" | "done" | "failed";
+        /**
+         * ComparedSession
+         * @description The earlier (or other) visit: its session, trials, parameters and curves (no band: the band is the
+         *     lab's, shown once).
+         */
+        ComparedSession: {
+            /** Curves */
+            curves: components["schemas"]["CurveSet"][];
+            /** Parameters */
+            parameters: components["schemas"]["ParameterRow"][];
+            session: components["schemas"]["ReportSession"];
+            /** Trials */
+            trials: components["schemas"]["ReportTrial"][];
+        };
+        /** Comparison */
+        Comparison: {
+            /** Differences */
+            differences: components["schemas"]["ParameterDifference"][];
+            /**
+             * Mdc Note
+             * @description Where the MDCs come from, in a sentence.
+             */
+            mdc_note: string;
+            /**
+             * Mdc Source
+             * @description The rows' source where they share one, else mixed.
+             * @enum {string}
+             */
+            mdc_source: "lab-repeated-trials" | "benchmark" | "unavailable" | "mixed";
+            other: components["schemas"]["ComparedSession"];
+        };
         /** CoordinateError */
         CoordinateError: {
             /** Bias Deg */
@@ -2132,6 +2243,33 @@ export interface components {
              * @description Against the reference; null without one.
              */
             rmse_deg: number | null;
+        };
+        /**
+         * CurveSet
+         * @description One gait coordinate over the cycle, right and left (mean ± SD over the cycles), with the band.
+         */
+        CurveSet: {
+            /**
+             * Coordinate
+             * @description pelvis_tilt, hip_flexion, knee_angle, … (the gait report's names)
+             */
+            coordinate: string;
+            /**
+             * Joint
+             * @enum {string}
+             */
+            joint: "pelvis" | "hip" | "knee" | "ankle";
+            /** Label */
+            label: string;
+            left: components["schemas"]["CycleCurve"] | null;
+            /**
+             * Plane
+             * @enum {string}
+             */
+            plane: "sagittal" | "frontal" | "transverse";
+            /** @description Null without a reference group. */
+            reference_band: components["schemas"]["ReferenceBand"] | null;
+            right: components["schemas"]["CycleCurve"] | null;
         };
         /**
          * CycleCurve
@@ -2265,6 +2403,16 @@ export interface components {
             q3_mm: number | null;
             /** Std Mm */
             std_mm: number | null;
+        };
+        /**
+         * ExpectedAngleError
+         * @description The expected error of the angles where they come from video, degrees, and where the figure comes from.
+         */
+        ExpectedAngleError: {
+            /** Mean Rmse Deg */
+            mean_rmse_deg: number;
+            /** Source */
+            source: string;
         };
         /** GaitCurves */
         GaitCurves: {
@@ -2562,6 +2710,21 @@ export interface components {
             id: number;
             /** Name */
             name: string;
+        };
+        /** LeftOutTrials */
+        LeftOutTrials: {
+            /**
+             * Trial Ids
+             * @description The session's trials the report leaves out (replaces the list).
+             */
+            trial_ids: number[];
+        };
+        /** LeftOutTrialsOut */
+        LeftOutTrialsOut: {
+            /** Session Id */
+            session_id: number;
+            /** Trial Ids */
+            trial_ids: number[];
         };
         /**
          * LegPlacement
@@ -2861,6 +3024,60 @@ export interface components {
             total: number;
         };
         /**
+         * ParameterDifference
+         * @description This session minus the compared one, per parameter and side; whether it exceeds the minimal detectable
+         *     change (MDC95 = 1.96 × √2 × SEM).
+         */
+        ParameterDifference: {
+            /** Difference */
+            difference: number | null;
+            /**
+             * Exceeds Mdc
+             * @description |difference| > mdc; null without either.
+             */
+            exceeds_mdc: boolean | null;
+            /** Mdc */
+            mdc: number | null;
+            /**
+             * Mdc Source
+             * @enum {string}
+             */
+            mdc_source: "lab-repeated-trials" | "benchmark" | "unavailable";
+            /** Name */
+            name: string;
+            /** Other */
+            other: number | null;
+            /**
+             * Side
+             * @enum {string}
+             */
+            side: "right" | "left";
+            /** This */
+            this: number | null;
+            /** Unit */
+            unit: string;
+        };
+        /**
+         * ParameterRow
+         * @description One spatiotemporal parameter per side, mean ± SD over the cycles of the trials used, and its left/right
+         *     symmetry index, 100 × (right − left) / ((right + left) / 2) %, null where a side has no value.
+         */
+        ParameterRow: {
+            /** Label */
+            label: string;
+            left: components["schemas"]["Stat"] | null;
+            /**
+             * Name
+             * @description cadence_steps_per_min, speed_m_s, stride_time_s, stride_length_m, step_length_m, stance_share_percent
+             */
+            name: string;
+            right: components["schemas"]["Stat"] | null;
+            /** Symmetry Index Percent */
+            symmetry_index_percent: number | null;
+            /** Unit */
+            unit: string;
+        };
+        /**
          * Problem
          * @description The problem document, for the OpenAPI description (extension members are allowed).
          */
@@ -2958,6 +3175,145 @@ export interface components {
              * @default false
              */
             y_up: boolean;
+        };
+        /**
+         * ReferenceBand
+         * @description The lab's reference group's cycles of one coordinate (both sides pooled): mean ± SD per cycle point.
+         */
+        ReferenceBand: {
+            /** Cycles */
+            cycles: number;
+            /** Mean Deg */
+            mean_deg: number[];
+            /** Sd Deg */
+            sd_deg: number[];
+            /** Sessions */
+            sessions: number;
+        };
+        /**
+         * ReferenceGroupOut
+         * @description The lab's reference group the bands come from; ``exists`` false (and a ``note``) where it has none.
+         */
+        ReferenceGroupOut: {
+            /** Cycles */
+            cycles: number;
+            /** Exists */
+            exists: boolean;
+            /** Includes This Session */
+            includes_this_session: boolean;
+            /** Note */
+            note: string;
+            /** Sessions */
+            sessions: number;
+            /** Subjects */
+            subjects: number;
+        };
+        /** ReferenceMembership */
+        ReferenceMembership: {
+            /** In Reference Group */
+            in_reference_group: boolean;
+        };
+        /** ReportCalibration */
+        ReportCalibration: {
+            /**
+             * Held Out Error Mm
+             * @description Mean 3D wand error on held-out frames; null without.
+             */
+            held_out_error_mm: number | null;
+            /** Id */
+            id: number;
+            /** Method */
+            method: string;
+            /**
+             * Reprojection Rms Px
+             * @description Mean over cameras of the recorded RMS; null when the calibration records none (an imported file).
+             */
+            reprojection_rms_px: number | null;
+            /** Status */
+            status: string;
+        };
+        /** ReportLab */
+        ReportLab: {
+            /** Id */
+            id: number;
+            /** Name */
+            name: string;
+        };
+        /** ReportSession */
+        ReportSession: {
+            /** Assistive Device */
+            assistive_device: string;
+            /** Condition */
+            condition: string;
+            /**
+             * Date
+             * Format: date
+             */
+            date: string;
+            /** Id */
+            id: number;
+            /** In Reference Group */
+            in_reference_group: boolean;
+            /** Notes */
+            notes: string;
+        };
+        /** ReportSubject */
+        ReportSubject: {
+            /**
+             * Age Years
+             * @description The session's year minus the birth year; null without one.
+             */
+            age_years: number | null;
+            /** Birth Year */
+            birth_year: number | null;
+            /** Code */
+            code: string;
+            /** Height M */
+            height_m: number | null;
+            /** Id */
+            id: number;
+            /** Mass Kg */
+            mass_kg: number | null;
+            /** Sex */
+            sex: string | null;
+        };
+        /**
+         * ReportTrial
+         * @description A trial of the session and whether the report uses it: ``used`` (a walk with kinematics), ``left-out``
+         *     (a clinician left it out), ``static`` (the scaling pose, no cycles), ``not-processed`` (no kinematics yet),
+         *     ``not-a-walk`` (kinematics, but no gait cycle).
+         */
+        ReportTrial: {
+            /**
+             * Cycles
+             * @description Complete gait cycles used, by side (right, left).
+             */
+            cycles: {
+                [key: string]: number;
+            };
+            /** Id */
+            id: number;
+            /**
+             * Job Id
+             * @description The job whose kinematics the report reads; null without one.
+             */
+            job_id: number | null;
+            /** Kind */
+            kind: string;
+            /** Left Out */
+            left_out: boolean;
+            /** Name */
+            name: string;
+            /**
+             * Reason
+             * @description Why it is not used, in a sentence; null when used.
+             */
+            reason: string | null;
+            /**
+             * Status
+             * @enum {string}
+             */
+            status: "used" | "left-out" | "static" | "not-processed" | "not-a-walk";
         };
         /**
          * ResultsOut
@@ -3146,6 +3502,11 @@ export interface components {
             date: string;
             /** Id */
             id: number;
+            /**
+             * In Reference Group
+             * @description One of the lab's reference group (the report's band).
+             */
+            in_reference_group: boolean;
             /** Notes */
             notes: string;
             /**
@@ -3155,6 +3516,40 @@ export interface components {
             subject_code: string;
             /** Subject Id */
             subject_id: number;
+        };
+        /**
+         * SessionReportOut
+         * @description A session's gait report: who, when, which trials, parameters, curves with the lab's band, data quality,
+         *     and optionally another session of the same subject compared.
+         */
+        SessionReportOut: {
+            comparison: components["schemas"]["Comparison"] | null;
+            /** Curves */
+            curves: components["schemas"]["CurveSet"][];
+            /**
+             * Format
+             * @constant
+             */
+            format: "anatomocap-session-report";
+            /**
+             * Generated At
+             * Format: date-time
+             */
+            generated_at: string;
+            lab: components["schemas"]["ReportLab"];
+            /** Notes */
+            notes: string[];
+            /** Parameters */
+            parameters: components["schemas"]["ParameterRow"][];
+            /** Quality */
+            quality: components["schemas"]["TrialQuality"][];
+            reference_group: components["schemas"]["ReferenceGroupOut"];
+            session: components["schemas"]["ReportSession"];
+            subject: components["schemas"]["ReportSubject"];
+            /** Trials */
+            trials: components["schemas"]["ReportTrial"][];
+            /** Version */
+            version: number;
         };
         /** SessionUpdate */
         SessionUpdate: {
@@ -3645,6 +4040,47 @@ export interface components {
             subject_code: string;
             /** Subject Id */
             subject_id: number;
+        };
+        /**
+         * TrialQuality
+         * @description Data quality of one trial the report uses.
+         */
+        TrialQuality: {
+            calibration: components["schemas"]["ReportCalibration"];
+            /** @description Null where not measured for this marker set and scaling. */
+            expected_angle_error: components["schemas"]["ExpectedAngleError"] | null;
+            /** Ik Residual Max Mm */
+            ik_residual_max_mm: number | null;
+            /** Ik Residual Mean Mm */
+            ik_residual_mean_mm: number | null;
+            /**
+             * Kinematics Marker Set
+             * @description The OpenSim marker set IK used (rris40, lstm, body25b).
+             */
+            kinematics_marker_set: string;
+            /** @description anatomical, augmented or wild keypoints; null where the trial's report predates it. */
+            marker_set: components["schemas"]["MarkerSetOut"] | null;
+            /**
+             * Reconstructed Share
+             * @description Marker samples with at least one ray / samples.
+             */
+            reconstructed_share: number | null;
+            /**
+             * Scaling
+             * @description How the model was scaled: static-trial, standing-window, dynamic-trial.
+             */
+            scaling: string;
+            /** Scaling Description */
+            scaling_description: string;
+            /**
+             * Share Uncovered
+             * @description Points with a ray outside the calibration's coverage.
+             */
+            share_uncovered: number | null;
+            /** Simulated */
+            simulated: boolean;
+            /** Trial Id */
+            trial_id: number;
         };
         /**
          * TrialReportDocument
@@ -8400,6 +8836,8 @@ export interface operations {
                 date_to?: string | null;
                 /** @description Substring. */
                 condition?: string | null;
+                /** @description Only the lab's reference group (true) or the others (false). */
+                in_reference_group?: boolean | null;
                 /** @description Items per page. */
                 limit?: number;
                 /** @description Items skipped. */
@@ -8737,6 +9175,362 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["SessionOut"];
+                };
+            };
+            /** @description The body cannot be parsed (malformed JSON or form, a client gone mid-body) */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unsupported media type */
+            415: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    put_reference_membership_api_v1_sessions__session_id__reference_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                session_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["ReferenceMembership"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SessionOut"];
+                };
+            };
+            /** @description The body cannot be parsed (malformed JSON or form, a client gone mid-body) */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description The body is too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unsupported media type */
+            415: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/problem+json": components["schemas"]["Problem"];
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_session_report_api_v1_sessions__session_id__report_get: {
+        parameters: {
+            query?: {
+                /** @description Another session of the same subject, shown beside it. */
+                compare_to?: number | null;
+            };
+            header?: never;
+            path: {
+                session_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SessionReportOut"];
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_session_report_pdf_api_v1_sessions__session_id__report_pdf_get: {
+        parameters: {
+            query?: {
+                /** @description Another session of the same subject, shown beside it. */
+                compare_to?: number | null;
+            };
+            header?: never;
+            path: {
+                session_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description The report, A4. */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/pdf": unknown;
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    put_left_out_trials_api_v1_sessions__session_id__report_left_out_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                session_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["LeftOutTrials"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["LeftOutTrialsOut"];
                 };
             };
             /** @description The body cannot be parsed (malformed JSON or form, a client gone mid-body) */

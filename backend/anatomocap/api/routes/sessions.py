@@ -22,10 +22,13 @@ def list_sessions(actor: CurrentActor, db: Db, window: PageWindow, subject_id: D
                   date_from: Annotated[dt.date | None, Query(description="On or after.")] = None,
                   date_to: Annotated[dt.date | None, Query(description="On or before.")] = None,
                   condition: Annotated[str | None, Query(max_length=200, description="Substring.")] = None,
+                  in_reference_group: Annotated[bool | None, Query(
+                      description="Only the lab's reference group (true) or the others (false).")] = None,
                   ) -> Page[SessionOut]:
     """Sessions, newest date first."""
     page = capture_sessions.list_sessions(db, actor, subject_id=subject_id, date_from=date_from,
-                                          date_to=date_to, condition=condition, limit=window.limit,
+                                          date_to=date_to, condition=condition,
+                                          in_reference_group=in_reference_group, limit=window.limit,
                                           offset=window.offset)
     return page_of(SessionOut, page)
 

@@ -89,4 +89,5 @@ class SessionOut(Out):
     condition: str
     assistive_device: str
     notes: str
+    in_reference_group: bool = Field(description="One of the lab's reference group (the report's band).")
     created_at: dt.datetime

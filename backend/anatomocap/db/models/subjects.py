@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import datetime as dt
 
-from sqlalchemy import CheckConstraint, Date, ForeignKey, String, Text, UniqueConstraint
+from sqlalchemy import CheckConstraint, Date, ForeignKey, String, Text, UniqueConstraint, text
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from anatomocap.db.base import Base, CreatedAt, str_enum
@@ -33,7 +33,8 @@ class Subject(CreatedAt, Base):
 
 
 class CaptureSession(CreatedAt, Base):
-    """One visit of a subject to the lab (``sessions`` in the API): a date and the conditions of capture."""
+    """One visit of a subject to the lab (``sessions`` in the API): a date and the conditions of capture;
+    ``in_reference_group`` marks it as one of the lab's reference group, whose cycles make the report's band."""
 
     __tablename__ = "sessions"
 
@@ -43,6 +44,7 @@ class CaptureSession(CreatedAt, Base):
     condition: Mapped[str] = mapped_column(String(200), default="")
     assistive_device: Mapped[str] = mapped_column(String(200), default="")
     notes: Mapped[str] = mapped_column(Text, default="")
+    in_reference_group: Mapped[bool] = mapped_column(default=False, server_default=text("false"))
     created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
 
     subject: Mapped[Subject] = relationship(lazy="joined")

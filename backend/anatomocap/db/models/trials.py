@@ -26,7 +26,8 @@ from anatomocap.db.models.subjects import CaptureSession
 
 
 class Trial(CreatedAt, Base):
-    """One multi-camera recording within a session, tied to the calibration active when it was created."""
+    """One multi-camera recording within a session, tied to the calibration active when it was created;
+    ``left_out_of_report`` when a clinician leaves it out of the session's report."""
 
     __tablename__ = "trials"
     __table_args__ = (CheckConstraint("frame_rate IS NULL OR frame_rate > 0", name="frame_rate_positive"),)
@@ -41,6 +42,7 @@ class Trial(CreatedAt, Base):
         str_enum(TrialStatus, "trial_status"), default=TrialStatus.created, index=True
     )
     notes: Mapped[str] = mapped_column(Text, default="")
+    left_out_of_report: Mapped[bool] = mapped_column(default=False, server_default=text("false"))
     created_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
 
     session: Mapped[CaptureSession] = relationship(lazy="joined")
