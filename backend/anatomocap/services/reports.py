@@ -323,14 +323,15 @@ def differences(this: list[dict[str, Any]], other: list[dict[str, Any]], repeate
     notes = []
     if "lab-repeated-trials" in sources:
         notes.append(f"MDC95 = 1.96 × √2 × SEM, the SEM the within-session SD of the trial means of the lab's "
-                     f"repeated walks (these two sessions and the reference group; {max(dofs)} degrees of freedom "
-                     "at most)")
+                     f"repeated walks (these two sessions and the reference group; {max(dofs)} degree"
+                     f"{'s' if max(dofs) > 1 else ''} of freedom at most)")
     if "benchmark" in sources:
         notes.append(f"where the lab has no repeated walks, the benchmark's figure: "
                      f"{error_tables['gait_parameters']['source']}")
     if "unavailable" in sources:
         notes.append("no MDC where neither gives one")
-    return rows, overall, "; ".join(notes).capitalize() + "."
+    note = "; ".join(notes)
+    return rows, overall, note[0].upper() + note[1:] + "."
 
 
 def _session_out(session: CaptureSession) -> dict[str, Any]:
