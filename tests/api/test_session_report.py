@@ -104,7 +104,8 @@ def test_session_report_json_pdf_comparison_band_and_access(world, app, scene):
     for curve in report["curves"]:
         for side in SIDES:
             assert curve[side] == gait["curves"][curve["coordinate"]][side]
-        assert curve["reference_band"] is None and len(curve["right"]["mean_deg"]) == 101
+        assert curve["reference_band"] is None and curve["reference_band_by_side"] == {}
+        assert len(curve["right"]["mean_deg"]) == 101
     assert report["reference_group"]["exists"] is False and "no reference group" in report["reference_group"]["note"]
     (quality,) = report["quality"]
     assert quality["trial_id"] == first_walk["id"] and quality["scaling"] == "static-trial"
@@ -214,6 +215,10 @@ def test_session_report_json_pdf_comparison_band_and_access(world, app, scene):
     assert band["cycles"] == n_r + n_l and band["sessions"] == 1
     np.testing.assert_allclose(band["mean_deg"], mean, atol=1e-4)
     np.testing.assert_allclose(band["sd_deg"], np.sqrt(variance), atol=1e-4)
+    assert knee["reference_band_by_side"]["right"] == {**r, "sessions": 1}
+    pelvis = next(c for c in banded["curves"] if c["coordinate"] == "pelvis_list")
+    assert pelvis["reference_band"] is None       # one signal cut at each side's heel strikes: never pooled
+    assert pelvis["reference_band_by_side"]["left"] == {**gait["curves"]["pelvis_list"]["left"], "sessions": 1}
     banded_first = _ok(world.call("clinician_a", "GET", f"/sessions/{first_id}/report"))
     assert banded_first["reference_group"]["includes_this_session"] is True
     assert banded_first["session"]["in_reference_group"] is True

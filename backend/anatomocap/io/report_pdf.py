@@ -29,8 +29,8 @@ A4_IN = (8.27, 11.69)
 _SIDE_COLOURS = {"right": "#1b7837", "left": "#b2182b"}
 _BAND_COLOUR = "#bbbbbb"
 _RC = {"pdf.use14corefonts": True, "pdf.compression": 6, "axes.unicode_minus": False, "font.family": "sans-serif",
-       "font.sans-serif": ["Helvetica"], "font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8,
-       "xtick.labelsize": 7, "ytick.labelsize": 7, "legend.fontsize": 7}
+       "font.sans-serif": ["Helvetica", "DejaVu Sans"], "font.weight": "medium", "font.size": 8,
+       "axes.titlesize": 9, "axes.labelsize": 8, "xtick.labelsize": 7, "ytick.labelsize": 7, "legend.fontsize": 7}
 #: Layout in figure fractions: the header's and the footer's lines, the body between them.
 _TOP, _BOTTOM, _LEFT = 0.93, 0.06, 0.07
 _LINE = 0.0145
@@ -126,11 +126,12 @@ def _summary_page(report: dict[str, Any]) -> _Page:
     comparison = report["comparison"]
     if comparison is not None:
         other = comparison["other"]["session"]
+        labels = {p["name"]: p["label"] for p in report["parameters"]}
         page.heading(f"Compared with the session of {other['date']}"
                      f"{' (' + other['condition'] + ')' if other['condition'] else ''}")
         page.table([("Parameter", 0), ("Side", 0.2), ("This", 0.3), ("Other", 0.43), ("Difference", 0.56),
                     ("MDC", 0.7), ("Exceeds MDC", 0.82)],
-                   [[d["name"].replace("_", " "), d["side"], _fmt(d["this"], 3), _fmt(d["other"], 3),
+                   [[f"{labels[d['name']]} ({d['unit']})", d["side"], _fmt(d["this"], 3), _fmt(d["other"], 3),
                      _fmt(d["difference"], 3), _fmt(d["mdc"], 3),
                      {True: "yes", False: "no", None: "–"}[d["exceeds_mdc"]]] for d in comparison["differences"]])
         page.paragraph(comparison["mdc_note"], size=7)
@@ -152,6 +153,7 @@ def _quality_page(report: dict[str, Any]) -> _Page:
                      "–" if q["reconstructed_share"] is None else f"{100 * q['reconstructed_share']:.1f} %",
                      "–" if q["share_uncovered"] is None else f"{100 * q['share_uncovered']:.1f} %",
                      f"{_fmt(q['ik_residual_mean_mm'], 1)} / {_fmt(q['ik_residual_max_mm'], 1)} mm"]])
+        page.y -= 0.5 * _LINE
         page.table([("Calibration", 0), ("Method", 0.16), ("Status", 0.32), ("Reprojection RMS", 0.48),
                     ("Held-out wand error", 0.68)],
                    [[str(calibration["id"]), calibration["method"], calibration["status"],
@@ -188,15 +190,16 @@ def _curve_page(report: dict[str, Any], curves: Sequence[dict[str, Any]]) -> _Pa
     others = {c["coordinate"]: c for c in comparison["other"]["curves"]} if comparison else {}
     page = _Page(report, "Joint angles over the gait cycle (mean ± SD)")
     rows = (len(curves) + 1) // 2
-    grid = page.figure.add_gridspec(rows, 2, left=0.1, right=0.95, top=_TOP - 0.04, bottom=0.11,
-                                    hspace=0.55, wspace=0.28)
+    grid = page.figure.add_gridspec(rows, 2, left=0.1, right=0.95, top=_TOP - 0.04, bottom=0.15,
+                                    hspace=0.6, wspace=0.28)
     for i, curve in enumerate(curves):
         axes = page.figure.add_subplot(grid[i // 2, i % 2])
-        band = curve["reference_band"]
-        if band is not None:
+        bands = ([curve["reference_band"]] if curve["reference_band"] is not None
+                 else list(curve["reference_band_by_side"].values()))
+        for band in bands:
             cycle = np.arange(len(band["mean_deg"]))
             mean, sd = np.asarray(band["mean_deg"]), np.asarray(band["sd_deg"])
-            axes.fill_between(cycle, mean - sd, mean + sd, color=_BAND_COLOUR, alpha=0.6, lw=0,
+            axes.fill_between(cycle, mean - sd, mean + sd, color=_BAND_COLOUR, alpha=0.6 / len(bands), lw=0,
                               label="reference ± SD")
         for side, colour in _SIDE_COLOURS.items():
             _draw_curve(axes, curve[side], colour, side)
@@ -208,29 +211,47 @@ def _curve_page(report: dict[str, Any], curves: Sequence[dict[str, Any]]) -> _Pa
         axes.set_xlabel("gait cycle (%)")
         axes.set_ylabel("angle (°)")
         axes.grid(lw=0.3, color="#dddddd")
-    handles, labels = page.figure.axes[0].get_legend_handles_labels()
-    page.figure.legend(handles, labels, loc="lower center", ncol=min(5, len(labels)), frameon=False,
-                       bbox_to_anchor=(0.5, 0.065))
-    page.figure.text(_LEFT, 0.05, "Solid: this session, shaded ± SD; dashed: the compared session; grey: the lab's "
-                                  "reference band. " + report["reference_group"]["note"], fontsize=6.5)
+    labelled = dict(zip(*reversed(page.figure.axes[0].get_legend_handles_labels()), strict=True))
+    page.figure.legend(list(labelled.values()), list(labelled), loc="lower center", ncol=min(5, len(labelled)),
+                       frameon=False, bbox_to_anchor=(0.5, 0.085))
+    page.y = 0.075
+    page.paragraph("Solid: this session, shaded ± SD; dashed: the compared session; grey: the lab's reference band "
+                   "(pelvis: each side's band, lighter). " + report["reference_group"]["note"], width=140, size=7)
     return page
 
 
+def _pages(report: dict[str, Any]) -> list[_Page]:
+    """The summary, the curves (eight a page) and the data quality, each with its footer (under ``_RC``)."""
+    pages = [_summary_page(report)]
+    curves = report["curves"]
+    pages += [_curve_page(report, curves[i:i + _CURVES_PER_PAGE]) for i in range(0, len(curves), _CURVES_PER_PAGE)]
+    pages.append(_quality_page(report))
+    generated = str(report["generated_at"])[:16].replace("T", " ") + " UTC"
+    for number, page in enumerate(pages, start=1):
+        page.footer(number, len(pages), generated)
+    return pages
+
+
 def report_pdf(report: dict[str, Any]) -> bytes:
-    """The report document (``SessionReportOut`` as JSON) as PDF bytes: the summary, the curves (eight a page)
-    and the data quality."""
+    """The report document (``SessionReportOut`` as JSON) as PDF bytes."""
     with matplotlib.rc_context(_RC):
-        pages = [_summary_page(report)]
-        curves = report["curves"]
-        pages += [_curve_page(report, curves[i:i + _CURVES_PER_PAGE])
-                  for i in range(0, len(curves), _CURVES_PER_PAGE)]
-        pages.append(_quality_page(report))
-        generated = str(report["generated_at"])[:16].replace("T", " ") + " UTC"
         buffer = io.BytesIO()
         with PdfPages(buffer, metadata={"Title": f"Gait report, subject {report['subject']['code']}, "
                                                  f"session {report['session']['date']}",
                                         "Subject": f"{report['lab']['name']}", "Creator": "anatomocap"}) as pdf:
-            for number, page in enumerate(pages, start=1):
-                page.footer(number, len(pages), generated)
+            for page in _pages(report):
                 pdf.savefig(page.figure)
         return buffer.getvalue()
+
+
+def report_page_images(report: dict[str, Any], dpi: int = 110) -> list[bytes]:
+    """The same pages as PNG images (Agg, the same drawing; fonts: DejaVu Sans for the PDF's Helvetica, which
+    is wider, so what fits here fits in the PDF): for looking at the layout where no PDF rasteriser is
+    installed (``benchmarks.report --pages``)."""
+    images = []
+    with matplotlib.rc_context(_RC):
+        for page in _pages(report):
+            buffer = io.BytesIO()
+            page.figure.savefig(buffer, format="png", dpi=dpi)
+            images.append(buffer.getvalue())
+    return images

@@ -123,7 +123,7 @@ def session_trials(db: Session, storage: Storage, session: CaptureSession) -> Se
     rows, used = [], []
     for trial in db.scalars(select(Trial).where(Trial.session_id == session.id).order_by(Trial.id)):
         if trial.kind is TrialKind.static:
-            rows.append(_row(trial, "static", "the static pose the walks' models are scaled from"))
+            rows.append(_row(trial, "static", "the scaling pose"))
             continue
         try:
             found = latest_producing(db, trial, GAIT)
@@ -201,15 +201,17 @@ def _curve_groups(gaits: Iterable[dict[str, Any]], coordinate: str, sides: Seque
 
 def curves(used: Sequence[UsedTrial], bands: dict[str, dict[str, Any]] | None) -> list[dict[str, Any]]:
     """``CurveSet``s of the coordinates the trials have, right and left pooled over their cycles, with the
-    reference band (``bands`` by coordinate; ``None``: no band, as for a compared session)."""
+    reference bands (``bands`` by coordinate: ``reference_band`` and ``reference_band_by_side``, as
+    :func:`reference_band` makes them; ``None``: no band, as for a compared session)."""
     result = []
     for coordinate, (label, joint, plane) in CURVES.items():
         sides = {side: _rounded(gait_pooling.pool(_curve_groups((u.gait for u in used), coordinate, (side,))),
                                 CURVE_DECIMALS, curve=True) for side in SIDES}
         if sides["right"] is None and sides["left"] is None:
             continue
+        band = (bands or {}).get(coordinate, {})
         result.append({"coordinate": coordinate, "label": label, "joint": joint, "plane": plane, **sides,
-                       "reference_band": None if bands is None else bands.get(coordinate)})
+                       "reference_band": band.get("both"), "reference_band_by_side": band.get("by_side", {})})
     return result
 
 
@@ -219,18 +221,28 @@ def _reference_sessions(db: Session, lab_id: int) -> list[CaptureSession]:
                            .order_by(CaptureSession.date, CaptureSession.id)))
 
 
+def _band(groups: Sequence[SessionTrials], coordinate: str, sides: Sequence[str]) -> dict[str, Any] | None:
+    """``ReferenceBand`` of the ``sides`` cycles of ``groups``' used trials; ``None`` without a cycle."""
+    per_session = [_curve_groups((u.gait for u in g.used), coordinate, sides) for g in groups]
+    pooled = gait_pooling.pool([c for cycles in per_session for c in cycles])
+    if pooled is None:
+        return None
+    return {**_rounded(pooled, CURVE_DECIMALS, curve=True), "sessions": sum(1 for c in per_session if c)}
+
+
 def reference_band(groups: Sequence[SessionTrials], this_session_id: int) -> tuple[dict[str, Any],
                                                                                    dict[str, dict[str, Any]]]:
-    """The lab's reference group (``ReferenceGroupOut``) and its bands by coordinate (``ReferenceBand``): the
-    cycles of the group's used trials, both sides pooled, mean ± SD per cycle point."""
+    """The lab's reference group (``ReferenceGroupOut``) and its bands by coordinate: ``both`` (the cycles of
+    both sides pooled; not for the pelvis, whose two sides' cycles are one signal cut at different heel
+    strikes) and ``by_side`` {right, left}, each a ``ReferenceBand``, mean ± SD per cycle point of the cycles
+    of the group's used trials."""
     with_cycles = [g for g in groups if g.used]
     bands = {}
-    for coordinate in CURVES:
-        contributing = [g for g in with_cycles if _curve_groups((u.gait for u in g.used), coordinate, SIDES)]
-        pooled = gait_pooling.pool([c for g in contributing
-                                    for c in _curve_groups((u.gait for u in g.used), coordinate, SIDES)])
-        if pooled is not None:
-            bands[coordinate] = {**_rounded(pooled, CURVE_DECIMALS, curve=True), "sessions": len(contributing)}
+    for coordinate, (_, joint, _) in CURVES.items():
+        by_side = {side: band for side in SIDES if (band := _band(with_cycles, coordinate, (side,)))}
+        if by_side:
+            bands[coordinate] = {"both": None if joint == "pelvis" else _band(with_cycles, coordinate, SIDES),
+                                 "by_side": by_side}
     cycles = sum(row["cycles"][side] for g in with_cycles for row in g.rows if row["status"] == "used"
                  for side in SIDES)
     subjects = len({g.session.subject_id for g in with_cycles})

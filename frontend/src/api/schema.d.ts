@@ -2267,8 +2267,15 @@ export interface components {
              * @enum {string}
              */
             plane: "sagittal" | "frontal" | "transverse";
-            /** @description Null without a reference group. */
+            /** @description Hip, knee and ankle: the group's cycles of both sides pooled; null without a reference group, and for the pelvis, whose right and left cycles are the same signal from different heel strikes (see reference_band_by_side). */
             reference_band: components["schemas"]["ReferenceBand"] | null;
+            /**
+             * Reference Band By Side
+             * @description The group's right cycles and left cycles apart (keys right, left; empty without a group).
+             */
+            reference_band_by_side?: {
+                [key: string]: components["schemas"]["ReferenceBand"];
+            };
             right: components["schemas"]["CycleCurve"] | null;
         };
         /**
@@ -3178,7 +3185,7 @@ export interface components {
         };
         /**
          * ReferenceBand
-         * @description The lab's reference group's cycles of one coordinate (both sides pooled): mean ± SD per cycle point.
+         * @description The lab's reference group's cycles of one coordinate: mean ± SD per cycle point.
          */
         ReferenceBand: {
             /** Cycles */

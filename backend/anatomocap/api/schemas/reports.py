@@ -75,7 +75,7 @@ class ParameterRow(BaseModel):
 
 
 class ReferenceBand(BaseModel):
-    """The lab's reference group's cycles of one coordinate (both sides pooled): mean ± SD per cycle point."""
+    """The lab's reference group's cycles of one coordinate: mean ± SD per cycle point."""
 
     mean_deg: list[float]
     sd_deg: list[float]
@@ -92,7 +92,12 @@ class CurveSet(BaseModel):
     plane: Plane
     right: CycleCurve | None
     left: CycleCurve | None
-    reference_band: ReferenceBand | None = Field(description="Null without a reference group.")
+    reference_band: ReferenceBand | None = Field(description=(
+        "Hip, knee and ankle: the group's cycles of both sides pooled; null without a reference group, and for "
+        "the pelvis, whose right and left cycles are the same signal from different heel strikes (see "
+        "reference_band_by_side)."))
+    reference_band_by_side: dict[str, ReferenceBand] = Field(default_factory=dict, description=(
+        "The group's right cycles and left cycles apart (keys right, left; empty without a group)."))
 
 
 class ReferenceGroupOut(BaseModel):
