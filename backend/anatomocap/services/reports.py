@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,6 +22,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from anatomocap.core import gait_pooling
+from anatomocap.core.gait import SIDES
 from anatomocap.db.enums import Role, TrialKind
 from anatomocap.db.models import Artifact, CaptureSession, Lab, Subject, Trial
 from anatomocap.pipeline.kinematics.marker_sets import resource
@@ -35,33 +36,10 @@ from anatomocap.services.stages.kinematics import GAIT, SUMMARY
 from anatomocap.services.storage import Storage
 
 REPORT_FORMAT = "anatomocap-session-report"
-SIDES = ("right", "left")
 
-#: The spatiotemporal parameters in the report's order: gait report name → (label, unit).
-PARAMETERS = {
-    "cadence_steps_per_min": ("Cadence", "steps/min"),
-    "speed_m_s": ("Walking speed", "m/s"),
-    "stride_time_s": ("Stride time", "s"),
-    "stride_length_m": ("Stride length", "m"),
-    "step_length_m": ("Step length", "m"),
-    "stance_share_percent": ("Stance", "%"),
-}
-#: The cycle curves the report shows: gait report name → (label, joint, plane).
-CURVES = {
-    "pelvis_tilt": ("Pelvic tilt", "pelvis", "sagittal"),
-    "pelvis_list": ("Pelvic obliquity", "pelvis", "frontal"),
-    "pelvis_rotation": ("Pelvic rotation", "pelvis", "transverse"),
-    "hip_flexion": ("Hip flexion", "hip", "sagittal"),
-    "hip_adduction": ("Hip adduction", "hip", "frontal"),
-    "hip_rotation": ("Hip rotation", "hip", "transverse"),
-    "knee_angle": ("Knee flexion", "knee", "sagittal"),
-    "ankle_angle": ("Ankle dorsiflexion", "ankle", "sagittal"),
-}
 #: The benchmark tables the report quotes where the lab has no figures of its own: the expected error of the
 #: angles against marker-based IK, and the smallest change of a gait parameter the measurement resolves.
 MARKERLESS_ERROR = ("anatomocap.pipeline.kinematics", "data/markerless_error.json")
-#: Decimals of the gait report (``core.gait``): parameters and curves, kept so the numbers compare equal.
-PARAMETER_DECIMALS, CURVE_DECIMALS = 6, 4
 
 NOTES = (
     "Step width is not measured: the gait report has no mediolateral foot placement.",
@@ -164,85 +142,18 @@ def _ready(data: SessionTrials) -> SessionTrials:
     raise ReportNotReady(detail, session_id=session_id, to_process=[row["id"] for row in waiting])
 
 
-def _rounded(pooled: gait_pooling.Pooled | None, decimals: int, curve: bool = False) -> dict[str, Any] | None:
-    if pooled is None:
-        return None
-    if curve:
-        return {"mean_deg": [round(float(v), decimals) for v in pooled.mean],
-                "sd_deg": [round(float(v), decimals) for v in pooled.sd], "cycles": pooled.n}
-    return {"mean": round(float(pooled.mean), decimals), "sd": round(float(pooled.sd), decimals), "n": pooled.n}
-
-
-def _side_stats(gaits: Iterable[dict[str, Any]], name: str, side: str) -> list[tuple[float, float, int]]:
-    stats = ((g["spatiotemporal"][side] or {}).get(name) for g in gaits)
-    return [(s["mean"], s["sd"], s["n"]) for s in stats if s]
-
-
-def parameters(used: Sequence[UsedTrial]) -> list[dict[str, Any]]:
-    """``ParameterRow``s: each parameter per side pooled over the cycles of ``used``, with its symmetry."""
-    rows = []
-    for name, (label, unit) in PARAMETERS.items():
-        sides = {side: _rounded(gait_pooling.pool(_side_stats((u.gait for u in used), name, side)),
-                                PARAMETER_DECIMALS) for side in SIDES}
-        means = [None if sides[side] is None else sides[side]["mean"] for side in SIDES]
-        symmetry = gait_pooling.symmetry_index(*means)
-        rows.append({"name": name, "label": label, "unit": unit, **sides,
-                     "symmetry_index_percent": None if symmetry is None else round(symmetry, 2)})
-    return rows
-
-
-def _curve_groups(gaits: Iterable[dict[str, Any]], coordinate: str, sides: Sequence[str]) -> list[tuple]:
-    groups = []
-    for g in gaits:
-        entry = g["curves"].get(coordinate) or {}
-        groups += [(c["mean_deg"], c["sd_deg"], c["cycles"]) for c in (entry.get(s) for s in sides) if c]
-    return groups
-
-
-def curves(used: Sequence[UsedTrial], bands: dict[str, dict[str, Any]] | None) -> list[dict[str, Any]]:
-    """``CurveSet``s of the coordinates the trials have, right and left pooled over their cycles, with the
-    reference bands (``bands`` by coordinate: ``reference_band`` and ``reference_band_by_side``, as
-    :func:`reference_band` makes them; ``None``: no band, as for a compared session)."""
-    result = []
-    for coordinate, (label, joint, plane) in CURVES.items():
-        sides = {side: _rounded(gait_pooling.pool(_curve_groups((u.gait for u in used), coordinate, (side,))),
-                                CURVE_DECIMALS, curve=True) for side in SIDES}
-        if sides["right"] is None and sides["left"] is None:
-            continue
-        band = (bands or {}).get(coordinate, {})
-        result.append({"coordinate": coordinate, "label": label, "joint": joint, "plane": plane, **sides,
-                       "reference_band": band.get("both"), "reference_band_by_side": band.get("by_side", {})})
-    return result
-
-
 def _reference_sessions(db: Session, lab_id: int) -> list[CaptureSession]:
     return list(db.scalars(select(CaptureSession).join(CaptureSession.subject)
                            .where(Subject.lab_id == lab_id, CaptureSession.in_reference_group)
                            .order_by(CaptureSession.date, CaptureSession.id)))
 
 
-def _band(groups: Sequence[SessionTrials], coordinate: str, sides: Sequence[str]) -> dict[str, Any] | None:
-    """``ReferenceBand`` of the ``sides`` cycles of ``groups``' used trials; ``None`` without a cycle."""
-    per_session = [_curve_groups((u.gait for u in g.used), coordinate, sides) for g in groups]
-    pooled = gait_pooling.pool([c for cycles in per_session for c in cycles])
-    if pooled is None:
-        return None
-    return {**_rounded(pooled, CURVE_DECIMALS, curve=True), "sessions": sum(1 for c in per_session if c)}
-
-
-def reference_band(groups: Sequence[SessionTrials], this_session_id: int) -> tuple[dict[str, Any],
-                                                                                   dict[str, dict[str, Any]]]:
-    """The lab's reference group (``ReferenceGroupOut``) and its bands by coordinate: ``both`` (the cycles of
-    both sides pooled; not for the pelvis, whose two sides' cycles are one signal cut at different heel
-    strikes) and ``by_side`` {right, left}, each a ``ReferenceBand``, mean ± SD per cycle point of the cycles
-    of the group's used trials."""
+def reference_group(groups: Sequence[SessionTrials], this_session_id: int) -> tuple[dict[str, Any],
+                                                                                    dict[str, dict[str, Any]]]:
+    """The lab's reference group (``ReferenceGroupOut``) and its bands by coordinate
+    (``gait_pooling.reference_bands``) from the group's sessions."""
     with_cycles = [g for g in groups if g.used]
-    bands = {}
-    for coordinate, (_, joint, _) in CURVES.items():
-        by_side = {side: band for side in SIDES if (band := _band(with_cycles, coordinate, (side,)))}
-        if by_side:
-            bands[coordinate] = {"both": None if joint == "pelvis" else _band(with_cycles, coordinate, SIDES),
-                                 "by_side": by_side}
+    bands = gait_pooling.reference_bands([[u.gait for u in g.used] for g in with_cycles])
     cycles = sum(row["cycles"][side] for g in with_cycles for row in g.rows if row["status"] == "used"
                  for side in SIDES)
     subjects = len({g.session.subject_id for g in with_cycles})
@@ -298,52 +209,21 @@ def quality(used: UsedTrial, error_tables: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _trial_means(used: Sequence[UsedTrial], name: str, side: str) -> list[float]:
-    return [s[0] for s in _side_stats((u.gait for u in used), name, side)]
-
-
-def differences(this: list[dict[str, Any]], other: list[dict[str, Any]], repeated: Sequence[SessionTrials],
-                error_tables: dict[str, Any]) -> tuple[list[dict[str, Any]], str, str]:
-    """``ParameterDifference``s (this − other, per parameter and side), the MDCs' source overall and a note.
-
-    The MDC of a parameter and side comes from the repeated trials of ``repeated`` (sessions with at least two
-    used walks: each trial's mean is one measurement), else from the benchmark's figure, else none."""
-    benchmark = error_tables["gait_parameters"]["parameters"]
-    others = {row["name"]: row for row in other}
-    rows, sources, dofs = [], set(), []
-    for row in this:
-        name = row["name"]
-        for side in SIDES:
-            sem = gait_pooling.standard_error_of_measurement(
-                [_trial_means(group.used, name, side) for group in repeated])
-            if sem is not None:
-                mdc, source = gait_pooling.minimal_detectable_change(sem[0]), "lab-repeated-trials"
-                dofs.append(sem[1])
-            elif name in benchmark:
-                mdc, source = benchmark[name], "benchmark"
-            else:
-                mdc, source = None, "unavailable"
-            sources.add(source)
-            a = None if row[side] is None else row[side]["mean"]
-            b = None if others[name][side] is None else others[name][side]["mean"]
-            difference = None if a is None or b is None else round(a - b, PARAMETER_DECIMALS)
-            rows.append({"name": name, "side": side, "unit": row["unit"], "this": a, "other": b,
-                         "difference": difference, "mdc": None if mdc is None else round(mdc, PARAMETER_DECIMALS),
-                         "mdc_source": source,
-                         "exceeds_mdc": None if difference is None or mdc is None else abs(difference) > mdc})
-    overall = next(iter(sources)) if len(sources) == 1 else "mixed"
+def _mdc_note(rows: Sequence[dict[str, Any]], dof: int, error_tables: dict[str, Any]) -> tuple[str, str]:
+    """The MDCs' source overall (the rows' where they share one, else ``mixed``) and a sentence on them."""
+    sources = {row["mdc_source"] for row in rows}
     notes = []
     if "lab-repeated-trials" in sources:
         notes.append(f"MDC95 = 1.96 × √2 × SEM, the SEM the within-session SD of the trial means of the lab's "
-                     f"repeated walks (these two sessions and the reference group; {max(dofs)} degree"
-                     f"{'s' if max(dofs) > 1 else ''} of freedom at most)")
+                     f"repeated walks (these two sessions and the reference group; {dof} degree"
+                     f"{'s' if dof > 1 else ''} of freedom at most)")
     if "benchmark" in sources:
         notes.append(f"where the lab has no repeated walks, the benchmark's figure: "
                      f"{error_tables['gait_parameters']['source']}")
     if "unavailable" in sources:
         notes.append("no MDC where neither gives one")
     note = "; ".join(notes)
-    return rows, overall, note[0].upper() + note[1:] + "."
+    return (next(iter(sources)) if len(sources) == 1 else "mixed"), note[0].upper() + note[1:] + "."
 
 
 def _session_out(session: CaptureSession) -> dict[str, Any]:
@@ -379,17 +259,20 @@ def session_report(db: Session, storage: Storage, actor: Actor, session_id: int,
     subject = session.subject
     group_data = [data if g.id == session.id else session_trials(db, storage, g)
                   for g in _reference_sessions(db, subject.lab_id)]
-    group, bands = reference_band(group_data, session.id)
+    group, bands = reference_group(group_data, session.id)
     error_tables = _markerless_error()
-    this_parameters = parameters(data.used)
+    this_parameters = gait_pooling.parameter_rows([u.gait for u in data.used])
     comparison = None
     if other_session is not None:
         other = _ready(session_trials(db, storage, other_session))
-        other_parameters = parameters(other.used)
-        repeated = {s.session.id: s for s in (data, other, *group_data) if len(s.used) >= 2}
-        rows, source, note = differences(this_parameters, other_parameters, list(repeated.values()), error_tables)
+        other_gaits = [u.gait for u in other.used]
+        other_parameters = gait_pooling.parameter_rows(other_gaits)
+        repeated = {s.session.id: [u.gait for u in s.used] for s in (data, other, *group_data) if len(s.used) >= 2}
+        rows, dof = gait_pooling.parameter_differences(this_parameters, other_parameters, list(repeated.values()),
+                                                       error_tables["gait_parameters"]["parameters"])
+        source, note = _mdc_note(rows, dof, error_tables)
         comparison = {"other": {"session": _session_out(other_session), "trials": other.rows,
-                                "parameters": other_parameters, "curves": curves(other.used, None)},
+                                "parameters": other_parameters, "curves": gait_pooling.curve_sets(other_gaits)},
                       "differences": rows, "mdc_source": source, "mdc_note": note}
     return {
         "format": REPORT_FORMAT,
@@ -403,7 +286,7 @@ def session_report(db: Session, storage: Storage, actor: Actor, session_id: int,
         "session": _session_out(session),
         "trials": data.rows,
         "parameters": this_parameters,
-        "curves": curves(data.used, bands),
+        "curves": gait_pooling.curve_sets([u.gait for u in data.used], bands),
         "reference_group": group,
         "quality": [quality(u, error_tables) for u in data.used],
         "comparison": comparison,
