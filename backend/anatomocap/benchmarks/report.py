@@ -9,7 +9,8 @@ and kinematics stages (the same detections each time: the numbers, not the timin
 times, ``--repeats`` times each, the JSON report, the PDF, and the PDF compared with the earlier visit, as a
 client sees them (request to last byte), and ``io.report_pdf.report_pdf`` alone on the same document. Prints the
 figures with the load average; ``--record`` writes them into docs/benchmarks.md (section ``session-report``);
-``--pages DIR`` writes the compared PDF and its pages as PNG (the same drawing through Agg) to look at.
+``--pages DIR`` writes the compared report (JSON, PDF, and its pages as PNG: the same drawing through Agg) to
+look at.
 
     python -m anatomocap.benchmarks.report [--walks 6] [--repeats 5] [--pages docs/images] [--record]
 """
@@ -17,6 +18,7 @@ figures with the load average; ``--record`` writes them into docs/benchmarks.md 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import tempfile
@@ -139,6 +141,7 @@ def run(walks: int = 6, repeats: int = 5, pages: Path | None = None, record: boo
     if pages is not None:
         pages.mkdir(parents=True, exist_ok=True)
         (pages / "session-report.pdf").write_bytes(pdf)
+        (pages / "session-report.json").write_text(json.dumps(document, indent=1), encoding="utf-8")
         for number, image in enumerate(report_page_images(document), start=1):
             (pages / f"session-report-page-{number}.png").write_bytes(image)
         print(f"PDF and pages written to {pages}")
@@ -171,7 +174,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--walks", type=int, default=6)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--pages", type=Path, default=None, help="Write the compared PDF and its pages here.")
+    parser.add_argument("--pages", type=Path, default=None,
+                        help="Write the compared report (JSON, PDF, pages as PNG) here.")
     parser.add_argument("--record", action="store_true")
     args = parser.parse_args()
     run(args.walks, args.repeats, args.pages, args.record)

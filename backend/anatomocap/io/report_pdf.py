@@ -30,7 +30,8 @@ _SIDE_COLOURS = {"right": "#1b7837", "left": "#b2182b"}
 _BAND_COLOUR = "#bbbbbb"
 _RC = {"pdf.use14corefonts": True, "pdf.compression": 6, "axes.unicode_minus": False, "font.family": "sans-serif",
        "font.sans-serif": ["Helvetica", "DejaVu Sans"], "font.weight": "medium", "axes.titleweight": "medium",
-       "font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "xtick.labelsize": 7, "ytick.labelsize": 7, "legend.fontsize": 7}
+       "font.size": 8, "axes.titlesize": 9, "axes.labelsize": 8, "xtick.labelsize": 7, "ytick.labelsize": 7,
+       "legend.fontsize": 7}
 #: Layout in figure fractions: the header's and the footer's lines, the body between them.
 _TOP, _BOTTOM, _LEFT = 0.93, 0.06, 0.07
 _LINE = 0.0145
@@ -196,8 +197,10 @@ def _quality(flow: _Flow, report: dict[str, Any]) -> None:
         if expected:
             sentences.setdefault(f"Expected error of the angles: mean RMSE against marker-based IK, "
                                  f"{expected['source']}.", None)
-    if any(q["simulated"] for q in report["quality"]):
-        sentences.setdefault("SIMULATED data: the trials marked so are simulated, not recorded.", None)
+    simulated = [str(q["trial_id"]) for q in report["quality"] if q["simulated"]]
+    if simulated:
+        sentences.setdefault(f"SIMULATED data: trial{'s' if len(simulated) > 1 else ''} {', '.join(simulated)} "
+                             f"{'are' if len(simulated) > 1 else 'is'} simulated, not recorded.", None)
     flow.table([("Trial", 0), ("Markers", 0.06), ("IK set", 0.18), ("Reconstructed", 0.27),
                 ("Outside calib.", 0.40), ("IK residual (mm)", 0.53), ("Scaling", 0.685), ("Calib.", 0.82),
                 ("Angle error", 0.89)], rows)
@@ -210,10 +213,10 @@ def _quality(flow: _Flow, report: dict[str, Any]) -> None:
                 for c in calibrations.values()])
     flow.space()
     for sentence in sentences:
-        flow.paragraph(sentence, size=7, width=140)
+        flow.paragraph(sentence, size=7, width=130)
     flow.heading("Notes")
     for note in report["notes"]:
-        flow.paragraph(note, size=7, width=140)
+        flow.paragraph(note, size=7, width=130)
 
 
 def _draw_curve(axes, curve: dict[str, Any] | None, colour: str, label: str, dashed: bool = False) -> None:

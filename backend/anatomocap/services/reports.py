@@ -57,10 +57,9 @@ class InvalidCompare(InvalidInput, type="invalid-compare"):
 
 @dataclass(frozen=True)
 class UsedTrial:
-    """A walking trial the report uses: its job, kinematics summary, gait report and trial report (if any)."""
+    """A walking trial the report uses: its kinematics summary, gait report and trial report (if any)."""
 
     trial: Trial
-    job_id: int
     summary: dict[str, Any]
     gait: dict[str, Any]
     trial_report: dict[str, Any] | None
@@ -118,7 +117,7 @@ def session_trials(db: Session, storage: Storage, session: CaptureSession) -> Se
             rows.append(_row(trial, "left-out", "left out of the report by a clinician", found.job.id, gait))
         else:
             rows.append(_row(trial, "used", None, found.job.id, gait))
-            used.append(UsedTrial(trial, found.job.id, _json(storage, found.artifacts[SUMMARY]), gait,
+            used.append(UsedTrial(trial, _json(storage, found.artifacts[SUMMARY]), gait,
                                   _trial_report(db, storage, trial)))
     return SessionTrials(session, rows, used)
 
