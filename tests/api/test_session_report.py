@@ -10,7 +10,6 @@ and the report's queries are the services' own, tested on both databases elsewhe
 from __future__ import annotations
 
 import re
-import zlib
 
 import numpy as np
 import pytest
@@ -21,6 +20,7 @@ from anatomocap.services.runner import run_inline
 from tests.api.conftest import assert_problem
 from tests.api.test_documents import assert_describes
 from tests.api.trial_files import make_trial, upload_inputs
+from tests.io.pdf_text import page_texts
 
 SIDES = ("right", "left")
 
@@ -42,21 +42,6 @@ def _processed(world, app, scene, session_id: int, rig_id: int, kind: str, name:
 
 def _gait(world, trial_id: int) -> dict:
     return _ok(world.call("clinician_a", "GET", f"/trials/{trial_id}/kinematics/gait.json"))
-
-
-def _pdf_text(pdf: bytes) -> str:
-    """The text-showing strings of the PDF's content streams (what text search and pdftotext read): the
-    streams inflated, the strings of ``(…) Tj`` and ``[(…) …] TJ`` joined."""
-    text = []
-    for stream in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", pdf, re.S):
-        try:
-            content = zlib.decompress(stream)
-        except zlib.error:
-            continue
-        for shown in re.findall(rb"\[(.*?)\]\s*TJ|\((.*?)\)\s*Tj", content, re.S):
-            pieces = re.findall(rb"\(((?:\\.|[^\\)])*)\)", shown[0]) if shown[0] else [shown[1]]
-            text.append(b"".join(pieces).replace(b"\\(", b"(").replace(b"\\)", b")").decode("cp1252"))
-    return "\n".join(text)
 
 
 @pytest.mark.parametrize("backend", ["postgresql"])
@@ -145,7 +130,7 @@ def test_session_report_json_pdf_comparison_band_and_access(world, app, scene):
     assert pdf.content.startswith(b"%PDF-") and b"attachment" in pdf.headers["content-disposition"].encode()
     pages = len(re.findall(rb"/Type\s*/Page\b", pdf.content))
     assert pages >= 3 and re.search(rb"/MediaBox\s*\[\s*0 0 595\.44 841\.68\s*\]", pdf.content)
-    text = _pdf_text(pdf.content)
+    text = "\n".join(page_texts(pdf.content))
     assert text.count("Subject S01") == pages and text.count("lab A") >= pages
     assert text.count("Session 2024-09-10") == pages
     assert all(f"Page {i} of {pages}" in text for i in range(1, pages + 1))

@@ -5,13 +5,13 @@ row present, nothing drawn into the footer."""
 from __future__ import annotations
 
 import re
-import zlib
 
 import numpy as np
 
 from anatomocap.core import gait_pooling
 from anatomocap.core.gait import CYCLE_SAMPLES, SIDES
 from anatomocap.io.report_pdf import A4_IN, report_page_images, report_pdf
+from tests.io.pdf_text import page_texts
 
 N_WALKS = 24
 
@@ -60,27 +60,13 @@ def _report() -> dict:
     }
 
 
-def _page_texts(pdf: bytes) -> list[str]:
-    """Per page content stream (matplotlib writes one a page, in order), its shown strings."""
-    texts = []
-    for stream in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", pdf, re.S):
-        try:
-            content = zlib.decompress(stream)
-        except zlib.error:
-            continue
-        if b" Tj" in content or b"TJ" in content:
-            shown = re.findall(rb"\(((?:\\.|[^\\)])*)\)\s*Tj", content)
-            texts.append("\n".join(s.replace(b"\\(", b"(").replace(b"\\)", b")").decode("cp1252") for s in shown))
-    return texts
-
-
 def test_a_long_session_runs_onto_further_pages_each_with_header_and_page_number():
     report = _report()
     pdf = report_pdf(report)
     pages = len(re.findall(rb"/Type\s*/Page\b", pdf))
     width, height = (round(72 * v, 2) for v in A4_IN)
     assert len(re.findall(rb"/MediaBox\s*\[\s*0 0 " + f"{width} {height}".encode(), pdf)) == pages
-    texts = _page_texts(pdf)
+    texts = page_texts(pdf)
     assert len(texts) == pages >= 4         # summary (continued), curves, quality
     for number, text in enumerate(texts, start=1):
         assert "Subject P-0042" in text and "Session 2025-01-31" in text and "Gait lab Nord" in text
@@ -96,5 +82,5 @@ def test_a_long_session_runs_onto_further_pages_each_with_header_and_page_number
 
 def test_the_page_images_are_the_same_pages():
     images = report_page_images(_report(), dpi=30)
-    assert len(images) == len(_page_texts(report_pdf(_report())))
+    assert len(images) == len(page_texts(report_pdf(_report())))
     assert all(image.startswith(b"\x89PNG") for image in images)
