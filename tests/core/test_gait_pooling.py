@@ -41,3 +41,24 @@ def test_standard_error_of_measurement_and_mdc_by_hand():
     assert dof == 3 and sem == pytest.approx(math.sqrt(16 / 3))
     assert gait_pooling.minimal_detectable_change(sem) == pytest.approx(1.959964 * math.sqrt(2) * math.sqrt(16 / 3))
     assert gait_pooling.standard_error_of_measurement([[1.0], []]) is None
+
+
+def test_pelvis_rotation_relative_to_the_walk_across_the_wrap():
+    """A walk heading 175° from the lab's x axis with ±10° of pelvis rotation: its curves straddle ±180°; taken
+    relative to the walk they are the ±10° alone, the other coordinates and the SDs untouched."""
+    phase = np.linspace(0, 2 * np.pi, 101)
+    swing = 10 * np.sin(phase)
+    lab = ((175 + swing + 180) % 360) - 180                        # 165…185° written in (−180, 180]
+    curve = {"mean_deg": lab.tolist(), "sd_deg": [1.0] * 101, "cycles": 2}
+    mirrored = {**curve, "mean_deg": (((175 - swing + 180) % 360) - 180).tolist()}
+    hip = {"mean_deg": swing.tolist(), "sd_deg": [2.0] * 101, "cycles": 2}
+    gait = {"curves": {"pelvis_rotation": {"right": curve, "left": mirrored}, "hip_flexion": {"right": hip,
+                                                                                               "left": None}}}
+    relative = gait_pooling.relative_to_walk(gait)
+    assert relative["heading_deg"] == pytest.approx(175, abs=1e-6)
+    np.testing.assert_allclose(relative["curves"]["pelvis_rotation"]["right"]["mean_deg"], swing, atol=1e-4)
+    np.testing.assert_allclose(relative["curves"]["pelvis_rotation"]["left"]["mean_deg"], -swing, atol=1e-4)
+    assert relative["curves"]["pelvis_rotation"]["right"]["sd_deg"] == curve["sd_deg"]
+    assert relative["curves"]["hip_flexion"] == gait["curves"]["hip_flexion"]
+    assert gait["curves"]["pelvis_rotation"]["right"]["mean_deg"] == lab.tolist()       # the input is kept
+    assert gait_pooling.relative_to_walk({"curves": {}})["heading_deg"] is None

@@ -14,6 +14,11 @@ together.
 Symmetry index (Robinson, Herzog & Nigg 1987, J Manipulative Physiol Ther 10:172–176):
 SI = 100 × (right − left) / ((right + left) / 2), percent; 0 is symmetric.
 
+Pelvis rotation is reported relative to the walking direction, as the kinematics page shows it: OpenSim's
+pelvis rotation is measured from the lab's axes, so a straight walk along another axis reads as −97…−87°
+(issue 30). Each trial's heading — the circular mean of its pelvis rotation cycle curves, both sides — is taken
+off that trial's curves before pooling; the SDs are unchanged.
+
 Minimal detectable change at 95 % (Weir 2005, J Strength Cond Res 19:231–240; Haley & Fragala-Pinkham 2006):
 MDC95 = 1.96 × √2 × SEM, with the standard error of measurement SEM the within-subject SD of repeated
 measurements: the pooled SD (ddof 1) of each group's values about its own mean.
@@ -55,6 +60,35 @@ CURVES = {
 #: Decimals of the gait report (``core.gait``): parameters and curves.
 PARAMETER_DECIMALS, CURVE_DECIMALS = 6, 4
 Gait = Mapping[str, Any]
+
+
+#: The coordinate whose zero is the lab's axes rather than the body: a walk's heading is taken off it.
+HEADING_COORDINATE = "pelvis_rotation"
+
+
+def walk_heading_deg(gait: Gait) -> float | None:
+    """The pelvis's mean heading over a trial's cycles, degrees in (−180, 180]: the circular mean of the finite
+    points of its :data:`HEADING_COORDINATE` cycle curves (both sides); ``None`` without them."""
+    entry = gait["curves"].get(HEADING_COORDINATE) or {}
+    values = np.array([v for side in SIDES for v in (entry.get(side) or {}).get("mean_deg", [])], dtype=float)
+    values = np.deg2rad(values[np.isfinite(values)])
+    if values.size == 0:
+        return None
+    return float(np.rad2deg(np.arctan2(np.sin(values).mean(), np.cos(values).mean())))
+
+
+def relative_to_walk(gait: Gait) -> dict[str, Any]:
+    """A copy of ``gait`` whose :data:`HEADING_COORDINATE` curves are relative to the walk (its
+    :func:`walk_heading_deg` taken off, wrapped to (−180, 180], ``CURVE_DECIMALS``), with ``heading_deg`` added
+    (None where it has no such curves)."""
+    heading = walk_heading_deg(gait)
+    curves = dict(gait["curves"])
+    if heading is not None:
+        entry = curves[HEADING_COORDINATE]
+        curves[HEADING_COORDINATE] = {side: None if entry.get(side) is None else {
+            **entry[side], "mean_deg": [round(float((v - heading + 180.0) % 360.0 - 180.0), CURVE_DECIMALS)
+                                        for v in entry[side]["mean_deg"]]} for side in SIDES}
+    return {**gait, "curves": curves, "heading_deg": None if heading is None else round(heading, 2)}
 
 
 @dataclass(frozen=True)

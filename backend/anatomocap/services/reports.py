@@ -44,6 +44,8 @@ MARKERLESS_ERROR = ("anatomocap.pipeline.kinematics", "data/markerless_error.jso
 NOTES = (
     "Step width is not measured: the gait report has no mediolateral foot placement.",
     "The model's knee and ankle have one degree of freedom each: their curves are sagittal only.",
+    "Pelvis rotation is relative to the walking direction: each walk's mean pelvis heading is taken off. The "
+    "trials' own downloads keep the lab's axes.",
 )
 
 
@@ -57,7 +59,8 @@ class InvalidCompare(InvalidInput, type="invalid-compare"):
 
 @dataclass(frozen=True)
 class UsedTrial:
-    """A walking trial the report uses: its kinematics summary, gait report and trial report (if any)."""
+    """A walking trial the report uses: its kinematics summary, gait report (pelvis rotation relative to the
+    walk: ``gait_pooling.relative_to_walk``) and trial report (if any)."""
 
     trial: Trial
     summary: dict[str, Any]
@@ -117,7 +120,7 @@ def session_trials(db: Session, storage: Storage, session: CaptureSession) -> Se
             rows.append(_row(trial, "left-out", "left out of the report by a clinician", found.job.id, gait))
         else:
             rows.append(_row(trial, "used", None, found.job.id, gait))
-            used.append(UsedTrial(trial, _json(storage, found.artifacts[SUMMARY]), gait,
+            used.append(UsedTrial(trial, _json(storage, found.artifacts[SUMMARY]), gait_pooling.relative_to_walk(gait),
                                   _trial_report(db, storage, trial)))
     return SessionTrials(session, rows, used)
 
