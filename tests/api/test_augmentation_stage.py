@@ -75,7 +75,8 @@ def test_missing_height_or_mass_is_explained_or_refused(world, app, wild_scene):
     trial = _trial(world, wild_scene, ground_truth=False, height_m=1.70)  # wild keypoints have no ground truth
     refused = world.call("clinician_a", "POST", f"/trials/{trial['id']}/process", json={"augment": "yes"})
     problem = assert_problem(refused, 422, "invalid-subject")
-    assert problem["missing"] == ["mass_kg"] and "mass_kg" in problem["detail"]
+    assert problem["missing"] == ["mass_kg"] and "the subject's mass (kg)" in problem["detail"]
+    assert "/subjects" not in problem["detail"]
     assert world.call("clinician_a", "GET", "/jobs", params={"trial_id": trial["id"]}).json()["total"] == 0
     report = _process(world, app, trial)
     assert report["marker_set"]["kind"] == "wild" and "mass_kg" in report["marker_set"]["reason"]

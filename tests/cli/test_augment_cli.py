@@ -64,7 +64,8 @@ def test_bad_input_fails_with_one_line_and_leaves_the_output_alone(keypoints, tm
                   "keypoints do not look like metres"),
         "gaps": (keypoints.with_points(np.full_like(keypoints.points, np.nan)), "1.7", "70",
                  "error [invalid-trajectories]: no frame has all the keypoints"),
-        "height": (keypoints, "172", "70", "error [invalid-subject]: height_m 172.0"),
+        "height": (keypoints, "172", "70", "error [invalid-subject]: The anatomical markers need a height between "
+                   "0.8 and 2.5 m; the subject's is 172 m (heights are in metres, not centimetres)"),
     }
     for name, (trajectories, height, mass, message) in cases.items():
         inp = tmp_path / f"{name}.trc"

@@ -37,7 +37,7 @@ def test_process_a_trial_folder(shared_data, tmp_path):
     calibration = demo / "calibration" / "Calib_qualisys.toml"
     refused = anatomocap("process", demo, "-o", tmp_path / "no", "--calibration", calibration, "--augment", "yes",
                          "--height-m", "1.72")
-    assert refused.returncode == 2 and "error [invalid-subject]: the augmenter needs the subject's mass_kg" \
+    assert refused.returncode == 2 and "error [invalid-subject]: The anatomical markers need the subject's mass (kg)" \
         in refused.stderr
     assert not (tmp_path / "no").exists()  # refused before anything was detected or written
     result = anatomocap("process", demo, "-o", tmp_path / "out", "--calibration", calibration, "--workers", "2",

@@ -23,10 +23,13 @@ from anatomocap.core.trajectories import Trajectories
 
 def test_subject_needs_height_and_mass_in_range():
     assert Subject(1.7, 70).mass_kg == 70
-    with pytest.raises(InvalidSubject, match="height_m"):
+    with pytest.raises(InvalidSubject, match=r"^Joint angles need the subject's height \(m\), which is not recorded$") \
+            as no_height:
         Subject(None, 70)
-    with pytest.raises(InvalidSubject, match="mass_kg"):
+    assert no_height.value.fields == {"field": "height_m"}
+    with pytest.raises(InvalidSubject, match="need a mass between 10 and 300 kg; the subject's is 5000 kg") as heavy:
         Subject(1.7, 5000)
+    assert heavy.value.fields == {"field": "mass_kg", "value": 5000}
 
 
 def _moving_then_still(rate=100.0):

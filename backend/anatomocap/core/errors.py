@@ -9,6 +9,7 @@ agent its own in ``anatomocap.agent.errors``, all subclasses of :class:`Anatomoc
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 
@@ -108,9 +109,32 @@ class MissingMarkers(InvalidTrajectories, type="missing-markers", title="Markers
     """Markers the kinematic marker set needs are absent from the trajectories (``missing`` names them)."""
 
 
+#: The subject's measurements in the words of a sentence, with their units (the structured fields of
+#: :class:`InvalidSubject` keep the names ``height_m`` and ``mass_kg``).
+MEASUREMENT_WORDS = {"height_m": ("height", "m"), "mass_kg": ("mass", "kg")}
+
+
 class InvalidSubject(AnatomocapError, type="invalid-subject", title="Missing or invalid subject measurements"):
     """Subject measurements a stage needs that are missing or implausible (the augmenter's and kinematics'
-    height and mass)."""
+    height and mass). Its detail names the measurement in words with its unit ("the subject's mass (kg)"), not
+    where to enter it (the service's subject page, the CLI's options); ``missing`` or ``field`` (and
+    ``value``) name the measurements for scripts."""
+
+    @classmethod
+    def missing_measurements(cls, names: Sequence[str], needed_for: str, **fields: Any) -> InvalidSubject:
+        """``names`` (``height_m``, ``mass_kg``) not recorded, for ``needed_for`` (a plural: "Joint angles")."""
+        words = " and ".join(f"{MEASUREMENT_WORDS[name][0]} ({MEASUREMENT_WORDS[name][1]})" for name in names)
+        return cls(f"{needed_for} need the subject's {words}, which {'are' if len(names) > 1 else 'is'} not "
+                   "recorded", **fields)
+
+    @classmethod
+    def out_of_range(cls, name: str, value: float, low: float, high: float, needed_for: str,
+                     **fields: Any) -> InvalidSubject:
+        """``name``'s ``value`` outside ``low``–``high`` (its unit), for ``needed_for`` (a plural)."""
+        words, unit = MEASUREMENT_WORDS[name]
+        hint = " (heights are in metres, not centimetres)" if unit == "m" and value > high else ""
+        return cls(f"{needed_for} need a {words} between {low:g} and {high:g} {unit}; the subject's is "
+                   f"{value:g} {unit}{hint}", field=name, value=value, **fields)
 
 
 class InvalidAugmenterModel(AnatomocapError, type="invalid-augmenter-model", title="Invalid augmenter model"):

@@ -35,10 +35,9 @@ class Subject:
     def __post_init__(self) -> None:
         for name, value, low, high in (("height_m", self.height_m, 0.5, 2.5), ("mass_kg", self.mass_kg, 10, 300)):
             if value is None:
-                raise InvalidSubject(f"the subject's {name} is needed for kinematics (scaling sets the model's "
-                                     "mass and reports the height)", field=name)
+                raise InvalidSubject.missing_measurements([name], "Joint angles", field=name)
             if not math.isfinite(value) or not low <= value <= high:
-                raise InvalidSubject(f"{name} = {value} is outside {low}–{high}", field=name, value=value)
+                raise InvalidSubject.out_of_range(name, value, low, high, "Joint angles")
 
 
 #: Joints a static trial holds at their anatomical neutral (0°, both sides) while OpenSim's MarkerPlacer solves

@@ -46,9 +46,8 @@ def sweep(db: Session, storage: Storage, now: datetime, *, heartbeat_timeout_s: 
         unchanged = (Job.id == job.id, Job.worker == job.worker, Job.heartbeat_at == job.heartbeat_at,
                      Job.status == JobStatus.running)
         if job.attempts >= max_attempts:
-            detail = (f"the worker running stage {job.stage} of job {job.id} stopped responding "
-                      f"{job.attempts} times (no heartbeat for {heartbeat_timeout_s:g} s); the job was "
-                      "given up")
+            detail = (f"the computer processing it stopped answering {job.attempts} times (nothing heard "
+                      f"from it for {heartbeat_timeout_s:g} s); the job was given up")
             problem = {"type": "worker-lost", "title": "Worker lost", "detail": detail, "stage": job.stage,
                        "attempts": job.attempts}
             if db.execute(update(Job).where(*unchanged).values(status=JobStatus.failed, problem=problem,

@@ -117,12 +117,13 @@ def test_bad_input_gets_one_clear_error(augmenter, keypoints):
         augmenter.augment(keypoints.with_points(np.full_like(keypoints.points, np.nan)), 1.70, 68.0)
     with pytest.raises(InvalidTrajectories, match="already holds augmented"):
         augmenter.augment(augmenter.augment(keypoints, 1.70, 68.0).markers, 1.70, 68.0)
-    with pytest.raises(InvalidSubject, match="height_m") as no_height:
+    with pytest.raises(InvalidSubject, match=r"the subject's height \(m\), which is not recorded") as no_height:
         augmenter.augment(keypoints, None, 68.0)
-    assert no_height.value.type == "invalid-subject"
-    with pytest.raises(InvalidSubject, match="not cm"):
+    assert no_height.value.type == "invalid-subject" and no_height.value.fields["missing"] == ["height_m"]
+    with pytest.raises(InvalidSubject, match=r"the subject's is 170 m \(heights are in metres, not cent") as tall:
         augmenter.augment(keypoints, 170.0, 68.0)
-    with pytest.raises(InvalidSubject, match="mass_kg"):
+    assert tall.value.fields == {"field": "height_m", "value": 170.0}
+    with pytest.raises(InvalidSubject, match="need a mass between 15 and 300 kg"):
         augmenter.augment(keypoints, 1.7, -3)
     with pytest.raises(Exception, match="max_gap_s"):
         SegmentPolicy(max_gap_s=-1)

@@ -94,15 +94,13 @@ def check_subject(height_m: float | None, mass_kg: float | None) -> tuple[float,
     """The subject's height and mass as floats, or one clear error naming what is missing or implausible."""
     missing = [name for name, value in (("height_m", height_m), ("mass_kg", mass_kg)) if value is None]
     if missing:
-        raise InvalidSubject(f"the augmenter needs the subject's {' and '.join(missing)} (its inputs are scaled "
-                             "by height and take height and mass as features)", missing=missing)
+        # Its inputs are scaled by height and take height and mass as features.
+        raise InvalidSubject.missing_measurements(missing, "The anatomical markers", missing=missing)
     height, mass = float(height_m), float(mass_kg)
     if not (np.isfinite(height) and HEIGHT_RANGE_M[0] <= height <= HEIGHT_RANGE_M[1]):
-        raise InvalidSubject(f"height_m {height_m} is outside {HEIGHT_RANGE_M[0]}-{HEIGHT_RANGE_M[1]} m "
-                             "(metres expected, not cm)", field="height_m", value=height)
+        raise InvalidSubject.out_of_range("height_m", height, *HEIGHT_RANGE_M, "The anatomical markers")
     if not (np.isfinite(mass) and MASS_RANGE_KG[0] <= mass <= MASS_RANGE_KG[1]):
-        raise InvalidSubject(f"mass_kg {mass_kg} is outside {MASS_RANGE_KG[0]:g}-{MASS_RANGE_KG[1]:g} kg",
-                             field="mass_kg", value=mass)
+        raise InvalidSubject.out_of_range("mass_kg", mass, *MASS_RANGE_KG, "The anatomical markers")
     return height, mass
 
 

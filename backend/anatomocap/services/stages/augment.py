@@ -50,9 +50,8 @@ def require_measurements(db: Session, trial_id: int, mode: str) -> None:
     subject = subject_measurements(db, trial_id)
     missing = [name for name in ("height_m", "mass_kg") if subject[name] is None]
     if missing:
-        raise InvalidSubject(f"augmentation needs the subject's {' and '.join(missing)}: record them on subject "
-                             f"{subject['code']} (PATCH /subjects/{{id}}) and process again", missing=missing,
-                             subject=subject["code"])
+        raise InvalidSubject.missing_measurements(missing, "The anatomical markers", missing=missing,
+                                                  subject=subject["code"])
 
 
 def _skip_reason(markers: Trajectories, mode: str, subject: dict[str, Any]) -> str | None:
