@@ -52,6 +52,8 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   const job = page.getByLabel(/^Job \d+$/);
   await expect(job.getByTestId("job-status")).toHaveText("succeeded", { timeout: 240_000 });
   await expect(page.getByRole("link", { name: "Open the review" })).toBeVisible();
+  await expect(job.locator(".stages")).toContainText("3D markers");
+  await expect(job.locator(".stages")).not.toContainText(/triangulate|joint_centres|export/);
 
   // Joint angles asked for through the API while the subject has no mass: that job fails.
   const clinician = await api(users.clinician);
@@ -60,7 +62,12 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   await clinician.dispose();
   await page.reload();
   await expect(page.getByTestId("trial-status")).toHaveText("processed");
-  await expect(page.getByTestId("trial-failure")).toContainText("Joint angles failed: the subject's height and mass are needed.");
+  await expect(page.getByTestId("trial-failure")).toContainText("Joint angles failed: joint angles need the subject's mass (kg), "
+    + "which is not recorded. Enter the subject's mass (kg) on the subject's page, then process the trial again.");
+  const failed = page.getByLabel(/^Job \d+$/).getByRole("alert");
+  await expect(failed).toContainText("Joint angles failed: Missing or invalid subject measurements");
+  await expect(failed).toContainText("Enter the subject's mass (kg) on the subject's page");
+  await expect(failed).not.toContainText(/mass_kg|kinematics|Correct the input/);
   await page.screenshot({ path: join(ARTIFACTS, "trial-later-job-failed-1280x800.png"), fullPage: true });
   await page.getByRole("link", { name: "Open the review" }).click();
   await expect(page.getByLabel("Frame", { exact: true })).toBeVisible();

@@ -41,6 +41,12 @@ function wordsOf(field: string): FieldWords {
   return { name: plain.charAt(0).toUpperCase() + plain.slice(1) };
 }
 
+/** A measurement in a sentence, with its unit: "height_m" → "height (m)". */
+export function measurementWords(field: string): string {
+  const words = wordsOf(field);
+  return `${words.name.toLowerCase()}${words.unit ? ` (${words.unit.symbol})` : ""}`;
+}
+
 /** One issue of a 422 `validation-error` as a sentence naming the field, its unit and its range. */
 export function issueWords(issue: IssueForWords): string {
   const field = issue.field.split(".").pop() ?? issue.field;

@@ -1,13 +1,14 @@
 /**
  * A job followed live (server-sent events from /jobs/{id}/events): overall bar, each stage, per-camera bars
- * while it detects from video, the problem.
+ * while it detects from video, the problem. Stages by their names for people (`stageLabel`).
  */
 import { useQueryClient } from "@tanstack/react-query";
 import { useEffect, useState } from "react";
 import { API_BASE } from "../../api/client";
 import { queryKeys } from "../../api/queryKeys";
 import type { Job } from "../../api/types";
-import { ProblemType } from "../../components/ProblemAlert";
+import { ProblemAlert } from "../../components/ProblemAlert";
+import { stageLabel } from "./processChoice";
 import { cameraRows, detectionSecondsLeft, formatTimeLeft, runningDetection, secondsLeft, type DetectionProgress } from "./progressRows";
 
 export function stageRows(job: Job): { stage: string; state: "done" | "running" | "waiting" | "failed"; seconds?: number }[] {
@@ -20,13 +21,6 @@ export function stageRows(job: Job): { stage: string; state: "done" | "running" 
     return { stage, state: "waiting" };
   });
 }
-
-const NEXT: Record<string, string> = {
-  "invalid-video": "Replace the video it names (one per camera, the same frame count and rate on every camera, the calibrated image size), or upload 2D detections instead, then process the trial again.",
-  "detection-failed": "Replace the videos of the cameras it names and process the trial again; the other cameras' detections are kept and not redone.",
-  "no-person-detected": "Check that the subject is in view of that camera (or upload 2D detections instead), then process the trial again.",
-  "invalid-detections": "The detections file cannot be used: check it with `anatomocap triangulate`, upload a corrected one and process again.",
-};
 
 export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?: (job: Job) => void }) {
   const [job, setJob] = useState(initial);
@@ -56,7 +50,6 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
   const detection = runningDetection(job);
   // While it detects from video, the worker's estimate below replaces the one from the overall progress.
   const left = detection ? null : secondsLeft(job, Date.now());
-  const problem = job.problem as { type?: string; title?: string; detail?: string } | null;
   return (
     <div className="job" aria-label={`Job ${job.id}`}>
       <div className="job-head">
@@ -68,19 +61,12 @@ export function JobProgress({ initial, onFinished }: { initial: Job; onFinished?
       <ol className="stages">
         {stageRows(job).map((row) => (
           <li key={row.stage} className={`stage stage-${row.state}`}>
-            <span>{row.stage.replace("_", " ")}</span> <span className="muted">{row.state}{row.seconds !== undefined ? ` · ${row.seconds.toFixed(1)} s` : ""}</span>
+            <span>{stageLabel(row.stage)}</span> <span className="muted">{row.state}{row.seconds !== undefined ? ` · ${row.seconds.toFixed(1)} s` : ""}</span>
           </li>
         ))}
       </ol>
       {detection && <CameraProgress detection={detection} heartbeatAt={job.heartbeat_at} />}
-      {problem && (
-        <div role="alert" className="problem">
-          <div><strong>{problem.title ?? "The job failed"}</strong></div>
-          {problem.detail && <div className="problem-detail">{problem.detail}</div>}
-          <div className="next-step">{NEXT[problem.type ?? ""] ?? "Correct the input it names, upload it again and process the trial again; earlier inputs are kept."}</div>
-          <ProblemType type={problem.type} />
-        </div>
-      )}
+      <ProblemAlert error={job.problem} action={stageLabel(job.stage)} />
     </div>
   );
 }

@@ -34,8 +34,12 @@ describe("sentences", () => {
   });
   it("says which part failed and why, without stage names", () => {
     expect(stageLabel("kinematics")).toBe("Joint angles");
-    expect(failureSentence("kinematics", { type: "invalid-subject", detail: "kinematics needs mass_kg" }))
-      .toBe("Joint angles failed: the subject's height and mass are needed. Enter them on the subject's page and process again.");
+    expect(failureSentence("kinematics", { type: "invalid-subject", field: "mass_kg",
+                                           detail: "Joint angles need the subject's mass (kg), which is not recorded" }))
+      .toBe("Joint angles failed: joint angles need the subject's mass (kg), which is not recorded. "
+            + "Enter the subject's mass (kg) on the subject's page, then process the trial again.");
     expect(failureSentence("report", { type: "x", detail: "no marker is visible" })).toBe("Quality report failed: no marker is visible.");
+    expect(failureSentence("detect", { type: "no-person-detected", detail: "OpenCV found nobody" }))
+      .toMatch(/^2D keypoints failed: OpenCV found nobody\. Check that the subject is in view/);
   });
 });

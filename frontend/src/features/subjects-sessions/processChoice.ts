@@ -3,6 +3,8 @@
  * the processing, their defaults for a subject, the request body they make (`ProcessIn`), and the sentences
  * for what cannot run and for a job that failed.
  */
+import { nextStep } from "../../api/nextSteps";
+import type { Problem } from "../../api/problem";
 import type { components } from "../../api/schema";
 
 /** The fields of the process request the dialog sets (the others keep the service's defaults). */
@@ -110,24 +112,20 @@ export function missingInputs(missingCameras: readonly string[], total: number):
   return `Still missing the video${plural} of ${listWords(missingCameras)} (${total - missingCameras.length} of ${total} uploaded): upload ${missingCameras.length > 1 ? "them" : "it"}, or the 2D detections, to process the trial.`;
 }
 
-export interface FailureProblem {
-  type?: string;
-  title?: string;
-  detail?: string;
-  missing?: string[];
-}
+export type FailureProblem = Partial<Problem>;
 
-/** "Joint angles failed: the subject's height and mass are needed …" for a job's failed stage. */
+/**
+ * "Joint angles failed: joint angles need the subject's mass (kg), which is not recorded. Enter the subject's
+ * mass (kg) on the subject's page, then process the trial again." for a job's failed stage.
+ */
 export function failureSentence(stage: string | null | undefined, problem: FailureProblem | null | undefined): string {
-  return `${stageLabel(stage)} failed: ${failureReason(problem)}`;
+  const next = problem ? nextStep(problem) : null;
+  return `${stageLabel(stage)} failed: ${failureReason(problem)}${next ? ` ${next}` : ""}`;
 }
 
 function failureReason(problem: FailureProblem | null | undefined): string {
-  if (!problem) return "no reason was recorded.";
-  if (problem.type === "invalid-subject") {
-    return "the subject's height and mass are needed. Enter them on the subject's page and process again.";
-  }
-  if (problem.type === "worker-lost") return "the computer processing it stopped answering. Process the trial again.";
-  const reason = (problem.detail || problem.title || "no reason was recorded").trim();
-  return /[.!?]$/.test(reason) ? reason : `${reason}.`;
+  const reason = (problem?.detail || problem?.title || "no reason was recorded").trim();
+  // The detail is a sentence of its own: lower-cased after the colon, unless its first word is a name ("OpenCV").
+  const lowered = reason.replace(/^[A-Z](?=[a-z]*\b)/, (c) => c.toLowerCase());
+  return /[.!?]$/.test(lowered) ? lowered : `${lowered}.`;
 }
