@@ -36,7 +36,7 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   const { users, baseURL } = state();
   await signIn(page, users.clinician);
   await page.goto(`${baseURL}/trials/${setup.trialId}`);
-  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code}`);
+  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code} › Session of 2026-12-20 ›`);
   await page.getByRole("button", { name: "Process the trial…" }).click();
   const dialog = page.getByRole("dialog", { name: "Process the trial" });
   await expect(dialog.getByRole("checkbox", { name: /Anatomical markers/ })).toBeChecked();
@@ -71,7 +71,7 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   await page.screenshot({ path: join(ARTIFACTS, "trial-later-job-failed-1280x800.png"), fullPage: true });
   await page.getByRole("link", { name: "Open the review" }).click();
   await expect(page.getByLabel("Frame", { exact: true })).toBeVisible();
-  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code}`);
+  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code} › Session of 2026-12-20 › path walk ›`);
 
   await page.goto(`${baseURL}/sessions/${setup.sessionId}`);
   const row = page.getByRole("row", { name: /path walk/ });

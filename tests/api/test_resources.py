@@ -224,12 +224,14 @@ def test_trials_link_the_active_calibration_at_creation(world):
         "created_by_id",
         "subject_id",
         "subject_code",
+        "session_date",
         "latest_failure",
     }
     assert {k: v for k, v in trial.items() if k not in ("id", "created_at")} == {
         "session_id": session["id"],
         "subject_id": subject["id"],
         "subject_code": "S01",
+        "session_date": "2024-05-02",
         "latest_failure": None,
         "calibration_id": calibration_ids[0],
         "rig_id": rig["id"],

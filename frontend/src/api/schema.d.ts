@@ -3635,6 +3635,12 @@ export interface components {
             notes: string;
             /** Rig Id */
             rig_id: number;
+            /**
+             * Session Date
+             * Format: date
+             * @description The date of the trial's session (the pages name the session by it).
+             */
+            session_date: string;
             /** Session Id */
             session_id: number;
             status: components["schemas"]["TrialStatus"];

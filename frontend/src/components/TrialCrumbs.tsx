@@ -1,4 +1,7 @@
-/** The breadcrumbs of a trial's pages: Subjects › Subject <code> › Session › <trial> › (the trial link left out on its own page). */
+/**
+ * The breadcrumbs of a trial's pages: Subjects › Subject <code> › Session of <date> › <trial> › (the trial link left
+ * out on its own page).
+ */
 import { Link } from "react-router-dom";
 import type { Trial } from "../api/types";
 
@@ -7,7 +10,7 @@ export function TrialCrumbs({ trial, trialLink = true }: { trial: Trial | undefi
   return (
     <nav aria-label="Breadcrumbs" className="crumbs" data-testid="crumbs">
       <Link to="/subjects">Subjects</Link> › <Link to={`/subjects/${trial.subject_id}`}>Subject {trial.subject_code}</Link> ›{" "}
-      <Link to={`/sessions/${trial.session_id}`}>Session</Link> ›
+      <Link to={`/sessions/${trial.session_id}`}>Session of {trial.session_date}</Link> ›
       {trialLink && <> <Link to={`/trials/${trial.id}`}>{trial.name || `Trial ${trial.id}`}</Link> ›</>}
     </nav>
   );

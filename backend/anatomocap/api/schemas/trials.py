@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from datetime import datetime
+from datetime import date, datetime
 from typing import Annotated, Any
 
 from pydantic import AliasPath, Field
@@ -51,6 +51,8 @@ class TrialOut(Out):
     subject_id: DbInt = Field(validation_alias=AliasPath("session", "subject_id"))
     subject_code: str = Field(validation_alias=AliasPath("session", "subject", "code"),
                               description="The pseudonymous code of the trial's subject.")
+    session_date: date = Field(validation_alias=AliasPath("session", "date"),
+                               description="The date of the trial's session (the pages name the session by it).")
     calibration_id: DbInt
     rig_id: DbInt = Field(validation_alias=AliasPath("calibration", "rig_id"))
     name: str
