@@ -14,7 +14,10 @@ interface FieldWords {
   range?: [number, number];
 }
 
-/** Ranges as in the API's schemas (`backend/anatomocap/api/schemas/subjects.py`: HeightM, MassKg, BirthYear). */
+/**
+ * Ranges as the API's schemas set them (`backend/anatomocap/api/schemas/subjects.py`: HeightM, MassKg,
+ * BirthYear, no year in the future); `tests/api/test_field_messages.py` fails when they differ.
+ */
 const FIELDS: Record<string, FieldWords> = {
   height_m: { name: "Height", unit: { words: "metres", symbol: "m" }, range: [0.3, 3] },
   mass_kg: { name: "Mass", unit: { words: "kilograms", symbol: "kg" }, range: [1, 500] },
