@@ -6,11 +6,11 @@ import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import type { Subject } from "../../api/types";
-import { Field, Select } from "../../components/Field";
+import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
-import { numberFieldErrors, numberOrNull, SEX_OPTIONS } from "./SubjectsPage";
 import { useUrlFilter } from "../../components/useUrlFilter";
+import { numberFieldErrors, subjectBody, SubjectFields, subjectForm } from "./SubjectFields";
 
 export function SubjectPage({ id: subjectId }: { id: number }) {
   const [params, setFilter] = useUrlFilter();
@@ -60,15 +60,10 @@ export function SubjectPage({ id: subjectId }: { id: number }) {
 /** Every field of the subject, editable by the lab's users (the API refuses others). */
 function EditSubject({ subject }: { subject: Subject }) {
   const queryClient = useQueryClient();
-  const text = (value: number | string | null) => (value === null ? "" : String(value));
-  const [form, setForm] = useState({ code: subject.code, sex: subject.sex ?? "", height_m: text(subject.height_m),
-                                     mass_kg: text(subject.mass_kg), birth_year: text(subject.birth_year), notes: subject.notes });
+  const [form, setForm] = useState(() => subjectForm(subject));
   const save = useMutation({
     mutationFn: async () => unwrap(await api.PATCH("/api/v1/subjects/{subject_id}", {
-      params: { path: { subject_id: subject.id } },
-      body: { code: form.code, sex: (form.sex || null) as never, height_m: numberOrNull(form.height_m),
-              mass_kg: numberOrNull(form.mass_kg), birth_year: numberOrNull(form.birth_year), notes: form.notes },
-    })),
+      params: { path: { subject_id: subject.id } }, body: subjectBody(form) })),
     onSuccess: (data) => {
       queryClient.setQueryData(queryKeys.subject(subject.id), data);
       void queryClient.invalidateQueries({ queryKey: queryKeys.subjects() });
@@ -76,7 +71,6 @@ function EditSubject({ subject }: { subject: Subject }) {
   });
   const [local, setLocal] = useState<Record<string, string>>({});
   const errors = { ...(save.error ? fieldErrors(asProblem(save.error)) : {}), ...local };
-  const set = (key: keyof typeof form) => (e: { target: { value: string } }) => setForm({ ...form, [key]: e.target.value });
   const submit = (event: FormEvent) => {
     event.preventDefault();
     const found = numberFieldErrors(form);
@@ -86,14 +80,7 @@ function EditSubject({ subject }: { subject: Subject }) {
   return (
     <form className="card" aria-label="Edit subject" noValidate onSubmit={submit}>
       <h2>Subject details</h2>
-      <div className="grid">
-        <Field label="Code (pseudonymous)" name="code" value={form.code} onChange={set("code")} error={errors.code} />
-        <Select label="Sex" name="sex" value={form.sex} onChange={(v) => setForm({ ...form, sex: v })} options={SEX_OPTIONS} error={errors.sex} />
-        <Field label="Height (m)" name="height_m" inputMode="decimal" value={form.height_m} onChange={set("height_m")} error={errors.height_m} />
-        <Field label="Mass (kg)" name="mass_kg" inputMode="decimal" value={form.mass_kg} onChange={set("mass_kg")} error={errors.mass_kg} />
-        <Field label="Birth year" name="birth_year" inputMode="numeric" value={form.birth_year} onChange={set("birth_year")} error={errors.birth_year} />
-        <Field label="Notes" name="notes" value={form.notes} onChange={set("notes")} error={errors.notes} />
-      </div>
+      <SubjectFields form={form} onChange={setForm} errors={errors} />
       {save.error && Object.keys(errors).length === 0 && <ProblemAlert error={save.error} action="Saving the subject" />}
       <button type="submit" disabled={save.isPending}>Save</button>
       {save.isSuccess && <span role="status"> Saved.</span>}

@@ -5,13 +5,9 @@ import { Link, useSearchParams } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
-import { Field, Select } from "../../components/Field";
+import { Field } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
-
-export const SEX_OPTIONS = [
-  { value: "", label: "not given" }, { value: "female", label: "female" }, { value: "male", label: "male" },
-  { value: "other", label: "other" },
-];
+import { numberFieldErrors, subjectBody, SubjectFields, subjectForm } from "./SubjectFields";
 
 export function SubjectsPage() {
   const [params, setParams] = useSearchParams();
@@ -45,38 +41,18 @@ export function SubjectsPage() {
   );
 }
 
-export function numberOrNull(text: string): number | null {
-  return text.trim() === "" ? null : Number(text.trim().replace(",", "."));
-}
-
-const NUMBER_FIELDS = { height_m: "a height in metres, e.g. 1.72", mass_kg: "a mass in kilograms, e.g. 70.5", birth_year: "a year, e.g. 1984" } as const;
-
-/** Messages for number fields whose text is not a number ("seventy"), checked before anything is sent. */
-export function numberFieldErrors(form: Record<keyof typeof NUMBER_FIELDS, string>): Record<string, string> {
-  const out: Record<string, string> = {};
-  for (const [key, example] of Object.entries(NUMBER_FIELDS)) {
-    const value = numberOrNull(form[key as keyof typeof NUMBER_FIELDS]);
-    if (value !== null && !Number.isFinite(value)) out[key] = `“${form[key as keyof typeof NUMBER_FIELDS].trim()}” is not a number: enter ${example}`;
-  }
-  return out;
-}
-
 function NewSubject() {
   const queryClient = useQueryClient();
-  const [form, setForm] = useState({ code: "", sex: "", height_m: "", mass_kg: "", birth_year: "", notes: "" });
+  const [form, setForm] = useState(subjectForm);
   const create = useMutation({
-    mutationFn: async () => unwrap(await api.POST("/api/v1/subjects", {
-      body: { code: form.code, sex: (form.sex || null) as never, height_m: numberOrNull(form.height_m),
-              mass_kg: numberOrNull(form.mass_kg), birth_year: numberOrNull(form.birth_year), notes: form.notes },
-    })),
+    mutationFn: async () => unwrap(await api.POST("/api/v1/subjects", { body: subjectBody(form) })),
     onSuccess: () => {
-      setForm({ code: "", sex: "", height_m: "", mass_kg: "", birth_year: "", notes: "" });
+      setForm(subjectForm());
       void queryClient.invalidateQueries({ queryKey: queryKeys.subjects() });
     },
   });
   const [local, setLocal] = useState<Record<string, string>>({});
   const errors = { ...(create.error ? fieldErrors(asProblem(create.error)) : {}), ...local };
-  const set = (key: keyof typeof form) => (e: { target: { value: string } }) => setForm({ ...form, [key]: e.target.value });
   const submit = (event: FormEvent) => {
     event.preventDefault();
     const found = numberFieldErrors(form);
@@ -90,14 +66,7 @@ function NewSubject() {
   return (
     <form className="card" onSubmit={submit} aria-label="New subject" noValidate>
       <h2>New subject</h2>
-      <div className="grid">
-        <Field label="Code (pseudonymous)" name="code" value={form.code} onChange={set("code")} error={errors.code} />
-        <Select label="Sex" name="sex" value={form.sex} onChange={(v) => setForm({ ...form, sex: v })} options={SEX_OPTIONS} error={errors.sex} />
-        <Field label="Height (m)" name="height_m" inputMode="decimal" value={form.height_m} onChange={set("height_m")} error={errors.height_m} />
-        <Field label="Mass (kg)" name="mass_kg" inputMode="decimal" value={form.mass_kg} onChange={set("mass_kg")} error={errors.mass_kg} />
-        <Field label="Birth year" name="birth_year" inputMode="numeric" value={form.birth_year} onChange={set("birth_year")} error={errors.birth_year} />
-        <Field label="Notes" name="notes" value={form.notes} onChange={set("notes")} error={errors.notes} />
-      </div>
+      <SubjectFields form={form} onChange={setForm} errors={errors} />
       {create.error && Object.keys(errors).length === 0 && <ProblemAlert error={create.error} action="Creating the subject" />}
       {Object.keys(errors).length > 0 && <p role="alert" className="field-error">Correct the fields marked above.</p>}
       <button type="submit" disabled={create.isPending}>Create subject</button>
