@@ -35,6 +35,7 @@ from anatomocap.viewer.server import (
     ViewerDenied,
     check_origin,
     frustum_pose,
+    label_heights_m,
     nearest_to_ray,
     segments,
     session_cookie,
@@ -249,3 +250,23 @@ def test_the_view_frames_the_subject_from_between_the_cameras():
     walked = (high - low)[:2].max()
     assert 1.6 * (high - low)[2] <= distance < 1.2 * walked  # most of the walk in view, the subject not a speck
     assert position[2] > look_at[2]
+
+
+def test_labels_of_markers_close_together_take_heights_that_clear_each_other():
+    """Issue 30: LPSIS and RPSIS (0.09 m apart) touched when 4 apart in the selection (one height each 4)."""
+    pelvis_m = {"RASIS": (0.12, 0.10, 1.00), "LASIS": (0.12, -0.10, 1.00), "RTEMP": (0.0, 0.08, 1.62),
+                "RGT": (0.0, 0.17, 0.92), "RPSIS": (-0.06, 0.045, 1.03), "C7": (-0.05, 0.0, 1.45),
+                "RHEE": (-0.1, 0.1, 0.05), "LPSIS": (-0.06, -0.045, 1.03)}
+    points_m = np.array(list(pelvis_m.values()))
+    heights_m = label_heights_m(points_m)
+    anchors_m = points_m + np.outer(heights_m, (0.0, 0.0, 1.0))
+    for i in range(len(anchors_m)):
+        for j in range(i + 1, len(anchors_m)):
+            across_m = np.hypot(*(anchors_m[i, :2] - anchors_m[j, :2]))
+            up_m = abs(anchors_m[i, 2] - anchors_m[j, 2])
+            assert across_m >= 0.36 or up_m >= 0.1, (list(pelvis_m)[i], list(pelvis_m)[j], across_m, up_m)
+    names = list(pelvis_m)
+    assert heights_m[names.index("LPSIS")] != heights_m[names.index("RPSIS")]
+    # Markers far from the others keep their label low, next to them.
+    assert heights_m[names.index("RTEMP")] == heights_m[names.index("RHEE")] == 0.06
+    assert label_heights_m(np.empty((0, 3))).shape == (0,)

@@ -63,10 +63,54 @@ SELECTED_RGB = (255, 120, 0)
 CENTRE_RGB = (20, 130, 50)
 TRUTH_RGB = (210, 25, 25)
 CAMERA_RGB = (70, 70, 70)
-#: Radius of a selected marker's sphere (m), and the heights above it (m) its label takes in turn, so that the
-#: labels of markers close together (the two ankles: "LFALRFAL") stand one above the other.
+#: Radius of a selected marker's sphere (m), and the heights above it (m) a label may take (``label_heights_m``),
+#: so that the labels of markers close together (the two ankles: "LFALRFAL"; the pelvis's four and a hip: six)
+#: stand one above the other.
 SELECTED_RADIUS_M = 0.035
-LABEL_HEIGHTS_M = (0.06, 0.18, 0.30, 0.42)
+LABEL_HEIGHTS_M = (0.06, 0.18, 0.30, 0.42, 0.54, 0.66)
+#: The room a label takes around its anchor (m): wide across, short up. A label is drawn at a constant size on
+#: the screen, so this is a choice, not its size: labels of markers up to 0.36 m apart across stand at
+#: different heights, and the heights (0.12 m apart) then clear each other.
+LABEL_HALF_WIDTH_M = 0.18
+LABEL_HALF_HEIGHT_M = 0.05
+
+
+def _clearance(anchor: np.ndarray, anchors: list[np.ndarray]) -> float:
+    """How far the label box at ``anchor`` is from the nearest of those at ``anchors`` (m, Z up), in box sizes:
+    negative where they overlap, infinite where there are none."""
+    if not anchors:
+        return np.inf
+    gaps = np.abs(np.asarray(anchors) - anchor)
+    across = np.hypot(gaps[:, 0], gaps[:, 1]) / (2 * LABEL_HALF_WIDTH_M)
+    up = gaps[:, 2] / (2 * LABEL_HALF_HEIGHT_M)
+    return float(np.maximum(across, up).min()) - 1.0
+
+
+def label_heights_m(points_m: np.ndarray) -> np.ndarray:
+    """The height above each selected marker (m) of its label, so that no two labels touch: each marker in
+    turn takes the lowest of ``LABEL_HEIGHTS_M`` whose label box (``LABEL_HALF_WIDTH_M`` across in every
+    horizontal direction, ``LABEL_HALF_HEIGHT_M`` up and down) meets no label placed before, else the height
+    farthest from them; as the video's labels are placed (``labelLayout.ts``), but in the world, so that it
+    holds at any angle but straight from above. (Issue 30: LPSIS and RPSIS, a hand's width apart, touched at
+    frame 60; heights by the order of selection gave markers 4 apart in it one height, however close.)
+
+    Args:
+        points_m: (N, 3) the selected markers' positions, Z up, all finite.
+
+    Returns:
+        (N,) heights, each one of ``LABEL_HEIGHTS_M``.
+    """
+    points_m = np.asarray(points_m, float).reshape(-1, 3)
+    anchors: list[np.ndarray] = []
+    heights = np.empty(len(points_m))
+    for i, point in enumerate(points_m):
+        candidates = [point + (0.0, 0.0, h) for h in LABEL_HEIGHTS_M]
+        clearances = [_clearance(anchor, anchors) for anchor in candidates]
+        free = [k for k, c in enumerate(clearances) if c >= 0]
+        k = free[0] if free else int(np.argmax(clearances))
+        heights[i] = LABEL_HEIGHTS_M[k]
+        anchors.append(candidates[k])
+    return heights
 
 
 class ViewerDenied(Exception):
@@ -431,15 +475,15 @@ class ReviewViewer:
                     view.client.scene.remove_by_name("/ground_truth")
             view.client.scene.remove_by_name("/selected")
             names = scene.markers.names
-            for i, label in enumerate(view.selected):
-                point = scene.markers.points_m[view.frame, names.index(label)]
-                if np.isfinite(point).all():
-                    height_m = LABEL_HEIGHTS_M[i % len(LABEL_HEIGHTS_M)]
-                    view.client.scene.add_icosphere(f"/selected/{label}", radius=SELECTED_RADIUS_M,
-                                                    color=SELECTED_RGB, position=tuple(point))
-                    view.client.scene.add_line_segments(
-                        f"/selected/{label}/leader", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, height_m]]]),
-                        colors=SELECTED_RGB, thickness=2.0, thickness_units="screen")
-                    view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, height_m),
-                                                font_screen_scale=1.3, anchor="bottom-center")
+            shown = [(label, scene.markers.points_m[view.frame, names.index(label)]) for label in view.selected]
+            shown = [(label, point) for label, point in shown if np.isfinite(point).all()]
+            heights_m = label_heights_m(np.array([point for _, point in shown]))
+            for (label, point), height_m in zip(shown, heights_m, strict=True):
+                view.client.scene.add_icosphere(f"/selected/{label}", radius=SELECTED_RADIUS_M,
+                                                color=SELECTED_RGB, position=tuple(point))
+                view.client.scene.add_line_segments(
+                    f"/selected/{label}/leader", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, height_m]]]),
+                    colors=SELECTED_RGB, thickness=2.0, thickness_units="screen")
+                view.client.scene.add_label(f"/selected/{label}/label", label, position=(0.0, 0.0, height_m),
+                                            font_screen_scale=1.3, anchor="bottom-center")
         view.client.flush()  # now, not at the end of viser's 1/60 s message window
