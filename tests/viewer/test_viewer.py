@@ -253,10 +253,10 @@ def test_the_view_frames_the_subject_from_between_the_cameras():
 
 
 def test_labels_of_markers_close_together_take_heights_that_clear_each_other():
-    """Issue 30: LPSIS and RPSIS (0.09 m apart) touched when 4 apart in the selection (one height each 4)."""
+    """Issue 30: the labels of LPSIS and RPSIS (0.09 m apart) touched at frame 60."""
     pelvis_m = {"RASIS": (0.12, 0.10, 1.00), "LASIS": (0.12, -0.10, 1.00), "RTEMP": (0.0, 0.08, 1.62),
-                "RGT": (0.0, 0.17, 0.92), "RPSIS": (-0.06, 0.045, 1.03), "C7": (-0.05, 0.0, 1.45),
-                "RHEE": (-0.1, 0.1, 0.05), "LPSIS": (-0.06, -0.045, 1.03)}
+                "RPSIS": (-0.06, 0.045, 1.03), "C7": (-0.05, 0.0, 1.45), "RHEE": (-0.1, 0.1, 0.05),
+                "LPSIS": (-0.06, -0.045, 1.03), "LHEE": (-0.1, -0.1, 0.05)}
     points_m = np.array(list(pelvis_m.values()))
     heights_m = label_heights_m(points_m)
     anchors_m = points_m + np.outer(heights_m, (0.0, 0.0, 1.0))
@@ -264,9 +264,10 @@ def test_labels_of_markers_close_together_take_heights_that_clear_each_other():
         for j in range(i + 1, len(anchors_m)):
             across_m = np.hypot(*(anchors_m[i, :2] - anchors_m[j, :2]))
             up_m = abs(anchors_m[i, 2] - anchors_m[j, 2])
-            assert across_m >= 0.36 or up_m >= 0.1, (list(pelvis_m)[i], list(pelvis_m)[j], across_m, up_m)
+            assert across_m >= 0.4 or up_m >= 0.16, (list(pelvis_m)[i], list(pelvis_m)[j], across_m, up_m)
     names = list(pelvis_m)
     assert heights_m[names.index("LPSIS")] != heights_m[names.index("RPSIS")]
     # Markers far from the others keep their label low, next to them.
     assert heights_m[names.index("RTEMP")] == heights_m[names.index("RHEE")] == 0.06
+    assert heights_m[names.index("LHEE")] != heights_m[names.index("RHEE")]  # the two heels ("LFALRFAL")
     assert label_heights_m(np.empty((0, 3))).shape == (0,)

@@ -64,15 +64,16 @@ CENTRE_RGB = (20, 130, 50)
 TRUTH_RGB = (210, 25, 25)
 CAMERA_RGB = (70, 70, 70)
 #: Radius of a selected marker's sphere (m), and the heights above it (m) a label may take (``label_heights_m``),
-#: so that the labels of markers close together (the two ankles: "LFALRFAL"; the pelvis's four and a hip: six)
-#: stand one above the other.
+#: so that the labels of markers close together (the two ankles: "LFALRFAL"; the pelvis's four markers and a
+#: hip's) stand one above the other.
 SELECTED_RADIUS_M = 0.035
-LABEL_HEIGHTS_M = (0.06, 0.18, 0.30, 0.42, 0.54, 0.66)
-#: The room a label takes around its anchor (m): wide across, short up. A label is drawn at a constant size on
-#: the screen, so this is a choice, not its size: labels of markers up to 0.36 m apart across stand at
-#: different heights, and the heights (0.12 m apart) then clear each other.
-LABEL_HALF_WIDTH_M = 0.18
-LABEL_HALF_HEIGHT_M = 0.05
+LABEL_HEIGHTS_M = (0.06, 0.24, 0.42, 0.60, 0.78, 0.96)
+#: The room a label takes around its anchor (m): wide across, short up. A label keeps its size on the screen
+#: (≈ 60 × 22 px for "LPSIS" at ``font_screen_scale`` 1.3); at the view's starting distance (≈ 2.8 m for a walk,
+#: 60° field of view, a 500 px high view: ≈ 155 px/m) that is ≈ 0.39 × 0.14 m. Heights 0.12 m apart let labels
+#: touch (issue 30: LPSIS and RPSIS at frame 60); 0.18 m apart they clear each other.
+LABEL_HALF_WIDTH_M = 0.2
+LABEL_HALF_HEIGHT_M = 0.08
 
 
 def _clearance(anchor: np.ndarray, anchors: list[np.ndarray]) -> float:
@@ -91,8 +92,7 @@ def label_heights_m(points_m: np.ndarray) -> np.ndarray:
     turn takes the lowest of ``LABEL_HEIGHTS_M`` whose label box (``LABEL_HALF_WIDTH_M`` across in every
     horizontal direction, ``LABEL_HALF_HEIGHT_M`` up and down) meets no label placed before, else the height
     farthest from them; as the video's labels are placed (``labelLayout.ts``), but in the world, so that it
-    holds at any angle but straight from above. (Issue 30: LPSIS and RPSIS, a hand's width apart, touched at
-    frame 60; heights by the order of selection gave markers 4 apart in it one height, however close.)
+    holds at any angle but straight from above, and markers far from the others keep their labels low.
 
     Args:
         points_m: (N, 3) the selected markers' positions, Z up, all finite.
