@@ -63,11 +63,12 @@ SELECTED_RGB = (255, 120, 0)
 CENTRE_RGB = (20, 130, 50)
 TRUTH_RGB = (210, 25, 25)
 CAMERA_RGB = (70, 70, 70)
-#: Radius of a selected marker's sphere (m), and the heights above it (m) a label may take (``label_heights_m``),
-#: so that the labels of markers close together (the two ankles: "LFALRFAL"; the pelvis's four markers and a
-#: hip's) stand one above the other.
+#: Radius of a selected marker's sphere (m); the lowest height above it (m) of its label and the step between
+#: the heights a label may take (``label_heights_m``), so that the labels of markers close together (the two
+#: ankles: "LFALRFAL", the pelvis's four markers) stand one above the other.
 SELECTED_RADIUS_M = 0.035
-LABEL_HEIGHTS_M = (0.06, 0.24, 0.42, 0.60, 0.78, 0.96)
+LABEL_LOWEST_M = 0.06
+LABEL_STEP_M = 0.18
 #: The room a label takes around its anchor (m): wide across, short up. A label keeps its size on the screen
 #: (≈ 60 × 22 px for "LPSIS" at ``font_screen_scale`` 1.3); at the view's starting distance (≈ 2.8 m for a walk,
 #: 60° field of view, a 500 px high view: ≈ 155 px/m) that is ≈ 0.39 × 0.14 m. Heights 0.12 m apart let labels
@@ -89,27 +90,26 @@ def _clearance(anchor: np.ndarray, anchors: list[np.ndarray]) -> float:
 
 def label_heights_m(points_m: np.ndarray) -> np.ndarray:
     """The height above each selected marker (m) of its label, so that no two labels touch: each marker in
-    turn takes the lowest of ``LABEL_HEIGHTS_M`` whose label box (``LABEL_HALF_WIDTH_M`` across in every
-    horizontal direction, ``LABEL_HALF_HEIGHT_M`` up and down) meets no label placed before, else the height
-    farthest from them; as the video's labels are placed (``labelLayout.ts``), but in the world, so that it
-    holds at any angle but straight from above, and markers far from the others keep their labels low.
+    turn takes the lowest height (``LABEL_LOWEST_M`` + k ``LABEL_STEP_M``) whose label box
+    (``LABEL_HALF_WIDTH_M`` across in every horizontal direction, ``LABEL_HALF_HEIGHT_M`` up and down) meets no
+    label placed before. As the video's labels are placed (``labelLayout.ts``), but in the world, so that it
+    holds at any angle but straight from above; markers far from the others keep their labels low. A box
+    placed before blocks at most two heights (the step is more than half the span a box blocks), so among
+    2N − 1 heights one is free.
 
     Args:
         points_m: (N, 3) the selected markers' positions, Z up, all finite.
 
     Returns:
-        (N,) heights, each one of ``LABEL_HEIGHTS_M``.
+        (N,) heights, metres.
     """
     points_m = np.asarray(points_m, float).reshape(-1, 3)
     anchors: list[np.ndarray] = []
     heights = np.empty(len(points_m))
     for i, point in enumerate(points_m):
-        candidates = [point + (0.0, 0.0, h) for h in LABEL_HEIGHTS_M]
-        clearances = [_clearance(anchor, anchors) for anchor in candidates]
-        free = [k for k, c in enumerate(clearances) if c >= 0]
-        k = free[0] if free else int(np.argmax(clearances))
-        heights[i] = LABEL_HEIGHTS_M[k]
-        anchors.append(candidates[k])
+        heights[i] = next(h for h in LABEL_LOWEST_M + LABEL_STEP_M * np.arange(2 * len(points_m) - 1)
+                          if _clearance(point + (0.0, 0.0, h), anchors) >= 0)
+        anchors.append(point + (0.0, 0.0, heights[i]))
     return heights
 
 
