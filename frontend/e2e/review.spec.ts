@@ -375,8 +375,8 @@ test("the kinematics page of a walk without a static trial: what to do before pr
   await page.goto(review());
   await page.getByRole("link", { name: /Joint kinematics/ }).click();
   await expect(page.getByRole("heading", { name: /Joint kinematics/ })).toBeVisible();
-  await expect(page.getByRole("alert")).toContainText("Loading the kinematics failed");
-  await expect(page.getByText(/No joint angles for this trial yet/)).toBeVisible();
+  await expect(page.getByTestId("no-kinematics")).toContainText("No joint angles for this trial yet: on the trial’s page, process it again");
+  await expect(page.getByRole("alert")).toHaveCount(0); // a trial processed without them: what to do, no failure
   await shoot(page, "kinematics-not-processed");
   const clinician = await api(users.clinician);
   // The SIMULATED walk has no standing window and its session no static trial: the model is scaled from the walk (#30).

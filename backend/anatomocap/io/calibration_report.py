@@ -81,14 +81,20 @@ def _save_png(figure: Figure, path: str | os.PathLike | None) -> bytes | None:
     return None
 
 
+#: The coverage figure's title where the cells hold the calibration's own points.
+CALIBRATION_POINTS_TITLE = "Image cells holding calibration points (green); elsewhere the lens model extrapolates"
+
+
 def plot_image_coverage(report: CalibrationReport, path: str | os.PathLike | None = None,
-                        points_px: dict[str, np.ndarray] | None = None) -> bytes | None:
+                        points_px: dict[str, np.ndarray] | None = None, *,
+                        title: str = CALIBRATION_POINTS_TITLE) -> bytes | None:
     """Each camera's covered image cells (module docstring) as PNG, written to ``path`` or returned.
 
     Args:
         report: a report with ``image_coverage``.
         path: the PNG file; None returns the PNG's bytes.
         points_px: {camera: (N, 2) calibration points} to draw over the cells.
+        title: what the cells hold (another title where they come from a trial's detections).
 
     Raises:
         InvalidCalibration: the report has no image coverage (the calibration points are unknown).
@@ -117,8 +123,7 @@ def plot_image_coverage(report: CalibrationReport, path: str | os.PathLike | Non
         low = " — LOW" if coverage.low else ""
         axes.set_title(f"{coverage.camera}: {coverage.share:.0%} covered{low}", fontsize=9,
                        color="tab:red" if coverage.low else "black")
-    figure.suptitle("Image cells holding calibration points (green); elsewhere the lens model extrapolates",
-                    fontsize=10)
+    figure.suptitle(title, fontsize=10)
     return _save_png(figure, path)
 
 

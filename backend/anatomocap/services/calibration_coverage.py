@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 from anatomocap.core.calibration.coverage import ImageCoverage, rig_coverage
 from anatomocap.core.calibration.quality import board_report
 from anatomocap.db.models import Artifact, Calibration, Trial
-from anatomocap.io.calibration_report import plot_image_coverage
+from anatomocap.io.calibration_report import CALIBRATION_POINTS_TITLE, plot_image_coverage
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.services.calibrations import core_rig, get_calibration, image_coverage
 from anatomocap.services.common import Actor
@@ -96,4 +96,7 @@ def coverage_png(db: Session, storage: Storage, actor: Actor, calibration_id: in
     coverage = calibration_coverage(db, storage, calibration)
     if not coverage.cameras:
         raise NotFound("image coverage of calibration", calibration.id)
-    return plot_image_coverage(board_report(core_rig(calibration), {}, {}, None, image=coverage.cameras))
+    title = (CALIBRATION_POINTS_TITLE if coverage.source == RECORDED else
+             f"Image cells where trial {coverage.trial_id}'s detections fell (green): where the lens model is used")
+    return plot_image_coverage(board_report(core_rig(calibration), {}, {}, None, image=coverage.cameras),
+                               title=title)

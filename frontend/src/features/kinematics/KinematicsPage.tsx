@@ -8,6 +8,7 @@ import { useQuery } from "@tanstack/react-query";
 import { useMemo, useState } from "react";
 import { Link } from "react-router-dom";
 import { API_BASE, api, unwrap } from "../../api/client";
+import { asProblem } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import type { KinematicsDocument, SideCurves, SideSpatiotemporal } from "../../api/types";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
@@ -31,13 +32,17 @@ export function KinematicsPage({ id: trialId }: { id: number }) {
     queryKey: queryKeys.trial(trialId),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}", { params: { path: { trial_id: trialId } } })),
   });
+  // Not a failure but a trial processed without joint angles (or not yet): what to do, not a problem alert.
+  const refusal = kinematics.error ? asProblem(kinematics.error).type : null;
+  const notYet = refusal === "result-not-produced" || refusal === "not-processed";
   usePageTitle(trial.data && `Joint kinematics · ${trial.data.name || `trial ${trialId}`} · subject ${trial.data.subject_code}`);
   return (
     <section>
       <TrialCrumbs trial={trial.data} />
       <h1>Joint kinematics{kinematics.data?.simulated ? <span className="badge">SIMULATED</span> : null}</h1>
-      <ProblemAlert error={kinematics.error} action="Loading the kinematics" />
-      {kinematics.error ? <p>No joint angles for this trial yet: on <Link to={`/trials/${trialId}`}>the trial’s page</Link>, process it again with “Joint angles” ticked (the subject needs a height and a mass). <Link to={`/trials/${trialId}/review`}>Open the review</Link></p> : null}
+      {notYet
+        ? <p className="notice" role="status" data-testid="no-kinematics">No joint angles for this trial yet: on <Link to={`/trials/${trialId}`}>the trial’s page</Link>, process it {refusal === "not-processed" ? "" : "again "}with “Joint angles” ticked (the subject needs a height and a mass). <Link to={`/trials/${trialId}/review`}>Open the review</Link></p>
+        : <ProblemAlert error={kinematics.error} action="Loading the kinematics" />}
       {!kinematics.data && !kinematics.error && <p className="loading">Loading the kinematics…</p>}
       {kinematics.data && <Kinematics trialId={trialId} doc={kinematics.data} />}
     </section>
