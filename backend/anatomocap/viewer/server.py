@@ -134,6 +134,8 @@ class ClientView:
     show_ground_truth: bool = True
     version: int = -1
     lock: threading.Lock = field(default_factory=threading.Lock)
+    #: The clickable markers, made once and moved each frame (``_draw_clickable_markers``).
+    pickable: viser.BatchedMeshHandle | None = None
 
     def adopt(self, state: ViewerState) -> bool:
         """Take the stored state's frame (clamped to the trial), markers (those of the trial) and version, if
@@ -450,16 +452,24 @@ class ReviewViewer:
                                             colors=rgb, thickness=0.012)
 
     def _draw_clickable_markers(self, view: ClientView) -> None:
+        """One clickable mesh a marker, made once for the client and moved each frame: a marker missing in the
+        frame is drawn at scale 0. Made again each frame, with as many instances as markers present, the
+        instanced mesh was rebuilt while the review played, and Chrome reported "GL_INVALID_OPERATION:
+        glDrawElementsInstanced: Vertex shader input type does not match the type of the bound vertex
+        attribute" (issue 30; its shader's instance index is an integer attribute)."""
         frame_points = view.scene.markers.points_m[view.frame]
-        present = frame_points[np.isfinite(frame_points).all(axis=1)].astype(np.float32)
-        if len(present) == 0:
-            view.client.scene.remove_by_name("/markers/pickable")
+        present = np.isfinite(frame_points).all(axis=1)
+        positions = np.where(present[:, None], frame_points, 0.0).astype(np.float32)
+        scales = present.astype(np.float32)
+        if view.pickable is not None:
+            view.pickable.batched_positions = positions
+            view.pickable.batched_scales = scales
             return
-        handle = view.client.scene.add_batched_meshes_simple(
+        view.pickable = view.client.scene.add_batched_meshes_simple(
             "/markers/pickable", _MARKER_VERTICES, _MARKER_FACES,
-            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(present), 1)),
-            batched_positions=present, batched_colors=MARKER_RGB)
-        handle.on_click(lambda event: self._picked(view, event.ray_origin, event.ray_direction))
+            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(positions), 1)),
+            batched_positions=positions, batched_scales=scales, batched_colors=MARKER_RGB)
+        view.pickable.on_click(lambda event: self._picked(view, event.ray_origin, event.ray_direction))
 
     def _draw_frame(self, view: ClientView) -> None:
         scene = view.scene

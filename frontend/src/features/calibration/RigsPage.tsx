@@ -107,6 +107,7 @@ function RigCard({ rig }: { rig: Rig }) {
           ))}
         </tbody>
       </table>}
+      {calibrations.isPending && <p className="loading">Loading the calibrations…</p>}
       {calibrations.data?.items.length === 0 && <p className="muted">{retired ? "No calibration." : "No calibration yet: upload a file or calibrate from a wand recording below."}</p>}
       {!retired && <div className="upload">
         <label htmlFor={`calibration-${rig.id}`}>Upload a calibration (Pose2Sim/anipose .toml or Qualisys .qca.txt)</label>
