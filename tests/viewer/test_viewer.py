@@ -30,12 +30,16 @@ from anatomocap.viewer.probe import (
 )
 from anatomocap.viewer.scene import MARKER_EDGES, PointSet, TrialScene, edge_indices
 from anatomocap.viewer.server import (
+    DEFAULT_METRES_PER_PX,
+    LABEL_HALF_HEIGHT_PX,
+    LABEL_HALF_WIDTH_PX,
     REFUSED_CLOSE_CODE,
     ClientView,
     ViewerDenied,
     check_origin,
     frustum_pose,
     label_heights_m,
+    metres_per_px,
     nearest_to_ray,
     segments,
     session_cookie,
@@ -253,21 +257,33 @@ def test_the_view_frames_the_subject_from_between_the_cameras():
 
 
 def test_labels_of_markers_close_together_take_heights_that_clear_each_other():
-    """Issue 30: the labels of LPSIS and RPSIS (0.09 m apart) touched at frame 60."""
+    """Issue 30: the labels of LPSIS and RPSIS (0.09 m apart) touched at frame 60, and all four pelvis labels
+    when the subject had walked away (a label keeps its size on the screen, so it grows in the world)."""
     pelvis_m = {"RASIS": (0.12, 0.10, 1.00), "LASIS": (0.12, -0.10, 1.00), "RTEMP": (0.0, 0.08, 1.62),
                 "RPSIS": (-0.06, 0.045, 1.03), "C7": (-0.05, 0.0, 1.45), "RHEE": (-0.1, 0.1, 0.05),
                 "LPSIS": (-0.06, -0.045, 1.03), "LHEE": (-0.1, -0.1, 0.05)}
-    points_m = np.array(list(pelvis_m.values()))
-    heights_m = label_heights_m(points_m)
-    anchors_m = points_m + np.outer(heights_m, (0.0, 0.0, 1.0))
-    for i in range(len(anchors_m)):
-        for j in range(i + 1, len(anchors_m)):
-            across_m = np.hypot(*(anchors_m[i, :2] - anchors_m[j, :2]))
-            up_m = abs(anchors_m[i, 2] - anchors_m[j, 2])
-            assert across_m >= 0.4 or up_m >= 0.16, (list(pelvis_m)[i], list(pelvis_m)[j], across_m, up_m)
     names = list(pelvis_m)
-    assert heights_m[names.index("LPSIS")] != heights_m[names.index("RPSIS")]
-    # Markers far from the others keep their label low, next to them.
-    assert heights_m[names.index("RTEMP")] == heights_m[names.index("RHEE")] == 0.06
-    assert heights_m[names.index("LHEE")] != heights_m[names.index("RHEE")]  # the two heels ("LFALRFAL")
+    points_m = np.array(list(pelvis_m.values()))
+    for pixel_m in (DEFAULT_METRES_PER_PX, 2.5 * DEFAULT_METRES_PER_PX):
+        heights_m = label_heights_m(points_m, pixel_m)
+        anchors_m = points_m + np.outer(heights_m, (0.0, 0.0, 1.0))
+        for i in range(len(anchors_m)):
+            for j in range(i + 1, len(anchors_m)):
+                across_px = np.hypot(*(anchors_m[i, :2] - anchors_m[j, :2])) / pixel_m
+                up_px = abs(anchors_m[i, 2] - anchors_m[j, 2]) / pixel_m
+                assert across_px >= 2 * LABEL_HALF_WIDTH_PX or up_px >= 2 * LABEL_HALF_HEIGHT_PX, \
+                    (names[i], names[j], across_px, up_px)
+        assert heights_m[names.index("LPSIS")] != heights_m[names.index("RPSIS")]
+        assert heights_m[names.index("LHEE")] != heights_m[names.index("RHEE")]  # the two heels ("LFALRFAL")
+        # A marker far from the others keeps its label low, next to it.
+        assert heights_m[names.index("RHEE")] == 0.06
+    near, far = (label_heights_m(points_m, pixel_m) for pixel_m in (DEFAULT_METRES_PER_PX, 2.5 * DEFAULT_METRES_PER_PX))
+    assert near[names.index("RTEMP")] == 0.06 and far[names.index("LPSIS")] > near[names.index("LPSIS")]
     assert label_heights_m(np.empty((0, 3))).shape == (0,)
+
+
+def test_a_pixel_of_the_view_at_the_markers():
+    """Hand calculation: 2 m away, 60° vertical field of view, 500 rows: 2 · 2 · tan 30° / 500 m a pixel."""
+    points_m = np.array([[2.0, 0.0, 1.0], [0.0, 2.0, 1.0]])
+    assert metres_per_px(np.array([0.0, 0.0, 1.0]), points_m, np.deg2rad(60.0), 500) == \
+        pytest.approx(4 * np.tan(np.deg2rad(30.0)) / 500)

@@ -63,52 +63,62 @@ SELECTED_RGB = (255, 120, 0)
 CENTRE_RGB = (20, 130, 50)
 TRUTH_RGB = (210, 25, 25)
 CAMERA_RGB = (70, 70, 70)
-#: Radius of a selected marker's sphere (m); the lowest height above it (m) of its label and the step between
-#: the heights a label may take (``label_heights_m``), so that the labels of markers close together (the two
-#: ankles: "LFALRFAL", the pelvis's four markers) stand one above the other.
+#: Radius of a selected marker's sphere (m) and the lowest height above it (m) of its label; higher heights
+#: (``label_heights_m``) stand the labels of markers close together (the two ankles: "LFALRFAL", the pelvis's
+#: four markers) one above the other.
 SELECTED_RADIUS_M = 0.035
 LABEL_LOWEST_M = 0.06
-LABEL_STEP_M = 0.18
-#: The room a label takes around its anchor (m): wide across, short up. A label keeps its size on the screen
-#: (≈ 60 × 22 px for "LPSIS" at ``font_screen_scale`` 1.3); at the view's starting distance (≈ 2.8 m for a walk,
-#: 60° field of view, a 500 px high view: ≈ 155 px/m) that is ≈ 0.39 × 0.14 m. Heights 0.12 m apart let labels
-#: touch (issue 30: LPSIS and RPSIS at frame 60); 0.18 m apart they clear each other.
-LABEL_HALF_WIDTH_M = 0.2
-LABEL_HALF_HEIGHT_M = 0.08
+#: The room a label takes on the screen around its anchor (px): "LPSIS" at ``font_screen_scale`` 1.3 is
+#: ≈ 60 × 22 px, with a margin. A label keeps its size on the screen, so its size in the world grows with its
+#: distance from the eye (``metres_per_px``): fixed world sizes let labels touch when the subject walked away.
+LABEL_HALF_WIDTH_PX = 34.0
+LABEL_HALF_HEIGHT_PX = 13.0
+#: Metres per pixel where the client's camera is not known yet: 2.8 m away (a walk's starting view), 60°
+#: field of view, a 500 px high view.
+DEFAULT_METRES_PER_PX = 2 * 2.8 * np.tan(np.deg2rad(30.0)) / 500
 
 
-def _clearance(anchor: np.ndarray, anchors: list[np.ndarray]) -> float:
+def _clearance(anchor: np.ndarray, anchors: list[np.ndarray], half_width_m: float, half_height_m: float) -> float:
     """How far the label box at ``anchor`` is from the nearest of those at ``anchors`` (m, Z up), in box sizes:
     negative where they overlap, infinite where there are none."""
     if not anchors:
         return np.inf
     gaps = np.abs(np.asarray(anchors) - anchor)
-    across = np.hypot(gaps[:, 0], gaps[:, 1]) / (2 * LABEL_HALF_WIDTH_M)
-    up = gaps[:, 2] / (2 * LABEL_HALF_HEIGHT_M)
+    across = np.hypot(gaps[:, 0], gaps[:, 1]) / (2 * half_width_m)
+    up = gaps[:, 2] / (2 * half_height_m)
     return float(np.maximum(across, up).min()) - 1.0
 
 
-def label_heights_m(points_m: np.ndarray) -> np.ndarray:
+def metres_per_px(eye_m: np.ndarray, points_m: np.ndarray, fov_rad: float, image_height_px: int) -> float:
+    """The size of a screen pixel (m) at the mean distance of (N, 3) ``points_m`` from the eye at ``eye_m``,
+    for a perspective view of vertical field of view ``fov_rad`` and ``image_height_px`` rows (N ≥ 1)."""
+    distance_m = float(np.linalg.norm(np.asarray(points_m, float) - np.asarray(eye_m, float), axis=1).mean())
+    return 2 * distance_m * np.tan(fov_rad / 2) / image_height_px
+
+
+def label_heights_m(points_m: np.ndarray, metres_per_px: float = DEFAULT_METRES_PER_PX) -> np.ndarray:
     """The height above each selected marker (m) of its label, so that no two labels touch: each marker in
-    turn takes the lowest height (``LABEL_LOWEST_M`` + k ``LABEL_STEP_M``) whose label box
-    (``LABEL_HALF_WIDTH_M`` across in every horizontal direction, ``LABEL_HALF_HEIGHT_M`` up and down) meets no
+    turn takes the lowest height (``LABEL_LOWEST_M`` + k steps) whose label box (``LABEL_HALF_WIDTH_PX``
+    across in every horizontal direction, ``LABEL_HALF_HEIGHT_PX`` up and down, at ``metres_per_px``) meets no
     label placed before. As the video's labels are placed (``labelLayout.ts``), but in the world, so that it
-    holds at any angle but straight from above; markers far from the others keep their labels low. A box
-    placed before blocks at most two heights (the step is more than half the span a box blocks), so among
-    2N − 1 heights one is free.
+    holds at any angle but from high above; markers far from the others keep their labels low. The step is
+    1.1 box heights: a box placed before blocks at most two heights, so among 2N − 1 heights one is free.
 
     Args:
         points_m: (N, 3) the selected markers' positions, Z up, all finite.
+        metres_per_px: the size of a screen pixel at the markers (``metres_per_px()``).
 
     Returns:
         (N,) heights, metres.
     """
     points_m = np.asarray(points_m, float).reshape(-1, 3)
+    half_width_m, half_height_m = LABEL_HALF_WIDTH_PX * metres_per_px, LABEL_HALF_HEIGHT_PX * metres_per_px
+    step_m = 2.2 * half_height_m
     anchors: list[np.ndarray] = []
     heights = np.empty(len(points_m))
     for i, point in enumerate(points_m):
-        heights[i] = next(h for h in LABEL_LOWEST_M + LABEL_STEP_M * np.arange(2 * len(points_m) - 1)
-                          if _clearance(point + (0.0, 0.0, h), anchors) >= 0)
+        heights[i] = next(h for h in LABEL_LOWEST_M + step_m * np.arange(2 * len(points_m) - 1)
+                          if _clearance(point + (0.0, 0.0, h), anchors, half_width_m, half_height_m) >= 0)
         anchors.append(point + (0.0, 0.0, heights[i]))
     return heights
 
@@ -471,6 +481,16 @@ class ReviewViewer:
             batched_positions=positions, batched_scales=scales, batched_colors=MARKER_RGB)
         view.pickable.on_click(lambda event: self._picked(view, event.ray_origin, event.ray_direction))
 
+    @staticmethod
+    def _metres_per_px(view: ClientView, shown: list[tuple[str, np.ndarray]]) -> float:
+        """The size of a pixel of the client's view at its selected markers (the default until the client
+        has told its camera)."""
+        camera = view.client.camera
+        if not shown or camera.update_timestamp == 0.0:
+            return DEFAULT_METRES_PER_PX
+        return metres_per_px(camera.position, np.array([point for _, point in shown]), camera.fov,
+                             camera.image_height)
+
     def _draw_frame(self, view: ClientView) -> None:
         scene = view.scene
         with view.client.atomic():
@@ -487,7 +507,7 @@ class ReviewViewer:
             names = scene.markers.names
             shown = [(label, scene.markers.points_m[view.frame, names.index(label)]) for label in view.selected]
             shown = [(label, point) for label, point in shown if np.isfinite(point).all()]
-            heights_m = label_heights_m(np.array([point for _, point in shown]))
+            heights_m = label_heights_m(np.array([point for _, point in shown]), self._metres_per_px(view, shown))
             for (label, point), height_m in zip(shown, heights_m, strict=True):
                 view.client.scene.add_icosphere(f"/selected/{label}", radius=SELECTED_RADIUS_M,
                                                 color=SELECTED_RGB, position=tuple(point))
