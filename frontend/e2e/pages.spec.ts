@@ -53,7 +53,8 @@ function watch(page: Page): { problems: string[]; failed: string[] } {
 async function shootAll(page: Page, role: string, name: string) {
   for (const [width, height] of SIZES) {
     await page.setViewportSize({ width, height });
-    await page.waitForTimeout(name.startsWith("review") ? 2500 : 600);
+    // The 3D view fades its scene in as it draws in software WebGL: seconds on a loaded machine.
+    await page.waitForTimeout(name.startsWith("review") ? 8000 : 600);
     await page.mouse.move(0, 0);
     await page.screenshot({ path: join(ARTIFACTS, "pages", `${role}-${name}-${width}x${height}.png`), fullPage: true });
   }
@@ -93,7 +94,7 @@ test("the review played to its end draws without a WebGL error", async ({ page }
   await page.waitForTimeout(3000); // the 3D view opens and draws in software WebGL
   await page.getByRole("button", { name: "Play" }).click();
   await expect(page.getByRole("button", { name: "Play" })).toBeVisible({ timeout: 30_000 });
-  await page.waitForTimeout(3000);
+  await page.waitForTimeout(8000); // the last frame drawn, the scene faded in (see shootAll)
   await page.screenshot({ path: join(ARTIFACTS, "pages", "review-played-to-the-end-1280x800.png") });
   expect(seen.problems).toEqual([]);
 });
