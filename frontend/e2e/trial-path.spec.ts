@@ -36,7 +36,7 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   const { users, baseURL } = state();
   await signIn(page, users.clinician);
   await page.goto(`${baseURL}/trials/${setup.trialId}`);
-  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code}`);
+  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code} › Session of 2026-12-20 ›`);
   await page.getByRole("button", { name: "Process the trial…" }).click();
   const dialog = page.getByRole("dialog", { name: "Process the trial" });
   await expect(dialog.getByRole("checkbox", { name: /Anatomical markers/ })).toBeChecked();
@@ -59,6 +59,8 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   await expect(page.getByRole("link", { name: "Open the review" })).toBeVisible();
   const markers = await (await page.request.get(`${baseURL}/api/v1/trials/${setup.trialId}/markers`)).json();
   expect(markers.metadata.method).toBe("temporal"); // the dialog left the method to the service
+  await expect(job.locator(".stages")).toContainText("3D markers");
+  await expect(job.locator(".stages")).not.toContainText(/triangulate|joint_centres|export/);
 
   // Joint angles asked for through the API while the subject has no mass: that job fails.
   const clinician = await api(users.clinician);
@@ -67,11 +69,16 @@ test("the dialog's defaults start a job; a failed later job leaves the review re
   await clinician.dispose();
   await page.reload();
   await expect(page.getByTestId("trial-status")).toHaveText("processed");
-  await expect(page.getByTestId("trial-failure")).toContainText("Joint angles failed: the subject's height and mass are needed.");
+  await expect(page.getByTestId("trial-failure")).toContainText("Joint angles failed: joint angles need the subject's mass (kg), "
+    + "which is not recorded. Enter the subject's mass (kg) on the subject's page, then process the trial again.");
+  const failed = page.getByLabel(/^Job \d+$/).getByRole("alert");
+  await expect(failed).toContainText("Joint angles failed: Missing or invalid subject measurements");
+  await expect(failed).toContainText("Enter the subject's mass (kg) on the subject's page");
+  await expect(failed).not.toContainText(/mass_kg|kinematics|Correct the input/);
   await page.screenshot({ path: join(ARTIFACTS, "trial-later-job-failed-1280x800.png"), fullPage: true });
   await page.getByRole("link", { name: "Open the review" }).click();
   await expect(page.getByLabel("Frame", { exact: true })).toBeVisible();
-  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code}`);
+  await expect(page.getByTestId("crumbs")).toContainText(`Subject ${setup.code} › Session of 2026-12-20 › path walk ›`);
 
   await page.goto(`${baseURL}/sessions/${setup.sessionId}`);
   const row = page.getByRole("row", { name: /path walk/ });

@@ -14,7 +14,10 @@ interface FieldWords {
   range?: [number, number];
 }
 
-/** Ranges as in the API's schemas (`backend/anatomocap/api/schemas/subjects.py`: HeightM, MassKg, BirthYear). */
+/**
+ * Ranges as the API's schemas set them (`backend/anatomocap/api/schemas/subjects.py`: HeightM, MassKg,
+ * BirthYear, no year in the future); `tests/api/test_field_messages.py` fails when they differ.
+ */
 const FIELDS: Record<string, FieldWords> = {
   height_m: { name: "Height", unit: { words: "metres", symbol: "m" }, range: [0.3, 3] },
   mass_kg: { name: "Mass", unit: { words: "kilograms", symbol: "kg" }, range: [1, 500] },
@@ -39,6 +42,12 @@ function wordsOf(field: string): FieldWords {
   if (known) return known;
   const plain = field.replace(/_(m|kg|s|mm|deg|px)$/, "").replaceAll("_", " ");
   return { name: plain.charAt(0).toUpperCase() + plain.slice(1) };
+}
+
+/** A measurement in a sentence, with its unit: "height_m" → "height (m)". */
+export function measurementWords(field: string): string {
+  const words = wordsOf(field);
+  return `${words.name.toLowerCase()}${words.unit ? ` (${words.unit.symbol})` : ""}`;
 }
 
 /** One issue of a 422 `validation-error` as a sentence naming the field, its unit and its range. */
