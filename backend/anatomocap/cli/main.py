@@ -22,6 +22,7 @@ from anatomocap.cli.groups import command_group
 from anatomocap.cli.kinematics import kinematics as kinematics_command
 from anatomocap.cli.process import process as process_command
 from anatomocap.cli.service import db_app, jobs_app, serve_app, users_app, viewer_app
+from anatomocap.cli.sync import sync as sync_command
 from anatomocap.core.errors import InvalidConfig
 
 if TYPE_CHECKING:
@@ -46,6 +47,7 @@ app.add_typer(augmenter_app, name="augmenter")
 app.command("detect")(fails_cleanly(detect_command))
 app.command("augment")(fails_cleanly(augment_command))
 app.command("process")(fails_cleanly(process_command))
+app.command("sync")(fails_cleanly(sync_command))
 dataset_app.command("build")(fails_cleanly(build_dataset_command))
 app.add_typer(dataset_app, name="dataset")
 app.command("train")(fails_cleanly(train_command))
@@ -106,8 +108,11 @@ def triangulate(
     preset: Preset = "paper",
     acceptance_limit_mm: Limit = None,
     two_ray_multiplier: Multiplier = None,
+    sync: Annotated[Path | None, typer.Option("--sync", help="SYNC.json (anatomocap sync): cameras not started "
+                                              "together, resampled to the reference camera's frames")] = None,
 ) -> None:
     """Triangulate 2D detections into 3D virtual markers (one column triple per keypoint; blank = no estimate)."""
+    from anatomocap.cli.sync import echo_sync
     from anatomocap.pipeline.triangulate import triangulate_files
 
     progress = _Progress("triangulating")
@@ -115,9 +120,11 @@ def triangulate(
         reconstruction, quality = triangulate_files(
             calibration, detections, output, method=method,
             config=_config(preset, acceptance_limit_mm, two_ray_multiplier), report_path=report,
-            diagnostics_path=diagnostics, y_up=y_up, progress=progress)
+            diagnostics_path=diagnostics, y_up=y_up, sync_path=sync, progress=progress)
     finally:
         progress.close()
+    if sync is not None:
+        echo_sync(reconstruction.markers.metadata["synchronisation"], str(sync))
     overall = quality.quality.overall
     typer.echo(f"{output}: {reconstruction.markers.n_frames} frames × {len(reconstruction.markers.names)} markers "
                f"({method}); {overall.reconstructed / max(overall.n_samples, 1):.1%} of points reconstructed, "

@@ -123,3 +123,9 @@ class NoStaticPose(AnatomocapError, type="no-static-pose", title="No static pose
 
 class KinematicsFailed(AnatomocapError, type="kinematics-failed", title="Kinematics failed"):
     """OpenSim's scaling or inverse kinematics failed or did not write its outputs (``step`` names which)."""
+
+
+class SynchronisationFailed(AnatomocapError, type="synchronisation-failed", title="Cameras not synchronised"):
+    """Cameras whose time offsets cannot be found from the person's motion, or offsets that cannot be used:
+    a camera that never sees the person, too little motion, an offset beyond the search limit, offsets that
+    contradict each other, clocks that drift apart (``camera`` names the camera, ``reason`` says which)."""

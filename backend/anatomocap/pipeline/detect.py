@@ -138,25 +138,34 @@ def match_videos(videos: Sequence[str | os.PathLike], rig: Rig) -> dict[str, Pat
     return {name: matched[name] for name in rig.names if name in matched}
 
 
-def check_videos(videos: dict[str, Path], rig: Rig) -> tuple[dict[str, VideoInfo], list[str]]:
+def check_videos(videos: dict[str, Path], rig: Rig, *, synchronised: bool = True
+                 ) -> tuple[dict[str, VideoInfo], list[str]]:
     """Probe every video and check them against each other and the calibration.
+
+    Args:
+        synchronised: the cameras were started together (frame k of every camera exposed together): their
+            frame counts and rates must agree. False for cameras to be synchronised from the motion
+            (``core.synchronisation``): lengths and rates may differ.
 
     Returns:
         ({camera: info}, warnings) — a warning for each video a little smaller than its calibrated image.
 
     Raises:
-        InvalidVideo: an unreadable video; frame counts or frame rates that differ between cameras (all
-            named, with their values); an image size that does not fit the calibration.
+        InvalidVideo: an unreadable video; frame counts or frame rates that differ between synchronised cameras
+            (all named, with their values; the error says how to synchronise them); an image size that does
+            not fit the calibration.
     """
     infos = {camera: probe_video(path) for camera, path in videos.items()}
     counts = {camera: info.frame_count for camera, info in infos.items()}
-    if len(set(counts.values())) > 1:
+    if synchronised and len(set(counts.values())) > 1:
         raise InvalidVideo(f"the cameras' videos have different frame counts: {counts}; frame k of every camera "
-                           f"must be exposed together", frame_counts=counts)
+                           f"must be exposed together, or synchronise them from the motion (--sync auto)",
+                           frame_counts=counts)
     rates = {camera: info.frame_rate for camera, info in infos.items()}
     reference = next(iter(rates.values()))
-    if any(abs(rate - reference) > 1e-3 * reference for rate in rates.values()):
-        raise InvalidVideo(f"the cameras' videos have different frame rates: {rates}", frame_rates=rates)
+    if synchronised and any(abs(rate - reference) > 1e-3 * reference for rate in rates.values()):
+        raise InvalidVideo(f"the cameras' videos have different frame rates: {rates}; synchronise them from the "
+                           f"motion (--sync auto)", frame_rates=rates)
     warnings = [warning for camera, info in infos.items()
                 if (warning := check_video_size(info, camera, rig[camera].size_px)) is not None]
     return infos, warnings
@@ -423,7 +432,7 @@ def _run_cameras(jobs: list[_CameraJob], spec: DetectorSpec, workers: int, frame
 
 def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_dir: str | os.PathLike, *,
                   workers: int = 1, progress: Progress | None = None,
-                  checksums: Mapping[str, str] | None = None) -> Detections:
+                  checksums: Mapping[str, str] | None = None, synchronised: bool = True) -> Detections:
     """Detect keypoints in every camera's video.
 
     Args:
@@ -435,6 +444,8 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
         progress: called with every camera's frames done every :data:`PROGRESS_INTERVAL_S` (from this
             thread; what it raises stops the cameras still running and is raised here).
         checksums: {camera: SHA-256 of its video} where already known (else each video is hashed).
+        synchronised: see :func:`check_videos`; False accepts cameras of different lengths and rates, padded
+            with NaN to the longest, their ``frame_counts`` and ``frame_rates`` in the metadata.
 
     Returns:
         Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, video checksums and codecs,
@@ -447,7 +458,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
         DetectionFailed: some cameras failed (``failures``: each camera's problem); the others' parts are kept.
         InvalidCheckpoint: the anatomical model does not load.
     """
-    infos, warnings = check_videos(videos, rig)
+    infos, warnings = check_videos(videos, rig, synchronised=synchronised)
     work = Path(work_dir)
     work.mkdir(parents=True, exist_ok=True)
     label = spec.label()
@@ -474,8 +485,8 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
             + f". The other cameras' results are kept in {work} and are not redone on a rerun.",
             failures=problems, finished=sorted(done))
     keypoint_names = done[cameras[0]][2]
-    candidates = Candidates(np.stack([done[camera][0] for camera in cameras]),
-                            np.stack([done[camera][1] for camera in cameras]))
+    candidates = Candidates(_padded([done[camera][0] for camera in cameras]),
+                            _padded([done[camera][1] for camera in cameras]))
     keypoints = associate_subject(rig.subset(cameras), candidates)
     first = infos[cameras[0]]
     found = np.isfinite(candidates.boxes_px[..., 0]).any(axis=2).mean(axis=1)
@@ -487,13 +498,29 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
                                     "codec": infos[camera].codec,
                                     "size_px": [infos[camera].width_px, infos[camera].height_px]}
                            for camera in cameras}}
+    if not synchronised:
+        metadata["frame_counts"] = {camera: infos[camera].frame_count for camera in cameras}
+        metadata["frame_rates"] = {camera: infos[camera].frame_rate for camera in cameras}
     return Detections(keypoints, tuple(cameras), keypoint_names, first.frame_rate, metadata)
+
+
+def _padded(per_camera: list[np.ndarray]) -> np.ndarray:
+    """Cameras' (F_c, ...) arrays stacked to (C, max F_c, ...), NaN after each camera's last frame (confidence 0
+    where the last axis is x, y, confidence)."""
+    longest = max(a.shape[0] for a in per_camera)
+    if all(a.shape[0] == longest for a in per_camera):
+        return np.stack(per_camera)
+    out = np.full((len(per_camera), longest) + per_camera[0].shape[1:], np.nan, per_camera[0].dtype)
+    for c, a in enumerate(per_camera):
+        out[c, :a.shape[0]] = a
+    return out
 
 
 def detect_files(calibration_path: str | os.PathLike, videos: Sequence[str | os.PathLike], spec: DetectorSpec,
                  output_path: str | os.PathLike, *, work_dir: str | os.PathLike | None = None, workers: int = 1,
-                 progress: Progress | None = None) -> Detections:
-    """:func:`detect_videos` on files: read the calibration, match the videos, write the detections ``.npz``.
+                 progress: Progress | None = None, synchronised: bool = True) -> Detections:
+    """:func:`detect_videos` on files: read the calibration, match the videos, write the detections ``.npz``
+    (``synchronised``: see :func:`detect_videos`).
 
     ``work_dir`` defaults to ``<output>.parts`` beside the output; it is removed once the output is written.
     """
@@ -503,7 +530,8 @@ def detect_files(calibration_path: str | os.PathLike, videos: Sequence[str | os.
     matched = match_videos(videos, rig)
     output = Path(output_path)
     work = Path(work_dir) if work_dir is not None else output.with_name(output.name + ".parts")
-    detections = detect_videos(rig, matched, spec, work, workers=workers, progress=progress)
+    detections = detect_videos(rig, matched, spec, work, workers=workers, progress=progress,
+                               synchronised=synchronised)
     write_detections(detections, output)
     if work_dir is None:
         for part in work.glob("*.npz"):

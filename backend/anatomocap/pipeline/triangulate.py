@@ -25,6 +25,7 @@ from anatomocap.core.camera import Rig
 from anatomocap.core.detections import Detections
 from anatomocap.core.evaluation.report import TrialReport, trial_report
 from anatomocap.core.reconstruction import Reconstruction, reconstruct
+from anatomocap.core.synchronisation import SyncResult, require_synchronous
 from anatomocap.core.timing import rig_exposure_offset_s
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.core.triangulation import PRESETS, StrategicConfig, TemporalConfig
@@ -32,7 +33,9 @@ from anatomocap.io.calibration import read_calibration
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.markers import write_markers
 from anatomocap.io.report_files import write_report_json
+from anatomocap.io.sync_json import read_sync
 from anatomocap.io.triangulation_npz import write_triangulation_diagnostics
+from anatomocap.pipeline.synchronise import synchronised
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,6 +97,23 @@ def run(rig: Rig, detections: Detections, *, method: str = "strategic", config: 
     return Triangulated(reconstruction, uncovered)
 
 
+def synchronised_run(rig: Rig, detections: Detections, sync: SyncResult, **options) -> Triangulated:
+    """:func:`run` on detections of cameras that were not started together: each camera's tracks resampled to the
+    reference camera's frames over the span all cameras cover (``pipeline.synchronise.synchronised``); the
+    markers are time-stamped on the reference camera's clock (its frame 0 at 0 s) and their metadata's
+    ``synchronisation`` holds the offsets and the span (frames kept, each camera's frames dropped).
+
+    Raises:
+        SynchronisationFailed: no frame every camera covers; and see :func:`run`.
+    """
+    resampled, span = synchronised(rig, detections, sync)
+    triangulated = run(rig, resampled, **options)
+    markers = triangulated.markers
+    timed = Trajectories(markers.points, markers.names, markers.frame_rate, markers.time_s + span.start_s,
+                         {**markers.metadata, "synchronisation": resampled.metadata["synchronisation"]})
+    return replace(triangulated, reconstruction=replace(triangulated.reconstruction, markers=timed))
+
+
 def exposure_timed(markers: Trajectories, time_offsets_s: Mapping[str, float] | None,
                    camera_names: tuple[str, ...]) -> Trajectories:
     """Triangulated markers with their time stamps at the rig's mean exposure time: the nominal time plus
@@ -116,7 +136,7 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
                       output_path: str | os.PathLike, *, method: str = "strategic",
                       config: StrategicConfig | None = None, report_path: str | os.PathLike | None = None,
                       diagnostics_path: str | os.PathLike | None = None, y_up: bool = False,
-                      progress=None) -> tuple[Reconstruction, TrialReport]:
+                      sync_path: str | os.PathLike | None = None, progress=None) -> tuple[Reconstruction, TrialReport]:
     """Triangulate a detections file with a calibration file (:func:`run`) and write the markers (TRC, C3D or
     CSV).
 
@@ -129,6 +149,9 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
             ``calibration_coverage``).
         diagnostics_path: optional ``.npz`` of per-point cameras used, ray counts, maxRayDistance and the
             ``uncovered`` flags (F, K).
+        sync_path: SYNC.json (``anatomocap sync``): every camera's tracks are resampled to the reference
+            camera's frames over the span all cameras cover (:func:`synchronised_run`). Without it, cameras of
+            different lengths or rates are refused.
 
     Raises:
         InvalidCalibration, InvalidDetections, InvalidConfig, InvalidTrajectories: nothing is written then.
@@ -139,8 +162,15 @@ def triangulate_files(calibration_path: str | os.PathLike, detections_path: str 
     rig = read_calibration(calibration_path)
     metadata = calibration_metadata(calibration_path)
     coverages = {c.camera: c for c in coverage_from_metadata(rig, metadata)}
-    triangulated = run(rig, read_detections(detections_path), method=method, config=config,
-                       time_offsets_s=metadata.get("time_offsets_s"), coverages=coverages, progress=progress)
+    detections = read_detections(detections_path)
+    if sync_path is not None:
+        triangulated = synchronised_run(rig, detections, read_sync(sync_path, detections.for_rig(rig).camera_names),
+                                        method=method, config=config, time_offsets_s=metadata.get("time_offsets_s"),
+                                        coverages=coverages, progress=progress)
+    else:
+        require_synchronous(detections)
+        triangulated = run(rig, detections, method=method, config=config,
+                           time_offsets_s=metadata.get("time_offsets_s"), coverages=coverages, progress=progress)
     reconstruction, result = triangulated.reconstruction, triangulated.reconstruction.result
     report = trial_report(reconstruction.markers, method=method_description(
                               method, reconstruction.camera_names, reconstruction.markers.metadata.get("detector")),
