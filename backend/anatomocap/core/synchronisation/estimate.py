@@ -6,7 +6,7 @@ ALGORITHMS.md §10).
    is tried (OpenCap's integer scan, made exhaustive), on at most ``coarse_frames`` frames. The ray geometry,
    unlike the keypoint speeds Pose2Sim and OpenCap cross-correlate, has a single minimum for periodic gait (a
    stride later the person is a stride further on) and does not care which side a keypoint is labelled in
-   one frame; the speeds serve to refuse a still person at once.
+   one frame. A still person (:func:`motion_range_px`) is refused at once.
 2. Sub-frame: the offsets that minimise the calibrated rays' closest-approach distances between every pair of
    cameras, the 2D tracks interpolated in time (the "software genlock" of Ariel Performance; Albl et al.,
    CVPR 2017 model x(t + β) ≈ x(t) + β·v); one camera at a time against the others, in sweeps of finer scans,
@@ -41,7 +41,6 @@ class SyncConfig:
     Attributes:
         max_offset_s: the search limit: offsets beyond ± this are refused (Pose2Sim and OpenCap: 2 s).
         min_confidence: keypoints less confident than this are ignored (OpenCap: 0.3).
-        smoothing_frames: Gaussian σ of the coarse speed signal, frames (OpenCap: 3).
         coarse_frames: at most this many reference frames, evenly spread, enter the coarse scan.
         track_smoothing_frames: σ of the rays' low-pass in time (:func:`smoothed_rays`), frames; 0: none.
         refine_windows_frames: the half-widths of the sub-frame scans, one sweep each, frames.
@@ -51,7 +50,7 @@ class SyncConfig:
         max_cost_frames: at most this many reference frames, evenly spread, enter a ray-distance cost.
         min_seen_share: a camera must see this share of the keypoints in ``min_seen_frames`` frames.
         min_seen_frames: see ``min_seen_share``.
-        min_motion_px_s: the median keypoint speed below which a camera has too little motion, px/s.
+        min_motion_px: the motion (:func:`motion_range_px`) below which a camera has too little, pixels.
         min_contrast: the ``confidence`` below which an offset is refused (too little motion to see it).
         min_overlap_s: the time all cameras must share, seconds.
         drift_limit_frames: the change of offset between the trial's halves above which a camera's clock is
@@ -63,7 +62,6 @@ class SyncConfig:
 
     max_offset_s: float = 2.0
     min_confidence: float = 0.3
-    smoothing_frames: float = 2.0
     coarse_frames: int = 200
     track_smoothing_frames: float = 1.5
     refine_windows_frames: tuple[float, ...] = (1.5, 0.4, 0.1)
@@ -73,7 +71,7 @@ class SyncConfig:
     max_cost_frames: int = 900
     min_seen_share: float = 0.3
     min_seen_frames: int = 10
-    min_motion_px_s: float = 5.0
+    min_motion_px: float = 20.0
     min_contrast: float = 0.02
     min_overlap_s: float = 1.0
     drift_limit_frames: float = 0.3
@@ -81,7 +79,7 @@ class SyncConfig:
     contradiction_frames: float = 0.5
 
     def __post_init__(self) -> None:
-        positive = ("max_offset_s", "smoothing_frames", "ray_distance_cap_m", "min_overlap_s",
+        positive = ("max_offset_s", "ray_distance_cap_m", "min_overlap_s",
                     "drift_limit_frames", "max_drift", "contradiction_frames")
         for name in positive:
             value = getattr(self, name)
@@ -305,32 +303,18 @@ def _parabola_minimum(positions: np.ndarray, costs: np.ndarray) -> float:
     return float(positions[i])
 
 
-def motion_signal(track: CameraTrack, config: SyncConfig) -> np.ndarray:
-    """A camera's coarse synchronisation signal: the summed 2D speed of its keypoints, px/s, (F_c,).
-
-    Keypoints under ``min_confidence`` are blanked and their gaps filled linearly, the tracks smoothed by a
-    Gaussian of σ ``smoothing_frames``; each keypoint's speed is capped at its 95th percentile (a left/right
-    swap is a jump, not motion); frames where under ``min_seen_share`` of the keypoints are seen are NaN.
-    """
+def motion_range_px(track: CameraTrack, config: SyncConfig) -> float:
+    """How far a camera sees the person move: the median over keypoints of the distance between the 5th and
+    95th percentiles of its x and y over the trial, pixels (detections under ``min_confidence`` left out;
+    0 without any keypoint seen in ``min_seen_frames`` frames). A still person's detector noise gives a few
+    pixels; a step, hundreds."""
     xy = np.array(track.keypoints[..., :2], dtype=np.float64)
-    seen = np.isfinite(xy).all(axis=-1) & (track.keypoints[..., 2] >= config.min_confidence)
-    n_frames, n_keypoints = seen.shape
-    frames = np.arange(n_frames)
-    speeds = np.full((n_frames, n_keypoints), np.nan)
-    for k in range(n_keypoints):
-        if seen[:, k].sum() < 3:
-            continue
-        filled = np.stack([np.interp(frames, frames[seen[:, k]], xy[seen[:, k], k, d]) for d in range(2)], axis=1)
-        smooth = gaussian_filter1d(filled, config.smoothing_frames, axis=0, mode="nearest")
-        speed = np.linalg.norm(np.gradient(smooth, axis=0), axis=1) * track.frame_rate
-        speed[~seen[:, k]] = np.nan
-        speeds[:, k] = np.minimum(speed, np.nanpercentile(speed, 95))
-    enough = seen.mean(axis=1) >= config.min_seen_share
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # no keypoint seen: NaN, as wanted
-        signal = np.nanmean(np.where(seen, speeds, np.nan), axis=1) if n_keypoints else np.zeros(n_frames)
-    signal[~enough] = np.nan
-    return signal
+    xy[~(track.keypoints[..., 2] >= config.min_confidence)] = np.nan
+    enough = np.isfinite(xy[..., 0]).sum(axis=0) >= config.min_seen_frames
+    if not enough.any():
+        return 0.0
+    low, high = np.nanpercentile(xy[:, enough], [5, 95], axis=0)
+    return float(np.median(np.linalg.norm(high - low, axis=-1)))
 
 
 def _fail(detail: str, reason: str, camera: str, **fields) -> SynchronisationFailed:
@@ -380,15 +364,14 @@ def synchronise(tracks: Sequence[CameraTrack], config: SyncConfig | None = None,
         raise InvalidConfig(f"reference camera {reference!r} is not one of {names}", field="reference")
     ref = names.index(reference)
     _check_seen(tracks, config)
-    signals = [motion_signal(t, config) for t in tracks]
-    for track, signal in zip(tracks, signals, strict=True):
-        median = float(np.nanmedian(signal)) if np.isfinite(signal).any() else 0.0
-        if median < config.min_motion_px_s:
-            raise _fail(f"camera {track.name!r}: too little motion to synchronise (median keypoint speed "
-                        f"{median:.1f} px/s, at least {config.min_motion_px_s} needed); a still trial cannot be "
+    for track in tracks:
+        moved = motion_range_px(track, config)
+        if moved < config.min_motion_px:
+            raise _fail(f"camera {track.name!r}: too little motion to synchronise (the keypoints move over "
+                        f"{moved:.1f} px, at least {config.min_motion_px} needed); a still trial cannot be "
                         "synchronised from itself: reuse the offsets of a dynamic trial recorded while the cameras "
                         "kept running (anatomocap triangulate --sync THAT.json)", "too-little-motion", track.name,
-                        median_speed_px_s=median)
+                        motion_px=moved)
     reference_rate = tracks[ref].frame_rate
     rates = np.array([t.frame_rate for t in tracks])
     offsets = np.zeros(len(tracks))
@@ -416,13 +399,13 @@ def synchronise(tracks: Sequence[CameraTrack], config: SyncConfig | None = None,
                         f"{config.min_overlap_s} s at any offset within ± {config.max_offset_s} s",
                         "beyond-limit", names[waiting[0]], limit_s=config.max_offset_s)
     _refine(geometry, offsets, rates, ref, reference_rate, config)
-    warnings = _fit_drifts(geometry, offsets, rates, ref, reference_rate, config, names)
-    confidence = _contrast(geometry, offsets, rates, ref, reference_rate)
-    for c, value in enumerate(confidence):
+    for c, value in enumerate(_contrast(geometry, offsets, rates, ref, reference_rate)):
         if c != ref and value < config.min_contrast:
             raise _fail(f"camera {names[c]!r}: too little motion to synchronise (one frame of misalignment changes "
                         f"the ray distances by {value:.1%}, at least {config.min_contrast:.0%} needed)",
                         "too-little-motion", names[c], confidence=float(value))
+    notes = _fit_drifts(geometry, offsets, rates, ref, reference_rate, config, names)
+    confidence = _contrast(geometry, offsets, rates, ref, reference_rate)
     _check_pairs(geometry, offsets, rates, ref, reference_rate, config, names)
     for c in range(len(tracks)):
         if abs(offsets[c]) > config.max_offset_s:
@@ -431,7 +414,7 @@ def synchronise(tracks: Sequence[CameraTrack], config: SyncConfig | None = None,
                         limit_s=config.max_offset_s)
     return SyncResult(reference, {n: float(o) for n, o in zip(names, offsets, strict=True)},
                       {n: float(v) for n, v in zip(names, confidence, strict=True)},
-                      {n: float(r) for n, r in zip(names, rates, strict=True)}, METHOD, tuple(warnings))
+                      {n: float(r) for n, r in zip(names, rates, strict=True)}, METHOD, tuple(notes))
 
 
 def _refine(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref: int, reference_rate: float,
@@ -457,7 +440,7 @@ def _fit_drifts(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref
     middle = 0.5 * (start + end)
     if end - start < 2 * config.min_overlap_s:
         return []
-    warnings = []
+    notes = []
     for c in range(len(offsets)):
         if c == ref:
             continue
@@ -480,12 +463,12 @@ def _fit_drifts(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref
         new_rate = rates[c] / (1.0 + drift)
         t_mid = 0.5 * (t1 + t2)
         offsets[c] = 0.5 * (halves[0] + halves[1]) - (t_mid - 0.5 * (halves[0] + halves[1])) * drift
-        warnings.append(f"camera {names[c]!r}: its clock drifts {drift * 1000:+.2f} ms per second against the "
+        notes.append(f"camera {names[c]!r}: its clock drifts {drift * 1000:+.2f} ms per second against the "
                         f"reference's ({rates[c]:.3f} fps in its file, {new_rate:.3f} fps on the reference clock); "
                         "its rate was fitted")
         rates[c] = new_rate
         _refine(geometry, offsets, rates, ref, reference_rate, config, cameras=[c])
-    return warnings
+    return notes
 
 
 def _contrast(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref: int, reference_rate: float

@@ -31,7 +31,8 @@ class SyncSpan:
     Attributes:
         first_frame, last_frame: reference frames kept (inclusive).
         start_s, end_s: their times on the reference clock, seconds.
-        dropped_frames: {camera: [its own frames before the span, after it]}.
+        dropped_frames: {camera: [its own frames before the span, after it]}: frames that no kept reference
+            frame reads.
     """
 
     first_frame: int
@@ -108,8 +109,8 @@ def resample_to_reference(tracks: Sequence[CameraTrack], sync: SyncResult, keypo
     dropped = {}
     for t in tracks:
         inside = positions[t.name][kept]
-        before = int(np.ceil(inside[0] - 1e-6))
-        after = int(t.n_frames - 1 - np.floor(inside[-1] + 1e-6))
+        before = int(np.floor(inside[0] + 1e-6))  # frames wholly before the first one read
+        after = int(t.n_frames - 1 - np.ceil(inside[-1] - 1e-6))
         dropped[t.name] = [max(before, 0), max(after, 0)]
     span = SyncSpan(first, last, float(times[first]), float(times[last]), dropped)
     metadata = {key: value for key, value in (metadata or {}).items() if key not in ("frame_counts", "frame_rates")}
