@@ -68,3 +68,11 @@ def test_bad_sync_file_names_the_problem(files, tmp_path):
                     "--sync", tmp_path / "bad.json")
     assert result.exit_code == 2 and "synchronisation-failed" in result.output and "'cam02'" in result.output
     assert not (tmp_path / "m.trc").exists()
+
+
+def test_process_refuses_an_unknown_sync_before_detecting(shared_data, tmp_path):
+    result = invoke("process", shared_data / "video" / "pose2sim-demo", "-o", tmp_path / "out",
+                    "--calibration", shared_data / "video" / "pose2sim-demo" / "calibration" / "Calib_qualisys.toml",
+                    "--sync", tmp_path / "missing.json")
+    assert result.exit_code == 2 and "neither 'auto' nor a SYNC.json file" in result.output, result.output
+    assert not (tmp_path / "out").exists()

@@ -70,6 +70,12 @@ class _TrialFiles:
     reconstruction: Reconstruction | None = None
     quality: TrialReport | None = None
     centres: Trajectories | None = None
+    sync: str | None = None
+
+    @property
+    def sync_path(self) -> Path | None:
+        """SYNC.json for the triangulation: the one given, ``sync.json`` in the output for ``auto``, None."""
+        return None if self.sync is None else self.output / "sync.json" if self.sync == "auto" else Path(self.sync)
 
     @property
     def markers(self) -> Path:
@@ -85,16 +91,28 @@ class _TrialFiles:
         progress = CameraProgress([v.stem for v in self.videos])
         try:
             detections = detect_files(self.calibration, self.videos, self.detector, self.output / "detections.npz",
-                                      workers=self.workers, progress=progress)
+                                      workers=self.workers, progress=progress, synchronised=self.sync is None)
         finally:
             progress.close()
         report_detections(self.output / "detections.npz", detections)
+        if self.sync == "auto":
+            from anatomocap.cli.sync import echo_sync
+            from anatomocap.io.calibration import read_calibration
+            from anatomocap.io.sync_json import write_sync
+            from anatomocap.pipeline.synchronise import synchronise_detections
+
+            result = synchronise_detections(read_calibration(self.calibration), detections)
+            write_sync(result, self.sync_path)
+            echo_sync(result.to_json(), str(self.sync_path))
+            for warning in result.warnings:
+                typer.echo(f"warning: {warning}", err=True)
 
     def triangulate(self) -> None:
         from anatomocap.pipeline.triangulate import triangulate_files
 
         self.reconstruction, self.quality = triangulate_files(self.calibration, self.output / "detections.npz",
-                                                              self.markers, method=self.method)
+                                                              self.markers, method=self.method,
+                                                              sync_path=self.sync_path)
 
     def augment(self) -> None:
         """Anatomical markers from the wild keypoints with OpenCap's augmenter, when it applies (wild keypoints
@@ -176,6 +194,9 @@ def process(
     static: Annotated[Path | None, typer.Option("--static", help="static trial's markers for --kinematics "
                                                 "(default: the trial's stillest standing window, else the trial "
                                                 "itself)")] = None,
+    sync: Annotated[str | None, typer.Option("--sync", help="cameras not started together: auto (offsets from "
+                                             "the motion, OUT/sync.json) or a SYNC.json; videos of different "
+                                             "lengths accepted")] = None,
 ) -> None:
     """One shot: detect → triangulate → (augment) → joint centres → (kinematics) → report, on a folder of
     per-camera videos."""
@@ -184,6 +205,8 @@ def process(
     from anatomocap.services.stages.registry import STAGES
 
     parse_choice(augment, AUGMENT_MODES, "augment")
+    if sync not in (None, "auto") and not Path(sync).is_file():
+        raise InvalidConfig(f"--sync {sync}: neither 'auto' nor a SYNC.json file", field="sync")
     if augment == "yes":
         from anatomocap.core.augmentation.opencap import check_subject
 
@@ -195,7 +218,7 @@ def process(
         subject = Subject(height_m, mass_kg)
     calibration, videos = find_trial_files(folder, calibration)
     trial = _TrialFiles(output, calibration, videos, parse_detector(detector, device=device),
-                        workers or default_workers(), method, augment, height_m, mass_kg, subject, static)
+                        workers or default_workers(), method, augment, height_m, mass_kg, subject, static, sync=sync)
     output.mkdir(parents=True, exist_ok=True)
     for stage in STAGES:
         step = getattr(trial, stage, None)

@@ -43,6 +43,9 @@ class SyncConfig:
         min_confidence: keypoints less confident than this are ignored (OpenCap: 0.3).
         coarse_frames: at most this many reference frames, evenly spread, enter the coarse scan.
         track_smoothing_frames: σ of the rays' low-pass in time (:func:`smoothed_rays`), frames; 0: none.
+        remove_bias: measure each pair's signed ray distance for each keypoint from its median over the
+            frames: a detector's constant per-view bias (MediaPipe's hips, say) then adds nothing, and does not
+            pull the offset.
         refine_windows_frames: the half-widths of the sub-frame scans, one sweep each, frames.
         refine_steps: scan points each side of the current offset in a sweep.
         ray_distance_cap_m: a pair of rays further apart than this counts as this (outliers, swaps), metres.
@@ -64,6 +67,7 @@ class SyncConfig:
     min_confidence: float = 0.3
     coarse_frames: int = 200
     track_smoothing_frames: float = 1.5
+    remove_bias: bool = True
     refine_windows_frames: tuple[float, ...] = (1.5, 0.4, 0.1)
     refine_steps: int = 4
     ray_distance_cap_m: float = 0.05
@@ -262,11 +266,17 @@ class _Geometry:
         baseline = (self.centers[list(others)] - self.centers[camera])[:, None, None, :]
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         with np.errstate(invalid="ignore", divide="ignore"):
-            distance = np.abs(nx * baseline[..., 0] + ny * baseline[..., 1] + nz * baseline[..., 2]) / length
+            distance = (nx * baseline[..., 0] + ny * baseline[..., 1] + nz * baseline[..., 2]) / length
         valid = length > self.min_sin  # False where NaN
         count = int(valid.sum())
         if count == 0:
             return np.inf, 0
+        if self.config.remove_bias:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # a pair and keypoint never valid: NaN, unused
+                bias = np.nanmedian(np.where(valid, distance, np.nan), axis=1, keepdims=True)
+            distance = distance - bias
+        distance = np.abs(distance)
         weight = (a_conf * b_conf)[valid]
         capped = np.minimum(distance[valid], self.config.ray_distance_cap_m)
         return float((weight * capped).sum() / max(weight.sum(), 1e-12)), count
