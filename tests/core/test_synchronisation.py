@@ -108,15 +108,16 @@ def test_frame_rates_that_differ_are_used(walking, rig):
 
 
 def test_a_clock_that_drifts_is_fitted_and_reported(walking, rig):
-    """A camera whose file says 50 fps but whose clock runs at 49.8 (a 0.4 % drift: 0.7 frames over the trial)
-    is seen in the trial's halves; its rate is fitted and a warning names it."""
-    scene = _scene(walking, rig, frame_rates={"cam02": 49.8})
+    """A camera whose file says 50 fps but whose clock runs at 49.6 (a 0.8 % drift: 1.4 frames over the 3.5 s
+    trial, 0.7 between its halves' offsets) is seen in the trial's halves; its rate is fitted and a warning
+    names it."""
+    scene = _scene(walking, rig, frame_rates={"cam02": 49.6})
     detections = scene.detections
     metadata = {**detections.metadata, "frame_rates": {n: RATE for n in rig.names}}
     declared = Detections(detections.keypoints, detections.camera_names, detections.keypoint_names, RATE, metadata)
     result = synchronise(camera_tracks(rig, declared))
     assert any("cam02" in w and "drifts" in w for w in result.warnings), result.warnings
-    assert result.frame_rates["cam02"] == pytest.approx(49.8, abs=0.1)
+    assert result.frame_rates["cam02"] == pytest.approx(49.6, abs=0.1)
     assert abs(result.offsets_s["cam02"] - scene.offsets_s["cam02"]) <= 2.5e-3
 
 

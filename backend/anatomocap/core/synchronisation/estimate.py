@@ -43,9 +43,9 @@ class SyncConfig:
         min_confidence: keypoints less confident than this are ignored (OpenCap: 0.3).
         coarse_frames: at most this many reference frames, evenly spread, enter the coarse scan.
         track_smoothing_frames: σ of the rays' low-pass in time (:func:`smoothed_rays`), frames; 0: none.
-        remove_bias: measure each pair's signed ray distance for each keypoint from its median over the
-            frames: a detector's constant per-view bias (MediaPipe's hips, say) then adds nothing, and does not
-            pull the offset.
+        remove_bias: in the sub-frame steps, measure each pair's signed ray distance for each keypoint from
+            its median over the frames: a detector's constant per-view bias (MediaPipe's hips, say) then adds
+            nothing, and does not pull the offset.
         refine_windows_frames: the half-widths of the sub-frame scans, one sweep each, frames.
         refine_steps: scan points each side of the current offset in a sweep.
         ray_distance_cap_m: a pair of rays further apart than this counts as this (outliers, swaps), metres.
@@ -60,7 +60,8 @@ class SyncConfig:
             taken to drift and its rate is fitted, frames.
         max_drift: the relative rate difference beyond which a drift is refused (0.01: 60 against 59.4 fps).
         contradiction_frames: a pair of cameras whose own offset differs from the joint solution by more than
-            this contradicts it, frames.
+            this contradicts it, frames: a gross contradiction (a camera at the wrong whole-frame lag, a camera
+            mislabelled); on the real pose2sim demo MediaPipe's pairs disagree by up to a frame.
     """
 
     max_offset_s: float = 2.0
@@ -80,7 +81,7 @@ class SyncConfig:
     min_overlap_s: float = 1.0
     drift_limit_frames: float = 0.3
     max_drift: float = 0.01
-    contradiction_frames: float = 0.5
+    contradiction_frames: float = 1.5
 
     def __post_init__(self) -> None:
         positive = ("max_offset_s", "ray_distance_cap_m", "min_overlap_s",
@@ -232,7 +233,8 @@ class _Geometry:
                     lags_s: np.ndarray, reference_rate: float) -> np.ndarray:
         """The cost of each whole-frame lag of one camera against the others at their offsets, (L,): the
         others' common span, the camera's rays missing outside its own frames; inf where under
-        ``min_overlap_s`` of it overlaps the camera or no pair counts."""
+        ``min_overlap_s`` of it overlaps the camera or no pair counts. No bias is removed here: over a short
+        overlap the medians would absorb the misalignment itself."""
         start, end = self.span(list(others), offsets, rates)
         times = self.times(start, end, reference_rate, self.config.coarse_frames)
         out = np.full(lags_s.shape, np.inf)
@@ -245,7 +247,8 @@ class _Geometry:
             positions = frame_positions(times, lag, rates[camera])
             overlap = ((positions >= 0) & (positions <= frames - 1)).sum() * spacing
             if overlap >= self.config.min_overlap_s:
-                out[i] = self.cost(camera, self.rays_at(camera, times, lag, rates[camera]), others, others_rays)[0]
+                out[i] = self.cost(camera, self.rays_at(camera, times, lag, rates[camera]), others, others_rays,
+                                   remove_bias=False)[0]
         return out
 
     def rays_at(self, camera: int, times_s: np.ndarray, offset_s: float, rate: float) -> np.ndarray:
@@ -255,11 +258,12 @@ class _Geometry:
         rays[..., :3] /= np.linalg.norm(rays[..., :3], axis=-1, keepdims=True)
         return rays
 
-    def cost(self, camera: int, camera_rays: np.ndarray, others: Sequence[int], others_rays: np.ndarray
-             ) -> tuple[float, int]:
+    def cost(self, camera: int, camera_rays: np.ndarray, others: Sequence[int], others_rays: np.ndarray,
+             remove_bias: bool = True) -> tuple[float, int]:
         """(confidence-weighted mean capped closest-approach distance in metres, pairs counted) of a camera's
         rays (N, K, 4) against the other cameras' rays (J, N, K, 4) at the same times; (inf, 0) without any
-        pair. A pair's weight is the product of its two detections' confidences."""
+        pair. A pair's weight is the product of its two detections' confidences; ``remove_bias`` (and the
+        config's) measures each pair's signed distance for each keypoint from its median over the frames."""
         ax, ay, az, a_conf = (camera_rays[None, ..., i] for i in range(4))
         bx, by, bz, b_conf = (others_rays[..., i] for i in range(4))
         nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx  # the common normal, unnormalised
@@ -271,7 +275,7 @@ class _Geometry:
         count = int(valid.sum())
         if count == 0:
             return np.inf, 0
-        if self.config.remove_bias:
+        if remove_bias and self.config.remove_bias:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # a pair and keypoint never valid: NaN, unused
                 bias = np.nanmedian(np.where(valid, distance, np.nan), axis=1, keepdims=True)
