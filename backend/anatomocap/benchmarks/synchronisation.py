@@ -64,9 +64,9 @@ def simulated(source: Path, seed: int) -> dict:
     scene = simulate_unsynchronised_scene(truth, rig, corruption, seed, delays_s=delays, frame_rate=RATE)
     together = simulate_unsynchronised_scene(truth, rig, corruption, seed, delays_s=dict.fromkeys(rig.names, base),
                                              frame_rate=RATE)
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     result = synchronise(camera_tracks(rig, scene.detections))
-    seconds = time.perf_counter() - started
+    seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu
     synced = synchronised_run(rig, scene.detections, result)
     span = synced.markers.metadata["synchronisation"]["span"]
     synced_mm = _mean_error_mm(synced.markers.points,
@@ -78,7 +78,8 @@ def simulated(source: Path, seed: int) -> dict:
     errors_ms = {c: 1000 * (result.offsets_s[c] - scene.offsets_s[c]) for c in rig.names}
     return {"source": source.name, "frames": scene.detections.n_frames, "true_ms": scene.offsets_s,
             "errors_ms": errors_ms, "confidence": result.confidence, "synced_mm": synced_mm,
-            "together_mm": together_mm, "unsynced_mm": unsynced_mm, "seconds": seconds}
+            "together_mm": together_mm, "unsynced_mm": unsynced_mm, "seconds": seconds,
+            "cpu_seconds": cpu_seconds}
 
 
 def demo_detections(cache: Path) -> Path:
@@ -157,11 +158,12 @@ def one_minute_trial(seed: int) -> dict:
               for c, name in enumerate(rig.names)}
     scene = simulate_unsynchronised_scene(truth, rig, CorruptionModel.preset("default"), seed, delays_s=delays,
                                           frame_rate=rate)
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     result = synchronise(camera_tracks(rig, scene.detections))
-    seconds = time.perf_counter() - started
+    seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu
     worst = max(abs(result.offsets_s[c] - scene.offsets_s[c]) for c in rig.names) * 1000
-    return {"frames": scene.detections.n_frames, "seconds": seconds, "worst_ms": worst}
+    return {"frames": scene.detections.n_frames, "seconds": seconds, "cpu_seconds": cpu_seconds, "worst_ms": worst,
+            "load": os.getloadavg()[0]}
 
 
 def run(record: bool, cache: Path, seed: int) -> str:
@@ -182,7 +184,7 @@ def run(record: bool, cache: Path, seed: int) -> str:
         f"camera starts at a seeded sub-frame offset within ± {MAX_FRAMES:.0f} frames of cam01's. Offset error "
         "= recovered − true; triangulation: strategic, mean 3D error against the ground truth.",
         "",
-        "| scene | frames | camera: true offset → error (ms) | worst | sync time | mean error: cameras together | "
+        "| scene | frames | camera: true offset → error (ms) | worst | sync time (wall) | mean error: together | "
         "unsynchronised | with sync (vs together) |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -190,7 +192,8 @@ def run(record: bool, cache: Path, seed: int) -> str:
         cells = ", ".join(f"{c} {s['true_ms'][c] * 1000:+.1f} → {e:+.2f}" for c, e in s["errors_ms"].items()
                           if c != "cam01")
         worst = max(abs(e) for e in s["errors_ms"].values())
-        lines.append(f"| {s['source']} | {s['frames']} | {cells} | {worst:.2f} ms | {s['seconds']:.1f} s | "
+        lines.append(f"| {s['source']} | {s['frames']} | {cells} | {worst:.2f} ms | {s['seconds']:.1f} s "
+                     f"({s['cpu_seconds']:.1f} s CPU) | "
                      f"{s['together_mm']:.2f} mm | {s['unsynced_mm']:.2f} mm | {s['synced_mm']:.2f} mm "
                      f"({(s['synced_mm'] / s['together_mm'] - 1) * 100:+.1f} %) |")
     result = demo["result"]
@@ -216,7 +219,8 @@ def run(record: bool, cache: Path, seed: int) -> str:
         "| cut cameras, synchronised | " + " | ".join(f"{v:.0f}" for v in demo["synced"].values()) + " |",
         "",
         f"Speed: `synchronise` on a one-minute 4-camera trial at 60 fps ({minute['frames']} frames per camera; "
-        f"SIMULATED from biobuddy played forward and back), detection excluded: {minute['seconds']:.1f} s "
+        f"SIMULATED from biobuddy played forward and back), detection excluded: {minute['seconds']:.1f} s wall "
+        f"at load average {minute['load']:.1f} on the 2 shared cores, {minute['cpu_seconds']:.1f} s of CPU time "
         f"(goal ≤ 10 s); worst offset error {minute['worst_ms']:.2f} ms.",
     ]
     text = "\n".join(lines)

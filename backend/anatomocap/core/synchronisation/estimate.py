@@ -2,8 +2,9 @@
 ALGORITHMS.md §10).
 
 1. Coarse: each camera's offset at whole frames within ± ``max_offset_s``, the one that minimises the
-   calibrated rays' closest-approach distances to the cameras placed so far (the reference first); every lag
-   is tried (OpenCap's integer scan, made exhaustive), on at most ``coarse_frames`` frames. The ray geometry,
+   calibrated rays' closest-approach distances to the cameras placed so far (the reference first); every
+   second lag is tried (OpenCap's integer scan, made exhaustive), then every lag within two of the three best,
+   on at most ``coarse_frames`` frames. The ray geometry,
    unlike the keypoint speeds Pose2Sim and OpenCap cross-correlate, has a single minimum for periodic gait (a
    stride later the person is a stride further on) and does not care which side a keypoint is labelled in
    one frame. A still person (:func:`motion_range_px`) is refused at once.
@@ -255,7 +256,8 @@ class _Geometry:
         """(N, K, 4) unit rays of a camera at reference-clock times and their confidence (NaN where not seen
         around then)."""
         rays = interpolate_in_time(self.rays[camera], frame_positions(times_s, offset_s, rate))
-        rays[..., :3] /= np.linalg.norm(rays[..., :3], axis=-1, keepdims=True)
+        direction = rays[..., :3]
+        direction /= np.sqrt(np.einsum("...d,...d->...", direction, direction))[..., None]
         return rays
 
     def cost(self, camera: int, camera_rays: np.ndarray, others: Sequence[int], others_rays: np.ndarray,
@@ -276,10 +278,7 @@ class _Geometry:
         if count == 0:
             return np.inf, 0
         if remove_bias and self.config.remove_bias:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # a pair and keypoint never valid: NaN, unused
-                bias = np.nanmedian(np.where(valid, distance, np.nan), axis=1, keepdims=True)
-            distance = distance - bias
+            distance = distance - _median_over_frames(np.where(valid, distance, np.nan))
         distance = np.abs(distance)
         weight = (a_conf * b_conf)[valid]
         capped = np.minimum(distance[valid], self.config.ray_distance_cap_m)
@@ -303,6 +302,15 @@ class _Geometry:
         others_rays = np.stack([self.rays_at(j, times, offsets[j], rates[j]) for j in others])
         return np.array([self.cost(camera, self.rays_at(camera, times, float(o), rate), others, others_rays)[0]
                          for o in candidates_s])
+
+
+def _median_over_frames(values: np.ndarray) -> np.ndarray:
+    """The median over axis 1 of (J, N, K) values ignoring NaN, (J, 1, K) (the lower middle value of an even
+    count; NaN where none): one sort, as ``np.nanmedian`` is slow along a middle axis."""
+    ordered = np.sort(values, axis=1)  # NaN last
+    count = np.isfinite(values).sum(axis=1, keepdims=True)
+    middle = np.take_along_axis(ordered, np.maximum(count - 1, 0) // 2, axis=1)
+    return np.where(count > 0, middle, np.nan)
 
 
 def _parabola_minimum(positions: np.ndarray, costs: np.ndarray) -> float:
@@ -396,9 +404,12 @@ def synchronise(tracks: Sequence[CameraTrack], config: SyncConfig | None = None,
     while waiting:
         progress = False
         for c in list(waiting):
-            costs = geometry.coarse_scan(c, placed, offsets, rates, lags, reference_rate)
+            costs = np.full(lags.shape, np.inf)
+            costs[::2] = geometry.coarse_scan(c, placed, offsets, rates, lags[::2], reference_rate)
             if not np.isfinite(costs).any():
                 continue  # no pair with the cameras placed so far (rays nearly parallel): try after the others
+            near = np.unique(np.clip(np.argsort(costs)[:3, None] + np.arange(-2, 3), 0, lags.size - 1))
+            costs[near] = geometry.coarse_scan(c, placed, offsets, rates, lags[near], reference_rate)
             best = float(lags[int(np.argmin(costs))])
             if abs(best) > config.max_offset_s - 1.5 * step_s:
                 raise _fail(f"camera {names[c]!r}: the best offset {best:+.3f} s is at the search limit of "
