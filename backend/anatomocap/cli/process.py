@@ -113,6 +113,10 @@ class _TrialFiles:
         self.reconstruction, self.quality = triangulate_files(self.calibration, self.output / "detections.npz",
                                                               self.markers, method=self.method,
                                                               sync_path=self.sync_path)
+        if self.sync_path is not None:
+            from anatomocap.cli.sync import echo_span
+
+            echo_span(self.reconstruction.markers.metadata["synchronisation"]["span"])
 
     def augment(self) -> None:
         """Anatomical markers from the wild keypoints with OpenCap's augmenter, when it applies (wild keypoints

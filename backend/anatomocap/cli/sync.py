@@ -57,7 +57,11 @@ def echo_sync(document: dict, where: str) -> None:
         rate = document["frame_rates"][camera]
         typer.echo(f"  {camera}: {offset * 1000:+8.2f} ms ({offset * rate:+.2f} frames at {rate:.3f} fps), "
                    f"confidence {document['confidence'][camera]:.2f}")
-    span = document.get("span")
-    if span:
-        typer.echo(f"  span kept: reference frames {span['first_frame']}–{span['last_frame']}; frames dropped "
-                   "(before, after): " + ", ".join(f"{c} {b}/{a}" for c, (b, a) in span["dropped_frames"].items()))
+    if document.get("span"):
+        echo_span(document["span"])
+
+
+def echo_span(span: dict) -> None:
+    """The reference frames kept and each camera's frames dropped before and after them."""
+    typer.echo(f"  span kept: reference frames {span['first_frame']}–{span['last_frame']}; frames dropped "
+               "(before, after): " + ", ".join(f"{c} {b}/{a}" for c, (b, a) in span["dropped_frames"].items()))

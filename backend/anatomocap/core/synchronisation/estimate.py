@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -97,9 +97,6 @@ class SyncConfig:
             if int(getattr(self, name)) < 1:
                 raise InvalidConfig(f"synchronisation {name} must be at least 1", field=name)
 
-    def to_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
-
 
 @dataclass(frozen=True)
 class SyncResult:
@@ -109,7 +106,7 @@ class SyncResult:
         reference: the camera whose clock the others are on.
         offsets_s: {camera: exposure time of its frame 0 minus the reference's frame 0, seconds} (positive: the
             camera started later); the reference's is 0.
-        confidence: {camera: 0…1}, see the module's step 3 (1 for the reference).
+        confidence: {camera: 0…1}, see the module's step 3 (1 for the reference; 1 where a SYNC.json gives none).
         frame_rates: {camera: frames per second} on the reference clock (a drifting camera's fitted rate).
         method: how the offsets were found.
         warnings: what the checks noticed without refusing (not part of SYNC.json).
