@@ -140,7 +140,9 @@ def real_demo(cache: Path) -> dict:
         triangulate_files(calibration, folder / "original.npz", folder / "original.trc")
         original_agreement = _limb_agreement_mm(folder / "original.trc", peer[frames], folder, frames)
     errors_frames = {c: (result.offsets_s[c] - true_s[c]) * rate for c in cut.camera_names}
-    return {"true_s": true_s, "result": result, "errors_frames": errors_frames, "span": span, "seconds": seconds,
+    uncut = synchronise(camera_tracks(read_calibration(calibration), detections))
+    return {"true_s": true_s, "result": result, "errors_frames": errors_frames, "uncut": uncut.offsets_s,
+            "span": span, "seconds": seconds,
             "synced": synced_agreement, "original": original_agreement, "rate": rate}
 
 
@@ -204,10 +206,19 @@ def run(record: bool, cache: Path, seed: int) -> str:
             f"{c} {a}/{b}" for c, (a, b) in zip(result.offsets_s, DEMO_CUTS, strict=True))
         + f". `sync` took {demo['seconds']:.1f} s.",
         "",
-        "| camera | true offset | recovered | error | confidence |",
-        "|---|---|---|---|---|",
+        "| camera | true offset (the cuts) | recovered | error | confidence | offset found in the uncut videos | "
+        "recovered − (uncut + cut) |",
+        "|---|---|---|---|---|---|---|",
         *(f"| {c} | {demo['true_s'][c] * 1000:+.1f} ms | {result.offsets_s[c] * 1000:+.2f} ms | "
-          f"{demo['errors_frames'][c]:+.3f} frames | {result.confidence[c]:.2f} |" for c in result.offsets_s),
+          f"{demo['errors_frames'][c]:+.3f} frames | {result.confidence[c]:.2f} | "
+          f"{demo['uncut'][c] * demo['rate']:+.3f} frames | "
+          f"{demo['errors_frames'][c] - demo['uncut'][c] * demo['rate']:+.3f} frames |" for c in result.offsets_s),
+        "",
+        "The original, \"synchronised\" videos' MediaPipe detections themselves put the cameras up to "
+        f"{max(abs(v) for v in demo['uncut'].values()) * demo['rate']:.2f} frames apart (last column but one): "
+        "against the cuts alone the error includes that; against the uncut estimate plus the cut it is the method's "
+        "own repeatability under cutting. Which is true (a detector's per-view lag, or the demo's own sync) is not "
+        "known: the demo has no ground truth.",
         "",
         f"Span kept: reference frames {demo['span']['first_frame']}–{demo['span']['last_frame']}. Limb joint centres "
         "(MediaPipe → strategic → joint centres) against Pose2Sim's own triangulation of OpenPose BODY_25B "

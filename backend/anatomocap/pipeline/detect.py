@@ -159,13 +159,14 @@ def check_videos(videos: dict[str, Path], rig: Rig, *, synchronised: bool = True
     counts = {camera: info.frame_count for camera, info in infos.items()}
     if synchronised and len(set(counts.values())) > 1:
         raise InvalidVideo(f"the cameras' videos have different frame counts: {counts}; frame k of every camera "
-                           f"must be exposed together, or synchronise them from the motion (--sync auto)",
+                           f"must be exposed together (cameras not started together: synchronise them, "
+                           f"docs/synchronisation.md)",
                            frame_counts=counts)
     rates = {camera: info.frame_rate for camera, info in infos.items()}
     reference = next(iter(rates.values()))
     if synchronised and any(abs(rate - reference) > 1e-3 * reference for rate in rates.values()):
-        raise InvalidVideo(f"the cameras' videos have different frame rates: {rates}; synchronise them from the "
-                           f"motion (--sync auto)", frame_rates=rates)
+        raise InvalidVideo(f"the cameras' videos have different frame rates: {rates} (cameras not started "
+                           f"together: synchronise them, docs/synchronisation.md)", frame_rates=rates)
     warnings = [warning for camera, info in infos.items()
                 if (warning := check_video_size(info, camera, rig[camera].size_px)) is not None]
     return infos, warnings
