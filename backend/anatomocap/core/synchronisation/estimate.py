@@ -4,10 +4,9 @@ ALGORITHMS.md §10).
 1. Coarse: each camera's offset at whole frames within ± ``max_offset_s``, the one that minimises the
    calibrated rays' closest-approach distances to the cameras placed so far (the reference first); every
    second lag is tried (OpenCap's integer scan, made exhaustive), then every lag within two of the three best,
-   on at most ``coarse_frames`` frames. The ray geometry,
-   unlike the keypoint speeds Pose2Sim and OpenCap cross-correlate, has a single minimum for periodic gait (a
-   stride later the person is a stride further on) and does not care which side a keypoint is labelled in
-   one frame. A still person (:func:`motion_range_px`) is refused at once.
+   on at most ``coarse_frames`` frames. The ray geometry, unlike the keypoint speeds Pose2Sim and OpenCap
+   cross-correlate, has a single minimum for periodic gait (a stride later the person is a stride further on)
+   and does not care which side a keypoint is labelled in one frame. A still person (:func:`motion_range_px`) is refused at once.
 2. Sub-frame: the offsets that minimise the calibrated rays' closest-approach distances between every pair of
    cameras, the 2D tracks interpolated in time (the "software genlock" of Ariel Performance; Albl et al.,
    CVPR 2017 model x(t + β) ≈ x(t) + β·v); one camera at a time against the others, in sweeps of finer scans,
