@@ -10,7 +10,7 @@
   joint centres against Pose2Sim's own triangulation with the cut cameras synchronised, against the original
   synchronised videos (the detection benchmark's comparison);
 - speed: ``synchronise`` on a one-minute 4-camera trial at 60 fps (biobuddy played forward and back),
-  detection excluded.
+  detection excluded; and that trial with one camera at 59.94 fps while its file says 60.
 """
 
 from __future__ import annotations
@@ -164,8 +164,16 @@ def one_minute_trial(seed: int) -> dict:
     result = synchronise(camera_tracks(rig, scene.detections))
     seconds, cpu_seconds = time.perf_counter() - started, time.process_time() - cpu
     worst = max(abs(result.offsets_s[c] - scene.offsets_s[c]) for c in rig.names) * 1000
+    # the same trial with cam03 filmed at 59.94 fps while its file says 60: an undeclared drift of 1 ms/s
+    drifting = simulate_unsynchronised_scene(truth, rig, CorruptionModel.preset("default"), seed, delays_s=delays,
+                                             frame_rate=rate, frame_rates={rig.names[2]: 59.94})
+    declared = Detections(drifting.detections.keypoints, rig.names, drifting.detections.keypoint_names, rate,
+                          {**drifting.detections.metadata, "frame_rates": dict.fromkeys(rig.names, rate)})
+    fitted = synchronise(camera_tracks(rig, declared))
     return {"frames": scene.detections.n_frames, "seconds": seconds, "cpu_seconds": cpu_seconds, "worst_ms": worst,
-            "load": os.getloadavg()[0]}
+            "load": os.getloadavg()[0], "drift_camera": rig.names[2],
+            "fitted_rate": fitted.frame_rates[rig.names[2]], "drift_warnings": len(fitted.warnings),
+            "drift_worst_ms": max(abs(fitted.offsets_s[c] - drifting.offsets_s[c]) for c in rig.names) * 1000}
 
 
 def run(record: bool, cache: Path, seed: int) -> str:
@@ -233,6 +241,10 @@ def run(record: bool, cache: Path, seed: int) -> str:
         f"SIMULATED from biobuddy played forward and back), detection excluded: {minute['seconds']:.1f} s wall "
         f"at load average {minute['load']:.1f} on the 2 shared cores, {minute['cpu_seconds']:.1f} s of CPU time "
         f"(goal ≤ 10 s); worst offset error {minute['worst_ms']:.2f} ms.",
+        "",
+        f"Frame-rate mismatch not declared: the same trial with {minute['drift_camera']} filmed at 59.94 fps while "
+        f"its file says 60 (3.6 frames of drift over the minute): its rate fitted to {minute['fitted_rate']:.3f} "
+        f"fps ({minute['drift_warnings']} warning), worst offset error {minute['drift_worst_ms']:.2f} ms (frame 0).",
     ]
     text = "\n".join(lines)
     print(text)

@@ -5,16 +5,17 @@ ALGORITHMS.md §10).
    calibrated rays' closest-approach distances to the cameras placed so far (the reference first); every
    second lag is tried (OpenCap's integer scan, made exhaustive), then every lag within two of the three best,
    on at most ``coarse_frames`` frames. The ray geometry, unlike the keypoint speeds Pose2Sim and OpenCap
-   cross-correlate, has a single minimum for periodic gait (a stride later the person is a stride further on)
-   and does not care which side a keypoint is labelled in one frame. A still person (:func:`motion_range_px`) is refused at once.
+   cross-correlate, has a single minimum for periodic gait (a stride later the person is a stride further
+   on) and does not care which side a keypoint is labelled in one frame. A still person
+   (:func:`motion_range_px`) is refused at once.
 2. Sub-frame: the offsets that minimise the calibrated rays' closest-approach distances between every pair of
    cameras, the 2D tracks interpolated in time (the "software genlock" of Ariel Performance; Albl et al.,
    CVPR 2017 model x(t + β) ≈ x(t) + β·v); one camera at a time against the others, in sweeps of finer scans,
    the minimum refined by a parabola through its neighbours.
 3. Checks: a camera's clock that drifts against the reference's (59.94 against 60 fps, or a clock that runs
    fast) is seen as different offsets in the trial's two halves; it is handled by fitting the camera's rate
-   (its time ``a·n + b``) and reported. Each camera's ``confidence`` is the share of its ray distance that
-   one frame of misalignment adds (0: the offset is not seen in the data; 1: sharp). The offsets of every pair
+   (its time ``a·n + b``; :func:`_fit_drifts`) and reported. Each camera's ``confidence`` is the share of its
+   ray distance that one frame of misalignment adds (0: the offset is not seen in the data; 1: sharp). The offsets of every pair
    of cameras alone are compared with the joint solution: a camera whose pairs disagree is named.
 """
 
@@ -300,6 +301,10 @@ class _Geometry:
                          for o in candidates_s])
 
 
+#: A fitted camera is fitted again while its halves' offsets still differ by more than this, frames.
+REFIT_FRAMES = 0.1
+
+
 def _median_over_frames(values: np.ndarray) -> np.ndarray:
     """The median over axis 1 of (J, N, K) values ignoring NaN, (J, 1, K) (the lower middle value of an even
     count; NaN where none): one sort, as ``np.nanmedian`` is slow along a middle axis."""
@@ -456,40 +461,52 @@ def _refine(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref: in
 
 def _fit_drifts(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref: int, reference_rate: float,
                 config: SyncConfig, names: list[str]) -> list[str]:
-    """Fit the rate of each camera whose offset differs between the trial's halves (in place); warnings."""
+    """Fit the rates of the cameras whose offsets differ between the trial's halves (in place); warnings.
+
+    The camera whose halves differ most is fitted first (a drifting camera pulls the others' halves), then the
+    halves are measured again; a fitted camera is refitted while its halves still differ by over
+    :data:`REFIT_FRAMES` (the first fit rests on two half-trial offsets)."""
     start, end = geometry.span(range(len(offsets)), offsets, rates)
-    middle = 0.5 * (start + end)
     if end - start < 2 * config.min_overlap_s:
         return []
-    notes = []
-    for c in range(len(offsets)):
-        if c == ref:
-            continue
-        halves = []
-        for window in ((start, middle), (middle, end)):
-            trial = offsets.copy()
-            _refine(geometry, trial, rates, ref, reference_rate, config, window, cameras=[c])
-            halves.append(trial[c])
+    middle = 0.5 * (start + end)
+    t1, t2 = 0.5 * (start + middle), 0.5 * (middle + end)
+    file_rates = rates.copy()
+    fitted: set[int] = set()
+    for _ in range(2 * len(offsets)):
+        worst, excess, worst_halves = None, 0.0, (0.0, 0.0)
+        for c in range(len(offsets)):
+            if c == ref:
+                continue
+            halves = []
+            for window in ((start, middle), (middle, end)):
+                trial = offsets.copy()
+                _refine(geometry, trial, rates, ref, reference_rate, config, window, cameras=[c])
+                halves.append(trial[c])
+            limit = REFIT_FRAMES if c in fitted else config.drift_limit_frames
+            over = abs(halves[1] - halves[0]) * rates[c] - limit
+            if over > excess:
+                worst, excess, worst_halves = c, over, tuple(halves)
+        if worst is None:
+            break
+        c, (h1, h2) = worst, worst_halves
         # each half's offset h_i holds at its mid-time t_i; with frames (1 + drift) / r long,
-        # h_i ≈ o + drift·(t_i − o)
-        t1, t2 = 0.5 * (start + middle), 0.5 * (middle + end)
-        drift = (halves[1] - halves[0]) / (t2 - t1)
-        if abs(halves[1] - halves[0]) * rates[c] <= config.drift_limit_frames:
-            continue
-        if abs(drift) > config.max_drift:
-            raise _fail(f"camera {names[c]!r}: its clock drifts {drift * 1000:+.1f} ms per second against the "
-                        f"reference's, beyond the limit of {config.max_drift * 1000:.0f} ms/s: check its frame rate",
-                        "drift", names[c], drift_s_per_s=float(drift))
-        # t = o + n/r' with n/r' = (n/r)(1 + drift): the camera's frames are 1 + drift longer on this clock
+        # h_i ≈ o + drift·(t_i − o); on this clock the camera's rate is r / (1 + drift)
+        drift = (h2 - h1) / (t2 - t1)
         new_rate = rates[c] / (1.0 + drift)
-        t_mid = 0.5 * (t1 + t2)
-        offsets[c] = 0.5 * (halves[0] + halves[1]) - (t_mid - 0.5 * (halves[0] + halves[1])) * drift
-        notes.append(f"camera {names[c]!r}: its clock drifts {drift * 1000:+.2f} ms per second against the "
-                        f"reference's ({rates[c]:.3f} fps in its file, {new_rate:.3f} fps on the reference clock); "
-                        "its rate was fitted")
+        total = file_rates[c] / new_rate - 1.0
+        if abs(total) > config.max_drift:
+            raise _fail(f"camera {names[c]!r}: its clock drifts {total * 1000:+.1f} ms per second against the "
+                        f"reference's, beyond the limit of {config.max_drift * 1000:.0f} ms/s: check its frame rate",
+                        "drift", names[c], drift_s_per_s=float(total))
+        mean = 0.5 * (h1 + h2)
+        offsets[c] = mean - (0.5 * (t1 + t2) - mean) * drift
         rates[c] = new_rate
+        fitted.add(c)
         _refine(geometry, offsets, rates, ref, reference_rate, config, cameras=[c])
-    return notes
+    return [f"camera {names[c]!r}: its clock drifts {(file_rates[c] / rates[c] - 1) * 1000:+.2f} ms per second "
+            f"against the reference's ({file_rates[c]:.3f} fps in its file, {rates[c]:.3f} fps on the reference "
+            "clock); its rate was fitted" for c in sorted(fitted)]
 
 
 def _contrast(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref: int, reference_rate: float
