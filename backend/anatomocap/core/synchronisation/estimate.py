@@ -15,8 +15,9 @@ ALGORITHMS.md §10).
 3. Checks: a camera's clock that drifts against the reference's (59.94 against 60 fps, or a clock that runs
    fast) is seen as different offsets in the trial's two halves; it is handled by fitting the camera's rate
    (its time ``a·n + b``; :func:`_fit_drifts`) and reported. Each camera's ``confidence`` is the share of its
-   ray distance that one frame of misalignment adds (0: the offset is not seen in the data; 1: sharp). The offsets of every pair
-   of cameras alone are compared with the joint solution: a camera whose pairs disagree is named.
+   ray distance that one frame of misalignment adds (0: the offset is not seen in the data; 1: sharp). The
+   offsets of every pair of cameras alone are compared with the joint solution: a camera whose pairs disagree
+   is named.
 """
 
 from __future__ import annotations
