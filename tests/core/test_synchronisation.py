@@ -175,3 +175,18 @@ def test_interpolation_in_time_by_hand():
     values = np.array([[0.0], [10.0], [np.nan], [30.0]])
     out = interpolate_in_time(values, np.array([0.0, 0.25, 1.0, 1.5, 3.0, 3.5, -0.5]))
     np.testing.assert_allclose(out[:, 0], [0.0, 2.5, 10.0, np.nan, 30.0, np.nan, np.nan])
+
+
+def test_a_camera_that_drops_frames_mid_trial_is_refused(scene, rig):
+    """cam03 loses 6 frames half-way (a consumer camera's dropped frames): its halves' offsets differ by 6
+    frames, a drift far beyond the limit; it is named."""
+    keypoints = np.array(scene.detections.keypoints)
+    count = scene.detections.metadata["frame_counts"]["cam03"]
+    half = count // 2
+    keypoints[2, half:count - 6] = keypoints[2, half + 6:count]
+    keypoints[2, count - 6:] = np.nan
+    metadata = {**scene.detections.metadata,
+                "frame_counts": {**scene.detections.metadata["frame_counts"], "cam03": count - 6}}
+    dropped = Detections(keypoints, rig.names, scene.detections.keypoint_names, RATE, metadata)
+    error = _fails(camera_tracks(rig, dropped), "drift", "cam03")
+    assert "dropped frames" in error.detail

@@ -498,7 +498,8 @@ def _fit_drifts(geometry: _Geometry, offsets: np.ndarray, rates: np.ndarray, ref
         total = file_rates[c] / new_rate - 1.0
         if abs(total) > config.max_drift:
             raise _fail(f"camera {names[c]!r}: its clock drifts {total * 1000:+.1f} ms per second against the "
-                        f"reference's, beyond the limit of {config.max_drift * 1000:.0f} ms/s: check its frame rate",
+                        f"reference's, beyond the limit of {config.max_drift * 1000:.0f} ms/s: check its frame "
+                        "rate, and whether it dropped frames",
                         "drift", names[c], drift_s_per_s=float(total))
         mean = 0.5 * (h1 + h2)
         offsets[c] = mean - (0.5 * (t1 + t2) - mean) * drift
