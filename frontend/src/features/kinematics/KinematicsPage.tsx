@@ -16,7 +16,9 @@ import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
-import { bandSeries, coordinateLabel, cycleBand, cycleCount, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { bandSeries, legendNames, meanSeries } from "../../components/charts/cycleBands";
+import { statText } from "../../components/figures";
+import { coordinateLabel, cycleCount, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -134,14 +136,13 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
     const series: object[] = [];
     for (const side of ["right", "left"] as const) {
       const curve = sides[side];
-      if (curve) series.push(...bandSeries(side, curve, SIDE_COLORS[side]));
+      if (curve) series.push(...bandSeries(`${side} (${curve.cycles} cycles)`, curve, { color: SIDE_COLORS[side] }));
       const reference = truth?.[side];
-      if (reference) series.push({ name: `${side}, ground truth`, type: "line", symbol: "none", color: SIDE_COLORS[side],
-                                   lineStyle: { type: "dashed", width: 1.5 }, data: cycleBand(reference).mean });
+      if (reference) series.push(meanSeries(`${side}, ground truth`, reference, { color: SIDE_COLORS[side], meanLine: { type: "dashed", width: 1.5 } }));
     }
     return {
       animation: false,
-      legend: { bottom: 0, textStyle: { fontSize: 11 }, data: series.map((s) => (s as { name: string }).name).filter((n) => !n.includes("SD")) },
+      legend: { bottom: 0, textStyle: { fontSize: 11 }, data: legendNames(series) },
       grid: { left: 56, right: 16, top: 32, bottom: 72 },
       tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
       xAxis: { type: "value", min: 0, max: 100, name: "gait cycle (%)", nameLocation: "middle", nameGap: 24 },

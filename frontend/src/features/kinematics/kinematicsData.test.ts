@@ -1,37 +1,10 @@
-import { init } from "echarts";
 import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
 import type { KinematicsDocument } from "../../api/types";
-import { bandSeries, coordinateLabel, cycleBand, cycleCount, cyclePercent, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg, statText } from "./kinematicsData";
+import { statText } from "../../components/figures";
+import { coordinateLabel, cycleCount, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
-
-describe("gait cycle bands", () => {
-  it("spans 0–100 % in 101 samples", () => {
-    const x = cyclePercent(101);
-    expect(x[0]).toBe(0);
-    expect(x[50]).toBe(50);
-    expect(x[100]).toBe(100);
-  });
-
-  it("stacks a ±1 SD band under the mean: lower = mean − sd, lower + height = mean + sd", () => {
-    const curve = doc.gait!.curves!.hip_flexion.right!;
-    const band = cycleBand(curve);
-    expect(band.mean).toHaveLength(101);
-    for (const i of [0, 25, 60, 100]) {
-      const [, mean] = band.mean[i];
-      expect(band.lower[i][1]).toBeCloseTo(mean! - 3, 9);
-      expect(band.lower[i][1]! + band.height[i][1]!).toBeCloseTo(mean! + 3, 9);
-      expect(band.mean[i][0]).toBe(i);
-    }
-  });
-
-  it("leaves gaps where a sample is missing", () => {
-    const band = cycleBand({ mean_deg: [1, Number.NaN, 3], sd_deg: [1, 1, Number.NaN], cycles: 1 });
-    expect(band.mean.map(([, v]) => v)).toEqual([1, null, 3]);
-    expect(band.height.map(([, v]) => v)).toEqual([2, null, null]);
-  });
-});
 
 describe("labels", () => {
   it("names coordinates and sides", () => {
@@ -42,23 +15,6 @@ describe("labels", () => {
     expect(statText(doc.gait!.spatiotemporal!.right!.cadence_steps_per_min, 1)).toBe("110.2 ± 2.1 (n = 3)");
     expect(statText(null)).toBe("—");
     expect(statText(1.234)).toBe("1.23");
-  });
-});
-
-describe("band series in ECharts", () => {
-  // Regression: with ECharts' default stack strategy a band below zero was drawn from zero.
-  it("draws a band wholly below zero around its mean", () => {
-    const curve = { mean_deg: Array.from({ length: 101 }, (_, i) => -30 + i / 10), sd_deg: Array(101).fill(2), cycles: 3 };
-    const chart = init(null, null, { renderer: "svg", ssr: true, width: 400, height: 300 });
-    chart.setOption({ animation: false, grid: { top: 10, bottom: 10, left: 10, right: 10 }, xAxis: { type: "value" },
-                      yAxis: { type: "value", scale: true }, series: bandSeries("left", curve, "#d62728") });
-    // The value axis' ends: the values at the grid's top and bottom pixels.
-    const high = chart.convertFromPixel({ yAxisIndex: 0 }, 10) as number;
-    const low = chart.convertFromPixel({ yAxisIndex: 0 }, 290) as number;
-    chart.dispose();
-    expect(low).toBeLessThanOrEqual(-32);
-    expect(high).toBeGreaterThanOrEqual(-18);
-    expect(high).toBeLessThan(-10);
   });
 });
 

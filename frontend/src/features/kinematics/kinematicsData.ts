@@ -1,57 +1,14 @@
 /**
  * The shaping of the kinematics summary (`GET /trials/{id}/kinematics`, `anatomocap-kinematics` version 1,
  * issue 13; its type is generated, `KinematicsDocument`) for charts: joint angles over time, and the
- * normalised gait cycle (0–100 %) per side as a mean with a ±1 SD band, beside the ground truth when the
- * trial has one.
+ * normalised gait cycle per side (its bands: `components/charts/cycleBands.ts`), labels and figures as text.
  */
-import type { CycleCurve, KinematicsDocument, SideCurves, Stat } from "../../api/types";
-
-/** Percent of the gait cycle at each of the curves' samples (101 samples: 0, 1, …, 100). */
-export function cyclePercent(samples: number): number[] {
-  return Array.from({ length: samples }, (_, i) => (samples > 1 ? (100 * i) / (samples - 1) : 0));
-}
-
-/**
- * A side's curve as chart series: [percent, mean], and the ±1 SD band as a lower edge and a band height
- * (stacked: lower + height = upper). Samples that are not finite are null (a gap).
- */
-export function cycleBand(curve: CycleCurve): { mean: [number, number | null][]; lower: [number, number | null][]; height: [number, number | null][] } {
-  const x = cyclePercent(curve.mean_deg.length);
-  const finite = (v: number | null | undefined): v is number => typeof v === "number" && Number.isFinite(v);
-  return {
-    mean: x.map((p, i) => [p, finite(curve.mean_deg[i]) ? curve.mean_deg[i] : null]),
-    lower: x.map((p, i) => [p, finite(curve.mean_deg[i]) && finite(curve.sd_deg[i]) ? curve.mean_deg[i] - curve.sd_deg[i] : null]),
-    height: x.map((p, i) => [p, finite(curve.sd_deg[i]) && finite(curve.mean_deg[i]) ? 2 * curve.sd_deg[i] : null]),
-  };
-}
-
-/**
- * ECharts series of one side's cycle: its −1 SD edge (invisible), the 2 SD band stacked on it (shaded) and the
- * mean. The stack adds whatever the signs (`stackStrategy: "all"`): ECharts' default ("samesign") draws a band
- * whose lower edge is negative from zero instead.
- */
-export function bandSeries(side: "right" | "left", curve: CycleCurve, color: string): object[] {
-  const band = cycleBand(curve);
-  const stacked = { stack: `sd-${side}`, stackStrategy: "all", symbol: "none", lineStyle: { opacity: 0 }, tooltip: { show: false }, silent: true };
-  const label = `${side} (${curve.cycles} cycles)`;
-  return [
-    { name: `${label} −1 SD`, type: "line", data: band.lower, ...stacked },
-    { name: `${label} ±1 SD`, type: "line", data: band.height, ...stacked, areaStyle: { color, opacity: 0.18 } },
-    { name: label, type: "line", data: band.mean, symbol: "none", color, lineStyle: { width: 2 } },
-  ];
-}
+import type { KinematicsDocument, SideCurves } from "../../api/types";
 
 /** A coordinate's name for people: `knee_angle_r` → `knee angle (right)`. */
 export function coordinateLabel(name: string): string {
   const side = name.endsWith("_r") ? " (right)" : name.endsWith("_l") ? " (left)" : "";
   return `${(side ? name.slice(0, -2) : name).replaceAll("_", " ")}${side}`;
-}
-
-/** A spatiotemporal figure as text: `mean ± sd (n)`, a plain number, or a dash. */
-export function statText(value: Stat | number | null | undefined, digits = 2): string {
-  if (value === null || value === undefined) return "—";
-  if (typeof value === "number") return value.toFixed(digits);
-  return `${value.mean.toFixed(digits)} ± ${value.sd.toFixed(digits)} (n = ${value.n})`;
 }
 
 /** Names for people of the spatiotemporal parameters, each with its unit written once. */
