@@ -19,4 +19,12 @@ describe("query keys", () => {
     expect(partialMatchKey(queryKeys.calibration(1), queryKeys.calibrations(1))).toBe(false);
     expect(partialMatchKey(queryKeys.calibrationReport(1), queryKeys.calibration(1))).toBe(false);
   });
+
+  it("invalidating the session reports reaches every report, compared or not, and the subjects' trends", () => {
+    for (const key of [queryKeys.sessionReport(5, null), queryKeys.sessionReport(5, 2), queryKeys.subjectTrend(9)]) {
+      expect(partialMatchKey(key, queryKeys.sessionReports())).toBe(true);
+      expect(partialMatchKey(key, queryKeys.session(5))).toBe(false);
+    }
+    expect(partialMatchKey(queryKeys.sessionReport(5, 2), queryKeys.sessionReport(5, null))).toBe(false);
+  });
 });

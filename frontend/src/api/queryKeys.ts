@@ -34,6 +34,13 @@ export const queryKeys = {
   trialInputs: (trialId: number) => ["inputs", trialId] as const,
   trialJobs: (trialId: number) => ["jobs", trialId] as const,
 
+  /** Every session report and what is made of reports (a subject's trend): a change to one can change the others. */
+  sessionReports: () => ["session-reports"] as const,
+  /** A session's report, alone (`compareTo` null) or compared with another session of the subject. */
+  sessionReport: (sessionId: number, compareTo: number | null) => [...queryKeys.sessionReports(), sessionId, compareTo] as const,
+  /** A subject's sessions over time with the figures of their reports. */
+  subjectTrend: (subjectId: number) => [...queryKeys.sessionReports(), "subject", subjectId] as const,
+
   markers: (trialId: number) => ["markers", trialId] as const,
   results: (trialId: number) => ["results", trialId] as const,
   report: (trialId: number) => ["report", trialId] as const,

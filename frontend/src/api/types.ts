@@ -25,3 +25,11 @@ export type SideSpatiotemporal = Schemas["SideSpatiotemporal"];
 export type Stat = Schemas["Stat"];
 export type CycleCurve = Schemas["CycleCurve"];
 export type SideCurves = Schemas["SideCurves"];
+
+// The session report (generated from api/schemas/reports.py).
+export type SessionReport = Schemas["SessionReportOut"];
+export type ReportTrial = Schemas["ReportTrial"];
+export type ParameterRow = Schemas["ParameterRow"];
+export type CurveSet = Schemas["CurveSet"];
+export type ParameterDifference = Schemas["ParameterDifference"];
+export type TrialQuality = Schemas["TrialQuality"];

@@ -7,6 +7,8 @@ import { BadId, RequireRole } from "../components/PageGuards";
 import { useDefaultTitle } from "../components/pageTitle";
 import { AdminPage } from "../features/admin/AdminPage";
 import { KinematicsPage } from "../features/kinematics/KinematicsPage";
+import { SessionReport } from "../features/reports/SessionReport";
+import { SubjectTrend } from "../features/reports/SubjectTrend";
 import { SignInPage } from "../features/auth/SignInPage";
 import { CalibrationPage } from "../features/calibration/CalibrationPage";
 import { RigsPage } from "../features/calibration/RigsPage";
@@ -34,6 +36,16 @@ function RecordPage({ param, what, title, page: Inner }: { param: string; what: 
   const text = useParams()[param];
   const id = parseId(text);
   return <Page name={what} title={id === null ? `No such ${what}` : `${title} ${id}`}>{id === null ? <BadId what={what} text={text} /> : <Inner key={id} id={id} />}</Page>;
+}
+
+/** A session's page with its gait report (the report is its own feature). */
+function SessionWithReport({ id }: { id: number }) {
+  return <SessionPage id={id} report={(session) => <SessionReport session={session} />} />;
+}
+
+/** A subject's page with its sessions' trend over time. */
+function SubjectWithTrend({ id }: { id: number }) {
+  return <SubjectPage id={id} trend={<SubjectTrend subjectId={id} />} />;
 }
 
 const MANAGERS = ["admin", "lab_manager"] as const;
@@ -81,8 +93,8 @@ export function App() {
             <Route element={<Layout />}>
               <Route index element={<Navigate to="/subjects" replace />} />
               <Route path="/subjects" element={<Page name="subjects" title="Subjects"><SubjectsPage /></Page>} />
-              <Route path="/subjects/:subjectId" element={<RecordPage param="subjectId" what="subject" title="Subject" page={SubjectPage} />} />
-              <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" title="Session" page={SessionPage} />} />
+              <Route path="/subjects/:subjectId" element={<RecordPage param="subjectId" what="subject" title="Subject" page={SubjectWithTrend} />} />
+              <Route path="/sessions/:sessionId" element={<RecordPage param="sessionId" what="session" title="Session" page={SessionWithReport} />} />
               <Route path="/trials/:trialId" element={<RecordPage param="trialId" what="trial" title="Trial" page={TrialPage} />} />
               <Route path="/trials/:trialId/review" element={<RecordPage param="trialId" what="trial" title="Review of trial" page={ReviewPage} />} />
               <Route path="/trials/:trialId/kinematics" element={<RecordPage param="trialId" what="trial" title="Joint kinematics of trial" page={KinematicsPage} />} />

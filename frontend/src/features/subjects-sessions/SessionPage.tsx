@@ -1,13 +1,14 @@
 /**
- * One session: its trials (search by name, filter by status and kind; a later job's failure shown beside
- * the results it left) and a form for a new trial.
+ * One session: its report (given by the page's route, `report`), its trials (search by name, filter by status
+ * and kind; a later job's failure shown beside the results it left) and a form for a new trial.
  */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
-import { useState, type FormEvent } from "react";
+import { useState, type FormEvent, type ReactNode } from "react";
 import { Link, useNavigate } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
+import type { SessionRecord } from "../../api/types";
 import { Field, Select } from "../../components/Field";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
@@ -17,7 +18,7 @@ import { failureSentence, type FailureProblem } from "./processChoice";
 const KINDS = ["static", "dynamic", "validation"];
 const STATUSES = ["created", "ready", "processing", "processed", "failed"];
 
-export function SessionPage({ id: sessionId }: { id: number }) {
+export function SessionPage({ id: sessionId, report }: { id: number; report?: (session: SessionRecord) => ReactNode }) {
   const [params, setFilter] = useUrlFilter();
   const filter = { name: params.get("name") ?? "", status: params.get("status") ?? "", kind: params.get("kind") ?? "" };
   const session = useQuery({
@@ -38,6 +39,7 @@ export function SessionPage({ id: sessionId }: { id: number }) {
       <p className="crumbs"><Link to="/subjects">Subjects</Link> › <Link to={`/subjects/${session.data.subject_id}`}>Subject {session.data.subject_code}</Link> ›</p>
       <h1>Session of {session.data.date}{session.data.condition ? ` — ${session.data.condition}` : ""}</h1>
       <p className="muted">Subject {session.data.subject_code}</p>
+      {report?.(session.data)}
       <h2>Trials</h2>
       <div className="toolbar" role="search">
         <Field label="Name contains" type="search" value={filter.name} onChange={(e) => setFilter("name", e.target.value)} />

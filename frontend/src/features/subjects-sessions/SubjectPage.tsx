@@ -1,6 +1,9 @@
-/** One subject: edit it; its sessions (filter by condition and dates) and a form for a new one. */
+/**
+ * One subject: edit it; its sessions (filter by condition and dates), their trend over time (given by the
+ * page's route, `trend`) and a form for a new one.
+ */
 import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
-import { useState, type FormEvent } from "react";
+import { useState, type FormEvent, type ReactNode } from "react";
 import { Link } from "react-router-dom";
 import { api, unwrap } from "../../api/client";
 import { asProblem, fieldErrors } from "../../api/problem";
@@ -12,7 +15,7 @@ import { usePageTitle } from "../../components/pageTitle";
 import { numberFieldErrors, numberOrNull, SEX_OPTIONS } from "./SubjectsPage";
 import { useUrlFilter } from "../../components/useUrlFilter";
 
-export function SubjectPage({ id: subjectId }: { id: number }) {
+export function SubjectPage({ id: subjectId, trend }: { id: number; trend?: ReactNode }) {
   const [params, setFilter] = useUrlFilter();
   const subject = useQuery({
     queryKey: queryKeys.subject(subjectId),
@@ -52,6 +55,7 @@ export function SubjectPage({ id: subjectId }: { id: number }) {
           {sessions.data?.items.length === 0 && <tr><td colSpan={4}>No session matches.</td></tr>}
         </tbody>
       </table>
+      {trend}
       <NewSession subjectId={subjectId} />
     </section>
   );
