@@ -12,6 +12,7 @@ import { queryKeys } from "../../api/queryKeys";
 import { checkFile } from "../../api/upload";
 import type { Rig } from "../../api/types";
 import { Field } from "../../components/Field";
+import { calibrationMethodLabel } from "../../components/figures";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { cameraMapping } from "./cameraMapping";
 import { CalibrationActions } from "./CalibrationActions";
@@ -95,7 +96,7 @@ function RigCard({ rig }: { rig: Rig }) {
         <tbody>
           {calibrations.data?.items.map((c) => (
             <tr key={c.id}>
-              <td><Link to={`/calibrations/${c.id}`}>#{c.id}</Link></td><td>{methodLabel(c.method)}</td>
+              <td><Link to={`/calibrations/${c.id}`}>#{c.id}</Link></td><td>{calibrationMethodLabel(c.method)}</td>
               <td><span className={`status status-${c.status}`} data-testid={`calibration-${c.id}-status`}>{c.status}</span></td>
               <td>{c.source_name}</td>
               <td className="camera-mapping" data-testid={`calibration-${c.id}-mapping`}>
@@ -122,14 +123,6 @@ function RigCard({ rig }: { rig: Rig }) {
       <CaptureAgents rigId={rig.id} />
     </article>
   );
-}
-
-const METHODS: Record<string, string> = {
-  "toml-import": "imported .toml", "qca-import": "imported Qualisys .qca.txt", mocap: "wand (mocap-assisted)",
-};
-
-function methodLabel(method: string): string {
-  return METHODS[method] ?? method;
 }
 
 function NewRig() {

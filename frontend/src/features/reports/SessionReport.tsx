@@ -17,7 +17,7 @@ import type { CurveSet, SessionRecord, SessionReport as Report } from "../../api
 import { legendNames } from "../../components/charts/cycleBands";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { Select } from "../../components/Field";
-import { statText } from "../../components/figures";
+import { calibrationMethodLabel, statText } from "../../components/figures";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { useUrlFilter } from "../../components/useUrlFilter";
 import {
@@ -52,29 +52,37 @@ export function SessionReport({ session }: { session: SessionRecord }) {
         </div>
       </div>
       <ReferenceMembership session={session} />
-      {problem?.type === "report-not-ready" && problem.session_id === session.id
-        ? <NotReady sessionId={session.id} toProcess={(problem.to_process as number[] | undefined) ?? []} detail={problem.detail} />
-        : <ProblemAlert error={report.error} action="Loading the gait report" />}
+      {problem?.type === "report-not-ready" && problem.session_id === session.id && <NotReady sessionId={session.id} toProcess={(problem.to_process as number[] | undefined) ?? []} />}
+      {problem?.type === "report-not-ready" && problem.session_id !== session.id && (
+        <p className="notice" data-testid="compare-not-ready">The session of {choices.find((c) => c.value === String(compareTo))?.label ?? "the chosen date"} has
+          no gait report yet to compare with: process its walks with “Joint angles” ticked first, or choose another session.</p>
+      )}
+      {problem && problem.type !== "report-not-ready" && <ProblemAlert error={report.error} action="Loading the gait report" />}
       {report.isPending && <p className="loading">Loading the gait report…</p>}
       {report.data && <ReportBody report={report.data} />}
     </section>
   );
 }
 
-/** A session with no walk to report on: what to process first, naming the trials (the page lists them with their links). */
-function NotReady({ sessionId, toProcess, detail }: { sessionId: number; toProcess: number[]; detail: string }) {
+/**
+ * A session with no walk to report on: what to process first, naming the trials (the page lists them with
+ * their links), or that it needs a walk.
+ */
+function NotReady({ sessionId, toProcess }: { sessionId: number; toProcess: number[] }) {
   const trials = useQuery({
     queryKey: queryKeys.trialList(sessionId, {}),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials", { params: { query: { session_id: sessionId, limit: 200 } } })),
+    enabled: toProcess.length > 0,
   });
-  const named = (trials.data?.items ?? []).filter((t) => toProcess.includes(t.id));
+  const named = (trials.data?.items ?? []).filter((t) => toProcess.includes(t.id)).map((t) => `“${t.name || `${t.kind} trial`}”`);
   return (
     <div className="notice" data-testid="report-not-ready">
-      <p><strong>No gait report yet.</strong> {detail}</p>
-      {named.length > 0 && (
-        <p>Open {named.length === 1 ? "this trial" : "these trials"} in the list of trials below and process {named.length === 1 ? "it" : "them"} with
-          “Joint angles” ticked: {named.map((t) => `“${t.name || `${t.kind} trial`}”`).join(", ")}.</p>
-      )}
+      <strong>No gait report yet. </strong>
+      {toProcess.length > 0
+        ? <>The report needs a walk with joint angles: process {named.length > 0 ? named.join(", ") : (toProcess.length === 1 ? "the walking trial" : "the walking trials")} first,
+            with “Joint angles” ticked, from {toProcess.length === 1 ? "its" : "their"} page in the list of trials below (the subject needs a height and a mass).</>
+        : <>The report needs a walk with joint angles, and this session has none to report on: add a walking trial (kind “dynamic”) below
+            and process it with “Joint angles” ticked.</>}
     </div>
   );
 }
@@ -169,7 +177,7 @@ function Differences({ report, otherName }: { report: Report; otherName: string 
   return (
     <div className="table-scroll">
       <table aria-label="Differences between the sessions" className="card-table">
-        <caption>Change since the session of {otherName} (this session − that one)</caption>
+        <caption>Change since the session of {otherName}: this session minus that one</caption>
         <thead><tr><th>Parameter</th><th>Side</th><th>This session</th><th>{otherName}</th><th>Difference</th><th>Against what the measurement resolves</th></tr></thead>
         <tbody>
           {rows.flatMap((row) => SIDES.filter((side) => row.sides[side]).map((side) => {
@@ -268,7 +276,7 @@ function Quality({ report }: { report: Report }) {
               <td>{shareText(q.reconstructed_share)}</td>
               <td>{shareText(q.share_uncovered)}</td>
               <td>{q.ik_residual_mean_mm?.toFixed(1) ?? "—"} / {q.ik_residual_max_mm?.toFixed(1) ?? "—"}</td>
-              <td>{q.calibration.method}
+              <td>{calibrationMethodLabel(q.calibration.method)}
                 {q.calibration.reprojection_rms_px !== null && <div className="muted">reprojection {q.calibration.reprojection_rms_px.toFixed(2)} px</div>}
                 {q.calibration.held_out_error_mm !== null && <div className="muted">held-out wand {q.calibration.held_out_error_mm.toFixed(1)} mm</div>}
               </td>

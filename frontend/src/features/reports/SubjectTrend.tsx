@@ -16,10 +16,10 @@ import { SIDE_COLORS, SIDES, TREND_METRICS, trendLine, trendPoints, type TrendPo
 
 /** The report of each session of the subject; null for a session that has none yet (409 `report-not-ready`). */
 async function sessionsWithReports(subjectId: number) {
-  const sessions = unwrap(await api.GET("/api/v1/sessions", { params: { query: { subject_id: subjectId, limit: 200 } } })).items;
+  const sessions = (await unwrap(await api.GET("/api/v1/sessions", { params: { query: { subject_id: subjectId, limit: 200 } } }))).items;
   return Promise.all(sessions.map(async (session) => {
     try {
-      const report: SessionReport | null = unwrap(await api.GET("/api/v1/sessions/{session_id}/report", { params: { path: { session_id: session.id } } }));
+      const report: SessionReport | null = await unwrap(await api.GET("/api/v1/sessions/{session_id}/report", { params: { path: { session_id: session.id } } }));
       return { session, report };
     } catch (error) {
       if (error instanceof ApiError && error.problem.type === "report-not-ready") return { session, report: null };

@@ -67,6 +67,7 @@ describe("curves", () => {
 describe("figures as text", () => {
   it("writes a parameter's unit once", () => {
     expect(parameterTitle(speed)).toBe("Walking speed (m/s)");
+    expect(parameterTitle({ label: "Stance", unit: "%" })).toBe("Stance (% of the gait cycle)");
     expect(parameterTitle({ label: "Stance (% of the cycle)", unit: "%" })).toBe("Stance (% of the cycle)");
   });
 

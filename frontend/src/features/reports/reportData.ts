@@ -66,9 +66,13 @@ export function digitsOf(unit: string): number {
   return ["m", "s", "m/s"].includes(unit) ? 2 : 1;
 }
 
-/** A parameter's name with its unit once: “Walking speed (m/s)”; a label with a bracket already names its unit. */
+/**
+ * A parameter's name with its unit once: “Walking speed (m/s)”, “Stance (% of the gait cycle)”; a label with a
+ * bracket already names its unit.
+ */
 export function parameterTitle(row: { label: string; unit: string }): string {
-  return !row.unit || /\(.*\)/.test(row.label) ? row.label : `${row.label} (${row.unit})`;
+  if (!row.unit || /\(.*\)/.test(row.label)) return row.label;
+  return `${row.label} (${row.unit === "%" ? "% of the gait cycle" : row.unit})`;
 }
 
 /** A signed figure: “+0.08”, “−1.2”, “0.00”; a dash for null. */
