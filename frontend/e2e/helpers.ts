@@ -1,7 +1,7 @@
 /** What the flows share: the service started by global-setup, and signing in through the page. */
 import { expect, request as apiRequest, type APIRequestContext, type APIResponse, type Locator, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
-import { dirname, join } from "node:path";
+import { basename, dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
 export interface E2eState {
@@ -46,6 +46,15 @@ export async function ok<T>(response: Promise<APIResponse>): Promise<T> {
   const answer = await response;
   if (!answer.ok()) throw new Error(`${answer.url()}: ${answer.status()} ${await answer.text()}`);
   return (await answer.json()) as T;
+}
+
+/** A rig named `name` (cameras named `cameras`, or by its calibration) with the calibration file at `path` active; its id. */
+export async function rigWithCalibration(manager: APIRequestContext, name: string, path: string, cameras: string[] = []): Promise<number> {
+  const rig = await ok<{ id: number }>(manager.post("/api/v1/rigs", { data: { name, cameras } }));
+  const calibration = await ok<{ id: number }>(manager.post("/api/v1/calibrations", { multipart: {
+    rig_id: String(rig.id), file: { name: basename(path), mimeType: "application/toml", buffer: readFileSync(path) } } }));
+  await ok(manager.post(`/api/v1/calibrations/${calibration.id}/activate`));
+  return rig.id;
 }
 
 /** Open the trial page's processing dialog and start the job with its defaults (or after ``adjust``). */

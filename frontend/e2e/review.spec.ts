@@ -9,7 +9,7 @@ import { execFileSync } from "node:child_process";
 import { readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { URL_DELAY_MS } from "../src/features/trial-review/urlState";
-import { api, ARTIFACTS, ok, PYTHON, signIn, state } from "./helpers";
+import { api, ARTIFACTS, ok, PYTHON, rigWithCalibration, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -22,19 +22,16 @@ let setup: Setup;
 test.beforeAll(async () => {
   const { users, scene } = state();
   const manager = await api(users.manager);
-  const rig = await ok<{ id: number }>(manager.post("/api/v1/rigs", { data: { name: RIG, cameras: [] } }));
-  const calibration = await ok<{ id: number }>(manager.post("/api/v1/calibrations", { multipart: {
-    rig_id: String(rig.id), file: { name: "calibration.toml", mimeType: "application/toml", buffer: readFileSync(join(scene, "calibration.toml")) } } }));
-  await ok(manager.post(`/api/v1/calibrations/${calibration.id}/activate`));
+  const rigId = await rigWithCalibration(manager, RIG, join(scene, "calibration.toml"));
   const clinician = await api(users.clinician);
   const subject = await ok<{ id: number }>(clinician.post("/api/v1/subjects", { data: { code: `R-${Date.now().toString(36)}`, height_m: 1.72, mass_kg: 70 } }));
   const session = await ok<{ id: number }>(clinician.post("/api/v1/sessions", { data: { subject_id: subject.id, date: "2026-12-17", condition: "review" } }));
-  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: session.id, rig_id: rig.id, kind: "validation", name: "review walk" } }));
+  const trial = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: session.id, rig_id: rigId, kind: "validation", name: "review walk" } }));
   await ok(clinician.put(`/api/v1/trials/${trial.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "detections.npz")) }));
   await ok(clinician.put(`/api/v1/trials/${trial.id}/ground-truth?format=trc&marker_set=auto`, { headers: { "Content-Type": "application/octet-stream" }, data: readFileSync(join(scene, "ground_truth.trc")) }));
   const job = await ok<{ id: number }>(clinician.post(`/api/v1/trials/${trial.id}/process`, { data: { method: "strategic" } }));
   await expect.poll(async () => (await ok<{ status: string }>(clinician.get(`/api/v1/jobs/${job.id}`))).status, { timeout: 240_000 }).toBe("succeeded");
-  setup = { rigId: rig.id, sessionId: session.id, trialId: trial.id };
+  setup = { rigId, sessionId: session.id, trialId: trial.id };
   await manager.dispose();
   await clinician.dispose();
 });

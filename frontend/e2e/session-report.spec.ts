@@ -12,7 +12,7 @@ import { execFileSync } from "node:child_process";
 import { readFileSync, statSync } from "node:fs";
 import { join } from "node:path";
 import { REPO } from "./global-setup";
-import { api, ARTIFACTS, ok, signIn, state } from "./helpers";
+import { api, ARTIFACTS, ok, rigWithCalibration, signIn, state } from "./helpers";
 
 test.describe.configure({ mode: "serial" });
 
@@ -36,10 +36,7 @@ test.beforeAll(async () => {
   test.setTimeout(420_000);
   const { users, scene } = state();
   const manager = await api(users.manager);
-  const rig = await ok<{ id: number }>(manager.post("/api/v1/rigs", { data: { name: RIG, cameras: [] } }));
-  const calibration = await ok<{ id: number }>(manager.post("/api/v1/calibrations", { multipart: {
-    rig_id: String(rig.id), file: { name: "calibration.toml", mimeType: "application/toml", buffer: readFileSync(join(scene, "calibration.toml")) } } }));
-  await ok(manager.post(`/api/v1/calibrations/${calibration.id}/activate`));
+  const rigId = await rigWithCalibration(manager, RIG, join(scene, "calibration.toml"));
   await manager.dispose();
 
   const clinician = await api(users.clinician);
@@ -48,7 +45,7 @@ test.beforeAll(async () => {
   const session = async (date: string, condition: string) =>
     (await ok<{ id: number }>(clinician.post("/api/v1/sessions", { data: { subject_id: subject.id, date, condition } }))).id;
   const trial = async (sessionId: number, kind: string, name: string, detections: Buffer) => {
-    const made = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: sessionId, rig_id: rig.id, kind, name } }));
+    const made = await ok<{ id: number }>(clinician.post("/api/v1/trials", { data: { session_id: sessionId, rig_id: rigId, kind, name } }));
     await ok(clinician.put(`/api/v1/trials/${made.id}/detections`, { headers: { "Content-Type": "application/octet-stream" }, data: detections }));
     return made.id;
   };
@@ -154,7 +151,7 @@ test("compare with the earlier visit: curves overlaid, differences against the m
   await signIn(page, state().users.clinician);
   await page.goto(sessionUrl(setup.after));
   const picker = page.getByLabel("Compare with…");
-  await expect(picker.locator("option")).toHaveText(["no other session", "2026-12-22 — follow-up", "2026-06-01 — before surgery"]);
+  await expect(picker.locator("option")).toHaveText(["none: this session alone", "2026-12-22 — follow-up", "2026-06-01 — before surgery"]);
   await picker.selectOption({ label: "2026-06-01 — before surgery" });
   await expect(page).toHaveURL(new RegExp(`compare=${setup.before}`));
   const differences = page.getByRole("table", { name: "Differences between the sessions" });

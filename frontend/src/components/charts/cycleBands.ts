@@ -3,6 +3,7 @@
  * band, drawn by the kinematics page (one trial) and the session report (a session, another visit, the lab's
  * reference band). Angles in degrees.
  */
+import type { EChartsCoreOption } from "echarts/core";
 
 /** A mean curve and its SD over the gait cycle, degrees, one value a sample (101 samples: 0, 1, …, 100 %). */
 export interface BandCurve {
@@ -67,4 +68,21 @@ export function meanSeries(label: string, curve: BandCurve, style: BandStyle): o
 /** The series' names a legend shows: the means, not the band edges. */
 export function legendNames(series: object[]): string[] {
   return series.map((s) => (s as { name: string }).name).filter((n) => !n.endsWith(" SD"));
+}
+
+/**
+ * The chart of curves over the gait cycle (0–100 % on x, degrees on y): the legend of the means under it, the
+ * value under the pointer, zoom with the wheel. `grid` moves the plot's top and bottom edges (px).
+ */
+export function cycleChartOption(series: object[], grid: { top: number; bottom: number }): EChartsCoreOption {
+  return {
+    animation: false,
+    legend: { bottom: 0, textStyle: { fontSize: 11 }, data: legendNames(series) },
+    grid: { left: 56, right: 16, ...grid },
+    tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
+    xAxis: { type: "value", min: 0, max: 100, name: "gait cycle (%)", nameLocation: "middle", nameGap: 24 },
+    yAxis: { type: "value", name: "angle (°)", nameLocation: "middle", nameGap: 38, scale: true },
+    dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
+    series,
+  };
 }

@@ -16,7 +16,7 @@ import { createFrameStore } from "../../components/frameStore";
 import { ProblemAlert } from "../../components/ProblemAlert";
 import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
-import { bandSeries, legendNames, meanSeries } from "../../components/charts/cycleBands";
+import { bandSeries, cycleChartOption, meanSeries } from "../../components/charts/cycleBands";
 import { statText } from "../../components/figures";
 import { coordinateLabel, cycleCount, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
@@ -140,17 +140,8 @@ function CyclePlot({ name, sides, truth }: { name: string; sides: SideCurves; tr
       const reference = truth?.[side];
       if (reference) series.push(meanSeries(`${side}, ground truth`, reference, { color: SIDE_COLORS[side], meanLine: { type: "dashed", width: 1.5 } }));
     }
-    return {
-      animation: false,
-      legend: { bottom: 0, textStyle: { fontSize: 11 }, data: legendNames(series) },
-      grid: { left: 56, right: 16, top: 32, bottom: 72 },
-      tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
-      xAxis: { type: "value", min: 0, max: 100, name: "gait cycle (%)", nameLocation: "middle", nameGap: 24 },
-      yAxis: { type: "value", name: "angle (°)", nameLocation: "middle", nameGap: 38, scale: true },
-      dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
-      series,
-    };
-  }, [name, sides, truth]);
+    return cycleChartOption(series, { top: 32, bottom: 72 });
+  }, [sides, truth]);
   return (
     <figure className="plot">
       <h3 className="plot-title">{coordinateLabel(name)}</h3>

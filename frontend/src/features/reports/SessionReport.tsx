@@ -14,7 +14,7 @@ import { API_BASE, api, unwrap } from "../../api/client";
 import { asProblem } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import type { CurveSet, SessionRecord, SessionReport as Report } from "../../api/types";
-import { legendNames } from "../../components/charts/cycleBands";
+import { cycleChartOption } from "../../components/charts/cycleBands";
 import { EChart, type ChartOption } from "../../components/charts/EChart";
 import { Select } from "../../components/Field";
 import { calibrationMethodLabel, statText } from "../../components/figures";
@@ -22,7 +22,7 @@ import { ProblemAlert } from "../../components/ProblemAlert";
 import { useUrlFilter } from "../../components/useUrlFilter";
 import {
   canLeaveOut, compareChoices, curveSeries, curveTitle, cyclesText, differenceRows, digitsOf, matchingCurve, mdcVerdict,
-  orderedCurves, parameterTitle, sessionName, shareText, SIDES, signedText, subjectLine, symmetryText, toggledLeftOut, trialStatusText,
+  orderedCurves, parameterTitle, sessionName, sessionsText, shareText, SIDES, signedText, subjectLine, symmetryText, toggledLeftOut, trialStatusText,
 } from "./reportData";
 
 export function SessionReport({ session }: { session: SessionRecord }) {
@@ -47,7 +47,7 @@ export function SessionReport({ session }: { session: SessionRecord }) {
         <h2>Gait report</h2>
         <div className="rig-actions">
           <Select label="Compare with…" name="compare" value={compareTo ? String(compareTo) : ""} onChange={(v) => setParam("compare", v)}
-                  options={[{ value: "", label: choices.length ? "no other session" : "the subject has no other session" }, ...choices]} />
+                  options={[{ value: "", label: choices.length ? "none: this session alone" : "the subject has no other session" }, ...choices]} />
           {report.data && <a className="button" href={pdf} download>Download PDF</a>}
         </div>
       </div>
@@ -134,7 +134,7 @@ function ReportBody({ report }: { report: Report }) {
       <p className="muted" data-testid="reference-group">
         Each side’s mean over its cycles with a band of ± 1 SD{otherName ? `; dashed: the session of ${otherName}` : ""}.{" "}
         {report.reference_group.exists
-          ? `Grey: the lab’s reference band, mean ± 1 SD of its reference group (${report.reference_group.sessions} ${report.reference_group.sessions === 1 ? "session" : "sessions"} of ${report.reference_group.subjects} ${report.reference_group.subjects === 1 ? "subject" : "subjects"}, ${cyclesText(report.reference_group.cycles)}${report.reference_group.includes_this_session ? ", this session among them" : ""}).`
+          ? `Grey: the lab’s reference band, mean ± 1 SD of its reference group (${sessionsText(report.reference_group.sessions)} of ${report.reference_group.subjects} ${report.reference_group.subjects === 1 ? "subject" : "subjects"}, ${cyclesText(report.reference_group.cycles)}${report.reference_group.includes_this_session ? ", this session among them" : ""}); the pelvis’s band is drawn a side, tinted by side, as its right and left cycles are one signal cut at each side’s heel strikes.`
           : "No reference group yet: a lab manager adds sessions of typical walking to the lab’s reference group, and their band is drawn here."}
       </p>
       <div className="plots report-curves">
@@ -142,10 +142,8 @@ function ReportBody({ report }: { report: Report }) {
           <CurvePlot key={curve.coordinate} curve={curve} other={matchingCurve(comparison?.other.curves, curve.coordinate)} otherName={otherName} />
         ))}
       </div>
-      <div className="report-row">
-        <Trials report={report} />
-        <Quality report={report} />
-      </div>
+      <Trials report={report} />
+      <Quality report={report} />
     </>
   );
 }
@@ -200,19 +198,7 @@ function Differences({ report, otherName }: { report: Report; otherName: string 
 
 function CurvePlot({ curve, other, otherName }: { curve: CurveSet; other: CurveSet | null; otherName: string | null }) {
   const title = curveTitle(curve);
-  const option = useMemo<ChartOption>(() => {
-    const series = curveSeries(curve, other, otherName);
-    return {
-      animation: false,
-      legend: { bottom: 0, textStyle: { fontSize: 11 }, data: legendNames(series) },
-      grid: { left: 56, right: 16, top: 16, bottom: 84 },
-      tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(1)}°` : "—") },
-      xAxis: { type: "value", min: 0, max: 100, name: "gait cycle (%)", nameLocation: "middle", nameGap: 24 },
-      yAxis: { type: "value", name: "angle (°)", nameLocation: "middle", nameGap: 38, scale: true },
-      dataZoom: [{ type: "inside", xAxisIndex: 0, filterMode: "none" }],
-      series,
-    };
-  }, [curve, other, otherName]);
+  const option = useMemo<ChartOption>(() => cycleChartOption(curveSeries(curve, other, otherName), { top: 16, bottom: 84 }), [curve, other, otherName]);
   return (
     <figure className="plot">
       <h4 className="plot-title">{title}</h4>
@@ -231,7 +217,7 @@ function Trials({ report }: { report: Report }) {
   });
   return (
     <div className="table-scroll">
-      <table aria-label="Trials of the report" className="card-table trials-table">
+      <table aria-label="Trials of the report" className="card-table text-table">
         <caption>Trials</caption>
         <thead><tr><th>Trial</th><th>Part in the report</th><th>Cycles (right, left)</th><th></th></tr></thead>
         <tbody>
@@ -240,7 +226,7 @@ function Trials({ report }: { report: Report }) {
             return (
               <tr key={trial.id}>
                 <td>{trial.name || `${trial.kind} trial`}<div className="muted">{trial.kind}</div></td>
-                <td>{trialStatusText(trial.status)}{trial.reason && <div className="muted">{trial.reason}</div>}</td>
+                <td>{trialStatusText(trial.status)}{trial.reason && trial.status !== "static" && <div className="muted">{trial.reason}</div>}</td>
                 <td>{trial.status === "used" ? `${trial.cycles.right ?? 0}, ${trial.cycles.left ?? 0}` : "—"}</td>
                 <td>{canLeaveOut(trial) && (
                   <button type="button" className="secondary" disabled={leave.isPending || next === null} onClick={() => next && leave.mutate(next)}
@@ -262,7 +248,7 @@ function Quality({ report }: { report: Report }) {
   const names = new Map(report.trials.map((t) => [t.id, t.name || `${t.kind} trial`]));
   return (
     <div className="table-scroll">
-      <table aria-label="Data quality" className="card-table quality-table">
+      <table aria-label="Data quality" className="card-table text-table">
         <caption>Data quality of the trials used</caption>
         <thead>
           <tr><th>Trial</th><th>Markers</th><th>Reconstructed</th><th>Outside the calibrated volume</th><th>IK residuals, mean / largest (mm)</th>

@@ -63,7 +63,7 @@ function TrendPlot({ points, metric }: { points: TrendPoint[]; metric: (typeof T
     legend: { bottom: 0, textStyle: { fontSize: 11 } },
     grid: { left: 56, right: 20, top: 16, bottom: 56 },
     tooltip: { trigger: "axis", valueFormatter: (v: unknown) => (typeof v === "number" ? `${v.toFixed(metric.digits)} ${metric.unit}` : "—") },
-    xAxis: { type: "time", axisLabel: { hideOverlap: true, fontSize: 11 } },
+    xAxis: { type: "time", axisLabel: { hideOverlap: true, fontSize: 11, formatter: { year: "{yyyy}", month: "{MMM} {yyyy}", day: "{d} {MMM}" } } },
     yAxis: { type: "value", name: metric.unit, nameLocation: "middle", nameGap: 40, scale: true },
     series: SIDES.map((side) => ({ name: side, type: "line", color: SIDE_COLORS[side], symbolSize: 7, data: trendLine(points, metric.key, side) })),
   }), [points, metric]);

@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import type { CurveSet, ParameterDifference, ParameterRow, ReportTrial, SessionRecord, SessionReport } from "../../api/types";
 import { legendNames } from "../../components/charts/cycleBands";
 import {
-  compareChoices, curveSeries, differenceRows, matchingCurve, mdcVerdict, orderedCurves, parameterTitle, rangeOfMotionDeg,
+  compareChoices, curveSeries, differenceRows, matchingCurve, mdcVerdict, orderedCurves, parameterTitle, rangeOfMotionDeg, referenceBands,
   signedText, subjectLine, symmetryText, toggledLeftOut, trendLine, trendPoints,
 } from "./reportData";
 
@@ -44,6 +44,13 @@ describe("curves", () => {
     // The other visit's mean is its own curve (shifted by 5°), not this session's.
     const otherRight = (dashed[0] as { data: [number, number][] }).data;
     expect(otherRight[25][1]).toBeCloseTo(5 + 30 + 30, 9);
+  });
+
+  it("draws the pelvis's band a side, where the group's right and left cycles are apart", () => {
+    const side = { ...curve((p) => 5 + Math.sin((Math.PI * p) / 50), 30, 1), sessions: 3 };
+    const pelvis = { ...named("pelvis_tilt", "pelvis", "sagittal"), reference_band: null, reference_band_by_side: { right: side, left: { ...side, sessions: 2 } } };
+    expect(legendNames(curveSeries(pelvis, null, null))).toEqual(["lab reference, right (3 sessions)", "lab reference, left (2 sessions)", "right (4 cycles)", "left (3 cycles)"]);
+    expect(referenceBands({ ...pelvis, reference_band_by_side: {} })).toEqual([]);
   });
 
   it("draws no band where the lab has no reference group, and nothing of a side without cycles", () => {

@@ -12,7 +12,8 @@ import { bandSeries, meanSeries } from "../../components/charts/cycleBands";
 export type Side = "right" | "left";
 export const SIDES: readonly Side[] = ["right", "left"];
 export const SIDE_COLORS: Record<Side, string> = { right: "#1f77b4", left: "#d62728" };
-const REFERENCE_COLOR = "#6b7785";
+/** The lab's reference band: grey where both sides are pooled, tinted by side where they are apart (the pelvis). */
+const REFERENCE_COLORS = { both: "#6b7785", right: "#7f95ad", left: "#ad7f7f" };
 
 const JOINT_ORDER = ["pelvis", "hip", "knee", "ankle"];
 const PLANE_ORDER = ["sagittal", "frontal", "transverse"];
@@ -33,6 +34,25 @@ export function cyclesText(cycles: number): string {
   return `${cycles} ${cycles === 1 ? "cycle" : "cycles"}`;
 }
 
+/** "1 session", "3 sessions". */
+export function sessionsText(sessions: number): string {
+  return `${sessions} ${sessions === 1 ? "session" : "sessions"}`;
+}
+
+/**
+ * The lab's reference bands of a coordinate, each with its name and colour: one of both sides pooled (hip, knee,
+ * ankle), or one a side (the pelvis, whose right and left cycles are one signal cut at each side's heel strikes).
+ */
+export function referenceBands(curve: CurveSet): { label: string; band: NonNullable<CurveSet["reference_band"]>; color: string }[] {
+  if (curve.reference_band) {
+    return [{ label: `lab reference (${sessionsText(curve.reference_band.sessions)})`, band: curve.reference_band, color: REFERENCE_COLORS.both }];
+  }
+  return SIDES.flatMap((side) => {
+    const band = curve.reference_band_by_side?.[side];
+    return band ? [{ label: `lab reference, ${side} (${sessionsText(band.sessions)})`, band, color: REFERENCE_COLORS[side] }] : [];
+  });
+}
+
 /**
  * ECharts series of one coordinate: the lab's reference band (grey, under the rest), this session's right and
  * left mean ± 1 SD, and the other visit's right and left means dashed when one is compared (`other`, named by
@@ -40,10 +60,8 @@ export function cyclesText(cycles: number): string {
  */
 export function curveSeries(curve: CurveSet, other: CurveSet | null, otherName: string | null): object[] {
   const series: object[] = [];
-  const band = curve.reference_band;
-  if (band) {
-    series.push(...bandSeries(`lab reference (${band.sessions} ${band.sessions === 1 ? "session" : "sessions"})`, band,
-                              { color: REFERENCE_COLOR, opacity: 0.25, meanLine: { width: 1, type: "dotted" } }));
+  for (const { label, band, color } of referenceBands(curve)) {
+    series.push(...bandSeries(label, band, { color, opacity: 0.25, meanLine: { width: 1, type: "dotted" } }));
   }
   for (const side of SIDES) {
     const mine = curve[side];
