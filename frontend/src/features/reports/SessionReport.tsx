@@ -119,6 +119,7 @@ function ReferenceMembership({ session }: { session: SessionRecord }) {
 function ReportBody({ report }: { report: Report }) {
   const { subject, session, comparison } = report;
   const otherName = comparison ? sessionName(comparison.other.session) : null;
+  const otherDate = comparison?.other.session.date ?? null;
   return (
     <>
       <p className="muted" data-testid="report-subject">
@@ -139,7 +140,7 @@ function ReportBody({ report }: { report: Report }) {
       </p>
       <div className="plots report-curves">
         {orderedCurves(report.curves).map((curve) => (
-          <CurvePlot key={curve.coordinate} curve={curve} other={matchingCurve(comparison?.other.curves, curve.coordinate)} otherName={otherName} />
+          <CurvePlot key={curve.coordinate} curve={curve} other={matchingCurve(comparison?.other.curves, curve.coordinate)} otherName={otherDate} />
         ))}
       </div>
       <Trials report={report} />
@@ -196,13 +197,15 @@ function Differences({ report, otherName }: { report: Report; otherName: string 
   );
 }
 
+/** One coordinate's chart; the other visit's means (dashed) named in the legend by its date (`otherName`). */
 function CurvePlot({ curve, other, otherName }: { curve: CurveSet; other: CurveSet | null; otherName: string | null }) {
   const title = curveTitle(curve);
-  const option = useMemo<ChartOption>(() => cycleChartOption(curveSeries(curve, other, otherName), { top: 16, bottom: 84 }), [curve, other, otherName]);
+  // The other visit's means add a row or two to the legend under the plot.
+  const option = useMemo<ChartOption>(() => cycleChartOption(curveSeries(curve, other, otherName), { top: 16, bottom: other ? 104 : 72 }), [curve, other, otherName]);
   return (
     <figure className="plot">
       <h4 className="plot-title">{title}</h4>
-      <EChart option={option} label={`${title} over the gait cycle`} className="chart chart-cycle" />
+      <EChart option={option} label={`${title} over the gait cycle`} className={`chart chart-cycle${other ? " chart-cycle-compared" : ""}`} />
     </figure>
   );
 }
@@ -218,7 +221,7 @@ function Trials({ report }: { report: Report }) {
   return (
     <div className="table-scroll">
       <table aria-label="Trials of the report" className="card-table text-table">
-        <caption>Trials</caption>
+        <caption>Trials of the report</caption>
         <thead><tr><th>Trial</th><th>Part in the report</th><th>Cycles (right, left)</th><th></th></tr></thead>
         <tbody>
           {report.trials.map((trial) => {
