@@ -18,7 +18,7 @@ test.describe.configure({ mode: "serial" });
 
 const RIG = "report ring of 4";
 
-interface Setup { subjectId: number; subjectCode: string; before: number; after: number; pending: number }
+interface Setup { subjectId: number; subjectCode: string; before: number; after: number; afterWalks: number[]; pending: number }
 let setup: Setup;
 
 /** The scene's 2D detections with the detector's corruption drawn from `seed` (the same cameras and calibration). */
@@ -61,10 +61,11 @@ test.beforeAll(async () => {
     [await trial(after, "dynamic", "walk 1", seed0), ["kinematics"]],
     [await trial(after, "dynamic", "walk 2", seed2), ["kinematics"]],
   ];
+  const afterWalks = [jobs[3][0], jobs[4][0]];
   await trial(pending, "dynamic", "follow-up walk", seed0);
   await waitForJobs(clinician, jobs);
   await clinician.dispose();
-  setup = { subjectId: subject.id, subjectCode: code, before, after, pending };
+  setup = { subjectId: subject.id, subjectCode: code, before, after, afterWalks, pending };
 });
 
 /** Starts each trial's job (in order: the static trials first) and waits until every one has succeeded. */
@@ -184,13 +185,23 @@ test("a lab manager adds a session to the reference group; the band names the gr
   await expect(page.getByTestId("reference-group")).toContainText("No reference group yet");
 });
 
-test("a session without joint angles says what to process first; the subject page shows the sessions over time", async ({ page }) => {
+test("a session without joint angles says what to process first, one whose walks are all left out offers them back; the subject page shows the sessions over time", async ({ page }) => {
   await signIn(page, state().users.clinician);
   await page.goto(sessionUrl(setup.pending));
   const notReady = page.getByTestId("report-not-ready");
   await expect(notReady).toContainText("No gait report yet. The report needs a walk with joint angles: process “follow-up walk” first, with “Joint angles” ticked");
   await expect(page.getByRole("link", { name: "Download PDF" })).toHaveCount(0);
   await shoot(page, "session-report-not-ready");
+
+  // Every walk left out (another client may do it; the page keeps the last one): the page offers them back.
+  const clinician = await api(state().users.clinician);
+  await ok(clinician.put(`/api/v1/sessions/${setup.after}/report/left-out`, { data: { trial_ids: setup.afterWalks } }));
+  await clinician.dispose();
+  await page.goto(sessionUrl(setup.after));
+  await expect(page.getByTestId("report-not-ready")).toContainText("either this session’s walks are all left out of the report");
+  await page.getByRole("button", { name: "Put every walk back into the report" }).click();
+  await expect(page.getByRole("table", { name: "Gait parameters" })).toBeVisible();
+  await expect(page.getByRole("table", { name: "Trials of the report" }).getByRole("row", { name: /^walk 2/ })).toContainText("used");
 
   await page.goto(`${state().baseURL}/subjects/${setup.subjectId}`);
   const trend = page.getByRole("region", { name: "Sessions over time" });

@@ -22,7 +22,7 @@ import { ProblemAlert } from "../../components/ProblemAlert";
 import { useUrlFilter } from "../../components/useUrlFilter";
 import {
   canLeaveOut, compareChoices, curveSeries, curveTitle, cyclesText, differenceRows, digitsOf, matchingCurve, mdcVerdict,
-  orderedCurves, parameterTitle, sessionName, sessionsText, shareText, SIDES, signedText, subjectLine, symmetryText, toggledLeftOut, trialStatusText,
+  orderedCurves, parameterTitle, sessionName, sessionsText, shareText, SIDES, signedText, subjectLine, symmetryText, toggledLeftOut, trialStatusText, walksMayBeLeftOut,
 } from "./reportData";
 
 export function SessionReport({ session }: { session: SessionRecord }) {
@@ -66,23 +66,33 @@ export function SessionReport({ session }: { session: SessionRecord }) {
 
 /**
  * A session with no walk to report on: what to process first, naming the trials (the page lists them with
- * their links), or that it needs a walk.
+ * their links), or that it needs a walk; where its processed walks were all left out, a button puts them back.
  */
 function NotReady({ sessionId, toProcess }: { sessionId: number; toProcess: number[] }) {
+  const queryClient = useQueryClient();
   const trials = useQuery({
     queryKey: queryKeys.trialList(sessionId, {}),
     queryFn: async () => unwrap(await api.GET("/api/v1/trials", { params: { query: { session_id: sessionId, limit: 200 } } })),
-    enabled: toProcess.length > 0,
   });
-  const named = (trials.data?.items ?? []).filter((t) => toProcess.includes(t.id)).map((t) => `“${t.name || `${t.kind} trial`}”`);
+  const putBack = useMutation({
+    mutationFn: async () => unwrap(await api.PUT("/api/v1/sessions/{session_id}/report/left-out", {
+      params: { path: { session_id: sessionId } }, body: { trial_ids: [] } })),
+    onSuccess: () => void queryClient.invalidateQueries({ queryKey: queryKeys.sessionReports() }),
+  });
+  const items = trials.data?.items ?? [];
+  const named = items.filter((t) => toProcess.includes(t.id)).map((t) => `“${t.name || `${t.kind} trial`}”`);
   return (
     <div className="notice" data-testid="report-not-ready">
       <strong>No gait report yet. </strong>
       {toProcess.length > 0
         ? <>The report needs a walk with joint angles: process {named.length > 0 ? named.join(", ") : (toProcess.length === 1 ? "the walking trial" : "the walking trials")} first,
             with “Joint angles” ticked, from {toProcess.length === 1 ? "its" : "their"} page in the list of trials below (the subject needs a height and a mass).</>
-        : <>The report needs a walk with joint angles, and this session has none to report on: add a walking trial (kind “dynamic”) below
-            and process it with “Joint angles” ticked.</>}
+        : walksMayBeLeftOut(items, toProcess)
+          ? <>The report needs a walk with joint angles: either this session’s walks are all left out of the report, or none has a complete gait cycle.{" "}
+              <button type="button" className="secondary" disabled={putBack.isPending} onClick={() => putBack.mutate()}>Put every walk back into the report</button></>
+          : <>The report needs a walk with joint angles, and this session has none to report on: add a walking trial (kind “dynamic”) below
+              and process it with “Joint angles” ticked.</>}
+      <ProblemAlert error={putBack.error} action="Putting the walks back" />
     </div>
   );
 }

@@ -3,7 +3,7 @@ import type { CurveSet, ParameterDifference, ParameterRow, ReportTrial, SessionR
 import { legendNames } from "../../components/charts/cycleBands";
 import {
   compareChoices, curveSeries, differenceRows, matchingCurve, mdcVerdict, orderedCurves, parameterTitle, rangeOfMotionDeg, referenceBands,
-  signedText, subjectLine, symmetryText, toggledLeftOut, trendLine, trendPoints,
+  signedText, subjectLine, symmetryText, toggledLeftOut, trendLine, trendPoints, walksMayBeLeftOut,
 } from "./reportData";
 
 /** A curve of 101 samples: `f(percent)` as the mean, an SD of `sd` throughout. */
@@ -129,6 +129,13 @@ describe("leaving trials out", () => {
   it("adds a walk to the stored list, or takes it off to put it back", () => {
     expect(toggledLeftOut(trials, 2)).toEqual([4, 2]);
     expect(toggledLeftOut(trials, 4)).toEqual([]);
+  });
+
+  it("offers to put the walks back where a session's processed walks give no report", () => {
+    const walks = [{ kind: "static", status: "processed" }, { kind: "dynamic", status: "processed" }];
+    expect(walksMayBeLeftOut(walks, [])).toBe(true);
+    expect(walksMayBeLeftOut(walks, [9])).toBe(false);
+    expect(walksMayBeLeftOut([{ kind: "dynamic", status: "ready" }, walks[0]], [])).toBe(false);
   });
 
   it("keeps the last walk used in the report", () => {

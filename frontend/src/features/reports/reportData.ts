@@ -165,6 +165,15 @@ export function toggledLeftOut(trials: ReportTrial[], trialId: number): number[]
   return [...leftOut, trialId];
 }
 
+/**
+ * Whether a session without a report may have had its walks left out: nothing waits for processing
+ * (`toProcess` empty) and one of its walking trials is processed (the API's trial list does not say which
+ * trials the report leaves out).
+ */
+export function walksMayBeLeftOut(trials: { kind: string; status: string }[], toProcess: number[]): boolean {
+  return toProcess.length === 0 && trials.some((t) => t.kind === "dynamic" && t.status === "processed");
+}
+
 /** The sessions “Compare with…” offers: the subject's others, the latest first, as select options. */
 export function compareChoices(sessions: SessionRecord[], sessionId: number): { value: string; label: string }[] {
   return sessions
