@@ -87,3 +87,8 @@ class Trajectories:
         """A copy with other points (same timing and metadata)."""
         return Trajectories(points, tuple(names) if names is not None else self.names, self.frame_rate,
                             self.time_s, dict(self.metadata))
+
+    def frames(self, start: int, stop: int) -> Trajectories:
+        """Frames [start, stop) with their times (F' = stop − start), the same markers and metadata."""
+        return Trajectories(self.points[start:stop], self.names, self.frame_rate, self.time_s[start:stop],
+                            dict(self.metadata))

@@ -73,3 +73,20 @@ def install_file(source: str | os.PathLike, target: str | os.PathLike) -> None:
     """Copy a file a tool wrote into its place, atomically (the target is whole or untouched)."""
     with atomic_path(target) as tmp:
         shutil.copyfile(source, tmp)
+
+
+def join_storage_rows(parts: list[tuple[Path, slice]], target: str | os.PathLike) -> Path:
+    """Join the rows ``parts`` [(storage file, its rows kept)] of storage files with the same columns into
+    ``target``, in order: the first file's header (``nRows`` counting the rows kept), every kept row as its
+    file wrote it. Returns ``target``."""
+    head, rows = [], []
+    for index, (path, kept) in enumerate(parts):
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+        if index == 0:
+            head = lines[:end + 2]
+        rows += [line for line in lines[end + 2:] if line.strip()][kept]
+    head = [f"nRows={len(rows)}" if line.startswith("nRows=") else line for line in head]
+    with atomic_path(target) as tmp:
+        Path(tmp).write_text("\n".join(head + rows) + "\n", encoding="utf-8")
+    return Path(target)

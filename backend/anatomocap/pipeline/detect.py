@@ -20,14 +20,13 @@ lab's checkpoint, optionally ``rcnn:PATH@SHA256`` to insist on the registered ch
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import multiprocessing
 import os
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +44,7 @@ from anatomocap.core.extras import require_torch
 from anatomocap.io._files import atomic_path, file_sha256
 from anatomocap.io.detections_npz import write_detections
 from anatomocap.io.video import VideoInfo, probe_video, read_frames
+from anatomocap.pipeline.processes import children_allowed
 
 #: A decoded video may be this many pixels narrower or shorter than the calibrated image (codecs crop the
 #: padding to a multiple of 16); the pixels are taken to share the calibrated image's top-left origin.
@@ -328,23 +328,6 @@ def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters |
     return None
 
 
-@contextlib.contextmanager
-def _children_allowed() -> Iterator[None]:
-    """Let this process start detection processes even if it is one of Celery's pool processes: those are
-    daemonic, and multiprocessing refuses children to a daemonic process lest they outlive it (the detection
-    processes exit by themselves once the process that started them is gone: :func:`_start_detection_process`);
-    and their authentication key is billiard's, which the fork server's start-up cannot pickle (it is taken as
-    multiprocessing's own, the same bytes)."""
-    process = multiprocessing.current_process()
-    saved = dict(process._config)
-    process._config["daemon"] = False
-    process._config["authkey"] = multiprocessing.process.AuthenticationString(bytes(process.authkey))
-    try:
-        yield
-    finally:
-        process._config.update(saved)
-
-
 #: What a detection process needs, imported once by the fork server that starts the detection processes.
 DETECTION_PROCESS_MODULES = ("anatomocap.pipeline.detect", "mediapipe.python.solutions.pose")
 
@@ -399,7 +382,7 @@ def _run_cameras(jobs: list[_CameraJob], spec: DetectorSpec, workers: int, frame
     failures: dict[str, dict] = {}
     pool, counters, in_processes = _camera_pool(spec, workers, len(frame_counts))
     with pool:
-        with _children_allowed():
+        with children_allowed():
             futures = {(pool.submit(_detect_into_part, job, spec) if in_processes
                         else pool.submit(_detect_into_part, job, spec, counters)): job for job in jobs}
         pending = set(futures)

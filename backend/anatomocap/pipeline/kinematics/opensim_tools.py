@@ -33,7 +33,7 @@ from anatomocap.core.kinematics import (
     dynamic_segment_lengths,
 )
 from anatomocap.core.trajectories import Trajectories
-from anatomocap.io.opensim_storage import read_mot, read_storage
+from anatomocap.io.opensim_storage import join_storage_rows, read_mot, read_storage
 from anatomocap.io.trc import Y_UP_AXES, write_trc
 from anatomocap.pipeline.kinematics.marker_sets import MODEL, MarkerSetProfile, resource
 
@@ -407,20 +407,77 @@ def _model_markers(opensim, model_path: Path) -> set[str]:
     return {markers.get(i).getName() for i in range(markers.getSize())}
 
 
+#: Chunked IK: frames each chunk solves before its own, starting from the model's default pose, whose
+#: solutions it discards, so that its first own frame starts from a pose of the motion as the serial solve's
+#: frames do (each from the previous frame's solution). OpenSim's solution still depends on where it starts:
+#: on RRIS's walk (RRIS40 set, 200 Hz) a solve started 200 frames late differs from the serial one by 0.02–0.5°
+#: (worst coordinate) in every later frame, up to 1.4° (arm rotation) and 1.3° (subtalar), however long the
+#: lead-in and whatever the setup's ``accuracy`` below 1e-5 (the same angles bit for bit at 1e-5, 1e-7, 1e-9).
+IK_LEAD_IN_FRAMES = 20
+#: Chunked IK: fewest own frames of a chunk (below, fewer chunks: a chunk's process start, OpenSim's import
+#: and model loading cost ≈ 1–2 s).
+IK_MIN_CHUNK_FRAMES = 300
+
+
+def ik_chunks(n_frames: int, workers: int) -> list[tuple[int, int, int]]:
+    """How IK of ``n_frames`` is split over ``workers`` processes: (first frame solved, first own frame, end)
+    per chunk, own frames [first own, end) covering every frame once, each chunk but the first led in by
+    :data:`IK_LEAD_IN_FRAMES`; one chunk when the frames are too few for more of
+    :data:`IK_MIN_CHUNK_FRAMES`."""
+    count = max(1, min(workers, n_frames // IK_MIN_CHUNK_FRAMES))
+    edges = np.linspace(0, n_frames, count + 1).round().astype(int)
+    return [(max(int(a) - IK_LEAD_IN_FRAMES, 0), int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
 def inverse_kinematics(markers: Trajectories, model_path: Path, profile: MarkerSetProfile, work: Path,
-                       name: str = "trial") -> InverseKinematics:
+                       name: str = "trial", *, workers: int = 1) -> InverseKinematics:
     """OpenSim IK of ``markers`` on the scaled model with the profile's IK setup (task weights).
 
-    Tasks of markers that are absent from the trial or from the model are switched off.
+    Tasks of markers that are absent from the trial or from the model are switched off. With ``workers`` > 1
+    the frames are split into chunks (:func:`ik_chunks`) solved at once in processes, each warmed up on the
+    frames before its own; their motions are joined into one ``.mot`` (its rows as OpenSim wrote them).
 
     Args:
         markers: (F, K, 3) metres, Z up.
         model_path: a scaled model in ``work`` (``scale_model``).
         name: stem of the files written in ``work``.
+        workers: processes solving chunks at once (1: one solve in this process).
 
     Raises:
         KinematicsFailed: OpenSim raised, wrote no motion, or no marker task is left.
     """
+    chunks = ik_chunks(markers.n_frames, workers)
+    if len(chunks) == 1:
+        return _solve_ik(markers, model_path, profile, work, name)
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from anatomocap.pipeline.processes import children_allowed
+
+    work = work.resolve()
+    parts = []
+    for index, (first, _, end) in enumerate(chunks):
+        folder = work / f"{name}_chunk{index}"
+        folder.mkdir(exist_ok=True)
+        parts.append((markers.frames(first, end), model_path.resolve(), profile, folder, name))
+    started = time.perf_counter()
+    with children_allowed(), ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("spawn")) as pool:
+        solved = list(pool.map(_solve_ik, *zip(*parts, strict=True)))
+    seconds = time.perf_counter() - started
+    own = [slice(start - first, end - first) for first, start, end in chunks]
+    angles = JointAngles(np.concatenate([ik.angles.time_s[rows] for ik, rows in zip(solved, own, strict=True)]),
+                         solved[0].angles.names,
+                         np.concatenate([ik.angles.values[rows] for ik, rows in zip(solved, own, strict=True)]),
+                         {"source": str(work / f"{name}.mot")})
+    motion = join_storage_rows([(ik.motion, rows) for ik, rows in zip(solved, own, strict=True)], work / f"{name}.mot")
+    residuals = {marker: np.concatenate([ik.residuals_mm[marker][rows] for ik, rows in zip(solved, own, strict=True)])
+                 for marker in solved[0].residuals_mm}
+    return InverseKinematics(angles, motion, residuals, seconds)
+
+
+def _solve_ik(markers: Trajectories, model_path: Path, profile: MarkerSetProfile, work: Path,
+              name: str) -> InverseKinematics:
+    """One InverseKinematicsTool run over all of ``markers`` (see :func:`inverse_kinematics`)."""
     opensim = _opensim()
     work = work.resolve()
     trc = work / f"{name}.trc"

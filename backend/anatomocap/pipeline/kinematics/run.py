@@ -153,7 +153,7 @@ def _residual_summary(residuals_mm: dict[str, np.ndarray]) -> dict:
 
 
 def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: MarkerSetProfile, subject: Subject,
-                  config: KinematicsConfig, work: Path) -> tuple[Path, dict]:
+                  config: KinematicsConfig, work: Path, ik_workers: int) -> tuple[Path, dict]:
     """The scaled model and the summary's ``static`` member, from the first that exists of: the static trial
     (``static-trial``), the trial's still window (``standing-window``), the trial itself (``dynamic-trial``:
     ``opensim_tools.scale_model_from_trial``, with ``frames_used``, ``segments`` and ``expected_error``)."""
@@ -172,7 +172,7 @@ def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: M
                 "segments": scaling.to_dict(), "placement": None,
                 "expected_error": dynamic_scaling_error(profile.name)}
     if config.dynamic_placement:
-        document["placement"] = _place_on_trial(markers, scaling.model, profile, subject, config, work)
+        document["placement"] = _place_on_trial(markers, scaling.model, profile, subject, config, work, ik_workers)
         document["description"] += DYNAMIC_PLACEMENT_DESCRIPTION
     return scaling.model, document
 
@@ -184,7 +184,7 @@ DYNAMIC_PLACEMENT_DESCRIPTION = ("; the markers placed on each leg's most uprigh
 
 
 def _place_on_trial(markers: Trajectories, model: Path, profile: MarkerSetProfile, subject: Subject,
-                    config: KinematicsConfig, work: Path) -> dict:
+                    config: KinematicsConfig, work: Path, ik_workers: int) -> dict:
     """Place the markers of a model scaled from ``markers`` itself (``opensim_tools.place_markers_per_side``):
     IK with the markers at the generic places finds each side's knee angle, ``core.kinematics.upright_frame``
     that side's most upright frame, and the MarkerPlacer holds that side's ``config.static_neutral`` joints
@@ -193,7 +193,7 @@ def _place_on_trial(markers: Trajectories, model: Path, profile: MarkerSetProfil
     Returns:
         The summary's ``static.placement``: {right, left: {frame, start_s, end_s, held_deg, solved_deg}}.
     """
-    unplaced = inverse_kinematics(markers, model, profile, work, name="unplaced").angles
+    unplaced = inverse_kinematics(markers, model, profile, work, name="unplaced", workers=ik_workers).angles
     values = dict(config.dynamic_neutral_deg)
     half = config.dynamic_window_frames // 2
     windows, held, frames = {}, {}, {}
@@ -215,7 +215,8 @@ def _place_on_trial(markers: Trajectories, model: Path, profile: MarkerSetProfil
 
 def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, static: Trajectories | None = None,
                    marker_set: str = "auto", config: KinematicsConfig = PRESETS["default"],
-                   reference: JointAngles | None = None, reference_label: str | None = None) -> KinematicsResult:
+                   reference: JointAngles | None = None, reference_label: str | None = None,
+                   ik_workers: int = 1) -> KinematicsResult:
     """Scale the model from the static pose, run IK on ``markers`` and summarise.
 
     Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, and augmented
@@ -229,6 +230,9 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
             ``markers`` themselves (:func:`_scaled_model`; ``static.source`` says which).
         marker_set: ``auto`` or a key of ``marker_sets.PROFILES``.
         reference: joint angles to compare with (e.g. IK of marker-based ground truth): ``rmse_deg``.
+        ik_workers: processes solving IK's chunks at once (``opensim_tools.inverse_kinematics``); the default,
+            1, is one serial solve: chunks differ from it by up to ≈ 1° in some frames (OpenSim's solution
+            depends on the pose it starts from; docs/benchmarks.md, whole trial).
 
     Raises:
         MissingMarkers, InvalidTrajectories: a trial lacks required markers or has too few frames.
@@ -245,8 +249,8 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     check_trial(markers, profile.required, config, "trial")
     if static is not None:
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
-    model, static_document = _scaled_model(markers, static, profile, subject, config, work)
-    ik = inverse_kinematics(markers, model, profile, work)
+    model, static_document = _scaled_model(markers, static, profile, subject, config, work, ik_workers)
+    ik = inverse_kinematics(markers, model, profile, work, workers=ik_workers)
     angles = ik.angles
     coordinates = coordinate_summary(angles, reference)
     rotations = angles.rotations

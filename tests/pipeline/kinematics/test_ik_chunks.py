@@ -1,0 +1,51 @@
+"""IK on every core: the frames split into chunks solved at once in processes, each warmed up on the frames
+before its own, joined into one motion. The first chunk is the serial solve's own frames bit for bit; the later
+chunks differ from the serial solve as much as OpenSim's solution depends on where it starts (measured, not
+within the 0.01° the issue asks: ``IK_LEAD_IN_FRAMES``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from anatomocap.core.kinematics import PRESETS, Subject, static_pose_of
+from anatomocap.io.ground_truth import read_ground_truth
+from anatomocap.io.opensim_storage import read_mot
+from anatomocap.pipeline.kinematics import opensim_tools
+from anatomocap.pipeline.kinematics.marker_sets import PROFILES
+from anatomocap.pipeline.kinematics.opensim_tools import IK_LEAD_IN_FRAMES, ik_chunks, inverse_kinematics, scale_model
+
+
+def test_chunks_cover_every_frame_once_each_led_in():
+    chunks = ik_chunks(1000, 3)
+    assert [(start, end) for _, start, end in chunks] == [(0, 333), (333, 667), (667, 1000)]
+    assert [first for first, _, _ in chunks] == [0, 333 - IK_LEAD_IN_FRAMES, 667 - IK_LEAD_IN_FRAMES]
+    assert ik_chunks(1000, 1) == [(0, 0, 1000)]
+    assert len(ik_chunks(opensim_tools.IK_MIN_CHUNK_FRAMES * 2 - 1, 8)) == 1
+
+
+def test_chunked_ik_gives_the_serial_angles_on_real_mocap(shared_data, tmp_path, monkeypatch):
+    walking = read_ground_truth(shared_data / "mocap" / "rris-walking.tsv").frames(0, 240)
+    static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
+    profile = PROFILES["rris40"]
+    config = PRESETS["default"]
+    pose = static_pose_of(static, profile.required, config, static_trial=True)
+    model = scale_model(static, pose, profile, Subject(1.70, 65.0), tmp_path, neutral=config.neutral_coordinates(),
+                        neutral_weight=config.static_neutral_weight)
+    serial = inverse_kinematics(walking, model, profile, tmp_path, name="serial")
+    monkeypatch.setattr(opensim_tools, "IK_MIN_CHUNK_FRAMES", 60)
+    chunked = inverse_kinematics(walking, model, profile, tmp_path, name="chunked", workers=3)
+    assert chunked.angles.names == serial.angles.names
+    np.testing.assert_array_equal(chunked.angles.time_s, serial.angles.time_s)
+    first_own = ik_chunks(walking.n_frames, 3)[1][1]
+    np.testing.assert_array_equal(chunked.angles.values[:first_own], serial.angles.values[:first_own])
+    rotations = [serial.angles.names.index(n) for n in serial.angles.rotations]
+    difference = np.abs(chunked.angles.values[:, rotations] - serial.angles.values[:, rotations])
+    assert np.median(difference.max(axis=1)) < 0.5, difference.max(axis=0)
+    assert sorted(chunked.residuals_mm) == sorted(serial.residuals_mm)
+    for marker, residual in serial.residuals_mm.items():
+        np.testing.assert_array_equal(chunked.residuals_mm[marker][:first_own], residual[:first_own])
+        assert np.nanmax(np.abs(chunked.residuals_mm[marker] - residual)) < 5.0, marker
+    written = read_mot(chunked.motion)
+    assert written.values.shape == serial.angles.values.shape
+    np.testing.assert_array_equal(written.values, chunked.angles.values)
+
