@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus, Role
 from anatomocap.db.models import Artifact, DetectorModel, Job
@@ -37,7 +38,7 @@ def demo_trial(world, shared_data):
 
 def test_videos_are_detected_triangulated_and_joint_centres_follow(world, app, demo_trial):
     job = world.call("clinician_a", "POST", f"/trials/{demo_trial['id']}/process", json={}).json()
-    assert job["config"]["detect"] == {"detector": "mediapipe", "queue": "gpu"}
+    assert job["config"]["detect"] == {"detector": "mediapipe", "queue": "gpu", "frame_step": DEFAULT_FRAME_STEP}
     with app.state.database.sessions() as db:
         assert jobs.dispatch_of(db.get_one(Job, job["id"])).queue == "gpu"
     finished = run_inline(app.state.database, app.state.storage, job["id"])
@@ -78,4 +79,5 @@ def test_a_deployment_without_a_gpu_worker_detects_on_the_cpu_queue(world, app, 
         job, dispatch = jobs.create_job(db, actor, demo_trial["id"], ProcessOptions(detect_queue="cpu"),
                                         idempotency_key=None, now=utcnow())
         db.commit()
-        assert dispatch.queue == "cpu" and job.config["detect"] == {"detector": "mediapipe", "queue": "cpu"}
+        assert dispatch.queue == "cpu" and job.config["detect"] == {"detector": "mediapipe", "queue": "cpu",
+                                                                   "frame_step": DEFAULT_FRAME_STEP}

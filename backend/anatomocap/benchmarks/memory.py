@@ -17,12 +17,14 @@ def rss_bytes(pid: int) -> int:
 
 class PeakRss:
     """``with PeakRss(pid) as memory: ...``: the process's resident memory when made (``baseline_bytes``) and
-    its largest reading, every ``interval_s``, until the block ends (``peak_bytes``)."""
+    its largest reading, every ``interval_s``, until the block ends (``peak_bytes``); with ``tree`` the
+    process's and its descendants' together (:func:`tree_rss_bytes`)."""
 
-    def __init__(self, pid: int, interval_s: float = 0.01) -> None:
+    def __init__(self, pid: int, interval_s: float = 0.01, *, tree: bool = False) -> None:
         self.pid = pid
         self.interval_s = interval_s
-        self.baseline_bytes = rss_bytes(pid)
+        self._measure = tree_rss_bytes if tree else rss_bytes
+        self.baseline_bytes = self._measure(pid)
         self.peak_bytes = self.baseline_bytes
         self._done = threading.Event()
         self._sampler = threading.Thread(target=self._sample, daemon=True)
@@ -37,7 +39,7 @@ class PeakRss:
 
     def _sample(self) -> None:
         while not self._done.is_set():
-            self.peak_bytes = max(self.peak_bytes, rss_bytes(self.pid))
+            self.peak_bytes = max(self.peak_bytes, self._measure(self.pid))
             time.sleep(self.interval_s)
 
     @property
@@ -48,3 +50,24 @@ class PeakRss:
     def above_baseline_mib(self) -> float:
         """How far the peak rose above the baseline, MiB."""
         return (self.peak_bytes - self.baseline_bytes) / (1 << 20)
+
+
+def tree_rss_bytes(pid: int) -> int:
+    """Resident memory of process ``pid`` and all its descendants now, summed, bytes (Linux; pages shared
+    between them, as a fork server's with its children, counted in each)."""
+    parents: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    total, pending = 0, [pid]
+    while pending:
+        current = pending.pop()
+        try:
+            total += rss_bytes(current)
+        except (OSError, RuntimeError):
+            continue
+        pending += parents.get(current, [])
+    return total

@@ -74,33 +74,41 @@ def probe_video(path: str | os.PathLike) -> VideoInfo:
                      height_px=int(frame.shape[0]), codec=codec)
 
 
-def read_frames(info: VideoInfo, *, batch_size: int = 1) -> Iterator[tuple[int, list[np.ndarray]]]:
-    """Decode all frames in order, in batches.
+def read_frames(info: VideoInfo, *, batch_size: int = 1, step: int = 1) -> Iterator[tuple[list[int], list[np.ndarray]]]:
+    """Decode all frames in order and return every ``step``-th one and the last, in batches; the frames between
+    are decoded (a video's frames depend on the ones before) but not converted (``grab`` without
+    ``retrieve``: ≈ 2 ms of a 1080×1920 frame's ≈ 7 ms of CPU).
 
     Yields:
-        (index of the batch's first frame, B frames (H, W, 3) uint8 RGB), B ≤ ``batch_size``.
+        (the batch's frame indices (B,), B frames (H, W, 3) uint8 RGB), B ≤ ``batch_size``.
 
     Raises:
         InvalidVideo: the stream ends before ``info.frame_count`` frames (truncated), a frame of another size.
     """
     capture = _open(info.path)
     try:
-        index, batch = 0, []
-        while index < info.frame_count:
-            ok, frame = capture.read()
-            if not ok or frame is None:
+        indices, batch = [], []
+        for index in range(info.frame_count):
+            wanted = index % step == 0 or index == info.frame_count - 1
+            ok = capture.grab()
+            if ok and wanted:
+                ok, frame = capture.retrieve()
+                ok = ok and frame is not None
+            if not ok:
                 raise InvalidVideo(f"{info.path.name}: truncated: decoded {index} of the {info.frame_count} "
                                    f"frames the container announces", source=str(info.path), frames_decoded=index,
                                    frame_count=info.frame_count)
+            if not wanted:
+                continue
             if frame.shape[:2] != (info.height_px, info.width_px):
                 raise InvalidVideo(f"{info.path.name}: frame {index} is {frame.shape[1]}×{frame.shape[0]}, not "
                                    f"{info.width_px}×{info.height_px}", source=str(info.path), frame=index)
+            indices.append(index)
             batch.append(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
-            index += 1
             if len(batch) == batch_size:
-                yield index - len(batch), batch
-                batch = []
+                yield indices, batch
+                indices, batch = [], []
         if batch:
-            yield index - len(batch), batch
+            yield indices, batch
     finally:
         capture.release()

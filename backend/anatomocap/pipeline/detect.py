@@ -38,6 +38,7 @@ from anatomocap.core.camera import Rig, camera_name_key, matching_camera_name
 from anatomocap.core.cores import usable_cores
 from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.base import Detector
+from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP, MAX_FRAME_STEP, interpolate_skipped
 from anatomocap.core.detections import Detections
 from anatomocap.core.errors import DetectionFailed, InvalidConfig, InvalidVideo, NoPersonDetected
 from anatomocap.core.extras import require_torch
@@ -57,13 +58,21 @@ Progress = Callable[[str, int, int], None]
 @dataclass(frozen=True)
 class DetectorSpec:
     """Which detector to run: ``kind`` ``"mediapipe"`` or ``"rcnn"``; ``checkpoint`` and its expected
-    ``sha256`` for ``rcnn``; ``device`` and ``batch_size`` for the anatomical model."""
+    ``sha256`` for ``rcnn``; ``device`` and ``batch_size`` for the anatomical model; ``frame_step``: the
+    detector runs on every ``frame_step``-th frame, the frames between interpolated (:func:`detect_camera`;
+    default :data:`DEFAULT_FRAME_STEP`)."""
 
     kind: str
     checkpoint: Path | None = None
     sha256: str | None = None
     device: str = "cpu"
     batch_size: int = 1
+    frame_step: int = DEFAULT_FRAME_STEP
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.frame_step <= MAX_FRAME_STEP:
+            raise InvalidConfig(f"frame step must be 1 to {MAX_FRAME_STEP} (detect every n-th frame), got "
+                                f"{self.frame_step}", field="frame_step")
 
     def label(self) -> str:
         """Identity of the detector for part files and provenance (the checkpoint's checksum for rcnn)."""
@@ -189,9 +198,10 @@ def _part_path(work_dir: Path, camera: str) -> Path:
     return work_dir / f"{camera_name_key(camera) or 'camera'}-{hashlib.sha256(camera.encode()).hexdigest()[:8]}.npz"
 
 
-def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]] | None:
-    """The candidates (keypoints, boxes) and keypoint names of a finished camera, if its part matches this video
-    and detector."""
+def _read_part(path: Path, video_sha256: str, detector: str, frame_step: int,
+               ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]] | None:
+    """The candidates (keypoints, boxes) and keypoint names of a finished camera, if its part matches this video,
+    detector and frame step."""
     if not path.is_file():
         return None
     try:
@@ -200,7 +210,8 @@ def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray
             keypoints, boxes = data["keypoints"], data["boxes_px"]
     except (OSError, ValueError, KeyError):
         return None
-    if meta.get("video_sha256") != video_sha256 or meta.get("detector") != detector:
+    if (meta.get("video_sha256") != video_sha256 or meta.get("detector") != detector
+            or meta.get("frame_step", 1) != frame_step):
         return None
     return keypoints, boxes, tuple(meta["keypoint_names"])
 
@@ -209,9 +220,13 @@ def _read_part(path: Path, video_sha256: str, detector: str) -> tuple[np.ndarray
 MAX_PEOPLE = 5
 
 
-def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress: Progress | None = None,
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, frame_step: int = 1,
+                  progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The people in one camera's video, best first.
+
+    Args:
+        frame_step: the detector runs on every ``frame_step``-th frame and the last; the frames between are
+            interpolated (``core.detection.interpolation.interpolate_skipped``).
 
     Returns:
         (keypoints (F, P, K, 3) float32 x_px, y_px, confidence, boxes_px (F, P, 4)), P = :data:`MAX_PEOPLE`;
@@ -225,16 +240,20 @@ def detect_camera(camera: str, info: VideoInfo, detector: Detector, *, progress:
     keypoints = np.full((info.frame_count, MAX_PEOPLE, n_keypoints, 3), np.nan, np.float32)
     keypoints[..., 2] = 0.0
     boxes = np.full((info.frame_count, MAX_PEOPLE, 4), np.nan, np.float32)
-    for first, frames in read_frames(info, batch_size=detector.batch_size):
-        for offset, people in enumerate(detector.detect(frames)):
+    detected = np.zeros(info.frame_count, bool)
+    for indices, frames in read_frames(info, batch_size=detector.batch_size, step=frame_step):
+        for index, people in zip(indices, detector.detect(frames), strict=True):
             n = min(len(people.scores), MAX_PEOPLE)
-            keypoints[first + offset, :n] = people.keypoints[:n]
-            boxes[first + offset, :n] = people.boxes_px[:n]
+            keypoints[index, :n] = people.keypoints[:n]
+            boxes[index, :n] = people.boxes_px[:n]
+        detected[indices] = True
         if progress is not None:
-            progress(camera, first + len(frames), info.frame_count)
+            progress(camera, indices[-1] + 1, info.frame_count)
     if not np.isfinite(boxes[..., 0]).any():
         raise NoPersonDetected(f"camera {camera!r} ({info.path.name}): the detector found nobody in any of the "
                                f"{info.frame_count} frames", camera=camera, source=str(info.path))
+    if frame_step > 1:
+        interpolate_skipped(keypoints, boxes, detected)
     return keypoints, boxes
 
 
@@ -316,13 +335,14 @@ def _detect_into_part(job: _CameraJob, spec: DetectorSpec, counters: _Counters |
     try:
         detector = spec.build()
         try:
-            keypoints, boxes = detect_camera(job.camera, job.info, detector, progress=counted)
+            keypoints, boxes = detect_camera(job.camera, job.info, detector, frame_step=spec.frame_step,
+                                             progress=counted)
         finally:
             detector.close()
     except (InvalidVideo, NoPersonDetected) as exc:
         return exc.to_problem()
-    meta = {"video_sha256": job.video_sha256, "detector": spec.label(), "camera": job.camera,
-            "keypoint_names": list(detector.keypoint_names)}
+    meta = {"video_sha256": job.video_sha256, "detector": spec.label(), "frame_step": spec.frame_step,
+            "camera": job.camera, "keypoint_names": list(detector.keypoint_names)}
     with atomic_path(job.part) as tmp, open(tmp, "wb") as handle:
         np.savez(handle, keypoints=keypoints, boxes_px=boxes, meta_json=np.array(json.dumps(meta)))
     return None
@@ -420,7 +440,8 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
         checksums: {camera: SHA-256 of its video} where already known (else each video is hashed).
 
     Returns:
-        Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, video checksums and codecs,
+        Detections (C, F, K, 3) in the rig's camera order, ``metadata``: detector, ``frame_step``, video
+        checksums and codecs,
         warnings, ``simulated: False``, per camera the share of frames with anyone detected
         (``frames_with_people``) and with the subject chosen (``frames_with_subject``: a person inconsistent
         with the other cameras is not taken).
@@ -438,7 +459,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     known = dict(checksums or {})
     hashes = {camera: known.get(camera) or file_sha256(infos[camera].path) for camera in cameras}
     done = {camera: part for camera in cameras
-            if (part := _read_part(_part_path(work, camera), hashes[camera], label)) is not None}
+            if (part := _read_part(_part_path(work, camera), hashes[camera], label, spec.frame_step)) is not None}
     frame_counts = [infos[camera].frame_count for camera in cameras]
     jobs = [_CameraJob(index, camera, infos[camera], hashes[camera], _part_path(work, camera))
             for index, camera in enumerate(cameras) if camera not in done]
@@ -448,7 +469,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     failures = _run_cameras(jobs, spec, workers, frame_counts, progress) if jobs else {}
     for job in jobs:
         if job.camera not in failures:
-            done[job.camera] = _read_part(job.part, job.video_sha256, label)
+            done[job.camera] = _read_part(job.part, job.video_sha256, label, spec.frame_step)
     if failures:
         problems = dict(sorted(failures.items()))
         raise DetectionFailed(
@@ -463,7 +484,7 @@ def detect_videos(rig: Rig, videos: dict[str, Path], spec: DetectorSpec, work_di
     first = infos[cameras[0]]
     found = np.isfinite(candidates.boxes_px[..., 0]).any(axis=2).mean(axis=1)
     chosen = np.isfinite(keypoints[..., 0]).any(axis=2).mean(axis=1)
-    metadata = {"detector": label, "simulated": False, "warnings": warnings,
+    metadata = {"detector": label, "frame_step": spec.frame_step, "simulated": False, "warnings": warnings,
                 "frames_with_people": dict(zip(cameras, found.round(4).tolist(), strict=True)),
                 "frames_with_subject": dict(zip(cameras, chosen.round(4).tolist(), strict=True)),
                 "videos": {camera: {"file": infos[camera].path.name, "sha256": hashes[camera],

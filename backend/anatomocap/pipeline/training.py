@@ -111,9 +111,9 @@ def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxe
     for camera in rig:
         view = labels.view(camera.name)
         physical_px, physical_depth = project_keypoints(physical_points, camera)
-        for first, frames in read_frames(infos[camera.name], batch_size=8):
-            indices = [first + i for i in range(len(frames)) if (first + i) % config.frame_step == 0]
-            chosen = [frames[k - first] for k in indices]
+        for batch_indices, frames in read_frames(infos[camera.name], batch_size=8, step=config.frame_step):
+            indices = [k for k in batch_indices if k % config.frame_step == 0]
+            chosen = [frame for k, frame in zip(batch_indices, frames, strict=True) if k % config.frame_step == 0]
             boxes = people_boxes(chosen) if people_boxes is not None and chosen else [None] * len(chosen)
             for k, image, people in zip(indices, chosen, boxes, strict=True):
                 sample = prepare_frame(image, camera, view, k, labels.points_world.points[k], physical_px[k],
@@ -127,7 +127,7 @@ def _trial_samples(trial: TrialFiles, config: DatasetConfig, writer, people_boxe
                            cleaned)
                 kept += 1
             if progress is not None:
-                progress(f"{trial.name}/{camera.name}", first + len(frames), n_frames)
+                progress(f"{trial.name}/{camera.name}", batch_indices[-1] + 1, n_frames)
     return {"name": trial.name, "frames": n_frames, "cameras": list(rig.names), "samples": kept,
             "marker_set": markers.metadata.get("marker_set"), "simulated": trial.simulated,
             "timing": timing.to_dict(), "warnings": warnings}

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig
@@ -110,7 +111,7 @@ def job_config(options: ProcessOptions) -> dict[str, Any]:
         "joint_centres": {"preset": options.joint_centre_preset, **centres.to_dict()},
         "report": {"time_offset_s": float(options.time_offset_s)},
         "export": {"formats": formats, "y_up": bool(options.y_up)},
-        "detect": {"detector": detector, "queue": options.detect_queue},
+        "detect": {"detector": detector, "queue": options.detect_queue, "frame_step": DEFAULT_FRAME_STEP},
         "augment": parse_choice(options.augment, AUGMENT_MODES, "augment"),
         "augmenter": augmenter,
         "kinematics": {"marker_set": "auto", **KINEMATICS_PRESETS["default"].to_dict()},

@@ -30,7 +30,9 @@ def camera_video_name(camera: str) -> str:
 
 
 def _config(job_config: dict[str, Any], _inputs: base.StageInputs) -> dict[str, Any]:
-    return {"detector": detector_of(job_config)}
+    """The detector and its frame step (``DetectorSpec.frame_step``; 1 for jobs made before it was stored,
+    which detected every frame)."""
+    return {"detector": detector_of(job_config), "frame_step": job_config.get("detect", {}).get("frame_step", 1)}
 
 
 def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
@@ -42,16 +44,17 @@ def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
 
 
 def detection_spec(plan: base.StagePlan, storage: Storage) -> DetectorSpec:
-    """The detector of a detect plan: MediaPipe, or the pinned model on the GPU when there is one."""
+    """The detector of a detect plan: MediaPipe, or the pinned model on the GPU when there is one; the plan's
+    frame step."""
     model = plan.files.get(DETECTOR_MODEL)
     if model is None:
-        return DetectorSpec(MEDIAPIPE)
+        return DetectorSpec(MEDIAPIPE, frame_step=plan.config["frame_step"])
     require_torch("the anatomical detector")
     import torch
 
     device = "cuda" if torch.cuda.is_available() else "cpu"
     return DetectorSpec("rcnn", checkpoint=storage.local_path(model.key), sha256=model.checksum, device=device,
-                        batch_size=8 if device == "cuda" else 1)
+                        batch_size=8 if device == "cuda" else 1, frame_step=plan.config["frame_step"])
 
 
 def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
