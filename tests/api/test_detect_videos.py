@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP
+from anatomocap.core.detection import DEFAULT_FRAME_STEP
 from anatomocap.db.base import utcnow
 from anatomocap.db.enums import JobStatus, Role
 from anatomocap.db.models import Artifact, DetectorModel, Job

@@ -1,7 +1,11 @@
 """Detecting every n-th frame of a real video (``DetectorSpec.frame_step``): the frames handed to the detector
-are the ones a full decode gives at those indices, plus the last; an impossible step is refused."""
+are the ones a full decode gives at those indices, plus the last; an impossible step is refused (and by the
+command, before any work)."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -31,3 +35,12 @@ def test_every_nth_frame_and_the_last_are_the_full_decodes_frames(demo_videos):
 def test_a_frame_step_outside_one_to_ten_is_refused(step):
     with pytest.raises(InvalidConfig, match="frame step"):
         DetectorSpec("mediapipe", frame_step=step)
+
+
+def test_the_command_refuses_a_frame_step_in_one_line_and_writes_nothing(demo_calibration, demo_videos, tmp_path):
+    output = tmp_path / "d.npz"
+    done = subprocess.run([sys.executable, "-m", "anatomocap.cli", "detect", *map(str, demo_videos),
+                           "--calibration", str(demo_calibration), "-o", str(output), "--frame-step", "11"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "frame step must be 1 to 10" in done.stderr, done.stderr
+    assert not output.exists() and not list(tmp_path.iterdir())

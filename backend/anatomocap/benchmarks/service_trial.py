@@ -14,6 +14,8 @@ before a change, e.g. another MediaPipe), or both; else this code with the embed
 
     python -m anatomocap.benchmarks.service_trial [--repeats 1] [--baseline-source DIR] [--baseline-python PATH]
                                                   [--record]
+    python -m anatomocap.benchmarks.service_trial --seconds 60 [--record]   (#31: the demo looped to a minute,
+        every stage with kinematics, from the first upload to the joint angles)
     (also run by `anatomocap bench detection`)
 """
 
@@ -74,9 +76,10 @@ def _created(response: httpx.Response) -> dict:
     return response.json()
 
 
-def _prepare_trial(http: httpx.Client, demo: Path) -> int:
-    """Subject, session, rig, active calibration and a trial with the four videos; the trial's id."""
-    subject = _created(http.post("/subjects", json={"code": "BENCH-1", "height_m": 1.7}))
+def _prepare_trial(http: httpx.Client, demo: Path, videos: Path | None = None) -> int:
+    """Subject (the demo's 1.72 m, 70 kg), session, rig, active calibration and a trial with the four videos
+    (the demo's, or those of ``videos``, named like them); the trial's id."""
+    subject = _created(http.post("/subjects", json={"code": "BENCH-1", "height_m": 1.72, "mass_kg": 70.0}))
     session = _created(http.post("/sessions", json={"subject_id": subject["id"], "date": "2024-06-01"}))
     rig = _created(http.post("/rigs", json={"name": "pose2sim demo", "cameras": list(CAMERAS)}))
     calibration = demo / "calibration" / "Calib_qualisys.toml"
@@ -85,15 +88,18 @@ def _prepare_trial(http: httpx.Client, demo: Path) -> int:
     _created(http.post(f"/calibrations/{uploaded['id']}/activate"))
     trial = _created(http.post("/trials", json={"session_id": session["id"], "rig_id": rig["id"],
                                                 "kind": "dynamic", "name": "pose2sim demo"}))
-    for camera, video in zip(CAMERAS, sorted((demo / "videos").glob("cam0*.mp4")), strict=True):
+    for camera, video in zip(CAMERAS, sorted((videos or demo / "videos").glob("cam0*.mp4")), strict=True):
         _created(http.put(f"/trials/{trial['id']}/videos/{camera}", content=video.read_bytes(),
                           headers={"Content-Type": "video/mp4"}))
     return trial["id"]
 
 
-def process_trial(demo: Path, polling_s: float, source: Path | None = None, python: Path | None = None) -> dict:
+def process_trial(demo: Path, polling_s: float, source: Path | None = None, python: Path | None = None, *,
+                  videos: Path | None = None, stages: list[str] | None = None) -> dict:
     """One fresh service (of the code in checkout ``source``, else this one; run by the interpreter ``python``,
-    else this one), one trial processed; wall seconds from the request to the job's end, its stages."""
+    else this one), one trial (the demo's videos, or those in ``videos``) processed with ``stages`` (default:
+    the request's default); wall seconds from the request to the job's end (``wall_s``), from the first
+    video's upload to it (``upload_to_end_s``), its stages."""
     with tempfile.TemporaryDirectory(prefix="anatomocap-bench-service-") as scratch:
         folder = Path(scratch)
         env = dict(os.environ, ANATOMOCAP_DATA_DIR=str(folder / "data"),
@@ -117,13 +123,16 @@ def process_trial(demo: Path, polling_s: float, source: Path | None = None, pyth
                                         data={"username": "bench", "password": PASSWORD}))["access_token"]
             with httpx.Client(base_url=f"{base_url}/api/v1", headers={"Authorization": f"Bearer {token}"},
                               timeout=120) as http:
-                trial_id = _prepare_trial(http, demo)
+                uploading = time.perf_counter()
+                trial_id = _prepare_trial(http, demo, videos)
                 started = time.perf_counter()
-                job = _created(http.post(f"/trials/{trial_id}/process", json={}))
+                job = _created(http.post(f"/trials/{trial_id}/process",
+                                         json={} if stages is None else {"stages": stages}))
                 while job["status"] in ("queued", "running"):
                     time.sleep(0.05)
                     job = http.get(f"/jobs/{job['id']}").json()
                 wall_s = time.perf_counter() - started
+                upload_to_end_s = time.perf_counter() - uploading
         finally:
             os.killpg(server.pid, signal.SIGTERM)
             try:
@@ -132,7 +141,7 @@ def process_trial(demo: Path, polling_s: float, source: Path | None = None, pyth
                 os.killpg(server.pid, signal.SIGKILL)
     if job["status"] != "succeeded":
         raise SystemExit(f"the job ended {job['status']}: {job.get('problem')}")
-    return {"wall_s": wall_s, "timings": job["timings"], "stages": job["stages"]}
+    return {"wall_s": wall_s, "upload_to_end_s": upload_to_end_s, "timings": job["timings"], "stages": job["stages"]}
 
 
 def _best(runs: list[dict]) -> dict:
@@ -217,6 +226,41 @@ def run(record: bool, repeats: int = 1, baseline_source: Path | None = None,
         record_section("service-trial", text)
 
 
+def long_trial(seconds: float, record: bool, scratch: Path) -> str:
+    """The demo looped to ``seconds`` (``benchmarks.whole_trial.looped_trial``) through the service with every
+    stage, kinematics included: upload-to-angles time and the job's stage timings."""
+    from anatomocap.benchmarks.whole_trial import looped_trial
+    from anatomocap.services.stages.registry import STAGES
+
+    demo = shared_data_dir() / "video" / "pose2sim-demo"
+    folder = looped_trial(seconds, scratch)
+    load = os.getloadavg()
+    run = process_trial(demo, POLLING_S, videos=folder / "videos", stages=list(STAGES))
+    load_after = os.getloadavg()
+    rows = "\n".join(f"| {stage} | {run['timings'].get(stage, float('nan')):.1f} |" for stage in run["stages"])
+    text = f"""## A {seconds:g} s trial through the embedded service, upload to joint angles (#31)
+
+`python -m anatomocap.benchmarks.service_trial --seconds {seconds:g} --record` on {today()}, {machine_description()};
+load average {' '.join(f'{v:.2f}' for v in load)} at the start, {' '.join(f'{v:.2f}' for v in load_after)} at the
+end (a machine shared with other engineers). The pose2sim demo's four cameras looped to {seconds:g} s at 60 fps
+(the packets copied, `benchmarks/whole_trial.py`), uploaded to `anatomocap serve --no-example` (SQLite database
+and broker, one worker) and processed with every stage ({', '.join(run['stages'])}) and the defaults; the
+subject 1.72 m, 70 kg, no static trial (the model is scaled from the trial itself).
+
+- from the first video's upload to the job's `succeeded` (joint angles stored): **{run['upload_to_end_s']:.1f} s**
+  ({run['upload_to_end_s'] / seconds:.2f} × real time); of it, from `POST /trials/{{id}}/process`:
+  {run['wall_s']:.1f} s.
+
+| stage (job timings, s) | now |
+|---|---|
+{rows}
+"""
+    print(text)
+    if record:
+        record_section("service-long-trial", text)
+    return text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1, help="runs of each configuration; the best counts")
@@ -224,9 +268,18 @@ def main() -> None:
                         "main branch); default: this code with the broker polled once a second")
     parser.add_argument("--baseline-python", type=Path, help="the interpreter the baseline runs with (e.g. a "
                         "virtual environment with the libraries before a change)")
+    parser.add_argument("--seconds", type=float, help="instead: the demo looped to this length, every stage "
+                        "(kinematics included), upload to joint angles")
+    parser.add_argument("--scratch", type=Path, help="where the looped trial is written (default: "
+                        "benchmarks.whole_trial's)")
     parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
     args = parser.parse_args()
-    run(args.record, args.repeats, args.baseline_source, args.baseline_python)
+    if args.seconds is not None:
+        from anatomocap.benchmarks.whole_trial import DEFAULT_SCRATCH
+
+        long_trial(args.seconds, args.record, args.scratch or DEFAULT_SCRATCH)
+    else:
+        run(args.record, args.repeats, args.baseline_source, args.baseline_python)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from anatomocap.benchmarks.detection import REFERENCE_JOINTS, bone_lengths, refe
 from anatomocap.benchmarks.memory import PeakRss
 from anatomocap.benchmarks.record import machine_description, record_section, today
 from anatomocap.core.cores import usable_cores
-from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP
+from anatomocap.core.detection import DEFAULT_FRAME_STEP
 from anatomocap.core.errors import InvalidVideo
 from anatomocap.core.joint_centres import JOINT_CENTRE_NAMES
 from anatomocap.core.kinematics import Subject
@@ -74,11 +74,16 @@ def settings() -> list[Setting]:
     return out
 
 
+#: The MP4 sample entry of each codec FFmpeg names by another FourCC.
+MP4_TAGS = {"h264": "avc1", "VP90": "vp09"}
+
+
 def _packets(video: Path) -> tuple[list[np.ndarray], int, float, tuple[int, int]]:
-    """The encoded packets of a video in decoding order, its FourCC, rate and size."""
+    """The encoded packets of a video in decoding order, its MP4 FourCC, rate and size."""
     capture = cv2.VideoCapture(str(video), cv2.CAP_FFMPEG)
     capture.set(cv2.CAP_PROP_FORMAT, -1)
-    fourcc = int(capture.get(cv2.CAP_PROP_FOURCC))
+    codec = int(capture.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode("ascii", errors="replace")
+    fourcc = cv2.VideoWriter_fourcc(*MP4_TAGS.get(codec, codec))
     rate = float(capture.get(cv2.CAP_PROP_FPS))
     size = (int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT)))
     packets = []

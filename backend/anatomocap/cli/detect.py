@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from anatomocap.core.detection import DEFAULT_FRAME_STEP
 from anatomocap.core.errors import InvalidConfig, InvalidVideo
 
 if TYPE_CHECKING:
@@ -45,6 +46,8 @@ Detector = Annotated[str, typer.Option("--detector", help="mediapipe (bundled), 
                                                           "detect, simulated:RECORDING")]
 Device = Annotated[str, typer.Option("--device", help="cpu or cuda[:N] (the anatomical model)")]
 Workers = Annotated[int | None, typer.Option("--workers", help="cameras at once (default: one per core)")]
+FrameStep = Annotated[int, typer.Option("--frame-step", help="detect every n-th frame (1 to 10), the frames between "
+                                        "interpolated; 1: every frame")]
 
 
 def detect(
@@ -56,6 +59,7 @@ def detect(
     detector: Detector = "mediapipe",
     device: Device = "cpu",
     workers: Workers = None,
+    frame_step: FrameStep = DEFAULT_FRAME_STEP,
     work_dir: Annotated[Path | None, typer.Option("--work-dir", help="keep finished cameras here (a rerun resumes; "
                                                   "default: OUTPUT.parts, removed when done)")] = None,
     frame_rate: Annotated[float | None, typer.Option("--frame-rate", help="frames per second of OpenPose JSON "
@@ -90,8 +94,9 @@ def detect(
             raise InvalidVideo("no videos given: one video per camera, named like the calibration's cameras")
         progress = CameraProgress([v.stem for v in sources])
         try:
-            detections = detect_files(calibration, sources, parse_detector(detector, device=device), output,
-                                      work_dir=work_dir, workers=workers or default_workers(), progress=progress)
+            spec = parse_detector(detector, device=device, frame_step=frame_step)
+            detections = detect_files(calibration, sources, spec, output, work_dir=work_dir,
+                                      workers=workers or default_workers(), progress=progress)
         finally:
             progress.close()
     report_detections(output, detections)

@@ -36,9 +36,10 @@ import numpy as np
 
 from anatomocap.core.camera import Rig, camera_name_key, matching_camera_name
 from anatomocap.core.cores import usable_cores
+from anatomocap.core.detection import DEFAULT_FRAME_STEP, MAX_FRAME_STEP
 from anatomocap.core.detection.association import Candidates, associate_subject
 from anatomocap.core.detection.base import Detector
-from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP, MAX_FRAME_STEP, interpolate_skipped
+from anatomocap.core.detection.interpolation import interpolate_skipped
 from anatomocap.core.detections import Detections
 from anatomocap.core.errors import DetectionFailed, InvalidConfig, InvalidVideo, NoPersonDetected
 from anatomocap.core.extras import require_torch
@@ -94,18 +95,19 @@ class DetectorSpec:
                                     device=self.device, batch_size=self.batch_size)
 
 
-def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = None) -> DetectorSpec:
+def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = None,
+                   frame_step: int = DEFAULT_FRAME_STEP) -> DetectorSpec:
     """``mediapipe`` | ``rcnn:PATH`` | ``rcnn:PATH@SHA256`` → :class:`DetectorSpec`.
 
     For rcnn the checkpoint's checksum is computed now (or checked against the one given), and its keypoint
     set is checked when the first camera builds the model.
 
     Raises:
-        InvalidConfig: another detector name, or rcnn without a path.
+        InvalidConfig: another detector name, rcnn without a path, a frame step outside 1…10.
         InvalidCheckpoint: the checkpoint file is missing or its checksum differs from the one given.
     """
     if spec == "mediapipe":
-        return DetectorSpec("mediapipe")
+        return DetectorSpec("mediapipe", frame_step=frame_step)
     if spec.startswith("rcnn:") and len(spec) > 5:
         require_torch("the anatomical detector")
         from anatomocap.io.keypoint_checkpoint import read_checkpoint_payload
@@ -113,7 +115,7 @@ def parse_detector(spec: str, *, device: str = "cpu", batch_size: int | None = N
         path_text, _, expected = spec[5:].partition("@")
         _, sha256 = read_checkpoint_payload(path_text, sha256=expected or None)
         return DetectorSpec("rcnn", checkpoint=Path(path_text), sha256=sha256, device=device,
-                            batch_size=batch_size or (8 if device.startswith("cuda") else 1))
+                            batch_size=batch_size or (8 if device.startswith("cuda") else 1), frame_step=frame_step)
     raise InvalidConfig(f"unknown detector {spec!r}: use 'mediapipe' or 'rcnn:PATH' (a Keypoint R-CNN checkpoint)",
                         field="detector")
 

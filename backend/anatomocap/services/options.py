@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from anatomocap.core.detection.interpolation import DEFAULT_FRAME_STEP
+from anatomocap.core.detection import DEFAULT_FRAME_STEP
 from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig
