@@ -123,9 +123,10 @@ def detect_in_threads(calibration: Path, videos: list[Path], output: Path, worke
     infos, _ = check_videos(match_videos(videos, rig), rig)
 
     def one(camera: str) -> tuple[np.ndarray, np.ndarray]:
-        detector = DetectorSpec("mediapipe").build()
+        spec = DetectorSpec("mediapipe")
+        detector = spec.build()
         try:
-            return detect_camera(camera, infos[camera], detector)
+            return detect_camera(camera, infos[camera], detector, frame_step=spec.frame_step)
         finally:
             detector.close()
 

@@ -189,16 +189,43 @@ def demo_accuracy(frame_step: int) -> dict:
             "detect_s": detect_s}
 
 
+def frame_costs(video: Path) -> dict[str, float]:
+    """Where a camera-frame's time goes, CPU ms per frame of ``video`` in this process (one thread): decoding
+    alone (``grab``), decoding and converting to RGB (what the detector is handed), MediaPipe Pose on the
+    converted frames alone."""
+    from anatomocap.io.video import read_frames
+
+    info = probe_video(video)
+    capture = cv2.VideoCapture(str(video), cv2.CAP_FFMPEG)
+    started = time.process_time()
+    while capture.grab():
+        pass
+    grab_ms = (time.process_time() - started) / info.frame_count * 1e3
+    capture.release()
+    started = time.process_time()
+    frames = [frame for _, batch in read_frames(info) for frame in batch]
+    decode_ms = (time.process_time() - started) / info.frame_count * 1e3
+    detector = DetectorSpec("mediapipe").build()
+    started = time.process_time()
+    detector.detect(frames)
+    detect_ms = (time.process_time() - started) / info.frame_count * 1e3
+    detector.close()
+    return {"decode only (grab)": grab_ms, "decode + RGB": decode_ms, "MediaPipe Pose": detect_ms}
+
+
 def _load() -> str:
     return " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
 def run(lengths_s: list[float], steps: list[int], scratch: Path, record: bool, compare_s: float | None = None) -> str:
-    """Every setting at ``compare_s`` (default: 60 s when measured, else the first length), the new defaults
-    at the other lengths."""
+    """Every setting at ``compare_s`` (default: 60 s when measured, else the first length; 0: none), the new
+    defaults at the other lengths."""
     compare_s = compare_s if compare_s is not None else (60.0 if 60.0 in lengths_s else lengths_s[0])
     start_detection_server()   # as a worker does when it starts: the stages are timed, not the fork server
     load_start = _load()
+    demo_videos = sorted((shared_data_dir() / "video" / "pose2sim-demo" / "videos").glob("cam0*.mp4"))
+    costs = {video.name: frame_costs(video) for video in demo_videos[:2]}
+    print(costs, flush=True)
     accuracy = {step: demo_accuracy(step) for step in steps}
     for step, figures in accuracy.items():
         print(f"frame step {step}: {figures}", flush=True)
@@ -210,14 +237,15 @@ def run(lengths_s: list[float], steps: list[int], scratch: Path, record: bool, c
                 figures = run_trial(folder, setting, Path(out))
             rows.append((seconds, setting, figures, _load()))
             print(seconds, setting.describe(), {k: round(v, 2) for k, v in figures.items()}, rows[-1][3], flush=True)
-    text = section(rows, accuracy, load_start)
+    text = section(rows, accuracy, costs, load_start)
     print(text)
     if record:
         record_section("whole-trial", text)
     return text
 
 
-def section(rows: list[tuple[float, Setting, dict, str]], accuracy: dict[int, dict], load_start: str) -> str:
+def section(rows: list[tuple[float, Setting, dict, str]], accuracy: dict[int, dict],
+            costs: dict[str, dict[str, float]], load_start: str) -> str:
     lines = [
         "## A whole trial at the speed of the capture (pose2sim demo looped; #31)",
         "",
@@ -240,7 +268,14 @@ def section(rows: list[tuple[float, Setting, dict, str]], accuracy: dict[int, di
                      + f" | **{figures['total']:.1f} s** | {figures['total'] / seconds:.2f} | "
                      f"{figures['total'] / figures['frames'] * 1e3:.1f} | {figures['peak_mib']:,.0f} MiB | "
                      f"{figures['angles_share']:.1%} | {load} |")
+    names = list(next(iter(costs.values())))
     lines += [
+        "",
+        "Where a camera-frame's time goes (CPU ms per frame, one thread of this process, the demo's 100 frames):",
+        "",
+        "| video | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+        *(f"| {video} | " + " | ".join(f"{c[n]:.1f}" for n in names) + " |" for video, c in costs.items()),
         "",
         "Detection frame step on the demo itself (100 frames, MediaPipe, strategic triangulation): limb joint "
         "centres against Pose2Sim's triangulation of OpenPose BODY_25B, pooled over the 12 joints and all "
@@ -264,9 +299,11 @@ def main() -> None:
                         help="detection frame steps whose accuracy is measured on the demo")
     parser.add_argument("--scratch", type=Path, default=DEFAULT_SCRATCH,
                         help="where the looped trials are written (outside the repository)")
+    parser.add_argument("--compare-at", type=float, help="the length every setting runs at (default: 60 when "
+                        "measured, else the first; 0: none, only the new defaults)")
     parser.add_argument("--record", action="store_true", help="write the figures into docs/benchmarks.md")
     args = parser.parse_args()
-    run(args.seconds, args.steps, args.scratch, args.record)
+    run(args.seconds, args.steps, args.scratch, args.record, args.compare_at)
 
 
 if __name__ == "__main__":
