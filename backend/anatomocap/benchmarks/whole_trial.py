@@ -295,7 +295,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, nargs="+", default=[10.0],
                         help="trial lengths, s (every setting at 60 s, or the first; the others the new defaults)")
-    parser.add_argument("--steps", type=int, nargs="+", default=[1, 2, 3, 4],
+    parser.add_argument("--steps", type=int, nargs="*", default=[1, 2, 3, 4],
                         help="detection frame steps whose accuracy is measured on the demo")
     parser.add_argument("--scratch", type=Path, default=DEFAULT_SCRATCH,
                         help="where the looped trials are written (outside the repository)")
