@@ -435,7 +435,9 @@ def inverse_kinematics(markers: Trajectories, model_path: Path, profile: MarkerS
 
     Tasks of markers that are absent from the trial or from the model are switched off. With ``workers`` > 1
     the frames are split into chunks (:func:`ik_chunks`) solved at once in processes, each warmed up on the
-    frames before its own; their motions are joined into one ``.mot`` (its rows as OpenSim wrote them).
+    frames before its own; their motions are joined into one ``.mot`` (its rows as OpenSim wrote them). The
+    chunks' processes are spawned, so they import the caller's main module: a script calling this needs an
+    ``if __name__ == "__main__":`` guard (without one the spawned processes run the script again).
 
     Args:
         markers: (F, K, 3) metres, Z up.
