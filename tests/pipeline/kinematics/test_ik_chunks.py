@@ -49,3 +49,46 @@ def test_chunked_ik_gives_the_serial_angles_on_real_mocap(shared_data, tmp_path,
     assert written.values.shape == serial.angles.values.shape
     np.testing.assert_array_equal(written.values, chunked.angles.values)
 
+
+
+def test_a_long_solve_leaves_the_callers_threads_running(shared_data, tmp_path, monkeypatch):
+    """Regression (issue 31): OpenSim's IK holds the GIL for the whole solve, so the worker's heartbeat thread was
+    silent past the sweeper's timeout on a 1-minute trial and the job failed as worker-lost. A solve of more than
+    ``IK_IN_PROCESS_MAX_FRAMES`` runs in a child process: the same angles, and a ticking thread keeps ticking."""
+    import threading
+    import time
+
+    walking = read_ground_truth(shared_data / "mocap" / "rris-walking.tsv").frames(0, 240)
+    static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
+    profile = PROFILES["rris40"]
+    config = PRESETS["default"]
+    pose = static_pose_of(static, profile.required, config, static_trial=True)
+    model = scale_model(static, pose, profile, Subject(1.70, 65.0), tmp_path, neutral=config.neutral_coordinates(),
+                        neutral_weight=config.static_neutral_weight)
+
+    def longest_gap_s(name: str):
+        gaps, stop = [], threading.Event()
+
+        def tick():
+            last = time.monotonic()
+            while not stop.wait(0.05):
+                now = time.monotonic()
+                gaps.append(now - last)
+                last = now
+
+        ticker = threading.Thread(target=tick)
+        ticker.start()
+        try:
+            solved = inverse_kinematics(walking, model, profile, tmp_path, name=name)
+        finally:
+            stop.set()
+            ticker.join()
+        return solved, max(gaps)
+
+    in_process, held_s = longest_gap_s("in-process")
+    monkeypatch.setattr(opensim_tools, "IK_IN_PROCESS_MAX_FRAMES", 100)
+    child, free_s = longest_gap_s("child")
+    np.testing.assert_array_equal(child.angles.values, in_process.angles.values)
+    # In process the GIL is held (the check sees it); in a child the ticker keeps ticking.
+    assert held_s > 0.5 * in_process.seconds, (held_s, in_process.seconds)
+    assert free_s < 0.5 * held_s and free_s < 1.0, (free_s, held_s)

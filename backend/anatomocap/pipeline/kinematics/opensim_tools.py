@@ -419,6 +419,15 @@ IK_LEAD_IN_FRAMES = 20
 IK_MIN_CHUNK_FRAMES = 300
 
 
+#: IK of more frames than this runs in a child process even as one chunk: OpenSim's solve holds Python's global
+#: interpreter lock throughout (its SWIG call does not release it), so the worker's heartbeat thread
+#: (``workers/anatomocap_workers/runtime.py``) wrote nothing for the whole solve, and a minute at 60 fps (25 s on
+#: a quiet core, 130 s under load) outlasted ``job_heartbeat_timeout_s`` (60 s): the sweeper took the job for
+#: lost and it failed with ``worker-lost`` (issue 31's 1-minute trial through the service). Below it the solve
+#: takes a few seconds and a process start (≈ 1–2 s) would dominate.
+IK_IN_PROCESS_MAX_FRAMES = 600
+
+
 def ik_chunks(n_frames: int, workers: int) -> list[tuple[int, int, int]]:
     """How IK of ``n_frames`` is split over ``workers`` processes: (first frame solved, first own frame, end)
     per chunk, own frames [first own, end) covering every frame once, each chunk but the first led in by
@@ -435,21 +444,24 @@ def inverse_kinematics(markers: Trajectories, model_path: Path, profile: MarkerS
 
     Tasks of markers that are absent from the trial or from the model are switched off. With ``workers`` > 1
     the frames are split into chunks (:func:`ik_chunks`) solved at once in processes, each warmed up on the
-    frames before its own; their motions are joined into one ``.mot`` (its rows as OpenSim wrote them). The
-    chunks' processes are spawned, so they import the caller's main module: a script calling this needs an
-    ``if __name__ == "__main__":`` guard (without one the spawned processes run the script again).
+    frames before its own; their motions are joined into one ``.mot`` (its rows as OpenSim wrote them). A trial
+    of more than :data:`IK_IN_PROCESS_MAX_FRAMES` is solved in a child process even as one chunk (the same
+    angles: the same solve), so that the caller's threads run meanwhile. The chunks' processes are spawned, so
+    they import the caller's main module: a script calling this needs an ``if __name__ == "__main__":`` guard
+    (without one the spawned processes run the script again).
 
     Args:
         markers: (F, K, 3) metres, Z up.
         model_path: a scaled model in ``work`` (``scale_model``).
         name: stem of the files written in ``work``.
-        workers: processes solving chunks at once (1: one solve in this process).
+        workers: processes solving chunks at once (1: one solve, in this process up to
+            :data:`IK_IN_PROCESS_MAX_FRAMES` frames).
 
     Raises:
         KinematicsFailed: OpenSim raised, wrote no motion, or no marker task is left.
     """
     chunks = ik_chunks(markers.n_frames, workers)
-    if len(chunks) == 1:
+    if len(chunks) == 1 and markers.n_frames <= IK_IN_PROCESS_MAX_FRAMES:
         return _solve_ik(markers, model_path, profile, work, name)
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
