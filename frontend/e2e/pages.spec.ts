@@ -80,8 +80,10 @@ for (const role of ["clinician", "manager", "admin"] as const) {
       await shootAll(page, role, name);
     }
     expect(seen.problems).toEqual([]);
-    // The one refusal expected: the kinematics of a trial processed without them (the page says what to do).
-    expect(seen.failed.filter((f) => !/^GET 404 \/api\/v1\/trials\/\d+\/kinematics/.test(f))).toEqual([]);
+    // The refusals expected, each a page that says what to do: the kinematics of a trial processed without
+    // them, and the report of a session without a processed walk (409 report-not-ready).
+    const expected = [/^GET 404 \/api\/v1\/trials\/\d+\/kinematics/, /^GET 409 \/api\/v1\/sessions\/\d+\/report$/];
+    expect(seen.failed.filter((f) => !expected.some((pattern) => pattern.test(f)))).toEqual([]);
   });
 }
 
