@@ -12,6 +12,13 @@ import cv2
 import numpy as np
 
 from anatomocap.core.camera import Rig
+from anatomocap.core.synthetic.corruption import CorruptionModel
+from anatomocap.core.synthetic.rig import fit_ring_rig
+from anatomocap.core.synthetic.unsynchronised import simulate_unsynchronised_scene
+from anatomocap.core.vertical import to_z_up
+from anatomocap.io.calibration_toml import write_calibration_toml
+from anatomocap.io.detections_npz import write_detections
+from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.pipeline.simulate import PROCEDURAL, SceneFiles, simulate_scene_from, write_scene
 
 N_CAMERAS = 4
@@ -34,6 +41,31 @@ def scene_files(folder: Path) -> Scene:
     return Scene(scene.rig, files, scene.detections.n_frames)
 
 
+@dataclass(frozen=True)
+class UnsynchronisedScene(Scene):
+    """A scene whose cameras started at known sub-frame offsets (``offsets_s``: {camera: s} against the first)."""
+
+    offsets_s: dict[str, float]
+
+
+#: Start delays of the unsynchronised scene's cameras, frames at 50 fps (sub-frame, up to ± 3 frames apart).
+DELAY_FRAMES = (3.0, 4.3, 0.4, 5.9)
+
+
+def unsynchronised_scene_files(folder: Path, shared_data: Path) -> UnsynchronisedScene:
+    """SIMULATED RRIS walking (../shared/data) seen by 4 cameras started :data:`DELAY_FRAMES` apart: the
+    calibration and the NaN-padded detections (``frame_counts`` in their metadata), as ``detect`` writes them."""
+    walking = to_z_up(read_ground_truth(shared_data / "mocap" / "rris-walking.tsv"))[0]
+    rig = fit_ring_rig(walking.points, n_cameras=N_CAMERAS)
+    delays = {name: d / 50.0 for name, d in zip(rig.names, DELAY_FRAMES, strict=True)}
+    scene = simulate_unsynchronised_scene(walking, rig, CorruptionModel.preset("default"), 0, delays_s=delays)
+    files = SceneFiles(folder / "calibration.toml", folder / "detections.npz", folder / "ground_truth.trc",
+                       folder / "scene.json")
+    write_calibration_toml(rig, files.calibration, metadata={"simulated": True})
+    write_detections(scene.detections, files.detections)
+    return UnsynchronisedScene(rig, files, scene.detections.n_frames, scene.offsets_s)
+
+
 def make_trial(
     world,
     scene: Scene,
@@ -42,9 +74,10 @@ def make_trial(
     code: str = "S01",
     rig_name: str = "ring",
     calibration_toml: bytes | None = None,
+    hardware_synchronised: bool = True,
 ) -> dict:
-    """Subject, session, rig with the scene's cameras, its activated calibration (the scene's, or
-    ``calibration_toml``) and a trial, via the API."""
+    """Subject, session, rig with the scene's cameras (``hardware_synchronised`` as given), its activated
+    calibration (the scene's, or ``calibration_toml``) and a trial, via the API."""
     user = user or manager
 
     def ok(response, status=201):
@@ -55,7 +88,8 @@ def make_trial(
     session = ok(
         world.call(user, "POST", "/sessions", json={"subject_id": subject["id"], "date": "2024-03-04"})
     )
-    rig = ok(world.call(manager, "POST", "/rigs", json={"name": rig_name, "cameras": scene.camera_names}))
+    rig = ok(world.call(manager, "POST", "/rigs", json={"name": rig_name, "cameras": scene.camera_names,
+                                                       "hardware_synchronised": hardware_synchronised}))
     calibration = ok(
         world.call(
             manager,

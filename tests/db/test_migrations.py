@@ -37,7 +37,7 @@ def test_upgrade_head_gives_the_models_schema(empty_database_url):
         database.dispose()
     assert tables == set(Base.metadata.tables) | {"alembic_version"}
     assert revision == ScriptDirectory.from_config(alembic_config(empty_database_url)).get_current_head()
-    assert revision == "0009_session_report"
+    assert revision == "0010_rig_sync"
 
 
 def test_comparison_detects_a_schema_that_differs(database_url):

@@ -23,6 +23,9 @@ AUGMENT_MODES = ("auto", "yes", "no")
 #: Export formats; ``f32`` is the compact columnar binary the review page reads (``anatomocap.io.markers_f32``).
 EXPORT_FORMATS = ("json", "f32", "trc", "c3d", "csv")
 DETECT_QUEUES = ("gpu", "cpu")
+#: A trial's sync choices (``options.sync_config``): offsets from the person's motion, frames taken as exposed
+#: together, offsets given by a lab manager (docs/synchronisation.md).
+SYNC_AUTO, SYNC_NONE, SYNC_GIVEN = "auto", "none", "given"
 
 
 def model_choice_pattern(names: tuple[str, ...]) -> str:

@@ -32,7 +32,7 @@ from sqlalchemy import case, exists, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, lazyload
 
-from anatomocap.db.enums import JobStatus, TrialStatus
+from anatomocap.db.enums import JobStatus, Role, TrialStatus
 from anatomocap.db.models import (
     Artifact,
     Camera,
@@ -44,10 +44,10 @@ from anatomocap.db.models import (
     Video,
 )
 from anatomocap.services import audit
-from anatomocap.services.choices import model_id
+from anatomocap.services.choices import SYNC_GIVEN, model_id
 from anatomocap.services.common import Actor, Page, narrowed, one_or_not_found, paginate, scoped
 from anatomocap.services.errors import Conflict, InvalidInput
-from anatomocap.services.options import ProcessOptions, job_config
+from anatomocap.services.options import ProcessOptions, job_config, sync_config
 from anatomocap.services.queue import CPU_QUEUE, GPU_QUEUE, Dispatch
 from anatomocap.services.stages.augment import require_measurements
 from anatomocap.services.stages.base import AUGMENTER_MODEL, DETECTIONS, DETECTOR_MODEL, UPLOAD_STAGE, canonical_hash
@@ -176,7 +176,9 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
 
     Raises:
         NotFound: the trial is not the actor's lab's.
-        InvalidConfig: bad options (unknown stage, method, preset, parameter).
+        InvalidConfig: bad options (unknown stage, method, preset, parameter; given sync offsets that do not
+            fit the rig's cameras, ``options.sync_config``).
+        PermissionDenied: given sync offsets from someone who is no lab manager.
         Conflict: the trial has no 2D detections and not a video for every camera of its calibration
             (``missing-inputs``, with ``missing_cameras``).
         InvalidSubject: augmentation asked for (``augment: yes``) while the subject lacks height or mass.
@@ -185,6 +187,10 @@ def create_job(db: Session, actor: Actor, trial_id: int, options: ProcessOptions
     """
     trial = get_trial(db, actor, trial_id)
     config = job_config(options)
+    rig = trial.calibration.rig
+    config["sync"] = sync_config(options.sync, [camera.name for camera in rig.cameras], rig.hardware_synchronised)
+    if config["sync"]["choice"] == SYNC_GIVEN:
+        actor.require(Role.admin, Role.lab_manager)
     require_measurements(db, trial.id, options.augment)
     lock_trial(db, trial.id)
     config["inputs"] = current_inputs(db, trial)

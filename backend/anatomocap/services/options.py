@@ -4,7 +4,7 @@ read (:func:`job_config`); each choice is parsed by ``services.choices``."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -12,6 +12,7 @@ from anatomocap.core.errors import InvalidConfig
 from anatomocap.core.joint_centres import PRESETS as JOINT_CENTRE_PRESETS
 from anatomocap.core.joint_centres import JointCentreConfig
 from anatomocap.core.kinematics import PRESETS as KINEMATICS_PRESETS
+from anatomocap.core.synchronisation import SyncConfig
 from anatomocap.core.triangulation import (
     DEFAULT_METHOD,
     METHODS,
@@ -28,6 +29,9 @@ from anatomocap.services.choices import (
     DETECTORS,
     EXPORT_FORMATS,
     MEDIAPIPE,
+    SYNC_AUTO,
+    SYNC_GIVEN,
+    SYNC_NONE,
     parse_choice,
     parse_model_choice,
 )
@@ -56,6 +60,8 @@ class ProcessOptions:
         augmenter: ``default`` (the lab's default augmenter model, else OpenCap's), ``opencap`` or
             ``model:<id>`` (a registered augmenter model of the lab, pinned by its checksum when the job is
             created).
+        sync: the cameras' synchronisation (:func:`sync_config`): ``auto``, ``none``, {camera: offset s} (given
+            by a lab manager), or None: the rig's default.
     """
 
     stages: tuple[str, ...] = DEFAULT_STAGES
@@ -72,6 +78,47 @@ class ProcessOptions:
     detect_queue: str = "gpu"
     augment: str = "auto"
     augmenter: str = DEFAULT_AUGMENTER
+    sync: str | Mapping[str, float] | None = None
+
+
+#: Given offsets beyond ± this are refused, seconds (the limit of the automatic search too).
+MAX_SYNC_OFFSET_S = SyncConfig().max_offset_s
+
+
+def sync_config(sync: str | Mapping[str, float] | None, cameras: Sequence[str],
+                hardware_synchronised: bool) -> dict[str, Any]:
+    """The job's ``sync`` configuration: {"choice": "none" | "auto"} or {"choice": "given", "offsets_s":
+    {camera: s}}; None takes the rig's default (``none`` for a hardware-synchronised rig, else ``auto``).
+
+    Given offsets name every camera of the rig, each within ± :data:`MAX_SYNC_OFFSET_S`, and one of them is 0
+    (the reference, the first such camera in the rig's order).
+
+    Raises:
+        InvalidConfig: an unknown choice; given offsets naming a camera not in the rig, lacking one, not finite,
+            beyond the limit, or none of them 0 (``camera`` names the camera).
+    """
+    if sync is None:
+        return {"choice": SYNC_NONE if hardware_synchronised else SYNC_AUTO}
+    if isinstance(sync, str):
+        return {"choice": parse_choice(sync, (SYNC_AUTO, SYNC_NONE), "sync")}
+    unknown = sorted(set(sync) - set(cameras))
+    if unknown:
+        raise InvalidConfig(f"sync offsets: camera {unknown[0]!r} is not a camera of the trial's rig "
+                            f"({', '.join(cameras)})", field="sync", camera=unknown[0])
+    missing = [c for c in cameras if c not in sync]
+    if missing:
+        raise InvalidConfig(f"sync offsets: camera {missing[0]!r} has no offset; give one for every camera of "
+                            "the rig (0 for the reference camera)", field="sync", camera=missing[0])
+    for camera in cameras:
+        offset = sync[camera]
+        if not math.isfinite(offset) or abs(offset) > MAX_SYNC_OFFSET_S:
+            raise InvalidConfig(f"sync offsets: camera {camera!r}: {offset} s is beyond the limit of "
+                                f"± {MAX_SYNC_OFFSET_S} s", field="sync", camera=camera,
+                                offset_s=offset if math.isfinite(offset) else None, limit_s=MAX_SYNC_OFFSET_S)
+    if not any(sync[c] == 0 for c in cameras):
+        raise InvalidConfig("sync offsets: one camera, the reference, must have offset 0 (the others' are "
+                            "measured from its first frame)", field="sync")
+    return {"choice": SYNC_GIVEN, "offsets_s": {c: float(sync[c]) for c in cameras}}
 
 
 def job_config(options: ProcessOptions) -> dict[str, Any]:

@@ -20,7 +20,7 @@ from anatomocap.services.labs import lab_for_new_record
 #: cameras must follow (1 to 64 of A-Z a-z 0-9 _ . -, first a letter or digit).
 CAMERA_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$"
 
-EDITABLE = frozenset({"name", "description"})
+EDITABLE = frozenset({"name", "description", "hardware_synchronised"})
 
 
 def validate_camera_names(names: Sequence[str]) -> None:
@@ -47,11 +47,12 @@ def _has_calibrations(db: Session, rig: Rig) -> bool:
 
 
 def create_rig(db: Session, actor: Actor, *, lab_id: int | None, name: str, description: str,
-               camera_names: Sequence[str]) -> Rig:
+               camera_names: Sequence[str], hardware_synchronised: bool = True) -> Rig:
     """A rig with cameras in the given order (may be empty: the first calibration then names them)."""
     actor.require(Role.admin, Role.lab_manager)
     validate_camera_names(camera_names)
     rig = Rig(lab_id=lab_for_new_record(db, actor, lab_id), name=name, description=description,
+              hardware_synchronised=hardware_synchronised,
               cameras=[Camera(name=n, index=i) for i, n in enumerate(camera_names)])
     with _duplicate_name(db, name):
         db.add(rig)
@@ -96,10 +97,12 @@ def set_retired(db: Session, actor: Actor, rig_id: int, retired: bool, now: date
     return rig
 
 
-def update_rig(db: Session, actor: Actor, rig_id: int, *, name: str | None, description: str | None) -> Rig:
+def update_rig(db: Session, actor: Actor, rig_id: int, *, name: str | None, description: str | None,
+               hardware_synchronised: bool | None = None) -> Rig:
     actor.require(Role.admin, Role.lab_manager)
     rig = get_rig(db, actor, rig_id)
-    changes = {key: value for key, value in (("name", name), ("description", description)) if value is not None}
+    changes = {key: value for key, value in (("name", name), ("description", description),
+                                             ("hardware_synchronised", hardware_synchronised)) if value is not None}
     if audit.updated(db, actor, "rig", rig, rig.lab_id, changes, EDITABLE):
         with _duplicate_name(db, rig.name):
             db.commit()

@@ -19,7 +19,7 @@ from anatomocap.api.schemas.common import DbInt
 from anatomocap.api.schemas.documents import MarkerSetOut, TrialReportDocument
 from anatomocap.api.stored_files import StoredFileResponse
 from anatomocap.services import results
-from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT
+from anatomocap.services.stages.base import JOINT_CENTRES, MARKERS, MEDIA_TYPES, REPORT, SYNC
 
 router = APIRouter(prefix="/trials", tags=["results"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 
@@ -38,6 +38,31 @@ class OutputOut(BaseModel):
     size_bytes: int
 
 
+class SyncSpanOut(BaseModel):
+    """The reference camera's frames every camera covers (those triangulated) and each camera's frames left out."""
+
+    first_frame: int
+    last_frame: int
+    start_s: float = Field(description="Time of the first kept frame on the reference camera's clock, s.")
+    end_s: float
+    dropped_frames: dict[str, list[int]] = Field(description="{camera: [frames before the span, after it]}.")
+
+
+class SyncOut(BaseModel):
+    """How the job synchronised cameras that were not started together (its SYNC.json, docs/synchronisation.md)."""
+
+    choice: Literal["auto", "given"] = Field(description="auto: found from the person's motion; given: a lab "
+                                                         "manager's offsets.")
+    reference: str = Field(description="The camera whose clock the others are on.")
+    offsets_s: dict[str, float] = Field(description="{camera: exposure time of its frame 0 minus the "
+                                                    "reference's, s} (positive: started later).")
+    confidence: dict[str, float] = Field(description="{camera: 0…1} (1 for the reference and given offsets).")
+    frame_rates: dict[str, float]
+    method: str
+    span: SyncSpanOut
+    warnings: list[str]
+
+
 class ResultsOut(BaseModel):
     """What the latest succeeded job of the trial produced."""
 
@@ -54,6 +79,8 @@ class ResultsOut(BaseModel):
                     "succeeded job that produced each (a later job that ran other stages, or another method, "
                     "leaves earlier results in place; a file in one export format comes from the latest job "
                     "that wrote that format); a result no job produced is absent")
+    synchronisation: SyncOut | None = Field(description="The cameras' offsets when the job synchronised them "
+                                                        "(sync 'auto' or given); null when it did not ('none').")
 
 
 def _file(request: Request, artifact, filename: str, attachment: bool = True) -> FileResponse:
@@ -85,7 +112,8 @@ def get_results(trial_id: DbInt, actor: CurrentActor, db: Db) -> ResultsOut:
     return ResultsOut(trial_id=trial_id, job_id=found.job.id, finished_at=found.job.finished_at,
                       simulated=simulated, outputs=outputs, plots=results.plot_names(found),
                       marker_set=found.artifacts[REPORT].meta.get("marker_set") if REPORT in found.artifacts else None,
-                      result_jobs=results.result_jobs(db, found.trial))
+                      result_jobs=results.result_jobs(db, found.trial),
+                      synchronisation=SyncOut(**found.artifacts[SYNC].meta) if SYNC in found.artifacts else None)
 
 
 @router.get("/{trial_id}/markers", response_class=FileResponse, responses=_FILE_RESPONSES)

@@ -32,7 +32,7 @@ def list_rigs(actor: CurrentActor, db: Db, window: PageWindow,
 @router.post("", status_code=status.HTTP_201_CREATED)
 def create_rig(body: RigCreate, actor: ManagerActor, location: NewLocation, db: Db) -> RigOut:
     rig = rigs.create_rig(db, actor, lab_id=body.lab_id, name=body.name, description=body.description,
-                          camera_names=body.cameras)
+                          camera_names=body.cameras, hardware_synchronised=body.hardware_synchronised)
     location.set("get_rig", rig_id=rig.id)
     return RigOut.model_validate(rig)
 
@@ -44,8 +44,8 @@ def get_rig(rig_id: DbInt, actor: CurrentActor, db: Db) -> RigOut:
 
 @router.patch("/{rig_id}")
 def update_rig(rig_id: DbInt, body: RigUpdate, actor: ManagerActor, db: Db) -> RigOut:
-    return RigOut.model_validate(rigs.update_rig(db, actor, rig_id, name=body.name,
-                                                 description=body.description))
+    return RigOut.model_validate(rigs.update_rig(db, actor, rig_id, name=body.name, description=body.description,
+                                                 hardware_synchronised=body.hardware_synchronised))
 
 
 @router.put("/{rig_id}/cameras")

@@ -25,6 +25,14 @@ Stage = Literal[STAGES]
 ExportFormat = Literal[EXPORT_FORMATS]
 
 
+class SyncOffsetsIn(In):
+    """Offsets given by a lab manager (overriding the automatic ones)."""
+
+    offsets_s: dict[str, float] = Field(
+        max_length=64, description="{camera: the exposure time of its frame 0 minus the reference camera's, "
+        "seconds} for every camera of the rig; the reference's is 0; each within ± 2 s.")
+
+
 class ProcessIn(In):
     """What to run; every field has a default (the triangulation method: ``DEFAULT_METHOD``, the paper's
     strategic method by name). The stages a stage needs are added."""
@@ -59,6 +67,10 @@ class ProcessIn(In):
     augmenter: str = Field("default", pattern=model_choice_pattern(AUGMENTERS), description="Which "
                            "augmenter: 'default' (the lab's default augmenter model, else OpenCap's), 'opencap', "
                            "or 'model:<id>' (a registered augmenter model of the lab, /augmenter-models).")
+    sync: Literal["auto", "none"] | SyncOffsetsIn | None = Field(
+        None, description="Cameras not started together: 'auto' (offsets from the person's motion), 'none' "
+        "(frame k of every camera exposed together), or given offsets (lab managers only); null: 'none' for a "
+        "hardware-synchronised rig, else 'auto'.")
 
     def options(self) -> ProcessOptions:
         return ProcessOptions(stages=tuple(self.stages), method=self.method, preset=self.preset,
@@ -66,7 +78,8 @@ class ProcessIn(In):
                               joint_centre_preset=self.joint_centre_preset,
                               joint_centres=dict(self.joint_centres), time_offset_s=self.time_offset_s,
                               export_formats=tuple(self.export_formats), y_up=self.y_up, detector=self.detector,
-                              augment=self.augment, augmenter=self.augmenter)
+                              augment=self.augment, augmenter=self.augmenter,
+                              sync=self.sync.offsets_s if isinstance(self.sync, SyncOffsetsIn) else self.sync)
 
 
 class CameraProgressOut(Out):

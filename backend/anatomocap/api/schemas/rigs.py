@@ -17,6 +17,10 @@ CameraName = Annotated[str, StringConstraints(strip_whitespace=True, min_length=
 RigName = Annotated[Label, Field(min_length=1, max_length=120)]
 
 
+HARDWARE_SYNCHRONISED = ("The cameras are triggered together (the default for a trial's sync choice is then 'none'; "
+                         "otherwise 'auto': the offsets are found from the person's motion).")
+
+
 class CameraOut(Out):
     id: DbInt
     name: str
@@ -30,11 +34,13 @@ class RigCreate(In):
                                       description="Camera names in order; empty: taken from the first "
                                                   "calibration uploaded.")
     lab_id: DbInt | None = Field(None, description="Admins only: the lab; others create in their own.")
+    hardware_synchronised: bool = Field(True, description=HARDWARE_SYNCHRONISED)
 
 
 class RigUpdate(In):
     name: RigName | None = None
     description: Notes | None = None
+    hardware_synchronised: bool | None = Field(None, description=HARDWARE_SYNCHRONISED)
 
 
 class RigCamerasIn(In):
@@ -49,6 +55,7 @@ class RigOut(Out):
     cameras: list[CameraOut]
     created_at: datetime
     retired_at: datetime | None = Field(description="Set: retired, offered for no new trial or calibration.")
+    hardware_synchronised: bool = Field(description=HARDWARE_SYNCHRONISED)
 
 
 class CalibrationCameraOut(Out):

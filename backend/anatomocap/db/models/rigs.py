@@ -13,8 +13,9 @@ from anatomocap.db.enums import CalibrationStatus
 
 
 class Rig(CreatedAt, Base):
-    """A set of synchronised cameras in a lab; ``retired_at`` set: kept for its trials, offered for no new
-    trial or calibration."""
+    """A set of cameras in a lab; ``retired_at`` set: kept for its trials, offered for no new trial or
+    calibration. ``hardware_synchronised``: its cameras are triggered together (a trial's default sync choice is
+    then ``none``, else ``auto``: offsets from the person's motion, docs/synchronisation.md)."""
 
     __tablename__ = "rigs"
     __table_args__ = (UniqueConstraint("lab_id", "name"),)
@@ -24,6 +25,7 @@ class Rig(CreatedAt, Base):
     name: Mapped[str] = mapped_column(String(120))
     description: Mapped[str] = mapped_column(Text, default="")
     retired_at: Mapped[datetime | None] = mapped_column(UtcDateTime())
+    hardware_synchronised: Mapped[bool] = mapped_column(default=True, server_default=text("true"))
 
     cameras: Mapped[list[Camera]] = relationship(
         back_populates="rig", order_by="Camera.index", cascade="all, delete-orphan", lazy="selectin"

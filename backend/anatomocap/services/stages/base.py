@@ -43,6 +43,8 @@ MARKERS = "markers"
 JOINT_CENTRES = "joint_centres"
 REPORT = "report"
 AUGMENTATION = "augmentation"
+#: The cameras' offsets when a job synchronised them (SYNC.json, docs/synchronisation.md).
+SYNC = "sync"
 #: Input names of a plan: a camera's video (``video:<camera>``), the pinned registered models.
 VIDEO_PREFIX = "video:"
 DETECTOR_MODEL = "detector_model"

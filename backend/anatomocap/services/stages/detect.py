@@ -11,7 +11,7 @@ from anatomocap.core.errors import AnatomocapError
 from anatomocap.core.extras import require_torch
 from anatomocap.io.detections_npz import read_detections, write_detections
 from anatomocap.pipeline.detect import DetectorSpec, default_workers, detect_videos
-from anatomocap.services.choices import MEDIAPIPE, detector_of
+from anatomocap.services.choices import MEDIAPIPE, SYNC_NONE, detector_of
 from anatomocap.services.detection_progress import DetectionPace
 from anatomocap.services.errors import Conflict, renamed_error
 from anatomocap.services.stages import base
@@ -30,7 +30,10 @@ def camera_video_name(camera: str) -> str:
 
 
 def _config(job_config: dict[str, Any], _inputs: base.StageInputs) -> dict[str, Any]:
-    return {"detector": detector_of(job_config)}
+    """The detector; ``synchronised: False`` when the job synchronises the cameras (videos of different lengths
+    and rates then accepted)."""
+    unsynchronised = job_config.get("sync", {}).get("choice", SYNC_NONE) != SYNC_NONE
+    return {"detector": detector_of(job_config), **({"synchronised": False} if unsynchronised else {})}
 
 
 def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
@@ -75,7 +78,8 @@ def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, fo
     work = storage.work_folder(plan.folder)
     try:
         detections = detect_videos(plan.rig, videos, detection_spec(plan, storage), work, workers=default_workers(),
-                                   progress=camera_progress, checksums=checksums)
+                                   progress=camera_progress, checksums=checksums,
+                                   synchronised=plan.config.get("synchronised", True))
     except AnatomocapError as exc:
         # The job's problem names the cameras, never the storage files their videos are kept in.
         raise renamed_error(exc, {path: camera_video_name(camera) for camera, path in videos.items()}) from None

@@ -1,19 +1,45 @@
 """The ``triangulate`` stage: the trial's 2D detections → 3D virtual markers (``pipeline.triangulate.run``:
 strategic, weighted or temporal, ALGORITHMS.md §3), time-stamped at the rig's mean exposure and flagged where
-a ray left the calibration's covered image cells, as the calibration's report recorded them."""
+a ray left the calibration's covered image cells, as the calibration's report recorded them.
+
+Cameras not started together (the job's ``sync`` choice ``auto`` or ``given``, ``options.sync_config``) are
+synchronised here first (docs/synchronisation.md: offsets from the person's motion, or the given ones; every
+camera's tracks resampled to the reference camera's frames, ``pipeline.triangulate.synchronised_run``) and the
+offsets, confidence, span and method are stored beside the markers as SYNC.json (kind ``sync``). It is part of
+this stage, not one of its own: it reads exactly what triangulation reads, its only consumer is triangulation,
+and it takes seconds, so a stage (a Celery task, a queue round trip, an artifact passed on) would add machinery
+and no reuse."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+from anatomocap.core.detections import Detections
+from anatomocap.core.synchronisation import SyncResult, camera_timings, require_synchronous
 from anatomocap.core.triangulation import StrategicConfig, TemporalConfig
 from anatomocap.io.detections_npz import read_detections
 from anatomocap.io.markers import write_markers
+from anatomocap.io.sync_json import write_sync
 from anatomocap.pipeline import triangulate
+from anatomocap.pipeline.synchronise import synchronise_detections
 from anatomocap.services.calibrations import recorded_timing_and_coverage
+from anatomocap.services.choices import SYNC_AUTO, SYNC_NONE
 from anatomocap.services.stages import base
-from anatomocap.services.stages.base import DETECTIONS, MARKERS, MEDIA_TYPES, config_keys
+from anatomocap.services.stages.base import DETECTIONS, MARKERS, MEDIA_TYPES, SYNC, config_keys
 from anatomocap.services.storage import Storage
+
+#: SYNC.json's ``method`` for offsets a lab manager gave.
+GIVEN_METHOD = "given by a lab manager"
+_triangulation_config = config_keys("method", "triangulation", "temporal")
+
+
+def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, Any]:
+    """The triangulation's parameters, and the job's ``sync`` unless it is ``none`` (a job from before sync
+    choices existed keys the same outputs)."""
+    sync = job_config.get("sync", {"choice": SYNC_NONE})
+    config = _triangulation_config(job_config, inputs)
+    return config if sync["choice"] == SYNC_NONE else {**config, "sync": sync}
 
 
 def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
@@ -23,14 +49,46 @@ def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     return {DETECTIONS: uploaded if uploaded is not None else inputs.earlier(DETECTIONS)}
 
 
+def sync_result(plan: base.StagePlan, detections: Detections) -> SyncResult | None:
+    """The cameras' offsets the plan's ``sync`` asks for: found from the motion (``auto``), the given ones (the
+    rig's first camera at 0 the reference), or None (``none``: frames taken as exposed together).
+
+    Raises:
+        SynchronisationFailed: ``auto`` could not synchronise (the camera and the reason named).
+    """
+    sync = plan.config.get("sync")
+    if sync is None:
+        return None
+    if sync["choice"] == SYNC_AUTO:
+        return synchronise_detections(plan.rig, detections)
+    offsets = sync["offsets_s"]
+    reference = next(camera for camera in plan.rig.names if offsets[camera] == 0)
+    _, rates = camera_timings(detections)
+    return SyncResult.from_json({"reference": reference, "offsets_s": offsets, "frame_rates": rates,
+                                 "method": GIVEN_METHOD}, plan.rig.names)
+
+
+def _sync_file(sync: SyncResult, span: dict[str, Any], choice: str, folder: Path) -> base.OutputFile:
+    """SYNC.json, its document, the span and the checks' warnings in the artifact's metadata."""
+    path = folder / "sync.json"
+    write_sync(sync, path)
+    return base.OutputFile(SYNC, path, MEDIA_TYPES["json"],
+                           {**sync.to_json(), "choice": choice, "span": span, "warnings": list(sync.warnings)})
+
+
 def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     offsets, coverages = recorded_timing_and_coverage(plan.rig, plan.calibration_quality or {})
-    triangulated = triangulate.run(
-        plan.rig, detections, method=plan.config["method"],
-        config=StrategicConfig.from_dict(plan.config["triangulation"]),
-        temporal=TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None,
-        time_offsets_s=offsets, coverages=coverages, progress=lambda done, total: progress(done / max(total, 1)))
+    sync = sync_result(plan, detections)
+    options = dict(method=plan.config["method"], config=StrategicConfig.from_dict(plan.config["triangulation"]),
+                   temporal=TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None,
+                   time_offsets_s=offsets, coverages=coverages,
+                   progress=lambda done, total: progress(done / max(total, 1)))
+    if sync is None:
+        require_synchronous(detections)
+        triangulated = triangulate.run(plan.rig, detections, **options)
+    else:
+        triangulated = triangulate.synchronised_run(plan.rig, detections, sync, **options)
     markers, result = triangulated.markers, triangulated.reconstruction.result
     path = folder / "markers.csv"
     write_markers(markers, path, ray_count=result.ray_count, max_ray_distance_m=result.max_ray_distance_m)
@@ -42,8 +100,12 @@ def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, fo
     if triangulated.uncovered is not None:
         meta["calibration_coverage"] = {**triangulated.coverage_summary(),
                                         "uncovered_frames": triangulated.uncovered_frames()}
-    return [base.OutputFile(MARKERS, path, MEDIA_TYPES["csv"], meta)]
+    outputs = [base.OutputFile(MARKERS, path, MEDIA_TYPES["csv"], meta)]
+    if sync is not None:
+        outputs.append(_sync_file(sync, markers.metadata["synchronisation"]["span"], plan.config["sync"]["choice"],
+                                  folder))
+    return outputs
 
 
-STAGE = base.Stage("triangulate", requires=("detect",), weight=6.0,
-              config=config_keys("method", "triangulation", "temporal"), inputs=_inputs, compute=_compute)
+STAGE = base.Stage("triangulate", requires=("detect",), weight=6.0, config=_config, inputs=_inputs,
+                   compute=_compute)
