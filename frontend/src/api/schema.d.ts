@@ -3264,6 +3264,11 @@ export interface components {
             /** Stages */
             stages?: ("detect" | "triangulate" | "augment" | "joint_centres" | "kinematics" | "report" | "export")[];
             /**
+             * Sync
+             * @description Cameras not started together: 'auto' (offsets from the person's motion), 'none' (frame k of every camera exposed together), or given offsets (lab managers only); null: 'none' for a hardware-synchronised rig, else 'auto'.
+             */
+            sync?: ("auto" | "none") | components["schemas"]["SyncOffsetsIn"] | null;
+            /**
              * Temporal
              * @description temporal method only: overrides of the robust-smoother preset: gate_cutoff_hz, cutoff_hz, gate_rad, huber_m, huber_iterations, max_gap_s.
              */
@@ -3453,6 +3458,8 @@ export interface components {
             };
             /** Simulated */
             simulated: boolean;
+            /** @description The cameras' offsets when the job synchronised them (sync 'auto' or given); null when it did not ('none'). */
+            synchronisation: components["schemas"]["SyncOut"] | null;
             /** Trial Id */
             trial_id: number;
         };
@@ -3474,6 +3481,12 @@ export interface components {
              */
             description: string;
             /**
+             * Hardware Synchronised
+             * @description The cameras are triggered together (the default for a trial's sync choice is then 'none'; otherwise 'auto': the offsets are found from the person's motion).
+             * @default true
+             */
+            hardware_synchronised: boolean;
+            /**
              * Lab Id
              * @description Admins only: the lab; others create in their own.
              */
@@ -3492,6 +3505,11 @@ export interface components {
             created_at: string;
             /** Description */
             description: string;
+            /**
+             * Hardware Synchronised
+             * @description The cameras are triggered together (the default for a trial's sync choice is then 'none'; otherwise 'auto': the offsets are found from the person's motion).
+             */
+            hardware_synchronised: boolean;
             /** Id */
             id: number;
             /** Lab Id */
@@ -3508,6 +3526,11 @@ export interface components {
         RigUpdate: {
             /** Description */
             description?: string | null;
+            /**
+             * Hardware Synchronised
+             * @description The cameras are triggered together (the default for a trial's sync choice is then 'none'; otherwise 'auto': the offsets are found from the person's motion).
+             */
+            hardware_synchronised?: boolean | null;
             /** Name */
             name?: string | null;
         };
@@ -3933,6 +3956,59 @@ export interface components {
             ranking: string;
         };
         /**
+         * SyncOffsetsIn
+         * @description Offsets given by a lab manager (overriding the automatic ones).
+         */
+        SyncOffsetsIn: {
+            /**
+             * Offsets S
+             * @description {camera: the exposure time of its frame 0 minus the reference camera's, seconds} for every camera of the rig; the reference's is 0; each within ± 2 s.
+             */
+            offsets_s: {
+                [key: string]: number;
+            };
+        };
+        /**
+         * SyncOut
+         * @description How the job synchronised cameras that were not started together (its SYNC.json, docs/synchronisation.md).
+         */
+        SyncOut: {
+            /**
+             * Choice
+             * @description auto: found from the person's motion; given: a lab manager's offsets.
+             * @enum {string}
+             */
+            choice: "auto" | "given";
+            /**
+             * Confidence
+             * @description {camera: 0…1} (1 for the reference and given offsets).
+             */
+            confidence: {
+                [key: string]: number;
+            };
+            /** Frame Rates */
+            frame_rates: {
+                [key: string]: number;
+            };
+            /** Method */
+            method: string;
+            /**
+             * Offsets S
+             * @description {camera: exposure time of its frame 0 minus the reference's, s} (positive: started later).
+             */
+            offsets_s: {
+                [key: string]: number;
+            };
+            /**
+             * Reference
+             * @description The camera whose clock the others are on.
+             */
+            reference: string;
+            span: components["schemas"]["SyncSpanOut"];
+            /** Warnings */
+            warnings: string[];
+        };
+        /**
          * SyncReport
          * @description ``anatomocap.agent.sync.check_sync``'s report; its fields beyond these are kept as sent.
          */
@@ -3951,6 +4027,30 @@ export interface components {
             tolerance_s: number;
         } & {
             [key: string]: unknown;
+        };
+        /**
+         * SyncSpanOut
+         * @description The reference camera's frames every camera covers (those triangulated) and each camera's frames left out.
+         */
+        SyncSpanOut: {
+            /**
+             * Dropped Frames
+             * @description {camera: [frames before the span, after it]}.
+             */
+            dropped_frames: {
+                [key: string]: number[];
+            };
+            /** End S */
+            end_s: number;
+            /** First Frame */
+            first_frame: number;
+            /** Last Frame */
+            last_frame: number;
+            /**
+             * Start S
+             * @description Time of the first kept frame on the reference camera's clock, s.
+             */
+            start_s: number;
         };
         /**
          * TokenKind
