@@ -1,6 +1,8 @@
 /**
- * Lab managers and admins: rename a rig, retire it (kept for the trials recorded on it, offered for no new
- * one) or bring it back, and delete one that nothing refers to. Retiring and deleting ask to be confirmed.
+ * Lab managers and admins: rename a rig, say whether its cameras are triggered together (else a trial's
+ * processing finds their time offsets from the person's movement), retire it (kept for the trials recorded on
+ * it, offered for no new one) or bring it back, and delete one that nothing refers to. Retiring and deleting
+ * ask to be confirmed.
  */
 import { useMutation, useQueryClient } from "@tanstack/react-query";
 import { useState, type FormEvent } from "react";
@@ -25,10 +27,13 @@ export function RigActions({ rig }: { rig: Rig }) {
   };
   const rename = useMutation({
     mutationFn: async () => unwrap(await api.PATCH("/api/v1/rigs/{rig_id}", { ...path, body: { name } })), onSuccess: done });
+  const synchronised = useMutation({
+    mutationFn: async (hardware_synchronised: boolean) => unwrap(await api.PATCH("/api/v1/rigs/{rig_id}", { ...path, body: { hardware_synchronised } })),
+    onSuccess: done });
   const retire = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/rigs/{rig_id}/retire", path)), onSuccess: done });
   const restore = useMutation({ mutationFn: async () => unwrap(await api.POST("/api/v1/rigs/{rig_id}/restore", path)), onSuccess: done });
   const remove = useMutation({ mutationFn: async () => { unwrap(await api.DELETE("/api/v1/rigs/{rig_id}", path)); }, onSuccess: done });
-  const error = rename.error ?? retire.error ?? restore.error ?? remove.error;
+  const error = rename.error ?? synchronised.error ?? retire.error ?? restore.error ?? remove.error;
   return (
     <div className="rig-actions">
       {renaming ? (
@@ -54,6 +59,11 @@ export function RigActions({ rig }: { rig: Rig }) {
       ) : (
         <span className="actions">
           <button type="button" className="secondary" onClick={() => setRenaming(true)}>Rename</button>
+          <label className="check">
+            <input type="checkbox" checked={rig.hardware_synchronised} disabled={synchronised.isPending}
+                   onChange={(e) => synchronised.mutate(e.target.checked)} />
+            <span>Cameras triggered together</span>
+          </label>
           {rig.retired_at
             ? <button type="button" className="secondary" onClick={() => restore.mutate()} disabled={restore.isPending}>Bring back into use</button>
             : <button type="button" className="secondary" onClick={() => setConfirming("retire")}>Retire rig</button>}

@@ -9,10 +9,12 @@ import { useMutation, useQuery, useQueryClient } from "@tanstack/react-query";
 import { useCallback, useEffect, useState } from "react";
 import { Link } from "react-router-dom";
 import { api, request, unwrap } from "../../api/client";
+import { syncSummary, type Sync } from "../../api/syncWords";
 import type { Trial } from "../../api/types";
 import { fileProblem } from "../../api/problem";
 import { queryKeys } from "../../api/queryKeys";
 import { checkFile, formatBytes, putDetections, uploadVideo, type UploadKind } from "../../api/upload";
+import { isManager, useAuth } from "../../app/auth";
 import { useLeaveWarning } from "../../components/leaveWarning";
 import { usePageTitle } from "../../components/pageTitle";
 import { ProblemAlert } from "../../components/ProblemAlert";
@@ -49,6 +51,11 @@ function TrialView({ trial }: { trial: Trial }) {
     queryKey: queryKeys.subject(trial.subject_id),
     queryFn: async () => unwrap(await api.GET("/api/v1/subjects/{subject_id}", { params: { path: { subject_id: trial.subject_id } } })),
   });
+  const results = useQuery({
+    queryKey: queryKeys.results(trial.id), enabled: trial.status === "processed",
+    queryFn: async () => unwrap(await api.GET("/api/v1/trials/{trial_id}/results", { params: { path: { trial_id: trial.id } } })),
+  });
+  const { me } = useAuth();
   const jobs = useQuery({
     queryKey: queryKeys.trialJobs(trial.id),
     queryFn: async () => unwrap(await api.GET("/api/v1/jobs", { params: { query: { trial_id: trial.id, limit: 5 } } })),
@@ -71,6 +78,7 @@ function TrialView({ trial }: { trial: Trial }) {
   });
   const onFinished = useCallback(() => {
     void queryClient.invalidateQueries({ queryKey: queryKeys.trial(trial.id) });
+    void queryClient.invalidateQueries({ queryKey: queryKeys.results(trial.id) });
   }, [queryClient, trial.id]);
   const latest = jobs.data?.items[0];
   // A new job (perhaps started elsewhere) changes the trial's status: ask for the trial again.
@@ -128,12 +136,32 @@ function TrialView({ trial }: { trial: Trial }) {
           {missing && <p id="missing-inputs" className="notice" data-testid="missing-inputs">{missing}</p>}
           {latest && <JobProgress key={latest.id} initial={latest} onFinished={onFinished} />}
           {!latest && jobs.isSuccess && <p className="muted">Not processed yet.</p>}
+          {rig.data && !rig.data.hardware_synchronised && !results.data?.synchronisation && (
+            <p className="muted">This rig’s cameras are not triggered together: the processing finds their time offsets from the person’s movement.</p>
+          )}
         </div>
+        {results.data?.synchronisation && <SyncPanel sync={results.data.synchronisation} />}
       </div>
       <ProcessDialog open={dialogOpen} again={latest !== undefined} subject={subject.data} fromVideo={!inputs.data?.detections}
+                     cameras={rig.data?.cameras.map((c) => c.name) ?? []} lastSync={results.data?.synchronisation ?? null}
+                     canOverrideSync={isManager(me)}
                      pending={process.isPending} error={process.error} onStart={(body) => process.mutate(body)}
                      onClose={() => setDialogOpen(false)} />
     </section>
+  );
+}
+
+/** How the cameras were synchronised, in words: each camera's offset and confidence, the frames used. */
+function SyncPanel({ sync }: { sync: Sync }) {
+  const summary = syncSummary(sync);
+  return (
+    <div className="card" data-testid="sync-panel">
+      <h2>Camera timing</h2>
+      <p>{summary.heading}</p>
+      <ul>{summary.cameras.map((line) => <li key={line}>{line}</li>)}</ul>
+      <p className="muted">{summary.span}</p>
+      {summary.warnings.map((warning) => <p key={warning} className="notice">{warning}</p>)}
+    </div>
   );
 }
 

@@ -8,7 +8,7 @@ import type { Problem } from "../../api/problem";
 import type { components } from "../../api/schema";
 
 /** The fields of the process request the dialog sets (the others keep the service's defaults). */
-export type ProcessBody = Pick<Partial<components["schemas"]["ProcessIn"]>, "stages" | "method" | "detector" | "augmenter" | "augment">;
+export type ProcessBody = Pick<Partial<components["schemas"]["ProcessIn"]>, "stages" | "method" | "detector" | "augmenter" | "augment" | "sync">;
 type Stage = NonNullable<ProcessBody["stages"]>[number];
 export type Method = NonNullable<ProcessBody["method"]>;
 

@@ -23,6 +23,7 @@ import { KIND_LABELS, markerSetOf } from "./markerSet";
 import { decodeMarkers, type MarkerColumns } from "./markerColumns";
 import { frameQuality, markerSeries } from "./plotData";
 import { resultJobsNote } from "./resultJobs";
+import { syncLine } from "../../api/syncWords";
 import { chartChoice, markerGroups } from "./reviewLayout";
 import type { CameraModel } from "./projection";
 import { formatReviewState, SPEEDS, toggleMarker, URL_DELAY_MS, validateReviewState, type ReviewLimits, type ReviewState } from "./urlState";
@@ -74,6 +75,7 @@ export function ReviewPage({ id: trialId }: { id: number }) {
     <Review trialId={trialId} title={trial.data.name || `Trial ${trialId}`} trial={trial.data}
             markers={markers.data} report={report.data ?? null} reportError={report.error}
             resultJobs={resultJobsNote(results.data?.result_jobs)}
+            syncNote={results.data?.synchronisation ? syncLine(results.data.synchronisation) : null}
             cameras={calibration.data.cameras as CameraModel[]} videoCameras={inputs.data?.videos.map((v) => v.camera) ?? []} />
   );
 }
@@ -87,13 +89,15 @@ interface ReviewProps {
   reportError: unknown;
   /** Which job each result comes from, where they differ (``resultJobsNote``). */
   resultJobs: string | null;
+  /** How the cameras were synchronised, when they were (``syncLine``). */
+  syncNote: string | null;
   cameras: CameraModel[];
   videoCameras: string[];
 }
 
 type ViewState = Omit<ReviewState, "frame">;
 
-function Review({ trialId, title, trial, markers, report, reportError, resultJobs, cameras, videoCameras }: ReviewProps) {
+function Review({ trialId, title, trial, markers, report, reportError, resultJobs, syncNote, cameras, videoCameras }: ReviewProps) {
   const frameCount = markers.frameCount;
   const [params, setParams] = useSearchParams();
   const limits = useMemo<ReviewLimits>(() => ({ frameCount, markerNames: markers.names, cameraNames: cameras.map((c) => c.name) }),
@@ -208,6 +212,7 @@ function Review({ trialId, title, trial, markers, report, reportError, resultJob
         {markerSet.augmenter ? ` · augmenter ${markerSet.augmenter.name} (SHA-256 ${markerSet.augmenter.sha256.slice(0, 12)}…)` : ""} — {markerSet.reason}
       </p>
       {resultJobs && <div className="notice" data-testid="result-jobs">{resultJobs}</div>}
+      {syncNote && <p className="muted" data-testid="sync-line">{syncNote}</p>}
       {coverage && (
         <div className="notice" data-testid="calibration-coverage" title={report?.calibration_coverage?.definition}>
           {coverage.text}

@@ -3,7 +3,7 @@
  * in words a clinician reads: the trial page's panel, the review page's line, and the given offsets a lab
  * manager types in the processing dialog (milliseconds) turned into the request's `sync`.
  */
-import type { components } from "../../api/schema";
+import type { components } from "./schema";
 
 export type Sync = components["schemas"]["SyncOut"];
 export type SyncRequest = components["schemas"]["ProcessIn"]["sync"];
