@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { confidenceWord, initialOffsetsMs, offsetWords, syncLine, syncRequest, syncSummary, type Sync } from "./syncWords";
+import { CONFIDENCE_NOTE, initialOffsetsMs, offsetWords, syncLine, syncRequest, syncSummary, type Sync } from "./syncWords";
 
 const SYNC: Sync = {
   choice: "auto",
@@ -17,10 +17,11 @@ describe("sync in words", () => {
     const summary = syncSummary(SYNC);
     expect(summary.heading).toContain("found from the person’s movement");
     expect(summary.cameras).toEqual([
-      "cam02 started 26 ms (1.3 frames) after cam01 (confidence high).",
-      "cam03 started 52 ms (2.6 frames) before cam01 (confidence moderate).",
-      "cam04 started with cam01 (confidence low).",
+      "cam02 started 26 ms (1.3 frames) after cam01 (confidence 82 %).",
+      "cam03 started 52 ms (2.6 frames) before cam01 (confidence 41 %).",
+      "cam04 started with cam01 (confidence 12 %).",
     ]);
+    expect(summary.note).toBe(CONFIDENCE_NOTE);
     expect(summary.span).toBe("Frames 3 to 170 of cam01 (3.3 s), which every camera filmed, were used; frames left out: "
       + "cam01 3 at the start and 8 at the end, cam03 5 at the start and 0 at the end, cam04 0 at the start and 2 at the end.");
     expect(summary.warnings).toEqual(SYNC.warnings);
@@ -30,12 +31,12 @@ describe("sync in words", () => {
     const given: Sync = { ...SYNC, choice: "given", confidence: { cam01: 1, cam02: 1, cam03: 1, cam04: 1 } };
     expect(syncSummary(given).heading).toContain("a lab manager set");
     expect(syncSummary(given).cameras[0]).toBe("cam02 started 26 ms (1.3 frames) after cam01.");
+    expect(syncSummary(given).note).toBeNull();
     expect(syncLine(given)).toBe("Cameras synchronised with offsets set by a lab manager against cam01: cam02 +26 ms, cam03 −52 ms, cam04 +0 ms.");
   });
 
   it("gives the review a line with the lowest confidence", () => {
-    expect(syncLine(SYNC)).toBe("Cameras synchronised from the person’s movement against cam01: cam02 +26 ms, cam03 −52 ms, cam04 +0 ms; lowest confidence low.");
-    expect([confidenceWord(0.7), confidenceWord(0.3), confidenceWord(0.29)]).toEqual(["high", "moderate", "low"]);
+    expect(syncLine(SYNC)).toBe("Cameras synchronised from the person’s movement against cam01: cam02 +26 ms, cam03 −52 ms, cam04 +0 ms; lowest confidence 12 %.");
     expect(offsetWords("cam02", -0.02, "cam01", 60)).toBe("cam02 started 20 ms (1.2 frames) before cam01");
   });
 });

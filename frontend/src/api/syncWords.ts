@@ -11,12 +11,15 @@ export type SyncRequest = components["schemas"]["ProcessIn"]["sync"];
 /** The dialog's sync choices: the rig's default, from the movement, none, or offsets given by hand. */
 export type SyncChoice = "default" | "auto" | "none" | "given";
 
-/** A camera's confidence in words (1: the reference, or given by hand). */
-export function confidenceWord(confidence: number): string {
-  if (confidence >= 0.7) return "high";
-  if (confidence >= 0.3) return "moderate";
-  return "low";
-}
+/**
+ * A camera's confidence as the service measures it: how much worse the cameras' rays agree when its offset is
+ * moved by one frame (0…1, shown in %; the service refuses an offset the movement does not fix).
+ */
+export const confidencePercent = (confidence: number): string => `${Math.round(confidence * 100)} %`;
+
+/** The panel's explanation of the confidence figures. */
+export const CONFIDENCE_NOTE = "Confidence: how much worse the cameras agree when an offset is moved by one frame; "
+  + "the higher, the more clearly the movement fixes it.";
 
 const ms = (seconds: number) => Math.round(seconds * 1000);
 
@@ -28,13 +31,13 @@ export function offsetWords(camera: string, offsetS: number, reference: string, 
 }
 
 /** The trial page's panel: a heading sentence, one sentence per camera, the span, the checks' warnings. */
-export function syncSummary(sync: Sync): { heading: string; cameras: string[]; span: string; warnings: string[] } {
+export function syncSummary(sync: Sync): { heading: string; cameras: string[]; note: string | null; span: string; warnings: string[] } {
   const rate = sync.frame_rates[sync.reference] ?? 0;
   const heading = sync.choice === "given"
     ? "The cameras were not started together: a lab manager set their time offsets."
     : "The cameras were not started together: their time offsets were found from the person’s movement.";
   const cameras = Object.keys(sync.offsets_s).filter((c) => c !== sync.reference).map((camera) => {
-    const confidence = sync.choice === "given" ? "" : ` (confidence ${confidenceWord(sync.confidence[camera] ?? 0)})`;
+    const confidence = sync.choice === "given" ? "" : ` (confidence ${confidencePercent(sync.confidence[camera] ?? 0)})`;
     return `${offsetWords(camera, sync.offsets_s[camera], sync.reference, rate)}${confidence}.`;
   });
   const { first_frame: first, last_frame: last, start_s: start, end_s: end } = sync.span;
@@ -43,7 +46,7 @@ export function syncSummary(sync: Sync): { heading: string; cameras: string[]; s
     .map(([camera, [before, after]]) => `${camera} ${before} at the start and ${after} at the end`);
   const span = `Frames ${first} to ${last} of ${sync.reference} (${(end - start).toFixed(1)} s), which every camera filmed, were used`
     + (dropped.length ? `; frames left out: ${dropped.join(", ")}.` : ".");
-  return { heading, cameras, span, warnings: sync.warnings };
+  return { heading, cameras, note: sync.choice === "given" ? null : CONFIDENCE_NOTE, span, warnings: sync.warnings };
 }
 
 /** The review page's line: "Cameras synchronised from the movement against cam01: cam02 +26 ms, cam03 −8 ms." */
@@ -53,7 +56,7 @@ export function syncLine(sync: Sync): string {
     .map(([camera, s]) => `${camera} ${ms(s) >= 0 ? "+" : "−"}${Math.abs(ms(s))} ms`);
   const lowest = sync.choice === "given" ? null : Math.min(...Object.values(sync.confidence));
   return `Cameras synchronised ${how} against ${sync.reference}: ${offsets.join(", ")}`
-    + (lowest === null ? "." : `; lowest confidence ${confidenceWord(lowest)}.`);
+    + (lowest === null ? "." : `; lowest confidence ${confidencePercent(lowest)}.`);
 }
 
 /** The offsets to start from in the dialog (ms, as text): the last job's, else 0 for every camera. */

@@ -159,6 +159,7 @@ function SyncPanel({ sync }: { sync: Sync }) {
       <h2>Camera timing</h2>
       <p>{summary.heading}</p>
       <ul>{summary.cameras.map((line) => <li key={line}>{line}</li>)}</ul>
+      {summary.note && <p className="muted">{summary.note}</p>}
       <p className="muted">{summary.span}</p>
       {summary.warnings.map((warning) => <p key={warning} className="notice">{warning}</p>)}
     </div>
