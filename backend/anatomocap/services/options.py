@@ -101,7 +101,7 @@ def sync_config(sync: str | Mapping[str, float] | None, cameras: Sequence[str],
         return {"choice": SYNC_NONE if hardware_synchronised else SYNC_AUTO}
     if isinstance(sync, str):
         return {"choice": parse_choice(sync, (SYNC_AUTO, SYNC_NONE), "sync")}
-    unknown = sorted(set(sync) - set(cameras))
+    unknown = sorted(name[:70] for name in set(sync) - set(cameras))
     if unknown:
         raise InvalidConfig(f"sync offsets: camera {unknown[0]!r} is not a camera of the trial's rig "
                             f"({', '.join(cameras)})", field="sync", camera=unknown[0])
