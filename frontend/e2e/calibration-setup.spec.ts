@@ -68,7 +68,7 @@ test("a lab manager imports the .qca.txt on a rig named like the videos", async 
   await expect(qcaRow.getByText("retired", { exact: true })).toBeVisible();
 });
 
-test("a lab manager renames and retires a rig, and deletes one nothing refers to", async ({ page }) => {
+test("a lab manager renames a rig, says its cameras are not triggered together, retires it, and deletes one nothing refers to", async ({ page }) => {
   const { users } = state();
   const suffix = Date.now().toString(36);
   const manager = await api(users.manager);
@@ -81,6 +81,14 @@ test("a lab manager renames and retires a rig, and deletes one nothing refers to
   await rig.getByLabel("New name").fill(`retired rig ${suffix}`);
   await rig.getByRole("button", { name: "Save name" }).click();
   rig = page.getByRole("article", { name: `Rig retired rig ${suffix}` });
+  // Not triggered together: its trials' processing then finds the cameras' offsets from the movement.
+  await expect(rig.getByRole("checkbox", { name: "Cameras triggered together" })).toBeChecked();
+  await rig.getByRole("checkbox", { name: "Cameras triggered together" }).click(); // saved, then shown
+  await expect(rig.getByRole("checkbox", { name: "Cameras triggered together" })).not.toBeChecked();
+  const reader = await api(users.manager);
+  const rigs = await ok<{ items: { name: string; hardware_synchronised: boolean }[] }>(reader.get("/api/v1/rigs"));
+  expect(rigs.items.find((r) => r.name === `retired rig ${suffix}`)?.hardware_synchronised).toBe(false);
+  await reader.dispose();
   await rig.getByRole("button", { name: "Retire rig" }).click();
   await expect(rig.getByRole("group", { name: "Confirm" })).toContainText("hidden from new trials");
   await rig.getByRole("button", { name: "Yes, retire" }).click();
