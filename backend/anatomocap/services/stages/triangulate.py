@@ -49,7 +49,7 @@ def _inputs(inputs: base.StageInputs) -> dict[str, base.InputFile]:
     return {DETECTIONS: uploaded if uploaded is not None else inputs.earlier(DETECTIONS)}
 
 
-def sync_result(plan: base.StagePlan, detections: Detections) -> SyncResult | None:
+def _sync_result(plan: base.StagePlan, detections: Detections) -> SyncResult | None:
     """The cameras' offsets the plan's ``sync`` asks for: found from the motion (``auto``), the given ones (the
     rig's first camera at 0 the reference), or None (``none``: frames taken as exposed together).
 
@@ -79,7 +79,7 @@ def _sync_file(sync: SyncResult, span: dict[str, Any], choice: str, folder: Path
 def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, folder: Path) -> list[base.OutputFile]:
     detections = read_detections(storage.local_path(plan.files[DETECTIONS].key)).for_rig(plan.rig)
     offsets, coverages = recorded_timing_and_coverage(plan.rig, plan.calibration_quality or {})
-    sync = sync_result(plan, detections)
+    sync = _sync_result(plan, detections)
     options = dict(method=plan.config["method"], config=StrategicConfig.from_dict(plan.config["triangulation"]),
                    temporal=TemporalConfig.from_dict(plan.config["temporal"]) if "temporal" in plan.config else None,
                    time_offsets_s=offsets, coverages=coverages,
