@@ -6,6 +6,7 @@ within the 0.01° the issue asks: ``IK_LEAD_IN_FRAMES``)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from anatomocap.core.kinematics import PRESETS, Subject, static_pose_of
 from anatomocap.io.ground_truth import read_ground_truth
@@ -23,7 +24,9 @@ def test_chunks_cover_every_frame_once_each_led_in():
     assert len(ik_chunks(opensim_tools.IK_MIN_CHUNK_FRAMES * 2 - 1, 8)) == 1
 
 
-def test_chunked_ik_gives_the_serial_angles_on_real_mocap(shared_data, tmp_path, monkeypatch):
+@pytest.fixture
+def rris_walk(shared_data, tmp_path):
+    """1.2 s of RRIS's walk (240 frames, 200 Hz), the RRIS40 model scaled on its static trial, the profile."""
     walking = read_ground_truth(shared_data / "mocap" / "rris-walking.tsv").frames(0, 240)
     static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
     profile = PROFILES["rris40"]
@@ -31,6 +34,11 @@ def test_chunked_ik_gives_the_serial_angles_on_real_mocap(shared_data, tmp_path,
     pose = static_pose_of(static, profile.required, config, static_trial=True)
     model = scale_model(static, pose, profile, Subject(1.70, 65.0), tmp_path, neutral=config.neutral_coordinates(),
                         neutral_weight=config.static_neutral_weight)
+    return walking, model, profile
+
+
+def test_chunked_ik_gives_the_serial_angles_on_real_mocap(rris_walk, tmp_path, monkeypatch):
+    walking, model, profile = rris_walk
     serial = inverse_kinematics(walking, model, profile, tmp_path, name="serial")
     monkeypatch.setattr(opensim_tools, "IK_MIN_CHUNK_FRAMES", 60)
     chunked = inverse_kinematics(walking, model, profile, tmp_path, name="chunked", workers=3)
@@ -50,21 +58,14 @@ def test_chunked_ik_gives_the_serial_angles_on_real_mocap(shared_data, tmp_path,
     np.testing.assert_array_equal(written.values, chunked.angles.values)
 
 
-
-def test_a_long_solve_leaves_the_callers_threads_running(shared_data, tmp_path, monkeypatch):
+def test_a_long_solve_leaves_the_callers_threads_running(rris_walk, tmp_path, monkeypatch):
     """Regression (issue 31): OpenSim's IK holds the GIL for the whole solve, so the worker's heartbeat thread was
     silent past the sweeper's timeout on a 1-minute trial and the job failed as worker-lost. A solve of more than
     ``IK_IN_PROCESS_MAX_FRAMES`` runs in a child process: the same angles, and a ticking thread keeps ticking."""
     import threading
     import time
 
-    walking = read_ground_truth(shared_data / "mocap" / "rris-walking.tsv").frames(0, 240)
-    static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
-    profile = PROFILES["rris40"]
-    config = PRESETS["default"]
-    pose = static_pose_of(static, profile.required, config, static_trial=True)
-    model = scale_model(static, pose, profile, Subject(1.70, 65.0), tmp_path, neutral=config.neutral_coordinates(),
-                        neutral_weight=config.static_neutral_weight)
+    walking, model, profile = rris_walk
 
     def longest_gap_s(name: str):
         gaps, stop = [], threading.Event()
