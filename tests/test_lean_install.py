@@ -19,9 +19,29 @@ from anatomocap.cli.main import app as cli
 ROOT = Path(__file__).parents[1]
 
 #: A ``sitecustomize`` that makes torch and torchvision absent in every Python process started with it on the
-#: path (``importlib.util.find_spec`` answers None, ``import`` raises ModuleNotFoundError), the detection
-#: processes included: an install without the extra, in the test environment that has it.
-_NO_TORCH = "import sys\nsys.modules['torch'] = sys.modules['torchvision'] = None\n"
+#: path (``importlib.util.find_spec`` answers None, ``import`` raises ModuleNotFoundError, and ``sys.modules``
+#: has no such key), the detection processes included: an install without the extra, in the test environment
+#: that has it. Every finder is wrapped to find nothing of theirs; ``sys.modules['torch'] = None`` was not
+#: absence — SciPy's array-API check reads ``sys.modules['torch'].Tensor`` whenever the key exists, so SciPy's
+#: statistics failed to import where a real install without torch imports them.
+_NO_TORCH = """import sys
+
+
+class _WithoutTorch:
+    def __init__(self, finder):
+        self._finder = finder
+
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] in ("torch", "torchvision"):
+            return None
+        return self._finder.find_spec(name, path, target)
+
+    def __getattr__(self, attribute):
+        return getattr(self._finder, attribute)
+
+
+sys.meta_path[:] = [_WithoutTorch(finder) for finder in sys.meta_path]
+"""
 
 #: The default path in one process without torch: the API app, the worker's tasks, then `anatomocap process`
 #: on the real four-camera demo up to the joint centres.
