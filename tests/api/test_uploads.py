@@ -133,7 +133,7 @@ def test_size_limits_hold_while_streaming(world, app, scene, storage):
     assert accepted.json()["checksum"] == hashlib.sha256(data).hexdigest()
 
 
-def test_ground_truth_formats_name_maps_and_bad_files(world, app, scene, storage, tmp_path):
+def test_ground_truth_formats_name_maps_and_bad_files(world, app, scene, storage, tmp_path, shared_data):
     trial = make_trial(world, scene)
     truth = read_trc(scene.files.ground_truth)
     response = put_file(
@@ -148,7 +148,13 @@ def test_ground_truth_formats_name_maps_and_bad_files(world, app, scene, storage
     assert response.status_code == 200, response.text
     meta = response.json()["meta"]
     assert meta["format"] == "trc" and meta["marker_set"] == "rris" and meta["markers"] == list(truth.names)
-    assert meta["n_frames"] == truth.n_frames and meta["unmapped_labels"] == []
+    assert meta["n_frames"] == truth.n_frames and meta["unmapped_labels"] == [] and meta["label_swaps"] == []
+    # A real recording whose mocap labelling exchanged the right knee's epicondyles: repaired, and said so.
+    swapped = put_file(world, "manager_a", trial["id"], "ground-truth",
+                       (shared_data / "mocap" / "biobuddy-right-hip.c3d").read_bytes(), "application/octet-stream",
+                       format="c3d")
+    assert swapped.status_code == 200, swapped.text
+    assert swapped.json()["meta"]["label_swaps"] == ["RFLE and RFME exchanged in frames 732–1689"]
 
     write_c3d(truth, tmp_path / "truth.c3d")
     c3d = (tmp_path / "truth.c3d").read_bytes()

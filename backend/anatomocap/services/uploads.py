@@ -167,7 +167,9 @@ def ground_truth_key(trial_id: int, fmt: str) -> str:
 def store_ground_truth(db: Session, storage: Storage, actor: Actor, trial_id: int, pending: PendingObject,
                        content_type: str, *, fmt: str, marker_set: str, strict: bool) -> Artifact:
     """Validate an uploaded marker-based recording (C3D, TRC or Qualisys TSV) with its name map and store
-    it as the trial's ground truth, replacing any (and the report derived from it).
+    it as the trial's ground truth, replacing any (and the report derived from it). Knee and ankle labels the
+    mocap software exchanged are exchanged back when read, as every reader of ground truth does; ``label_swaps``
+    in the meta says which frames.
 
     Raises:
         InvalidTrajectories: corrupt or unreadable file; UnknownMarkers: no label maps to RRIS40 (or, with
@@ -181,7 +183,8 @@ def store_ground_truth(db: Session, storage: Storage, actor: Actor, trial_id: in
         raise renamed_error(exc, {pending.local_path: display}) from None
     meta = {"format": fmt, "marker_set": recording.metadata["marker_set"], "markers": list(recording.names),
             "unmapped_labels": recording.metadata["unmapped_labels"],
-            "approximate": recording.metadata["approximate"], "n_frames": recording.n_frames,
+            "approximate": recording.metadata["approximate"], "label_swaps": recording.metadata["label_swaps"],
+            "n_frames": recording.n_frames,
             "frame_rate": recording.frame_rate, "simulated": bool(recording.metadata.get("simulated", False))}
     return _commit_input(db, storage, actor, trial, pending, GROUND_TRUTH, content_type, meta, {})
 
