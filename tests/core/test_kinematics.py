@@ -21,6 +21,7 @@ from anatomocap.core.kinematics import (
     upright_frame,
 )
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.ground_truth import read_ground_truth
 
 
 def test_subject_needs_height_and_mass_in_range():
@@ -64,11 +65,11 @@ def test_a_walk_has_no_still_window_and_is_scaled_from_itself():
 
 def test_a_static_trial_that_moves_is_warned_about_naming_the_marker():
     rng = np.random.default_rng(4)
-    still = np.zeros((100, 2, 3)) + [[0.0, 0.0, 1.0], [0.0, 0.3, 1.0]] + rng.normal(0, 0.003, (100, 2, 3))
+    still = np.zeros((102, 2, 3)) + [[0.0, 0.0, 1.0], [0.0, 0.3, 1.0]] + rng.normal(0, 0.003, (102, 2, 3))  # 1.01 s
     pose = static_pose_of(Trajectories(still, ("A", "B"), 100.0), ["A", "B"], KinematicsConfig(), static_trial=True)
     assert pose.motion.p95_m < 0.012 and static_warnings(pose.to_dict(), KinematicsConfig()) == []
     moving = still.copy()
-    moving[50:, 1, 0] += 0.25                                    # B steps 25 cm halfway through
+    moving[51:, 1, 0] += 0.25                                    # B steps 25 cm halfway through
     moving[0, 0, 0] = 5.0                                        # one wild frame of A: the 95th percentile ignores it
     motion = static_motion(Trajectories(moving, ("A", "B"), 100.0), ["A", "B"])
     assert motion.marker == "B" and motion.p95_m == pytest.approx(0.125, abs=0.01)
@@ -77,6 +78,42 @@ def test_a_static_trial_that_moves_is_warned_about_naming_the_marker():
     assert warning["type"] == "static-not-still" and warning["marker"] == "B" and warning["limit_mm"] == 60.0
     assert "B moves up to 12" in warning["detail"] and "standing still" in warning["detail"]
     assert static_warnings(pose.to_dict(), KinematicsConfig(static_still_limit_m=0.2)) == []
+
+
+def test_a_static_shorter_than_a_second_is_warned_about_naming_its_length():
+    """OpenCap takes a static window of at least 1 s (ALGORITHMS.md §9): a static trial or a standing window
+    shorter gets ``static-too-short`` with its length; a window of exactly 1 s, or the dynamic trial, does not."""
+    still = np.zeros((101, 2, 3)) + [[0.0, 0.0, 1.0], [0.0, 0.3, 1.0]]
+    for frames, expected in ((101, []), (100, [0.99]), (40, [0.39])):
+        pose = static_pose_of(Trajectories(still[:frames], ("A", "B"), 100.0), ["A", "B"], KinematicsConfig(),
+                              static_trial=True)
+        found = static_warnings(pose.to_dict(), KinematicsConfig())
+        assert [w["duration_s"] for w in found] == expected, found
+    [short] = found
+    assert short["type"] == "static-too-short" and short["limit_s"] == 1.0
+    assert short["detail"].startswith("The static trial lasts 0.39 s, shorter than the 1 s OpenCap takes")
+    window = static_pose_of(_moving_then_still(), ["A", "B"], KinematicsConfig(), static_trial=False)
+    [short] = static_warnings(window.to_dict(), KinematicsConfig())
+    assert short["duration_s"] == pytest.approx(0.5) and "still window of the trial lasting 0.50 s" in short["detail"]
+    assert static_warnings(window.to_dict(), KinematicsConfig(static_min_s=0.5)) == []
+    assert static_warnings({"source": "dynamic-trial", "start_s": 0.0, "end_s": 0.2}, KinematicsConfig()) == []
+    with pytest.raises(InvalidConfig, match="static_min_s"):
+        KinematicsConfig(static_min_s=0.0)
+
+
+@pytest.mark.realdata
+def test_the_real_rris_static_is_too_short(shared_data):
+    """RRIS's static trial is 79 frames at 200 Hz (0.39 s): warned, naming its length; biobuddy's (1.37 s) is not."""
+    config = KinematicsConfig()
+    found = {}
+    for recording in ("rris-static.tsv", "biobuddy-static.c3d"):
+        static = read_ground_truth(shared_data / "mocap" / recording)
+        pose = static_pose_of(static, ["RASIS", "LASIS", "RPSIS", "LPSIS"], config, static_trial=True)
+        found[recording] = [w for w in static_warnings(pose.to_dict(), config) if w["type"] == "static-too-short"]
+    assert found["biobuddy-static.c3d"] == [], found
+    [short] = found["rris-static.tsv"]
+    assert short["duration_s"] == pytest.approx(0.39) and short["limit_s"] == 1.0
+    assert "The static trial lasts 0.39 s" in short["detail"] and "at least 1 s" in short["detail"]
 
 
 def test_a_bent_static_pose_is_warned_about_naming_the_joint_and_the_angle():

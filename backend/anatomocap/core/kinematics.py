@@ -117,6 +117,11 @@ class KinematicsConfig:
             beyond what the person's upright stance reads is caught, a smaller bend is not. Warned, not
             refused: the static is still taken as the neutral, so that joint's angles are offset by about the
             bend, and the warning says so.
+        static_min_s: a static trial, or a standing window, that lasts less than this (seconds, last frame's
+            time less the first's) is warned about (``static-too-short``). 1 s: OpenCap seeks a static window
+            of at least 1 s (opencap-core ``utils.getScaleTimeRange``, ``timeRange_min = 1``, ``sf + 1``
+            frames; ALGORITHMS.md §9). Warned, not refused: the pose is still scaled from and taken as the
+            neutral. With the default :attr:`standing_window_s` (0.5 s) every standing window is warned about.
         static_still_limit_m: a static trial whose most moving required marker's 95th-percentile distance from
             its median place exceeds this (metres) is warned about as not still. 0.06 m: 1.5× the largest such
             figure of the benchmark's statics seen through the video path (39 mm, an elbow marker of the
@@ -140,6 +145,7 @@ class KinematicsConfig:
     static_posture_limit_deg: tuple[tuple[str, float], ...] = STATIC_POSTURE_LIMIT_DEG
     static_pelvis_mismatch_m: float = 0.015
     static_still_limit_m: float = 0.06
+    static_min_s: float = 1.0
 
     def __post_init__(self) -> None:
         if self.min_frames < 2 or self.standing_window_s <= 0 or self.standing_speed_m_s <= 0:
@@ -175,7 +181,7 @@ class KinematicsConfig:
         if not math.isfinite(self.static_neutral_weight) or self.static_neutral_weight <= 0:
             raise InvalidConfig(f"kinematics: static_neutral_weight must be > 0, got {self.static_neutral_weight}",
                                 field="static_neutral_weight")
-        for name in ("static_bent_limit_deg", "static_still_limit_m", "static_pelvis_mismatch_m"):
+        for name in ("static_bent_limit_deg", "static_still_limit_m", "static_pelvis_mismatch_m", "static_min_s"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise InvalidConfig(f"kinematics: {name} must be > 0, got {value}", field=name)
@@ -200,7 +206,15 @@ class KinematicsConfig:
                 "static_bent_limit_deg": self.static_bent_limit_deg,
                 "static_posture_limit_deg": dict(self.static_posture_limit_deg),
                 "static_still_limit_m": self.static_still_limit_m,
-                "static_pelvis_mismatch_m": self.static_pelvis_mismatch_m}
+                "static_pelvis_mismatch_m": self.static_pelvis_mismatch_m, "static_min_s": self.static_min_s}
+
+    def static_limits(self) -> dict:
+        """The summary's ``static.limits``: what :func:`static_warnings` checks the static pose against, for the
+        kinematics page to show beside the measured values: ``posture_deg`` {joint: degrees}
+        (:attr:`static_posture_limit_deg`), ``pelvis_mismatch_mm`` and ``min_duration_s``."""
+        return {"posture_deg": dict(self.static_posture_limit_deg),
+                "pelvis_mismatch_mm": round(self.static_pelvis_mismatch_m * 1000, 1),
+                "min_duration_s": self.static_min_s}
 
 
 #: ``setup-files``: the previous default (see :attr:`KinematicsConfig.static_neutral`), kept to compare with.
@@ -304,6 +318,25 @@ def _pelvis_mismatches(widths: dict | None, limit_m: float) -> list[dict]:
     return found
 
 
+def _too_short(static: dict, min_s: float) -> list[dict]:
+    """The ``static-too-short`` warning of a static trial or standing window (``static`` the summary's member:
+    ``source``, ``start_s``, ``end_s``) lasting less than ``min_s`` seconds; none for another source."""
+    source = static.get("source")
+    if source not in ("static-trial", "standing-window"):
+        return []
+    duration_s = static["end_s"] - static["start_s"]
+    if duration_s >= min_s - 1e-9:                  # a window of exactly min_s, up to rounding of times
+        return []
+    what = ("The static trial lasts" if source == "static-trial"
+            else "The model was scaled from a still window of the trial lasting")
+    return [{"type": "static-too-short", "duration_s": round(duration_s, 3), "limit_s": min_s,
+             "detail": f"{what} {duration_s:.2f} s, shorter than the {min_s:g} s OpenCap takes at least: its "
+                       "frames are averaged into the segment lengths and the neutral pose (the zero of every "
+                       "angle), so a shorter one averages less of the person's sway and the markers' noise. The "
+                       f"angles are computed; record a static trial of the person standing still for at least "
+                       f"{min_s:g} s."}]
+
+
 def static_warnings(static: dict, config: KinematicsConfig) -> list[dict]:
     """Warnings about the pose the model was scaled from (the summary's ``static`` member), each naming the
     problem; the angles are computed and shown with them (a warning, not a refusal):
@@ -319,13 +352,15 @@ def static_warnings(static: dict, config: KinematicsConfig) -> list[dict]:
       marker and how far;
     - ``static-markers-differ``: a pelvis width of the static trial (``pelvis_widths_mm``) more than
       ``config.static_pelvis_mismatch_m`` from the trial's, naming the width and both values: the markers were
-      placed apart between the recordings, so the static places the model's markers wrongly.
+      placed apart between the recordings, so the static places the model's markers wrongly;
+    - ``static-too-short``: a static trial or standing window (``start_s`` to ``end_s``) shorter than
+      ``config.static_min_s``, naming its length and the minimum.
 
     Returns:
         [{``type``, ``detail`` (a sentence), and ``source``, ``coordinate``, ``angle_deg``, ``limit_deg``, or
-        ``marker``, ``motion_mm`` or ``difference_mm``, ``limit_mm``}].
+        ``marker``, ``motion_mm`` or ``difference_mm``, ``limit_mm``, or ``duration_s``, ``limit_s``}].
     """
-    found = []
+    found = _too_short(static, config.static_min_s)
     motion = static.get("motion")
     if motion is not None and motion["p95_mm"] > config.static_still_limit_m * 1000:
         limit_mm = round(config.static_still_limit_m * 1000, 1)

@@ -2771,7 +2771,9 @@ export interface components {
          *     measured from the markers, or a held joint of the solved static pose, beyond the limit: ``source``,
          *     ``coordinate``, ``angle_deg``, ``limit_deg``), ``static-not-still`` (the static trial moves: ``marker``,
          *     ``motion_mm``, ``limit_mm``) or ``static-markers-differ`` (a pelvis width of the static trial is not the
-         *     trial's: ``marker`` the width, ASIS or PSIS, ``difference_mm`` static − trial, ``limit_mm``).
+         *     trial's: ``marker`` the width, ASIS or PSIS, ``difference_mm`` static − trial, ``limit_mm``) or
+         *     ``static-too-short`` (the static trial or standing window lasts less than OpenCap's 1 s: ``duration_s``,
+         *     ``limit_s``).
          */
         KinematicsWarning: {
             /** Angle Deg */
@@ -2785,10 +2787,20 @@ export interface components {
             detail: string;
             /** Difference Mm */
             difference_mm?: number | null;
+            /**
+             * Duration S
+             * @description static-too-short: the static's length, seconds.
+             */
+            duration_s?: number | null;
             /** Limit Deg */
             limit_deg?: number | null;
             /** Limit Mm */
             limit_mm?: number | null;
+            /**
+             * Limit S
+             * @description static-too-short: the least length, seconds.
+             */
+            limit_s?: number | null;
             /** Marker */
             marker?: string | null;
             /** Motion Mm */
@@ -2802,7 +2814,7 @@ export interface components {
              * Type
              * @enum {string}
              */
-            type: "bent-static" | "static-not-still" | "static-markers-differ";
+            type: "bent-static" | "static-not-still" | "static-markers-differ" | "static-too-short";
         };
         /** LabCreate */
         LabCreate: {
@@ -3757,6 +3769,29 @@ export interface components {
             sd: number;
         };
         /**
+         * StaticLimits
+         * @description What the warnings check the static pose against (``KinematicsConfig``).
+         */
+        StaticLimits: {
+            /**
+             * Min Duration S
+             * @description static-too-short: the least length of the static, seconds.
+             */
+            min_duration_s: number;
+            /**
+             * Pelvis Mismatch Mm
+             * @description static-markers-differ: ± limit of static − trial width, mm.
+             */
+            pelvis_mismatch_mm: number;
+            /**
+             * Posture Deg
+             * @description bent-static (measured): ± limit by joint (hip_flexion, knee_angle, ankle_angle), degrees.
+             */
+            posture_deg: {
+                [key: string]: number;
+            };
+        };
+        /**
          * StaticMotion
          * @description How far a static trial's most moving required marker strays from its median place (95th percentile).
          */
@@ -3786,6 +3821,8 @@ export interface components {
              * @description dynamic-trial: the confident frames the lengths are from.
              */
             frames_used?: number | null;
+            /** @description The limits of the warnings; null for dynamic-trial. */
+            limits?: components["schemas"]["StaticLimits"] | null;
             /**
              * Mean Speed M S
              * @description Mean marker speed of the frames scaled from, m/s.

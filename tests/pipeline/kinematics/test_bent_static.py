@@ -40,7 +40,8 @@ def walk_and_bent(shared_data, tmp_path_factory):
 
 def test_the_upright_static_reads_upright(walk_and_bent):
     upright, _ = walk_and_bent
-    assert upright.summary["warnings"] == [], upright.summary["static"]["measured_deg"]
+    # the only warning: the static lasts 0.39 s (OpenCap takes at least 1 s)
+    assert [w["type"] for w in upright.summary["warnings"]] == ["static-too-short"], upright.summary["warnings"]
     widths = upright.summary["static"]["pelvis_widths_mm"]
     assert all(abs(widths["static"][w] - widths["trial"][w]) < 5.0 for w in ("ASIS", "PSIS")), widths
 

@@ -63,12 +63,13 @@ def test_scaling_and_ik_of_real_mocap_fit_the_markers(rris, tmp_path):
     angles = read_mot(result.ik.motion)
     assert np.isfinite(angles.values).all() and len(angles.time_s) == walking.n_frames
     # every angle has its expected error beside it, named by benchmark and recording; the upright static that
-    # stands still gives no warning
+    # stands still gives one warning only: it lasts 0.39 s, less than OpenCap's 1 s
     error = summary["expected_error"]
     assert error["measured"] and set(error["per_coordinate"]) >= {"knee_angle_r", "hip_flexion_l"}
     assert 0 < error["per_coordinate"]["knee_angle_r"]["rmse_deg"] < 5.0
     assert error["per_coordinate"]["knee_angle_r"]["recording"] in error["source"] and "SIMULATED" in error["source"]
-    assert summary["warnings"] == [] and summary["static"]["motion"]["p95_mm"] < 60.0
+    assert [(w["type"], w["duration_s"]) for w in summary["warnings"]] == [("static-too-short", 0.39)]
+    assert summary["static"]["motion"]["p95_mm"] < 60.0
     # the same trial as its own reference has zero RMSE
     (tmp_path / "again").mkdir()
     again = run_kinematics(walking, Subject(1.70, 65.0), static=static, reference=angles, work=tmp_path / "again")
@@ -101,13 +102,14 @@ def test_a_walk_without_a_static_trial_is_scaled_from_itself(rris, tmp_path):
 
 
 def test_a_moving_static_that_solves_away_from_neutral_is_warned_about(rris, tmp_path):
-    """A 'static trial' that is really the first 0.125 s of the walk, solved without the neutral hold: both
-    warnings, naming the moving marker and the joints off neutral."""
+    """A 'static trial' that is really the first 0.125 s of the walk, solved without the neutral hold: the
+    warnings name the moving marker, the joints off neutral and the static's length (0.12 s)."""
     walking, _ = rris
     result = run_kinematics(_short(walking, 12), Subject(1.70, 65.0), static=_short(walking, 25),
                             config=KinematicsConfig(static_neutral=()), work=tmp_path)
     warnings = {w["type"]: w for w in result.summary["warnings"][::-1] if w.get("source") != "measured"}
-    assert set(warnings) == {"static-not-still", "bent-static"}, result.summary["warnings"]
+    assert set(warnings) == {"static-too-short", "static-not-still", "bent-static"}, result.summary["warnings"]
+    assert warnings["static-too-short"]["duration_s"] == pytest.approx(0.12)
     moving = warnings["static-not-still"]
     assert moving["motion_mm"] > 150 and moving["marker"] in walking.names
     assert moving["motion_mm"] == result.summary["static"]["motion"]["p95_mm"]

@@ -75,7 +75,8 @@ def test_both_paths_take_the_static_trial_as_the_neutral(rris_video_path):
         assert set(measured) == set(solved), measured
         assert all(abs(angle) < limits[name[:-2]] for name, angle in measured.items()), (document["marker_set"],
                                                                                          measured)
-        assert document["warnings"] == [], document["warnings"]
+        # the only warning: RRIS's static lasts 0.39 s, less than OpenCap's 1 s
+        assert [w["type"] for w in document["warnings"]] == ["static-too-short"], document["warnings"]
 
 
 def test_the_static_neutral_is_checked():

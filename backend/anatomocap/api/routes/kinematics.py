@@ -13,7 +13,8 @@ for charts:
   tried in that order; ``description``, a sentence; ``start_s``, ``end_s``, ``mean_speed_m_s``, ``trial_id``
   of the static trial or null; ``solved_deg`` and ``measured_deg``, hip, knee and ankle of the solved static
   pose and of the static frames measured from their markers; ``pelvis_widths_mm`` of the static trial and the
-  trial; for ``dynamic-trial`` also ``frames_used``,
+  trial; ``limits`` {posture_deg, pelvis_mismatch_mm, min_duration_s} the warnings check them against; for
+  ``dynamic-trial`` also ``frames_used``,
   ``segments`` {measurement: {scale, pairs}} and ``expected_error`` {mean_rmse_deg, per_coordinate, source},
   measured on a SIMULATED walk);
 - ``gait``: ``walking``, ``note``, ``events`` {right, left: {heel_strike_s, toe_off_s}, method, direction,
@@ -23,8 +24,8 @@ for charts:
 - ``expected_error``: the error to expect of each angle {measured, mean_rmse_deg, per_coordinate {name:
   {rmse_deg, bias_deg, recording}}, source, method, note}, from the kinematics benchmark (SIMULATED video of
   real recordings against marker-based IK); ``warnings`` [{type ``bent-static`` (``source`` measured |
-  solved) | ``static-not-still`` | ``static-markers-differ``, detail, …}]: the static pose bent beyond the
-  limit or moving, or its markers placed apart from the trial's, named;
+  solved) | ``static-not-still`` | ``static-markers-differ`` | ``static-too-short``, detail, …}]: the static
+  pose bent beyond the limit, moving or shorter than 1 s, or its markers placed apart from the trial's, named;
 - ``marker_set``, ``model``, ``subject``, ``frames``, ``frame_rate``, ``ik_seconds``, ``ik_ms_per_frame``,
   ``simulated``.
 

@@ -303,9 +303,11 @@ class KinematicsWarning(BaseModel):
     measured from the markers, or a held joint of the solved static pose, beyond the limit: ``source``,
     ``coordinate``, ``angle_deg``, ``limit_deg``), ``static-not-still`` (the static trial moves: ``marker``,
     ``motion_mm``, ``limit_mm``) or ``static-markers-differ`` (a pelvis width of the static trial is not the
-    trial's: ``marker`` the width, ASIS or PSIS, ``difference_mm`` static − trial, ``limit_mm``)."""
+    trial's: ``marker`` the width, ASIS or PSIS, ``difference_mm`` static − trial, ``limit_mm``) or
+    ``static-too-short`` (the static trial or standing window lasts less than OpenCap's 1 s: ``duration_s``,
+    ``limit_s``)."""
 
-    type: Literal["bent-static", "static-not-still", "static-markers-differ"]
+    type: Literal["bent-static", "static-not-still", "static-markers-differ", "static-too-short"]
     detail: str = Field(description="The problem and what to do, in a sentence.")
     source: Literal["measured", "solved"] | None = Field(None, description=(
         "bent-static: measured, the static trial's markers show the joint bent (static.measured_deg); solved, "
@@ -317,6 +319,17 @@ class KinematicsWarning(BaseModel):
     motion_mm: float | None = None
     difference_mm: float | None = None
     limit_mm: float | None = None
+    duration_s: float | None = Field(None, description="static-too-short: the static's length, seconds.")
+    limit_s: float | None = Field(None, description="static-too-short: the least length, seconds.")
+
+
+class StaticLimits(BaseModel):
+    """What the warnings check the static pose against (``KinematicsConfig``)."""
+
+    posture_deg: dict[str, float] = Field(description=(
+        "bent-static (measured): ± limit by joint (hip_flexion, knee_angle, ankle_angle), degrees."))
+    pelvis_mismatch_mm: float = Field(description="static-markers-differ: ± limit of static − trial width, mm.")
+    min_duration_s: float = Field(description="static-too-short: the least length of the static, seconds.")
 
 
 class StaticMotion(BaseModel):
@@ -362,6 +375,7 @@ class StaticPose(BaseModel):
         "{static, trial: {ASIS, PSIS: mm}}: the pelvis's marker widths (median) in the static trial and the trial, "
         "which a rigid pelvis keeps unless the markers were placed apart; null without a static trial or for a "
         "marker set without pelvis landmarks."))
+    limits: StaticLimits | None = Field(None, description="The limits of the warnings; null for dynamic-trial.")
     trial_id: int | None = Field(description="The static trial's id; null for a standing window or the trial.")
     frames_used: int | None = Field(None, description="dynamic-trial: the confident frames the lengths are from.")
     segments: dict[str, SegmentScale] | None = Field(None, description="dynamic-trial: by measurement.")

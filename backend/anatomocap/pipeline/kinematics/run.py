@@ -11,7 +11,8 @@ static pose, null for the setup files' own tasks; ``solved_deg`` {coordinate: de
 flexion in that solved pose; ``measured_deg`` {coordinate: degrees or null}, the same joints measured from the
 static frames' markers before any IK (``core.static_posture``; null for a marker set without the landmarks);
 ``pelvis_widths_mm`` {static, trial: {ASIS, PSIS: mm}}, the pelvis's marker widths in the static trial and the
-trial (null without a static trial or the landmarks); for dynamic-trial also ``frames_used``, ``segments``
+trial (null without a static trial or the landmarks); ``limits`` {posture_deg {joint: degrees},
+pelvis_mismatch_mm, min_duration_s}, what the warnings check those against; for dynamic-trial also ``frames_used``, ``segments``
 {measurement: {scale, pairs}} and ``expected_error`` {mean_rmse_deg, per_coordinate, source} or null), ``frames``,
 ``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
 ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
@@ -20,8 +21,8 @@ RMSE is against, or null) and ``gait`` (``anatomocap.core.gait`` and :func:`gait
 ``note``, ``events``, ``spatiotemporal`` {right, left}, ``curves`` {coordinate: {right, left: {mean_deg[101],
 sd_deg[101], cycles}, ground_truth?: {right, left}}}), ``expected_error`` (:func:`expected_error`: the error
 to expect of each angle, from the benchmark, for the method the markers were triangulated by, with its
-source) and ``warnings`` (``core.kinematics.static_warnings``: a bent or moving static pose, or a static
-whose markers were placed apart from the trial's, named). Pelvis
+source) and ``warnings`` (``core.kinematics.static_warnings``: a bent, moving or too short static pose, or a
+static whose markers were placed apart from the trial's, named). Pelvis
 translations are not in ``coordinates`` or ``angles_deg`` (they are in ``ik.mot``).
 """
 
@@ -229,7 +230,8 @@ def _scaled_model(markers: Trajectories, static: Trajectories | None, profile: M
         return model, {**pose.to_dict(), "neutral": None if neutral is None else list(neutral),
                        "solved_deg": static_pose_deg(work.resolve(), _STATIC_REPORTED),
                        "measured_deg": _measured_posture(source, pose, profile),
-                       "pelvis_widths_mm": _pelvis_widths(markers, static, profile)}
+                       "pelvis_widths_mm": _pelvis_widths(markers, static, profile),
+                       "limits": config.static_limits()}
     scaling = scale_model_from_trial(markers, profile, subject, work, config)
     document = {**scaling.lengths.pose.to_dict(), "frames_used": int(scaling.lengths.frames.max()),
                 "segments": scaling.to_dict(), "placement": None,
