@@ -2,8 +2,9 @@
  * A trial's joint kinematics (issue 13's `GET /trials/{id}/kinematics`): joint angles over time, the
  * normalised gait cycle per side (mean ± 1 SD, left and right, the ground truth dashed when there is one),
  * spatiotemporal figures, per-coordinate ranges, RMSE and the expected error of each angle (from the benchmark,
- * its source named), warnings about the static pose, IK residuals, and the exports. Pelvis rotation is
- * shown relative to the walking direction (its mean heading over the trial), not to the lab's axes.
+ * its source named), warnings about the static pose and what its check measured (`StaticCheck`), IK residuals,
+ * and the exports. Pelvis rotation is shown relative to the walking direction (its mean heading over the
+ * trial), not to the lab's axes.
  */
 import { useQuery } from "@tanstack/react-query";
 import { useMemo, useState } from "react";
@@ -20,6 +21,7 @@ import { usePageTitle } from "../../components/pageTitle";
 import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { bandSeries, cycleChartOption, meanSeries } from "../../components/charts/cycleBands";
 import { statText } from "../../components/figures";
+import { StaticCheck } from "./StaticCheck";
 import { coordinateLabel, cycleCount, expectedErrorSource, expectedErrorText, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
@@ -101,6 +103,7 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
       {(doc.warnings ?? []).map((warning) => (
         <p key={`${warning.type}-${warning.coordinate ?? warning.marker}`} role="alert" className="problem" data-testid="static-warning">{warning.detail}</p>
       ))}
+      <StaticCheck doc={doc} />
       {headingDeg !== null && (
         <p className="muted" data-testid="heading-note">Pelvis rotation is shown relative to the walking direction: the pelvis’s mean heading over the trial ({headingDeg.toFixed(0)}° from the lab’s x axis) is taken off. The downloads keep the lab’s axes.</p>
       )}
