@@ -73,10 +73,19 @@ for (const role of ["clinician", "manager", "admin"] as const) {
       ["kinematics", `/trials/${setup.trialId}/kinematics`], ["rigs", "/rigs"], ["calibration", `/calibrations/${setup.calibrationId}`],
       ["admin", "/admin"],
     ];
+    // The main navigation's item of each page stays highlighted on the pages under it: sessions and trials
+    // belong to a subject, a calibration to a rig (a clinician has no rigs item: none highlighted there).
+    const manager = role !== "clinician";
+    const item: Record<string, string | null> = {
+      subjects: "Subjects", subject: "Subjects", session: "Subjects", trial: "Subjects", review: "Subjects", kinematics: "Subjects",
+      rigs: manager ? "Rigs & calibrations" : null, calibration: manager ? "Rigs & calibrations" : null, admin: manager ? "Admin" : "My API tokens",
+    };
+    const highlighted = page.getByRole("navigation", { name: "Main" }).locator("a.active");
     for (const [name, path] of pages) {
       await page.setViewportSize({ width: 1280, height: 800 });
       await page.goto(`${baseURL}${path}`);
       await expect(page.locator("main h1, main [role=alert]").first()).toBeVisible();
+      await (item[name] === null ? expect(highlighted).toHaveCount(0) : expect(highlighted).toHaveText([item[name]!]));
       await shootAll(page, role, name);
     }
     expect(seen.problems).toEqual([]);

@@ -414,6 +414,21 @@ test("the kinematics page of a processed walk: gait cycles, joint angles, tables
   await expect(warnings.filter({ hasText: /^The static trial is not still: \S+ moves up to \d+ mm/ })).toHaveCount(1);
   await expect(page.getByRole("alert")).toHaveCount(await warnings.count());
   await expect(page.getByText(/179 frames at 50 Hz · IK [\d.]+ s · scaled from the session.s static trial/)).toBeVisible();
+  // What the static check measured, beside its limits (issue 29): the posture from the markers per side, the
+  // pelvis widths static against trial and the length (3.56 s ≥ 1 s);
+  // a value is marked beyond its limit exactly where a warning names it.
+  const check = page.getByTestId("static-check");
+  const posture = check.getByRole("table", { name: "Static posture" });
+  await expect(posture.getByRole("row", { name: /Knee flexion/ })).toHaveText(/Knee flexion[+−]?\d+\.\d.*[+−]?\d+\.\d.*±25/);
+  await expect(posture.getByRole("row", { name: /Hip flexion/ })).toContainText("±30");
+  await expect(posture.getByRole("row", { name: /Ankle dorsiflexion/ })).toContainText("±15");
+  const pelvis = check.getByRole("table", { name: "Pelvis marker widths" });
+  for (const width of ["ASIS", "PSIS"]) {
+    await expect(pelvis.getByRole("row", { name: new RegExp(width) })).toHaveText(new RegExp(`^${width}\\d+\\.\\d\\d+\\.\\d[+−]?\\d+\\.\\d( beyond the limit)?±15$`));
+  }
+  await expect(check.getByTestId("static-duration")).toHaveText("3.56 s (at least 1 s)");
+  const named = await warnings.filter({ hasText: /measured from its markers|placed apart/ }).count();
+  await expect(check.locator("[data-beyond=true]")).toHaveCount(named);
   for (const name of ["knee angle", "hip flexion", "ankle angle"]) {
     await expect(page.getByRole("img", { name: `${name} over the gait cycle` })).toBeVisible();
   }

@@ -18,6 +18,7 @@ import { SubjectsPage } from "../features/subjects-sessions/SubjectsPage";
 import { TrialPage } from "../features/subjects-sessions/TrialPage";
 import { ReviewPage } from "../features/trial-review/ReviewPage";
 import { AuthProvider, isManager, useAuth } from "./auth";
+import { navSection, type NavSection } from "./navSection";
 import { parseId } from "./routeIds";
 
 const queryClient = new QueryClient({
@@ -50,6 +51,12 @@ function SubjectWithTrend({ id }: { id: number }) {
 
 const MANAGERS = ["admin", "lab_manager"] as const;
 
+/** A main navigation item, highlighted on its own page and on the pages under it (`navSection`). */
+function SectionLink({ to, section, children }: { to: string; section: NavSection; children: ReactNode }) {
+  const { pathname } = useLocation();
+  return <NavLink to={to} className={({ isActive }) => (isActive || navSection(pathname) === section ? "active" : undefined)}>{children}</NavLink>;
+}
+
 function Layout() {
   const { me, loading, signOut } = useAuth();
   const location = useLocation();
@@ -64,9 +71,9 @@ function Layout() {
       <header className="topbar">
         <span className="brand">anatomocap</span>
         <nav aria-label="Main">
-          <NavLink to="/subjects">Subjects</NavLink>
-          {isManager(me) && <NavLink to="/rigs">Rigs &amp; calibrations</NavLink>}
-          {isManager(me) ? <NavLink to="/admin">Admin</NavLink> : <NavLink to="/admin">My API tokens</NavLink>}
+          <SectionLink to="/subjects" section="subjects">Subjects</SectionLink>
+          {isManager(me) && <SectionLink to="/rigs" section="rigs">Rigs &amp; calibrations</SectionLink>}
+          <SectionLink to="/admin" section="admin">{isManager(me) ? "Admin" : "My API tokens"}</SectionLink>
         </nav>
         <span className="who">{me.username} · {me.role.replace("_", " ")}{me.lab_name ? ` · ${me.lab_name}` : ""}</span>
         <button type="button" onClick={() => void signOut()}>Sign out</button>

@@ -12,8 +12,9 @@ flexion in that solved pose; ``measured_deg`` {coordinate: degrees or null}, the
 static frames' markers before any IK (``core.static_posture``; null for a marker set without the landmarks);
 ``pelvis_widths_mm`` {static, trial: {ASIS, PSIS: mm}}, the pelvis's marker widths in the static trial and the
 trial (null without a static trial or the landmarks); ``limits`` {posture_deg {joint: degrees},
-pelvis_mismatch_mm, min_duration_s}, what the warnings check those against; for dynamic-trial also ``frames_used``, ``segments``
-{measurement: {scale, pairs}} and ``expected_error`` {mean_rmse_deg, per_coordinate, source} or null), ``frames``,
+pelvis_mismatch_mm, min_duration_s}, what the warnings check those against; for dynamic-trial also
+``frames_used``, ``segments`` {measurement: {scale, pairs}} and ``expected_error`` {mean_rmse_deg,
+per_coordinate, source} or null), ``frames``,
 ``frame_rate``, ``coordinates`` {name: {range_deg [min, max], rmse_deg, bias_deg (null without a reference)}},
 ``mean_rmse_deg``, ``time_s`` [F], ``angles_deg`` {name: [F]}, ``ik_residuals_mm`` {per_marker: {name:
 {mean, rms, max}}, mean, max}, ``ik_seconds``, ``ik_ms_per_frame``, ``simulated``, ``reference`` (what the
