@@ -141,7 +141,9 @@ def test_the_command_writes_its_files(rris, tmp_path):
     assert summary["coordinates"]["hip_flexion_r"]["rmse_deg"] == pytest.approx(0.0, abs=1e-3)
     knee = summary["expected_error"]["per_coordinate"]["knee_angle_r"]["rmse_deg"]
     assert f"expected error of the angles: {summary['expected_error']['mean_rmse_deg']:.1f}° mean RMSE (knees " \
-           f"{knee:.1f}°" in result.output and "warning [" not in result.output
+           f"{knee:.1f}°" in result.output
+    # the one warning, RRIS's static lasting 0.39 s (under OpenCap's 1 s), is printed
+    assert re.findall(r"warning \[([a-z-]+)\]", result.output) == ["static-too-short"], result.output
     assert json.loads((out / "gait.json").read_text())["expected_error"] == summary["expected_error"]
     assert "<ScaleTool" not in (out / "scaled.osim").read_text() and "RFLE" in (out / "scaled.osim").read_text()
 
