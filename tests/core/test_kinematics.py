@@ -81,8 +81,9 @@ def test_a_static_trial_that_moves_is_warned_about_naming_the_marker():
 
 
 def test_a_static_shorter_than_a_second_is_warned_about_naming_its_length():
-    """OpenCap takes a static window of at least 1 s (ALGORITHMS.md §9): a static trial or a standing window
-    shorter gets ``static-too-short`` with its length; a window of exactly 1 s, or the dynamic trial, does not."""
+    """OpenCap takes a static window of at least 1 s (ALGORITHMS.md §9): a static trial shorter gets
+    ``static-too-short`` with its length; a static of exactly 1 s, a standing window (its length is the
+    configuration's) or the dynamic trial does not."""
     still = np.zeros((101, 2, 3)) + [[0.0, 0.0, 1.0], [0.0, 0.3, 1.0]]
     for frames, expected in ((101, []), (100, [0.99]), (40, [0.39])):
         pose = static_pose_of(Trajectories(still[:frames], ("A", "B"), 100.0), ["A", "B"], KinematicsConfig(),
@@ -93,9 +94,9 @@ def test_a_static_shorter_than_a_second_is_warned_about_naming_its_length():
     assert short["type"] == "static-too-short" and short["limit_s"] == 1.0
     assert short["detail"].startswith("The static trial lasts 0.39 s, shorter than the 1 s OpenCap takes")
     window = static_pose_of(_moving_then_still(), ["A", "B"], KinematicsConfig(), static_trial=False)
-    [short] = static_warnings(window.to_dict(), KinematicsConfig())
-    assert short["duration_s"] == pytest.approx(0.5) and "still window of the trial lasting 0.50 s" in short["detail"]
-    assert static_warnings(window.to_dict(), KinematicsConfig(static_min_s=0.5)) == []
+    assert window.source == "standing-window" and window.end_s - window.start_s == pytest.approx(0.5)
+    assert static_warnings(window.to_dict(), KinematicsConfig()) == []
+    assert static_warnings(pose.to_dict(), KinematicsConfig(static_min_s=0.39)) == []
     assert static_warnings({"source": "dynamic-trial", "start_s": 0.0, "end_s": 0.2}, KinematicsConfig()) == []
     with pytest.raises(InvalidConfig, match="static_min_s"):
         KinematicsConfig(static_min_s=0.0)

@@ -117,11 +117,12 @@ class KinematicsConfig:
             beyond what the person's upright stance reads is caught, a smaller bend is not. Warned, not
             refused: the static is still taken as the neutral, so that joint's angles are offset by about the
             bend, and the warning says so.
-        static_min_s: a static trial, or a standing window, that lasts less than this (seconds, last frame's
-            time less the first's) is warned about (``static-too-short``). 1 s: OpenCap seeks a static window
-            of at least 1 s (opencap-core ``utils.getScaleTimeRange``, ``timeRange_min = 1``, ``sf + 1``
-            frames; ALGORITHMS.md §9). Warned, not refused: the pose is still scaled from and taken as the
-            neutral. With the default :attr:`standing_window_s` (0.5 s) every standing window is warned about.
+        static_min_s: a static trial that lasts less than this (seconds, last frame's time less the first's)
+            is warned about (``static-too-short``). 1 s: OpenCap seeks a static window of at least 1 s
+            (opencap-core ``utils.getScaleTimeRange``, ``timeRange_min = 1``, ``sf + 1`` frames; ALGORITHMS.md
+            §9). Warned, not refused: the pose is still scaled from and taken as the neutral. A standing window
+            is not warned about: its length is this configuration's :attr:`standing_window_s`, not the
+            recording's, and the summary names it as the source.
         static_still_limit_m: a static trial whose most moving required marker's 95th-percentile distance from
             its median place exceeds this (metres) is warned about as not still. 0.06 m: 1.5× the largest such
             figure of the benchmark's statics seen through the video path (39 mm, an elbow marker of the
@@ -319,21 +320,18 @@ def _pelvis_mismatches(widths: dict | None, limit_m: float) -> list[dict]:
 
 
 def _too_short(static: dict, min_s: float) -> list[dict]:
-    """The ``static-too-short`` warning of a static trial or standing window (``static`` the summary's member:
-    ``source``, ``start_s``, ``end_s``) lasting less than ``min_s`` seconds; none for another source."""
-    source = static.get("source")
-    if source not in ("static-trial", "standing-window"):
+    """The ``static-too-short`` warning of a static trial (``static`` the summary's member: ``source``,
+    ``start_s``, ``end_s``) lasting less than ``min_s`` seconds; none for another source."""
+    if static.get("source") != "static-trial":
         return []
     duration_s = static["end_s"] - static["start_s"]
-    if duration_s >= min_s - 1e-9:                  # a window of exactly min_s, up to rounding of times
+    if duration_s >= min_s - 1e-9:                  # a static of exactly min_s, up to rounding of times
         return []
-    what = ("The static trial lasts" if source == "static-trial"
-            else "The model was scaled from a still window of the trial lasting")
     return [{"type": "static-too-short", "duration_s": round(duration_s, 3), "limit_s": min_s,
-             "detail": f"{what} {duration_s:.2f} s, shorter than the {min_s:g} s OpenCap takes at least: its "
-                       "frames are averaged into the segment lengths and the neutral pose (the zero of every "
-                       "angle), so a shorter one averages less of the person's sway and the markers' noise. The "
-                       f"angles are computed; record a static trial of the person standing still for at least "
+             "detail": f"The static trial lasts {duration_s:.2f} s, shorter than the {min_s:g} s OpenCap takes at "
+                       "least: its frames are averaged into the segment lengths and the neutral pose (the zero of "
+                       "every angle), so a shorter one averages less of the person's sway and the markers' noise. "
+                       "The angles are computed; record a static trial of the person standing still for at least "
                        f"{min_s:g} s."}]
 
 
@@ -353,8 +351,8 @@ def static_warnings(static: dict, config: KinematicsConfig) -> list[dict]:
     - ``static-markers-differ``: a pelvis width of the static trial (``pelvis_widths_mm``) more than
       ``config.static_pelvis_mismatch_m`` from the trial's, naming the width and both values: the markers were
       placed apart between the recordings, so the static places the model's markers wrongly;
-    - ``static-too-short``: a static trial or standing window (``start_s`` to ``end_s``) shorter than
-      ``config.static_min_s``, naming its length and the minimum.
+    - ``static-too-short``: a static trial (``start_s`` to ``end_s``) shorter than ``config.static_min_s``,
+      naming its length and the minimum.
 
     Returns:
         [{``type``, ``detail`` (a sentence), and ``source``, ``coordinate``, ``angle_deg``, ``limit_deg``, or

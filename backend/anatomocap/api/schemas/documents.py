@@ -304,7 +304,7 @@ class KinematicsWarning(BaseModel):
     ``coordinate``, ``angle_deg``, ``limit_deg``), ``static-not-still`` (the static trial moves: ``marker``,
     ``motion_mm``, ``limit_mm``) or ``static-markers-differ`` (a pelvis width of the static trial is not the
     trial's: ``marker`` the width, ASIS or PSIS, ``difference_mm`` static − trial, ``limit_mm``) or
-    ``static-too-short`` (the static trial or standing window lasts less than OpenCap's 1 s: ``duration_s``,
+    ``static-too-short`` (the static trial lasts less than OpenCap's 1 s: ``duration_s``,
     ``limit_s``)."""
 
     type: Literal["bent-static", "static-not-still", "static-markers-differ", "static-too-short"]

@@ -45,6 +45,7 @@ describe("staticCheck", () => {
     expect(old.posture!.find((row) => row.joint === "knee_angle")!.limitDeg).toBe(25);
     expect(old.posture!.find((row) => row.joint === "hip_flexion")!.limitDeg).toBeNull();
     expect(old.minDurationS).toBe(1);
+    expect(staticCheck({ ...bent.static, source: "standing-window" }, [])!.minDurationS).toBeNull();
   });
 
   it("writes signs", () => {

@@ -72,7 +72,8 @@ export function staticCheck(pose: StaticDocument, warnings: Warning[] | null | u
     : null;
   return {
     durationS: pose.end_s - pose.start_s,
-    minDurationS: limits?.min_duration_s ?? short?.limit_s ?? null,
+    // Only a static trial's length is checked: a standing window's is the configuration's (standing_window_s).
+    minDurationS: pose.source === "static-trial" ? (limits?.min_duration_s ?? short?.limit_s ?? null) : null,
     tooShort: short !== undefined,
     posture, pelvis,
   };
