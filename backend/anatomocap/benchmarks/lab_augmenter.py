@@ -7,12 +7,19 @@ the ``default`` preset) and test on the lab's other recording (another motion, n
 on the other lab's two recordings. Both augmenters get the same input keypoints, synthesised from the
 ground-truth markers (``core.synthetic.wild_keypoints``) and reduced to what MediaPipe gives
 (``data.INPUT_KEYPOINTS``: OpenCap derives the small toes): ``perfect`` (exactly the synthesis) and ``noisy``
-(the training's keypoint errors, one fixed draw: ``augmentations.corrupt_keypoints``). Errors are per RRIS40
+(the training's keypoint errors, one fixed draw, then the temporal model's output smoother, as the service's
+default triangulation hands keypoints to the augmenter: ``augmentations.corrupt_keypoints``). Errors are per RRIS40
 marker the lab model corrects, both models' markers against the recording's own in every frame where all
 exist. Each lab model is trained twice in the same run: ``before``, the ``default`` preset (no gate), and
 ``gated``, the same with the per-marker gate (``train``; ``--gate-blocks``, ``--gate-margin-mm``): both
 columns and both counts of markers worse than OpenCap are reported. Also: training time, inference time per
-1,000 frames. ``bmc-walk1.trc`` (lower body only: no shoulders for OpenCap's inputs) and
+1,000 frames. On the same-lab scenes, the gated model's error per marker split in the segment's frame
+(``_decomposition``) into its constant part (the length of the mean error vector: what a placement correction
+could still fix) and its varying part (the mean distance left once that mean is removed: what no fixed
+correction can fix, the floor of this model on that scene). A same-lab pair whose pelvis widths
+(``core.static_posture.pelvis_widths_mm``) differ by more than the kinematics' ``static_pelvis_mismatch_m`` had its
+markers placed apart: there is no placement to carry over, and its goal reads so. ``bmc-walk1.trc`` (lower
+body only: no shoulders for OpenCap's inputs) and
 ``pig-stairs-movement.c3d`` (no medial knee or ankle markers for the keypoints' joint centres) cannot be scenes.
 
 ``--bounds`` repeats the held-out scenes (perfect keypoints) for other values of ``bound_mm`` (the default
@@ -37,8 +44,10 @@ from anatomocap.benchmarks.record import machine_description, record_section, to
 from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints
 from anatomocap.core.augmenter_training.config import PRESETS
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS
-from anatomocap.core.augmenter_training.residual import ResidualAugmenter
+from anatomocap.core.augmenter_training.residual import ResidualAugmenter, marker_rotations
 from anatomocap.core.augmenter_training.train import train_residual
+from anatomocap.core.kinematics import KinematicsConfig
+from anatomocap.core.static_posture import RRIS40_POSTURE, pelvis_widths_mm
 from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.augmenter_model import load_opencap_lstm
@@ -69,6 +78,29 @@ def _errors_mm(augmenter, recording, keypoints: Trajectories, names) -> dict[str
                                 for n in names], axis=1)
     distance = distance[np.isfinite(distance).all(axis=1)]
     return {name: distance[:, k] for k, name in enumerate(names)}
+
+
+def _decomposition(augmenter, recording, keypoints: Trajectories, names) -> dict[str, float]:
+    """The error split in each marker's segment frame, mean over ``names`` (mm): ``constant``, the length of
+    the mean error vector (what a fixed correction could still remove); ``varying``, the mean distance to
+    that mean (what it cannot: this model's floor on the scene). Frames where every marker and frame exist."""
+    markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+    error = np.stack([recording.markers.marker(n) - markers.marker(n) for n in names], axis=1)
+    local = 1000 * np.einsum("fmji,fmj->fmi", marker_rotations(keypoints.points, keypoints.names, names), error)
+    local = local[np.isfinite(local).all(axis=(1, 2))]
+    mean = local.mean(axis=0)
+    return {"constant": float(np.linalg.norm(mean, axis=1).mean()),
+            "varying": float(np.linalg.norm(local - mean, axis=2).mean(axis=1).mean())}
+
+
+def _placed_apart(a, b) -> dict | None:
+    """Both recordings' pelvis widths {ASIS, PSIS: (a mm, b mm)} where one differs by more than the kinematics'
+    limit (their markers were placed apart), else None."""
+    widths = [pelvis_widths_mm(r.markers, RRIS40_POSTURE) for r in (a, b)]
+    limit_mm = KinematicsConfig().static_pelvis_mismatch_m * 1000
+    pairs = {name: (widths[0][name], widths[1][name]) for name in widths[0]
+             if widths[0][name] is not None and widths[1][name] is not None}
+    return pairs if any(abs(x - y) > limit_mm for x, y in pairs.values()) else None
 
 
 def _mean(errors: dict[str, np.ndarray]) -> float:
@@ -135,7 +167,10 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False, boun
                 errors = {label: _errors_mm(model, test, keypoints, names) for label, model in models.items()}
                 worse = {label: [n for n in names if np.mean(mine[n]) > np.mean(theirs[n])]
                          for label, mine in errors.items()}
-                row = {"model": train_file, "scene": test_file, "same_lab": lab_of[test_file] == lab_of[train_file],
+                same_lab = lab_of[test_file] == lab_of[train_file]
+                row = {"model": train_file, "scene": test_file, "same_lab": same_lab,
+                       "placed_apart": _placed_apart(recording, test) if same_lab else None,
+                       "decomposition": (_decomposition(models["lab"], test, keypoints, names) if same_lab else None),
                        "condition": condition, "lab_mm": _mean(errors["lab"]), "before_mm": _mean(errors["before"]),
                        "opencap_mm": _mean(theirs), "markers": len(names), "worse": worse["lab"],
                        "before_worse": worse["before"], "frames": len(next(iter(theirs.values())))}
@@ -189,8 +224,10 @@ def _markdown(result: dict) -> str:
              "learnt on all but one and measured on that one, in turn, and a marker keeps its correction only "
              f"where it lowers that marker's error on every block by more than {config.gate_margin_mm:g} mm, else "
              "it stays at OpenCap's place. Both are trained in the same run. Inputs: keypoints synthesised from "
-             "each recording's markers, MediaPipe's set (OpenCap derives the small "
-             "toes); heights estimated from the markers, mass 70 kg. Errors: mean distance to the recording's own "
+             "each recording's markers, MediaPipe's set (OpenCap derives the small toes), `perfect` or `noisy` "
+             "(one fixed draw of the training's keypoint errors, then the temporal model's output smoother, as "
+             "the service's default triangulation hands them to the augmenter; the noisy training copies "
+             "alike); heights estimated from the markers, mass 70 kg. Errors: mean distance to the recording's own "
              "markers over the 29 RRIS40 markers both give, every frame. The lab's other markers (head, sternum, "
              "xiphoid, T10) have no OpenCap counterpart and are not given. Goal (issue 29): ≤ 25 mm on the lab's "
              "held-out recording, never worse than OpenCap elsewhere, marker by marker.", "",
@@ -213,10 +250,25 @@ def _markdown(result: dict) -> str:
         kind = "same lab, other motion" if r["same_lab"] else "other lab"
         goal = ((f"≤ {GOAL_MM:g}: {'yes' if r['lab_mm'] <= GOAL_MM else 'NO'}") if r["same_lab"] else
                 f"≤ OpenCap: {'yes' if r['lab_mm'] <= r['opencap_mm'] else 'NO'}")
+        if r["placed_apart"]:
+            kind = "same lab, markers placed apart (pelvis widths " + ", ".join(
+                f"{name} {x:.0f} / {y:.0f} mm" for name, (x, y) in r["placed_apart"].items()) + ")"
+            goal = f"≤ {GOAL_MM:g}: n/a, no placement to carry over ({r['lab_mm']:.1f} mm)"
         worse = ", ".join(r["worse"]) if r["worse"] else "none"
         lines.append(f"| {r['model']} | {r['scene']} | {kind} | {r['condition']} | {r['lab_mm']:.1f} "
                      f"({r['before_mm']:.1f}) | {r['opencap_mm']:.1f} | {r['lab_mm'] - r['opencap_mm']:+.1f} | "
                      f"{goal} | {len(r['before_worse'])} → {len(r['worse'])} | {worse} |")
+    lines += ["", "Same-lab scenes, the gated model's error split in each marker's segment frame (mean over the "
+              "markers, mm): `constant`, the length of the mean error vector, what a fixed placement correction "
+              "could still remove; `varying`, the mean distance to that mean, what no fixed correction can (the "
+              "floor of this model on the scene, reached only by a correction learnt on the scene itself):", "",
+              "| learnt from | scene | keypoints | lab model (gated) | constant left | varying (floor) |",
+              "|---|---|---|---|---|---|"]
+    for r in result["scenes"]:
+        if r["decomposition"]:
+            d = r["decomposition"]
+            lines.append(f"| {r['model']} | {r['scene']} | {r['condition']} | {r['lab_mm']:.1f} | "
+                         f"{d['constant']:.1f} | {d['varying']:.1f} |")
     zeroed = {r["model"]: set(r["zeroed"]) for r in result["trained"]}
     for model in dict.fromkeys(m for m, _ in result["per_marker"]):
         tests = [t for m, t in result["per_marker"] if m == model]

@@ -15,6 +15,7 @@ import numpy as np
 
 from anatomocap.core.augmenter_training.config import AugmentationConfig
 from anatomocap.core.markerset import mirror
+from anatomocap.core.triangulation.temporal import TEMPORAL_PRESETS, smooth_tracks, smoothing_lambda
 
 
 def mirror_permutation(names: Sequence[str]) -> np.ndarray:
@@ -39,9 +40,27 @@ def _bursts(rng: np.random.Generator, shape: tuple[int, int], rate_hz: float, du
     return out
 
 
+def as_triangulated(keypoints: np.ndarray, rate_hz: float) -> np.ndarray:
+    """(T, K, 3) metres: the temporal model's output smoother (``robust-smoother`` preset) on (T, K, 3) keypoints.
+
+    The last stage of the service's default triangulation (``core.triangulation.temporal``): each track is
+    smoothed by the robust Whittaker smoother at the preset's cut-off, gaps up to its ``max_gap_s`` bridged,
+    NaN across longer ones. Its ray gating needs the cameras and is not reproduced here.
+
+    Raises:
+        InvalidConfig: a frame rate whose Nyquist frequency is not above the preset's cut-off.
+    """
+    temporal = TEMPORAL_PRESETS["robust-smoother"]
+    lam = smoothing_lambda(temporal.cutoff_hz, rate_hz)
+    return smooth_tracks(np.asarray(keypoints, dtype=np.float64), lam, temporal,
+                         int(np.floor(temporal.max_gap_s * rate_hz + 1e-9)))
+
+
 def corrupt_keypoints(keypoints: np.ndarray, names: Sequence[str], config: AugmentationConfig, rate_hz: float,
                       rng: np.random.Generator) -> np.ndarray:
-    """Triangulation and detection errors on (T, K, 3) keypoints (metres); NaN marks the dropouts."""
+    """Triangulation and detection errors on (T, K, 3) keypoints (metres); NaN marks the dropouts (those
+    longer than the smoother bridges, with ``config.smoothed``); smoothed as the pipeline does (``as_triangulated``)
+    with ``config.smoothed``."""
     frames, count, _ = keypoints.shape
     dt_s = 1.0 / rate_hz
     out = np.array(keypoints, dtype=np.float64)
@@ -68,4 +87,4 @@ def corrupt_keypoints(keypoints: np.ndarray, names: Sequence[str], config: Augme
         gone = _bursts(rng, (frames, count), config.dropout_rate_hz, config.dropout_duration_s, dt_s)
         gone[:, gone.all(axis=0)] = False  # a keypoint lost for the whole window is kept (nothing to fill from)
         out[gone] = np.nan
-    return out
+    return as_triangulated(out, rate_hz) if config.smoothed else out

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from anatomocap.core.config import CheckedConfig, integer, number
+from anatomocap.core.config import CheckedConfig, choice, integer, number
 from anatomocap.core.errors import InvalidConfig
 
 
@@ -27,6 +27,9 @@ class AugmentationConfig(CheckedConfig, what="augmentation"):
         swap_rate_hz, swap_duration_s: bursts where a left/right keypoint pair trade places (the commonest gross
             error of 2D detectors, MARKERSET.md), surviving triangulation.
         outlier_probability, outlier_m: single-frame gross errors of a keypoint and their per-axis spread (m).
+        smoothed: the corrupted keypoints then go through the temporal model's output smoother (its
+            ``robust-smoother`` preset: ``core.triangulation.temporal``), as the service's default triangulation
+            (``temporal``) hands its keypoints to the augmenter; False: as ``strategic`` hands them, unsmoothed.
     """
 
     noise_m: float = number(0.006, at_least=0)
@@ -38,11 +41,12 @@ class AugmentationConfig(CheckedConfig, what="augmentation"):
     swap_duration_s: float = number(0.1, above=0)
     outlier_probability: float = number(0.003, at_least=0, at_most=1)
     outlier_m: float = number(0.05, at_least=0)
+    smoothed: bool = choice(True, (True, False))
 
 
 #: No keypoint errors at all (evaluation on clean keypoints, tests).
 NO_AUGMENTATION = AugmentationConfig(noise_m=0.0, bias_m=0.0, dropout_rate_hz=0.0, swap_rate_hz=0.0,
-                                     outlier_probability=0.0)
+                                     outlier_probability=0.0, smoothed=False)
 
 
 @dataclass(frozen=True)
