@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints, mirror_permutation
+from anatomocap.core.augmenter_training.augmentations import as_triangulated, corrupt_keypoints, mirror_permutation
 from anatomocap.core.augmenter_training.config import NO_AUGMENTATION, AugmenterTrainingConfig, preset
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS, lab_marker_names, training_recording
 from anatomocap.core.augmenter_training.residual import (
@@ -200,3 +200,27 @@ def test_bad_parameters_are_refused():
         AugmenterTrainingConfig(augmentation=replace(NO_AUGMENTATION, dropout_rate_hz=0.1))
     with pytest.raises(InvalidConfig, match="unknown augmenter preset"):
         preset("huge")
+
+
+def test_noisy_copies_are_smoothed_as_the_pipeline_feeds_the_augmenter():
+    """``smoothed``: the corrupted keypoints pass the temporal model's output smoother (7 Hz), as the service's
+    default triangulation hands them on: white noise is cut, a slow offset and the motion are kept."""
+    rec = _recording(3, frames=600)
+    white = replace(NO_AUGMENTATION, noise_m=0.01)
+    raw = corrupt_keypoints(rec.keypoints, INPUT_KEYPOINTS, white, 100.0, np.random.default_rng(0))
+    smoothed = corrupt_keypoints(rec.keypoints, INPUT_KEYPOINTS, replace(white, smoothed=True), 100.0,
+                                 np.random.default_rng(0))
+    assert np.std(raw - rec.keypoints) == pytest.approx(0.01, rel=0.05)
+    assert np.std(smoothed - rec.keypoints) < 0.5 * np.std(raw - rec.keypoints)
+    clean = as_triangulated(rec.keypoints, 100.0)
+    assert np.linalg.norm(clean - rec.keypoints, axis=-1).mean() < 0.001  # a walk passes the 7 Hz smoother
+    slow = replace(NO_AUGMENTATION, bias_m=0.01, bias_time_s=0.3, smoothed=True)
+    biased = corrupt_keypoints(rec.keypoints, INPUT_KEYPOINTS, slow, 100.0, np.random.default_rng(1))
+    assert np.std(biased - rec.keypoints) > 0.7 * 0.01
+    holed = rec.keypoints.copy()
+    holed[100:130, 0] = np.nan  # 0.3 s: longer than the smoother bridges (max_gap_s 0.1 s)
+    holed[300:305, 1] = np.nan  # 0.05 s: bridged
+    out = as_triangulated(holed, 100.0)
+    assert np.isnan(out[100:130, 0]).all() and np.isfinite(out[300:305, 1]).all()
+    with pytest.raises(InvalidConfig, match="smoothed"):
+        replace(NO_AUGMENTATION, smoothed="yes")
