@@ -7,8 +7,9 @@ the ``default`` preset) and test on the lab's other recording (another motion, n
 on the other lab's two recordings. Both augmenters get the same input keypoints, synthesised from the
 ground-truth markers (``core.synthetic.wild_keypoints``) and reduced to what MediaPipe gives
 (``data.INPUT_KEYPOINTS``: OpenCap derives the small toes): ``perfect`` (exactly the synthesis) and ``noisy``
-(the training's keypoint errors, one fixed draw, then the temporal model's output smoother, as the service's
-default triangulation hands keypoints to the augmenter: ``augmentations.corrupt_keypoints``). Errors are per RRIS40
+(``--draws`` fixed draws of the training's keypoint errors, errors pooled over them, each then through the
+temporal model's output smoother, as the service's default triangulation hands keypoints to the augmenter:
+``augmentations.corrupt_keypoints``). Errors are per RRIS40
 marker the lab model corrects, both models' markers against the recording's own in every frame where all
 exist. Each lab model is trained twice in the same run: ``before``, the ``default`` preset (no gate), and
 ``gated``, the same with the per-marker gate (``train``; ``--gate-blocks``, ``--gate-margin-mm``): both
@@ -26,7 +27,7 @@ body only: no shoulders for OpenCap's inputs) and
 was chosen on them: ``config.AugmenterTrainingConfig``).
 
     python -m anatomocap.benchmarks.lab_augmenter [--record] [--iterations N] [--bounds 15,20,30,40]
-        [--gate-blocks 4] [--gate-margin-mm 0.5]
+        [--gate-blocks 4] [--gate-margin-mm 0.5] [--draws 8]
 """
 
 from __future__ import annotations
@@ -61,32 +62,43 @@ CONDITIONS = ("perfect", "noisy")
 GOAL_MM = 25.0
 
 
-def _keypoints(recording, condition: str, seed: int) -> Trajectories:
-    """The scene's input: the synthesised keypoints MediaPipe gives, perfect or with one fixed draw of errors."""
+def _inputs(recording, condition: str, draws: int = 1) -> list[Trajectories]:
+    """The scene's inputs: the synthesised keypoints MediaPipe gives, ``perfect`` (one) or ``noisy`` (``draws``
+    fixed draws of errors, seeds 7, 8, …: one draw's left/right swaps and slow offsets move a scene's mean by
+    several mm)."""
     wild = wild_keypoints(recording.markers).select(INPUT_KEYPOINTS)
-    if condition == "noisy":
-        points = corrupt_keypoints(wild.points, wild.names, PRESETS["default"].augmentation,
-                                   recording.markers.frame_rate, np.random.default_rng(seed))
-        wild = wild.with_points(points)
-    return wild
+    if condition != "noisy":
+        return [wild]
+    return [wild.with_points(corrupt_keypoints(wild.points, wild.names, PRESETS["default"].augmentation,
+                                               recording.markers.frame_rate, np.random.default_rng(7 + draw)))
+            for draw in range(draws)]
 
 
-def _errors_mm(augmenter, recording, keypoints: Trajectories, names) -> dict[str, np.ndarray]:
-    """Per marker of ``names`` the error samples (mm) against the recording, frames where every one exists."""
-    markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
-    distance = 1000 * np.stack([np.linalg.norm(markers.marker(n) - recording.markers.marker(n), axis=1)
-                                for n in names], axis=1)
+def _errors_mm(augmenter, recording, inputs: list[Trajectories], names) -> dict[str, np.ndarray]:
+    """Per marker of ``names`` the error samples (mm) against the recording, pooled over ``inputs``, frames
+    where every one exists."""
+    rows = []
+    for keypoints in inputs:
+        markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+        rows.append(1000 * np.stack([np.linalg.norm(markers.marker(n) - recording.markers.marker(n), axis=1)
+                                     for n in names], axis=1))
+    distance = np.concatenate(rows)
     distance = distance[np.isfinite(distance).all(axis=1)]
     return {name: distance[:, k] for k, name in enumerate(names)}
 
 
-def _decomposition(augmenter, recording, keypoints: Trajectories, names) -> dict[str, float]:
+def _decomposition(augmenter, recording, inputs: list[Trajectories], names) -> dict[str, float]:
     """The error split in each marker's segment frame, mean over ``names`` (mm): ``constant``, the length of
     the mean error vector (what a fixed correction could still remove); ``varying``, the mean distance to
-    that mean (what it cannot: this model's floor on the scene). Frames where every marker and frame exist."""
-    markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
-    error = np.stack([recording.markers.marker(n) - markers.marker(n) for n in names], axis=1)
-    local = 1000 * np.einsum("fmji,fmj->fmi", marker_rotations(keypoints.points, keypoints.names, names), error)
+    that mean (what it cannot: this model's floor on the scene). Pooled over ``inputs``, frames where every
+    marker and frame exist."""
+    parts = []
+    for keypoints in inputs:
+        markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+        error = np.stack([recording.markers.marker(n) - markers.marker(n) for n in names], axis=1)
+        parts.append(1000 * np.einsum("fmji,fmj->fmi", marker_rotations(keypoints.points, keypoints.names, names),
+                                      error))
+    local = np.concatenate(parts)
     local = local[np.isfinite(local).all(axis=(1, 2))]
     mean = local.mean(axis=0)
     return {"constant": float(np.linalg.norm(mean, axis=1).mean()),
@@ -118,7 +130,7 @@ def _bound_sweep(recordings: dict, lab_of: dict, opencap, config, bounds) -> lis
             names = trained.correction.marker_names
             for test_file, test in recordings.items():
                 if test_file != train_file:
-                    keypoints = _keypoints(test, "perfect", seed=7)
+                    keypoints = _inputs(test, "perfect")
                     mine = _errors_mm(ours, test, keypoints, names)
                     theirs = _errors_mm(opencap, test, keypoints, names)
                     rows.append({"bound_mm": bound, "model": train_file, "scene": test_file,
@@ -130,7 +142,7 @@ def _bound_sweep(recordings: dict, lab_of: dict, opencap, config, bounds) -> lis
 
 
 def run(data: Path, *, iterations: int | None = None, record: bool = False, bounds=(), gate_blocks: int = 4,
-        gate_margin_mm: float = 0.5) -> dict:
+        gate_margin_mm: float = 0.5, draws: int = 8) -> dict:
     started = time.perf_counter()
     mocap = data / "mocap"
     opencap = load_opencap_lstm()
@@ -162,7 +174,7 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False, boun
             if test_file == train_file:
                 continue
             for condition in CONDITIONS:
-                keypoints = _keypoints(test, condition, seed=7)
+                keypoints = _inputs(test, condition, draws)
                 theirs = _errors_mm(opencap, test, keypoints, names)
                 errors = {label: _errors_mm(model, test, keypoints, names) for label, model in models.items()}
                 worse = {label: [n for n in names if np.mean(mine[n]) > np.mean(theirs[n])]
@@ -183,7 +195,8 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False, boun
     speed = _inference_speed(models["lab"], opencap, recordings[LABS["RRIS"][0]])
     sweep = _bound_sweep(recordings, lab_of, opencap, config, bounds)
     result = {"trained": trained_rows, "scenes": scenes, "per_marker": per_marker, "speed": speed, "sweep": sweep,
-              "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": gated_config}
+              "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": gated_config,
+              "draws": draws}
     print(speed)
     if record:
         record_section("lab-augmenter", _markdown(result))
@@ -225,7 +238,8 @@ def _markdown(result: dict) -> str:
              f"where it lowers that marker's error on every block by more than {config.gate_margin_mm:g} mm, else "
              "it stays at OpenCap's place. Both are trained in the same run. Inputs: keypoints synthesised from "
              "each recording's markers, MediaPipe's set (OpenCap derives the small toes), `perfect` or `noisy` "
-             "(one fixed draw of the training's keypoint errors, then the temporal model's output smoother, as "
+             f"({result['draws']} fixed draws of the training's keypoint errors, errors pooled over them, each "
+             "then through the temporal model's output smoother, as "
              "the service's default triangulation hands them to the augmenter; the noisy training copies "
              "alike); heights estimated from the markers, mass 70 kg. Errors: mean distance to the recording's own "
              "markers over the 29 RRIS40 markers both give, every frame. The lab's other markers (head, sternum, "
@@ -309,10 +323,11 @@ def main() -> None:
     parser.add_argument("--bounds", default="", help="other bound_mm values to compare, e.g. 15,20,30,40")
     parser.add_argument("--gate-blocks", type=int, default=4, help="the gated model's blocks of time")
     parser.add_argument("--gate-margin-mm", type=float, default=0.5, help="the gated model's margin")
+    parser.add_argument("--draws", type=int, default=8, help="draws of keypoint errors per noisy scene")
     args = parser.parse_args()
     bounds = [float(b) for b in args.bounds.split(",") if b.strip()]
     run(args.data or shared_data_dir(), iterations=args.iterations, record=args.record, bounds=bounds,
-        gate_blocks=args.gate_blocks, gate_margin_mm=args.gate_margin_mm)
+        gate_blocks=args.gate_blocks, gate_margin_mm=args.gate_margin_mm, draws=args.draws)
 
 
 if __name__ == "__main__":
