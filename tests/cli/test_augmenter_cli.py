@@ -8,6 +8,7 @@ import torch
 from typer.testing import CliRunner
 
 from anatomocap.cli.main import app
+from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS
 from anatomocap.core.errors import InvalidCheckpoint
 from anatomocap.core.synthetic.procedural import procedural_walk
 from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
@@ -81,6 +82,31 @@ def test_a_checkpoint_of_another_kind_is_refused_by_name(trained, tmp_path):
                         "--model", wrong)
         assert result.exit_code == 2 and f"error [invalid-checkpoint]: {wrong.name}: {message}" in result.output
     assert not (tmp_path / "out.trc").exists()
+
+
+def test_a_checkpoint_keeps_the_keypoint_smoothing_and_segment_frames_it_was_trained_with(trained, tmp_path):
+    _, model, _ = trained
+    payload = torch.load(model, weights_only=True)
+    stored = payload["config"]
+    assert stored["augmentation"]["smoothed"] is True and stored["segment_frames"] == "elbow-plane"
+    # written before the parameters existed: trained on unsmoothed copies, offsets in the trunk-x frames
+    old_config = {k: v for k, v in payload["config"].items() if k != "segment_frames"}
+    old_config["augmentation"] = {k: v for k, v in old_config["augmentation"].items() if k != "smoothed"}
+    old = tmp_path / "old.pt"
+    torch.save({**payload, "config": old_config}, old)
+    loaded = load_augmenter(old)
+    assert loaded.config.augmentation.smoothed is False and loaded.config.segment_frames == "trunk-x"
+    assert loaded.correction.frames == "trunk-x"
+    keypoints = wild_keypoints(procedural_walk(60, 60.0, rng=3)).select(INPUT_KEYPOINTS)
+    assert load_lab_augmenter(old).augment(keypoints, 1.7, 65.0).details["segment_frames"] == "trunk-x"
+    # a new one is applied in the frames it stores, never in others
+    augmenter = load_lab_augmenter(model)
+    assert augmenter.correction.frames == "elbow-plane"
+    assert augmenter.augment(keypoints, 1.7, 65.0).details["segment_frames"] == "elbow-plane"
+    bad = tmp_path / "bad.pt"
+    torch.save({**payload, "config": {**payload["config"], "segment_frames": "isb"}}, bad)
+    with pytest.raises(InvalidCheckpoint, match="bad.pt: the lab augmenter's members do not fit"):
+        load_augmenter(bad)
 
 
 @pytest.mark.parametrize(("change", "message"), [

@@ -96,8 +96,8 @@ def _decomposition(augmenter, recording, inputs: list[Trajectories], names) -> d
     for keypoints in inputs:
         markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
         error = np.stack([recording.markers.marker(n) - markers.marker(n) for n in names], axis=1)
-        parts.append(1000 * np.einsum("fmji,fmj->fmi", marker_rotations(keypoints.points, keypoints.names, names),
-                                      error))
+        rotations = marker_rotations(keypoints.points, keypoints.names, names, augmenter.correction.frames)
+        parts.append(1000 * np.einsum("fmji,fmj->fmi", rotations, error))
     local = np.concatenate(parts)
     local = local[np.isfinite(local).all(axis=(1, 2))]
     mean = local.mean(axis=0)
@@ -228,7 +228,8 @@ def _markdown(result: dict) -> str:
              f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (machine shared with other work); "
              f"{result['elapsed_s']:.0f} s in all.", "",
              "The lab model is OpenCap's LSTM v0.3 followed by one correction per marker, a fixed vector in the "
-             "frame of its segment (`core/augmenter_training/residual.py`), learnt from ONE recording of the lab "
+             "frame of its segment (`core/augmenter_training/residual.py`; the arm frames "
+             f"`{config.segment_frames}`, `segment_frames.py`), learnt from ONE recording of the lab "
              f"(the `default` preset: the clean keypoints and {config.noisy_draws} noisy copies, corrections "
              f"bounded at {config.bound_mm:g} mm, pulled toward zero with a prior of {config.prior_s:g} s, "
              f"{config.max_iterations} Adam steps): `before`, the default, as on main. `gated`: the same training "

@@ -9,7 +9,10 @@ A ``torch.save`` file of a plain dictionary, loaded with ``weights_only=True``:
   (OpenCap's LSTM v0.3, ``io.augmenter_model.MODEL_SHA256``);
 - ``keypoint_names``: the K keypoints it was trained from; ``marker_names``: the M corrected markers (RRIS40
   labels); ``offsets_m``: (M, 3) float64 tensor, each marker's correction in its segment's frame, metres;
-- ``config``: the training parameters (``AugmenterTrainingConfig.to_dict``);
+- ``config``: the training parameters (``AugmenterTrainingConfig.to_dict``); a parameter added after a
+  checkpoint was written reads as the value that checkpoint was trained with (:data:`BEFORE_ADDED`), never
+  as today's default: ``augmentation.smoothed`` as False (the noisy copies went in unsmoothed) and
+  ``segment_frames`` as ``"trunk-x"`` (the offsets are in those frames and are only applied in them);
 - ``meta``: JSON-like provenance: ``name``, the training and held-out recordings, the errors with the base's
   beside them, the lab's markers not given, the loss log, ``corrected`` (the markers whose offset is not zero:
   those the training's gate kept) and the gate's record (``training.gate``).
@@ -38,6 +41,21 @@ from anatomocap.io.augmenter_model import load_opencap_lstm
 from anatomocap.io.torch_payload import LAB_AUGMENTER
 
 KIND = "residual"
+
+#: Training parameters added after checkpoints were first written → the value every checkpoint written before
+#: then was trained with (a nested parameter as ``{member: {name: value}}``).
+BEFORE_ADDED: dict[str, Any] = {"segment_frames": "trunk-x", "augmentation": {"smoothed": False}}
+
+
+def _as_trained(stored: dict[str, Any]) -> dict[str, Any]:
+    """The stored config with the parameters it predates filled in as it was trained (:data:`BEFORE_ADDED`)."""
+    filled = dict(stored)
+    for name, value in BEFORE_ADDED.items():
+        if isinstance(value, dict):
+            filled[name] = {**value, **dict(filled.get(name, {}))}
+        else:
+            filled.setdefault(name, value)
+    return filled
 
 
 def save_augmenter(path: str | os.PathLike, trained: TrainedResidual, *, name: str,
@@ -95,10 +113,10 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
         if payload["kind"] != KIND:
             raise InvalidCheckpoint(f"{name}: a lab augmenter of kind {payload['kind']!r}, not {KIND!r}",
                                     source=name)
-        config = AugmenterTrainingConfig.from_dict(payload["config"])
+        config = AugmenterTrainingConfig.from_dict(_as_trained(payload["config"]))
         keypoints = tuple(str(n) for n in payload["keypoint_names"])
         markers = tuple(str(n) for n in payload["marker_names"])
-    except (KeyError, TypeError, AttributeError, InvalidConfig) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, InvalidConfig) as exc:
         raise InvalidCheckpoint(f"{name}: the lab augmenter's members do not fit ({exc})"[:600],
                                 source=name) from exc
     foreign = [m for m in markers if m not in RRIS40_LABELS]
@@ -114,7 +132,7 @@ def load_augmenter(path: str | os.PathLike, *, sha256: str | None = None,
                                 source=name, foreign_keypoints=unknown)
     try:
         correction = ResidualCorrection(markers, payload["offsets_m"].numpy(), str(payload["base"]["name"]),
-                                        str(payload["base"]["sha256"]))
+                                        str(payload["base"]["sha256"]), config.segment_frames)
     except (KeyError, TypeError, AttributeError, InvalidAugmenterModel) as exc:
         raise InvalidCheckpoint(f"{name}: the lab augmenter's members do not fit ({exc})"[:600],
                                 source=name) from exc

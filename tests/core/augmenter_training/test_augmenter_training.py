@@ -18,7 +18,13 @@ from anatomocap.core.augmenter_training.residual import (
     ResidualCorrection,
     marker_rotations,
 )
-from anatomocap.core.augmenter_training.segment_frames import MARKER_SEGMENTS, segment_frames
+from anatomocap.core.augmenter_training.segment_frames import (
+    ELBOW_PLANE_FROM_DEG,
+    ELBOW_PLANE_FULL_DEG,
+    MARKER_SEGMENTS,
+    elbow_plane_weight,
+    segment_frames,
+)
 from anatomocap.core.augmenter_training.train import train_residual
 from anatomocap.core.errors import InvalidAugmenterModel, InvalidConfig, InvalidDataset, UnknownMarkers
 from anatomocap.core.synthetic.procedural import procedural_walk
@@ -78,6 +84,55 @@ def test_segment_frames_are_rotations_that_turn_with_the_body():
                                atol=1e-12)
     assert (frames["left_foot"][..., 1] @ (rec.keypoints[:, k["left_big_toe"]] - rec.keypoints[:, k["left_heel"]])
             .T).diagonal().min() > 0
+
+
+def _bent_arm(rec, flexion_deg: float, turn_rad: np.ndarray):
+    """The recording's keypoints with the right wrist placed at ``flexion_deg`` of elbow flexion, the flexion
+    plane turned by ``turn_rad`` (F,) about the humerus; and the ``"trunk-x"`` upper arm's x and y, a and b
+    (the turn is about z from a toward b)."""
+    k = {n: i for i, n in enumerate(INPUT_KEYPOINTS)}
+    points = rec.keypoints.copy()
+    elbow = points[:, k["right_elbow"]]
+    a, _, z = np.moveaxis(segment_frames(points, INPUT_KEYPOINTS, UP_WORLD, "trunk-x")["right_upper_arm"], -1, 0)
+    b = np.cross(z, a)
+    flexion = np.radians(flexion_deg)
+    bend = np.cos(turn_rad)[:, None] * b - np.sin(turn_rad)[:, None] * a
+    points[:, k["right_wrist"]] = elbow + 0.25 * (-np.cos(flexion) * z + np.sin(flexion) * bend)
+    return points, a, b
+
+
+def test_the_elbow_plane_arm_frames_see_the_humerus_turn_where_the_elbow_is_bent():
+    rec = _recording(2, frames=40)
+    turn = np.linspace(-0.9, 0.9, 40)
+    points, a, b = _bent_arm(rec, 60.0, turn)
+    bent = segment_frames(points, INPUT_KEYPOINTS, UP_WORLD, "elbow-plane")
+    old = segment_frames(points, INPUT_KEYPOINTS, UP_WORLD, "trunk-x")
+    expected = np.cos(turn)[:, None] * a + np.sin(turn)[:, None] * b
+    # the hinge axis is square to the humerus and the forearm: both arm segments' x
+    for segment in ("right_upper_arm", "right_forearm"):
+        np.testing.assert_allclose(bent[segment][..., 0], expected, atol=1e-9, err_msg=segment)
+        np.testing.assert_allclose(np.linalg.det(bent[segment]), 1.0, atol=1e-9, err_msg=segment)
+    np.testing.assert_allclose(old["right_upper_arm"][..., 0], a, atol=1e-9)  # trunk-x cannot see the turn
+    for name in old:
+        if not name.endswith(("upper_arm", "forearm")):  # the other segments are as they were
+            np.testing.assert_array_equal(bent[name], old[name], err_msg=name)
+    # a nearly straight elbow keeps today's frame; half-way the x lies between the two
+    straight, _, _ = _bent_arm(rec, ELBOW_PLANE_FROM_DEG - 5, turn)
+    for segment in ("right_upper_arm", "right_forearm"):
+        np.testing.assert_allclose(segment_frames(straight, INPUT_KEYPOINTS, UP_WORLD, "elbow-plane")[segment],
+                                   segment_frames(straight, INPUT_KEYPOINTS, UP_WORLD, "trunk-x")[segment],
+                                   atol=1e-12, err_msg=segment)
+    half, _, _ = _bent_arm(rec, 0.5 * (ELBOW_PLANE_FROM_DEG + ELBOW_PLANE_FULL_DEG), turn)
+    x = segment_frames(half, INPUT_KEYPOINTS, UP_WORLD, "elbow-plane")["right_upper_arm"][..., 0]
+    seen = np.arctan2(np.sum(x * b, axis=1), np.sum(x * a, axis=1))
+    assert np.all(np.abs(seen[turn != 0]) > 0.2 * np.abs(turn[turn != 0]))
+    assert np.all(np.abs(seen) < np.abs(turn) + 1e-12)
+    np.testing.assert_allclose(elbow_plane_weight(np.array([0.0, ELBOW_PLANE_FROM_DEG, 22.5, ELBOW_PLANE_FULL_DEG,
+                                                            90.0])), [0, 0, 0.5, 1, 1])
+    with pytest.raises(InvalidConfig, match="unknown segment frame definition 'isb'"):
+        segment_frames(points, INPUT_KEYPOINTS, UP_WORLD, "isb")
+    with pytest.raises(InvalidAugmenterModel, match="segment frames 'isb'"):
+        ResidualCorrection(("RHLE",), np.zeros((1, 3)), "base", "0" * 64, "isb")
 
 
 def test_training_recovers_a_known_placement_and_lowers_the_error(opencap):

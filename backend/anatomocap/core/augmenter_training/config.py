@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from anatomocap.core.augmenter_training.segment_frames import FRAME_DEFINITIONS
 from anatomocap.core.config import CheckedConfig, choice, integer, number
 from anatomocap.core.errors import InvalidConfig
 
@@ -55,6 +56,10 @@ class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="tra
 
     Attributes:
         augmentation: the keypoint errors of the noisy copies of each training recording.
+        segment_frames: the frames the corrections live in (``segment_frames.FRAME_DEFINITIONS``; stored with
+            the model, and a checkpoint without it was trained in ``"trunk-x"``). ``"elbow-plane"`` lowered
+            every same-lab held-out scene of the lab-augmenter benchmark by 0.1–0.3 mm and the other-lab
+            scenes by 0.25 mm on the mean (markers worse than OpenCap 135 → 121 over them; ``docs/benchmarks.md``).
         noisy_draws: noisy copies of each recording trained on beside the clean one (OpenCap is run on each).
         bound_mm: no correction is longer than this: a lab places a landmark centimetres from where OpenCap's
             training lab did; a larger disagreement in one recording is mostly OpenCap failing in that
@@ -79,6 +84,7 @@ class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="tra
     """
 
     augmentation: AugmentationConfig = field(default_factory=AugmentationConfig)
+    segment_frames: str = choice("elbow-plane", FRAME_DEFINITIONS)
     noisy_draws: int = integer(2, at_least=0)
     bound_mm: float = number(20.0, above=0)
     prior_s: float = number(0.25, at_least=0)

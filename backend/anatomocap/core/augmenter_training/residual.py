@@ -22,7 +22,12 @@ import numpy as np
 
 from anatomocap.core.augmentation.base import AugmentedMarkers, Augmenter, marker_sources
 from anatomocap.core.augmentation.segments import SegmentPolicy, fill_short_gaps
-from anatomocap.core.augmenter_training.segment_frames import FRAME_KEYPOINTS, MARKER_SEGMENTS, segment_frames
+from anatomocap.core.augmenter_training.segment_frames import (
+    FRAME_DEFINITIONS,
+    FRAME_KEYPOINTS,
+    MARKER_SEGMENTS,
+    segment_frames,
+)
 from anatomocap.core.errors import InvalidAugmenterModel, UnknownMarkers
 from anatomocap.core.trajectories import Trajectories
 
@@ -39,17 +44,24 @@ class ResidualCorrection:
         offsets_m: (M, 3) metres, each marker's correction in its segment's frame (x, y, z columns of
             ``segment_frames``).
         base_name, base_sha256: the augmenter it was learnt on top of.
+        frames: the segment frame definition the offsets are in (``segment_frames.FRAME_DEFINITIONS``): a
+            correction is only ever applied in the frames it was learnt in.
 
     Raises:
-        InvalidAugmenterModel: a marker without a segment, offsets of another shape or not finite.
+        InvalidAugmenterModel: a marker without a segment, offsets of another shape or not finite, an unknown
+            frame definition.
     """
 
     marker_names: tuple[str, ...]
     offsets_m: np.ndarray
     base_name: str
     base_sha256: str
+    frames: str = "trunk-x"
 
     def __post_init__(self) -> None:
+        if self.frames not in FRAME_DEFINITIONS:
+            raise InvalidAugmenterModel(f"the lab correction's segment frames {self.frames!r} are none of "
+                                        f"{list(FRAME_DEFINITIONS)}", frames=self.frames)
         unknown = [n for n in self.marker_names if n not in MARKER_SEGMENTS]
         if unknown:
             raise InvalidAugmenterModel(f"the lab correction names markers no segment carries: {unknown} (known: "
@@ -61,19 +73,20 @@ class ResidualCorrection:
         object.__setattr__(self, "offsets_m", offsets)
 
     @classmethod
-    def zero(cls, marker_names, base: Augmenter) -> ResidualCorrection:
+    def zero(cls, marker_names, base: Augmenter, frames: str = "trunk-x") -> ResidualCorrection:
         """No correction at all: the lab model is exactly ``base``."""
-        return cls(tuple(marker_names), np.zeros((len(marker_names), 3)), base.name, base.sha256)
+        return cls(tuple(marker_names), np.zeros((len(marker_names), 3)), base.name, base.sha256, frames)
 
 
-def marker_rotations(keypoints: np.ndarray, keypoint_names, marker_names) -> np.ndarray:
+def marker_rotations(keypoints: np.ndarray, keypoint_names, marker_names, frames: str = "trunk-x") -> np.ndarray:
     """(F, M, 3, 3) world_from_segment of each marker's segment per frame, NaN where undefined.
 
     Args:
         keypoints: (F, K, 3) metres, Z up. keypoint_names: (K,) with :data:`FRAME_KEYPOINTS` among them.
         marker_names: (M,) keys of ``MARKER_SEGMENTS``.
+        frames: the frame definition (``segment_frames.FRAME_DEFINITIONS``).
     """
-    frames = segment_frames(keypoints, keypoint_names, UP_WORLD)
+    frames = segment_frames(keypoints, keypoint_names, UP_WORLD, frames)
     return np.stack([frames[MARKER_SEGMENTS[name]] for name in marker_names], axis=1)
 
 
@@ -140,7 +153,7 @@ class ResidualAugmenter:
         names = self.correction.marker_names
         stacked = keypoints.select(FRAME_KEYPOINTS).points.reshape(keypoints.n_frames, -1)
         filled = fill_short_gaps(stacked, keypoints.time_s, self.policy.max_gap_s).reshape(-1, len(FRAME_KEYPOINTS), 3)
-        rotations = marker_rotations(filled, FRAME_KEYPOINTS, names)
+        rotations = marker_rotations(filled, FRAME_KEYPOINTS, names, self.correction.frames)
         index = [result.markers.index(n) for n in names]
         points = result.markers.points.copy()
         points[:, index] = corrected(points[:, index], rotations, self.correction.offsets_m)
@@ -151,6 +164,7 @@ class ResidualAugmenter:
         markers = Trajectories(points, result.markers.names, result.markers.frame_rate, result.markers.time_s,
                                metadata)
         details = {**result.details, "kind": "residual", "base": {"name": self.base.name, "sha256": self.base.sha256},
-                   "corrected": list(names), "frames_without_segment_frame": uncorrected}
+                   "corrected": list(names), "segment_frames": self.correction.frames,
+                   "frames_without_segment_frame": uncorrected}
         return AugmentedMarkers(markers=markers, sources=result.sources, model=self.name, sha256=self.sha256,
                                 approximate=result.approximate, details=details)

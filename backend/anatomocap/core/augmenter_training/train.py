@@ -154,7 +154,7 @@ def _samples(recordings: Sequence[TrainingRecording], keypoint_names: Sequence[s
             keypoints = Trajectories(points, tuple(keypoint_names), 1.0 / period, recording.time_s)
             result = base.augment(keypoints, recording.height_m, recording.mass_kg)
             base_m = result.markers.select(names).points
-            rotations = marker_rotations(points, keypoint_names, names)
+            rotations = marker_rotations(points, keypoint_names, names, config.segment_frames)
             targets = recording.markers[:, index]
             local = np.einsum("fmji,fmj->fmi", rotations, targets - base_m)
             usable = np.isfinite(local).all(axis=-1)
@@ -252,8 +252,8 @@ def train_residual(recordings: Sequence[TrainingRecording], keypoint_names: Sequ
     keep, gate = (_gate(train, names, bound_m, config) if config.gate_blocks >= 2
                   else (np.ones(len(names), dtype=bool), None))
 
-    trained = TrainedResidual(ResidualCorrection.zero(names, base), tuple(keypoint_names), tuple(lab_marker_names),
-                              config, base_train_error_mm=train.error_mm(np.zeros((len(names), 3))),
+    trained = TrainedResidual(ResidualCorrection.zero(names, base, config.segment_frames), tuple(keypoint_names),
+                              tuple(lab_marker_names), config, base_train_error_mm=train.error_mm(np.zeros((len(names), 3))),
                               base_holdout_error_mm=held.error_mm(np.zeros((len(names), 3))) if held else None)
 
     def record(iteration: int, current: np.ndarray) -> None:
@@ -265,7 +265,7 @@ def train_residual(recordings: Sequence[TrainingRecording], keypoint_names: Sequ
             progress(entry)
 
     final = _fit(train, np.ones(len(train.block), dtype=bool), keep, bound_m, config, record)
-    trained.correction = ResidualCorrection(names, final, base.name, base.sha256)
+    trained.correction = ResidualCorrection(names, final, base.name, base.sha256, config.segment_frames)
     trained.train_error_mm = train.error_mm(final)
     trained.holdout_error_mm = held.error_mm(final) if held else None
     trained.training = {"recordings": [r.name for r in recordings], "holdout": [r.name for r in holdout],
