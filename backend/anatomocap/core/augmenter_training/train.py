@@ -252,9 +252,10 @@ def train_residual(recordings: Sequence[TrainingRecording], keypoint_names: Sequ
     keep, gate = (_gate(train, names, bound_m, config) if config.gate_blocks >= 2
                   else (np.ones(len(names), dtype=bool), None))
 
+    zero = np.zeros((len(names), 3))
     trained = TrainedResidual(ResidualCorrection.zero(names, base, config.segment_frames), tuple(keypoint_names),
-                              tuple(lab_marker_names), config, base_train_error_mm=train.error_mm(np.zeros((len(names), 3))),
-                              base_holdout_error_mm=held.error_mm(np.zeros((len(names), 3))) if held else None)
+                              tuple(lab_marker_names), config, base_train_error_mm=train.error_mm(zero),
+                              base_holdout_error_mm=held.error_mm(zero) if held else None)
 
     def record(iteration: int, current: np.ndarray) -> None:
         entry = {"iteration": iteration, "train_error_mm": train.error_mm(current),
