@@ -7,19 +7,27 @@ the ``default`` preset) and test on the lab's other recording (another motion, n
 on the other lab's two recordings. Both augmenters get the same input keypoints, synthesised from the
 ground-truth markers (``core.synthetic.wild_keypoints``) and reduced to what MediaPipe gives
 (``data.INPUT_KEYPOINTS``: OpenCap derives the small toes): ``perfect`` (exactly the synthesis) and ``noisy``
-(the training's keypoint errors, one fixed draw: ``augmentations.corrupt_keypoints``). Errors are per RRIS40
+(``--draws`` fixed draws of the training's keypoint errors, errors pooled over them, each then through the
+temporal model's output smoother, as the service's default triangulation hands keypoints to the augmenter:
+``augmentations.corrupt_keypoints``). Errors are per RRIS40
 marker the lab model corrects, both models' markers against the recording's own in every frame where all
 exist. Each lab model is trained twice in the same run: ``before``, the ``default`` preset (no gate), and
 ``gated``, the same with the per-marker gate (``train``; ``--gate-blocks``, ``--gate-margin-mm``): both
 columns and both counts of markers worse than OpenCap are reported. Also: training time, inference time per
-1,000 frames. ``bmc-walk1.trc`` (lower body only: no shoulders for OpenCap's inputs) and
+1,000 frames. On the same-lab scenes, the gated model's error per marker split in the segment's frame
+(``_decomposition``) into its constant part (the length of the mean error vector: what a placement correction
+could still fix) and its varying part (the mean distance left once that mean is removed: what no fixed
+correction can fix, the floor of this model on that scene). A same-lab pair whose pelvis widths
+(``core.static_posture.pelvis_widths_mm``) differ by more than the kinematics' ``static_pelvis_mismatch_m`` had its
+markers placed apart: there is no placement to carry over, and its goal reads so. ``bmc-walk1.trc`` (lower
+body only: no shoulders for OpenCap's inputs) and
 ``pig-stairs-movement.c3d`` (no medial knee or ankle markers for the keypoints' joint centres) cannot be scenes.
 
 ``--bounds`` repeats the held-out scenes (perfect keypoints) for other values of ``bound_mm`` (the default
 was chosen on them: ``config.AugmenterTrainingConfig``).
 
     python -m anatomocap.benchmarks.lab_augmenter [--record] [--iterations N] [--bounds 15,20,30,40]
-        [--gate-blocks 4] [--gate-margin-mm 0.5]
+        [--gate-blocks 4] [--gate-margin-mm 0.5] [--draws 8]
 """
 
 from __future__ import annotations
@@ -37,8 +45,10 @@ from anatomocap.benchmarks.record import machine_description, record_section, to
 from anatomocap.core.augmenter_training.augmentations import corrupt_keypoints
 from anatomocap.core.augmenter_training.config import PRESETS
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS
-from anatomocap.core.augmenter_training.residual import ResidualAugmenter
+from anatomocap.core.augmenter_training.residual import ResidualAugmenter, marker_rotations
 from anatomocap.core.augmenter_training.train import train_residual
+from anatomocap.core.kinematics import KinematicsConfig
+from anatomocap.core.static_posture import RRIS40_POSTURE, pelvis_widths_mm
 from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.augmenter_model import load_opencap_lstm
@@ -52,23 +62,57 @@ CONDITIONS = ("perfect", "noisy")
 GOAL_MM = 25.0
 
 
-def _keypoints(recording, condition: str, seed: int) -> Trajectories:
-    """The scene's input: the synthesised keypoints MediaPipe gives, perfect or with one fixed draw of errors."""
+def _inputs(recording, condition: str, draws: int = 1) -> list[Trajectories]:
+    """The scene's inputs: the synthesised keypoints MediaPipe gives, ``perfect`` (one) or ``noisy`` (``draws``
+    fixed draws of errors, seeds 7, 8, …: one draw's left/right swaps and slow offsets move a scene's mean by
+    several mm)."""
     wild = wild_keypoints(recording.markers).select(INPUT_KEYPOINTS)
-    if condition == "noisy":
-        points = corrupt_keypoints(wild.points, wild.names, PRESETS["default"].augmentation,
-                                   recording.markers.frame_rate, np.random.default_rng(seed))
-        wild = wild.with_points(points)
-    return wild
+    if condition != "noisy":
+        return [wild]
+    return [wild.with_points(corrupt_keypoints(wild.points, wild.names, PRESETS["default"].augmentation,
+                                               recording.markers.frame_rate, np.random.default_rng(7 + draw)))
+            for draw in range(draws)]
 
 
-def _errors_mm(augmenter, recording, keypoints: Trajectories, names) -> dict[str, np.ndarray]:
-    """Per marker of ``names`` the error samples (mm) against the recording, frames where every one exists."""
-    markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
-    distance = 1000 * np.stack([np.linalg.norm(markers.marker(n) - recording.markers.marker(n), axis=1)
-                                for n in names], axis=1)
+def _errors_mm(augmenter, recording, inputs: list[Trajectories], names) -> dict[str, np.ndarray]:
+    """Per marker of ``names`` the error samples (mm) against the recording, pooled over ``inputs``, frames
+    where every one exists."""
+    rows = []
+    for keypoints in inputs:
+        markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+        rows.append(1000 * np.stack([np.linalg.norm(markers.marker(n) - recording.markers.marker(n), axis=1)
+                                     for n in names], axis=1))
+    distance = np.concatenate(rows)
     distance = distance[np.isfinite(distance).all(axis=1)]
     return {name: distance[:, k] for k, name in enumerate(names)}
+
+
+def _decomposition(augmenter, recording, inputs: list[Trajectories], names) -> dict[str, float]:
+    """The error split in each marker's segment frame, mean over ``names`` (mm): ``constant``, the length of
+    the mean error vector (what a fixed correction could still remove); ``varying``, the mean distance to
+    that mean (what it cannot: this model's floor on the scene). Pooled over ``inputs``, frames where every
+    marker and frame exist."""
+    parts = []
+    for keypoints in inputs:
+        markers = augmenter.augment(keypoints, recording.height_m, recording.mass_kg).markers
+        error = np.stack([recording.markers.marker(n) - markers.marker(n) for n in names], axis=1)
+        rotations = marker_rotations(keypoints.points, keypoints.names, names, augmenter.correction.frames)
+        parts.append(1000 * np.einsum("fmji,fmj->fmi", rotations, error))
+    local = np.concatenate(parts)
+    local = local[np.isfinite(local).all(axis=(1, 2))]
+    mean = local.mean(axis=0)
+    return {"constant": float(np.linalg.norm(mean, axis=1).mean()),
+            "varying": float(np.linalg.norm(local - mean, axis=2).mean(axis=1).mean())}
+
+
+def _placed_apart(a, b) -> dict | None:
+    """Both recordings' pelvis widths {ASIS, PSIS: (a mm, b mm)} where one differs by more than the kinematics'
+    limit (their markers were placed apart), else None."""
+    widths = [pelvis_widths_mm(r.markers, RRIS40_POSTURE) for r in (a, b)]
+    limit_mm = KinematicsConfig().static_pelvis_mismatch_m * 1000
+    pairs = {name: (widths[0][name], widths[1][name]) for name in widths[0]
+             if widths[0][name] is not None and widths[1][name] is not None}
+    return pairs if any(abs(x - y) > limit_mm for x, y in pairs.values()) else None
 
 
 def _mean(errors: dict[str, np.ndarray]) -> float:
@@ -86,7 +130,7 @@ def _bound_sweep(recordings: dict, lab_of: dict, opencap, config, bounds) -> lis
             names = trained.correction.marker_names
             for test_file, test in recordings.items():
                 if test_file != train_file:
-                    keypoints = _keypoints(test, "perfect", seed=7)
+                    keypoints = _inputs(test, "perfect")
                     mine = _errors_mm(ours, test, keypoints, names)
                     theirs = _errors_mm(opencap, test, keypoints, names)
                     rows.append({"bound_mm": bound, "model": train_file, "scene": test_file,
@@ -98,7 +142,7 @@ def _bound_sweep(recordings: dict, lab_of: dict, opencap, config, bounds) -> lis
 
 
 def run(data: Path, *, iterations: int | None = None, record: bool = False, bounds=(), gate_blocks: int = 4,
-        gate_margin_mm: float = 0.5) -> dict:
+        gate_margin_mm: float = 0.5, draws: int = 8) -> dict:
     started = time.perf_counter()
     mocap = data / "mocap"
     opencap = load_opencap_lstm()
@@ -130,12 +174,15 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False, boun
             if test_file == train_file:
                 continue
             for condition in CONDITIONS:
-                keypoints = _keypoints(test, condition, seed=7)
+                keypoints = _inputs(test, condition, draws)
                 theirs = _errors_mm(opencap, test, keypoints, names)
                 errors = {label: _errors_mm(model, test, keypoints, names) for label, model in models.items()}
                 worse = {label: [n for n in names if np.mean(mine[n]) > np.mean(theirs[n])]
                          for label, mine in errors.items()}
-                row = {"model": train_file, "scene": test_file, "same_lab": lab_of[test_file] == lab_of[train_file],
+                same_lab = lab_of[test_file] == lab_of[train_file]
+                row = {"model": train_file, "scene": test_file, "same_lab": same_lab,
+                       "placed_apart": _placed_apart(recording, test) if same_lab else None,
+                       "decomposition": (_decomposition(models["lab"], test, keypoints, names) if same_lab else None),
                        "condition": condition, "lab_mm": _mean(errors["lab"]), "before_mm": _mean(errors["before"]),
                        "opencap_mm": _mean(theirs), "markers": len(names), "worse": worse["lab"],
                        "before_worse": worse["before"], "frames": len(next(iter(theirs.values())))}
@@ -148,7 +195,8 @@ def run(data: Path, *, iterations: int | None = None, record: bool = False, boun
     speed = _inference_speed(models["lab"], opencap, recordings[LABS["RRIS"][0]])
     sweep = _bound_sweep(recordings, lab_of, opencap, config, bounds)
     result = {"trained": trained_rows, "scenes": scenes, "per_marker": per_marker, "speed": speed, "sweep": sweep,
-              "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": gated_config}
+              "elapsed_s": time.perf_counter() - started, "load": os.getloadavg(), "config": gated_config,
+              "draws": draws}
     print(speed)
     if record:
         record_section("lab-augmenter", _markdown(result))
@@ -180,7 +228,8 @@ def _markdown(result: dict) -> str:
              f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (machine shared with other work); "
              f"{result['elapsed_s']:.0f} s in all.", "",
              "The lab model is OpenCap's LSTM v0.3 followed by one correction per marker, a fixed vector in the "
-             "frame of its segment (`core/augmenter_training/residual.py`), learnt from ONE recording of the lab "
+             "frame of its segment (`core/augmenter_training/residual.py`; the arm frames "
+             f"`{config.segment_frames}`, `segment_frames.py`), learnt from ONE recording of the lab "
              f"(the `default` preset: the clean keypoints and {config.noisy_draws} noisy copies, corrections "
              f"bounded at {config.bound_mm:g} mm, pulled toward zero with a prior of {config.prior_s:g} s, "
              f"{config.max_iterations} Adam steps): `before`, the default, as on main. `gated`: the same training "
@@ -189,8 +238,11 @@ def _markdown(result: dict) -> str:
              "learnt on all but one and measured on that one, in turn, and a marker keeps its correction only "
              f"where it lowers that marker's error on every block by more than {config.gate_margin_mm:g} mm, else "
              "it stays at OpenCap's place. Both are trained in the same run. Inputs: keypoints synthesised from "
-             "each recording's markers, MediaPipe's set (OpenCap derives the small "
-             "toes); heights estimated from the markers, mass 70 kg. Errors: mean distance to the recording's own "
+             "each recording's markers, MediaPipe's set (OpenCap derives the small toes), `perfect` or `noisy` "
+             f"({result['draws']} fixed draws of the training's keypoint errors, errors pooled over them, each "
+             "then through the temporal model's output smoother, as "
+             "the service's default triangulation hands them to the augmenter; the noisy training copies "
+             "alike); heights estimated from the markers, mass 70 kg. Errors: mean distance to the recording's own "
              "markers over the 29 RRIS40 markers both give, every frame. The lab's other markers (head, sternum, "
              "xiphoid, T10) have no OpenCap counterpart and are not given. Goal (issue 29): ≤ 25 mm on the lab's "
              "held-out recording, never worse than OpenCap elsewhere, marker by marker.", "",
@@ -213,10 +265,25 @@ def _markdown(result: dict) -> str:
         kind = "same lab, other motion" if r["same_lab"] else "other lab"
         goal = ((f"≤ {GOAL_MM:g}: {'yes' if r['lab_mm'] <= GOAL_MM else 'NO'}") if r["same_lab"] else
                 f"≤ OpenCap: {'yes' if r['lab_mm'] <= r['opencap_mm'] else 'NO'}")
+        if r["placed_apart"]:
+            kind = "same lab, markers placed apart (pelvis widths " + ", ".join(
+                f"{name} {x:.0f} / {y:.0f} mm" for name, (x, y) in r["placed_apart"].items()) + ")"
+            goal = f"≤ {GOAL_MM:g}: n/a, no placement to carry over ({r['lab_mm']:.1f} mm)"
         worse = ", ".join(r["worse"]) if r["worse"] else "none"
         lines.append(f"| {r['model']} | {r['scene']} | {kind} | {r['condition']} | {r['lab_mm']:.1f} "
                      f"({r['before_mm']:.1f}) | {r['opencap_mm']:.1f} | {r['lab_mm'] - r['opencap_mm']:+.1f} | "
                      f"{goal} | {len(r['before_worse'])} → {len(r['worse'])} | {worse} |")
+    lines += ["", "Same-lab scenes, the gated model's error split in each marker's segment frame (mean over the "
+              "markers, mm): `constant`, the length of the mean error vector, what a fixed placement correction "
+              "could still remove; `varying`, the mean distance to that mean, what no fixed correction can (the "
+              "floor of this model on the scene, reached only by a correction learnt on the scene itself):", "",
+              "| learnt from | scene | keypoints | lab model (gated) | constant left | varying (floor) |",
+              "|---|---|---|---|---|---|"]
+    for r in result["scenes"]:
+        if r["decomposition"]:
+            d = r["decomposition"]
+            lines.append(f"| {r['model']} | {r['scene']} | {r['condition']} | {r['lab_mm']:.1f} | "
+                         f"{d['constant']:.1f} | {d['varying']:.1f} |")
     zeroed = {r["model"]: set(r["zeroed"]) for r in result["trained"]}
     for model in dict.fromkeys(m for m, _ in result["per_marker"]):
         tests = [t for m, t in result["per_marker"] if m == model]
@@ -257,10 +324,11 @@ def main() -> None:
     parser.add_argument("--bounds", default="", help="other bound_mm values to compare, e.g. 15,20,30,40")
     parser.add_argument("--gate-blocks", type=int, default=4, help="the gated model's blocks of time")
     parser.add_argument("--gate-margin-mm", type=float, default=0.5, help="the gated model's margin")
+    parser.add_argument("--draws", type=int, default=8, help="draws of keypoint errors per noisy scene")
     args = parser.parse_args()
     bounds = [float(b) for b in args.bounds.split(",") if b.strip()]
     run(args.data or shared_data_dir(), iterations=args.iterations, record=args.record, bounds=bounds,
-        gate_blocks=args.gate_blocks, gate_margin_mm=args.gate_margin_mm)
+        gate_blocks=args.gate_blocks, gate_margin_mm=args.gate_margin_mm, draws=args.draws)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from anatomocap.core.config import CheckedConfig, integer, number
+from anatomocap.core.augmenter_training.segment_frames import FRAME_DEFINITIONS
+from anatomocap.core.config import CheckedConfig, choice, integer, number
 from anatomocap.core.errors import InvalidConfig
 
 
@@ -27,6 +28,9 @@ class AugmentationConfig(CheckedConfig, what="augmentation"):
         swap_rate_hz, swap_duration_s: bursts where a left/right keypoint pair trade places (the commonest gross
             error of 2D detectors, MARKERSET.md), surviving triangulation.
         outlier_probability, outlier_m: single-frame gross errors of a keypoint and their per-axis spread (m).
+        smoothed: the corrupted keypoints then go through the temporal model's output smoother (its
+            ``robust-smoother`` preset: ``core.triangulation.temporal``), as the service's default triangulation
+            (``temporal``) hands its keypoints to the augmenter; False: as ``strategic`` hands them, unsmoothed.
     """
 
     noise_m: float = number(0.006, at_least=0)
@@ -38,11 +42,12 @@ class AugmentationConfig(CheckedConfig, what="augmentation"):
     swap_duration_s: float = number(0.1, above=0)
     outlier_probability: float = number(0.003, at_least=0, at_most=1)
     outlier_m: float = number(0.05, at_least=0)
+    smoothed: bool = choice(True, (True, False))
 
 
 #: No keypoint errors at all (evaluation on clean keypoints, tests).
 NO_AUGMENTATION = AugmentationConfig(noise_m=0.0, bias_m=0.0, dropout_rate_hz=0.0, swap_rate_hz=0.0,
-                                     outlier_probability=0.0)
+                                     outlier_probability=0.0, smoothed=False)
 
 
 @dataclass(frozen=True)
@@ -51,6 +56,10 @@ class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="tra
 
     Attributes:
         augmentation: the keypoint errors of the noisy copies of each training recording.
+        segment_frames: the frames the corrections live in (``segment_frames.FRAME_DEFINITIONS``; stored with
+            the model, and a checkpoint without it was trained in ``"trunk-x"``). ``"elbow-plane"`` lowered
+            every same-lab held-out scene of the lab-augmenter benchmark by 0.1–0.3 mm and the other-lab
+            scenes by 0.25 mm on the mean (markers worse than OpenCap 135 → 121 over them; ``docs/benchmarks.md``).
         noisy_draws: noisy copies of each recording trained on beside the clean one (OpenCap is run on each).
         bound_mm: no correction is longer than this: a lab places a landmark centimetres from where OpenCap's
             training lab did; a larger disagreement in one recording is mostly OpenCap failing in that
@@ -75,6 +84,7 @@ class AugmenterTrainingConfig(CheckedConfig, what="augmenter training", key="tra
     """
 
     augmentation: AugmentationConfig = field(default_factory=AugmentationConfig)
+    segment_frames: str = choice("elbow-plane", FRAME_DEFINITIONS)
     noisy_draws: int = integer(2, at_least=0)
     bound_mm: float = number(20.0, above=0)
     prior_s: float = number(0.25, at_least=0)
