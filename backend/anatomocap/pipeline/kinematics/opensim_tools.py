@@ -103,8 +103,20 @@ def _run_scale_tool(opensim, tool, work: Path) -> Path:
     return work / SCALED_MODEL
 
 
-def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) -> None:
-    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``.
+def _ik_coordinate_tasks(opensim, profile: MarkerSetProfile, work: Path) -> list:
+    """The coordinate tasks the profile's IK setup applies to every trial frame (copies; the wheel's and the
+    RRIS40 IK setups hold ``L5_S1_Flex_Ext`` at the model's default, 0, with weight 0.1)."""
+    setup = _copy_resource(profile.ik_setup, work / "ik_tasks.xml")
+    tool = opensim.InverseKinematicsTool(str(setup))   # kept: its task set is a view
+    tasks = tool.getIKTaskSet()
+    return [tasks.get(i).clone() for i in range(tasks.getSize())
+            if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None and tasks.get(i).getApply()]
+
+
+def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, profile: MarkerSetProfile,
+                  work: Path) -> None:
+    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``,
+    and the coordinate tasks of the profile's IK setup.
 
     The MarkerPlacer solves one IK frame of the static pose with its tasks, then moves the markers onto the
     measured ones in that pose, so the pose it finds becomes the zero of every later IK (ALGORITHMS.md §9).
@@ -112,11 +124,19 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) 
     wheel's ``Markers_LSTM.xml`` places that is a crouch (28° / 23° of knee flexion on RRIS's standing trial),
     which every later angle then carries as an offset. The same tasks serve every marker set, so markerless
     and marker-based kinematics define their zero alike.
+
+    The IK setup's own tasks (lumbar flexion held at 0, weight 0.1, in every setup; OpenCap's scaling setup
+    holds its lumbar extension at 0 with 0.1 too, ALGORITHMS.md §9) are kept, so that the static is solved
+    with the priors of every trial frame: left free, RRIS's static solved at 4.4° of lumbar extension, its
+    torso markers were placed for that pose, and IK, pulling the lumbar joint back to 0, tilted the pelvis
+    under them (the reference's ASIS residuals 28 mm; the video path's hip flexion offset −3.0° / −2.2°,
+    docs/kinematics-static-pose.md, "The hip offset").
     """
     tasks = placer.getIKTaskSet()
     for i in range(tasks.getSize()):
         if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None:
             tasks.get(i).setApply(False)
+    held = []
     for name, degrees in neutral.items():
         task = opensim.IKCoordinateTask()
         task.setName(name)
@@ -124,7 +144,10 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) 
         task.setWeight(weight)
         task.setValueType(opensim.IKCoordinateTask.ManualValue)
         task.setValue(float(np.radians(degrees)))
-        index = tasks.getIndex(name)
+        held.append(task)
+    held += [task for task in _ik_coordinate_tasks(opensim, profile, work) if task.getName() not in neutral]
+    for task in held:
+        index = tasks.getIndex(task.getName())
         if index >= 0:
             tasks.remove(index)
         tasks.cloneAndAppend(task)
@@ -138,7 +161,8 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
         static: (F, K, 3) metres, Z up; the frames of ``pose`` are used (their mean, as ScaleTool does).
         work: an empty scratch folder; ``scaled.osim`` is written there.
         neutral: model coordinates held at 0 rad in the static pose (``KinematicsConfig.neutral_coordinates``),
-            the setup file's own coordinate tasks switched off; ``None`` keeps the setup file's tasks.
+            the setup file's own coordinate tasks switched off and the IK setup's applied
+            (:func:`_hold_neutral`); ``None`` keeps the setup file's tasks.
         neutral_weight: their tasks' weight.
 
     Returns:
@@ -166,7 +190,7 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setOutputMotionFileName(STATIC_POSE)
     placer.setOutputMarkerFileName("")
     if neutral is not None:
-        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight)
+        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight, profile, work)
     return _run_scale_tool(opensim, tool, work)
 
 
@@ -348,7 +372,7 @@ def place_markers_per_side(markers: Trajectories, model_path: Path, profile: Mar
         placer.setOutputModelFileName(f"placed_{side}.osim")
         placer.setOutputMotionFileName(f"static_pose_{side}.mot")
         placer.setOutputMarkerFileName("")
-        _hold_neutral(opensim, placer, held_deg[side], weight)
+        _hold_neutral(opensim, placer, held_deg[side], weight, profile, work)
         tool.printToXML(str(work / f"place_{side}.xml"))
         _run("marker placement", lambda side=side: opensim.ScaleTool(str(work / f"place_{side}.xml")).run())
         _check_output("marker placement", work / f"placed_{side}.osim")
