@@ -14,12 +14,15 @@ import numpy as np
 import pytest
 
 from anatomocap.core.errors import InvalidConfig
-from anatomocap.core.kinematics import KinematicsConfig, Subject
+from anatomocap.core.kinematics import KinematicsConfig, Subject, static_pose_of
 from anatomocap.core.reconstruction import reconstruct
 from anatomocap.core.synthetic.corruption import CorruptionModel
 from anatomocap.core.synthetic.wild_keypoints import simulate_wild_scene
 from anatomocap.core.trajectories import Trajectories
+from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.pipeline.augment import augment_trajectories
+from anatomocap.pipeline.kinematics.marker_sets import PROFILES
+from anatomocap.pipeline.kinematics.opensim_tools import scale_model, static_pose_deg
 from anatomocap.pipeline.kinematics.run import reference_from_markers, run_kinematics
 from anatomocap.pipeline.simulate import source_trajectories
 
@@ -77,6 +80,25 @@ def test_both_paths_take_the_static_trial_as_the_neutral(rris_video_path):
                                                                                          measured)
         assert document["warnings"] == [], document["warnings"]
 
+
+
+def test_no_hip_flexion_offset_on_the_video_path(rris_video_path):
+    """The MarkerPlacer holds the lumbar joint as IK does (#29): with it free, RRIS's static solved at 4.4° of
+    lumbar extension, IK pulled the lumbar back to 0 and tilted the pelvis under the torso markers, and the
+    video path read hip flexion −3.0° / −2.2° against the reference (docs/kinematics-static-pose.md)."""
+    summary, _ = rris_video_path
+    for hip in ("hip_flexion_r", "hip_flexion_l"):
+        assert abs(summary["coordinates"][hip]["bias_deg"]) < 2.0, summary["coordinates"][hip]
+
+
+def test_the_static_is_solved_with_the_lumbar_joint_as_ik_holds_it(shared_data, tmp_path):
+    static = read_ground_truth(shared_data / "mocap" / "rris-static.tsv")
+    profile, config = PROFILES["rris40"], KinematicsConfig()
+    pose = static_pose_of(static, profile.required, config, static_trial=True)
+    scale_model(static, pose, profile, SUBJECT, tmp_path, neutral=config.neutral_coordinates(),
+                neutral_weight=config.static_neutral_weight)
+    lumbar = static_pose_deg(tmp_path, ["L5_S1_Flex_Ext"])["L5_S1_Flex_Ext"]
+    assert abs(lumbar) < 1.5, lumbar       # 4.4° with the lumbar joint free
 
 def test_the_static_neutral_is_checked():
     assert KinematicsConfig(static_neutral=["knee_angle"]).neutral_coordinates() == ("knee_angle_r", "knee_angle_l")
