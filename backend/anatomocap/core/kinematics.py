@@ -78,7 +78,10 @@ class KinematicsConfig:
         static_neutral: joints (model coordinates without the ``_r``/``_l`` side) the static pose holds at 0°
             while the MarkerPlacer solves it, so that the static trial is the anatomical neutral of every later
             angle, for every marker set alike (markerless and marker-based); the setup files' own coordinate
-            tasks are replaced. Empty: no coordinate task, the static pose is whatever the markers alone give.
+            tasks are replaced; a static trial's placement applies the IK setup's own coordinate tasks too
+            (lumbar flexion at 0°, weight 0.1), so that the static is solved with the priors of every trial
+            frame (the per-leg placement on a dynamic trial does not: ``opensim_tools._hold_neutral``). Empty:
+            no coordinate task of the legs, the static pose's legs are whatever the markers alone give.
             ``None``: the setup files' own tasks (the previous default, preset ``setup-files``: the wheel's
             ``Scaling_Setup_Pose2Sim_LSTM.xml`` leaves hips and knees free, ``Scaling_Setup_RRIS40.xml``
             holds knees and ankles), so that markerless and marker-based trials get different zeros.

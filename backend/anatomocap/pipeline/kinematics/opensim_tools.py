@@ -113,10 +113,9 @@ def _ik_coordinate_tasks(opensim, profile: MarkerSetProfile, work: Path) -> list
             if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None and tasks.get(i).getApply()]
 
 
-def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, profile: MarkerSetProfile,
-                  work: Path) -> None:
+def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, also: Sequence = ()) -> None:
     """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``,
-    and the coordinate tasks of the profile's IK setup.
+    and the tasks ``also`` (:func:`_ik_coordinate_tasks`) for the coordinates ``neutral`` does not name.
 
     The MarkerPlacer solves one IK frame of the static pose with its tasks, then moves the markers onto the
     measured ones in that pose, so the pose it finds becomes the zero of every later IK (ALGORITHMS.md §9).
@@ -125,12 +124,15 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, 
     which every later angle then carries as an offset. The same tasks serve every marker set, so markerless
     and marker-based kinematics define their zero alike.
 
-    The IK setup's own tasks (lumbar flexion held at 0, weight 0.1, in every setup; OpenCap's scaling setup
-    holds its lumbar extension at 0 with 0.1 too, ALGORITHMS.md §9) are kept, so that the static is solved
-    with the priors of every trial frame: left free, RRIS's static solved at 4.4° of lumbar extension, its
-    torso markers were placed for that pose, and IK, pulling the lumbar joint back to 0, tilted the pelvis
-    under them (the reference's ASIS residuals 28 mm; the video path's hip flexion offset −3.0° / −2.2°,
-    docs/kinematics-static-pose.md, "The hip offset").
+    A static trial's placement (:func:`scale_model`) passes the IK setup's own tasks as ``also`` (lumbar
+    flexion held at 0, weight 0.1, in every setup; OpenCap's scaling setup holds its lumbar extension at 0 with 0.1
+    too, ALGORITHMS.md §9), so that the static is solved with the priors of every trial frame: left free,
+    RRIS's static solved at −4.4° of lumbar flexion, its torso markers were placed for that pose, and IK,
+    pulling the lumbar joint back to 0, tilted the pelvis under them (the reference's pelvis 5.3° off its own
+    pelvis markers, ASIS residuals 28 mm; the video path's hip flexion offset −3.0° / −2.2°;
+    docs/kinematics-static-pose.md, "The hip offset"). The per-leg placement on a dynamic trial
+    (:func:`place_markers_per_side`) does not: there the anatomical markers' angles scaled from RRIS's walk
+    read 7.29° against marker-based IK with them, 3.99° without (hip flexion −15°; 2026-12-25).
     """
     tasks = placer.getIKTaskSet()
     for i in range(tasks.getSize()):
@@ -145,7 +147,7 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, 
         task.setValueType(opensim.IKCoordinateTask.ManualValue)
         task.setValue(float(np.radians(degrees)))
         held.append(task)
-    held += [task for task in _ik_coordinate_tasks(opensim, profile, work) if task.getName() not in neutral]
+    held += [task for task in also if task.getName() not in neutral]
     for task in held:
         index = tasks.getIndex(task.getName())
         if index >= 0:
@@ -190,7 +192,8 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setOutputMotionFileName(STATIC_POSE)
     placer.setOutputMarkerFileName("")
     if neutral is not None:
-        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight, profile, work)
+        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight,
+                      _ik_coordinate_tasks(opensim, profile, work))
     return _run_scale_tool(opensim, tool, work)
 
 
@@ -372,7 +375,7 @@ def place_markers_per_side(markers: Trajectories, model_path: Path, profile: Mar
         placer.setOutputModelFileName(f"placed_{side}.osim")
         placer.setOutputMotionFileName(f"static_pose_{side}.mot")
         placer.setOutputMarkerFileName("")
-        _hold_neutral(opensim, placer, held_deg[side], weight, profile, work)
+        _hold_neutral(opensim, placer, held_deg[side], weight)
         tool.printToXML(str(work / f"place_{side}.xml"))
         _run("marker placement", lambda side=side: opensim.ScaleTool(str(work / f"place_{side}.xml")).run())
         _check_output("marker placement", work / f"placed_{side}.osim")
