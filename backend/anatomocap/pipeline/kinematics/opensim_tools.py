@@ -103,8 +103,19 @@ def _run_scale_tool(opensim, tool, work: Path) -> Path:
     return work / SCALED_MODEL
 
 
-def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) -> None:
-    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``.
+def _ik_coordinate_tasks(opensim, profile: MarkerSetProfile, work: Path) -> list:
+    """The coordinate tasks the profile's IK setup applies to every trial frame (copies; the wheel's and the
+    RRIS40 IK setups hold ``L5_S1_Flex_Ext`` at the model's default, 0, with weight 0.1)."""
+    setup = _copy_resource(profile.ik_setup, work / "ik_tasks.xml")
+    tool = opensim.InverseKinematicsTool(str(setup))   # kept: its task set is a view
+    tasks = tool.getIKTaskSet()
+    return [tasks.get(i).clone() for i in range(tasks.getSize())
+            if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None and tasks.get(i).getApply()]
+
+
+def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float, also: Sequence = ()) -> None:
+    """Replace the MarkerPlacer's coordinate tasks by ``neutral`` {coordinate: degrees} held with ``weight``,
+    and the tasks ``also`` (:func:`_ik_coordinate_tasks`) for the coordinates ``neutral`` does not name.
 
     The MarkerPlacer solves one IK frame of the static pose with its tasks, then moves the markers onto the
     measured ones in that pose, so the pose it finds becomes the zero of every later IK (ALGORITHMS.md §9).
@@ -112,11 +123,22 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) 
     wheel's ``Markers_LSTM.xml`` places that is a crouch (28° / 23° of knee flexion on RRIS's standing trial),
     which every later angle then carries as an offset. The same tasks serve every marker set, so markerless
     and marker-based kinematics define their zero alike.
+
+    A static trial's placement (:func:`scale_model`) passes the IK setup's own tasks as ``also`` (lumbar
+    flexion held at 0, weight 0.1, in every setup; OpenCap's scaling setup holds its lumbar extension at 0 with 0.1
+    too, ALGORITHMS.md §9), so that the static is solved with the priors of every trial frame: left free,
+    RRIS's static solved at −4.4° of lumbar flexion, its torso markers were placed for that pose, and IK,
+    pulling the lumbar joint back to 0, tilted the pelvis under them (the reference's pelvis 5.3° off its own
+    pelvis markers, ASIS residuals 28 mm; the video path's hip flexion offset −3.0° / −2.2°;
+    docs/kinematics-static-pose.md, "The hip offset"). The per-leg placement on a dynamic trial
+    (:func:`place_markers_per_side`) does not: there the anatomical markers' angles scaled from RRIS's walk
+    read 7.29° against marker-based IK with them, 3.99° without (hip flexion −15°; 2026-12-25).
     """
     tasks = placer.getIKTaskSet()
     for i in range(tasks.getSize()):
         if opensim.IKCoordinateTask.safeDownCast(tasks.get(i)) is not None:
             tasks.get(i).setApply(False)
+    held = []
     for name, degrees in neutral.items():
         task = opensim.IKCoordinateTask()
         task.setName(name)
@@ -124,7 +146,10 @@ def _hold_neutral(opensim, placer, neutral: Mapping[str, float], weight: float) 
         task.setWeight(weight)
         task.setValueType(opensim.IKCoordinateTask.ManualValue)
         task.setValue(float(np.radians(degrees)))
-        index = tasks.getIndex(name)
+        held.append(task)
+    held += [task for task in also if task.getName() not in neutral]
+    for task in held:
+        index = tasks.getIndex(task.getName())
         if index >= 0:
             tasks.remove(index)
         tasks.cloneAndAppend(task)
@@ -138,7 +163,8 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
         static: (F, K, 3) metres, Z up; the frames of ``pose`` are used (their mean, as ScaleTool does).
         work: an empty scratch folder; ``scaled.osim`` is written there.
         neutral: model coordinates held at 0 rad in the static pose (``KinematicsConfig.neutral_coordinates``),
-            the setup file's own coordinate tasks switched off; ``None`` keeps the setup file's tasks.
+            the setup file's own coordinate tasks switched off and the IK setup's applied
+            (:func:`_hold_neutral`); ``None`` keeps the setup file's tasks.
         neutral_weight: their tasks' weight.
 
     Returns:
@@ -166,7 +192,8 @@ def scale_model(static: Trajectories, pose: StaticPose, profile: MarkerSetProfil
     placer.setOutputMotionFileName(STATIC_POSE)
     placer.setOutputMarkerFileName("")
     if neutral is not None:
-        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight)
+        _hold_neutral(opensim, placer, dict.fromkeys(neutral, 0.0), neutral_weight,
+                      _ik_coordinate_tasks(opensim, profile, work))
     return _run_scale_tool(opensim, tool, work)
 
 
