@@ -2520,6 +2520,30 @@ export interface components {
             /** Warnings */
             warnings: components["schemas"]["KinematicsWarning"][];
         };
+        /**
+         * Heading
+         * @description The turn about the vertical applied to a trial's markers before scaling and IK, so that it faces the
+         *     model's forward axis and the pelvis angles are relative to its direction of progression
+         *     (``core.heading``).
+         */
+        Heading: {
+            /**
+             * Rotation Deg
+             * @description Degrees about the vertical (world +Z, counter-clockwise from above).
+             */
+            rotation_deg: number;
+            /**
+             * Source
+             * @description travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the pelvis's mean facing (the horizontal perpendicular of its right-to-left axis).
+             * @enum {string}
+             */
+            source: "travel" | "facing";
+            /**
+             * Travel M
+             * @description The pelvis centre's horizontal travel, first to last known frame, m.
+             */
+            travel_m: number;
+        };
         /** HealthOut */
         HealthOut: {
             /**
@@ -2728,6 +2752,8 @@ export interface components {
             /** Frames */
             frames: number;
             gait: components["schemas"]["GaitDocument"];
+            /** @description The trial's turn; null in a summary written before turns. */
+            heading?: components["schemas"]["Heading"] | null;
             /** Ik Ms Per Frame */
             ik_ms_per_frame: number;
             ik_residuals_mm: components["schemas"]["IkResiduals"];
@@ -3786,6 +3812,8 @@ export interface components {
              * @description dynamic-trial: the confident frames the lengths are from.
              */
             frames_used?: number | null;
+            /** @description static-trial: the static trial's own turn (by its facing). */
+            heading?: components["schemas"]["Heading"] | null;
             /**
              * Mean Speed M S
              * @description Mean marker speed of the frames scaled from, m/s.

@@ -336,6 +336,18 @@ class LegPlacement(BaseModel):
     solved_deg: dict[str, float] = Field(description="Their values in the solved pose, degrees.")
 
 
+class Heading(BaseModel):
+    """The turn about the vertical applied to a trial's markers before scaling and IK, so that it faces the
+    model's forward axis and the pelvis angles are relative to its direction of progression
+    (``core.heading``)."""
+
+    rotation_deg: float = Field(description="Degrees about the vertical (world +Z, counter-clockwise from above).")
+    source: Literal["travel", "facing"] = Field(description=(
+        "travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the "
+        "pelvis's mean facing (the horizontal perpendicular of its right-to-left axis)."))
+    travel_m: float = Field(description="The pelvis centre's horizontal travel, first to last known frame, m.")
+
+
 class StaticPose(BaseModel):
     """How the model was scaled: from the session's static trial, else a still window of the trial, else the
     trial itself (segment lengths over its confident frames, as Pose2Sim scales)."""
@@ -370,6 +382,7 @@ class StaticPose(BaseModel):
         "set's places."))
     expected_error: ScalingError | None = Field(None, description="dynamic-trial: its measured error; null where "
                                                 "not measured for this marker set.")
+    heading: Heading | None = Field(None, description="static-trial: the static trial's own turn (by its facing).")
 
 
 class KinematicsSubject(BaseModel):
@@ -386,6 +399,7 @@ class KinematicsDocument(BaseModel):
     model: str
     subject: KinematicsSubject
     static: StaticPose
+    heading: Heading | None = Field(None, description="The trial's turn; null in a summary written before turns.")
     frames: int
     frame_rate: float
     coordinates: dict[str, CoordinateSummary]

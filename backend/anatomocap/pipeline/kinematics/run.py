@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from anatomocap.core import gait
+from anatomocap.core.heading import find_heading, turned
 from anatomocap.core.kinematics import (
     PRESETS,
     STATIC_NEUTRAL_JOINTS,
@@ -304,7 +305,11 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     """Scale the model from the static pose, run IK on ``markers`` and summarise.
 
     Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, and augmented
-    markers back to OpenCap's names for the ``lstm`` set.
+    markers back to OpenCap's names for the ``lstm`` set. Each trial is then turned about the vertical to face
+    the model's forward axis (``core.heading``: the walk by its pelvis's travel, a static trial by its facing;
+    ``heading`` and ``static.heading`` in the summary), so that the pelvis angles are relative to the direction
+    of progression (``pelvis_tilt`` sagittal, ``pelvis_list`` obliquity, ``pelvis_rotation`` ≈ 0 walking
+    straight); the gait report is computed from the markers as given.
 
     Args:
         markers: the dynamic trial, (F, K, 3) metres, Z up.
@@ -333,7 +338,14 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     check_trial(markers, profile.required, config, "trial")
     if static is not None:
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
+    world = markers
+    heading = find_heading(markers, profile.gait.pelvis)
+    markers = turned(markers, heading.rotation_deg)
+    static_heading = find_heading(static, profile.gait.pelvis) if static is not None else None
+    static = turned(static, static_heading.rotation_deg) if static is not None else None
     model, static_document = _scaled_model(markers, static, profile, subject, config, work, ik_workers)
+    if static_heading is not None:
+        static_document = {**static_document, "heading": static_heading.to_dict()}
     ik = inverse_kinematics(markers, model, profile, work, workers=ik_workers)
     angles = ik.angles
     coordinates = coordinate_summary(angles, reference)
@@ -345,6 +357,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "model": Path(MODEL[1]).name,
         "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg},
         "static": static_document,
+        "heading": heading.to_dict(),
         "frames": int(len(angles.time_s)),
         "frame_rate": markers.frame_rate,
         "coordinates": coordinates,
@@ -356,7 +369,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "ik_seconds": round(ik.seconds, 4),
         "ik_ms_per_frame": round(ik.seconds / max(len(angles.time_s), 1) * 1e3, 4),
         "simulated": bool(markers.metadata.get("simulated", False)),
-        "gait": gait_report(markers, profile, angles, config, reference),
+        "gait": gait_report(world, profile, angles, config, reference),
         "expected_error": expected_error(profile.name, markers.metadata.get("method")),
         "warnings": static_warnings(static_document, config),
     }
