@@ -61,6 +61,9 @@ def test_kinematics_stage_problems_then_results(world, app, scene):
     assert summary["coordinates"]["knee_angle_r"]["rmse_deg"] is None
     motion = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/ik.mot")
     assert motion.status_code == 200 and "knee_angle_r" in motion.text
+    markers = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/ik.trc")
+    assert markers.status_code == 200 and markers.text.startswith("PathFileType") and "RASIS" in markers.text
+    assert summary["heading"]["source"] in ("travel", "facing")
     model = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/scaled.osim")
     assert model.status_code == 200 and "<Model" in model.text
     gait = world.call("clinician_a", "GET", f"/trials/{trial['id']}/kinematics/gait.json").json()

@@ -91,12 +91,13 @@ def test_session_report_json_pdf_comparison_band_and_access(world, app, scene):
             if curve["coordinate"] != "pelvis_rotation":
                 assert curve[side] == gait["curves"][curve["coordinate"]][side]
     # Pelvis rotation relative to the walk (issue 30's −97…−87°): the trial's curves less one constant angle,
-    # their circular mean zero; the SDs the trial's own.
+    # their circular mean zero; the SDs the trial's own. The kinematics already turns the walk to face the
+    # model's +X (#29, summary["heading"]), so the constant left is small.
     rotation = next(c for c in report["curves"] if c["coordinate"] == "pelvis_rotation")
     for side in SIDES:
         own = gait["curves"]["pelvis_rotation"][side]
         shift = (np.array(own["mean_deg"]) - np.array(rotation[side]["mean_deg"]) + 180) % 360 - 180
-        assert np.ptp(shift) < 1e-3 and abs(shift[0]) > 10 and rotation[side]["sd_deg"] == own["sd_deg"]
+        assert np.ptp(shift) < 1e-3 and abs(shift[0]) < 15 and rotation[side]["sd_deg"] == own["sd_deg"]
     both = np.deg2rad([v for side in SIDES for v in rotation[side]["mean_deg"]])
     assert abs(np.rad2deg(np.arctan2(np.sin(both).mean(), np.cos(both).mean()))) < 1e-2
     for curve in report["curves"]:

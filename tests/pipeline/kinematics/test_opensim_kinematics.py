@@ -17,7 +17,7 @@ from anatomocap.core.markerset import RRIS40
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io.ground_truth import read_ground_truth
 from anatomocap.io.opensim_storage import read_mot
-from anatomocap.io.trc import write_trc
+from anatomocap.io.trc import read_trc, write_trc
 from anatomocap.pipeline.kinematics.run import run_kinematics, write_kinematics
 
 runner = CliRunner()
@@ -133,9 +133,13 @@ def test_the_command_writes_its_files(rris, tmp_path):
                      "--mass-kg", 65, "--ground-truth", tmp_path / "walk.trc", "--ground-truth-static",
                      tmp_path / "static.trc")
     assert result.exit_code == 0, result.output
-    for name in ("ik.mot", "scaled.osim", "summary.json", "gait.json", "plots/angles.png"):
+    for name in ("ik.mot", "ik.trc", "scaled.osim", "summary.json", "gait.json", "plots/angles.png"):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
+    # ik.trc holds the markers IK solved: in OpenSim's axes (Y up), the walk turned to progress along +X
+    solved = read_trc(out / "ik.trc", y_up=False).select(["RASIS", "LASIS", "RPSIS", "LPSIS"]).points.mean(axis=1)
+    travel = solved[-1] - solved[0]
+    assert summary["heading"]["source"] == "travel" and travel[0] > 0.5 and abs(travel[2]) < 0.05 * travel[0], travel
     assert summary["coordinates"]["hip_flexion_r"]["rmse_deg"] == pytest.approx(0.0, abs=1e-3)
     knee = summary["expected_error"]["per_coordinate"]["knee_angle_r"]["rmse_deg"]
     assert f"expected error of the angles: {summary['expected_error']['mean_rmse_deg']:.1f}° mean RMSE (knees " \

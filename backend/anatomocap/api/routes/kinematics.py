@@ -28,7 +28,8 @@ for charts:
 - ``marker_set``, ``model``, ``subject``, ``frames``, ``frame_rate``, ``ik_seconds``, ``ik_ms_per_frame``,
   ``simulated``.
 
-Files: ``…/kinematics/ik.mot`` (OpenSim motion, degrees), ``…/kinematics/scaled.osim``,
+Files: ``…/kinematics/ik.mot`` (OpenSim motion, degrees), ``…/kinematics/ik.trc`` (the markers IK solved, turned to
+face the model's +X), ``…/kinematics/scaled.osim``,
 ``…/kinematics/gait.json`` (the ``gait`` member with ``expected_error`` and ``warnings``),
 ``…/kinematics/plots`` and ``…/kinematics/plots/{name}`` (PNG). 404 problem ``not-processed`` /
 ``result-not-produced`` as for the other results.
@@ -45,7 +46,7 @@ from anatomocap.api.routing import ApiRoute
 from anatomocap.api.schemas.common import DbInt
 from anatomocap.api.schemas.documents import GaitFile, KinematicsDocument
 from anatomocap.services import results
-from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY
+from anatomocap.services.stages.kinematics import GAIT, MOT, OSIM, PLOT_PREFIX, SUMMARY, TRC
 
 router = APIRouter(prefix="/trials", tags=["kinematics"], route_class=ApiRoute, responses=PROBLEM_RESPONSES)
 
@@ -71,6 +72,14 @@ def get_kinematics(trial_id: DbInt, request: Request, actor: CurrentActor, db: D
             responses={200: {"content": {"text/plain": {}}, "description": "OpenSim motion (degrees)."}})
 def get_motion(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
     return _artifact(request, db, actor, trial_id, MOT, "ik.mot")
+
+
+@router.get("/{trial_id}/kinematics/ik.trc", response_class=FileResponse,
+            responses={200: {"content": {"text/plain": {}}, "description": (
+                "The markers IK solved (mm, OpenSim's Y-up axes, turned to face the model's +X: the summary's "
+                "heading), the TRC to view ik.mot with.")}})
+def get_ik_markers(trial_id: DbInt, request: Request, actor: CurrentActor, db: Db) -> FileResponse:
+    return _artifact(request, db, actor, trial_id, TRC, "ik.trc")
 
 
 @router.get("/{trial_id}/kinematics/scaled.osim", response_class=FileResponse,

@@ -56,6 +56,7 @@ from anatomocap.core.static_posture import pelvis_widths_mm, static_posture_deg
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
+from anatomocap.io.trc import write_trc
 from anatomocap.pipeline.kinematics.marker_sets import (
     MODEL,
     WILD_TO_BODY25B,
@@ -161,13 +162,15 @@ _STATIC_REPORTED = tuple(f"{joint}_{side}" for joint in STATIC_NEUTRAL_JOINTS fo
 
 @dataclass(frozen=True)
 class KinematicsResult:
-    """What a kinematics run made: the summary document, IK's output and the scratch folder holding
-    ``scaled.osim`` and the motion."""
+    """What a kinematics run made: the summary document, IK's output, the scratch folder holding
+    ``scaled.osim`` and the motion, and the markers IK solved ((F, K, 3) metres, Z up, turned to face the model's
+    forward axis: ``summary["heading"]``)."""
 
     summary: dict
     ik: InverseKinematics
     model: Path
     work: Path
+    markers: Trajectories
 
 
 def gait_report(markers: Trajectories, profile: MarkerSetProfile, angles: JointAngles,
@@ -373,7 +376,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "expected_error": expected_error(profile.name, markers.metadata.get("method")),
         "warnings": static_warnings(static_document, config),
     }
-    return KinematicsResult(summary, ik, model, work)
+    return KinematicsResult(summary, ik, model, work, markers)
 
 
 def json_text(document: dict) -> str:
@@ -381,15 +384,17 @@ def json_text(document: dict) -> str:
 
 
 def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Write ``ik.mot``, ``scaled.osim``, ``summary.json``, ``gait.json`` (the summary's ``gait`` with its
-    ``expected_error`` and ``warnings``) and ``plots/*.png`` into ``out_dir``, each atomically; returns
-    {kind: path}."""
+    """Write ``ik.mot``, ``ik.trc`` (the markers IK solved, in OpenSim's Y-up axes as IK read them: turned to
+    face the model's forward axis), ``scaled.osim``, ``summary.json``, ``gait.json`` (the summary's ``gait``
+    with its ``expected_error`` and ``warnings``) and ``plots/*.png`` into ``out_dir``, each atomically;
+    returns {kind: path}."""
     from anatomocap.io.kinematics_plots import write_kinematics_plots
 
     out = Path(out_dir)
-    paths = {"ik_mot": out / "ik.mot", "scaled_osim": out / "scaled.osim", "summary": out / "summary.json",
-             "gait": out / "gait.json"}
+    paths = {"ik_mot": out / "ik.mot", "ik_trc": out / "ik.trc", "scaled_osim": out / "scaled.osim",
+             "summary": out / "summary.json", "gait": out / "gait.json"}
     install_file(result.ik.motion, paths["ik_mot"])
+    write_trc(result.markers, paths["ik_trc"], y_up=True)
     install_file(result.model, paths["scaled_osim"])
     gait_document = {**result.summary["gait"], "expected_error": result.summary["expected_error"],
                      "warnings": result.summary["warnings"]}

@@ -6,7 +6,8 @@ the first that exists of: the markers of the latest processed trial of kind ``st
 the stillest standing window of the trial itself, the trial itself (segment lengths over its confident frames,
 as Pose2Sim scales; ``static.source`` and ``static.description`` in the summary say which, and for the last
 ``static.expected_error`` its measured error). Outputs: ``kinematics`` (the summary JSON of
-``anatomocap.pipeline.kinematics.run``), ``kinematics_mot`` (``ik.mot``), ``kinematics_osim`` (the scaled model),
+``anatomocap.pipeline.kinematics.run``), ``kinematics_mot`` (``ik.mot``), ``kinematics_trc`` (``ik.trc``, the markers IK
+solved, turned to face the model's forward axis), ``kinematics_osim`` (the scaled model),
 ``kinematics_gait`` (``gait.json``) and PNG plots ``kinematics_plot_angles``, ``kinematics_plot_gait_curves``.
 """
 
@@ -23,9 +24,10 @@ from anatomocap.services.storage import Storage
 
 STATIC_MARKERS = "static_markers"
 SUMMARY, MOT, OSIM, GAIT = "kinematics", "kinematics_mot", "kinematics_osim", "kinematics_gait"
+TRC = "kinematics_trc"
 PLOT_PREFIX = "kinematics_plot_"
 MEDIA = {SUMMARY: "application/json", GAIT: "application/json", MOT: "text/plain; charset=utf-8",
-         OSIM: "application/xml"}
+         TRC: "text/plain; charset=utf-8", OSIM: "application/xml"}
 
 
 def _config(job_config: dict[str, Any], inputs: base.StageInputs) -> dict[str, Any]:
@@ -64,7 +66,7 @@ def _compute(plan: base.StagePlan, storage: Storage, progress: base.Progress, fo
     paths = write_kinematics(result, folder / "out")
     progress(1.0)
     meta = {"simulated": result.summary["simulated"], "marker_set": result.summary["marker_set"]}
-    kinds = {"summary": SUMMARY, "ik_mot": MOT, "scaled_osim": OSIM, "gait": GAIT}
+    kinds = {"summary": SUMMARY, "ik_mot": MOT, "ik_trc": TRC, "scaled_osim": OSIM, "gait": GAIT}
     outputs = [base.OutputFile(kinds[k], p, MEDIA[kinds[k]], meta) for k, p in paths.items() if k in kinds]
     outputs += [base.OutputFile(PLOT_PREFIX + k.removeprefix("plot_"), p, "image/png", {**meta, "plot": True})
                 for k, p in paths.items() if k.startswith("plot_")]
