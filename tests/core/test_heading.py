@@ -51,6 +51,15 @@ def test_a_walk_backwards_is_turned_by_its_travel():
     assert find_heading(backwards, PELVIS, min_travel_m=5.0).rotation_deg == pytest.approx(90.0)
 
 
+def test_a_walk_there_and_back_is_not_turned():
+    there = _pelvis(30.0, 3.0)
+    back = _pelvis(210.0, 3.0)
+    back = back.with_points(back.points + (there.points[-1].mean(axis=0) - back.points[0].mean(axis=0)))
+    both = Trajectories(np.concatenate([there.points, back.points]), PELVIS, 50.0, np.arange(100) / 50.0)
+    heading = find_heading(both, PELVIS)
+    assert (heading.source, heading.rotation_deg) == ("none", 0.0) and heading.travel_m < 0.2
+
+
 def test_no_pelvis_no_heading():
     walk = _pelvis(0.0, 3.0)
     walk.points[:, 2] = np.nan

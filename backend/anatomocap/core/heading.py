@@ -24,14 +24,19 @@ FORWARD = np.array([0.0, 1.0, 0.0])
 #: A trial whose pelvis travels at least this far (metres, horizontal, first to last known frame) is turned
 #: by its travel; a shorter one (a static trial, treadmill, a turn on the spot) by the pelvis's facing.
 MIN_TRAVEL_M = 0.5
+#: The facing gives the heading only where it is this consistent (the mean of the frames' unit facings at
+#: least this long): a walk there and back again ends where it began and faces both ways, and has no one
+#: heading; it is not turned.
+MIN_FACING_CONSISTENCY = 0.5
 
 
 @dataclass(frozen=True)
 class Heading:
     """The turn applied to a trial: ``rotation_deg`` about world +Z (counter-clockwise seen from above) that
     takes its direction of progression onto the model's forward axis, found by ``source``: ``travel`` (the
-    pelvis centre's horizontal displacement, ``travel_m`` long) or ``facing`` (the pelvis's mean facing,
-    the horizontal perpendicular of its right-to-left axis)."""
+    pelvis centre's horizontal displacement, ``travel_m`` long), ``facing`` (the pelvis's mean facing,
+    the horizontal perpendicular of its right-to-left axis) or ``none`` (neither: a walk there and back,
+    not turned, ``rotation_deg`` 0)."""
 
     rotation_deg: float
     source: str
@@ -70,8 +75,11 @@ def find_heading(markers: Trajectories, pelvis: Sequence[str], min_travel_m: flo
         direction, source = travel, "travel"
     else:
         lateral = (_mean_of(markers, pelvis[1::2]) - _mean_of(markers, pelvis[0::2]))[known]
-        facing = np.cross(lateral, [0.0, 0.0, 1.0]).mean(axis=0)
-        direction, source = facing[:2], "facing"
+        facing = np.cross(lateral, [0.0, 0.0, 1.0])[:, :2]
+        facing = (facing / np.linalg.norm(facing, axis=1, keepdims=True)).mean(axis=0)
+        if np.linalg.norm(facing) < MIN_FACING_CONSISTENCY:
+            return Heading(0.0, "none", distance)
+        direction, source = facing, "facing"
     angle = np.degrees(np.arctan2(FORWARD[1], FORWARD[0]) - np.arctan2(direction[1], direction[0]))
     return Heading(float((angle + 180.0) % 360.0 - 180.0), source, distance)
 

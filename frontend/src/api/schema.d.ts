@@ -2551,10 +2551,10 @@ export interface components {
             rotation_deg: number;
             /**
              * Source
-             * @description travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the pelvis's mean facing (the horizontal perpendicular of its right-to-left axis).
+             * @description travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the pelvis's mean facing (the horizontal perpendicular of its right-to-left axis); none: neither (a walk there and back, facing both ways), not turned.
              * @enum {string}
              */
-            source: "travel" | "facing";
+            source: "travel" | "facing" | "none";
             /**
              * Travel M
              * @description The pelvis centre's horizontal travel, first to last known frame, m.

@@ -342,9 +342,10 @@ class Heading(BaseModel):
     (``core.heading``)."""
 
     rotation_deg: float = Field(description="Degrees about the vertical (world +Z, counter-clockwise from above).")
-    source: Literal["travel", "facing"] = Field(description=(
+    source: Literal["travel", "facing", "none"] = Field(description=(
         "travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the "
-        "pelvis's mean facing (the horizontal perpendicular of its right-to-left axis)."))
+        "pelvis's mean facing (the horizontal perpendicular of its right-to-left axis); none: neither (a walk "
+        "there and back, facing both ways), not turned."))
     travel_m: float = Field(description="The pelvis centre's horizontal travel, first to last known frame, m.")
 
 
