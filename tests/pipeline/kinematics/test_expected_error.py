@@ -15,9 +15,9 @@ def test_each_method_quotes_its_own_figures_labelled():
     assert strategic["measured"] and temporal["measured"]
     assert strategic["method"] == "strategic" and "strategic triangulation" in strategic["source"]
     assert temporal["method"] == "temporal" and "temporal triangulation" in temporal["source"]
-    # docs/benchmarks.md: the anatomical path's RRIS mean RMSE is 1.87° strategic against 0.79° temporal
+    # docs/benchmarks.md: the anatomical path's RRIS mean RMSE is 1.86° strategic against 0.80° temporal
     assert strategic["mean_rmse_deg"] > temporal["mean_rmse_deg"] + 0.5, (strategic, temporal)
-    assert strategic["per_coordinate"]["knee_angle_l"]["rmse_deg"] == 3.48
+    assert strategic["per_coordinate"]["knee_angle_l"]["rmse_deg"] == 3.49        # the recorded file's figure
     assert "strategic method" in strategic["note"]
 
 
