@@ -310,10 +310,9 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, and augmented
     markers back to OpenCap's names for the ``lstm`` set. Each trial is then turned about the vertical to face
     the model's forward axis (``core.heading``: the walk by its pelvis's travel, a static trial by its facing,
-    a walk there and back not at all;
-    ``heading`` and ``static.heading`` in the summary), so that the pelvis angles are relative to the direction
-    of progression (``pelvis_tilt`` sagittal, ``pelvis_list`` obliquity, ``pelvis_rotation`` ≈ 0 walking
-    straight); the gait report is computed from the markers as given.
+    a walk there and back not at all; ``heading`` and ``static.heading`` in the summary), so that the pelvis
+    angles are relative to the direction of progression (``pelvis_tilt`` sagittal, ``pelvis_list`` obliquity,
+    ``pelvis_rotation`` ≈ 0 walking straight); the gait report is computed from the markers as given.
 
     Args:
         markers: the dynamic trial, (F, K, 3) metres, Z up.
