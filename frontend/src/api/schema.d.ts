@@ -1289,6 +1289,23 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/v1/trials/{trial_id}/kinematics/ik.trc": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** Get Ik Markers */
+        get: operations["get_ik_markers_api_v1_trials__trial_id__kinematics_ik_trc_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/v1/trials/{trial_id}/kinematics/plots": {
         parameters: {
             query?: never;
@@ -2520,6 +2537,30 @@ export interface components {
             /** Warnings */
             warnings: components["schemas"]["KinematicsWarning"][];
         };
+        /**
+         * Heading
+         * @description The turn about the vertical applied to a trial's markers before scaling and IK, so that it faces the
+         *     model's forward axis and the pelvis angles are relative to its direction of progression
+         *     (``core.heading``).
+         */
+        Heading: {
+            /**
+             * Rotation Deg
+             * @description Degrees about the vertical (world +Z, counter-clockwise from above).
+             */
+            rotation_deg: number;
+            /**
+             * Source
+             * @description travel: from the pelvis centre's horizontal travel over the trial (at least 0.5 m); facing: from the pelvis's mean facing (the horizontal perpendicular of its right-to-left axis); none: neither (a walk there and back, facing both ways), not turned.
+             * @enum {string}
+             */
+            source: "travel" | "facing" | "none";
+            /**
+             * Travel M
+             * @description The pelvis centre's horizontal travel, first to last known frame, m.
+             */
+            travel_m: number;
+        };
         /** HealthOut */
         HealthOut: {
             /**
@@ -2728,6 +2769,8 @@ export interface components {
             /** Frames */
             frames: number;
             gait: components["schemas"]["GaitDocument"];
+            /** @description The trial's turn; null in a summary written before turns. */
+            heading?: components["schemas"]["Heading"] | null;
             /** Ik Ms Per Frame */
             ik_ms_per_frame: number;
             ik_residuals_mm: components["schemas"]["IkResiduals"];
@@ -3821,6 +3864,8 @@ export interface components {
              * @description dynamic-trial: the confident frames the lengths are from.
              */
             frames_used?: number | null;
+            /** @description static-trial: the static trial's own turn (by its facing). */
+            heading?: components["schemas"]["Heading"] | null;
             /** @description The limits of the warnings; null for dynamic-trial. */
             limits?: components["schemas"]["StaticLimits"] | null;
             /**
@@ -11573,6 +11618,78 @@ export interface operations {
         requestBody?: never;
         responses: {
             /** @description OpenSim motion (degrees). */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "text/plain": unknown;
+                };
+            };
+            /** @description Unauthorized */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Forbidden */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Not Found */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Conflict */
+            409: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+            /** @description Unprocessable Entity */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["Problem"];
+                    "application/problem+json": unknown;
+                };
+            };
+        };
+    };
+    get_ik_markers_api_v1_trials__trial_id__kinematics_ik_trc_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                trial_id: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description The markers IK solved (mm, OpenSim's Y-up axes, turned to face the model's +X: the summary's heading), the TRC to view ik.mot with. */
             200: {
                 headers: {
                     [name: string]: unknown;

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from anatomocap.core import gait
+from anatomocap.core.heading import find_heading, turned
 from anatomocap.core.kinematics import (
     PRESETS,
     STATIC_NEUTRAL_JOINTS,
@@ -57,6 +58,7 @@ from anatomocap.core.static_posture import pelvis_widths_mm, static_posture_deg
 from anatomocap.core.trajectories import Trajectories
 from anatomocap.io._files import atomic_path
 from anatomocap.io.opensim_storage import install_file
+from anatomocap.io.trc import write_trc
 from anatomocap.pipeline.kinematics.marker_sets import (
     MODEL,
     WILD_TO_BODY25B,
@@ -162,13 +164,15 @@ _STATIC_REPORTED = tuple(f"{joint}_{side}" for joint in STATIC_NEUTRAL_JOINTS fo
 
 @dataclass(frozen=True)
 class KinematicsResult:
-    """What a kinematics run made: the summary document, IK's output and the scratch folder holding
-    ``scaled.osim`` and the motion."""
+    """What a kinematics run made: the summary document, IK's output, the scratch folder holding
+    ``scaled.osim`` and the motion, and the markers IK solved ((F, K, 3) metres, Z up, turned to face the model's
+    forward axis: ``summary["heading"]``)."""
 
     summary: dict
     ik: InverseKinematics
     model: Path
     work: Path
+    markers: Trajectories
 
 
 def gait_report(markers: Trajectories, profile: MarkerSetProfile, angles: JointAngles,
@@ -307,7 +311,11 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     """Scale the model from the static pose, run IK on ``markers`` and summarise.
 
     Wild keypoints (COCO-WholeBody names) are renamed to the BODY_25B set's names first, and augmented
-    markers back to OpenCap's names for the ``lstm`` set.
+    markers back to OpenCap's names for the ``lstm`` set. Each trial is then turned about the vertical to face
+    the model's forward axis (``core.heading``: the walk by its pelvis's travel, a static trial by its facing,
+    a walk there and back not at all; ``heading`` and ``static.heading`` in the summary), so that the pelvis
+    angles are relative to the direction of progression (``pelvis_tilt`` sagittal, ``pelvis_list`` obliquity,
+    ``pelvis_rotation`` ≈ 0 walking straight); the gait report is computed from the markers as given.
 
     Args:
         markers: the dynamic trial, (F, K, 3) metres, Z up.
@@ -336,7 +344,14 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     check_trial(markers, profile.required, config, "trial")
     if static is not None:
         check_trial(static, profile.required, KinematicsConfig(min_frames=2), "static trial")
+    world = markers
+    heading = find_heading(markers, profile.gait.pelvis)
+    markers = turned(markers, heading.rotation_deg)
+    static_heading = find_heading(static, profile.gait.pelvis) if static is not None else None
+    static = turned(static, static_heading.rotation_deg) if static is not None else None
     model, static_document = _scaled_model(markers, static, profile, subject, config, work, ik_workers)
+    if static_heading is not None:
+        static_document = {**static_document, "heading": static_heading.to_dict()}
     ik = inverse_kinematics(markers, model, profile, work, workers=ik_workers)
     angles = ik.angles
     coordinates = coordinate_summary(angles, reference)
@@ -348,6 +363,7 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "model": Path(MODEL[1]).name,
         "subject": {"height_m": subject.height_m, "mass_kg": subject.mass_kg},
         "static": static_document,
+        "heading": heading.to_dict(),
         "frames": int(len(angles.time_s)),
         "frame_rate": markers.frame_rate,
         "coordinates": coordinates,
@@ -359,11 +375,11 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
         "ik_seconds": round(ik.seconds, 4),
         "ik_ms_per_frame": round(ik.seconds / max(len(angles.time_s), 1) * 1e3, 4),
         "simulated": bool(markers.metadata.get("simulated", False)),
-        "gait": gait_report(markers, profile, angles, config, reference),
+        "gait": gait_report(world, profile, angles, config, reference),
         "expected_error": expected_error(profile.name, markers.metadata.get("method")),
         "warnings": static_warnings(static_document, config),
     }
-    return KinematicsResult(summary, ik, model, work)
+    return KinematicsResult(summary, ik, model, work, markers)
 
 
 def json_text(document: dict) -> str:
@@ -371,15 +387,17 @@ def json_text(document: dict) -> str:
 
 
 def write_kinematics(result: KinematicsResult, out_dir: str | os.PathLike) -> dict[str, Path]:
-    """Write ``ik.mot``, ``scaled.osim``, ``summary.json``, ``gait.json`` (the summary's ``gait`` with its
-    ``expected_error`` and ``warnings``) and ``plots/*.png`` into ``out_dir``, each atomically; returns
-    {kind: path}."""
+    """Write ``ik.mot``, ``ik.trc`` (the markers IK solved, in OpenSim's Y-up axes as IK read them: turned to
+    face the model's forward axis), ``scaled.osim``, ``summary.json``, ``gait.json`` (the summary's ``gait``
+    with its ``expected_error`` and ``warnings``) and ``plots/*.png`` into ``out_dir``, each atomically;
+    returns {kind: path}."""
     from anatomocap.io.kinematics_plots import write_kinematics_plots
 
     out = Path(out_dir)
-    paths = {"ik_mot": out / "ik.mot", "scaled_osim": out / "scaled.osim", "summary": out / "summary.json",
-             "gait": out / "gait.json"}
+    paths = {"ik_mot": out / "ik.mot", "ik_trc": out / "ik.trc", "scaled_osim": out / "scaled.osim",
+             "summary": out / "summary.json", "gait": out / "gait.json"}
     install_file(result.ik.motion, paths["ik_mot"])
+    write_trc(result.markers, paths["ik_trc"], y_up=True)
     install_file(result.model, paths["scaled_osim"])
     gait_document = {**result.summary["gait"], "expected_error": result.summary["expected_error"],
                      "warnings": result.summary["warnings"]}
