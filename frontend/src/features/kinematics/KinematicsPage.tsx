@@ -22,7 +22,7 @@ import { TrialCrumbs } from "../../components/TrialCrumbs";
 import { bandSeries, cycleChartOption, meanSeries } from "../../components/charts/cycleBands";
 import { statText } from "../../components/figures";
 import { StaticCheck } from "./StaticCheck";
-import { coordinateLabel, cycleCount, expectedErrorSource, expectedErrorText, HEADING_COORDINATE, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
+import { coordinateLabel, cycleCount, expectedErrorSource, expectedErrorText, HEADING_COORDINATE, headingOffsetDeg, headingText, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
 const SIDE_COLORS = { right: "#1f77b4", left: "#d62728" };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
@@ -105,7 +105,9 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
       ))}
       <StaticCheck doc={doc} />
       {headingDeg !== null && (
-        <p className="muted" data-testid="heading-note">Pelvis rotation is shown relative to the walking direction: the pelvis’s mean heading over the trial ({headingDeg.toFixed(0)}° from the lab’s x axis) is taken off. The downloads keep the lab’s axes.</p>
+        <p className="muted" data-testid="heading-note">
+          {headingText(doc.heading)}Pelvis rotation is shown relative to the walking direction: the pelvis’s remaining mean heading over the trial ({headingDeg.toFixed(0)}°) is taken off.
+        </p>
       )}
       <h2>Normalised gait cycle</h2>
       {cycles > 0 && <p className="muted">Each side’s mean over its cycles (heel strike to heel strike) with a band of ± 1 SD.</p>}
@@ -135,6 +137,7 @@ function Kinematics({ trialId, doc: labDoc }: { trialId: number; doc: Kinematics
       <h2>Export</h2>
       <div className="exports">
         <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/ik.mot`} download>Motion (OpenSim .mot, degrees)</a>
+        <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/ik.trc`} download>Markers IK solved (.trc, mm)</a>
         <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/scaled.osim`} download>Scaled model (.osim)</a>
         <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics/gait.json`} download={`trial-${trialId}-gait.json`}>Gait report JSON</a>
         <a className="button" href={`${API_BASE}/trials/${trialId}/kinematics`} download={`trial-${trialId}-kinematics.json`}>Kinematics JSON</a>

@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import fixture from "./__fixtures__/kinematics.json";
 import type { KinematicsDocument } from "../../api/types";
 import { statText } from "../../components/figures";
-import { coordinateLabel, cycleCount, expectedErrorSource, expectedErrorText, headingOffsetDeg, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
+import { coordinateLabel, cycleCount, expectedErrorSource, expectedErrorText, headingOffsetDeg, headingText, noCycleSentence, parameterLabel, relativeDeg } from "./kinematicsData";
 
 const doc = fixture as unknown as KinematicsDocument;
 
@@ -74,5 +74,15 @@ describe("the expected error beside each angle", () => {
     expect(expectedErrorSource({ ...error, measured: false, note: "Not measured for the body25b marker set." }))
       .toBe("Not measured for the body25b marker set.");
     expect(expectedErrorSource(undefined)).toMatch(/process the trial again/);
+  });
+});
+
+describe("headingText", () => {
+  it("says how the trial was turned to its direction of progression, or that it was not", () => {
+    expect(headingText({ rotation_deg: 89.7, source: "travel", travel_m: 3.21 })).toMatch(/^The trial was turned 90° about the vertical before scaling and IK, from its pelvis’s travel of 3\.2 m/);
+    expect(headingText({ rotation_deg: -88.2, source: "facing", travel_m: 0.05 })).toContain("turned -88° about the vertical before scaling and IK, from its pelvis’s facing");
+    expect(headingText({ rotation_deg: 0, source: "none", travel_m: 0.1 })).toContain("was not turned");
+    expect(headingText(undefined)).toBe("");
+    expect(headingText(null)).toBe("");
   });
 });

@@ -93,3 +93,12 @@ export function expectedErrorSource(error: ExpectedError | undefined): string {
   return `Expected error of each angle (RMSE / mean offset against marker-based IK, degrees; mean RMSE ${error.mean_rmse_deg?.toFixed(1)}°), `
     + `measured with ${error.method} triangulation: ${error.source}. ${error.note}`;
 }
+
+/** What the kinematics did to face the trial along the model's forward axis (the summary's `heading`), or "". */
+export function headingText(heading: KinematicsDocument["heading"]): string {
+  if (!heading || heading.source === "none") {
+    return heading ? "The trial faces both ways (a walk there and back), so it was not turned: the pelvis angles keep the lab’s axes. " : "";
+  }
+  const how = heading.source === "travel" ? `its pelvis’s travel of ${heading.travel_m.toFixed(1)} m` : "its pelvis’s facing";
+  return `The trial was turned ${heading.rotation_deg.toFixed(0)}° about the vertical before scaling and IK, from ${how}, so that the pelvis angles are relative to its direction of progression; the motion and the markers IK solved (.mot, .trc) are in those turned axes. `;
+}
