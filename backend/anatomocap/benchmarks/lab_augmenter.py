@@ -47,7 +47,7 @@ from anatomocap.core.augmenter_training.config import PRESETS
 from anatomocap.core.augmenter_training.data import INPUT_KEYPOINTS
 from anatomocap.core.augmenter_training.residual import ResidualAugmenter, marker_rotations
 from anatomocap.core.augmenter_training.train import train_residual
-from anatomocap.core.kinematics import KinematicsConfig
+from anatomocap.core.kinematics import KinematicsConfig, pelvis_mismatches
 from anatomocap.core.static_posture import RRIS40_POSTURE, pelvis_widths_mm
 from anatomocap.core.synthetic.wild_keypoints import wild_keypoints
 from anatomocap.core.trajectories import Trajectories
@@ -106,13 +106,13 @@ def _decomposition(augmenter, recording, inputs: list[Trajectories], names) -> d
 
 
 def _placed_apart(a, b) -> dict | None:
-    """Both recordings' pelvis widths {ASIS, PSIS: (a mm, b mm)} where one differs by more than the kinematics'
-    limit (their markers were placed apart), else None."""
+    """Both recordings' pelvis widths {ASIS, PSIS: (a mm, b mm)} where the kinematics would warn that their
+    markers were placed apart (``core.kinematics.pelvis_mismatches``, ``static-markers-differ``), else None."""
     widths = [pelvis_widths_mm(r.markers, RRIS40_POSTURE) for r in (a, b)]
-    limit_mm = KinematicsConfig().static_pelvis_mismatch_m * 1000
-    pairs = {name: (widths[0][name], widths[1][name]) for name in widths[0]
-             if widths[0][name] is not None and widths[1][name] is not None}
-    return pairs if any(abs(x - y) > limit_mm for x, y in pairs.values()) else None
+    if not pelvis_mismatches({"static": widths[0], "trial": widths[1]}, KinematicsConfig().static_pelvis_mismatch_m):
+        return None
+    return {name: (widths[0][name], widths[1][name]) for name in widths[0]
+            if widths[0][name] is not None and widths[1][name] is not None}
 
 
 def _mean(errors: dict[str, np.ndarray]) -> float:

@@ -47,11 +47,6 @@ class Heading:
                 "travel_m": round(self.travel_m, 4)}
 
 
-def _mean_of(markers: Trajectories, names: Sequence[str]) -> np.ndarray:
-    """(F, 3) mean of the named markers, NaN where one is unknown."""
-    return np.mean([markers.marker(name) for name in names], axis=0)
-
-
 def find_heading(markers: Trajectories, pelvis: Sequence[str], min_travel_m: float = MIN_TRAVEL_M) -> Heading:
     """The turn that faces ``markers`` along the model's forward axis.
 
@@ -62,9 +57,11 @@ def find_heading(markers: Trajectories, pelvis: Sequence[str], min_travel_m: flo
         min_travel_m: the least travel that gives the heading.
 
     Raises:
+        UnknownMarkers: a name of ``pelvis`` is not among the markers.
         MissingMarkers: no frame has all of ``pelvis``.
     """
-    centre = _mean_of(markers, pelvis)
+    points = markers.select(pelvis).points                     # (F, P, 3)
+    centre = points.mean(axis=1)
     known = np.flatnonzero(np.isfinite(centre).all(axis=1))
     if known.size == 0:
         raise MissingMarkers(f"no frame has all the pelvis markers {list(pelvis)} to find the trial's heading",
@@ -74,7 +71,7 @@ def find_heading(markers: Trajectories, pelvis: Sequence[str], min_travel_m: flo
     if distance >= min_travel_m:
         direction, source = travel, "travel"
     else:
-        lateral = (_mean_of(markers, pelvis[1::2]) - _mean_of(markers, pelvis[0::2]))[known]
+        lateral = (points[:, 1::2].mean(axis=1) - points[:, 0::2].mean(axis=1))[known]
         facing = np.cross(lateral, [0.0, 0.0, 1.0])[:, :2]
         facing = (facing / np.linalg.norm(facing, axis=1, keepdims=True)).mean(axis=0)
         if np.linalg.norm(facing) < MIN_FACING_CONSISTENCY:

@@ -302,7 +302,7 @@ def _bent_measured(coordinate: str, angle: float, limit: float) -> dict:
                       "too): record the static trial again, the person standing upright, knees straight, feet flat."}
 
 
-def _pelvis_mismatches(widths: dict | None, limit_m: float) -> list[dict]:
+def pelvis_mismatches(widths: dict | None, limit_m: float) -> list[dict]:
     """``static-markers-differ`` warnings of the static's and the trial's pelvis widths ({static, trial: {width:
     mm or None}}, or None) more than ``limit_m`` apart, one per width (``marker``: the width's name)."""
     found = []
@@ -371,7 +371,7 @@ def static_warnings(static: dict, config: KinematicsConfig) -> list[dict]:
                                 f"mm from its median place (95th percentile; limit {limit_mm:.0f} mm). The static "
                                 "pose is the zero of every angle: record the static trial again with the person "
                                 "standing still."})
-    found.extend(_pelvis_mismatches(static.get("pelvis_widths_mm"), config.static_pelvis_mismatch_m))
+    found.extend(pelvis_mismatches(static.get("pelvis_widths_mm"), config.static_pelvis_mismatch_m))
     limits = dict(config.static_posture_limit_deg)
     measured = {coordinate: angle for coordinate, angle in (static.get("measured_deg") or {}).items()
                 if angle is not None and abs(angle) > limits[coordinate[:-2]]}

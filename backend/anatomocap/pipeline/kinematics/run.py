@@ -347,8 +347,10 @@ def run_kinematics(markers: Trajectories, subject: Subject, *, work: Path, stati
     world = markers
     heading = find_heading(markers, profile.gait.pelvis)
     markers = turned(markers, heading.rotation_deg)
-    static_heading = find_heading(static, profile.gait.pelvis) if static is not None else None
-    static = turned(static, static_heading.rotation_deg) if static is not None else None
+    static_heading = None
+    if static is not None:
+        static_heading = find_heading(static, profile.gait.pelvis)
+        static = turned(static, static_heading.rotation_deg)
     model, static_document = _scaled_model(markers, static, profile, subject, config, work, ik_workers)
     if static_heading is not None:
         static_document = {**static_document, "heading": static_heading.to_dict()}
